@@ -1,0 +1,28 @@
+#include "tsm/dmp/dmp.hpp"
+
+#include <cmath>
+
+#include "tsm/io/errors.hpp"
+
+namespace tsm {
+
+bool TimeGrid::uniform() const {
+  const Eigen::Index n = t.size();
+  if (n < 2) return true;
+  const double dt = (t(n - 1) - t(0)) / static_cast<double>(n - 1);
+  const double tolerance = 1e-12 * std::max(1.0, std::fabs(t(n - 1)));
+  for (Eigen::Index k = 0; k < n; ++k)
+    if (std::fabs(t(k) - (t(0) + static_cast<double>(k) * dt)) > tolerance) return false;
+  return true;
+}
+
+const Dmp& DmpSet::find(const std::string& id) const {
+  for (const Dmp& dmp : dmps)
+    if (dmp.id == id) return dmp;
+  std::string known;
+  for (std::size_t k = 0; k < dmps.size() && k < 20; ++k) known += (k ? ", " : "") + dmps[k].id;
+  if (dmps.size() > 20) known += ", ...";
+  throw UsageError("no demonstration \"" + id + "\" in the DMP set (it has " + known + ")");
+}
+
+}  // namespace tsm

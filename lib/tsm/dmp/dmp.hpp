@@ -1,0 +1,47 @@
+#pragma once
+// One demonstration encoded as a multi-DOF discrete DMP (see formulation.hpp for
+// the equations), and the set of them that dmp-fit writes.
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "tsm/dmp/formulation.hpp"
+
+namespace tsm {
+
+// The sample times of the demonstration, kept so that a rollout with no options
+// reproduces it on its own grid. Uniform grids are stored as (t0, dt, samples).
+struct TimeGrid {
+  Eigen::VectorXd t;
+  bool uniform() const;
+};
+
+struct Dmp {
+  std::string id;
+  Eigen::VectorXd query;
+  double t0 = 0;                    // time of the first sample
+  double duration = 1;              // tau: last sample time - t0
+  Eigen::VectorXd start;            // y0
+  Eigen::VectorXd start_velocity;   // y'(t0): the rollout starts with z = tau y'(t0)
+  Eigen::VectorXd goal;             // g: the last sample
+  Eigen::MatrixXd weights;          // dofs x basis_count
+  TimeGrid grid;
+  double rmse = 0;                  // reproduction RMSE over samples and DOFs
+  Eigen::VectorXd rmse_per_dof;
+
+  Eigen::Index dofs() const { return start.size(); }
+};
+
+struct DmpSet {
+  Formulation formulation;
+  double regularization = 1e-9;
+  std::vector<std::string> dof_names;
+  std::vector<std::string> query_names;
+  std::vector<Dmp> dmps;
+
+  // The DMP with this id; UsageError naming the known ids when there is none.
+  const Dmp& find(const std::string& id) const;
+};
+
+}  // namespace tsm

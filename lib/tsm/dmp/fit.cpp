@@ -1,0 +1,101 @@
+#include "tsm/dmp/fit.hpp"
+
+#include <cmath>
+
+#include <Eigen/Cholesky>
+
+#include "tsm/dmp/finite_difference.hpp"
+#include "tsm/dmp/rollout.hpp"
+#include "tsm/io/errors.hpp"
+
+namespace tsm {
+
+void fit_weights(const Formulation& formulation, double regularization, const Trajectory& demo, Dmp& dmp,
+                 FitWorkspace& ws) {
+  const Eigen::Index n = demo.samples();
+  const Eigen::Index d = demo.dofs();
+  const int nb = formulation.basis_count;
+  dmp.t0 = demo.t(0);
+  dmp.duration = demo.t(n - 1) - demo.t(0);
+  dmp.start = demo.y.row(0).transpose();
+  dmp.goal = demo.y.row(n - 1).transpose();
+  dmp.grid.t = demo.t;
+
+  differentiate(demo.t, demo.y, ws.dy, ws.ddy);
+  dmp.start_velocity = ws.dy.row(0).transpose();
+  const double tau = dmp.duration;
+  const double az = formulation.alpha_z, bz = formulation.beta_z;
+  ws.targets.resize(n, d);
+  ws.targets = tau * tau * ws.ddy - az * (bz * (dmp.goal.transpose().replicate(n, 1) - demo.y) - tau * ws.dy);
+
+  ws.phi.resize(n, nb);
+  ws.psi.resize(nb);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double s = (demo.t(k) - dmp.t0) / tau;
+    formulation.basis(s, ws.psi);
+    ws.phi.row(k) = formulation.gate(s) * ws.psi.transpose();
+  }
+  ws.gram.resize(nb, nb);
+  ws.gram.setZero();
+  ws.gram.selfadjointView<Eigen::Lower>().rankUpdate(ws.phi.transpose());
+  const double lambda = regularization * ws.gram.diagonal().sum() / nb;
+  ws.gram.diagonal().array() += lambda;
+  ws.rhs.noalias() = ws.phi.transpose() * ws.targets;
+  Eigen::LDLT<Eigen::MatrixXd, Eigen::Lower> ldlt(ws.gram);
+  if (ldlt.info() != Eigen::Success) throw RunError("the DMP normal equations could not be factorized");
+  const Eigen::MatrixXd v = ldlt.solve(ws.rhs);  // nb x d
+  dmp.weights.resize(d, nb);
+  for (Eigen::Index j = 0; j < d; ++j) {
+    const double a = formulation.amplitude(dmp.start(j), dmp.goal(j));
+    const double scale = std::max({1.0, std::fabs(dmp.start(j)), std::fabs(dmp.goal(j))});
+    if (std::fabs(a) <= 1e-12 * scale)
+      dmp.weights.row(j).setZero();
+    else
+      dmp.weights.row(j) = v.col(j).transpose() / a;
+  }
+}
+
+Dmp fit_dmp(const Formulation& formulation, double regularization, const Trajectory& demo, const std::string& file,
+            FitWorkspace* workspace) {
+  const Eigen::Index n = demo.samples();
+  if (n < 3 || n < formulation.basis_count)
+    throw InputError(file, 0,
+                     "has " + std::to_string(n) + " samples; fitting " + std::to_string(formulation.basis_count) +
+                         " basis functions needs at least " +
+                         std::to_string(std::max<Eigen::Index>(3, formulation.basis_count)) +
+                         " (use fewer with --basis)");
+  FitWorkspace local;
+  FitWorkspace& ws = workspace ? *workspace : local;
+  Dmp dmp;
+  fit_weights(formulation, regularization, demo, dmp, ws);
+  const Eigen::MatrixXd reproduced = rollout_positions(formulation, dmp, {}, demo.t);
+  const Eigen::MatrixXd error = reproduced - demo.y;
+  dmp.rmse_per_dof = (error.colwise().squaredNorm() / static_cast<double>(n)).cwiseSqrt().transpose();
+  dmp.rmse = std::sqrt(error.squaredNorm() / static_cast<double>(error.size()));
+  return dmp;
+}
+
+DmpSet fit_dmp_set(const Formulation& formulation, double regularization, const Dataset& dataset) {
+  if (formulation.basis_count < 1) throw UsageError("the basis count must be at least 1");
+  if (!(regularization >= 0) || !std::isfinite(regularization))
+    throw UsageError("the regularization must be a finite number >= 0");
+  DmpSet set;
+  set.formulation = formulation;
+  set.regularization = regularization;
+  set.dof_names = dataset.dof_names;
+  set.query_names = dataset.query_names;
+  FitWorkspace workspace;
+  for (const Demonstration& demo : dataset.demos) {
+    Dmp dmp = fit_dmp(formulation, regularization, demo.trajectory, demo.trajectory_path, &workspace);
+    dmp.id = demo.id;
+    dmp.query = demo.query;
+    set.dmps.push_back(std::move(dmp));
+  }
+  return set;
+}
+
+double bounding_box_diagonal(const Eigen::MatrixXd& y) {
+  return (y.colwise().maxCoeff() - y.colwise().minCoeff()).norm();
+}
+
+}  // namespace tsm

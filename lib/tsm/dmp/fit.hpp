@@ -1,0 +1,47 @@
+#pragma once
+// Fitting a DMP to one demonstration by ridge regression of the forcing term.
+//
+// With tau = t_end - t0, g = y(t_end), y0 = y(t0) and y', y'' from non-uniform
+// finite differences, the target forcing term at each sample is
+//
+//   f_target(t) = tau^2 y'' - alpha_z (beta_z (g - y) - tau y')
+//
+// and the weights solve, per degree of freedom d, the ridge least squares
+//
+//   min_w || Phi w a_d - f_target_d ||^2 + lambda || a_d w ||^2,
+//
+// Phi_ki = gate(s_k) psi_i(s_k) and a_d the formulation's amplitude (1, or g - y0),
+// by an LDLT factorization of the normal equations (Phi^T Phi + lambda I) v = Phi^T f,
+// w = v / a_d. lambda = regularization * trace(Phi^T Phi) / N, so that the
+// regularization is relative and does not depend on units or sample count.
+#include "tsm/dmp/dmp.hpp"
+#include "tsm/io/dataset.hpp"
+#include "tsm/io/trajectory_csv.hpp"
+
+namespace tsm {
+
+// Reusable buffers for fitting many demonstrations without reallocation.
+struct FitWorkspace {
+  Eigen::MatrixXd phi, gram, targets, dy, ddy, rhs;
+  Eigen::VectorXd psi;
+};
+
+// Fits the DMP and fills in its reproduction RMSE. The trajectory needs at least
+// 3 samples and at least as many samples as basis functions (InputError naming
+// `file` otherwise). A DOF whose amplitude vanishes (ijspeert2013 with g = y0)
+// cannot be fitted; its weights are zero and the RMSE shows it.
+Dmp fit_dmp(const Formulation& formulation, double regularization, const Trajectory& demo,
+            const std::string& file = "", FitWorkspace* workspace = nullptr);
+
+// The weights only, without the reproduction rollout (the benchmarked kernel).
+void fit_weights(const Formulation& formulation, double regularization, const Trajectory& demo, Dmp& dmp,
+                 FitWorkspace& workspace);
+
+// Fits every demonstration of a dataset (what dmp-fit does).
+DmpSet fit_dmp_set(const Formulation& formulation, double regularization, const Dataset& dataset);
+
+// The diagonal of the axis-aligned bounding box of a trajectory's samples: the
+// scale the reproduction error is judged against.
+double bounding_box_diagonal(const Eigen::MatrixXd& y);
+
+}  // namespace tsm

@@ -1,0 +1,59 @@
+#pragma once
+// The DMP formulations tsm offers. Both share the transformation system
+//
+//   tau z' = alpha_z (beta_z (g - y) - z) + f(s),     tau y' = z,
+//
+// the normalized time s = (t - t0) / tau (0 at the start, 1 at the end of the
+// demonstration), and N Gaussian basis functions spread evenly in time:
+//
+//   psi_i(s) = exp(-(s - c_i)^2 / (2 sigma^2)),  c_i = i / (N - 1),  sigma = width / (N - 1)
+//
+// (for N = 1, c_0 = 1/2 and sigma = width / 2). They differ in the forcing term:
+//
+//   linear-phase (default):  f_d(s) = sum_i w_di psi_i(s)
+//     unnormalized Gaussians in time, not scaled by (g - y0): well posed when start
+//     and goal coincide, and f fades out by itself a few sigma after s = 1.
+//   ijspeert2013:            f_d(s) = (sum_i w_di psi_i(s) / sum_i psi_i(s)) x(s) (g_d - y0_d)
+//     with the exponential phase x(s) = exp(-alpha_x s) (tau x' = -alpha_x x), as in
+//     Ijspeert et al., Neural Computation 25(2), 2013, eq. 2.1-2.4, but with the
+//     bases evenly spaced in time rather than in phase. Degenerate when g = y0.
+//
+// The phase is evaluated in closed form rather than integrated: it is the exact
+// solution of the canonical system.
+#include <string>
+
+#include <Eigen/Core>
+
+namespace tsm {
+
+enum class FormulationKind { linear_phase, ijspeert2013 };
+
+struct Formulation {
+  FormulationKind kind = FormulationKind::linear_phase;
+  double alpha_z = 25.0;
+  double beta_z = 6.25;                    // alpha_z / 4: critically damped
+  double alpha_x = 4.605170185988091;      // ln 100: x(1) = 0.01 (ijspeert2013 only)
+  int basis_count = 50;
+  double basis_width = 1.0;                // sigma in units of the centre spacing
+
+  std::string name() const;
+  // Throws UsageError for an unknown name; lists the known ones.
+  static FormulationKind kind_from_name(const std::string& name);
+
+  double center(int i) const;
+  double sigma() const;
+
+  // The basis activations psi_i(s) (normalized to sum 1 for ijspeert2013), computed
+  // with three exp() calls by the recurrence psi_{i+1} = psi_i exp(u_i d - d^2/2),
+  // u_i = (s - c_i)/sigma, d = spacing/sigma, walking out from the nearest centre.
+  // No allocation; `out` has basis_count entries.
+  void basis(double s, Eigen::Ref<Eigen::VectorXd> out) const;
+
+  // The per-DOF factor the weighted basis sum is multiplied by at phase s:
+  // 1 for linear-phase, x(s) (g_d - y0_d) for ijspeert2013. Equal for every d up to
+  // the (g - y0) factor, which `amplitude` returns.
+  double gate(double s) const;
+  double amplitude(double start, double goal) const;
+};
+
+}  // namespace tsm

@@ -1,0 +1,124 @@
+#include "tsm/dmp/rollout.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "tsm/io/errors.hpp"
+
+namespace tsm {
+
+DmpIntegrator::DmpIntegrator(const Formulation& formulation, const Dmp& dmp)
+    : formulation_(formulation), dmp_(dmp) {
+  const Eigen::Index d = dmp.dofs();
+  psi_.resize(formulation.basis_count);
+  forcing_.resize(d);
+  for (auto& k : ky_) k.resize(d);
+  for (auto& k : kz_) k.resize(d);
+  ytmp_.resize(d);
+  ztmp_.resize(d);
+  amplitude_.resize(d);
+  reset();
+}
+
+void DmpIntegrator::reset() {
+  tau_ = dmp_.duration;
+  y0_ = dmp_.start;
+  goal_ = dmp_.goal;
+  t_ = dmp_.t0;
+  y_ = y0_;
+  z_ = tau_ * dmp_.start_velocity;
+  for (Eigen::Index k = 0; k < amplitude_.size(); ++k) amplitude_(k) = formulation_.amplitude(y0_(k), goal_(k));
+}
+
+void DmpIntegrator::set_start(const Eigen::Ref<const Eigen::VectorXd>& start) {
+  if (start.size() != y0_.size()) throw UsageError("start has the wrong number of degrees of freedom");
+  y0_ = start;
+  y_ = start;
+  for (Eigen::Index k = 0; k < amplitude_.size(); ++k) amplitude_(k) = formulation_.amplitude(y0_(k), goal_(k));
+}
+
+void DmpIntegrator::set_goal(const Eigen::Ref<const Eigen::VectorXd>& goal) {
+  if (goal.size() != goal_.size()) throw UsageError("goal has the wrong number of degrees of freedom");
+  goal_ = goal;
+  for (Eigen::Index k = 0; k < amplitude_.size(); ++k) amplitude_(k) = formulation_.amplitude(y0_(k), goal_(k));
+}
+
+void DmpIntegrator::set_duration(double tau) {
+  if (!(tau > 0) || !std::isfinite(tau)) throw UsageError("duration must be a positive number");
+  z_ *= tau / tau_;  // z = tau y': the same velocity profile in scaled time
+  tau_ = tau;
+}
+
+void DmpIntegrator::derivative(double t, const Eigen::VectorXd& y, const Eigen::VectorXd& z, Eigen::VectorXd& dy,
+                               Eigen::VectorXd& dz) {
+  const double s = (t - dmp_.t0) / tau_;
+  formulation_.basis(s, psi_);
+  forcing_.noalias() = dmp_.weights * psi_;
+  const double gate = formulation_.gate(s);
+  const double inv_tau = 1.0 / tau_;
+  const double az = formulation_.alpha_z, bz = formulation_.beta_z;
+  dy = z * inv_tau;
+  dz = (az * (bz * (goal_ - y) - z) + gate * amplitude_.cwiseProduct(forcing_)) * inv_tau;
+}
+
+void DmpIntegrator::step(double h) {
+  derivative(t_, y_, z_, ky_[0], kz_[0]);
+  ytmp_ = y_ + 0.5 * h * ky_[0];
+  ztmp_ = z_ + 0.5 * h * kz_[0];
+  derivative(t_ + 0.5 * h, ytmp_, ztmp_, ky_[1], kz_[1]);
+  ytmp_ = y_ + 0.5 * h * ky_[1];
+  ztmp_ = z_ + 0.5 * h * kz_[1];
+  derivative(t_ + 0.5 * h, ytmp_, ztmp_, ky_[2], kz_[2]);
+  ytmp_ = y_ + h * ky_[2];
+  ztmp_ = z_ + h * kz_[2];
+  derivative(t_ + h, ytmp_, ztmp_, ky_[3], kz_[3]);
+  y_ += (h / 6.0) * (ky_[0] + 2.0 * ky_[1] + 2.0 * ky_[2] + ky_[3]);
+  z_ += (h / 6.0) * (kz_[0] + 2.0 * kz_[1] + 2.0 * kz_[2] + kz_[3]);
+  t_ += h;
+}
+
+Eigen::VectorXd rollout_times(const Dmp& dmp, const RolloutOptions& options) {
+  const double tau = options.duration.value_or(dmp.duration);
+  if (!(tau > 0) || !std::isfinite(tau)) throw UsageError("--duration must be a positive number of seconds");
+  if (!options.dt) return dmp.t0 + (dmp.grid.t.array() - dmp.t0) * (tau / dmp.duration);
+  const double dt = *options.dt;
+  if (!(dt > 0) || !std::isfinite(dt)) throw UsageError("--dt must be a positive number of seconds");
+  const double steps = tau / dt;
+  if (steps > 1e8) throw UsageError("--dt is so small that the rollout would have over 1e8 samples");
+  const auto whole = static_cast<Eigen::Index>(std::floor(steps + 1e-9));
+  const bool exact = std::fabs(steps - static_cast<double>(whole)) <= 1e-9 * std::max(1.0, steps);
+  Eigen::VectorXd times(whole + (exact ? 1 : 2));
+  for (Eigen::Index k = 0; k <= whole; ++k) times(k) = dmp.t0 + static_cast<double>(k) * dt;
+  times(times.size() - 1) = dmp.t0 + tau;
+  return times;
+}
+
+Eigen::MatrixXd rollout_positions(const Formulation& formulation, const Dmp& dmp, const RolloutOptions& options,
+                                  const Eigen::VectorXd& times) {
+  DmpIntegrator integrator(formulation, dmp);
+  if (options.start) integrator.set_start(*options.start);
+  if (options.goal) integrator.set_goal(*options.goal);
+  if (options.duration) integrator.set_duration(*options.duration);
+  const double tau = integrator.duration();
+  const double max_step = tau * std::min(0.25 / formulation.alpha_z, 0.25 * formulation.sigma());
+  Eigen::MatrixXd out(times.size(), dmp.dofs());
+  out.row(0) = integrator.position().transpose();
+  for (Eigen::Index k = 1; k < times.size(); ++k) {
+    const double interval = times(k) - times(k - 1);
+    const int substeps = std::max(1, static_cast<int>(std::ceil(interval / max_step)));
+    const double h = interval / substeps;
+    for (int j = 0; j < substeps; ++j) integrator.step(h);
+    out.row(k) = integrator.position().transpose();
+  }
+  return out;
+}
+
+Trajectory rollout(const DmpSet& set, const Dmp& dmp, const RolloutOptions& options) {
+  Trajectory out;
+  out.dof_names = set.dof_names;
+  out.t = rollout_times(dmp, options);
+  out.y = rollout_positions(set.formulation, dmp, options, out.t);
+  return out;
+}
+
+}  // namespace tsm

@@ -1,0 +1,65 @@
+#pragma once
+// Integrating a DMP: a preallocated RK4 integrator whose step allocates nothing
+// (the real-time path), and the whole-trajectory rollout built on it.
+#include <optional>
+
+#include <Eigen/Core>
+
+#include "tsm/dmp/dmp.hpp"
+#include "tsm/io/trajectory_csv.hpp"
+
+namespace tsm {
+
+class DmpIntegrator {
+ public:
+  // Allocates every buffer; the formulation and DMP must outlive the integrator.
+  DmpIntegrator(const Formulation& formulation, const Dmp& dmp);
+
+  // Back to t = t0, y = start, z = tau * start_velocity, with the DMP's own start,
+  // goal and duration unless overridden (sizes must match the DMP's DOFs).
+  void reset();
+  void set_start(const Eigen::Ref<const Eigen::VectorXd>& start);
+  void set_goal(const Eigen::Ref<const Eigen::VectorXd>& goal);
+  void set_duration(double tau);  // temporal scaling: keeps y' * tau
+
+  // One classical Runge-Kutta step of length h. No heap allocation.
+  void step(double h);
+
+  double time() const { return t_; }
+  double duration() const { return tau_; }
+  const Eigen::VectorXd& position() const { return y_; }
+  // y' = z / tau
+  void velocity(Eigen::Ref<Eigen::VectorXd> out) const { out = z_ / tau_; }
+
+ private:
+  void derivative(double t, const Eigen::VectorXd& y, const Eigen::VectorXd& z, Eigen::VectorXd& dy,
+                  Eigen::VectorXd& dz);
+
+  const Formulation& formulation_;
+  const Dmp& dmp_;
+  double t_ = 0, tau_ = 1;
+  Eigen::VectorXd y0_, goal_, amplitude_;
+  Eigen::VectorXd y_, z_;
+  Eigen::VectorXd psi_, forcing_;
+  Eigen::VectorXd ky_[4], kz_[4], ytmp_, ztmp_;
+};
+
+struct RolloutOptions {
+  std::optional<double> dt;                 // uniform output step (default: own grid)
+  std::optional<double> duration;           // new tau
+  std::optional<Eigen::VectorXd> start;     // new y0
+  std::optional<Eigen::VectorXd> goal;      // new g
+};
+
+// The output times of a rollout: the demonstration's own grid (scaled to a new
+// duration), or t0, t0 + dt, ... up to t0 + tau, ending exactly at t0 + tau.
+Eigen::VectorXd rollout_times(const Dmp& dmp, const RolloutOptions& options);
+
+// Integrates the DMP over `times` (strictly increasing, times(0) = t0). Long output
+// steps are split into RK4 sub-steps no longer than tau / (4 alpha_z) and sigma tau / 4.
+Eigen::MatrixXd rollout_positions(const Formulation& formulation, const Dmp& dmp,
+                                  const RolloutOptions& options, const Eigen::VectorXd& times);
+
+Trajectory rollout(const DmpSet& set, const Dmp& dmp, const RolloutOptions& options = {});
+
+}  // namespace tsm

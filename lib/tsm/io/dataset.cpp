@@ -1,0 +1,84 @@
+#include "tsm/io/dataset.hpp"
+
+#include <filesystem>
+#include <set>
+
+#include "tsm/io/errors.hpp"
+#include "tsm/io/text.hpp"
+
+namespace tsm {
+
+namespace {
+std::string join(const std::vector<std::string>& names) {
+  std::string out = "[";
+  for (std::size_t k = 0; k < names.size(); ++k) out += (k ? ", " : "") + names[k];
+  return out + "]";
+}
+}  // namespace
+
+Dataset load_dataset(const std::string& manifest_path) {
+  const Document doc = load_document(manifest_path);
+  const Node root = Node::root(doc);
+  require_format(root, "tsm-dataset", 1);
+
+  Dataset out;
+  const Node names = root.at("query_names");
+  out.query_names = names.strings();
+  if (out.query_names.empty()) names.fail("expected at least one query name");
+  std::set<std::string> unique_names(out.query_names.begin(), out.query_names.end());
+  if (unique_names.size() != out.query_names.size()) names.fail("query names must differ from each other");
+
+  const Node demos = root.at("demos");
+  if (demos.size() == 0) demos.fail("expected at least one demonstration");
+  std::set<std::string> ids;
+  for (const Node& entry : demos.items()) {
+    Demonstration demo;
+    const Node id = entry.at("id");
+    demo.id = id.string();
+    if (demo.id.empty()) id.fail("expected a non-empty id");
+    if (!ids.insert(demo.id).second) id.fail("duplicate demonstration id \"" + demo.id + "\"");
+
+    const Node query = entry.at("query");
+    const std::vector<double> q = query.numbers();
+    if (q.size() != out.query_names.size())
+      query.fail("has " + std::to_string(q.size()) + " values, expected " +
+                 std::to_string(out.query_names.size()) + " as `query_names` " + join(out.query_names));
+    demo.query = Eigen::Map<const Eigen::VectorXd>(q.data(), static_cast<Eigen::Index>(q.size()));
+
+    const Node trajectory = entry.at("trajectory");
+    demo.trajectory_path = resolve_relative(manifest_path, trajectory.string());
+    std::error_code ec;
+    if (!std::filesystem::exists(demo.trajectory_path, ec))
+      trajectory.fail("trajectory file " + demo.trajectory_path + " does not exist");
+    demo.trajectory = read_trajectory_csv(demo.trajectory_path);
+
+    if (out.demos.empty()) {
+      out.dof_names = demo.trajectory.dof_names;
+    } else if (demo.trajectory.dof_names != out.dof_names) {
+      trajectory.fail("trajectory " + demo.trajectory_path + " has degrees of freedom " +
+                      join(demo.trajectory.dof_names) + ", expected " + join(out.dof_names) + " as in " +
+                      out.demos.front().trajectory_path);
+    }
+    out.demos.push_back(std::move(demo));
+  }
+  return out;
+}
+
+Json dataset_manifest(const std::vector<std::string>& query_names, const std::vector<ManifestEntry>& entries) {
+  Json doc = Json::object();
+  doc["format"] = "tsm-dataset";
+  doc["version"] = 1;
+  doc["query_names"] = query_names;
+  Json demos = Json::array();
+  for (const ManifestEntry& e : entries) {
+    Json d = Json::object();
+    d["id"] = e.id;
+    d["query"] = std::vector<double>(e.query.data(), e.query.data() + e.query.size());
+    d["trajectory"] = e.trajectory;
+    demos.push_back(std::move(d));
+  }
+  doc["demos"] = std::move(demos);
+  return doc;
+}
+
+}  // namespace tsm

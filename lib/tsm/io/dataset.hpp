@@ -1,0 +1,41 @@
+#pragma once
+// Dataset manifest (`format: tsm-dataset`, `version: 1`), JSON or YAML:
+// `query_names`, and `demos`: a list of {id, query, trajectory} where `trajectory`
+// is a CSV path relative to the manifest.
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "tsm/io/document.hpp"
+#include "tsm/io/trajectory_csv.hpp"
+
+namespace tsm {
+
+struct Demonstration {
+  std::string id;
+  Eigen::VectorXd query;
+  std::string trajectory_path;  // as resolved against the manifest's folder
+  Trajectory trajectory;
+};
+
+struct Dataset {
+  std::vector<std::string> query_names;
+  std::vector<std::string> dof_names;  // the same for every demonstration
+  std::vector<Demonstration> demos;
+};
+
+// Reads the manifest and every trajectory it names. Checks: format and version,
+// unique non-empty ids, each query as long as `query_names`, each trajectory file
+// present and valid, the same degree-of-freedom names in every trajectory.
+Dataset load_dataset(const std::string& manifest_path);
+
+// A manifest document for demonstrations whose CSVs lie beside it.
+struct ManifestEntry {
+  std::string id;
+  Eigen::VectorXd query;
+  std::string trajectory;  // relative path
+};
+Json dataset_manifest(const std::vector<std::string>& query_names, const std::vector<ManifestEntry>& entries);
+
+}  // namespace tsm

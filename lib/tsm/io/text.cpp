@@ -1,0 +1,104 @@
+#include "tsm/io/text.hpp"
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <iterator>
+#include <sstream>
+
+#include "tsm/io/errors.hpp"
+
+namespace tsm {
+
+std::string read_text_file(const std::string& path) {
+  if (path == "-") {
+    std::ostringstream buffer;
+    buffer << std::cin.rdbuf();
+    return buffer.str();
+  }
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError(path, 0, "is a folder, expected a file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, 0, std::string("cannot open: ") + std::strerror(errno));
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) throw InputError(path, 0, "read failed");
+  return text;
+}
+
+void write_text_file_atomic(const std::string& path, std::string_view content) {
+  if (path == "-") {
+    std::cout.write(content.data(), static_cast<std::streamsize>(content.size()));
+    std::cout.flush();
+    if (!std::cout) throw RunError("cannot write to stdout");
+    return;
+  }
+  const std::string folder = parent_folder(path);
+  std::string pattern = (folder.empty() ? std::string() : folder + "/") + "." +
+                        std::filesystem::path(path).filename().string() + ".tmp.XXXXXX";
+  const int fd = ::mkstemp(pattern.data());
+  if (fd < 0)
+    throw RunError("cannot write " + path + ": " + std::strerror(errno));
+  const char* data = content.data();
+  std::size_t left = content.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, data, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const std::string reason = std::strerror(errno);
+      ::close(fd);
+      ::unlink(pattern.c_str());
+      throw RunError("cannot write " + path + ": " + reason);
+    }
+    data += n;
+    left -= static_cast<std::size_t>(n);
+  }
+  // mkstemp creates 0600; an output file should have the usual permissions.
+  const mode_t mask = ::umask(0);
+  ::umask(mask);
+  ::fchmod(fd, 0666 & ~mask);
+  if (::fsync(fd) != 0 || ::close(fd) != 0) {
+    const std::string reason = std::strerror(errno);
+    ::unlink(pattern.c_str());
+    throw RunError("cannot write " + path + ": " + reason);
+  }
+  if (std::rename(pattern.c_str(), path.c_str()) != 0) {
+    const std::string reason = std::strerror(errno);
+    ::unlink(pattern.c_str());
+    throw RunError("cannot write " + path + ": " + reason);
+  }
+}
+
+std::string parent_folder(const std::string& path) {
+  return std::filesystem::path(path).parent_path().string();
+}
+
+std::string resolve_relative(const std::string& base_file, const std::string& relative) {
+  const std::filesystem::path rel(relative);
+  if (rel.is_absolute() || base_file == "-") return relative;
+  const std::filesystem::path folder = std::filesystem::path(base_file).parent_path();
+  return (folder / rel).lexically_normal().string();
+}
+
+void append_number(std::string& out, double value) {
+  if (!std::isfinite(value)) throw RunError("refusing to write a NaN or infinite number");
+  char buffer[32];
+  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
+  out.append(buffer, result.ptr);
+}
+
+std::string format_number(double value) {
+  std::string out;
+  append_number(out, value);
+  return out;
+}
+
+}  // namespace tsm

@@ -1,0 +1,92 @@
+#include "tsm/sim/paper_synthetic.hpp"
+
+#include <cmath>
+#include <set>
+
+#include "tsm/io/errors.hpp"
+#include "tsm/io/text.hpp"
+
+namespace tsm {
+
+namespace {
+std::vector<double> grid_values(const Node& node) {
+  std::vector<double> values = node.numbers();
+  if (values.empty()) node.fail("expected at least one value");
+  if (std::set<double>(values.begin(), values.end()).size() != values.size())
+    node.fail("expected distinct values");
+  return values;
+}
+}  // namespace
+
+PaperSyntheticTask PaperSyntheticTask::from_node(const Node& root) {
+  PaperSyntheticTask task;
+  for (const auto& [key, value] : root.json().items()) {
+    (void)value;
+    if (key != "format" && key != "version" && key != "task" && key != "duration" && key != "sampling_step" &&
+        key != "grid")
+      root.at(key).fail("unknown field for task paper-synthetic (expected duration, sampling_step, grid)");
+  }
+  if (root.has("duration")) {
+    const Node n = root.at("duration");
+    task.duration = n.number();
+    if (!(task.duration > 0)) n.fail("expected a positive duration in seconds");
+  }
+  if (root.has("sampling_step")) {
+    const Node n = root.at("sampling_step");
+    task.sampling_step = n.number();
+    if (!(task.sampling_step > 0) || task.duration / task.sampling_step > 1e7)
+      n.fail("expected a positive step in seconds, at most 1e7 steps per duration");
+  }
+  if (root.has("grid")) {
+    const Node grid = root.at("grid");
+    for (const auto& [key, value] : grid.json().items()) {
+      (void)value;
+      if (key != "h" && key != "v") grid.at(key).fail("unknown query name (expected h and v)");
+    }
+    task.h_grid = grid_values(grid.at("h"));
+    task.v_grid = grid_values(grid.at("v"));
+  }
+  return task;
+}
+
+double PaperSyntheticTask::value(double t, double h, double v) {
+  const double bump = h * std::exp(-(t - 1.0) * (t - 1.0) / 1.2);
+  return t > 3.0 ? bump + 0.1 * h * v * (t - 3.0) : bump;
+}
+
+Eigen::VectorXd PaperSyntheticTask::times() const {
+  const auto steps = static_cast<Eigen::Index>(std::floor(duration / sampling_step + 1e-9));
+  const bool exact = std::fabs(duration / sampling_step - static_cast<double>(steps)) < 1e-9;
+  Eigen::VectorXd t(steps + (exact ? 1 : 2));
+  for (Eigen::Index k = 0; k <= steps; ++k) t(k) = static_cast<double>(k) * sampling_step;
+  t(t.size() - 1) = duration;
+  return t;
+}
+
+Trajectory PaperSyntheticTask::truth(const Eigen::VectorXd& query) const {
+  if (query.size() != 2)
+    throw UsageError("the paper-synthetic query is (h, v): expected 2 values, got " + std::to_string(query.size()));
+  Trajectory out;
+  out.dof_names = dof_names();
+  out.t = times();
+  out.y.resize(out.t.size(), 1);
+  for (Eigen::Index k = 0; k < out.t.size(); ++k) out.y(k, 0) = value(out.t(k), query(0), query(1));
+  return out;
+}
+
+std::vector<GeneratedDemo> PaperSyntheticTask::demonstrations(std::uint64_t /*seed: noise-free task*/) const {
+  std::vector<GeneratedDemo> out;
+  for (double h : h_grid) {
+    for (double v : v_grid) {
+      GeneratedDemo demo;
+      demo.entry.id = "h" + format_number(h) + "-v" + format_number(v);
+      demo.entry.query = Eigen::Vector2d(h, v);
+      demo.entry.trajectory = demo.entry.id + ".csv";
+      demo.trajectory = truth(demo.entry.query);
+      out.push_back(std::move(demo));
+    }
+  }
+  return out;
+}
+
+}  // namespace tsm

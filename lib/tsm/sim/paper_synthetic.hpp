@@ -1,0 +1,34 @@
+#pragma once
+// The paper's simulated experiment (Hangl, Ugur, Piater, section IV): a 1-D
+// trajectory on t in [0, T] for the query q = (h, v),
+//
+//   y(t) = h exp(-(t - 1)^2 / 1.2)                      for t <= 3
+//   y(t) = h exp(-(t - 1)^2 / 1.2) + 0.1 h v (t - 3)    for t > 3,
+//
+// an obstacle of height h passed first, then a reach at speed v. Demonstrations on
+// the grid h in {3, 5, 7, 9, 11} x v in {1, 2, 3} by default.
+#include "tsm/io/document.hpp"
+#include "tsm/sim/task.hpp"
+
+namespace tsm {
+
+class PaperSyntheticTask : public SimulatedTask {
+ public:
+  double duration = 5.0;
+  double sampling_step = 0.01;
+  std::vector<double> h_grid{3, 5, 7, 9, 11};
+  std::vector<double> v_grid{1, 2, 3};
+
+  static PaperSyntheticTask from_node(const Node& root);
+
+  std::string type() const override { return "paper-synthetic"; }
+  std::vector<std::string> query_names() const override { return {"h", "v"}; }
+  std::vector<std::string> dof_names() const override { return {"y"}; }
+  std::vector<GeneratedDemo> demonstrations(std::uint64_t seed) const override;
+  Trajectory truth(const Eigen::VectorXd& query) const override;
+
+  static double value(double t, double h, double v);
+  Eigen::VectorXd times() const;  // 0, dt, 2 dt, ..., duration
+};
+
+}  // namespace tsm

@@ -1,0 +1,39 @@
+#pragma once
+// Simulated tasks that simulate-lwr serves: each generates demonstrations on a grid
+// of queries and the ground-truth trajectory for any query. Task files are YAML or
+// JSON (`format: tsm-task`, `version: 1`, `task: TYPE`, then the type's fields;
+// schema: schemas/task.schema.json). The robot tasks (KUKA LWR 4+) add execution
+// and scoring through this same interface.
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "tsm/io/dataset.hpp"
+#include "tsm/io/trajectory_csv.hpp"
+
+namespace tsm {
+
+struct GeneratedDemo {
+  ManifestEntry entry;     // id, query, CSV file name
+  Trajectory trajectory;
+};
+
+class SimulatedTask {
+ public:
+  virtual ~SimulatedTask() = default;
+  virtual std::string type() const = 0;
+  virtual std::vector<std::string> query_names() const = 0;
+  virtual std::vector<std::string> dof_names() const = 0;
+  // The demonstrations of the task file's grid; `seed` drives any teaching noise.
+  virtual std::vector<GeneratedDemo> demonstrations(std::uint64_t seed) const = 0;
+  // The oracle's trajectory for `query` (UsageError for a query of the wrong length).
+  virtual Trajectory truth(const Eigen::VectorXd& query) const = 0;
+};
+
+// Reads and checks a task file; an unknown `task` type is an InputError.
+std::unique_ptr<SimulatedTask> load_task(const std::string& path);
+
+}  // namespace tsm

@@ -1,0 +1,57 @@
+// dmp-fit: encode each demonstration of a dataset manifest as a discrete DMP.
+#include <cstdio>
+#include <iostream>
+
+#include "tool.hpp"
+#include "tsm/dmp/dmp_set_io.hpp"
+#include "tsm/dmp/fit.hpp"
+#include "tsm/io/dataset.hpp"
+#include "tsm/io/text.hpp"
+#include "tsm/stats.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app("", "dmp-fit");
+  tsm::tool::describe(app,
+                      "Fits one multi-DOF discrete DMP per demonstration of a dataset manifest and writes the DMP "
+                      "set. Prints each demonstration's reproduction RMSE on stderr.",
+                      "dmp-fit ../shared/data/lasa/Angle/dataset.json -o angle.dmps.json --basis 50");
+  std::string manifest, output = "-", formulation_name = "linear-phase";
+  tsm::Formulation formulation;
+  double regularization = 1e-9;
+  bool quiet = false;
+  app.add_option("MANIFEST", manifest, "dataset manifest (JSON or YAML), - for stdin")->required();
+  app.add_option("-o,--output", output, "DMP set to write (JSON), - for stdout")->capture_default_str();
+  app.add_option("--basis", formulation.basis_count, "basis functions per degree of freedom")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--formulation", formulation_name, "linear-phase (well posed when start = goal) or ijspeert2013")
+      ->capture_default_str();
+  app.add_option("--regularization", regularization, "ridge weight, relative to the mean diagonal of Phi^T Phi")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("-q,--quiet", quiet, "print no summary");
+
+  return tsm::tool::run(app, argc, argv, [&] {
+    formulation.kind = tsm::Formulation::kind_from_name(formulation_name);
+    const tsm::Dataset dataset = tsm::load_dataset(manifest);
+    const tsm::DmpSet set = tsm::fit_dmp_set(formulation, regularization, dataset);
+    tsm::write_text_file_atomic(output, tsm::to_json_text(tsm::dmp_set_to_json(set)));
+    if (quiet) return;
+    std::vector<double> relative;
+    tsm::tool::note("dmp-fit: " + std::to_string(set.dmps.size()) + " demonstrations, formulation " +
+                    formulation.name() + ", " + std::to_string(formulation.basis_count) + " basis functions");
+    tsm::tool::note("id\trmse\trmse/bbox-diagonal");
+    for (std::size_t k = 0; k < set.dmps.size(); ++k) {
+      const double diagonal = tsm::bounding_box_diagonal(dataset.demos[k].trajectory.y);
+      const double r = diagonal > 0 ? set.dmps[k].rmse / diagonal : 0.0;
+      relative.push_back(r);
+      char line[256];
+      std::snprintf(line, sizeof line, "%s\t%.6g\t%.4f%%", set.dmps[k].id.c_str(), set.dmps[k].rmse, 100 * r);
+      tsm::tool::note(line);
+    }
+    char line[256];
+    std::snprintf(line, sizeof line, "rmse/bbox-diagonal: median %.4f%%, max %.4f%%", 100 * tsm::median(relative),
+                  100 * *std::max_element(relative.begin(), relative.end()));
+    tsm::tool::note(line);
+  });
+}

@@ -1,0 +1,54 @@
+// simulate-lwr: the simulated tasks: demonstrations, ground truth.
+#include <filesystem>
+
+#include "tool.hpp"
+#include "tsm/io/dataset.hpp"
+#include "tsm/io/errors.hpp"
+#include "tsm/io/text.hpp"
+#include "tsm/sim/task.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app("", "simulate-lwr");
+  tsm::tool::describe(app,
+                      "Simulated tasks (a task file in data/tasks/): generate demonstrations as a dataset manifest "
+                      "plus CSVs, or the ground-truth trajectory for a query.",
+                      "simulate-lwr demos data/tasks/paper-synthetic.yaml -o demos/ && "
+                      "simulate-lwr truth data/tasks/paper-synthetic.yaml --query 6,2.5 -o truth.csv");
+  app.require_subcommand(1);
+
+  std::string task_path, folder, output = "-", query_text;
+  std::uint64_t seed = 1;
+  CLI::App* demos = app.add_subcommand("demos", "write the task's demonstrations: DIR/dataset.json and one CSV each");
+  demos->add_option("TASK", task_path, "task file (YAML or JSON)")->required();
+  demos->add_option("-o,--output", folder, "folder to write into (created if missing)")->required();
+  demos->add_option("--seed", seed, "seed of the demonstrations' teaching noise")->capture_default_str();
+
+  CLI::App* truth = app.add_subcommand("truth", "write the ground-truth trajectory for a query");
+  truth->add_option("TASK", task_path, "task file (YAML or JSON)")->required();
+  truth->add_option("--query", query_text, "the query, comma-separated (e.g. 6,2.5 for h, v)")->required();
+  truth->add_option("-o,--output", output, "trajectory CSV to write, - for stdout")->capture_default_str();
+
+  return tsm::tool::run(app, argc, argv, [&] {
+    const auto task = tsm::load_task(task_path);
+    if (*demos) {
+      std::error_code ec;
+      std::filesystem::create_directories(folder, ec);
+      if (ec) throw tsm::RunError("cannot create folder " + folder + ": " + ec.message());
+      const std::vector<tsm::GeneratedDemo> generated = task->demonstrations(seed);
+      std::vector<tsm::ManifestEntry> entries;
+      for (const tsm::GeneratedDemo& demo : generated) {
+        tsm::write_text_file_atomic((std::filesystem::path(folder) / demo.entry.trajectory).string(),
+                                    tsm::format_trajectory_csv(demo.trajectory));
+        entries.push_back(demo.entry);
+      }
+      // The manifest last: it only ever names CSVs that are complete.
+      tsm::write_text_file_atomic((std::filesystem::path(folder) / "dataset.json").string(),
+                                  tsm::to_json_text(tsm::dataset_manifest(task->query_names(), entries)));
+    } else {
+      const auto names = task->query_names();
+      const Eigen::VectorXd query =
+          tsm::tool::parse_numbers(query_text, "--query", static_cast<Eigen::Index>(names.size()));
+      tsm::write_text_file_atomic(output, tsm::format_trajectory_csv(task->truth(query)));
+    }
+  });
+}

@@ -1,0 +1,78 @@
+#include "tool.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <iostream>
+
+#include "tsm/io/errors.hpp"
+
+#ifndef TSM_VERSION
+#define TSM_VERSION "unknown"
+#endif
+
+namespace tsm::tool {
+
+void describe(CLI::App& app, const std::string& description, const std::string& example) {
+  app.description(description);
+  app.footer("Example:\n  " + example + "\n\ntsm " TSM_VERSION " - exit status 0 on success, 1 on bad data or a "
+             "failed run, 2 on bad usage.");
+  app.set_version_flag("--version", std::string(app.get_name()) + " (tsm) " TSM_VERSION);
+}
+
+int run(CLI::App& app, int argc, char** argv, const std::function<void()>& body) {
+  const std::string name = app.get_name();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    std::cerr << name << ": error: " << e.what() << "\nRun with --help for more information.\n";
+    return 2;
+  }
+  try {
+    body();
+    return 0;
+  } catch (const UsageError& e) {
+    std::cerr << name << ": error: " << e.what() << "\nRun with --help for more information.\n";
+    return 2;
+  } catch (const InputError& e) {
+    std::cerr << name << ": error: " << e.what() << "\n";
+    return 1;
+  } catch (const RunError& e) {
+    std::cerr << name << ": error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::cerr << name << ": error: out of memory\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << name << ": error: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+Eigen::VectorXd parse_numbers(const std::string& text, const std::string& option, Eigen::Index expected) {
+  std::vector<double> values;
+  std::size_t pos = 0;
+  while (true) {
+    const std::size_t comma = text.find(',', pos);
+    std::string field = text.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+    const auto b = field.find_first_not_of(" \t");
+    const auto e = field.find_last_not_of(" \t");
+    field = b == std::string::npos ? "" : field.substr(b, e - b + 1);
+    double v = 0;
+    const char* first = field.data() + (!field.empty() && field[0] == '+' ? 1 : 0);
+    const auto r = std::from_chars(first, field.data() + field.size(), v);
+    if (field.empty() || r.ec != std::errc() || r.ptr != field.data() + field.size() || !std::isfinite(v))
+      throw UsageError(option + ": \"" + text + "\" is not a comma-separated list of finite numbers");
+    values.push_back(v);
+    if (comma == std::string::npos) break;
+    pos = comma + 1;
+  }
+  if (expected >= 0 && static_cast<Eigen::Index>(values.size()) != expected)
+    throw UsageError(option + ": expected " + std::to_string(expected) + " values, got " +
+                     std::to_string(values.size()));
+  return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+}
+
+void note(const std::string& line) { std::cerr << line << '\n'; }
+
+}  // namespace tsm::tool

@@ -1,0 +1,26 @@
+#pragma once
+// What every tsm executable shares: the CLI11 set-up, the one place that turns a
+// library error into `TOOL: error: ...` and an exit code (0 success, 1 bad data or
+// a failed run, 2 bad usage), and parsing of comma-separated number lists.
+#include <functional>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <Eigen/Core>
+
+namespace tsm::tool {
+
+// Sets the description, the example footer and --version.
+void describe(CLI::App& app, const std::string& description, const std::string& example);
+
+// Parses the command line, then runs `body`, mapping errors to messages and exit codes.
+int run(CLI::App& app, int argc, char** argv, const std::function<void()>& body);
+
+// "6,2.5" -> (6, 2.5); a UsageError naming `option` for anything else, or for a
+// count other than `expected` (when expected >= 0).
+Eigen::VectorXd parse_numbers(const std::string& text, const std::string& option, Eigen::Index expected = -1);
+
+// Prints to stderr (the library never prints).
+void note(const std::string& line);
+
+}  // namespace tsm::tool
