@@ -1,1 +1,41 @@
+find_package(Catch2 2 REQUIRED)
+include(Catch)
 
+# The interpreter that has jsonschema and yaml: Debian's python3 (python3-jsonschema,
+# python3-yaml), not whatever python3 comes first on PATH.
+set(TSM_PYTHON /usr/bin/python3 CACHE FILEPATH "Python 3 with the jsonschema and yaml modules")
+set(TSM_LASA_DIR ${PROJECT_SOURCE_DIR}/../shared/data/lasa CACHE PATH "LASA handwriting demonstrations")
+
+add_library(tsm_test_support STATIC support/alloc_counter.cpp support/temp_dir.cpp)
+target_include_directories(tsm_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tsm_test_support PUBLIC tsm Catch2::Catch2)
+
+add_executable(tsm_unit_tests
+  main.cpp
+  io/test_document.cpp
+  io/test_trajectory_csv.cpp
+  io/test_dataset.cpp
+  dmp/test_finite_difference.cpp
+  dmp/test_formulation.cpp
+  dmp/test_fit.cpp
+  dmp/test_rollout.cpp
+  dmp/test_dmp_set_io.cpp
+  sim/test_paper_synthetic.cpp
+)
+target_link_libraries(tsm_unit_tests PRIVATE tsm_test_support)
+target_compile_definitions(tsm_unit_tests PRIVATE TSM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+catch_discover_tests(tsm_unit_tests)
+
+# Real demonstrations: skipped (exit 77) with a message when the data are absent.
+add_executable(tsm_lasa_tests dmp/test_lasa.cpp)
+target_link_libraries(tsm_lasa_tests PRIVATE tsm_test_support)
+add_test(NAME lasa.reproduction COMMAND tsm_lasa_tests)
+set_tests_properties(lasa.reproduction PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "TSM_LASA_DIR=${TSM_LASA_DIR}")
+
+# Command-line behaviour and schemas: the built tools run on files.
+foreach(suite cli/test_errors cli/test_tools schemas/validate)
+  string(REPLACE "/" "." name ${suite})
+  add_test(NAME ${name} COMMAND ${TSM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/${suite}.py)
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT
+    "TSM_BIN=${CMAKE_RUNTIME_OUTPUT_DIRECTORY};TSM_SOURCE_DIR=${PROJECT_SOURCE_DIR};TSM_LASA_DIR=${TSM_LASA_DIR}")
+endforeach()

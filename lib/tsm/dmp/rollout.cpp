@@ -45,7 +45,7 @@ void DmpIntegrator::set_goal(const Eigen::Ref<const Eigen::VectorXd>& goal) {
 
 void DmpIntegrator::set_duration(double tau) {
   if (!(tau > 0) || !std::isfinite(tau)) throw UsageError("duration must be a positive number");
-  z_ *= tau / tau_;  // z = tau y': the same velocity profile in scaled time
+  // z = tau y' is what stays the same: the velocity scales with 1 / tau.
   tau_ = tau;
 }
 

@@ -20,7 +20,7 @@ class DmpIntegrator {
   void reset();
   void set_start(const Eigen::Ref<const Eigen::VectorXd>& start);
   void set_goal(const Eigen::Ref<const Eigen::VectorXd>& goal);
-  void set_duration(double tau);  // temporal scaling: keeps y' * tau
+  void set_duration(double tau);  // temporal scaling: keeps z = tau y'
 
   // One classical Runge-Kutta step of length h. No heap allocation.
   void step(double h);

@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <set>
 
 #include "tsm/io/errors.hpp"
@@ -88,8 +89,10 @@ double parse_field(const std::string& field, const std::string& column, const st
   if (field.empty() || r.ec == std::errc::invalid_argument || r.ptr != last)
     throw InputError(file, lineno, "column `" + column + "`: \"" + field + "\" is not a number");
   if (r.ec == std::errc::result_out_of_range) {
-    // from_chars reports underflow as out of range too; a denormal-small value is fine.
-    if (std::fabs(v) < 1.0) return v;
+    // from_chars reports underflow as out of range too: a tiny value reads as 0 or a
+    // denormal, which is fine; an overflow is not.
+    const double strtod_value = std::strtod(std::string(first, last).c_str(), nullptr);
+    if (std::isfinite(strtod_value)) return strtod_value;
     throw InputError(file, lineno, "column `" + column + "`: \"" + field + "\" is out of range");
   }
   if (!std::isfinite(v))

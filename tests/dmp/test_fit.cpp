@@ -1,0 +1,134 @@
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <iostream>
+#include <random>
+
+#include "tsm/dmp/fit.hpp"
+#include "tsm/dmp/rollout.hpp"
+#include "tsm/io/errors.hpp"
+
+namespace {
+tsm::Trajectory sampled(const Eigen::VectorXd& t, const std::function<double(double)>& f) {
+  tsm::Trajectory tr;
+  tr.dof_names = {"y"};
+  tr.t = t;
+  tr.y.resize(t.size(), 1);
+  for (Eigen::Index k = 0; k < t.size(); ++k) tr.y(k, 0) = f(t(k));
+  return tr;
+}
+Eigen::VectorXd uniform(double t1, double dt) {
+  const auto n = static_cast<Eigen::Index>(std::lround(t1 / dt)) + 1;
+  Eigen::VectorXd t(n);
+  for (Eigen::Index k = 0; k < n; ++k) t(k) = static_cast<double>(k) * dt;
+  return t;
+}
+tsm::Formulation formulation(tsm::FormulationKind kind) {
+  tsm::Formulation f;
+  f.kind = kind;
+  return f;
+}
+}  // namespace
+
+TEST_CASE("the bump h exp(-(t-1)^2/1.2) is reproduced to 1e-3 h by the default formulation", "[dmp][fit]") {
+  for (double h : {1.0, 7.0, 250.0}) {
+    const tsm::Trajectory bump = sampled(uniform(5, 0.01), [h](double t) { return h * std::exp(-(t - 1) * (t - 1) / 1.2); });
+    const tsm::Dmp dmp = tsm::fit_dmp(tsm::Formulation{}, 1e-9, bump);
+    INFO("h = " << h << ", rmse = " << dmp.rmse);
+    CHECK(dmp.rmse <= 1e-3 * h);
+    CHECK(dmp.rmse == Approx(dmp.rmse_per_dof(0)));
+  }
+}
+
+TEST_CASE("on a non-uniform grid the bump is reproduced as well", "[dmp][fit]") {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> step(0.004, 0.016);
+  std::vector<double> times{0.0};
+  while (times.back() < 5.0) times.push_back(times.back() + step(rng));
+  const Eigen::VectorXd t = Eigen::Map<Eigen::VectorXd>(times.data(), static_cast<Eigen::Index>(times.size()));
+  const tsm::Trajectory bump = sampled(t, [](double x) { return 3 * std::exp(-(x - 1) * (x - 1) / 1.2); });
+  const tsm::Dmp dmp = tsm::fit_dmp(tsm::Formulation{}, 1e-9, bump);
+  CHECK(!dmp.grid.uniform());
+  CHECK(dmp.rmse <= 1e-3 * 3);
+}
+
+TEST_CASE("start equal to goal: linear-phase reproduces it, ijspeert2013 cannot", "[dmp][fit]") {
+  // y(0) = y(T) = 0 exactly: the g - y0 scaling makes ijspeert2013's forcing vanish.
+  const double pi = std::acos(-1.0);
+  const tsm::Trajectory loop = sampled(uniform(2, 0.005), [pi](double t) { return 4 * std::pow(std::sin(pi * t / 2), 2); });
+  const tsm::Dmp good = tsm::fit_dmp(formulation(tsm::FormulationKind::linear_phase), 1e-9, loop);
+  CHECK(good.rmse <= 1e-3 * 4);
+  const tsm::Dmp bad = tsm::fit_dmp(formulation(tsm::FormulationKind::ijspeert2013), 1e-9, loop);
+  CHECK(bad.weights.isZero(0));
+  CHECK(bad.rmse > 0.5);
+}
+
+TEST_CASE("fitting a DMP's own rollout reproduces it and recovers its forcing term", "[dmp][fit]") {
+  // The rollout over [t0, t0 + tau] does not end at the source's goal, and the fit
+  // takes the last sample as its goal g': so the forcing term it must find is the
+  // source's shifted by alpha_z beta_z (g - g') (linear-phase), or that shift
+  // rescaled by x (g' - y0') (ijspeert2013). Up to that shift, which 12 Gaussians
+  // represent to about 1 %, the weights are identified.
+  for (const auto kind : {tsm::FormulationKind::linear_phase, tsm::FormulationKind::ijspeert2013}) {
+    tsm::Formulation f = formulation(kind);
+    f.basis_count = 12;
+    tsm::Dmp source;
+    source.t0 = 0.5;
+    source.duration = 2.0;
+    source.start = Eigen::Vector2d(0.2, -1);
+    source.goal = Eigen::Vector2d(1.3, 2);
+    source.start_velocity = Eigen::Vector2d(0.1, 0);
+    std::mt19937_64 rng(5);
+    std::normal_distribution<double> w(0, kind == tsm::FormulationKind::linear_phase ? 30 : 100);
+    source.weights.resize(2, f.basis_count);
+    for (Eigen::Index i = 0; i < source.weights.size(); ++i) source.weights(i) = w(rng);
+    Eigen::VectorXd t(2001);
+    for (Eigen::Index k = 0; k < t.size(); ++k) t(k) = 0.5 + 2.0 * static_cast<double>(k) / 2000.0;
+    tsm::Trajectory demo;
+    demo.dof_names = {"a", "b"};
+    demo.t = t;
+    demo.y = tsm::rollout_positions(f, source, {}, t);
+    const tsm::Dmp fitted = tsm::fit_dmp(f, 1e-9, demo);
+    CHECK(fitted.duration == Approx(2.0));
+    CHECK(fitted.t0 == 0.5);
+    CHECK(fitted.rmse <= 1e-4 * tsm::bounding_box_diagonal(demo.y));  // measured 6e-5 and 6e-6
+
+    const double shift = f.alpha_z * f.beta_z;
+    Eigen::VectorXd psi(f.basis_count);
+    double error = 0, size = 0;
+    for (double s = 0.05; s <= 0.95; s += 0.01) {
+      f.basis(s, psi);
+      const double x = f.gate(s);
+      for (int d = 0; d < 2; ++d) {
+        const double src = x * f.amplitude(source.start(d), source.goal(d)) * source.weights.row(d).dot(psi);
+        const double expected = src + shift * (source.goal(d) - fitted.goal(d));
+        const double found = x * f.amplitude(fitted.start(d), fitted.goal(d)) * fitted.weights.row(d).dot(psi);
+        error = std::max(error, std::fabs(found - expected));
+        size = std::max(size, std::fabs(expected));
+      }
+    }
+    CHECK(error <= 2e-2 * size);  // measured 1.2 %
+  }
+}
+
+TEST_CASE("fitting needs at least as many samples as basis functions", "[dmp][fit]") {
+  const tsm::Trajectory short_demo = sampled(uniform(1, 0.1), [](double t) { return t; });  // 11 samples
+  tsm::Formulation f;
+  f.basis_count = 12;
+  try {
+    tsm::fit_dmp(f, 1e-9, short_demo, "short.csv");
+    FAIL("no error");
+  } catch (const tsm::InputError& e) {
+    CHECK(e.file() == "short.csv");
+    CHECK(std::string(e.what()).find("has 11 samples") != std::string::npos);
+  }
+  f.basis_count = 11;
+  CHECK_NOTHROW(tsm::fit_dmp(f, 1e-9, short_demo));
+}
+
+TEST_CASE("the same demonstration fits to bit-identical weights", "[dmp][fit]") {
+  const tsm::Trajectory bump = sampled(uniform(5, 0.01), [](double t) { return std::exp(-(t - 1) * (t - 1) / 1.2); });
+  const tsm::Dmp a = tsm::fit_dmp(tsm::Formulation{}, 1e-9, bump);
+  const tsm::Dmp b = tsm::fit_dmp(tsm::Formulation{}, 1e-9, bump);
+  CHECK(a.weights == b.weights);
+  CHECK(a.rmse == b.rmse);
+}

@@ -1,0 +1,131 @@
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "support/temp_dir.hpp"
+#include "tsm/io/document.hpp"
+#include "tsm/io/errors.hpp"
+
+using tsm::Document;
+using tsm::InputError;
+using tsm::Node;
+
+namespace {
+// The line an InputError carries, or -1 when `f` does not throw one.
+template <class F>
+int error_line(F&& f, std::string* message = nullptr) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    if (message) *message = e.what();
+    return e.line();
+  }
+  return -1;
+}
+}  // namespace
+
+TEST_CASE("JSON values and the line each starts on", "[io][document]") {
+  const std::string text = "{\n  \"a\": 1,\n  \"b\": [1.5, -2e3,\n        true],\n  \"c\": {\"d\": \"x\\u00e9\\n\"},\n  \"e\": null\n}";
+  const Document doc = tsm::parse_json_document(text, "f.json");
+  CHECK(doc.root["a"].get<int>() == 1);
+  CHECK(doc.root["b"][1].get<double>() == -2000.0);
+  CHECK(doc.root["b"][2].get<bool>());
+  CHECK(doc.root["c"]["d"].get<std::string>() == "x\xc3\xa9\n");
+  CHECK(doc.root["e"].is_null());
+  CHECK(doc.line_of("/a") == 2);
+  CHECK(doc.line_of("/b/2") == 4);
+  CHECK(doc.line_of("/c/d") == 5);
+  CHECK(doc.line_of("/c/d/missing") == 5);  // falls back to the nearest ancestor
+}
+
+TEST_CASE("JSON surrogate pairs decode to UTF-8", "[io][document]") {
+  const Document doc = tsm::parse_json_document(R"(["\ud83d\ude00"])", "f.json");
+  CHECK(doc.root[0].get<std::string>() == "\xF0\x9F\x98\x80");
+}
+
+TEST_CASE("JSON syntax errors name the line", "[io][document]") {
+  std::string message;
+  CHECK(error_line([] { tsm::parse_json_document("{\n\"a\": 1,\n\"b\": ]\n}", "f.json"); }, &message) == 3);
+  CHECK(message.rfind("f.json:3: JSON syntax error", 0) == 0);
+  CHECK(error_line([] { tsm::parse_json_document("{\"a\": 1,\n \"a\": 2}", "f.json"); }) == 2);  // duplicate
+  CHECK(error_line([] { tsm::parse_json_document("[1, 2", "f.json"); }) == 1);
+  CHECK(error_line([] { tsm::parse_json_document("[01]", "f.json"); }) == 1);
+  CHECK(error_line([] { tsm::parse_json_document("[1] x", "f.json"); }) == 1);
+  CHECK(error_line([] { tsm::parse_json_document("[1e999]", "f.json"); }) == 1);
+  CHECK(error_line([] { tsm::parse_json_document("[\"\\ud800\"]", "f.json"); }) == 1);
+  CHECK(error_line([] { tsm::parse_json_document(std::string(600, '['), "f.json"); }) == 1);
+}
+
+TEST_CASE("YAML scalars follow the core schema, with lines", "[io][document]") {
+  const std::string text = "a: 1\nb: 2.5\nc: '3'\nd: true\ne: ~\nf: hello\ng:\n  - 1e3\n  - -4\nh: .inf\n";
+  const Document doc = tsm::parse_yaml_document(text, "f.yaml");
+  CHECK(doc.root["a"].is_number_integer());
+  CHECK(doc.root["b"].get<double>() == 2.5);
+  CHECK(doc.root["c"].is_string());
+  CHECK(doc.root["d"].get<bool>());
+  CHECK(doc.root["e"].is_null());
+  CHECK(doc.root["f"].get<std::string>() == "hello");
+  CHECK(doc.root["g"][0].get<double>() == 1000.0);
+  CHECK(doc.root["g"][1].get<int>() == -4);
+  CHECK(std::isinf(doc.root["h"].get<double>()));
+  CHECK(doc.line_of("/g/1") == 9);
+  CHECK(doc.line_of("/f") == 6);
+}
+
+TEST_CASE("YAML syntax errors and duplicate keys name the line", "[io][document]") {
+  CHECK(error_line([] { tsm::parse_yaml_document("a: 1\nb: [1, 2\nc: 3\n", "f.yaml"); }) > 0);
+  CHECK(error_line([] { tsm::parse_yaml_document("a: 1\nb:\n  c: 1\n   d: 2\n", "f.yaml"); }) == 4);
+  CHECK(error_line([] { tsm::parse_yaml_document("a: 1\na: 2\n", "f.yaml"); }) == 2);
+}
+
+TEST_CASE("load_document picks the syntax by extension or first character", "[io][document]") {
+  tsm::test::TempDir dir;
+  CHECK(tsm::load_document(dir.write("a.json", "{\"x\": 1}")).root["x"] == 1);
+  CHECK(tsm::load_document(dir.write("a.yaml", "x: 2\n")).root["x"] == 2);
+  CHECK(tsm::load_document(dir.write("a.conf", "  {\"x\": 3}")).root["x"] == 3);
+  CHECK(tsm::load_document(dir.write("b.conf", "x: 4")).root["x"] == 4);
+  CHECK(error_line([&] { tsm::load_document(dir.write("e.yaml", "")); }) == 0);
+  CHECK(error_line([&] { tsm::load_document(dir.path() + "/missing.json"); }) == 0);
+}
+
+TEST_CASE("Node accessors report the field, the file and the line", "[io][document]") {
+  const Document doc = tsm::parse_yaml_document("format: x\nversion: 1\nlist: [1, 2, a]\nn: 1.5\n", "f.yaml");
+  const Node root = Node::root(doc);
+  std::string message;
+  CHECK(error_line([&] { root.at("list").numbers(); }, &message) == 3);
+  CHECK(message.find("`list[2]`: expected a number, found a string") != std::string::npos);
+  CHECK(error_line([&] { root.at("n").integer(); }, &message) == 4);
+  CHECK(error_line([&] { root.at("missing"); }, &message) == 1);
+  CHECK(message.find("missing field `missing`") != std::string::npos);
+  CHECK(root.at("list").size() == 3);
+}
+
+TEST_CASE("require_format refuses an unknown format and a newer version", "[io][document]") {
+  std::string message;
+  const Document other = tsm::parse_yaml_document("format: tsm-other\nversion: 1\n", "f.yaml");
+  CHECK(error_line([&] { tsm::require_format(Node::root(other), "tsm-dataset", 1); }, &message) == 1);
+  CHECK(message.find("unknown format \"tsm-other\", expected \"tsm-dataset\"") != std::string::npos);
+  const Document newer = tsm::parse_yaml_document("format: tsm-dataset\nversion: 2\n", "f.yaml");
+  CHECK(error_line([&] { tsm::require_format(Node::root(newer), "tsm-dataset", 1); }, &message) == 2);
+  CHECK(message.find("newer") != std::string::npos);
+  const Document ok = tsm::parse_yaml_document("format: tsm-dataset\nversion: 1\n", "f.yaml");
+  CHECK_NOTHROW(tsm::require_format(Node::root(ok), "tsm-dataset", 1));
+}
+
+TEST_CASE("to_json_text writes shortest round-trip numbers and reads back the same", "[io][document]") {
+  tsm::Json value = tsm::Json::object();
+  value["a"] = 0.1;
+  value["b"] = std::vector<double>{1.0 / 3.0, -2.5e-300, 1e21, 3.0};
+  value["c"] = "quote \" and \\ and \x01";
+  value["d"] = tsm::Json::array({tsm::Json::object({{"x", 1}}), 2});
+  const std::string text = tsm::to_json_text(value);
+  CHECK(text.find("\"a\": 0.1,") != std::string::npos);
+  CHECK(text.find("[0.3333333333333333, -2.5e-300, 1e+21, 3]") != std::string::npos);
+  const Document back = tsm::parse_json_document(text, "x.json");
+  CHECK(back.root["b"][0].get<double>() == 1.0 / 3.0);
+  CHECK(back.root["b"][1].get<double>() == -2.5e-300);
+  CHECK(back.root["c"] == value["c"]);
+  CHECK(back.root["d"] == value["d"]);
+  CHECK(tsm::to_json_text(back.root) == text);
+  tsm::Json bad = tsm::Json::array({std::nan("")});
+  CHECK_THROWS_AS(tsm::to_json_text(bad), tsm::RunError);
+}
