@@ -15,7 +15,7 @@ namespace tsm::tool {
 void describe(CLI::App& app, const std::string& description, const std::string& example) {
   app.description(description);
   app.footer("Example:\n  " + example + "\n\ntsm " TSM_VERSION " - exit status 0 on success, 1 on bad data or a "
-             "failed run, 2 on bad usage.");
+             "failed run, 2 on bad usage.\n");
   app.set_version_flag("--version", std::string(app.get_name()) + " (tsm) " TSM_VERSION);
 }
 

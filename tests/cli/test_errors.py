@@ -1,1 +1,183 @@
-print('todo')
+"""Bad input to the tools: each case checks the exit code, that the message has the
+form `TOOL: error: FILE[:LINE]: ...` naming the right file (and line), and that an
+output file from an earlier run is left untouched."""
+import os
+import re
+import sys
+import unittest
+
+sys.path.insert(0, os.path.dirname(__file__))
+from common import ToolTest, run  # noqa: E402
+
+GOOD = "t,x,y\n" + "".join(f"{k / 10},{k},{k * k / 10}\n" for k in range(60))
+PREVIOUS = "previous result\n"
+
+
+def manifest(demos, head="format: tsm-dataset\nversion: 1\n"):
+    return head + "query_names: [h, v]\ndemos:\n" + demos
+
+
+def demo(ident, query="[1, 2]", trajectory="a.csv"):
+    return f"  - id: {ident}\n    query: {query}\n    trajectory: {trajectory}\n"
+
+
+class DmpFitBadInput(ToolTest):
+    def setUp(self):
+        super().setUp()
+        self.write("a.csv", GOOD)
+        self.out = self.write("out.json", PREVIOUS)
+
+    def expect_error(self, manifest_text, csv=None, *, file, line=None, text=None, manifest_name="m.yaml"):
+        path = self.write(manifest_name, manifest_text)
+        if csv is not None:
+            self.write("b.csv", csv)
+        code, _, err = run("dmp-fit", path, "-o", self.out)
+        self.assertEqual(code, 1, err)
+        where = re.escape(self.path(file)) + (f":{line}" if line else "")
+        self.assertRegex(err, r"^dmp-fit: error: " + where + r": \S", err)
+        if text:
+            self.assertIn(text, err)
+        self.assertEqual(self.read("out.json").decode(), PREVIOUS)
+        self.assertEqual([f for f in os.listdir(self.dir) if ".tmp." in f], [])
+        return err
+
+    def two(self, csv_b):
+        return manifest(demo("a") + demo("b", trajectory="b.csv")), csv_b
+
+    def test_missing_manifest(self):
+        code, _, err = run("dmp-fit", self.path("none.yaml"), "-o", self.out)
+        self.assertEqual(code, 1)
+        self.assertRegex(err, r"^dmp-fit: error: " + re.escape(self.path("none.yaml")) + ": cannot open")
+        self.assertEqual(self.read("out.json").decode(), PREVIOUS)
+
+    def test_empty_csv(self):
+        self.expect_error(*self.two(""), file="b.csv", text="empty file")
+
+    def test_empty_manifest(self):
+        self.expect_error("", file="m.yaml", text="empty document")
+
+    def test_header_only(self):
+        self.expect_error(*self.two("t,x,y\n"), file="b.csv", line=1, text="header only")
+
+    def test_ragged_row(self):
+        self.expect_error(*self.two("t,x,y\n0,1,2\n1,2\n"), file="b.csv", line=3, text="expected 3 fields")
+
+    def test_not_a_number(self):
+        self.expect_error(*self.two("t,x,y\n0,1,2\n1,2,x2\n"), file="b.csv", line=3, text="is not a number")
+
+    def test_nan(self):
+        self.expect_error(*self.two("t,x,y\n0,1,2\n1,NaN,3\n"), file="b.csv", line=3, text="NaN or infinity")
+
+    def test_infinity(self):
+        self.expect_error(*self.two("t,x,y\n0,1,2\n1,2,inf\n"), file="b.csv", line=3, text="NaN or infinity")
+
+    def test_time_not_increasing(self):
+        self.expect_error(*self.two("t,x,y\n0,1,2\n0.5,1,2\n0.5,2,3\n"), file="b.csv", line=4,
+                          text="strictly increasing")
+
+    def test_too_few_samples(self):
+        self.expect_error(*self.two("t,x,y\n0,1,2\n1,2,3\n2,3,4\n"), file="b.csv", text="needs at least 50")
+
+    def test_dof_names_differ(self):
+        self.expect_error(*self.two(GOOD.replace("t,x,y", "t,x,z")), file="m.yaml", line=10,
+                          text="degrees of freedom [x, z], expected [x, y]")
+
+    def test_query_length(self):
+        self.expect_error(manifest(demo("a") + demo("b", query="[1, 2, 3]")), file="m.yaml", line=9,
+                          text="has 3 values, expected 2")
+
+    def test_duplicate_ids(self):
+        self.expect_error(manifest(demo("a") + demo("a")), file="m.yaml", line=8,
+                          text='duplicate demonstration id "a"')
+
+    def test_trajectory_missing(self):
+        self.expect_error(manifest(demo("a") + demo("b", trajectory="gone.csv")), file="m.yaml", line=10,
+                          text="does not exist")
+
+    def test_unknown_format(self):
+        self.expect_error(manifest(demo("a"), head="format: tsm-datasets\nversion: 1\n"), file="m.yaml", line=1,
+                          text='unknown format "tsm-datasets"')
+
+    def test_newer_version(self):
+        self.expect_error(manifest(demo("a"), head="format: tsm-dataset\nversion: 2\n"), file="m.yaml", line=2,
+                          text="newer")
+
+    def test_yaml_syntax_error(self):
+        self.expect_error(manifest(demo("a")) + "  - id: [b\n", file="m.yaml", line=9, text="YAML syntax error")
+
+    def test_json_syntax_error(self):
+        text = '{\n  "format": "tsm-dataset",\n  "version": 1,\n  "query_names": ["h", "v"]\n  "demos": []\n}\n'
+        self.expect_error(text, file="m.json", line=5, text="JSON syntax error", manifest_name="m.json")
+
+
+class UsageErrors(ToolTest):
+    def setUp(self):
+        super().setUp()
+        self.write("a.csv", GOOD)
+        self.manifest = self.write("m.yaml", manifest(demo("a")))
+        self.out = self.write("out.json", PREVIOUS)
+
+    def expect_usage(self, tool, *args):
+        code, _, err = run(tool, *args)
+        self.assertEqual(code, 2, err)
+        self.assertTrue(err.startswith(f"{tool}: error: "), err)
+        self.assertEqual(self.read("out.json").decode(), PREVIOUS)
+
+    def test_dmp_fit(self):
+        self.expect_usage("dmp-fit")
+        self.expect_usage("dmp-fit", self.manifest, "-o", self.out, "--bogus")
+        self.expect_usage("dmp-fit", self.manifest, "-o", self.out, "--formulation", "spline")
+        self.expect_usage("dmp-fit", self.manifest, "-o", self.out, "--basis", "0")
+        self.expect_usage("dmp-fit", self.manifest, "-o", self.out, "--regularization", "-1")
+
+    def test_dmp_rollout(self):
+        dmps = self.path("d.json")
+        self.assertEqual(run("dmp-fit", self.manifest, "-o", dmps, "-q")[0], 0)
+        self.expect_usage("dmp-rollout", dmps)
+        self.expect_usage("dmp-rollout", dmps, "--demo", "zz", "-o", self.out)
+        self.expect_usage("dmp-rollout", dmps, "--demo", "a", "--goal", "1", "-o", self.out)
+        self.expect_usage("dmp-rollout", dmps, "--demo", "a", "--goal", "1,x", "-o", self.out)
+        self.expect_usage("dmp-rollout", dmps, "--demo", "a", "--dt", "0", "-o", self.out)
+        self.expect_usage("dmp-rollout", dmps, "--demo", "a", "--duration", "-2", "-o", self.out)
+
+    def test_simulate_lwr(self):
+        task = os.path.join(os.environ.get("TSM_SOURCE_DIR", "."), "data", "tasks", "paper-synthetic.yaml")
+        self.expect_usage("simulate-lwr")
+        self.expect_usage("simulate-lwr", "fly", task)
+        self.expect_usage("simulate-lwr", "truth", task, "--query", "6", "-o", self.out)
+        self.expect_usage("simulate-lwr", "truth", task, "--query", "6,nan", "-o", self.out)
+
+    def test_help_and_version_exit_0(self):
+        for tool in ("dmp-fit", "dmp-rollout", "simulate-lwr"):
+            code, out, _ = run(tool, "--help")
+            self.assertEqual(code, 0)
+            self.assertIn("Example:", out)
+            code, out, _ = run(tool, "--version")
+            self.assertEqual(code, 0)
+            self.assertIn("(tsm)", out)
+
+
+class OtherToolsBadData(ToolTest):
+    def test_rollout_bad_dmp_set(self):
+        self.write("out.csv", PREVIOUS)
+        bad = self.write("d.json", '{"format": "tsm-dmps", "version": 1,\n "formulation": 3}\n')
+        code, _, err = run("dmp-rollout", bad, "--demo", "a", "-o", self.path("out.csv"))
+        self.assertEqual(code, 1)
+        self.assertRegex(err, r"^dmp-rollout: error: " + re.escape(bad) + r":2: `formulation`")
+        self.assertEqual(self.read("out.csv").decode(), PREVIOUS)
+
+    def test_unknown_task(self):
+        task = self.write("t.yaml", "format: tsm-task\nversion: 1\ntask: juggle\n")
+        code, _, err = run("simulate-lwr", "truth", task, "--query", "1,2")
+        self.assertEqual(code, 1)
+        self.assertRegex(err, r"^simulate-lwr: error: " + re.escape(task) + r":3: .*unknown task type")
+
+    def test_unwritable_output(self):
+        task = os.path.join(os.environ.get("TSM_SOURCE_DIR", "."), "data", "tasks", "paper-synthetic.yaml")
+        code, _, err = run("simulate-lwr", "truth", task, "--query", "1,2", "-o", self.path("no/such/dir/x.csv"))
+        self.assertEqual(code, 1)
+        self.assertIn("cannot write", err)
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)

@@ -1,1 +1,131 @@
-print('todo')
+"""The tools on real files: the paper's demonstrations, fitting, rollout, LASA,
+stdin/stdout, and byte-identical outputs for the same inputs."""
+import csv
+import io
+import json
+import math
+import os
+import sys
+import unittest
+
+sys.path.insert(0, os.path.dirname(__file__))
+from common import LASA, SOURCE, ToolTest, run  # noqa: E402
+
+TASK = os.path.join(SOURCE, "data", "tasks", "paper-synthetic.yaml")
+
+
+def read_csv(text):
+    rows = list(csv.reader(io.StringIO(text)))
+    return rows[0], [[float(x) for x in r] for r in rows[1:]]
+
+
+def paper(t, h, v):
+    y = h * math.exp(-(t - 1) ** 2 / 1.2)
+    return y + 0.1 * h * v * (t - 3) if t > 3 else y
+
+
+class PaperPipeline(ToolTest):
+    def setUp(self):
+        super().setUp()
+        code, _, err = run("simulate-lwr", "demos", TASK, "-o", self.path("demos"))
+        self.assertEqual(code, 0, err)
+        self.manifest = self.path("demos/dataset.json")
+
+    def test_demonstrations_are_the_papers(self):
+        with open(self.manifest) as f:
+            m = json.load(f)
+        self.assertEqual(m["query_names"], ["h", "v"])
+        self.assertEqual(len(m["demos"]), 15)
+        queries = sorted(tuple(d["query"]) for d in m["demos"])
+        self.assertEqual(queries, sorted((h, v) for h in (3, 5, 7, 9, 11) for v in (1, 2, 3)))
+        for d in m["demos"]:
+            with open(self.path("demos/" + d["trajectory"])) as f:
+                header, rows = read_csv(f.read())
+            self.assertEqual(header, ["t", "y"])
+            self.assertEqual(len(rows), 501)
+            for t, y in rows[::50]:
+                self.assertAlmostEqual(y, paper(t, *d["query"]), places=12)
+
+    def test_truth_for_any_query(self):
+        code, out, err = run("simulate-lwr", "truth", TASK, "--query", "6,2.5")
+        self.assertEqual(code, 0, err)
+        header, rows = read_csv(out)
+        self.assertEqual(header, ["t", "y"])
+        self.assertEqual(rows[-1][0], 5.0)
+        for t, y in rows:
+            self.assertAlmostEqual(y, paper(t, 6, 2.5), places=12)
+
+    def test_fit_then_rollout_reproduces_on_the_own_grid(self):
+        dmps = self.path("dmps.json")
+        code, _, err = run("dmp-fit", self.manifest, "-o", dmps)
+        self.assertEqual(code, 0, err)
+        self.assertIn("rmse/bbox-diagonal: median", err)
+        with open(dmps) as f:
+            s = json.load(f)
+        self.assertEqual(s["formulation"]["name"], "linear-phase")
+        self.assertEqual(s["formulation"]["basis"]["count"], 50)
+        stored = {d["id"]: d["rmse"] for d in s["demos"]}
+        for ident in ("h3-v1", "h11-v3"):
+            code, out, err = run("dmp-rollout", dmps, "--demo", ident)
+            self.assertEqual(code, 0, err)
+            header, rows = read_csv(out)
+            with open(self.path(f"demos/{ident}.csv")) as f:
+                _, demo = read_csv(f.read())
+            self.assertEqual([r[0] for r in rows], [r[0] for r in demo])
+            rmse = math.sqrt(sum((a[1] - b[1]) ** 2 for a, b in zip(rows, demo)) / len(rows))
+            self.assertAlmostEqual(rmse, stored[ident], delta=1e-12)
+            h = float(ident[1:ident.index("-")])
+            self.assertLess(rmse, 1e-3 * h)
+
+    def test_rollout_options(self):
+        dmps = self.path("dmps.json")
+        self.assertEqual(run("dmp-fit", self.manifest, "-o", dmps, "-q")[0], 0)
+        code, out, err = run("dmp-rollout", dmps, "--demo", "h5-v2", "--dt", "0.3", "--duration", "2.5",
+                             "--goal", "4", "--start", "1")
+        self.assertEqual(code, 0, err)
+        _, rows = read_csv(out)
+        self.assertEqual(rows[0], [0.0, 1.0])
+        self.assertEqual(rows[-1][0], 2.5)
+        self.assertAlmostEqual(rows[-2][0], 2.4)
+        # stdin in, stdout out
+        with open(dmps) as f:
+            code, out2, err = run("dmp-rollout", "-", "--demo", "h5-v2", "--dt", "0.3", "--duration", "2.5",
+                                  "--goal", "4", "--start", "1", stdin=f.read())
+        self.assertEqual(code, 0, err)
+        self.assertEqual(out2, out)
+
+    def test_same_inputs_same_bytes(self):
+        run("simulate-lwr", "demos", TASK, "-o", self.path("again"))
+        for name in os.listdir(self.path("demos")):
+            self.assertEqual(self.read("demos/" + name), self.read("again/" + name), name)
+        for formulation in ("linear-phase", "ijspeert2013"):
+            run("dmp-fit", self.manifest, "-o", self.path("a.json"), "-q", "--formulation", formulation)
+            run("dmp-fit", self.path("again/dataset.json"), "-o", self.path("b.json"), "-q",
+                "--formulation", formulation)
+            self.assertEqual(self.read("a.json"), self.read("b.json"))
+        first = run("dmp-rollout", self.path("a.json"), "--demo", "h7-v3", "--dt", "0.007")[1]
+        second = run("dmp-rollout", self.path("b.json"), "--demo", "h7-v3", "--dt", "0.007")[1]
+        self.assertEqual(first, second)
+
+
+@unittest.skipUnless(os.path.isdir(LASA), f"LASA demonstrations not found at {LASA}")
+class Lasa(ToolTest):
+    def test_non_uniform_grid_is_kept(self):
+        manifest = os.path.join(LASA, "Angle", "dataset.json")
+        dmps = self.path("angle.json")
+        code, _, err = run("dmp-fit", manifest, "-o", dmps)
+        self.assertEqual(code, 0, err)
+        code, out, err = run("dmp-rollout", dmps, "--demo", "demo3")
+        self.assertEqual(code, 0, err)
+        header, rows = read_csv(out)
+        self.assertEqual(header, ["t", "x", "y"])
+        with open(os.path.join(LASA, "Angle", "demo3.csv")) as f:
+            _, demo = read_csv(f.read())
+        self.assertEqual([r[0] for r in rows], [r[0] for r in demo])
+        diag = math.hypot(*(max(r[c] for r in demo) - min(r[c] for r in demo) for c in (1, 2)))
+        err2 = sum((a[1] - b[1]) ** 2 + (a[2] - b[2]) ** 2 for a, b in zip(rows, demo)) / (2 * len(rows))
+        self.assertLess(math.sqrt(err2), 0.01 * diag)
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)

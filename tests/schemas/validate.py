@@ -1,1 +1,109 @@
-print('todo')
+"""Validates the tools' real outputs and the example inputs against schemas/ with
+jsonschema, and checks that each schema rejects what it must (so that the test can
+fail)."""
+import copy
+import csv
+import glob
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+import jsonschema
+import yaml
+
+SOURCE = os.environ.get("TSM_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", ".."))
+BIN = os.environ.get("TSM_BIN", os.path.join(SOURCE, "build", "bin"))
+LASA = os.environ.get("TSM_LASA_DIR", os.path.join(SOURCE, "..", "shared", "data", "lasa"))
+
+
+def schema(name):
+    with open(os.path.join(SOURCE, "schemas", name)) as f:
+        s = json.load(f)
+    jsonschema.Draft202012Validator.check_schema(s)
+    return jsonschema.Draft202012Validator(s)
+
+
+def load(path):
+    with open(path) as f:
+        return json.load(f) if path.endswith(".json") else yaml.safe_load(f)
+
+
+def csv_table(path):
+    """A trajectory CSV in the form trajectory-csv.schema.json describes."""
+    with open(path, newline="") as f:
+        lines = [l for l in f if l.strip() and not l.lstrip().startswith("#")]
+    rows = list(csv.reader(lines, skipinitialspace=True))
+    return {"columns": [c.strip() for c in rows[0]], "rows": [[float(x) for x in r] for r in rows[1:]]}
+
+
+def tool(*args):
+    subprocess.run([os.path.join(BIN, args[0]), *args[1:]], check=True, capture_output=True)
+
+
+class Schemas(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls._tmp = tempfile.TemporaryDirectory(prefix="tsm-schema-")
+        cls.dir = cls._tmp.name
+        task = os.path.join(SOURCE, "data", "tasks", "paper-synthetic.yaml")
+        tool("simulate-lwr", "demos", task, "-o", os.path.join(cls.dir, "demos"))
+        tool("simulate-lwr", "truth", task, "--query", "6,2.5", "-o", os.path.join(cls.dir, "truth.csv"))
+        for f in ("linear-phase", "ijspeert2013"):
+            tool("dmp-fit", os.path.join(cls.dir, "demos", "dataset.json"), "-o", os.path.join(cls.dir, f + ".json"),
+                 "--formulation", f, "-q")
+        tool("dmp-rollout", os.path.join(cls.dir, "linear-phase.json"), "--demo", "h5-v2", "--dt", "0.02",
+             "-o", os.path.join(cls.dir, "rollout.csv"))
+
+    @classmethod
+    def tearDownClass(cls):
+        cls._tmp.cleanup()
+
+    def test_dataset_manifests(self):
+        v = schema("dataset.schema.json")
+        v.validate(load(os.path.join(self.dir, "demos", "dataset.json")))
+        lasa = sorted(glob.glob(os.path.join(LASA, "*", "dataset.json")))
+        for path in lasa:
+            v.validate(load(path))
+        if not lasa:
+            print("LASA manifests not found: validated the generated manifest only", file=sys.stderr)
+        bad = load(os.path.join(self.dir, "demos", "dataset.json"))
+        bad["format"] = "tsm-dmps"
+        self.assertFalse(v.is_valid(bad))
+
+    def test_dmp_sets(self):
+        v = schema("dmps.schema.json")
+        for f in ("linear-phase", "ijspeert2013"):
+            v.validate(load(os.path.join(self.dir, f + ".json")))
+        bad = load(os.path.join(self.dir, "linear-phase.json"))
+        broken = copy.deepcopy(bad)
+        broken["formulation"]["name"] = "spline"
+        self.assertFalse(v.is_valid(broken))
+        broken = copy.deepcopy(bad)
+        del broken["demos"][0]["weights"]
+        self.assertFalse(v.is_valid(broken))
+
+    def test_task_files(self):
+        v = schema("task.schema.json")
+        tasks = glob.glob(os.path.join(SOURCE, "data", "tasks", "*.yaml"))
+        self.assertTrue(tasks)
+        for path in tasks:
+            v.validate(load(path))
+        bad = load(tasks[0])
+        bad["speed"] = 3
+        self.assertFalse(v.is_valid(bad))
+
+    def test_trajectory_csvs(self):
+        v = schema("trajectory-csv.schema.json")
+        paths = [os.path.join(self.dir, "truth.csv"), os.path.join(self.dir, "rollout.csv")]
+        paths += glob.glob(os.path.join(self.dir, "demos", "*.csv"))
+        paths += sorted(glob.glob(os.path.join(LASA, "*", "demo0.csv")))
+        for path in paths:
+            v.validate(csv_table(path))
+        self.assertFalse(v.is_valid({"columns": ["time", "x"], "rows": [[0, 1]]}))
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)

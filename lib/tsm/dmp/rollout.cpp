@@ -11,7 +11,10 @@ DmpIntegrator::DmpIntegrator(const Formulation& formulation, const Dmp& dmp)
     : formulation_(formulation), dmp_(dmp) {
   const Eigen::Index d = dmp.dofs();
   psi_.resize(formulation.basis_count);
-  forcing_.resize(d);
+  weighted_.resize(d);
+  forcing_start_.resize(d);
+  forcing_mid_.resize(d);
+  forcing_end_.resize(d);
   for (auto& k : ky_) k.resize(d);
   for (auto& k : kz_) k.resize(d);
   ytmp_.resize(d);
@@ -21,6 +24,7 @@ DmpIntegrator::DmpIntegrator(const Formulation& formulation, const Dmp& dmp)
 }
 
 void DmpIntegrator::reset() {
+  forcing_start_valid_ = false;
   tau_ = dmp_.duration;
   y0_ = dmp_.start;
   goal_ = dmp_.goal;
@@ -31,6 +35,7 @@ void DmpIntegrator::reset() {
 }
 
 void DmpIntegrator::set_start(const Eigen::Ref<const Eigen::VectorXd>& start) {
+  forcing_start_valid_ = false;
   if (start.size() != y0_.size()) throw UsageError("start has the wrong number of degrees of freedom");
   y0_ = start;
   y_ = start;
@@ -38,43 +43,54 @@ void DmpIntegrator::set_start(const Eigen::Ref<const Eigen::VectorXd>& start) {
 }
 
 void DmpIntegrator::set_goal(const Eigen::Ref<const Eigen::VectorXd>& goal) {
+  forcing_start_valid_ = false;
   if (goal.size() != goal_.size()) throw UsageError("goal has the wrong number of degrees of freedom");
   goal_ = goal;
   for (Eigen::Index k = 0; k < amplitude_.size(); ++k) amplitude_(k) = formulation_.amplitude(y0_(k), goal_(k));
 }
 
 void DmpIntegrator::set_duration(double tau) {
+  forcing_start_valid_ = false;
   if (!(tau > 0) || !std::isfinite(tau)) throw UsageError("duration must be a positive number");
   // z = tau y' is what stays the same: the velocity scales with 1 / tau.
   tau_ = tau;
 }
 
-void DmpIntegrator::derivative(double t, const Eigen::VectorXd& y, const Eigen::VectorXd& z, Eigen::VectorXd& dy,
-                               Eigen::VectorXd& dz) {
+void DmpIntegrator::forcing_at(double t, Eigen::VectorXd& out) {
   const double s = (t - dmp_.t0) / tau_;
   formulation_.basis(s, psi_);
-  forcing_.noalias() = dmp_.weights * psi_;
-  const double gate = formulation_.gate(s);
+  weighted_.noalias() = dmp_.weights * psi_;
+  out = formulation_.gate(s) * amplitude_.cwiseProduct(weighted_);
+}
+
+void DmpIntegrator::derivative(const Eigen::VectorXd& y, const Eigen::VectorXd& z, const Eigen::VectorXd& forcing,
+                               Eigen::VectorXd& dy, Eigen::VectorXd& dz) const {
   const double inv_tau = 1.0 / tau_;
   const double az = formulation_.alpha_z, bz = formulation_.beta_z;
   dy = z * inv_tau;
-  dz = (az * (bz * (goal_ - y) - z) + gate * amplitude_.cwiseProduct(forcing_)) * inv_tau;
+  dz = (az * (bz * (goal_ - y) - z) + forcing) * inv_tau;
 }
 
 void DmpIntegrator::step(double h) {
-  derivative(t_, y_, z_, ky_[0], kz_[0]);
+  if (!forcing_start_valid_ || forcing_start_time_ != t_) forcing_at(t_, forcing_start_);
+  forcing_at(t_ + 0.5 * h, forcing_mid_);
+  forcing_at(t_ + h, forcing_end_);
+  derivative(y_, z_, forcing_start_, ky_[0], kz_[0]);
   ytmp_ = y_ + 0.5 * h * ky_[0];
   ztmp_ = z_ + 0.5 * h * kz_[0];
-  derivative(t_ + 0.5 * h, ytmp_, ztmp_, ky_[1], kz_[1]);
+  derivative(ytmp_, ztmp_, forcing_mid_, ky_[1], kz_[1]);
   ytmp_ = y_ + 0.5 * h * ky_[1];
   ztmp_ = z_ + 0.5 * h * kz_[1];
-  derivative(t_ + 0.5 * h, ytmp_, ztmp_, ky_[2], kz_[2]);
+  derivative(ytmp_, ztmp_, forcing_mid_, ky_[2], kz_[2]);
   ytmp_ = y_ + h * ky_[2];
   ztmp_ = z_ + h * kz_[2];
-  derivative(t_ + h, ytmp_, ztmp_, ky_[3], kz_[3]);
+  derivative(ytmp_, ztmp_, forcing_end_, ky_[3], kz_[3]);
   y_ += (h / 6.0) * (ky_[0] + 2.0 * ky_[1] + 2.0 * ky_[2] + ky_[3]);
   z_ += (h / 6.0) * (kz_[0] + 2.0 * kz_[1] + 2.0 * kz_[2] + kz_[3]);
   t_ += h;
+  forcing_start_.swap(forcing_end_);
+  forcing_start_time_ = t_;
+  forcing_start_valid_ = true;
 }
 
 Eigen::VectorXd rollout_times(const Dmp& dmp, const RolloutOptions& options) {

@@ -32,15 +32,21 @@ class DmpIntegrator {
   void velocity(Eigen::Ref<Eigen::VectorXd> out) const { out = z_ / tau_; }
 
  private:
-  void derivative(double t, const Eigen::VectorXd& y, const Eigen::VectorXd& z, Eigen::VectorXd& dy,
-                  Eigen::VectorXd& dz);
+  // The forcing term depends on time only, so a step evaluates it at t, t + h/2 and
+  // t + h, and the value at t + h is kept for the next step's start.
+  void forcing_at(double t, Eigen::VectorXd& out);
+  void derivative(const Eigen::VectorXd& y, const Eigen::VectorXd& z, const Eigen::VectorXd& forcing,
+                  Eigen::VectorXd& dy, Eigen::VectorXd& dz) const;
 
   const Formulation& formulation_;
   const Dmp& dmp_;
   double t_ = 0, tau_ = 1;
   Eigen::VectorXd y0_, goal_, amplitude_;
   Eigen::VectorXd y_, z_;
-  Eigen::VectorXd psi_, forcing_;
+  Eigen::VectorXd psi_, weighted_;
+  Eigen::VectorXd forcing_start_, forcing_mid_, forcing_end_;
+  double forcing_start_time_ = 0;
+  bool forcing_start_valid_ = false;
   Eigen::VectorXd ky_[4], kz_[4], ytmp_, ztmp_;
 };
 

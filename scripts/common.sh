@@ -1,0 +1,39 @@
+# Shared by scripts/demo, scripts/test and scripts/bench: install what is missing,
+# configure and build. Source it; do not run it.
+set -euo pipefail
+
+TSM_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+TSM_JOBS=${TSM_JOBS:-2}
+
+# Debian 12 packages the build and the tests need.
+TSM_PACKAGES=(cmake make g++ libeigen3-dev libcli11-dev nlohmann-json3-dev libyaml-cpp-dev catch2
+              libbenchmark-dev python3 python3-jsonschema python3-yaml)
+
+tsm_install_missing() {
+  local missing=() p
+  for p in "${TSM_PACKAGES[@]}"; do
+    if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+      missing+=("$p")
+    fi
+  done
+  [ ${#missing[@]} -eq 0 ] && return 0
+  if [ "$(id -u)" -eq 0 ]; then
+    echo "tsm: installing ${missing[*]}" >&2
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update -qq
+    apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  else
+    echo "tsm: missing Debian packages: ${missing[*]}" >&2
+    echo "tsm: install them with:" >&2
+    echo "  sudo apt-get update && sudo apt-get install -y --no-install-recommends ${missing[*]}" >&2
+    exit 1
+  fi
+}
+
+# tsm_build DIR [cmake options...]
+tsm_build() {
+  local dir=$1
+  shift
+  cmake -S "$TSM_ROOT" -B "$dir" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+  cmake --build "$dir" -j "$TSM_JOBS"
+}

@@ -1,0 +1,39 @@
+"""Shared helpers for the command-line tests: run a built tool, make temp files."""
+import os
+import subprocess
+import tempfile
+import unittest
+
+BIN = os.environ.get("TSM_BIN", os.path.join(os.path.dirname(__file__), "..", "..", "build", "bin"))
+SOURCE = os.environ.get("TSM_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", ".."))
+LASA = os.environ.get("TSM_LASA_DIR", os.path.join(SOURCE, "..", "shared", "data", "lasa"))
+
+
+def run(tool, *args, stdin=None):
+    """Runs bin/TOOL with ARGS; returns (exit code, stdout, stderr)."""
+    proc = subprocess.run([os.path.join(BIN, tool), *map(str, args)], input=stdin,
+                          capture_output=True, text=True, timeout=300)
+    return proc.returncode, proc.stdout, proc.stderr
+
+
+class ToolTest(unittest.TestCase):
+    def setUp(self):
+        self._tmp = tempfile.TemporaryDirectory(prefix="tsm-cli-")
+        self.dir = self._tmp.name
+
+    def tearDown(self):
+        self._tmp.cleanup()
+
+    def path(self, name):
+        return os.path.join(self.dir, name)
+
+    def write(self, name, text):
+        full = self.path(name)
+        os.makedirs(os.path.dirname(full), exist_ok=True)
+        with open(full, "w", newline="") as f:
+            f.write(text)
+        return full
+
+    def read(self, name):
+        with open(self.path(name), "rb") as f:
+            return f.read()
