@@ -21,6 +21,11 @@ add_executable(tsm_unit_tests
   dmp/test_rollout.cpp
   dmp/test_dmp_set_io.cpp
   sim/test_paper_synthetic.cpp
+  metric/test_metric.cpp
+  metric/test_weights.cpp
+  metric/test_mds.cpp
+  blend/test_blender.cpp
+  learn/test_leave_one_out.cpp
 )
 target_link_libraries(tsm_unit_tests PRIVATE tsm_test_support)
 target_compile_definitions(tsm_unit_tests PRIVATE TSM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -4,12 +4,20 @@ add_library(tsm STATIC
   io/document.cpp
   io/trajectory_csv.cpp
   io/dataset.cpp
+  io/stream_input.cpp
   dmp/finite_difference.cpp
   dmp/formulation.cpp
   dmp/dmp.cpp
   dmp/fit.cpp
   dmp/rollout.cpp
   dmp/dmp_set_io.cpp
+  dmp/normalized_rollouts.cpp
+  metric/metric.cpp
+  metric/weights.cpp
+  metric/mds.cpp
+  blend/blender.cpp
+  blend/blend.cpp
+  learn/leave_one_out.cpp
   sim/task.cpp
   sim/paper_synthetic.cpp
 )

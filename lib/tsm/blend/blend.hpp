@@ -1,0 +1,40 @@
+#pragma once
+// The offline blend (what the `blend` tool writes): the Blender stepped over a
+// uniform grid of the blended duration, optionally under a query schedule, with the
+// weights over time and every transition it made.
+#include <vector>
+
+#include "tsm/blend/blender.hpp"
+#include "tsm/io/trajectory_csv.hpp"
+
+namespace tsm {
+
+// Step changes of the query during execution: from times[k] on, the query is
+// queries[k]. Times strictly increasing.
+struct QuerySchedule {
+  std::vector<double> times;
+  std::vector<Eigen::VectorXd> queries;
+};
+
+// Reads a schedule CSV (columns `t` and the query names, in any order after `t`).
+QuerySchedule read_query_schedule(const std::string& path, const std::vector<std::string>& query_names);
+
+struct BlendResult {
+  Trajectory trajectory;
+  Eigen::MatrixXd weights;                     // samples x demonstrations
+  std::vector<TransitionEvent> transitions;
+};
+
+// Blends at `query` on the grid t_k = k T / K, K = max(1, round(T / dt)), which ends
+// exactly at the blended duration T; the schedule, if any, changes the query at its
+// times (the query in force at t = 0 is its row at or before 0, else `query`).
+BlendResult blend(const DmpSet& set, const Metric& metric, const Eigen::VectorXd& query, double dt,
+                  const BlendOptions& options = {}, const QuerySchedule* schedule = nullptr);
+
+// The default output step: the median of the demonstrations' mean sample steps.
+double default_blend_step(const DmpSet& set);
+
+// How long a transition at rate alpha takes to close 95 % of its gap: ln(20) / alpha.
+inline double settle_time(double rate) { return 2.995732273553991 / rate; }
+
+}  // namespace tsm

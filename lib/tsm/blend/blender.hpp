@@ -1,0 +1,98 @@
+#pragma once
+// The blend of paper eq. 1 as a controller object: y(t) = sum_i s_i(t) y_i(t), the
+// weights s_i from the metric piece that covers t and the current query (eq. 2), and
+// every change of piece or query followed by the transition of eq. 3,
+//
+//   s(t0 + dt) = s_next (1 - exp(-alpha_s dt)) + s(t0) exp(-alpha_s dt),
+//
+// so the output never jumps. Demonstrations of different durations are blended in
+// normalized time s = t / T, T the weighted mean of their durations at the initial
+// query. Each demonstration's DMP is rolled out once, at construction, on a grid of
+// normalized time with positions and velocities; step() interpolates it (cubic
+// Hermite, exact at the grid nodes) and allocates nothing, so a 1 kHz controller can
+// call it every cycle.
+//
+// Transition rate. With --alpha-s the rate is fixed. Otherwise it is chosen at each
+// change from the gap g_d between the blend with the old and with the new weights
+// (the larger of the gaps at the change and one speed window later) and the fastest
+// demonstration speed v_d within the speed window (0.1 s) of the change:
+//   alpha = max(3 / T, min_d 0.4 v_d / g_d),
+// which keeps the transition's own contribution alpha g_d below 0.4 v_d, so the output
+// moves at most about 1.4 times as fast as any demonstration there; 3 / T bounds the
+// transition to the movement's length when the demonstrations are at rest.
+#include <limits>
+#include <optional>
+
+#include <Eigen/Core>
+
+#include "tsm/dmp/dmp.hpp"
+#include "tsm/dmp/normalized_rollouts.hpp"
+#include "tsm/metric/metric.hpp"
+#include "tsm/metric/weights.hpp"
+
+namespace tsm {
+
+struct BlendOptions {
+  double grid_step = 0.01;              // seconds of blended time between rollout grid nodes
+  std::optional<double> alpha_s;        // fixed eq. 3 rate (1/s); default: chosen per change
+  double speed_window = 0.1;            // seconds either side of a change
+  double speed_factor = 0.4;            // c in alpha = c v / g
+};
+
+enum class TransitionKind { none, boundary, query };
+
+struct TransitionEvent {
+  TransitionKind kind = TransitionKind::none;
+  double time = 0;
+  double rate = 0;        // alpha_s in 1/s (infinity: an instant switch, nothing to move)
+  std::size_t piece = 0;  // the piece entered
+};
+
+class Blender {
+ public:
+  Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd& initial_query,
+          const BlendOptions& options = {});
+
+  // Back to t = 0 with query q: weights are set directly (no transition), and the
+  // duration becomes the weighted mean duration at q. Allocates nothing.
+  void reset(const Eigen::Ref<const Eigen::VectorXd>& query);
+
+  // Advances to time t (not before the previous one) under query q and writes the
+  // setpoint y(t). Past the duration the last setpoint is held. No allocation.
+  void step(double t, const Eigen::Ref<const Eigen::VectorXd>& query, Eigen::Ref<Eigen::VectorXd> y);
+
+  double duration() const { return duration_; }
+  Eigen::Index dofs() const { return dofs_; }
+  Eigen::Index demos() const { return demos_; }
+  Eigen::Index query_size() const { return queries_.rows(); }
+  const Eigen::VectorXd& weights() const { return weights_; }
+  // The change handled by the last step() (kind none when there was none).
+  const TransitionEvent& last_event() const { return event_; }
+  std::size_t grid_nodes() const { return nodes_; }
+
+  // sum_i w_i y_i(s) at normalized time s, for any weights w. No allocation.
+  void blend_at(double s, const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::Ref<Eigen::VectorXd> out) const;
+
+ private:
+  double adaptive_rate(double t);
+  double weighted_duration(const Eigen::VectorXd& w) const;
+  void set_target(std::size_t piece, const Eigen::Ref<const Eigen::VectorXd>& query);
+
+  const Metric& metric_;
+  Eigen::Index dofs_, demos_;
+  std::size_t nodes_;
+  BlendOptions options_;
+  Eigen::MatrixXd queries_;          // query x demos
+  Eigen::VectorXd durations_;
+  NormalizedRollouts rollouts_;
+  Eigen::MatrixXd node_speed_;       // dofs x nodes: max_i |y_i'| in the demonstration's own time
+  KernelWeights kernel_;
+
+  double duration_ = 1, time_ = 0, rate_ = std::numeric_limits<double>::infinity();
+  std::size_t piece_ = 0;
+  Eigen::VectorXd query_, weights_, target_;
+  Eigen::VectorXd gap_a_, gap_b_, gap_, speed_;
+  TransitionEvent event_;
+};
+
+}  // namespace tsm

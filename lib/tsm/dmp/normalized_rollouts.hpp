@@ -1,0 +1,26 @@
+#pragma once
+// Every demonstration's DMP rolled out on one grid of normalized time
+// s_j = j / (nodes - 1), so that demonstrations of different durations can be
+// compared and blended sample by sample: positions y_i(s_j) and slopes dy_i/ds.
+#include <cstddef>
+
+#include <Eigen/Core>
+
+#include "tsm/dmp/dmp.hpp"
+
+namespace tsm {
+
+struct NormalizedRollouts {
+  std::size_t nodes = 0;
+  Eigen::Index demos = 0;
+  Eigen::MatrixXd positions;   // dofs x (demos * nodes): node j is columns [j demos, (j + 1) demos)
+  Eigen::MatrixXd slopes;      // dy/ds (= tau y'), same layout
+
+  auto node_positions(std::size_t j) const { return positions.middleCols(static_cast<Eigen::Index>(j) * demos, demos); }
+  auto node_slopes(std::size_t j) const { return slopes.middleCols(static_cast<Eigen::Index>(j) * demos, demos); }
+};
+
+// nodes >= 2. RK4 with the same sub-step bound as rollout_positions.
+NormalizedRollouts normalized_rollouts(const DmpSet& set, std::size_t nodes);
+
+}  // namespace tsm

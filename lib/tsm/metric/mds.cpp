@@ -1,0 +1,196 @@
+#include "tsm/metric/mds.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
+#include "tsm/dmp/normalized_rollouts.hpp"
+#include "tsm/io/errors.hpp"
+#include "tsm/io/text.hpp"
+#include "tsm/learn/leave_one_out.hpp"
+#include "tsm/stats.hpp"
+
+namespace tsm {
+
+std::vector<double> piece_boundaries(double duration, const MetricInitOptions& options) {
+  std::vector<double> b{0.0};
+  if (!options.times.empty()) {
+    if (options.pieces) throw UsageError("give --pieces or --times, not both");
+    for (std::size_t k = 0; k < options.times.size(); ++k) {
+      const double t = options.times[k];
+      if (!(t > 0 && t < duration))
+        throw UsageError("--times: " + format_number(t) + " is outside (0, " + format_number(duration) +
+                         "), the demonstrations' mean duration");
+      if (k > 0 && !(t > options.times[k - 1])) throw UsageError("--times must be strictly increasing");
+      if (k > 0) b.push_back(0.5 * (options.times[k - 1] + t));
+    }
+  } else {
+    const int n = options.pieces.value_or(1);
+    if (n < 1 || n > 10000) throw UsageError("--pieces must be from 1 to 10000");
+    for (int k = 1; k < n; ++k) b.push_back(duration * k / n);
+  }
+  b.push_back(duration);
+  return b;
+}
+
+Metric init_metric(const DmpSet& set, const MetricInitOptions& options, MetricInitReport* report,
+                   const std::string& file) {
+  double duration = 0;
+  for (const Dmp& d : set.dmps) duration += d.duration;
+  duration /= static_cast<double>(set.dmps.size());
+  return init_metric_on(set, piece_boundaries(duration, options), options, report, file);
+}
+
+Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, const MetricInitOptions& options,
+                      MetricInitReport* report, const std::string& file) {
+  MetricInitReport local;
+  MetricInitReport& out = report ? *report : local;
+  out = MetricInitReport{};
+  const auto n = static_cast<Eigen::Index>(set.dmps.size());
+  const auto q = static_cast<Eigen::Index>(set.query_names.size());
+  if (n < q + 1)
+    throw InputError(file, 0,
+                     "metric-init needs at least " + std::to_string(q + 1) + " demonstrations for " +
+                         std::to_string(q) + " query variables, found " + std::to_string(n));
+  if (boundaries.size() < 2) throw UsageError("a metric needs at least one piece");
+  const double duration = boundaries.back();
+
+  Eigen::MatrixXd queries(n, q);
+  for (Eigen::Index i = 0; i < n; ++i) queries.row(i) = set.dmps[static_cast<std::size_t>(i)].query.transpose();
+  const Eigen::MatrixXd centred = queries.rowwise() - queries.colwise().mean();
+  Eigen::MatrixXd gram = centred.transpose() * centred;
+  const double gram_trace = gram.trace();
+  if (!(gram_trace > 0)) throw InputError(file, 0, "every demonstration has the same query: no metric can be learned");
+  {
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(gram);
+    if (eig.eigenvalues().minCoeff() < 1e-10 * eig.eigenvalues().maxCoeff())
+      out.warnings.push_back("the queries are collinear (they span fewer than " + std::to_string(q) +
+                             " dimensions): the metric along the missing directions is set by regularization to 0");
+  }
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = i + 1; j < n; ++j)
+      if (queries.row(i) == queries.row(j))
+        out.warnings.push_back("demonstrations " + set.dmps[static_cast<std::size_t>(i)].id + " and " +
+                               set.dmps[static_cast<std::size_t>(j)].id +
+                               " have the same query: their trajectory distance cannot be explained by a metric");
+  gram.diagonal().array() += 1e-9 * gram_trace / static_cast<double>(q);
+  const Eigen::LDLT<Eigen::MatrixXd> solver(gram);
+
+  const auto nodes = static_cast<std::size_t>(std::max(201.0, 1 + std::ceil(duration / options.sample_step)));
+  const LeaveOneOut loo(set, normalized_rollouts(set, nodes), duration);
+  const NormalizedRollouts& rollouts = loo.rollouts();
+
+  Metric metric;
+  metric.query_names = set.query_names;
+  metric.duration = duration;
+  for (std::size_t p = 0; p + 1 < boundaries.size(); ++p) {
+    const double a = boundaries[p], b = boundaries[p + 1];
+    // Squared distances averaged over the nodes inside the piece (at least one).
+    Eigen::MatrixXd d2 = Eigen::MatrixXd::Zero(n, n);
+    int count = 0;
+    std::size_t closest = 0;
+    double closest_gap = 1e300;
+    for (std::size_t j = 0; j < nodes; ++j) {
+      const double t = duration * static_cast<double>(j) / static_cast<double>(nodes - 1);
+      const double centre_gap = std::fabs(t - 0.5 * (a + b));
+      if (centre_gap < closest_gap) {
+        closest_gap = centre_gap;
+        closest = j;
+      }
+      if (t < a - 1e-12 || t > b + 1e-12) continue;
+      const auto y = rollouts.node_positions(j);
+      const Eigen::VectorXd sq = y.colwise().squaredNorm().transpose();
+      d2 += (sq.replicate(1, n) + sq.transpose().replicate(n, 1) - 2 * y.transpose() * y);
+      ++count;
+    }
+    if (count == 0) {
+      const auto y = rollouts.node_positions(closest);
+      const Eigen::VectorXd sq = y.colwise().squaredNorm().transpose();
+      d2 = sq.replicate(1, n) + sq.transpose().replicate(n, 1) - 2 * y.transpose() * y;
+      count = 1;
+    }
+    d2 /= count;
+    d2 = d2.cwiseMax(0.0);
+    d2.diagonal().setZero();
+
+    const Eigen::MatrixXd centring = Eigen::MatrixXd::Identity(n, n) - Eigen::MatrixXd::Constant(n, n, 1.0 / n);
+    const Eigen::MatrixXd bmat = -0.5 * centring * d2 * centring;
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (bmat + bmat.transpose()));
+    const double top = eig.eigenvalues().maxCoeff();
+    std::vector<Eigen::Index> kept;
+    for (Eigen::Index k = 0; k < n; ++k)
+      if (top > 0 && eig.eigenvalues()(k) > 1e-10 * top) kept.push_back(k);
+    Eigen::MatrixXd x(n, static_cast<Eigen::Index>(kept.size()));
+    for (std::size_t c = 0; c < kept.size(); ++c)
+      x.col(static_cast<Eigen::Index>(c)) = eig.eigenvectors().col(kept[c]) * std::sqrt(eig.eigenvalues()(kept[c]));
+
+    PieceReport piece_report;
+    piece_report.embedding_dims = x.cols();
+    Eigen::MatrixXd raw = Eigen::MatrixXd::Zero(q, q);
+    if (x.cols() > 0) {
+      const Eigen::MatrixXd map = solver.solve(centred.transpose() * x);  // A: q x k
+      raw = map * map.transpose();                                        // Z^T Z with Z = A^T
+      piece_report.residual = (centred * map - x).squaredNorm() / x.squaredNorm();
+    } else {
+      out.warnings.push_back("piece " + std::to_string(p) + " [" + format_number(a) + ", " + format_number(b) +
+                             "]: every trajectory is identical there: all demonstrations weigh the same (alpha 0)");
+    }
+    piece_report.raw_M = raw;
+
+    MetricPiece piece;
+    piece.t_begin = a;
+    piece.t_end = b;
+    piece.rho = options.rho;
+    normalize_piece(raw, 1.0, piece);
+    if (piece.alpha > 0) {
+      switch (options.bandwidth) {
+        case BandwidthRule::fixed:
+          piece.alpha = options.alpha;
+          break;
+        case BandwidthRule::paper:
+          if (!(piece.M(0, 0) > 1e-12))
+            throw InputError(file, 0, "piece " + std::to_string(p) + ": M[0][0] is 0, the paper's M[0][0] = 1 "
+                                      "normalization is undefined; use another --alpha");
+          piece.alpha = 1.0 / piece.M(0, 0);  // M / M[0][0] with alpha 1, in unit-trace form
+          break;
+        case BandwidthRule::loo:
+          tune_bandwidth(loo, piece);
+          break;
+        case BandwidthRule::nearest: {
+          const double distinct = 1e-6 * loo.median_squared_distance(piece.M);
+          std::vector<double> nearest;
+          for (Eigen::Index i = 0; i < n; ++i) {
+            double best = 1e300;
+            for (Eigen::Index j = 0; j < n; ++j) {
+              if (i == j) continue;
+              const Eigen::VectorXd diff = (queries.row(i) - queries.row(j)).transpose();
+              const double d = diff.dot(piece.M * diff);
+              if (d > distinct) best = std::min(best, d);
+            }
+            if (best < 1e300) nearest.push_back(best);
+          }
+          piece.alpha = nearest.empty() ? 0.0 : 1.0 / median(nearest);
+          break;
+        }
+      }
+    }
+    metric.pieces.push_back(piece);
+    out.pieces.push_back(piece_report);
+  }
+  Json record = Json::object();
+  record["made_by"] = "metric-init";
+  record["method"] = "classical multidimensional scaling of mean squared trajectory distances";
+  record["bandwidth"] = options.bandwidth == BandwidthRule::loo       ? "loo"
+                        : options.bandwidth == BandwidthRule::nearest ? "nearest"
+                        : options.bandwidth == BandwidthRule::paper   ? "paper"
+                                                                      : "fixed";
+  Json residuals = Json::array();
+  for (const PieceReport& r : out.pieces) residuals.push_back(r.residual);
+  record["fit_residual"] = residuals;
+  metric.record = record;
+  return metric;
+}
+
+}  // namespace tsm

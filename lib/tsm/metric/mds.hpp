@@ -1,0 +1,68 @@
+#pragma once
+// metric-init: the first estimate of each piece's metric by multidimensional
+// scaling (paper II.C), using distances between the demonstrations' trajectories
+// as stand-ins for the unknown distances between their queries.
+//
+// For each piece, over the normalized times s whose metric time s * duration lies in
+// [t_begin, t_end]:
+//  1. D_ij = mean over s of ||y_i(s) - y_j(s)||^2 (squared Euclidean over the DOFs);
+//  2. classical (Torgerson) scaling: B = -1/2 J D J, J = I - 1 1^T / n; its eigenvectors
+//     with positive eigenvalues give the embedding X = V diag(sqrt(lambda)) (n x k);
+//  3. the least-squares linear map from the centred queries Qc (n x q) to X:
+//     A = (Qc^T Qc + eps I)^{-1} Qc^T X (eps = 1e-9 trace(Qc^T Qc) / q, which only matters
+//     when queries are collinear), Z = A^T, and M = Z^T Z;
+//  4. the fit residual ||Qc A - X||_F^2 / ||X||_F^2 says how much of the trajectory
+//     distances a metric on the queries cannot explain;
+//  5. M is stored with unit trace and the bandwidth alpha set by the rule chosen
+//     (default: the alpha that minimizes the leave-one-out cost over the piece).
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tsm/dmp/dmp.hpp"
+#include "tsm/metric/metric.hpp"
+
+namespace tsm {
+
+enum class BandwidthRule {
+  loo,      // alpha minimizing the leave-one-out reproduction cost over the piece
+  nearest,  // alpha = 1 / median over demonstrations of the squared distance to the nearest
+            // other at a distinct distance (above 1e-6 of the median pairwise distance)
+  paper,    // the seed authors': M / M[0][0] with alpha 1
+  fixed     // alpha given
+};
+
+struct MetricInitOptions {
+  std::optional<int> pieces;          // N uniform pieces over [0, duration]
+  std::vector<double> times;          // or pieces centred at these times (boundaries at midpoints)
+  BandwidthRule bandwidth = BandwidthRule::loo;
+  double alpha = 1;                   // for BandwidthRule::fixed
+  std::optional<double> rho;          // cutoff written into every piece
+  double sample_step = 0.005;         // seconds of metric time between distance samples
+};
+
+struct PieceReport {
+  double residual = 0;                // relative, in [0, 1]
+  Eigen::Index embedding_dims = 0;
+  Eigen::MatrixXd raw_M;              // before normalization (units of trajectory^2 per query^2)
+};
+
+struct MetricInitReport {
+  std::vector<PieceReport> pieces;
+  std::vector<std::string> warnings;
+};
+
+// The piece boundaries metric-init uses: one piece, N uniform, or centred on `times`.
+std::vector<double> piece_boundaries(double duration, const MetricInitOptions& options);
+
+// Throws InputError (naming `file`) for fewer demonstrations than query dimensions + 1
+// or queries that are all identical; degenerate but usable input (duplicate or
+// collinear queries, identical trajectories) gives a regularized result and a warning.
+Metric init_metric(const DmpSet& set, const MetricInitOptions& options, MetricInitReport* report = nullptr,
+                   const std::string& file = "");
+
+// The same for explicit piece boundaries [b_0 = 0, b_1, ..., b_P = duration].
+Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, const MetricInitOptions& options,
+                      MetricInitReport* report = nullptr, const std::string& file = "");
+
+}  // namespace tsm

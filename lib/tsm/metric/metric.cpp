@@ -1,0 +1,159 @@
+#include "tsm/metric/metric.hpp"
+
+#include <cmath>
+
+#include <Eigen/Eigenvalues>
+
+#include "tsm/io/errors.hpp"
+#include "tsm/io/text.hpp"
+
+namespace tsm {
+
+std::size_t Metric::piece_at(double t) const {
+  for (std::size_t k = 0; k + 1 < pieces.size(); ++k)
+    if (t < pieces[k].t_end) return k;
+  return pieces.size() - 1;
+}
+
+void normalize_piece(const Eigen::MatrixXd& raw, double alpha, MetricPiece& piece) {
+  const double trace = raw.trace();
+  const Eigen::Index n = raw.rows();
+  if (!(trace > 1e-300) || !std::isfinite(trace)) {
+    piece.M = Eigen::MatrixXd::Identity(n, n) / static_cast<double>(n);
+    piece.alpha = 0;
+    return;
+  }
+  piece.M = 0.5 * (raw + raw.transpose()) / trace;
+  piece.alpha = alpha * trace;
+}
+
+Eigen::MatrixXd paper_form(const MetricPiece& piece) {
+  const double m00 = piece.M(0, 0);
+  return m00 > 0 ? Eigen::MatrixXd(piece.M / m00) : piece.M;
+}
+
+namespace {
+Json matrix_json(const Eigen::MatrixXd& m) {
+  Json rows = Json::array();
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    Json row = Json::array();
+    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+}  // namespace
+
+Json metric_to_json(const Metric& metric) {
+  Json doc = Json::object();
+  doc["format"] = "tsm-metric";
+  doc["version"] = 1;
+  doc["query_names"] = metric.query_names;
+  doc["kernel"] = "gaussian";
+  doc["normalization"] = "unit-trace";
+  doc["duration"] = metric.duration;
+  Json pieces = Json::array();
+  for (const MetricPiece& p : metric.pieces) {
+    Json j = Json::object();
+    j["t_begin"] = p.t_begin;
+    j["t_end"] = p.t_end;
+    j["M"] = matrix_json(p.M);
+    j["alpha"] = p.alpha;
+    if (p.rho) j["rho"] = *p.rho;
+    pieces.push_back(std::move(j));
+  }
+  doc["pieces"] = std::move(pieces);
+  if (!metric.record.empty()) doc["record"] = metric.record;
+  return doc;
+}
+
+Metric metric_from_document(const Document& doc) {
+  const Node root = Node::root(doc);
+  require_format(root, "tsm-metric", 1);
+  Metric metric;
+  const Node names = root.at("query_names");
+  metric.query_names = names.strings();
+  if (metric.query_names.empty()) names.fail("expected at least one query name");
+  const auto n = static_cast<Eigen::Index>(metric.query_names.size());
+  if (root.has("kernel") && root.at("kernel").string() != "gaussian")
+    root.at("kernel").fail("unknown kernel \"" + root.at("kernel").string() + "\", expected gaussian");
+  if (root.has("normalization") && root.at("normalization").string() != "unit-trace")
+    root.at("normalization").fail("expected unit-trace");
+  const Node duration = root.at("duration");
+  metric.duration = duration.number();
+  if (!(metric.duration > 0)) duration.fail("expected a positive duration in seconds");
+
+  const Node pieces = root.at("pieces");
+  if (pieces.size() == 0) pieces.fail("expected at least one piece");
+  for (const Node& node : pieces.items()) {
+    MetricPiece p;
+    p.t_begin = node.at("t_begin").number();
+    p.t_end = node.at("t_end").number();
+    if (!(p.t_end > p.t_begin)) node.at("t_end").fail("expected t_end > t_begin");
+    const double tolerance = 1e-9 * std::max(1.0, metric.duration);
+    if (metric.pieces.empty()) {
+      if (std::fabs(p.t_begin) > tolerance) node.at("t_begin").fail("the first piece must begin at 0");
+    } else {
+      const double previous = metric.pieces.back().t_end;
+      if (p.t_begin < previous - tolerance)
+        node.at("t_begin").fail("overlaps the previous piece, which ends at " + format_number(previous));
+      if (p.t_begin > previous + tolerance)
+        node.at("t_begin").fail("leaves a gap after the previous piece, which ends at " + format_number(previous));
+      p.t_begin = previous;
+    }
+    const Node m = node.at("M");
+    if (static_cast<Eigen::Index>(m.size()) != n)
+      m.fail("has " + std::to_string(m.size()) + " rows, expected " + std::to_string(n) + " (one per query name)");
+    Eigen::MatrixXd raw(n, n);
+    for (Eigen::Index r = 0; r < n; ++r) {
+      const Node row = m.at(static_cast<std::size_t>(r));
+      const std::vector<double> values = row.numbers();
+      if (static_cast<Eigen::Index>(values.size()) != n)
+        row.fail("has " + std::to_string(values.size()) + " columns, expected " + std::to_string(n) +
+                 " (M must be square, one row and column per query name)");
+      for (Eigen::Index c = 0; c < n; ++c) raw(r, c) = values[static_cast<std::size_t>(c)];
+    }
+    const double scale = std::max(1e-300, raw.cwiseAbs().maxCoeff());
+    if ((raw - raw.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale) m.fail("is not symmetric");
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(raw);
+    if (eig.eigenvalues().minCoeff() < -1e-9 * scale)
+      m.fail("has the negative eigenvalue " + format_number(eig.eigenvalues().minCoeff()) +
+             ", expected positive semi-definite");
+    if (!(raw.trace() > 0)) m.fail("is zero; for uniform weights give any M with alpha 0");
+    double alpha = 1;
+    if (node.has("alpha")) {
+      alpha = node.at("alpha").number();
+      if (alpha < 0) node.at("alpha").fail("expected a bandwidth >= 0");
+    }
+    normalize_piece(raw, alpha, p);
+    if (node.has("rho") && !node.at("rho").json().is_null()) {
+      const Node rho = node.at("rho");
+      p.rho = rho.number();
+      if (!(*p.rho > 0)) rho.fail("expected a cutoff > 0");
+    }
+    metric.pieces.push_back(std::move(p));
+  }
+  const double end = metric.pieces.back().t_end;
+  if (std::fabs(end - metric.duration) > 1e-9 * std::max(1.0, metric.duration))
+    pieces.at(pieces.size() - 1).at("t_end").fail("the last piece must end at the duration " +
+                                                 format_number(metric.duration));
+  metric.pieces.back().t_end = metric.duration;
+  if (root.has("record")) metric.record = root.at("record").json();
+  return metric;
+}
+
+Metric load_metric(const std::string& path) { return metric_from_document(load_document(path)); }
+
+void require_same_queries(const Metric& metric, const std::vector<std::string>& query_names,
+                          const std::string& metric_file) {
+  if (metric.query_names == query_names) return;
+  auto join = [](const std::vector<std::string>& v) {
+    std::string s = "[";
+    for (std::size_t k = 0; k < v.size(); ++k) s += (k ? ", " : "") + v[k];
+    return s + "]";
+  };
+  throw InputError(metric_file, 0,
+                   "query names " + join(metric.query_names) + " differ from the DMP set's " + join(query_names));
+}
+
+}  // namespace tsm

@@ -1,0 +1,64 @@
+#pragma once
+// A time-dependent Mahalanobis metric on query space (paper eq. 2 and 4): pieces
+// that cover the time axis [0, duration] in order, each with its matrix M, its
+// bandwidth alpha and an optional cutoff rho.
+//
+// Time: piece times are seconds on the metric's reference axis [0, duration] (the
+// mean demonstration duration when metric-init made it). A blend of duration T maps
+// its time t to the metric time t * duration / T, so demonstrations of different
+// durations share the pieces in normalized time; when every duration is equal, the
+// metric time is the blend's own time.
+//
+// Normalization: M is stored with unit trace, so that it stays well defined when a
+// query variable does not matter in a piece (the seed authors' M[0][0] = 1 form
+// breaks when M[0][0] is near 0), and its scale lives in alpha: the weight of a
+// demonstration is exp(-alpha (q - q_i)^T M (q - q_i)).
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "tsm/io/document.hpp"
+
+namespace tsm {
+
+struct MetricPiece {
+  double t_begin = 0, t_end = 1;
+  Eigen::MatrixXd M;              // unit trace, symmetric positive semi-definite
+  double alpha = 1;               // bandwidth, >= 0 (0: every demonstration weighs the same)
+  std::optional<double> rho;      // cutoff: s_i = 0 where d_i^2 > rho * mean_j d_j^2 (nearest kept)
+};
+
+struct Metric {
+  std::vector<std::string> query_names;
+  double duration = 1;
+  std::vector<MetricPiece> pieces;
+  Json record = Json::object();   // provenance: how the metric was made (metric-init, segment)
+
+  // The piece that covers metric time t (the first for t < 0, the last past the end).
+  std::size_t piece_at(double t) const;
+};
+
+// Splits a raw positive semi-definite matrix into the stored form: M / trace(M) and
+// alpha * trace(M). A zero matrix is returned as I / n with alpha 0 (uniform weights).
+void normalize_piece(const Eigen::MatrixXd& raw, double alpha, MetricPiece& piece);
+
+// The paper's form of a stored piece: M / M[0][0] (for comparison with the paper);
+// NaN-free: when M[0][0] is 0 the matrix is returned as is.
+Eigen::MatrixXd paper_form(const MetricPiece& piece);
+
+// The metric file (`format: tsm-metric`, `version: 1`; schemas/metric.schema.json).
+// The reader refuses: M not square or of the wrong size, M not symmetric, a negative
+// eigenvalue beyond rounding, pieces that overlap or leave gaps or do not cover
+// [0, duration]. A matrix without unit trace is accepted and normalized (its trace
+// goes into alpha).
+Json metric_to_json(const Metric& metric);
+Metric metric_from_document(const Document& doc);
+Metric load_metric(const std::string& path);
+
+// UsageError unless the metric's query names equal the DMP set's.
+void require_same_queries(const Metric& metric, const std::vector<std::string>& query_names,
+                          const std::string& metric_file);
+
+}  // namespace tsm

@@ -1,0 +1,209 @@
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <iostream>
+#include <random>
+
+#include "support/alloc_counter.hpp"
+#include "support/paper_fixture.hpp"
+#include "tsm/blend/blend.hpp"
+#include "tsm/dmp/rollout.hpp"
+#include "tsm/metric/mds.hpp"
+
+namespace {
+tsm::DmpSet random_set(std::mt19937_64& rng, int demos, int dofs, int queries, bool same_duration) {
+  std::normal_distribution<double> n(0, 1);
+  std::uniform_real_distribution<double> u(0.8, 1.6);
+  tsm::DmpSet set;
+  set.formulation.basis_count = 12;
+  for (int d = 0; d < dofs; ++d) set.dof_names.push_back("y" + std::to_string(d));
+  for (int q = 0; q < queries; ++q) set.query_names.push_back("q" + std::to_string(q));
+  for (int i = 0; i < demos; ++i) {
+    tsm::Dmp dmp;
+    dmp.id = "d" + std::to_string(i);
+    dmp.query = Eigen::VectorXd::NullaryExpr(queries, [&] { return n(rng); });
+    dmp.duration = same_duration ? 1.2 : u(rng);
+    dmp.start = Eigen::VectorXd::NullaryExpr(dofs, [&] { return n(rng); });
+    dmp.goal = Eigen::VectorXd::NullaryExpr(dofs, [&] { return n(rng); });
+    dmp.start_velocity = Eigen::VectorXd::NullaryExpr(dofs, [&] { return n(rng); });
+    dmp.weights = Eigen::MatrixXd::NullaryExpr(dofs, 12, [&] { return 20 * n(rng); });
+    dmp.grid.t = Eigen::VectorXd::LinSpaced(50, 0, dmp.duration);
+    set.dmps.push_back(dmp);
+  }
+  return set;
+}
+
+tsm::Metric one_piece(std::mt19937_64& rng, int queries, double duration) {
+  std::normal_distribution<double> n(0, 1);
+  const Eigen::MatrixXd z = Eigen::MatrixXd::NullaryExpr(queries, queries, [&] { return n(rng); });
+  tsm::Metric m;
+  for (int q = 0; q < queries; ++q) m.query_names.push_back("q" + std::to_string(q));
+  m.duration = duration;
+  tsm::MetricPiece p;
+  p.t_begin = 0;
+  p.t_end = duration;
+  tsm::normalize_piece(z * z.transpose(), 0.7, p);
+  m.pieces.push_back(p);
+  return m;
+}
+
+// The largest step-to-step change of column `c` of rows with t in [a, b].
+double max_step(const Eigen::VectorXd& t, const Eigen::MatrixXd& y, double a, double b) {
+  double out = 0;
+  for (Eigen::Index k = 1; k < t.size(); ++k)
+    if (t(k - 1) >= a && t(k) <= b) out = std::max(out, (y.row(k) - y.row(k - 1)).cwiseAbs().maxCoeff());
+  return out;
+}
+}  // namespace
+
+TEST_CASE("the blend equals eq. 1 and 2 written out", "[blend]") {
+  std::mt19937_64 rng(8);
+  for (int trial = 0; trial < 12; ++trial) {
+    const int demos = 2 + trial, dofs = 1 + trial % 3, queries = 1 + trial % 3;
+    const tsm::DmpSet set = random_set(rng, demos, dofs, queries, trial % 2 == 0);
+    const tsm::Metric metric = one_piece(rng, queries, 1.0);
+    std::normal_distribution<double> n(0, 1);
+    const Eigen::VectorXd query = Eigen::VectorXd::NullaryExpr(queries, [&] { return n(rng); });
+    const tsm::BlendResult result = tsm::blend(set, metric, query, 0.01);
+
+    // Plain: weights by the formula, duration as their weighted mean, every
+    // demonstration rolled out at its own time t0 + (t / T) tau_i.
+    std::vector<double> s(static_cast<std::size_t>(demos));
+    double total = 0, duration = 0;
+    for (int i = 0; i < demos; ++i) {
+      double d2 = 0;
+      for (int a = 0; a < queries; ++a)
+        for (int b = 0; b < queries; ++b)
+          d2 += (query(a) - set.dmps[i].query(a)) * metric.pieces[0].alpha * metric.pieces[0].M(a, b) *
+                (query(b) - set.dmps[i].query(b));
+      s[static_cast<std::size_t>(i)] = std::exp(-d2);
+      total += s[static_cast<std::size_t>(i)];
+    }
+    for (int i = 0; i < demos; ++i) duration += s[static_cast<std::size_t>(i)] / total * set.dmps[i].duration;
+    const Eigen::VectorXd& t = result.trajectory.t;
+    REQUIRE(t(t.size() - 1) == Approx(duration).epsilon(1e-12));
+    Eigen::MatrixXd expected = Eigen::MatrixXd::Zero(t.size(), dofs);
+    for (int i = 0; i < demos; ++i) {
+      const Eigen::VectorXd own = (set.dmps[i].t0 + t.array() / t(t.size() - 1) * set.dmps[i].duration).matrix();
+      expected += s[static_cast<std::size_t>(i)] / total * tsm::rollout_positions(set.formulation, set.dmps[i], {}, own);
+    }
+    INFO("trial " << trial);
+    CHECK((result.trajectory.y - expected).cwiseAbs().maxCoeff() < 1e-12 * std::max(1.0, expected.cwiseAbs().maxCoeff()));
+    CHECK((result.weights.rowwise().sum().array() - 1).abs().maxCoeff() < 1e-12);
+  }
+}
+
+TEST_CASE("a query change follows eq. 3 at every step", "[blend][transition]") {
+  std::mt19937_64 rng(4);
+  const tsm::DmpSet set = random_set(rng, 6, 2, 2, true);
+  const tsm::Metric metric = one_piece(rng, 2, 1.2);
+  tsm::QuerySchedule schedule;
+  schedule.times = {0.0, 0.4};
+  schedule.queries = {Eigen::Vector2d(0.1, -0.3), Eigen::Vector2d(1.0, 0.8)};
+  tsm::BlendOptions options;
+  options.alpha_s = 7.5;
+  const tsm::BlendResult r = tsm::blend(set, metric, schedule.queries[0], 0.01, options, &schedule);
+  REQUIRE(r.transitions.size() == 1);
+  CHECK(r.transitions[0].kind == tsm::TransitionKind::query);
+  CHECK(r.transitions[0].time == Approx(0.4));
+  // The weights at the new query, by the formula.
+  Eigen::VectorXd next(6);
+  double total = 0;
+  for (int i = 0; i < 6; ++i) {
+    const Eigen::Vector2d d = schedule.queries[1] - set.dmps[i].query;
+    next(i) = std::exp(-metric.pieces[0].alpha * d.dot(metric.pieces[0].M * d));
+    total += next(i);
+  }
+  next /= total;
+  const Eigen::VectorXd& t = r.trajectory.t;
+  int checked = 0;
+  for (Eigen::Index k = 1; k < t.size(); ++k) {
+    if (t(k - 1) < r.transitions[0].time) continue;  // the change registers at the first step at or after 0.4
+    const double e = std::exp(-7.5 * (t(k) - t(k - 1)));
+    const Eigen::VectorXd expected = next * (1 - e) + r.weights.row(k - 1).transpose() * e;
+    REQUIRE((r.weights.row(k).transpose() - expected).cwiseAbs().maxCoeff() < 1e-12);
+    ++checked;
+  }
+  CHECK(checked > 50);
+  CHECK((r.weights.row(t.size() - 1).transpose() - next).norm() < 0.01);  // after 0.8 s = 6 time constants
+}
+
+TEST_CASE("piece boundaries on the paper task: never faster than the demonstrations", "[blend][transition][paper]") {
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  tsm::MetricInitOptions options;
+  options.times = {1.0, 2.5, 4.0};
+  const tsm::Metric metric = tsm::init_metric(set, options);
+  const tsm::Dataset demos = tsm::test::paper_dataset();
+  for (const Eigen::Vector2d query : {Eigen::Vector2d(6, 2.5), Eigen::Vector2d(4.2, 1.3), Eigen::Vector2d(10, 2.9)}) {
+    const tsm::BlendResult smooth = tsm::blend(set, metric, query, 0.01);
+    tsm::BlendOptions sharp_options;
+    sharp_options.alpha_s = 1e9;
+    const tsm::BlendResult sharp = tsm::blend(set, metric, query, 0.01, sharp_options);
+    REQUIRE(smooth.transitions.size() == 2);
+    for (const tsm::TransitionEvent& e : smooth.transitions) {
+      double demo_step = 0;
+      for (const auto& d : demos.demos)
+        demo_step = std::max(demo_step, max_step(d.trajectory.t, d.trajectory.y, e.time - 0.1, e.time + 0.1));
+      const double out = max_step(smooth.trajectory.t, smooth.trajectory.y, e.time - 0.1, e.time + 0.1);
+      const double instant = max_step(sharp.trajectory.t, sharp.trajectory.y, e.time - 0.1, e.time + 0.1);
+      std::cout << "query (" << query.transpose() << "), boundary t = " << e.time << ": alpha_s = " << e.rate
+                << " /s, settles (95 %) in " << tsm::settle_time(e.rate) << " s; step ratio " << out / demo_step
+                << " (instant switch: " << instant / demo_step << ")\n";
+      CHECK(out <= 1.5 * demo_step);
+    }
+  }
+}
+
+TEST_CASE("a sharp switch uses exactly each piece's weights", "[blend][transition]") {
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  tsm::MetricInitOptions options;
+  options.pieces = 2;
+  const tsm::Metric metric = tsm::init_metric(set, options);
+  tsm::BlendOptions sharp;
+  sharp.alpha_s = 1e12;
+  const Eigen::Vector2d query(7.3, 1.8);
+  const tsm::BlendResult r = tsm::blend(set, metric, query, 0.01, sharp);
+  Eigen::MatrixXd queries(2, static_cast<Eigen::Index>(set.dmps.size()));
+  for (std::size_t i = 0; i < set.dmps.size(); ++i) queries.col(static_cast<Eigen::Index>(i)) = set.dmps[i].query;
+  tsm::KernelWeights kernel(queries);
+  Eigen::VectorXd w0(queries.cols()), w1(queries.cols());
+  kernel.compute(metric.pieces[0], query, w0);
+  kernel.compute(metric.pieces[1], query, w1);
+  for (Eigen::Index k = 0; k < r.trajectory.t.size(); ++k) {
+    const double t = r.trajectory.t(k);
+    if (t <= 2.5) REQUIRE((r.weights.row(k).transpose() - w0).cwiseAbs().maxCoeff() == 0.0);
+    if (t >= 2.51) REQUIRE((r.weights.row(k).transpose() - w1).cwiseAbs().maxCoeff() < 1e-15);
+  }
+}
+
+TEST_CASE("Blender::step allocates nothing, also when the query changes every step", "[blend]") {
+  std::mt19937_64 rng(12);
+  const tsm::DmpSet set = random_set(rng, 15, 7, 2, false);
+  tsm::Metric metric = one_piece(rng, 2, 1.0);
+  metric.pieces[0].t_end = 0.5;
+  metric.pieces.push_back(metric.pieces[0]);
+  metric.pieces[1].t_begin = 0.5;
+  metric.pieces[1].t_end = 1.0;
+  metric.pieces[1].M = Eigen::Matrix2d::Identity() / 2;
+  tsm::Blender blender(set, metric, Eigen::Vector2d(0, 0), {});
+  Eigen::VectorXd y(7);
+  Eigen::Vector2d q(0, 0);
+  const std::size_t allocations = tsm::test::allocations_during([&] {
+    for (int k = 0; k <= 1500; ++k) {
+      q(0) = 0.001 * k;
+      blender.step(k * 1e-3, q, y);
+    }
+  });
+  CHECK(allocations == 0);
+  CHECK(y.allFinite());
+}
+
+TEST_CASE("a query far from every demonstration blends to the nearest one", "[blend]") {
+  std::mt19937_64 rng(5);
+  const tsm::DmpSet set = random_set(rng, 5, 2, 2, true);
+  const tsm::Metric metric = one_piece(rng, 2, 1.2);
+  const Eigen::Vector2d far = set.dmps[3].query + Eigen::Vector2d(1000, -1000);
+  const tsm::BlendResult r = tsm::blend(set, metric, far, 0.01);
+  CHECK(r.trajectory.y.allFinite());
+  CHECK(r.weights.allFinite());
+  CHECK(r.weights.row(0).maxCoeff() == Approx(1.0));
+}

@@ -1,0 +1,134 @@
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <iostream>
+#include <random>
+
+#include "support/paper_fixture.hpp"
+#include "tsm/dmp/fit.hpp"
+#include "tsm/io/errors.hpp"
+#include "tsm/metric/mds.hpp"
+
+namespace {
+// Demonstrations whose trajectories are linear in the query, y_i(t) = b(t) + sum_a A_da q_ia g_a(t)
+// with orthogonal profiles g_a: the mean squared trajectory distance is then exactly a
+// Mahalanobis distance (q_i - q_j)^T A^T G A (q_i - q_j), which MDS must recover.
+tsm::DmpSet linear_set(const Eigen::MatrixXd& queries, double scale_b) {
+  const double pi = std::acos(-1.0);
+  tsm::Dataset ds;
+  ds.query_names = {"a", "b"};
+  ds.dof_names = {"y"};
+  for (Eigen::Index i = 0; i < queries.cols(); ++i) {
+    tsm::Demonstration d;
+    d.id = "d" + std::to_string(i);
+    d.query = queries.col(i);
+    d.trajectory.dof_names = ds.dof_names;
+    d.trajectory.t = Eigen::VectorXd::LinSpaced(401, 0, 2);
+    d.trajectory.y.resize(401, 1);
+    for (Eigen::Index k = 0; k < 401; ++k) {
+      const double s = d.trajectory.t(k) / 2;
+      d.trajectory.y(k, 0) = std::sin(pi * s) * d.query(0) + scale_b * std::sin(2 * pi * s) * d.query(1);
+    }
+    ds.demos.push_back(d);
+  }
+  return tsm::fit_dmp_set(tsm::Formulation{}, 1e-9, ds);
+}
+}  // namespace
+
+TEST_CASE("MDS recovers the metric of trajectories linear in the query", "[metric][mds]") {
+  std::mt19937_64 rng(2);
+  std::uniform_real_distribution<double> u(-2, 2);
+  const Eigen::MatrixXd queries = Eigen::MatrixXd::NullaryExpr(2, 12, [&] { return u(rng); });
+  const tsm::DmpSet set = linear_set(queries, 3.0);
+  tsm::MetricInitOptions options;
+  options.bandwidth = tsm::BandwidthRule::fixed;
+  tsm::MetricInitReport report;
+  const tsm::Metric m = tsm::init_metric(set, options, &report);
+  REQUIRE(m.pieces.size() == 1);
+  // mean over s of sin^2(pi s) = 1/2, of sin^2(2 pi s) = 1/2, cross terms 0: M ∝ diag(1, 9).
+  Eigen::Matrix2d expected;
+  expected << 0.1, 0, 0, 0.9;
+  CHECK((m.pieces[0].M - expected).cwiseAbs().maxCoeff() < 2e-3);
+  CHECK(report.pieces[0].residual < 1e-4);
+  CHECK(report.warnings.empty());
+  CHECK(report.pieces[0].raw_M(0, 0) == Approx(0.5).epsilon(5e-3));  // in trajectory^2 per query^2
+}
+
+TEST_CASE("on the paper task, M_1.0 and M_2.5 are close and M_4.0 is far", "[metric][mds][paper]") {
+  tsm::MetricInitOptions options;
+  options.times = {1.0, 2.5, 4.0};
+  const tsm::Metric m = tsm::init_metric(tsm::test::paper_dmps(), options);
+  REQUIRE(m.pieces.size() == 3);
+  CHECK(m.pieces[0].t_end == Approx(1.75));
+  CHECK(m.pieces[1].t_end == Approx(3.25));
+  const double d01 = (m.pieces[0].M - m.pieces[1].M).norm();
+  const double d12 = (m.pieces[1].M - m.pieces[2].M).norm();
+  std::cout << "paper task, metric-init --times 1,2.5,4 (unit trace): ||M_1.0 - M_2.5||_F = " << d01
+            << ", ||M_2.5 - M_4.0||_F = " << d12 << "\n";
+  for (const auto& p : m.pieces) std::cout << "  M/M[0][0] = " << tsm::paper_form(p).format(Eigen::IOFormat(4)) << "\n";
+  CHECK(d01 < 0.1 * d12);
+  // Before t = 3 the trajectories do not depend on v at all.
+  CHECK(m.pieces[0].M(1, 1) < 1e-6);
+}
+
+TEST_CASE("piece boundaries: one, uniform, or midpoints between given times", "[metric][mds]") {
+  tsm::MetricInitOptions o;
+  CHECK(tsm::piece_boundaries(5, o) == std::vector<double>{0, 5});
+  o.pieces = 4;
+  CHECK(tsm::piece_boundaries(4, o) == std::vector<double>{0, 1, 2, 3, 4});
+  o.pieces.reset();
+  o.times = {1, 2.5, 4};
+  CHECK(tsm::piece_boundaries(5, o) == std::vector<double>{0, 1.75, 3.25, 5});
+  o.times = {1, 6};
+  CHECK_THROWS_AS(tsm::piece_boundaries(5, o), tsm::UsageError);
+  o.times = {2, 1};
+  CHECK_THROWS_AS(tsm::piece_boundaries(5, o), tsm::UsageError);
+  o.times = {1};
+  o.pieces = 2;
+  CHECK_THROWS_AS(tsm::piece_boundaries(5, o), tsm::UsageError);
+}
+
+TEST_CASE("degenerate inputs: errors or regularized results with warnings, never NaN", "[metric][mds]") {
+  tsm::MetricInitReport report;
+  tsm::MetricInitOptions options;
+  {  // fewer demonstrations than query dimensions + 1
+    Eigen::MatrixXd q(2, 2);
+    q << 0, 1, 0, 1;
+    CHECK_THROWS_AS(tsm::init_metric(linear_set(q, 1), options, &report, "d.json"), tsm::InputError);
+  }
+  {  // every query the same
+    const Eigen::MatrixXd q = Eigen::MatrixXd::Constant(2, 4, 1.5);
+    CHECK_THROWS_AS(tsm::init_metric(linear_set(q, 1), options, &report), tsm::InputError);
+  }
+  {  // collinear queries: b = 2 a
+    Eigen::MatrixXd q(2, 5);
+    q << 0, 1, 2, 3, 4, 0, 2, 4, 6, 8;
+    const tsm::Metric m = tsm::init_metric(linear_set(q, 1), options, &report);
+    CHECK(!report.warnings.empty());
+    CHECK(report.warnings[0].find("collinear") != std::string::npos);
+    CHECK(m.pieces[0].M.allFinite());
+    CHECK(std::isfinite(m.pieces[0].alpha));
+  }
+  {  // duplicate queries
+    Eigen::MatrixXd q(2, 4);
+    q << 0, 1, 0, 2, 0, 0, 0, 1;
+    tsm::init_metric(linear_set(q, 1), options, &report);
+    bool named = false;
+    for (const auto& w : report.warnings) named = named || w.find("d0 and d2 have the same query") != std::string::npos;
+    CHECK(named);
+  }
+  {  // every trajectory identical: uniform weights
+    Eigen::MatrixXd q(2, 4);
+    q << 0, 1, 2, 3, 1, 0, 1, 0;
+    tsm::DmpSet same = linear_set(q, 1);
+    const tsm::Dmp first = same.dmps[0];
+    for (auto& d : same.dmps) {
+      const Eigen::VectorXd query = d.query;
+      d = first;
+      d.query = query;
+    }
+    const tsm::Metric u = tsm::init_metric(same, options, &report);
+    CHECK(u.pieces[0].alpha == 0);
+    CHECK(u.pieces[0].M.isApprox(Eigen::Matrix2d::Identity() / 2));
+    CHECK(report.warnings.back().find("identical") != std::string::npos);
+  }
+}

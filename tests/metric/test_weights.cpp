@@ -1,0 +1,89 @@
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <random>
+
+#include "support/alloc_counter.hpp"
+#include "tsm/metric/weights.hpp"
+
+namespace {
+tsm::MetricPiece random_piece(std::mt19937_64& rng, int q) {
+  std::normal_distribution<double> n(0, 1);
+  Eigen::MatrixXd z = Eigen::MatrixXd::NullaryExpr(q, q, [&] { return n(rng); });
+  tsm::MetricPiece p;
+  tsm::normalize_piece(z * z.transpose(), 0.3, p);
+  return p;
+}
+}  // namespace
+
+TEST_CASE("kernel weights equal eq. 2 written out", "[metric][weights]") {
+  std::mt19937_64 rng(17);
+  std::normal_distribution<double> n(0, 1);
+  for (int trial = 0; trial < 50; ++trial) {
+    const int q = 1 + trial % 4, demos = 2 + trial % 9;
+    const tsm::MetricPiece piece = random_piece(rng, q);
+    const Eigen::MatrixXd queries = Eigen::MatrixXd::NullaryExpr(q, demos, [&] { return 2 * n(rng); });
+    const Eigen::VectorXd query = Eigen::VectorXd::NullaryExpr(q, [&] { return n(rng); });
+    tsm::KernelWeights kernel(queries);
+    Eigen::VectorXd w(demos);
+    kernel.compute(piece, query, w);
+    // Plain: s_i = exp(-alpha sum_ab (q - q_i)_a M_ab (q - q_i)_b), divided by the sum.
+    std::vector<double> s(static_cast<std::size_t>(demos));
+    double total = 0;
+    for (int i = 0; i < demos; ++i) {
+      double d2 = 0;
+      for (int a = 0; a < q; ++a)
+        for (int b = 0; b < q; ++b) d2 += (query(a) - queries(a, i)) * piece.M(a, b) * (query(b) - queries(b, i));
+      s[static_cast<std::size_t>(i)] = std::exp(-piece.alpha * d2);
+      total += s[static_cast<std::size_t>(i)];
+    }
+    for (int i = 0; i < demos; ++i) REQUIRE(w(i) == Approx(s[static_cast<std::size_t>(i)] / total).margin(1e-12));
+  }
+}
+
+TEST_CASE("a query far from every demonstration gives finite weights dominated by the nearest", "[metric][weights]") {
+  Eigen::MatrixXd queries(2, 3);
+  queries << 0, 1, 3, 0, 0, 0;
+  tsm::MetricPiece piece;
+  piece.M = Eigen::Matrix2d::Identity() / 2;
+  piece.alpha = 1;
+  tsm::KernelWeights kernel(queries);
+  Eigen::VectorXd w(3);
+  kernel.compute(piece, Eigen::Vector2d(1003, 0), w);  // exp(-~5e5) underflows without log-sum-exp
+  CHECK(w.allFinite());
+  CHECK(w(2) == Approx(1.0));
+  CHECK(w.sum() == Approx(1.0));
+}
+
+TEST_CASE("the cutoff zeroes distant demonstrations but never the nearest", "[metric][weights]") {
+  Eigen::MatrixXd queries(1, 4);
+  queries << 0, 1, 2, 10;
+  tsm::MetricPiece piece;
+  piece.M = Eigen::MatrixXd::Identity(1, 1);
+  piece.alpha = 0.01;
+  piece.rho = 1.0;  // d^2 = 0.25, 0.25, 2.25, 90.25 at q = 0.5: mean 23.25
+  tsm::KernelWeights kernel(queries);
+  Eigen::VectorXd w(4);
+  kernel.compute(piece, Eigen::VectorXd::Constant(1, 0.5), w);
+  CHECK(w(3) == 0.0);
+  CHECK(w(2) > 0.0);
+  piece.rho = 1e-9;  // everything beyond the limit: the nearest keeps all the weight
+  kernel.compute(piece, Eigen::VectorXd::Constant(1, 0.4), w);
+  CHECK(w(0) == 1.0);
+  CHECK(w.sum() == 1.0);
+  piece.rho.reset();
+  piece.alpha = 0;  // uniform
+  kernel.compute(piece, Eigen::VectorXd::Constant(1, 7), w);
+  CHECK((w.array() == 0.25).all());
+}
+
+TEST_CASE("computing weights allocates nothing", "[metric][weights]") {
+  std::mt19937_64 rng(3);
+  const tsm::MetricPiece piece = random_piece(rng, 3);
+  const Eigen::MatrixXd queries = Eigen::MatrixXd::Random(3, 100);
+  tsm::KernelWeights kernel(queries);
+  Eigen::VectorXd w(100);
+  const Eigen::Vector3d q(0.1, 0.2, 0.3);
+  CHECK(tsm::test::allocations_during([&] {
+          for (int k = 0; k < 100; ++k) kernel.compute(piece, q, w);
+        }) == 0);
+}

@@ -1,0 +1,143 @@
+// blend: a new trajectory for a new query, from the demonstrations' DMPs and a
+// metric (paper eq. 1-3), offline to a CSV or online as a streaming controller.
+#include <cstdio>
+#include <iostream>
+
+#include "tool.hpp"
+#include "tsm/blend/blend.hpp"
+#include "tsm/dmp/dmp_set_io.hpp"
+#include "tsm/io/errors.hpp"
+#include "tsm/io/stream_input.hpp"
+#include "tsm/io/text.hpp"
+
+namespace {
+
+void write_setpoint(double t, const Eigen::VectorXd& y) {
+  std::string line;
+  tsm::append_number(line, t);
+  for (Eigen::Index d = 0; d < y.size(); ++d) {
+    line += ' ';
+    tsm::append_number(line, y(d));
+  }
+  line += '\n';
+  std::fwrite(line.data(), 1, line.size(), stdout);
+  std::fflush(stdout);
+}
+
+// Query updates from stdin; setpoints on the control grid k dt up to each update's
+// time, then, at the end of input, up to the end of the movement.
+void stream(const tsm::DmpSet& set, const tsm::Metric& metric, std::optional<Eigen::VectorXd> query, double dt,
+            const tsm::BlendOptions& options) {
+  const auto q = static_cast<Eigen::Index>(set.query_names.size());
+  Eigen::VectorXd update(q);
+  double t_in = 0;
+  std::string text;
+  int line = 0;
+  bool pending = false;  // an update read before the blender existed
+  while (!query && std::getline(std::cin, text)) {
+    if (tsm::parse_stream_line(text, ++line, t_in, update)) {
+      query = update;
+      pending = true;
+    }
+  }
+  if (!query) throw tsm::InputError("stdin", line, "no query update and no --query: nothing to blend");
+  tsm::BlendOptions grid = options;
+  grid.grid_step = dt;
+  tsm::Blender blender(set, metric, *query, grid);
+  Eigen::VectorXd current = *query, y(blender.dofs());
+  long long k = 0;
+  double last_time = -1e300;
+  auto emit_until = [&](double until) {
+    while (static_cast<double>(k) * dt <= until + 1e-12 * std::max(1.0, until)) {
+      const double t = static_cast<double>(k) * dt;
+      blender.step(t, current, y);
+      write_setpoint(t, y);
+      ++k;
+    }
+  };
+  auto apply = [&] {
+    if (t_in < last_time) throw tsm::InputError("stdin", line, "time went backwards");
+    last_time = t_in;
+    current = update;
+    emit_until(t_in);
+  };
+  if (pending) apply();
+  while (std::getline(std::cin, text))
+    if (tsm::parse_stream_line(text, ++line, t_in, update)) apply();
+  emit_until(blender.duration());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app("", "blend");
+  tsm::tool::describe(
+      app,
+      "Blends the demonstrations' DMP rollouts for a new query (paper eq. 1) with weights from the metric piece that "
+      "covers each time (eq. 2), moving the weights smoothly at piece boundaries and query changes (eq. 3).",
+      "blend dmps.json --metric metric.json --query 6,2.5 -o blend.csv --weights-out weights.csv");
+  std::string dmps, metric_path, query_text, output = "-", schedule_path, weights_out;
+  std::optional<double> dt, alpha_s;
+  bool streaming = false, quiet = false;
+  app.add_option("DMPS", dmps, "DMP set (from dmp-fit)")->required();
+  app.add_option("--metric", metric_path, "metric file (from metric-init, metric-refine or segment)")->required();
+  app.add_option("--query", query_text, "the query, comma-separated, one value per query name");
+  app.add_option("-o,--output", output, "trajectory CSV to write, - for stdout")->capture_default_str();
+  app.add_option("--dt", dt, "output (control) step in seconds (default: the demonstrations' median step)");
+  app.add_option("--alpha-s", alpha_s, "fixed eq. 3 transition rate in 1/s (default: chosen per change from the gap "
+                                       "and the demonstrations' speed)");
+  app.add_option("--schedule", schedule_path, "CSV of query changes during execution: columns t and the query names");
+  app.add_option("--weights-out", weights_out, "CSV of every demonstration's weight over time");
+  app.add_flag("--stream", streaming, "read `t q1 q2 ...` lines from stdin, write `t y1 y2 ...` setpoints to stdout");
+  app.add_flag("-q,--quiet", quiet, "print no transition report");
+
+  return tsm::tool::run(app, argc, argv, [&] {
+    const tsm::DmpSet set = tsm::load_dmp_set(dmps);
+    const tsm::Metric metric = tsm::load_metric(metric_path);
+    tsm::require_same_queries(metric, set.query_names, metric_path);
+    const auto q = static_cast<Eigen::Index>(set.query_names.size());
+    tsm::BlendOptions options;
+    options.alpha_s = alpha_s;
+    if (alpha_s && !(*alpha_s > 0)) throw tsm::UsageError("--alpha-s must be positive");
+    const double step = dt.value_or(tsm::default_blend_step(set));
+    std::optional<Eigen::VectorXd> query;
+    if (!query_text.empty()) query = tsm::tool::parse_numbers(query_text, "--query", q);
+
+    if (streaming) {
+      if (!schedule_path.empty() || !weights_out.empty() || output != "-")
+        throw tsm::UsageError("--stream writes setpoints to stdout; it takes no --schedule, --weights-out or -o");
+      stream(set, metric, query, step, options);
+      return;
+    }
+    std::optional<tsm::QuerySchedule> schedule;
+    if (!schedule_path.empty()) schedule = tsm::read_query_schedule(schedule_path, set.query_names);
+    if (!query) {
+      if (!schedule || schedule->times.front() > 0)
+        throw tsm::UsageError("give --query, or a --schedule whose first row is at t <= 0");
+      query = schedule->queries.front();
+    }
+    const tsm::BlendResult result =
+        tsm::blend(set, metric, *query, step, options, schedule ? &*schedule : nullptr);
+    if (!weights_out.empty()) {
+      std::vector<std::string> names{"t"};
+      for (const tsm::Dmp& d : set.dmps) names.push_back(d.id);
+      Eigen::MatrixXd rows(result.weights.rows(), result.weights.cols() + 1);
+      rows.col(0) = result.trajectory.t;
+      rows.rightCols(result.weights.cols()) = result.weights;
+      tsm::write_text_file_atomic(weights_out, tsm::format_csv_table(names, rows));
+    }
+    tsm::write_text_file_atomic(output, tsm::format_trajectory_csv(result.trajectory));
+    if (quiet) return;
+    for (const tsm::TransitionEvent& e : result.transitions) {
+      char line[256];
+      if (std::isfinite(e.rate))
+        std::snprintf(line, sizeof line, "blend: %s at t = %.4g s (piece %zu): alpha_s = %.4g /s, 95%% settled after %.3g s",
+                      e.kind == tsm::TransitionKind::boundary ? "piece boundary" : "query change", e.time, e.piece,
+                      e.rate, tsm::settle_time(e.rate));
+      else
+        std::snprintf(line, sizeof line, "blend: %s at t = %.4g s (piece %zu): no gap, instant",
+                      e.kind == tsm::TransitionKind::boundary ? "piece boundary" : "query change", e.time, e.piece);
+      tsm::tool::note(line);
+    }
+  });
+}

@@ -1,0 +1,91 @@
+// metric-init: the first estimate of the metric by multidimensional scaling.
+#include <cstdio>
+
+#include "tool.hpp"
+#include "tsm/dmp/dmp_set_io.hpp"
+#include "tsm/io/errors.hpp"
+#include "tsm/io/text.hpp"
+#include "tsm/metric/mds.hpp"
+
+namespace {
+std::string matrix_text(const Eigen::MatrixXd& m) {
+  std::string s = "(";
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    s += r ? ", (" : "(";
+    for (Eigen::Index c = 0; c < m.cols(); ++c) {
+      char buffer[32];
+      std::snprintf(buffer, sizeof buffer, "%s%.4f", c ? ", " : "", m(r, c));
+      s += buffer;
+    }
+    s += ")";
+  }
+  return s + ")";
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app("", "metric-init");
+  tsm::tool::describe(app,
+                      "Estimates a metric on query space from the demonstrations by classical multidimensional scaling "
+                      "of their trajectory distances (paper II.C): one piece, N uniform pieces, or pieces centred at "
+                      "given times.",
+                      "metric-init dmps.json -o metric.json --times 1,2.5,4");
+  std::string dmps, output = "-", times_text, alpha_text = "loo";
+  std::optional<int> pieces;
+  std::optional<double> rho;
+  bool quiet = false;
+  app.add_option("DMPS", dmps, "DMP set (from dmp-fit)")->required();
+  app.add_option("-o,--output", output, "metric file to write (JSON), - for stdout")->capture_default_str();
+  app.add_option("--pieces", pieces, "N uniform pieces over the mean duration");
+  app.add_option("--times", times_text, "pieces centred at these times (s), boundaries at the midpoints");
+  app.add_option("--alpha", alpha_text,
+                 "bandwidth: loo (minimizes the leave-one-out cost), nearest (1 / median nearest-neighbour d^2), paper "
+                 "(M / M[0][0] with alpha 1), or a number")
+      ->capture_default_str();
+  app.add_option("--rho", rho, "cutoff written into every piece: s_i = 0 where d_i^2 > rho mean d^2");
+  app.add_flag("-q,--quiet", quiet, "print no report");
+
+  return tsm::tool::run(app, argc, argv, [&] {
+    tsm::MetricInitOptions options;
+    options.pieces = pieces;
+    if (!times_text.empty()) {
+      const Eigen::VectorXd t = tsm::tool::parse_numbers(times_text, "--times");
+      options.times.assign(t.data(), t.data() + t.size());
+    }
+    if (alpha_text == "loo") {
+      options.bandwidth = tsm::BandwidthRule::loo;
+    } else if (alpha_text == "nearest") {
+      options.bandwidth = tsm::BandwidthRule::nearest;
+    } else if (alpha_text == "paper") {
+      options.bandwidth = tsm::BandwidthRule::paper;
+    } else {
+      options.bandwidth = tsm::BandwidthRule::fixed;
+      options.alpha = tsm::tool::parse_numbers(alpha_text, "--alpha", 1)(0);
+      if (options.alpha < 0) throw tsm::UsageError("--alpha must be >= 0");
+    }
+    if (rho && !(*rho > 0)) throw tsm::UsageError("--rho must be positive");
+    options.rho = rho;
+    const tsm::DmpSet set = tsm::load_dmp_set(dmps);
+    tsm::MetricInitReport report;
+    const tsm::Metric metric = tsm::init_metric(set, options, &report, dmps);
+    tsm::write_text_file_atomic(output, tsm::to_json_text(tsm::metric_to_json(metric)));
+    for (const std::string& w : report.warnings) tsm::tool::note("metric-init: warning: " + w);
+    if (quiet) return;
+    for (std::size_t p = 0; p < metric.pieces.size(); ++p) {
+      const tsm::MetricPiece& piece = metric.pieces[p];
+      char line[512];
+      std::snprintf(line, sizeof line, "piece %zu [%g, %g] s: fit residual %.4g, %ld embedding dims, alpha %.6g", p,
+                    piece.t_begin, piece.t_end, report.pieces[p].residual,
+                    static_cast<long>(report.pieces[p].embedding_dims), piece.alpha);
+      tsm::tool::note(line);
+      tsm::tool::note("  M (unit trace) = " + matrix_text(piece.M) +
+                      "   M / M[0][0] = " + matrix_text(tsm::paper_form(piece)));
+    }
+    for (std::size_t p = 0; p + 1 < metric.pieces.size(); ++p) {
+      char line[256];
+      std::snprintf(line, sizeof line, "||M_%zu - M_%zu||_F = %.6g (unit trace)", p, p + 1,
+                    (metric.pieces[p].M - metric.pieces[p + 1].M).norm());
+      tsm::tool::note(line);
+    }
+  });
+}
