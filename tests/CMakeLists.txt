@@ -38,7 +38,7 @@ add_test(NAME lasa.reproduction COMMAND tsm_lasa_tests)
 set_tests_properties(lasa.reproduction PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "TSM_LASA_DIR=${TSM_LASA_DIR}")
 
 # Command-line behaviour and schemas: the built tools run on files.
-foreach(suite cli/test_errors cli/test_tools schemas/validate)
+foreach(suite cli/test_errors cli/test_tools cli/test_blend schemas/validate)
   string(REPLACE "/" "." name ${suite})
   add_test(NAME ${name} COMMAND ${TSM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/${suite}.py)
   set_tests_properties(${name} PROPERTIES ENVIRONMENT

@@ -24,8 +24,10 @@ void write_setpoint(double t, const Eigen::VectorXd& y) {
   std::fflush(stdout);
 }
 
-// Query updates from stdin; setpoints on the control grid k dt up to each update's
-// time, then, at the end of input, up to the end of the movement.
+// Query updates from stdin: an update `t q` means the query is q from time t on.
+// Each one emits the setpoints on the control grid k dt up to t (those before t
+// with the previous query); at the end of input, the rest up to the end of the
+// movement.
 void stream(const tsm::DmpSet& set, const tsm::Metric& metric, std::optional<Eigen::VectorXd> query, double dt,
             const tsm::BlendOptions& options) {
   const auto q = static_cast<Eigen::Index>(set.query_names.size());
@@ -47,8 +49,10 @@ void stream(const tsm::DmpSet& set, const tsm::Metric& metric, std::optional<Eig
   Eigen::VectorXd current = *query, y(blender.dofs());
   long long k = 0;
   double last_time = -1e300;
-  auto emit_until = [&](double until) {
-    while (static_cast<double>(k) * dt <= until + 1e-12 * std::max(1.0, until)) {
+  // Setpoints at the control times k dt up to `until` (inclusive or not).
+  auto emit_until = [&](double until, bool inclusive) {
+    const double slack = 1e-12 * std::max(1.0, until);
+    while (inclusive ? static_cast<double>(k) * dt <= until + slack : static_cast<double>(k) * dt < until - slack) {
       const double t = static_cast<double>(k) * dt;
       blender.step(t, current, y);
       write_setpoint(t, y);
@@ -58,13 +62,14 @@ void stream(const tsm::DmpSet& set, const tsm::Metric& metric, std::optional<Eig
   auto apply = [&] {
     if (t_in < last_time) throw tsm::InputError("stdin", line, "time went backwards");
     last_time = t_in;
+    emit_until(t_in, false);  // before the update: the query in force until now
     current = update;
-    emit_until(t_in);
+    emit_until(t_in, true);
   };
   if (pending) apply();
   while (std::getline(std::cin, text))
     if (tsm::parse_stream_line(text, ++line, t_in, update)) apply();
-  emit_until(blender.duration());
+  emit_until(blender.duration(), true);
 }
 
 }  // namespace

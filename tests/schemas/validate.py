@@ -56,6 +56,11 @@ class Schemas(unittest.TestCase):
                  "--formulation", f, "-q")
         tool("dmp-rollout", os.path.join(cls.dir, "linear-phase.json"), "--demo", "h5-v2", "--dt", "0.02",
              "-o", os.path.join(cls.dir, "rollout.csv"))
+        dmps = os.path.join(cls.dir, "linear-phase.json")
+        tool("metric-init", dmps, "-o", os.path.join(cls.dir, "m1.json"), "-q")
+        tool("metric-init", dmps, "-o", os.path.join(cls.dir, "m3.json"), "--times", "1,2.5,4", "--rho", "3", "-q")
+        tool("blend", dmps, "--metric", os.path.join(cls.dir, "m3.json"), "--query", "6,2.5", "-q",
+             "-o", os.path.join(cls.dir, "blend.csv"), "--weights-out", os.path.join(cls.dir, "weights.csv"))
 
     @classmethod
     def tearDownClass(cls):
@@ -85,6 +90,17 @@ class Schemas(unittest.TestCase):
         del broken["demos"][0]["weights"]
         self.assertFalse(v.is_valid(broken))
 
+    def test_metric_files(self):
+        v = schema("metric.schema.json")
+        for name in ("m1.json", "m3.json"):
+            v.validate(load(os.path.join(self.dir, name)))
+        bad = load(os.path.join(self.dir, "m3.json"))
+        bad["pieces"][0]["alpha"] = -1
+        self.assertFalse(v.is_valid(bad))
+        bad = load(os.path.join(self.dir, "m3.json"))
+        bad["normalization"] = "m00"
+        self.assertFalse(v.is_valid(bad))
+
     def test_task_files(self):
         v = schema("task.schema.json")
         tasks = glob.glob(os.path.join(SOURCE, "data", "tasks", "*.yaml"))
@@ -97,7 +113,7 @@ class Schemas(unittest.TestCase):
 
     def test_trajectory_csvs(self):
         v = schema("trajectory-csv.schema.json")
-        paths = [os.path.join(self.dir, "truth.csv"), os.path.join(self.dir, "rollout.csv")]
+        paths = [os.path.join(self.dir, n) for n in ("truth.csv", "rollout.csv", "blend.csv", "weights.csv")]
         paths += glob.glob(os.path.join(self.dir, "demos", "*.csv"))
         paths += sorted(glob.glob(os.path.join(LASA, "*", "demo0.csv")))
         for path in paths:

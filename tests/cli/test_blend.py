@@ -1,0 +1,180 @@
+"""metric-init and blend on the paper's demonstrations: outputs, the schedule, the
+weights file, streaming (one setpoint per update, flushed at once), errors and
+byte-identical reruns."""
+import csv
+import io
+import json
+import math
+import os
+import select
+import subprocess
+import sys
+import unittest
+
+sys.path.insert(0, os.path.dirname(__file__))
+from common import BIN, SOURCE, ToolTest, run  # noqa: E402
+
+TASK = os.path.join(SOURCE, "data", "tasks", "paper-synthetic.yaml")
+PREVIOUS = "previous result\n"
+
+
+def table(text):
+    rows = list(csv.reader(io.StringIO(text)))
+    return rows[0], [[float(x) for x in r] for r in rows[1:]]
+
+
+def truth(t, h, v):
+    y = h * math.exp(-(t - 1) ** 2 / 1.2)
+    return y + 0.1 * h * v * (t - 3) if t > 3 else y
+
+
+class Paper(ToolTest):
+    @classmethod
+    def setUpClass(cls):
+        import tempfile
+        cls._shared = tempfile.TemporaryDirectory(prefix="tsm-blend-")
+        d = cls._shared.name
+        assert run("simulate-lwr", "demos", TASK, "-o", os.path.join(d, "demos"))[0] == 0
+        assert run("dmp-fit", os.path.join(d, "demos", "dataset.json"), "-o", os.path.join(d, "dmps.json"), "-q")[0] == 0
+        cls.dmps = os.path.join(d, "dmps.json")
+        cls.m1 = os.path.join(d, "m1.json")
+        cls.m3 = os.path.join(d, "m3.json")
+        code, _, cls.init_report = run("metric-init", cls.dmps, "-o", cls.m1)
+        assert code == 0, cls.init_report
+        code, _, cls.init3_report = run("metric-init", cls.dmps, "-o", cls.m3, "--times", "1,2.5,4")
+        assert code == 0, cls.init3_report
+
+    @classmethod
+    def tearDownClass(cls):
+        cls._shared.cleanup()
+
+    def test_metric_init_report_and_file(self):
+        self.assertIn("fit residual", self.init_report)
+        self.assertIn("||M_1 - M_2||_F", self.init3_report)
+        with open(self.m3) as f:
+            m = json.load(f)
+        self.assertEqual([p["t_begin"] for p in m["pieces"]], [0, 1.75, 3.25])
+        self.assertEqual(m["pieces"][-1]["t_end"], 5)
+        for p in m["pieces"]:
+            self.assertAlmostEqual(p["M"][0][0] + p["M"][1][1], 1.0, places=12)
+
+    def test_blend_near_truth_before_the_reach(self):
+        code, out, err = run("blend", self.dmps, "--metric", self.m1, "--query", "6,2.5")
+        self.assertEqual(code, 0, err)
+        header, rows = table(out)
+        self.assertEqual(header, ["t", "y"])
+        self.assertEqual(len(rows), 501)
+        self.assertEqual(rows[-1][0], 5.0)
+        err_early = math.sqrt(sum((y - truth(t, 6, 2.5)) ** 2 for t, y in rows if t <= 3) / 301)
+        self.assertLess(err_early, 0.1)
+
+    def test_weights_out_and_transitions(self):
+        code, out, err = run("blend", self.dmps, "--metric", self.m3, "--query", "4.2,1.3", "--weights-out",
+                             self.path("w.csv"), "-o", self.path("b.csv"))
+        self.assertEqual(code, 0, err)
+        self.assertEqual(err.count("piece boundary"), 2)
+        with open(self.path("w.csv")) as f:
+            header, rows = table(f.read())
+        self.assertEqual(header[0], "t")
+        self.assertEqual(len(header), 16)
+        for r in rows:
+            self.assertAlmostEqual(sum(r[1:]), 1.0, places=12)
+
+    def test_schedule(self):
+        self.write("s.csv", "t,v,h\n0,2.5,6\n2,1,9\n")
+        code, out, err = run("blend", self.dmps, "--metric", self.m1, "--schedule", self.path("s.csv"),
+                             "--alpha-s", "20")
+        self.assertEqual(code, 0, err)
+        self.assertIn("query change at t = 2 s", err)
+        _, moved = table(out)
+        _, fixed = table(run("blend", self.dmps, "--metric", self.m1, "--query", "6,2.5")[1])
+        self.assertEqual(moved[:200], fixed[:200])  # identical before the change
+        _, target = table(run("blend", self.dmps, "--metric", self.m1, "--query", "9,1")[1])
+        # 3 s after the change at 20 /s, the weights are those of the new query.
+        self.assertAlmostEqual(moved[-1][1], target[-1][1], delta=1e-9)
+        self.assertGreater(abs(moved[-1][1] - fixed[-1][1]), 0.1)
+
+    def test_stream_matches_offline_and_flushes_each_line(self):
+        _, offline = table(run("blend", self.dmps, "--metric", self.m3, "--query", "6,2.5", "--dt", "0.01")[1])
+        proc = subprocess.Popen([os.path.join(BIN, "blend"), self.dmps, "--metric", self.m3, "--stream", "--dt", "0.01"],
+                                stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            for k in range(5):
+                proc.stdin.write(f"{k * 0.01:.2f} 6 2.5\n")
+                proc.stdin.flush()
+                ready, _, _ = select.select([proc.stdout], [], [], 10)
+                self.assertTrue(ready, "no setpoint within 10 s: not flushed")
+                t, y = map(float, proc.stdout.readline().split())
+                self.assertAlmostEqual(t, k * 0.01, places=12)
+                self.assertAlmostEqual(y, offline[k][1], delta=1e-9)
+            proc.stdin.close()
+            rest = proc.stdout.read().split("\n")
+        finally:
+            proc.wait(timeout=30)
+            proc.stdout.close()
+            proc.stderr.close()
+        self.assertEqual(proc.returncode, 0)
+        last = [float(x) for x in rest[-2].split()]
+        self.assertAlmostEqual(last[0], 5.0, places=9)
+        self.assertAlmostEqual(last[1], offline[-1][1], delta=1e-9)
+
+    def test_stream_bad_line(self):
+        code, out, err = run("blend", self.dmps, "--metric", self.m1, "--stream", stdin="0 6 2.5\n0.1 6\n")
+        self.assertEqual(code, 1)
+        self.assertIn("blend: error: stdin:2: expected 3 numbers", err)
+        code, out, err = run("blend", self.dmps, "--metric", self.m1, "--stream", stdin="0.5 6 2.5\n0.1 6 2\n")
+        self.assertEqual(code, 1)
+        self.assertIn("stdin:2: time went backwards", err)
+
+    def test_same_inputs_same_bytes(self):
+        run("metric-init", self.dmps, "-o", self.path("a.json"), "--times", "1,2.5,4", "-q")
+        with open(self.m3, "rb") as f:
+            self.assertEqual(self.read("a.json"), f.read())
+        a = run("blend", self.dmps, "--metric", self.m3, "--query", "7.7,1.1", "-q")[1]
+        b = run("blend", self.dmps, "--metric", self.m3, "--query", "7.7,1.1", "-q")[1]
+        self.assertEqual(a, b)
+
+    def expect(self, code, *args, text=None):
+        self.write("out.csv", PREVIOUS)
+        got, _, err = run(*args, "-o", self.path("out.csv"))
+        self.assertEqual(got, code, err)
+        self.assertTrue(err.startswith(args[0] + ": error: "), err)
+        if text:
+            self.assertRegex(err, text)
+        self.assertEqual(self.read("out.csv").decode(), PREVIOUS)
+
+    def test_errors(self):
+        self.expect(2, "blend", self.dmps, "--metric", self.m1, "--query", "6")
+        self.expect(2, "blend", self.dmps, "--metric", self.m1)
+        self.expect(2, "blend", self.dmps, "--metric", self.m1, "--query", "6,2.5", "--alpha-s", "0")
+        bad = self.write("bad.yaml", "format: tsm-metric\nversion: 1\nquery_names: [h, v]\nduration: 5\npieces:\n"
+                                     "  - {t_begin: 0, t_end: 5, M: [[1, 0], [0]]}\n")
+        self.expect(1, "blend", self.dmps, "--metric", bad, "--query", "6,2.5", text=r"bad\.yaml:6: .*square")
+        other = self.write("other.yaml", "format: tsm-metric\nversion: 1\nquery_names: [a, b]\nduration: 5\npieces:\n"
+                                         "  - {t_begin: 0, t_end: 5, M: [[1, 0], [0, 1]]}\n")
+        self.expect(1, "blend", self.dmps, "--metric", other, "--query", "6,2.5", text=r"other\.yaml: query names")
+        self.write("s.csv", "t,h\n0,1\n")
+        self.expect(1, "blend", self.dmps, "--metric", self.m1, "--schedule", self.path("s.csv"),
+                    text=r"s\.csv: no column for the query variable `v`")
+        self.write("s2.csv", "t,h,v\n0,1,2\n0,2,2\n")
+        self.expect(1, "blend", self.dmps, "--metric", self.m1, "--schedule", self.path("s2.csv"),
+                    text=r"s2\.csv:3: expected strictly increasing")
+        self.expect(2, "metric-init", self.dmps, "--times", "1,9")
+        self.expect(2, "metric-init", self.dmps, "--pieces", "2", "--times", "1")
+        self.expect(2, "metric-init", self.dmps, "--alpha", "wide")
+
+    def test_too_few_demonstrations(self):
+        self.write("demos/a.csv", "t,y\n" + "".join(f"{k / 100},{k}\n" for k in range(60)))
+        self.write("demos/m.yaml", "format: tsm-dataset\nversion: 1\nquery_names: [h, v]\ndemos:\n"
+                                   "  - {id: a, query: [1, 2], trajectory: a.csv}\n"
+                                   "  - {id: b, query: [2, 2], trajectory: a.csv}\n")
+        self.assertEqual(run("dmp-fit", self.path("demos/m.yaml"), "-o", self.path("d.json"), "-q")[0], 0)
+        self.write("out.json", PREVIOUS)
+        code, _, err = run("metric-init", self.path("d.json"), "-o", self.path("out.json"))
+        self.assertEqual(code, 1)
+        self.assertIn("needs at least 3 demonstrations for 2 query variables", err)
+        self.assertEqual(self.read("out.json").decode(), PREVIOUS)
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
