@@ -37,6 +37,11 @@ target_link_libraries(tsm_lasa_tests PRIVATE tsm_test_support)
 add_test(NAME lasa.reproduction COMMAND tsm_lasa_tests)
 set_tests_properties(lasa.reproduction PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "TSM_LASA_DIR=${TSM_LASA_DIR}")
 
+add_executable(tsm_lasa_loo_tests learn/test_lasa_loo.cpp)
+target_link_libraries(tsm_lasa_loo_tests PRIVATE tsm_test_support)
+add_test(NAME lasa.leave_one_out COMMAND tsm_lasa_loo_tests)
+set_tests_properties(lasa.leave_one_out PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "TSM_LASA_DIR=${TSM_LASA_DIR}")
+
 # Command-line behaviour and schemas: the built tools run on files.
 foreach(suite cli/test_errors cli/test_tools cli/test_blend schemas/validate)
   string(REPLACE "/" "." name ${suite})

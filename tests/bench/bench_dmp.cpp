@@ -67,5 +67,3 @@ void BM_Rk4Step_2dof_25basis(benchmark::State& state) {
 BENCHMARK(BM_Rk4Step_2dof_25basis)->Unit(benchmark::kNanosecond);
 
 }  // namespace
-
-BENCHMARK_MAIN();

@@ -1,0 +1,90 @@
+// Blending: one Blender::step for 15 demonstrations of 7 DOF (target at most 0.5 us)
+// and for 1000 (at most 20 us), with no heap allocation (`allocs/step` must read
+// 0); and `blend` on the paper task end to end (at most 5 ms): the Blender's
+// rollouts of the 15 DMPs, then 501 steps with a 3-piece metric.
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+#include "support/alloc_counter.hpp"
+#include "support/paper_fixture.hpp"
+#include "tsm/blend/blend.hpp"
+#include "tsm/metric/mds.hpp"
+
+namespace {
+
+tsm::DmpSet random_set(int demos, int dofs) {
+  std::mt19937_64 rng(1);
+  std::normal_distribution<double> n(0, 1);
+  tsm::DmpSet set;
+  set.formulation.basis_count = 25;
+  for (int d = 0; d < dofs; ++d) set.dof_names.push_back("j" + std::to_string(d));
+  set.query_names = {"x", "y", "z"};
+  for (int i = 0; i < demos; ++i) {
+    tsm::Dmp dmp;
+    dmp.id = "d" + std::to_string(i);
+    dmp.query = Eigen::Vector3d(n(rng), n(rng), n(rng));
+    dmp.duration = 2.0;
+    dmp.start = Eigen::VectorXd::NullaryExpr(dofs, [&] { return n(rng); });
+    dmp.goal = Eigen::VectorXd::NullaryExpr(dofs, [&] { return n(rng); });
+    dmp.start_velocity = Eigen::VectorXd::Zero(dofs);
+    dmp.weights = Eigen::MatrixXd::NullaryExpr(dofs, 25, [&] { return 10 * n(rng); });
+    dmp.grid.t = Eigen::VectorXd::LinSpaced(201, 0, 2);
+    set.dmps.push_back(dmp);
+  }
+  return set;
+}
+
+tsm::Metric two_pieces() {
+  tsm::Metric m;
+  m.query_names = {"x", "y", "z"};
+  m.duration = 2.0;
+  tsm::MetricPiece a;
+  a.t_begin = 0;
+  a.t_end = 1;
+  tsm::normalize_piece(Eigen::Matrix3d::Identity(), 1.0, a);
+  tsm::MetricPiece b = a;
+  b.t_begin = 1;
+  b.t_end = 2;
+  b.M = Eigen::Vector3d(0.6, 0.3, 0.1).asDiagonal();
+  m.pieces = {a, b};
+  return m;
+}
+
+void BM_BlenderStep_7dof(benchmark::State& state) {
+  const tsm::DmpSet set = random_set(static_cast<int>(state.range(0)), 7);
+  const tsm::Metric metric = two_pieces();
+  tsm::Blender blender(set, metric, Eigen::Vector3d(0.1, 0.2, 0.3), {});
+  Eigen::VectorXd y(7);
+  Eigen::Vector3d q(0.1, 0.2, 0.3);
+  double t = 0;
+  std::int64_t steps = 0;
+  const std::size_t before = tsm::test::allocation_count();
+  for (auto _ : state) {
+    t += 1e-3;  // a 1 kHz controller
+    if (t > 2.5) {
+      t = 0;
+      blender.reset(q);
+    }
+    blender.step(t, q, y);
+    benchmark::DoNotOptimize(y.data());
+    ++steps;
+  }
+  state.counters["allocs/step"] = static_cast<double>(tsm::test::allocation_count() - before) /
+                                  static_cast<double>(std::max<std::int64_t>(steps, 1));
+}
+BENCHMARK(BM_BlenderStep_7dof)->Arg(15)->Arg(1000)->Unit(benchmark::kMicrosecond);
+
+void BM_BlendPaperTaskEndToEnd(benchmark::State& state) {
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  tsm::MetricInitOptions options;
+  options.times = {1.0, 2.5, 4.0};
+  const tsm::Metric metric = tsm::init_metric(set, options);
+  for (auto _ : state) {
+    const tsm::BlendResult r = tsm::blend(set, metric, Eigen::Vector2d(6, 2.5), 0.01);
+    benchmark::DoNotOptimize(r.trajectory.y.data());
+  }
+}
+BENCHMARK(BM_BlendPaperTaskEndToEnd)->Unit(benchmark::kMillisecond);
+
+}  // namespace

@@ -1,0 +1,129 @@
+// Leave-one-out on real data: for every LASA shape, each demonstration is blended
+// from the other six at its own query (its start point), with the metric that
+// metric-init learns from those six, and compared with its own rollout in normalized
+// time. Beside it, two baselines computed by the same code: the nearest neighbour in
+// query space, and an isotropic metric whose bandwidth is tuned on the same
+// leave-one-out error of the six. Skipped (exit 77) without the data.
+#define CATCH_CONFIG_RUNNER
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+
+#include "tsm/dmp/fit.hpp"
+#include "tsm/dmp/normalized_rollouts.hpp"
+#include "tsm/io/dataset.hpp"
+#include "tsm/learn/leave_one_out.hpp"
+#include "tsm/metric/mds.hpp"
+#include "tsm/metric/weights.hpp"
+#include "tsm/stats.hpp"
+
+namespace {
+std::string lasa_dir() {
+  const char* dir = std::getenv("TSM_LASA_DIR");
+  return dir ? dir : "../shared/data/lasa";
+}
+
+double quantile(std::vector<double> v, double p) {
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(std::lround(p * static_cast<double>(v.size() - 1)))];
+}
+
+// RMSE of blending `held` from `others` under `piece`, over the normalized nodes.
+double blend_error(const tsm::DmpSet& others, const tsm::MetricPiece& piece, const tsm::NormalizedRollouts& mine,
+                   const tsm::NormalizedRollouts& theirs, const Eigen::VectorXd& query, bool nearest) {
+  Eigen::MatrixXd queries(query.size(), static_cast<Eigen::Index>(others.dmps.size()));
+  for (std::size_t j = 0; j < others.dmps.size(); ++j) queries.col(static_cast<Eigen::Index>(j)) = others.dmps[j].query;
+  tsm::KernelWeights kernel(queries);
+  Eigen::VectorXd w(queries.cols());
+  kernel.compute(piece, query, w);
+  if (nearest) {
+    Eigen::Index best = 0;
+    kernel.squared_distances().minCoeff(&best);
+    w.setZero();
+    w(best) = 1;
+  }
+  double sum = 0;
+  for (std::size_t k = 0; k < mine.nodes; ++k)
+    sum += (theirs.node_positions(k) * w - mine.node_positions(k).col(0)).squaredNorm();
+  return std::sqrt(sum / static_cast<double>(mine.nodes * static_cast<std::size_t>(mine.positions.rows())));
+}
+}  // namespace
+
+TEST_CASE("LASA leave-one-out: MDS metric beside nearest neighbour and a tuned isotropic metric", "[lasa][loo]") {
+  std::vector<std::filesystem::path> manifests;
+  for (const auto& entry : std::filesystem::directory_iterator(lasa_dir()))
+    if (std::filesystem::exists(entry.path() / "dataset.json")) manifests.push_back(entry.path() / "dataset.json");
+  std::sort(manifests.begin(), manifests.end());
+  REQUIRE(manifests.size() == 30);
+  const std::size_t nodes = 201;
+  std::vector<double> mds, nn, iso;  // relative to the held-out demonstration's bounding-box diagonal
+  int mds_beats_nn = 0, mds_beats_iso = 0;
+  std::cout << std::fixed << std::setprecision(2)
+            << "shape: median RMSE / bbox diagonal (%) of MDS metric | nearest neighbour | tuned isotropic\n";
+  for (const auto& manifest : manifests) {
+    const tsm::Dataset dataset = tsm::load_dataset(manifest.string());
+    const tsm::DmpSet all = tsm::fit_dmp_set(tsm::Formulation{}, 1e-9, dataset);
+    std::vector<double> shape_mds, shape_nn, shape_iso;
+    for (std::size_t i = 0; i < all.dmps.size(); ++i) {
+      tsm::DmpSet others = all, held = all;
+      others.dmps.erase(others.dmps.begin() + static_cast<std::ptrdiff_t>(i));
+      held.dmps = {all.dmps[i]};
+      const tsm::NormalizedRollouts theirs = tsm::normalized_rollouts(others, nodes);
+      const tsm::NormalizedRollouts mine = tsm::normalized_rollouts(held, nodes);
+      const double diagonal = tsm::bounding_box_diagonal(dataset.demos[i].trajectory.y);
+      const Eigen::VectorXd& q = all.dmps[i].query;
+
+      const tsm::Metric learned = tsm::init_metric(others, {});
+      const double e_mds = blend_error(others, learned.pieces[0], mine, theirs, q, false) / diagonal;
+
+      tsm::MetricPiece isotropic;
+      isotropic.M = Eigen::MatrixXd::Identity(q.size(), q.size()) / static_cast<double>(q.size());
+      isotropic.t_begin = 0;
+      isotropic.t_end = learned.duration;
+      const tsm::LeaveOneOut loo(others, theirs, learned.duration);
+      tsm::tune_bandwidth(loo, isotropic);
+      const double e_iso = blend_error(others, isotropic, mine, theirs, q, false) / diagonal;
+      const double e_nn = blend_error(others, isotropic, mine, theirs, q, true) / diagonal;
+      REQUIRE(std::isfinite(e_mds));
+      shape_mds.push_back(e_mds);
+      shape_nn.push_back(e_nn);
+      shape_iso.push_back(e_iso);
+      mds_beats_nn += e_mds < e_nn;
+      mds_beats_iso += e_mds < e_iso;
+    }
+    std::cout << "  " << std::setw(17) << std::left << manifest.parent_path().filename().string() << std::right
+              << std::setw(7) << 100 * tsm::median(shape_mds) << std::setw(9) << 100 * tsm::median(shape_nn)
+              << std::setw(9) << 100 * tsm::median(shape_iso) << "\n";
+    mds.insert(mds.end(), shape_mds.begin(), shape_mds.end());
+    nn.insert(nn.end(), shape_nn.begin(), shape_nn.end());
+    iso.insert(iso.end(), shape_iso.begin(), shape_iso.end());
+  }
+  REQUIRE(mds.size() == 210);
+  auto line = [](const char* name, const std::vector<double>& v) {
+    std::cout << "  " << std::setw(18) << std::left << name << std::right << " median " << 100 * tsm::median(v)
+              << " %, quartiles " << 100 * quantile(v, 0.25) << " / " << 100 * quantile(v, 0.75) << " %, 90th "
+              << 100 * quantile(v, 0.9) << " %, max " << 100 * quantile(v, 1.0) << " %\n";
+  };
+  std::cout << "LASA leave-one-out, 210 held-out demonstrations, RMSE / bounding-box diagonal:\n";
+  line("MDS metric", mds);
+  line("nearest neighbour", nn);
+  line("tuned isotropic", iso);
+  std::cout << "  MDS metric better than nearest neighbour on " << mds_beats_nn << " / 210, than tuned isotropic on "
+            << mds_beats_iso << " / 210\n";
+  // Blending with a learned bandwidth must not be worse than copying the nearest
+  // demonstration: its bandwidth can always collapse to nearest-neighbour weights.
+  CHECK(tsm::median(mds) <= tsm::median(nn));
+}
+
+int main(int argc, char** argv) {
+  if (!std::filesystem::is_directory(lasa_dir())) {
+    std::cout << "SKIPPED: LASA demonstrations not found at " << lasa_dir()
+              << " (set TSM_LASA_DIR); the real-data leave-one-out test did not run.\n";
+    return 77;
+  }
+  return Catch::Session().run(argc, argv);
+}
