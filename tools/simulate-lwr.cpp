@@ -11,7 +11,7 @@ int main(int argc, char** argv) {
   CLI::App app("", "simulate-lwr");
   tsm::tool::describe(app,
                       "Simulated tasks (a task file in data/tasks/): generate demonstrations as a dataset manifest "
-                      "plus CSVs, or the ground-truth trajectory for a query.",
+                      "plus CSVs, the ground-truth trajectory for a query, or execute and score a trajectory.",
                       "simulate-lwr demos data/tasks/paper-synthetic.yaml -o demos/ && "
                       "simulate-lwr truth data/tasks/paper-synthetic.yaml --query 6,2.5 -o truth.csv");
   app.require_subcommand(1);
@@ -27,6 +27,13 @@ int main(int argc, char** argv) {
   truth->add_option("TASK", task_path, "task file (YAML or JSON)")->required();
   truth->add_option("--query", query_text, "the query, comma-separated (e.g. 6,2.5 for h, v)")->required();
   truth->add_option("-o,--output", output, "trajectory CSV to write, - for stdout")->capture_default_str();
+
+  std::string trajectory_path;
+  CLI::App* run = app.add_subcommand("run", "execute a trajectory for a query and write the JSON report (cost, success, measures)");
+  run->add_option("TASK", task_path, "task file (YAML or JSON)")->required();
+  run->add_option("TRAJ", trajectory_path, "trajectory CSV to execute, - for stdin")->required();
+  run->add_option("--query", query_text, "the query, comma-separated")->required();
+  run->add_option("-o,--output", output, "report to write (JSON), - for stdout")->capture_default_str();
 
   return tsm::tool::run(app, argc, argv, [&] {
     const auto task = tsm::load_task(task_path);
@@ -44,6 +51,12 @@ int main(int argc, char** argv) {
       // The manifest last: it only ever names CSVs that are complete.
       tsm::write_text_file_atomic((std::filesystem::path(folder) / "dataset.json").string(),
                                   tsm::to_json_text(tsm::dataset_manifest(task->query_names(), entries)));
+    } else if (*run) {
+      const auto names = task->query_names();
+      const Eigen::VectorXd query =
+          tsm::tool::parse_numbers(query_text, "--query", static_cast<Eigen::Index>(names.size()));
+      const tsm::Trajectory trajectory = tsm::read_trajectory_csv(trajectory_path);
+      tsm::write_text_file_atomic(output, tsm::to_json_text(task->run(trajectory, query, trajectory_path)));
     } else {
       const auto names = task->query_names();
       const Eigen::VectorXd query =

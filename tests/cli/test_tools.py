@@ -55,6 +55,28 @@ class PaperPipeline(ToolTest):
         for t, y in rows:
             self.assertAlmostEqual(y, paper(t, 6, 2.5), places=12)
 
+    def test_run_scores_against_the_truth(self):
+        code, out, err = run("simulate-lwr", "truth", TASK, "--query", "6,2.5", "-o", self.path("truth.csv"))
+        self.assertEqual(code, 0, err)
+        code, out, err = run("simulate-lwr", "run", TASK, self.path("truth.csv"), "--query", "6,2.5")
+        self.assertEqual(code, 0, err)
+        report = json.loads(out)
+        self.assertEqual(report["cost"], 0.0)
+        self.assertTrue(report["success"])
+        # A trajectory off by 0.1 everywhere after t = 3, and exact before.
+        with open(self.path("truth.csv")) as f:
+            lines = f.read().splitlines()
+        shifted = [lines[0]] + [f"{t},{float(y) + (0.1 if float(t) > 3 else 0)}" for t, y in
+                                (l.split(",") for l in lines[1:])]
+        self.write("shifted.csv", "\n".join(shifted) + "\n")
+        report = json.loads(run("simulate-lwr", "run", TASK, self.path("shifted.csv"), "--query", "6,2.5")[1])
+        self.assertAlmostEqual(report["measures"]["rmse_t_gt_3"], 0.1, places=9)
+        self.assertAlmostEqual(report["measures"]["rmse_t_le_3"], 0.0, places=12)
+        self.write("wrong.csv", "t,x\n0,1\n1,2\n")
+        code, _, err = run("simulate-lwr", "run", TASK, self.path("wrong.csv"), "--query", "6,2.5")
+        self.assertEqual(code, 1)
+        self.assertIn("wrong.csv:1: expected the columns t,y", err)
+
     def test_fit_then_rollout_reproduces_on_the_own_grid(self):
         dmps = self.path("dmps.json")
         code, _, err = run("dmp-fit", self.manifest, "-o", dmps)

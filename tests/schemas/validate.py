@@ -61,6 +61,8 @@ class Schemas(unittest.TestCase):
         tool("metric-init", dmps, "-o", os.path.join(cls.dir, "m3.json"), "--times", "1,2.5,4", "--rho", "3", "-q")
         tool("blend", dmps, "--metric", os.path.join(cls.dir, "m3.json"), "--query", "6,2.5", "-q",
              "-o", os.path.join(cls.dir, "blend.csv"), "--weights-out", os.path.join(cls.dir, "weights.csv"))
+        tool("simulate-lwr", "run", task, os.path.join(cls.dir, "blend.csv"), "--query", "6,2.5",
+             "-o", os.path.join(cls.dir, "report.json"))
 
     @classmethod
     def tearDownClass(cls):
@@ -100,6 +102,13 @@ class Schemas(unittest.TestCase):
         bad = load(os.path.join(self.dir, "m3.json"))
         bad["normalization"] = "m00"
         self.assertFalse(v.is_valid(bad))
+
+    def test_reports(self):
+        v = schema("report.schema.json")
+        report = load(os.path.join(self.dir, "report.json"))
+        v.validate(report)
+        report["cost"] = -1
+        self.assertFalse(v.is_valid(report))
 
     def test_task_files(self):
         v = schema("task.schema.json")

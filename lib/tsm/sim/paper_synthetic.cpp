@@ -89,4 +89,36 @@ std::vector<GeneratedDemo> PaperSyntheticTask::demonstrations(std::uint64_t /*se
   return out;
 }
 
+Json PaperSyntheticTask::run(const Trajectory& trajectory, const Eigen::VectorXd& query,
+                             const std::string& file) const {
+  if (query.size() != 2)
+    throw UsageError("the paper-synthetic query is (h, v): expected 2 values, got " + std::to_string(query.size()));
+  if (trajectory.dof_names != dof_names())
+    throw InputError(file, 1, "expected the columns t,y of the paper-synthetic task");
+  double all = 0, early = 0, late = 0;
+  Eigen::Index n_early = 0, n_late = 0;
+  for (Eigen::Index k = 0; k < trajectory.samples(); ++k) {
+    const double t = trajectory.t(k);
+    const double e = trajectory.y(k, 0) - value(t, query(0), query(1));
+    all += e * e;
+    if (t <= 3.0) {
+      early += e * e;
+      ++n_early;
+    } else {
+      late += e * e;
+      ++n_late;
+    }
+  }
+  auto rms = [](double sum, Eigen::Index n) { return n > 0 ? Json(std::sqrt(sum / static_cast<double>(n))) : Json(nullptr); };
+  Json report = Json::object();
+  report["format"] = "tsm-report";
+  report["version"] = 1;
+  report["task"] = type();
+  report["query"] = std::vector<double>{query(0), query(1)};
+  report["cost"] = std::sqrt(all / static_cast<double>(trajectory.samples()));
+  report["success"] = true;
+  report["measures"] = Json{{"rmse", report["cost"]}, {"rmse_t_le_3", rms(early, n_early)}, {"rmse_t_gt_3", rms(late, n_late)}};
+  return report;
+}
+
 }  // namespace tsm

@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 
 #include "tsm/io/dataset.hpp"
+#include "tsm/io/document.hpp"
 #include "tsm/io/trajectory_csv.hpp"
 
 namespace tsm {
@@ -31,6 +32,10 @@ class SimulatedTask {
   virtual std::vector<GeneratedDemo> demonstrations(std::uint64_t seed) const = 0;
   // The oracle's trajectory for `query` (UsageError for a query of the wrong length).
   virtual Trajectory truth(const Eigen::VectorXd& query) const = 0;
+  // Executes `trajectory` in the situation `query` and scores it: a report with a
+  // scalar `cost` (lower is better), `success`, and the task's own measures.
+  // InputError naming `file` for a trajectory that does not fit the task.
+  virtual Json run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file) const = 0;
 };
 
 // Reads and checks a task file; an unknown `task` type is an InputError.
