@@ -18,8 +18,15 @@ add_library(tsm STATIC
   blend/blender.cpp
   blend/blend.cpp
   learn/leave_one_out.cpp
+  learn/parameters.cpp
+  learn/costs.cpp
+  learn/optimizers.cpp
+  learn/refine.cpp
   sim/task.cpp
   sim/paper_synthetic.cpp
 )
 target_include_directories(tsm PUBLIC ${PROJECT_SOURCE_DIR}/lib)
-target_link_libraries(tsm PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE yaml-cpp)
+find_path(LBFGSPP_INCLUDE_DIR LBFGS.h PATH_SUFFIXES include REQUIRED)  # Debian liblbfgspp-dev, header-only
+find_package(Threads REQUIRED)
+target_include_directories(tsm PRIVATE ${LBFGSPP_INCLUDE_DIR})
+target_link_libraries(tsm PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads PRIVATE yaml-cpp)

@@ -36,7 +36,8 @@ QuerySchedule read_query_schedule(const std::string& path, const std::vector<std
 }
 
 BlendResult blend(const DmpSet& set, const Metric& metric, const Eigen::VectorXd& query, double dt,
-                  const BlendOptions& options, const QuerySchedule* schedule) {
+                  const BlendOptions& options, const QuerySchedule* schedule,
+                  std::shared_ptr<const NormalizedRollouts> rollouts) {
   if (!(dt > 0) || !std::isfinite(dt)) throw UsageError("--dt must be a positive number of seconds");
   Eigen::VectorXd current = query;
   std::size_t next_change = 0;
@@ -48,7 +49,7 @@ BlendResult blend(const DmpSet& set, const Metric& metric, const Eigen::VectorXd
   }
   BlendOptions grid = options;
   grid.grid_step = dt;
-  Blender blender(set, metric, current, grid);
+  Blender blender(set, metric, current, grid, std::move(rollouts));
   const double duration = blender.duration();
   const auto intervals = static_cast<Eigen::Index>(std::max(1.0, std::round(duration / dt)));
   if (intervals > 100000000) throw UsageError("--dt is so small that the blend would have over 1e8 samples");

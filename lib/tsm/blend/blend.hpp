@@ -29,7 +29,8 @@ struct BlendResult {
 // exactly at the blended duration T; the schedule, if any, changes the query at its
 // times (the query in force at t = 0 is its row at or before 0, else `query`).
 BlendResult blend(const DmpSet& set, const Metric& metric, const Eigen::VectorXd& query, double dt,
-                  const BlendOptions& options = {}, const QuerySchedule* schedule = nullptr);
+                  const BlendOptions& options = {}, const QuerySchedule* schedule = nullptr,
+                  std::shared_ptr<const NormalizedRollouts> rollouts = nullptr);
 
 // The default output step: the median of the demonstrations' mean sample steps.
 double default_blend_step(const DmpSet& set);

@@ -13,7 +13,7 @@ constexpr double kInfinity = std::numeric_limits<double>::infinity();
 }
 
 Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd& initial_query,
-                 const BlendOptions& options)
+                 const BlendOptions& options, std::shared_ptr<const NormalizedRollouts> rollouts)
     : metric_(metric),
       dofs_(static_cast<Eigen::Index>(set.dof_names.size())),
       demos_(static_cast<Eigen::Index>(set.dmps.size())),
@@ -51,13 +51,20 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
   // The same count as the offline blend grid, so that its samples fall on the nodes.
   const double intervals = std::round(initial_duration / options.grid_step);
   if (intervals > 1e7) throw UsageError("the blend grid step is too small for the duration (over 1e7 nodes)");
-  nodes_ = static_cast<std::size_t>(std::max(1.0, intervals)) + 1;  // >= 2
-  rollouts_ = normalized_rollouts(set, nodes_);
+  if (rollouts) {
+    if (rollouts->demos != demos_ || rollouts->positions.rows() != dofs_)
+      throw UsageError("the precomputed rollouts do not belong to this DMP set");
+    rollouts_ = std::move(rollouts);
+  } else {
+    const auto nodes = static_cast<std::size_t>(std::max(1.0, intervals)) + 1;  // >= 2
+    rollouts_ = std::make_shared<const NormalizedRollouts>(normalized_rollouts(set, nodes));
+  }
+  nodes_ = rollouts_->nodes;
   const auto nodes = static_cast<Eigen::Index>(nodes_);
   node_speed_.setZero(dofs_, nodes);
   for (Eigen::Index j = 0; j < nodes; ++j)
     for (Eigen::Index i = 0; i < demos_; ++i)
-      node_speed_.col(j) = node_speed_.col(j).cwiseMax(rollouts_.slopes.col(j * demos_ + i).cwiseAbs() / durations_(i));
+      node_speed_.col(j) = node_speed_.col(j).cwiseMax(rollouts_->slopes.col(j * demos_ + i).cwiseAbs() / durations_(i));
   reset(initial_query);
 }
 
@@ -94,11 +101,11 @@ void Blender::blend_at(double s, const Eigen::Ref<const Eigen::VectorXd>& w, Eig
   const double h00 = 2 * u3 - 3 * u2 + 1, h10 = (u3 - 2 * u2 + u) * h;
   const double h01 = -2 * u3 + 3 * u2, h11 = (u3 - u2) * h;
   const auto a = static_cast<std::size_t>(j), b = a + 1;
-  out.noalias() = h00 * (rollouts_.node_positions(a) * w);
+  out.noalias() = h00 * (rollouts_->node_positions(a) * w);
   if (u == 0.0) return;
-  out.noalias() += h01 * (rollouts_.node_positions(b) * w);
-  out.noalias() += h10 * (rollouts_.node_slopes(a) * w);
-  out.noalias() += h11 * (rollouts_.node_slopes(b) * w);
+  out.noalias() += h01 * (rollouts_->node_positions(b) * w);
+  out.noalias() += h10 * (rollouts_->node_slopes(a) * w);
+  out.noalias() += h11 * (rollouts_->node_slopes(b) * w);
 }
 
 double Blender::adaptive_rate(double t) {

@@ -21,6 +21,7 @@
 // moves at most about 1.4 times as fast as any demonstration there; 3 / T bounds the
 // transition to the movement's length when the demonstrations are at rest.
 #include <limits>
+#include <memory>
 #include <optional>
 
 #include <Eigen/Core>
@@ -50,8 +51,10 @@ struct TransitionEvent {
 
 class Blender {
  public:
+  // With `rollouts`, the DMPs are not rolled out again (many blends of one DMP set:
+  // metric-refine); their grid then sets the resolution.
   Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd& initial_query,
-          const BlendOptions& options = {});
+          const BlendOptions& options = {}, std::shared_ptr<const NormalizedRollouts> rollouts = nullptr);
 
   // Back to t = 0 with query q: weights are set directly (no transition), and the
   // duration becomes the weighted mean duration at q. Allocates nothing.
@@ -84,7 +87,7 @@ class Blender {
   BlendOptions options_;
   Eigen::MatrixXd queries_;          // query x demos
   Eigen::VectorXd durations_;
-  NormalizedRollouts rollouts_;
+  std::shared_ptr<const NormalizedRollouts> rollouts_;
   Eigen::MatrixXd node_speed_;       // dofs x nodes: max_i |y_i'| in the demonstration's own time
   KernelWeights kernel_;
 

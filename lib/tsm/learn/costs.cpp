@@ -1,0 +1,248 @@
+#include "tsm/learn/costs.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <sstream>
+
+#include "tsm/io/errors.hpp"
+#include "tsm/io/text.hpp"
+
+namespace tsm {
+
+double MetricCost::evaluate(const std::vector<Eigen::MatrixXd>& /*effective*/,
+                            std::vector<Eigen::MatrixXd>* /*gradient*/) const {
+  throw UsageError("the " + name() + " cost has no gradient");
+}
+
+// ---------------------------------------------------------------------------------
+LooCost::LooCost(const DmpSet& set, const Metric& layout)
+    : loo_(set,
+           normalized_rollouts(set, static_cast<std::size_t>(std::max(201.0, 1 + std::ceil(layout.duration / 0.01)))),
+           layout.duration),
+      pieces_(loo_.prepare(layout)) {
+  for (const auto& p : pieces_) samples_ += p.samples;
+}
+
+double LooCost::evaluate(const std::vector<Eigen::MatrixXd>& effective, std::vector<Eigen::MatrixXd>* gradient) const {
+  const double norm = static_cast<double>(loo_.demos()) * samples_;
+  double sum = 0;
+  if (gradient) gradient->resize(pieces_.size());
+  for (std::size_t p = 0; p < pieces_.size(); ++p) {
+    sum += loo_.squared_error(pieces_[p], effective[p], gradient ? &(*gradient)[p] : nullptr);
+    if (gradient) (*gradient)[p] /= norm;
+  }
+  return sum / norm;
+}
+
+double LooCost::evaluate(const Metric& metric) const {
+  std::vector<Eigen::MatrixXd> a;
+  for (const MetricPiece& p : metric.pieces) a.push_back(p.alpha * p.M);
+  return evaluate(a, nullptr);
+}
+
+std::vector<double> LooCost::piece_costs(const Metric& metric) const {
+  std::vector<double> out;
+  for (std::size_t p = 0; p < pieces_.size(); ++p)
+    out.push_back(loo_.squared_error(pieces_[p], metric.pieces[p].alpha * metric.pieces[p].M) /
+                  (static_cast<double>(loo_.demos()) * std::max(pieces_[p].samples, 1.0)));
+  return out;
+}
+
+// ---------------------------------------------------------------------------------
+BlendContext::BlendContext(const DmpSet& s, std::vector<Eigen::VectorXd> q) : set(&s), queries(std::move(q)) {
+  if (queries.empty()) throw UsageError("this cost needs --queries: the situations to blend and score");
+  for (const auto& query : queries)
+    if (query.size() != static_cast<Eigen::Index>(s.query_names.size()))
+      throw UsageError("a query in --queries has the wrong number of values");
+  dt = default_blend_step(s);
+  double longest = 0;
+  for (const Dmp& d : s.dmps) longest = std::max(longest, d.duration);
+  const auto nodes = static_cast<std::size_t>(std::max(2.0, std::round(longest / dt) + 1));
+  rollouts = std::make_shared<const NormalizedRollouts>(normalized_rollouts(s, nodes));
+}
+
+Trajectory BlendContext::blend_at(const Metric& metric, const Eigen::VectorXd& query) const {
+  return blend(*set, metric, query, dt, {}, nullptr, rollouts).trajectory;
+}
+
+namespace {
+// Linear interpolation of a trajectory's first DOFs at time t (held at the ends).
+double mean_squared_error(const Trajectory& blended, const Trajectory& truth) {
+  double sum = 0;
+  Eigen::Index k = 0;
+  const Eigen::Index n = blended.samples();
+  for (Eigen::Index j = 0; j < truth.samples(); ++j) {
+    const double t = truth.t(j);
+    while (k + 2 < n && blended.t(k + 1) < t) ++k;
+    Eigen::RowVectorXd y;
+    if (t <= blended.t(0)) {
+      y = blended.y.row(0);
+    } else if (t >= blended.t(n - 1)) {
+      y = blended.y.row(n - 1);
+    } else {
+      const double u = (t - blended.t(k)) / (blended.t(k + 1) - blended.t(k));
+      y = (1 - u) * blended.y.row(k) + u * blended.y.row(k + 1);
+    }
+    sum += (y - truth.y.row(j)).squaredNorm();
+  }
+  return sum / static_cast<double>(truth.samples() * truth.dofs());
+}
+}  // namespace
+
+TruthCost::TruthCost(const DmpSet& set, std::shared_ptr<const SimulatedTask> task, std::vector<Eigen::VectorXd> queries)
+    : context_(set, std::move(queries)), task_(std::move(task)) {
+  if (task_->dof_names() != set.dof_names) throw UsageError("the task's degrees of freedom differ from the DMP set's");
+  for (const auto& q : context_.queries) truths_.push_back(task_->truth(q));
+}
+
+double TruthCost::evaluate(const Metric& metric) const {
+  double sum = 0;
+  for (std::size_t k = 0; k < context_.queries.size(); ++k)
+    sum += mean_squared_error(context_.blend_at(metric, context_.queries[k]), truths_[k]);
+  return sum / static_cast<double>(context_.queries.size());
+}
+
+TaskCost::TaskCost(const DmpSet& set, std::shared_ptr<const SimulatedTask> task, std::vector<Eigen::VectorXd> queries)
+    : context_(set, std::move(queries)), task_(std::move(task)) {}
+
+double TaskCost::evaluate(const Metric& metric) const {
+  double sum = 0;
+  for (const auto& q : context_.queries)
+    sum += task_->run(context_.blend_at(metric, q), q, "blend").at("cost").get<double>();
+  return sum / static_cast<double>(context_.queries.size());
+}
+
+// ---------------------------------------------------------------------------------
+double run_cost_command(const std::string& command, const std::vector<std::string>& args, double timeout) {
+  // Everything the child needs is prepared before fork(): other threads may hold
+  // the allocator's lock, so the child only calls async-signal-safe functions.
+  std::vector<std::string> words{"/bin/sh", "-c", command + " \"$@\"", "sh"};
+  words.insert(words.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& w : words) argv.push_back(w.data());
+  argv.push_back(nullptr);
+  int out_pipe[2];
+  if (::pipe2(out_pipe, O_CLOEXEC) != 0) throw RunError(std::string("cannot create a pipe: ") + std::strerror(errno));
+  const int devnull = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    ::close(out_pipe[0]);
+    ::close(out_pipe[1]);
+    if (devnull >= 0) ::close(devnull);
+    throw RunError(std::string("cannot fork: ") + std::strerror(errno));
+  }
+  if (pid == 0) {
+    ::setpgid(0, 0);
+    ::dup2(out_pipe[1], STDOUT_FILENO);
+    if (devnull >= 0) ::dup2(devnull, STDIN_FILENO);
+    ::execv("/bin/sh", argv.data());
+    ::_exit(127);
+  }
+  if (devnull >= 0) ::close(devnull);
+  ::close(out_pipe[1]);
+  std::string output;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout);
+  bool timed_out = false;
+  char buffer[4096];
+  while (true) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0) {
+      timed_out = true;
+      break;
+    }
+    pollfd fd{out_pipe[0], POLLIN, 0};
+    const int ready = ::poll(&fd, 1, static_cast<int>(std::min<long long>(left.count(), 1000)));
+    if (ready < 0 && errno == EINTR) continue;
+    if (ready == 0) continue;
+    const ssize_t n = ::read(out_pipe[0], buffer, sizeof buffer);
+    if (n <= 0) break;
+    output.append(buffer, static_cast<std::size_t>(n));
+    if (output.size() > (16u << 20)) output.erase(0, output.size() - (1u << 20));
+  }
+  ::close(out_pipe[0]);
+  if (timed_out) ::kill(-pid, SIGKILL);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (timed_out)
+    throw RunError("cost command `" + command + "` timed out after " + format_number(timeout) +
+                   " s (--cost-timeout)");
+  if (WIFSIGNALED(status))
+    throw RunError("cost command `" + command + "` was killed by signal " + std::to_string(WTERMSIG(status)));
+  if (WEXITSTATUS(status) != 0)
+    throw RunError("cost command `" + command + "` failed with exit status " + std::to_string(WEXITSTATUS(status)));
+  // The last token on stdout that reads as a finite number.
+  std::istringstream tokens(output);
+  std::string word;
+  double value = 0;
+  bool found = false;
+  while (tokens >> word) {
+    double v = 0;
+    const char* first = word.data() + (word[0] == '+' ? 1 : 0);
+    const auto r = std::from_chars(first, word.data() + word.size(), v);
+    if (r.ec == std::errc() && r.ptr == word.data() + word.size() && std::isfinite(v)) {
+      value = v;
+      found = true;
+    }
+  }
+  if (!found) throw RunError("cost command `" + command + "` printed no number on stdout (exit status 0)");
+  return value;
+}
+
+CommandCost::CommandCost(const DmpSet& set, std::string command, std::vector<Eigen::VectorXd> queries, double timeout)
+    : context_(set, std::move(queries)), command_(std::move(command)), timeout_(timeout) {
+  if (!(timeout > 0)) throw UsageError("--cost-timeout must be positive");
+}
+
+double CommandCost::evaluate(const Metric& metric) const {
+  double sum = 0;
+  for (const auto& q : context_.queries) {
+    const Trajectory blended = context_.blend_at(metric, q);
+    std::string path = (std::filesystem::temp_directory_path() / "tsm-cost-XXXXXX.csv").string();
+    const int fd = ::mkstemps(path.data(), 4);
+    if (fd < 0) throw RunError(std::string("cannot create a temporary file: ") + std::strerror(errno));
+    ::close(fd);
+    std::string query;
+    for (Eigen::Index k = 0; k < q.size(); ++k) query += (k ? "," : "") + format_number(q(k));
+    try {
+      write_text_file_atomic(path, format_trajectory_csv(blended));
+      sum += run_cost_command(command_, {path, query}, timeout_);
+    } catch (...) {
+      ::unlink(path.c_str());
+      throw;
+    }
+    ::unlink(path.c_str());
+  }
+  return sum / static_cast<double>(context_.queries.size());
+}
+
+std::vector<Eigen::VectorXd> read_queries(const std::string& path, const std::vector<std::string>& query_names) {
+  const CsvTable table = parse_csv_table(read_text_file(path), path);
+  std::vector<std::size_t> column;
+  for (const std::string& name : query_names) {
+    const auto it = std::find(table.names.begin(), table.names.end(), name);
+    if (it == table.names.end()) throw InputError(path, 0, "no column for the query variable `" + name + "`");
+    column.push_back(static_cast<std::size_t>(it - table.names.begin()));
+  }
+  if (table.names.size() != query_names.size()) throw InputError(path, 0, "expected exactly the query names as columns");
+  if (table.rows.empty()) throw InputError(path, 0, "no queries: expected at least one row");
+  std::vector<Eigen::VectorXd> out;
+  for (const auto& row : table.rows) {
+    Eigen::VectorXd q(static_cast<Eigen::Index>(column.size()));
+    for (std::size_t k = 0; k < column.size(); ++k) q(static_cast<Eigen::Index>(k)) = row[column[k]];
+    out.push_back(q);
+  }
+  return out;
+}
+
+}  // namespace tsm

@@ -1,0 +1,107 @@
+#pragma once
+// The costs metric-refine minimizes. Every cost is a function of the metric alone
+// and is safe to evaluate from several threads at once.
+//   loo      leave-one-out reproduction error (no simulator), with its gradient;
+//   truth    mean squared error of the blend against the task's ground truth at the
+//            given queries (the reward of the paper's simulated experiment);
+//   task     the blend executed by the simulated task at each query: mean report cost;
+//   command  an external command scores each blend (a real robot, another simulator).
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "tsm/blend/blend.hpp"
+#include "tsm/dmp/normalized_rollouts.hpp"
+#include "tsm/learn/leave_one_out.hpp"
+#include "tsm/sim/task.hpp"
+
+namespace tsm {
+
+class MetricCost {
+ public:
+  virtual ~MetricCost() = default;
+  virtual std::string name() const = 0;
+  virtual double evaluate(const Metric& metric) const = 0;
+  virtual bool differentiable() const { return false; }
+  // The cost and dC/dA_k for each piece's effective metric A_k = alpha_k M_k.
+  virtual double evaluate(const std::vector<Eigen::MatrixXd>& effective, std::vector<Eigen::MatrixXd>* gradient) const;
+  // Per-piece parts, for the learning-curve log (empty when the cost has none).
+  virtual std::vector<double> piece_costs(const Metric& /*metric*/) const { return {}; }
+};
+
+class LooCost : public MetricCost {
+ public:
+  // Pieces as in `layout` (the times of the metric being refined).
+  LooCost(const DmpSet& set, const Metric& layout);
+  std::string name() const override { return "loo"; }
+  double evaluate(const Metric& metric) const override;
+  bool differentiable() const override { return true; }
+  double evaluate(const std::vector<Eigen::MatrixXd>& effective, std::vector<Eigen::MatrixXd>* gradient) const override;
+  std::vector<double> piece_costs(const Metric& metric) const override;
+
+ private:
+  LeaveOneOut loo_;
+  std::vector<LeaveOneOut::Piece> pieces_;
+  double samples_ = 0;
+};
+
+// Shared by the costs that blend: the DMP set, its rollouts, the output step.
+struct BlendContext {
+  const DmpSet* set = nullptr;
+  std::shared_ptr<const NormalizedRollouts> rollouts;
+  double dt = 0.01;
+  std::vector<Eigen::VectorXd> queries;
+
+  BlendContext(const DmpSet& set, std::vector<Eigen::VectorXd> queries);
+  Trajectory blend_at(const Metric& metric, const Eigen::VectorXd& query) const;
+};
+
+class TruthCost : public MetricCost {
+ public:
+  TruthCost(const DmpSet& set, std::shared_ptr<const SimulatedTask> task, std::vector<Eigen::VectorXd> queries);
+  std::string name() const override { return "truth"; }
+  double evaluate(const Metric& metric) const override;
+
+ private:
+  BlendContext context_;
+  std::shared_ptr<const SimulatedTask> task_;
+  std::vector<Trajectory> truths_;
+};
+
+class TaskCost : public MetricCost {
+ public:
+  TaskCost(const DmpSet& set, std::shared_ptr<const SimulatedTask> task, std::vector<Eigen::VectorXd> queries);
+  std::string name() const override { return "task"; }
+  double evaluate(const Metric& metric) const override;
+
+ private:
+  BlendContext context_;
+  std::shared_ptr<const SimulatedTask> task_;
+};
+
+// For each query: the blend goes to a temporary CSV, `/bin/sh -c 'COMMAND "$@"'` runs
+// with that path and the query (comma-separated) as arguments, and the last number it
+// prints on stdout is the cost; the mean over queries is returned. A command that
+// exits non-zero, outlives `timeout` seconds or prints no number is a RunError that
+// names the command and says which.
+class CommandCost : public MetricCost {
+ public:
+  CommandCost(const DmpSet& set, std::string command, std::vector<Eigen::VectorXd> queries, double timeout);
+  std::string name() const override { return "command"; }
+  double evaluate(const Metric& metric) const override;
+
+ private:
+  BlendContext context_;
+  std::string command_;
+  double timeout_;
+};
+
+// Runs `/bin/sh -c 'COMMAND "$@"' sh ARGS...` and returns the last number on its
+// stdout (the machinery of CommandCost, exposed for tests).
+double run_cost_command(const std::string& command, const std::vector<std::string>& args, double timeout);
+
+// The query list of --queries: a CSV whose columns are the query names (any order;
+// an optional leading `t` column is not allowed: these are situations, not a schedule).
+std::vector<Eigen::VectorXd> read_queries(const std::string& path, const std::vector<std::string>& query_names);
+
+}  // namespace tsm

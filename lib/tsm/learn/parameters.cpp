@@ -1,0 +1,108 @@
+#include "tsm/learn/parameters.hpp"
+
+#include <cmath>
+
+#include <Eigen/Eigenvalues>
+
+#include "tsm/io/errors.hpp"
+
+namespace tsm {
+
+namespace {
+constexpr double kTiny = 1e-300;
+}
+
+MetricParameters::MetricParameters(const Metric& initial, Normalization normalization, bool fix_alpha)
+    : base_(initial),
+      normalization_(normalization),
+      fix_alpha_(fix_alpha),
+      q_(static_cast<Eigen::Index>(initial.query_names.size())),
+      pieces_(static_cast<Eigen::Index>(initial.pieces.size())),
+      per_piece_(q_ * q_ + (fix_alpha ? 0 : 1)) {
+  initial_.resize(size());
+  for (Eigen::Index k = 0; k < pieces_; ++k) {
+    const MetricPiece& piece = initial.pieces[static_cast<std::size_t>(k)];
+    // Z with Z Z^T = M (unit trace), by the symmetric eigendecomposition.
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(piece.M);
+    Eigen::MatrixXd z = eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal();
+    double alpha = piece.alpha;  // of the unit-trace form
+    if (normalization == Normalization::m00) {
+      if (!(piece.M(0, 0) > 1e-12))
+        throw UsageError("the M[0][0] = 1 normalization needs M[0][0] > 0 in every piece");
+      alpha *= piece.M(0, 0);   // A = alpha M = (alpha M00) (M / M00)
+      z /= std::sqrt(piece.M(0, 0));
+    }
+    Eigen::Map<Eigen::MatrixXd>(initial_.data() + k * per_piece_, q_, q_) = z;
+    fixed_alpha_.push_back(alpha);
+    if (!fix_alpha) initial_(k * per_piece_ + q_ * q_) = std::log(std::max(alpha, 1e-300));
+  }
+}
+
+Eigen::MatrixXd MetricParameters::z_of(const Eigen::VectorXd& theta, Eigen::Index piece) const {
+  return Eigen::Map<const Eigen::MatrixXd>(theta.data() + piece * per_piece_, q_, q_);
+}
+
+double MetricParameters::alpha_of(const Eigen::VectorXd& theta, Eigen::Index piece) const {
+  return fix_alpha_ ? fixed_alpha_[static_cast<std::size_t>(piece)] : std::exp(theta(piece * per_piece_ + q_ * q_));
+}
+
+Eigen::MatrixXd MetricParameters::normalize(const Eigen::MatrixXd& p) const {
+  const double scale = normalization_ == Normalization::trace ? p.trace() : p(0, 0);
+  return p / std::max(scale, kTiny);
+}
+
+std::vector<Eigen::MatrixXd> MetricParameters::normalized(const Eigen::VectorXd& theta) const {
+  std::vector<Eigen::MatrixXd> out;
+  for (Eigen::Index k = 0; k < pieces_; ++k) {
+    const Eigen::MatrixXd z = z_of(theta, k);
+    out.push_back(normalize(z * z.transpose()));
+  }
+  return out;
+}
+
+std::vector<Eigen::MatrixXd> MetricParameters::effective(const Eigen::VectorXd& theta) const {
+  std::vector<Eigen::MatrixXd> out = normalized(theta);
+  for (Eigen::Index k = 0; k < pieces_; ++k) out[static_cast<std::size_t>(k)] *= alpha_of(theta, k);
+  return out;
+}
+
+Metric MetricParameters::decode(const Eigen::VectorXd& theta) const {
+  Metric metric = base_;
+  const std::vector<Eigen::MatrixXd> a = effective(theta);
+  for (Eigen::Index k = 0; k < pieces_; ++k) {
+    MetricPiece& piece = metric.pieces[static_cast<std::size_t>(k)];
+    normalize_piece(a[static_cast<std::size_t>(k)], 1.0, piece);
+  }
+  return metric;
+}
+
+Eigen::VectorXd MetricParameters::chain(const Eigen::VectorXd& theta, const std::vector<Eigen::MatrixXd>& dA,
+                                        const std::vector<Eigen::MatrixXd>& dN) const {
+  Eigen::VectorXd grad = Eigen::VectorXd::Zero(size());
+  for (Eigen::Index k = 0; k < pieces_; ++k) {
+    const auto ks = static_cast<std::size_t>(k);
+    const Eigen::MatrixXd z = z_of(theta, k);
+    const Eigen::MatrixXd p = z * z.transpose();
+    const double alpha = alpha_of(theta, k);
+    const Eigen::MatrixXd n = normalize(p);
+    // dC/dN = alpha dC/dA + dP/dN; d/dlog alpha = alpha <dC/dA, N>.
+    Eigen::MatrixXd g = alpha * dA[ks];
+    if (!dN.empty()) g += dN[ks];
+    Eigen::MatrixXd dz;
+    if (normalization_ == Normalization::trace) {
+      // N = P / tr(P): dN = dP / tau - P dtau / tau^2, dP = dZ Z^T + Z dZ^T, dtau = 2 <Z, dZ>.
+      const double tau = std::max(p.trace(), kTiny);
+      dz = (2.0 / tau) * (g * z - (g.cwiseProduct(p).sum() / tau) * z);
+    } else {
+      // N = P / P00: dN = dP / P00 - P dP00 / P00^2, dP00 = 2 Z_0 . dZ_0.
+      const double p00 = std::max(p(0, 0), kTiny);
+      dz = (2.0 / p00) * (g * z);
+      dz.row(0) -= (2.0 * g.cwiseProduct(p).sum() / (p00 * p00)) * z.row(0);
+    }
+    Eigen::Map<Eigen::MatrixXd>(grad.data() + k * per_piece_, q_, q_) = dz;
+    if (!fix_alpha_) grad(k * per_piece_ + q_ * q_) = alpha * dA[ks].cwiseProduct(n).sum();
+  }
+  return grad;
+}
+
+}  // namespace tsm

@@ -1,0 +1,122 @@
+#include "tsm/learn/refine.hpp"
+
+#include "tsm/io/errors.hpp"
+#include "tsm/io/trajectory_csv.hpp"
+
+namespace tsm {
+
+RefineAlgorithm algorithm_from_name(const std::string& name) {
+  if (name == "power") return RefineAlgorithm::power;
+  if (name == "pi2") return RefineAlgorithm::pi2;
+  if (name == "pg") return RefineAlgorithm::pg;
+  if (name == "cmaes") return RefineAlgorithm::cmaes;
+  if (name == "lbfgs") return RefineAlgorithm::lbfgs;
+  throw UsageError("unknown algorithm \"" + name + "\", expected power, pi2, pg, cmaes or lbfgs");
+}
+
+std::string algorithm_name(RefineAlgorithm algorithm) {
+  switch (algorithm) {
+    case RefineAlgorithm::power: return "power";
+    case RefineAlgorithm::pi2: return "pi2";
+    case RefineAlgorithm::pg: return "pg";
+    case RefineAlgorithm::cmaes: return "cmaes";
+    case RefineAlgorithm::lbfgs: return "lbfgs";
+  }
+  return "?";
+}
+
+std::string format_refine_log(const RefineResult& result) {
+  std::vector<std::string> names{"iteration", "evaluations", "mean_cost", "best_cost"};
+  const std::size_t pieces = result.log.empty() ? 0 : result.log.front().piece_costs.size();
+  for (std::size_t k = 0; k < pieces; ++k) names.push_back("piece_" + std::to_string(k));
+  Eigen::MatrixXd rows(static_cast<Eigen::Index>(result.log.size()), static_cast<Eigen::Index>(names.size()));
+  for (std::size_t r = 0; r < result.log.size(); ++r) {
+    const auto& row = result.log[r];
+    const auto i = static_cast<Eigen::Index>(r);
+    rows(i, 0) = row.search.iteration;
+    rows(i, 1) = static_cast<double>(row.search.evaluations);
+    rows(i, 2) = row.search.mean_cost;
+    rows(i, 3) = row.search.best_cost;
+    for (std::size_t k = 0; k < pieces; ++k) rows(i, static_cast<Eigen::Index>(4 + k)) = row.piece_costs[k];
+  }
+  return format_csv_table(names, rows);
+}
+
+RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const RefineOptions& options,
+                           const SearchProgress& progress) {
+  if (options.anchor < 0) throw UsageError("--anchor must be >= 0");
+  if (options.algorithm == RefineAlgorithm::lbfgs && !cost.differentiable())
+    throw UsageError("lbfgs needs a cost with a gradient (loo); use power, pi2, pg or cmaes for the " + cost.name() +
+                     " cost");
+  const MetricParameters params(initial, options.normalization, options.fix_alpha);
+  const Eigen::VectorXd theta0 = params.initial();
+  const std::vector<Eigen::MatrixXd> n0 = params.normalized(theta0);
+
+  RefineResult result;
+  result.initial_cost = cost.evaluate(params.decode(theta0));
+  const double weight = options.anchor * result.initial_cost;
+  auto penalty = [&](const std::vector<Eigen::MatrixXd>& n) {
+    double p = 0;
+    for (std::size_t k = 0; k < n.size(); ++k) p += (n[k] - n0[k]).squaredNorm();
+    return weight * p;
+  };
+  const SearchProgress logged = [&](const SearchLogRow& row) {
+    RefineLogRow entry;
+    entry.search = row;
+    entry.piece_costs = cost.piece_costs(params.decode(row.best));
+    entry.search.best.resize(0);
+    result.log.push_back(std::move(entry));
+    if (progress) progress(row);
+  };
+  const Objective objective = [&](const Eigen::VectorXd& theta) {
+    return cost.evaluate(params.decode(theta)) + penalty(params.normalized(theta));
+  };
+  switch (options.algorithm) {
+    case RefineAlgorithm::power: result.search = search_power(objective, theta0, options.search, logged); break;
+    case RefineAlgorithm::pi2: result.search = search_pi2(objective, theta0, options.search, logged); break;
+    case RefineAlgorithm::pg: result.search = search_pgpe(objective, theta0, options.search, logged); break;
+    case RefineAlgorithm::cmaes: result.search = search_cmaes(objective, theta0, options.search, logged); break;
+    case RefineAlgorithm::lbfgs: {
+      const GradientObjective with_gradient = [&](const Eigen::VectorXd& theta, Eigen::VectorXd& grad) {
+        std::vector<Eigen::MatrixXd> d_a;
+        const double c = cost.evaluate(params.effective(theta), &d_a);
+        const std::vector<Eigen::MatrixXd> n = params.normalized(theta);
+        std::vector<Eigen::MatrixXd> d_n;
+        for (std::size_t k = 0; k < n.size(); ++k) d_n.push_back(2 * weight * (n[k] - n0[k]));
+        grad = params.chain(theta, d_a, d_n);
+        return c + penalty(n);
+      };
+      result.search = search_lbfgs(with_gradient, theta0, options.search, logged);
+      break;
+    }
+  }
+  result.metric = params.decode(result.search.best);
+  result.final_cost = cost.evaluate(result.metric);
+  result.initial_piece_costs = cost.piece_costs(params.decode(theta0));
+  result.final_piece_costs = cost.piece_costs(result.metric);
+  Json record = Json::object();
+  record["made_by"] = "metric-refine";
+  record["algorithm"] = algorithm_name(options.algorithm);
+  record["cost"] = cost.name();
+  record["initial_cost"] = result.initial_cost;
+  record["final_cost"] = result.final_cost;
+  record["evaluations"] = result.search.evaluations;
+  record["anchor"] = options.anchor;
+  record["normalization"] = options.normalization == Normalization::trace ? "unit-trace" : "m00";
+  record["alpha"] = options.fix_alpha ? "fixed" : "learned";
+  if (options.algorithm != RefineAlgorithm::lbfgs) {
+    record["seed"] = options.search.seed;
+    record["iterations"] = options.search.iterations;
+    record["rollouts"] = options.search.rollouts;
+    record["sigma"] = options.search.sigma;
+  } else {
+    record["converged"] = result.search.converged;
+    record["gradient_norm"] = result.search.gradient_norm;
+    record["gradient_tolerance"] = result.search.gradient_tolerance;
+  }
+  if (!initial.record.empty()) record["initial"] = initial.record;
+  result.metric.record = record;
+  return result;
+}
+
+}  // namespace tsm

@@ -1,0 +1,55 @@
+#pragma once
+// metric-refine: the MDS metric refined by policy search (paper II.C) or, for the
+// leave-one-out cost, by L-BFGS on its exact gradient.
+//
+// The objective is the cost plus an anchoring penalty,
+//
+//   J(theta) = C(theta) + anchor * C(theta_0) * sum_k ||N_k(theta) - N_k(theta_0)||_F^2,
+//
+// N_k the normalized matrices and theta_0 the initial metric. Where a query variable
+// does not matter in a piece the cost is flat along it, and without the penalty an
+// optimizer may leave that part of M anywhere (and segmentation would then compare
+// noise); with it, flat directions stay at metric-init's values. It is scaled by the
+// initial cost so that `anchor` (default 0.01) does not depend on the cost's units.
+#include <string>
+#include <vector>
+
+#include "tsm/learn/costs.hpp"
+#include "tsm/learn/optimizers.hpp"
+#include "tsm/learn/parameters.hpp"
+
+namespace tsm {
+
+enum class RefineAlgorithm { power, pi2, pg, cmaes, lbfgs };
+RefineAlgorithm algorithm_from_name(const std::string& name);  // UsageError otherwise
+std::string algorithm_name(RefineAlgorithm algorithm);
+
+struct RefineOptions {
+  RefineAlgorithm algorithm = RefineAlgorithm::lbfgs;
+  SearchOptions search;
+  Normalization normalization = Normalization::trace;
+  bool fix_alpha = false;
+  double anchor = 0.01;
+};
+
+struct RefineLogRow {
+  SearchLogRow search;
+  std::vector<double> piece_costs;  // of the best metric so far (loo only)
+};
+
+struct RefineResult {
+  Metric metric;
+  std::vector<RefineLogRow> log;
+  SearchResult search;
+  double initial_cost = 0, final_cost = 0;     // the cost without the penalty
+  std::vector<double> initial_piece_costs, final_piece_costs;
+};
+
+// The learning curve as CSV: iteration, evaluations, mean_cost, best_cost (the
+// objective, penalty included), then the cost of each piece of the best metric.
+std::string format_refine_log(const RefineResult& result);
+
+RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const RefineOptions& options,
+                           const SearchProgress& progress = {});
+
+}  // namespace tsm
