@@ -26,6 +26,7 @@ add_executable(tsm_unit_tests
   metric/test_mds.cpp
   blend/test_blender.cpp
   learn/test_leave_one_out.cpp
+  learn/test_refine.cpp
 )
 target_link_libraries(tsm_unit_tests PRIVATE tsm_test_support)
 target_compile_definitions(tsm_unit_tests PRIVATE TSM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -43,7 +44,7 @@ add_test(NAME lasa.leave_one_out COMMAND tsm_lasa_loo_tests)
 set_tests_properties(lasa.leave_one_out PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "TSM_LASA_DIR=${TSM_LASA_DIR}")
 
 # Command-line behaviour and schemas: the built tools run on files.
-foreach(suite cli/test_errors cli/test_tools cli/test_blend schemas/validate)
+foreach(suite cli/test_errors cli/test_tools cli/test_blend cli/test_refine schemas/validate)
   string(REPLACE "/" "." name ${suite})
   add_test(NAME ${name} COMMAND ${TSM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/${suite}.py)
   set_tests_properties(${name} PROPERTIES ENVIRONMENT

@@ -276,14 +276,29 @@ SearchResult search_lbfgs(const GradientObjective& f, const Eigen::VectorXd& sta
   param.past = 0;
   param.max_iterations = o.iterations;
   param.linesearch = LBFGSpp::LBFGS_LINESEARCH_BACKTRACKING_STRONG_WOLFE;
-  LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchNocedalWright> solver(param);
+  // A line search that fails (LBFGSpp throws) restarts the solver from the best point
+  // with a fresh curvature memory, as long as the restart before it made progress.
   Eigen::VectorXd x = start;
   double fx = 0;
-  try {
-    iteration = solver.minimize(tracked, x, fx);
-  } catch (const std::exception& e) {
-    result.notes.push_back(std::string("the L-BFGS line search stopped (") + e.what() +
-                           "); finished with the best point found");
+  double restart_cost = result.best_cost;
+  int restarts = 0;
+  while (true) {
+    LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchNocedalWright> solver(param);
+    try {
+      iteration += solver.minimize(tracked, x, fx);
+      break;
+    } catch (const std::exception& e) {
+      const bool progress_made = result.best_cost < restart_cost;
+      if (!progress_made || restarts >= 20 || iteration >= o.iterations) {
+        result.notes.push_back(std::string("the L-BFGS line search stopped (") + e.what() + ") after " +
+                               std::to_string(restarts) + " restarts; finished with the best point found");
+        break;
+      }
+      ++restarts;
+      restart_cost = result.best_cost;
+      x = result.best;
+      param.max_iterations = std::max(1, o.iterations - iteration);
+    }
   }
   result.converged = result.gradient_norm <= result.gradient_tolerance;
   SearchLogRow row;

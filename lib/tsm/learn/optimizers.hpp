@@ -23,8 +23,9 @@
 //   lbfgs  limited-memory BFGS (Debian's LBFGSpp) with the strong Wolfe line search of
 //          Nocedal and Wright (Numerical Optimization, algorithms 3.5 and 3.6) on a cost
 //          with a gradient; it stops when the gradient norm falls below `tolerance`
-//          times the initial cost. A line search that fails ends the run at the best
-//          point found, with a note.
+//          times the initial cost. A line search that fails (LBFGSpp throws) restarts
+//          the solver from the best point with a fresh memory while restarts make
+//          progress; then the run ends at the best point found, with a note.
 #include <cstdint>
 #include <functional>
 #include <string>

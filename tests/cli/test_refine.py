@@ -1,0 +1,110 @@
+"""metric-refine on the paper's demonstrations: every cost, a shell script as the
+cost and each way it fails, the learning curve, and byte-identical outputs for 1
+and 2 threads."""
+import json
+import os
+import stat
+import sys
+import tempfile
+import unittest
+
+sys.path.insert(0, os.path.dirname(__file__))
+from common import SOURCE, ToolTest, run  # noqa: E402
+
+TASK = os.path.join(SOURCE, "data", "tasks", "paper-synthetic.yaml")
+PREVIOUS = "previous result\n"
+
+
+class Refine(ToolTest):
+    @classmethod
+    def setUpClass(cls):
+        cls._shared = tempfile.TemporaryDirectory(prefix="tsm-refine-")
+        d = cls._shared.name
+        assert run("simulate-lwr", "demos", TASK, "-o", os.path.join(d, "demos"))[0] == 0
+        cls.dmps = os.path.join(d, "dmps.json")
+        assert run("dmp-fit", os.path.join(d, "demos", "dataset.json"), "-o", cls.dmps, "-q")[0] == 0
+        cls.m3 = os.path.join(d, "m3.json")
+        assert run("metric-init", cls.dmps, "-o", cls.m3, "--times", "1,2.5,4", "-q")[0] == 0
+
+    @classmethod
+    def tearDownClass(cls):
+        cls._shared.cleanup()
+
+    def refine(self, *args):
+        code, out, err = run("metric-refine", self.dmps, "--metric", self.m3, *args)
+        self.assertEqual(code, 0, err)
+        return err
+
+    def test_loo_lbfgs_converges_and_logs(self):
+        err = self.refine("-o", self.path("r.json"), "--log", self.path("curve.csv"))
+        self.assertIn("lbfgs on the loo cost", err)
+        self.assertIn("converged", err)
+        with open(self.path("r.json")) as f:
+            m = json.load(f)
+        self.assertEqual(m["record"]["made_by"], "metric-refine")
+        self.assertLess(m["record"]["final_cost"], m["record"]["initial_cost"])
+        with open(self.path("curve.csv")) as f:
+            header = f.readline().strip()
+        self.assertEqual(header, "iteration,evaluations,mean_cost,best_cost,piece_0,piece_1,piece_2")
+
+    def test_same_seed_same_bytes_for_1_and_2_threads(self):
+        for algorithm in ("power", "cmaes"):
+            for threads in ("1", "2"):
+                self.refine("-o", self.path(f"{algorithm}-{threads}.json"), "--algorithm", algorithm,
+                            "--iterations", "10", "--seed", "4", "--threads", threads,
+                            "--log", self.path(f"{algorithm}-{threads}.csv"), "-q")
+            self.assertEqual(self.read(f"{algorithm}-1.json"), self.read(f"{algorithm}-2.json"))
+            self.assertEqual(self.read(f"{algorithm}-1.csv"), self.read(f"{algorithm}-2.csv"))
+
+    def test_truth_and_task_costs(self):
+        self.write("q.csv", "v,h\n2.5,6\n1.5,4\n")
+        for cost in ("truth", "task"):
+            err = self.refine("-o", self.path(f"{cost}.json"), "--cost", cost, "--task", TASK,
+                              "--queries", self.path("q.csv"), "--iterations", "5")
+            self.assertIn(f"cmaes on the {cost} cost", err)
+
+    def script(self, name, body):
+        path = self.write(name, "#!/bin/sh\n" + body)
+        os.chmod(path, os.stat(path).st_mode | stat.S_IEXEC)
+        return path
+
+    def test_cost_command(self):
+        # The cost is the mean |y - 1| of the blended CSV: computed by awk in a shell script.
+        script = self.script("cost.sh", 'test -f "$1" || exit 9\ntest "$2" = "6,2.5" || exit 8\n'
+                                        'echo "scoring $1"\n'
+                                        'awk -F, \'NR > 1 { s += ($2 > 1 ? $2 - 1 : 1 - $2); n++ } '
+                                        'END { print s / n }\' "$1"\n')
+        err = self.refine("-o", self.path("c.json"), "--cost-command", script, "--query", "6,2.5",
+                          "--iterations", "3", "--rollouts", "4", "--threads", "2")
+        self.assertIn("cmaes on the command cost", err)
+        self.assertEqual([f for f in os.listdir(tempfile.gettempdir()) if f.startswith("tsm-cost-")], [])
+
+    def expect_failure(self, code, text, *args):
+        self.write("out.json", PREVIOUS)
+        got, _, err = run("metric-refine", self.dmps, "--metric", self.m3, "-o", self.path("out.json"), *args)
+        self.assertEqual(got, code, err)
+        # The command's own stderr passes through; tsm's message is the last line.
+        self.assertTrue(err.strip().splitlines()[-1].startswith("metric-refine: error: "), err)
+        self.assertIn(text, err)
+        self.assertEqual(self.read("out.json").decode(), PREVIOUS)
+
+    def test_cost_command_failures(self):
+        few = ("--query", "6,2.5", "--iterations", "1", "--rollouts", "2")
+        self.expect_failure(1, "failed with exit status 4", "--cost-command", self.script("f.sh", "exit 4\n"), *few)
+        self.expect_failure(1, "printed no number", "--cost-command", self.script("n.sh", "echo none\n"), *few)
+        self.expect_failure(1, "timed out after 0.3 s", "--cost-command", self.script("s.sh", "sleep 10\n"),
+                            "--cost-timeout", "0.3", *few)
+        self.expect_failure(1, "exit status 127", "--cost-command", self.path("missing.sh"), *few)
+        self.expect_failure(2, "needs --queries", "--cost-command", self.script("ok.sh", "echo 1\n"))
+
+    def test_usage_errors(self):
+        self.expect_failure(2, "unknown algorithm", "--algorithm", "sgd")
+        self.expect_failure(2, "lbfgs needs a cost with a gradient", "--algorithm", "lbfgs", "--cost", "truth",
+                            "--task", TASK, "--query", "6,2.5")
+        self.expect_failure(2, "needs --task", "--cost", "truth", "--query", "6,2.5")
+        self.expect_failure(2, "--cost: expected", "--cost", "magic")
+        self.expect_failure(2, "--query: expected 2 values", "--cost", "truth", "--task", TASK, "--query", "6")
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)

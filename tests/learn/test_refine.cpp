@@ -1,0 +1,184 @@
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <iostream>
+#include <random>
+
+#include "support/paper_fixture.hpp"
+#include "tsm/blend/blend.hpp"
+#include "tsm/io/errors.hpp"
+#include "tsm/learn/costs.hpp"
+#include "tsm/learn/refine.hpp"
+#include "tsm/metric/mds.hpp"
+#include "tsm/sim/paper_synthetic.hpp"
+
+namespace {
+const tsm::Metric& paper_metric(int pieces) {
+  static const tsm::Metric one = tsm::init_metric(tsm::test::paper_dmps(), {});
+  static const tsm::Metric three = [] {
+    tsm::MetricInitOptions o;
+    o.times = {1.0, 2.5, 4.0};
+    return tsm::init_metric(tsm::test::paper_dmps(), o);
+  }();
+  return pieces == 1 ? one : three;
+}
+
+double rmse_after_3(const tsm::Metric& metric) {
+  const tsm::Trajectory b = tsm::blend(tsm::test::paper_dmps(), metric, Eigen::Vector2d(6, 2.5), 0.01).trajectory;
+  double sum = 0;
+  int n = 0;
+  for (Eigen::Index k = 0; k < b.samples(); ++k)
+    if (b.t(k) > 3) {
+      sum += std::pow(b.y(k, 0) - tsm::PaperSyntheticTask::value(b.t(k), 6, 2.5), 2);
+      ++n;
+    }
+  return std::sqrt(sum / n);
+}
+}  // namespace
+
+TEST_CASE("the parameters encode a metric and decode it back", "[learn][refine]") {
+  for (auto normalization : {tsm::Normalization::trace, tsm::Normalization::m00}) {
+    const tsm::Metric& m = paper_metric(1);
+    const tsm::MetricParameters params(m, normalization, false);
+    const tsm::Metric back = params.decode(params.initial());
+    CHECK((back.pieces[0].M - m.pieces[0].M).cwiseAbs().maxCoeff() < 1e-12);
+    CHECK(back.pieces[0].alpha == Approx(m.pieces[0].alpha).epsilon(1e-12));
+  }
+}
+
+TEST_CASE("the loo gradient agrees with central finite differences", "[learn][refine][gradient]") {
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  for (int pieces : {1, 3}) {
+    const tsm::Metric& m = paper_metric(pieces);
+    const tsm::LooCost cost(set, m);
+    for (auto normalization : {tsm::Normalization::trace, tsm::Normalization::m00}) {
+      if (normalization == tsm::Normalization::m00 && pieces == 3) continue;  // M[0][0] ~ 0 in piece 2? keep it simple
+      const tsm::MetricParameters params(m, normalization, false);
+      std::mt19937_64 rng(9);
+      std::normal_distribution<double> n(0, 0.05);
+      Eigen::VectorXd theta = params.initial();
+      for (Eigen::Index i = 0; i < theta.size(); ++i) theta(i) += n(rng);  // away from the optimum
+      std::vector<Eigen::MatrixXd> d_a;
+      cost.evaluate(params.effective(theta), &d_a);
+      const Eigen::VectorXd analytic = params.chain(theta, d_a, {});
+      for (Eigen::Index i = 0; i < theta.size(); ++i) {
+        const double h = 1e-6;
+        Eigen::VectorXd plus = theta, minus = theta;
+        plus(i) += h;
+        minus(i) -= h;
+        const double numeric = (cost.evaluate(params.decode(plus)) - cost.evaluate(params.decode(minus))) / (2 * h);
+        INFO("pieces " << pieces << ", parameter " << i);
+        CHECK(analytic(i) == Approx(numeric).margin(1e-7 * std::max(1.0, std::fabs(numeric))).epsilon(1e-5));
+      }
+    }
+  }
+}
+
+TEST_CASE("every algorithm lowers the loo cost; cmaes ends within 1 % of lbfgs", "[learn][refine]") {
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  for (int pieces : {1, 3}) {
+    const tsm::Metric& m = paper_metric(pieces);
+    const tsm::LooCost cost(set, m);
+    tsm::RefineOptions o;
+    o.search.iterations = 500;
+    o.algorithm = tsm::RefineAlgorithm::lbfgs;
+    const tsm::RefineResult lbfgs = tsm::refine_metric(m, cost, o);
+    INFO("gradient norm " << lbfgs.search.gradient_norm << " tolerance " << lbfgs.search.gradient_tolerance << " notes "
+                          << (lbfgs.search.notes.empty() ? "" : lbfgs.search.notes[0]) << " evaluations "
+                          << lbfgs.search.evaluations);
+    CHECK(lbfgs.search.converged);
+    CHECK(lbfgs.final_cost < lbfgs.initial_cost);
+    o.search.iterations = 50;
+    o.search.rollouts = 16;
+    for (auto a : {tsm::RefineAlgorithm::power, tsm::RefineAlgorithm::pi2, tsm::RefineAlgorithm::pg,
+                   tsm::RefineAlgorithm::cmaes}) {
+      o.algorithm = a;
+      const tsm::RefineResult r = tsm::refine_metric(m, cost, o);
+      std::cout << pieces << " piece(s), " << tsm::algorithm_name(a) << ": " << r.initial_cost << " -> "
+                << r.final_cost << " (lbfgs " << lbfgs.final_cost << "), " << r.search.evaluations << " evaluations\n";
+      CHECK(r.final_cost < r.initial_cost);
+      CHECK(r.search.evaluations == 802);
+      if (a == tsm::RefineAlgorithm::cmaes) CHECK(r.final_cost <= 1.01 * lbfgs.final_cost);
+    }
+  }
+}
+
+TEST_CASE("where a variable does not matter, refinement leaves its entries near metric-init's", "[learn][refine]") {
+  // Piece 0 of the paper task (t < 1.75): y does not depend on v.
+  const tsm::Metric& m = paper_metric(3);
+  const tsm::LooCost cost(tsm::test::paper_dmps(), m);
+  tsm::RefineOptions o;
+  o.algorithm = tsm::RefineAlgorithm::cmaes;
+  o.search.sigma = 0.1;
+  const tsm::RefineResult r = tsm::refine_metric(m, cost, o);
+  const Eigen::MatrixXd& before = m.pieces[0].M;
+  const Eigen::MatrixXd& after = r.metric.pieces[0].M;
+  INFO("before\n" << before << "\nafter\n" << after);
+  CHECK(std::fabs(after(1, 1) - before(1, 1)) < 0.01);
+  CHECK(std::fabs(after(0, 1) - before(0, 1)) < 0.01);
+  // Without the anchor the same search lets them drift further.
+  o.anchor = 0;
+  const tsm::RefineResult free = tsm::refine_metric(m, cost, o);
+  const double drift_free = (free.metric.pieces[0].M - before).norm();
+  const double drift_anchored = (after - before).norm();
+  std::cout << "piece 0 drift from metric-init: anchored " << drift_anchored << ", no anchor " << drift_free << "\n";
+  CHECK(drift_anchored <= drift_free);
+}
+
+TEST_CASE("the same seed gives the same metric for 1 and 2 threads", "[learn][refine]") {
+  const tsm::Metric& m = paper_metric(3);
+  const tsm::LooCost cost(tsm::test::paper_dmps(), m);
+  for (auto a : {tsm::RefineAlgorithm::power, tsm::RefineAlgorithm::pi2, tsm::RefineAlgorithm::pg,
+                 tsm::RefineAlgorithm::cmaes}) {
+    tsm::RefineOptions o;
+    o.algorithm = a;
+    o.search.iterations = 10;
+    o.search.seed = 77;
+    o.search.threads = 1;
+    const std::string one = tsm::to_json_text(tsm::metric_to_json(tsm::refine_metric(m, cost, o).metric));
+    o.search.threads = 2;
+    const std::string two = tsm::to_json_text(tsm::metric_to_json(tsm::refine_metric(m, cost, o).metric));
+    CHECK(one == two);
+  }
+}
+
+TEST_CASE("with the truth cost at (6, 2.5) the segmented metric fits the reach after t = 3", "[learn][refine][paper]") {
+  const tsm::Metric& m = paper_metric(3);
+  auto task = std::make_shared<const tsm::PaperSyntheticTask>();
+  const tsm::TruthCost cost(tsm::test::paper_dmps(), task, {Eigen::Vector2d(6, 2.5)});
+  tsm::RefineOptions o;
+  o.algorithm = tsm::RefineAlgorithm::cmaes;
+  const tsm::RefineResult r = tsm::refine_metric(m, cost, o);
+  const double before = rmse_after_3(m), after = rmse_after_3(r.metric);
+  std::cout << "truth cost at (6, 2.5), pieces at 1, 2.5, 4: RMSE t > 3 MDS " << before << ", refined " << after << "\n";
+  CHECK(after < before);
+  CHECK(r.final_cost == Approx(cost.evaluate(r.metric)));
+}
+
+TEST_CASE("cost commands: the last number printed, and each way they fail", "[learn][refine][command]") {
+  CHECK(tsm::run_cost_command("echo starting; echo 1 2.5", {}, 10) == 2.5);
+  CHECK(tsm::run_cost_command("f() { echo \"$2\"; }; f", {"a", "7e-3"}, 10) == 7e-3);
+  auto message = [](const std::string& cmd, double timeout) {
+    try {
+      tsm::run_cost_command(cmd, {}, timeout);
+    } catch (const tsm::RunError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  CHECK(message("exit 3", 10).find("`exit 3` failed with exit status 3") != std::string::npos);
+  CHECK(message("echo no numbers here", 10).find("printed no number") != std::string::npos);
+  CHECK(message("sleep 5", 0.2).find("timed out after 0.2 s") != std::string::npos);
+  CHECK(message("kill -9 $$", 10).find("killed by signal 9") != std::string::npos);
+  CHECK(message("/nonexistent/cost-script", 10).find("exit status 127") != std::string::npos);
+}
+
+TEST_CASE("refinement refuses what it cannot do", "[learn][refine]") {
+  const tsm::Metric& m = paper_metric(1);
+  auto task = std::make_shared<const tsm::PaperSyntheticTask>();
+  const tsm::TruthCost truth(tsm::test::paper_dmps(), task, {Eigen::Vector2d(6, 2.5)});
+  tsm::RefineOptions o;
+  o.algorithm = tsm::RefineAlgorithm::lbfgs;
+  CHECK_THROWS_AS(tsm::refine_metric(m, truth, o), tsm::UsageError);
+  CHECK_THROWS_AS(tsm::algorithm_from_name("sgd"), tsm::UsageError);
+  CHECK_THROWS_AS(tsm::TruthCost(tsm::test::paper_dmps(), task, {}), tsm::UsageError);
+}
