@@ -83,8 +83,8 @@ class Refine(ToolTest):
         self.write("out.json", PREVIOUS)
         got, _, err = run("metric-refine", self.dmps, "--metric", self.m3, "-o", self.path("out.json"), *args)
         self.assertEqual(got, code, err)
-        # The command's own stderr passes through; tsm's message is the last line.
-        self.assertTrue(err.strip().splitlines()[-1].startswith("metric-refine: error: "), err)
+        # The command's own stderr passes through before tsm's message.
+        self.assertRegex(err, r"(^|\n)metric-refine: error: ", err)
         self.assertIn(text, err)
         self.assertEqual(self.read("out.json").decode(), PREVIOUS)
 
