@@ -27,6 +27,7 @@ add_executable(tsm_unit_tests
   blend/test_blender.cpp
   learn/test_leave_one_out.cpp
   learn/test_refine.cpp
+  segment/test_segment.cpp
 )
 target_link_libraries(tsm_unit_tests PRIVATE tsm_test_support)
 target_compile_definitions(tsm_unit_tests PRIVATE TSM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

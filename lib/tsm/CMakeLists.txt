@@ -22,6 +22,7 @@ add_library(tsm STATIC
   learn/costs.cpp
   learn/optimizers.cpp
   learn/refine.cpp
+  segment/segment.cpp
   sim/task.cpp
   sim/paper_synthetic.cpp
 )

@@ -226,6 +226,21 @@ double CommandCost::evaluate(const Metric& metric) const {
   return sum / static_cast<double>(context_.queries.size());
 }
 
+std::unique_ptr<MetricCost> make_cost(const CostSpec& spec, const DmpSet& set, const Metric& layout) {
+  if (!spec.command.empty()) {
+    if (spec.name != "loo") throw UsageError("--cost-command replaces --cost; give one of them");
+    return std::make_unique<CommandCost>(set, spec.command, spec.queries, spec.timeout);
+  }
+  if (spec.name == "loo") return std::make_unique<LooCost>(set, layout);
+  if (spec.name == "truth" || spec.name == "task") {
+    if (spec.task_path.empty()) throw UsageError("the " + spec.name + " cost needs --task");
+    std::shared_ptr<const SimulatedTask> task = load_task(spec.task_path);
+    if (spec.name == "truth") return std::make_unique<TruthCost>(set, task, spec.queries);
+    return std::make_unique<TaskCost>(set, task, spec.queries);
+  }
+  throw UsageError("--cost: expected loo, truth or task");
+}
+
 std::vector<Eigen::VectorXd> read_queries(const std::string& path, const std::vector<std::string>& query_names) {
   const CsvTable table = parse_csv_table(read_text_file(path), path);
   std::vector<std::size_t> column;

@@ -100,6 +100,18 @@ class CommandCost : public MetricCost {
 // stdout (the machinery of CommandCost, exposed for tests).
 double run_cost_command(const std::string& command, const std::vector<std::string>& args, double timeout);
 
+// What a tool asks for: a cost by name, with what it needs.
+struct CostSpec {
+  std::string name = "loo";             // loo, truth, task (ignored with a command)
+  std::string task_path;                // truth, task
+  std::vector<Eigen::VectorXd> queries; // truth, task, command
+  std::string command;                  // a cost command, if given
+  double timeout = 60;
+};
+// The cost for `spec` over the pieces of `layout` (loo is per piece). UsageError
+// for a cost that lacks what it needs.
+std::unique_ptr<MetricCost> make_cost(const CostSpec& spec, const DmpSet& set, const Metric& layout);
+
 // The query list of --queries: a CSV whose columns are the query names (any order;
 // an optional leading `t` column is not allowed: these are situations, not a schedule).
 std::vector<Eigen::VectorXd> read_queries(const std::string& path, const std::vector<std::string>& query_names);

@@ -1,0 +1,105 @@
+#include "tsm/segment/segment.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "tsm/io/errors.hpp"
+
+namespace tsm {
+
+std::vector<double> adjacent_distances(const Metric& metric) {
+  std::vector<double> d;
+  for (std::size_t k = 0; k + 1 < metric.pieces.size(); ++k)
+    d.push_back((metric.pieces[k].M - metric.pieces[k + 1].M).norm());
+  return d;
+}
+
+std::pair<double, std::string> automatic_threshold(const std::vector<double>& distances) {
+  constexpr double fallback = 0.1;
+  if (distances.size() < 2) return {fallback, "fallback 0.1 (fewer than two distances)"};
+  std::vector<double> sorted = distances;
+  std::sort(sorted.begin(), sorted.end());
+  double widest = 0;
+  std::size_t at = 0;
+  for (std::size_t k = 0; k + 1 < sorted.size(); ++k) {
+    const double ratio = sorted[k + 1] / std::max(sorted[k], 1e-12);
+    if (ratio > widest) {
+      widest = ratio;
+      at = k;
+    }
+  }
+  if (widest < 3) return {fallback, "fallback 0.1 (no gap of a factor 3 between the distances)"};
+  return {std::sqrt(std::max(sorted[at], 1e-12) * sorted[at + 1]), "widest gap"};
+}
+
+SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptions& options) {
+  if (input.query_names != set.query_names) throw UsageError("the metric's query names differ from the DMP set's");
+  SegmentResult result;
+  result.input_distances = adjacent_distances(input);
+  if (options.threshold) {
+    if (!(*options.threshold >= 0)) throw UsageError("--threshold must be >= 0");
+    result.threshold = *options.threshold;
+    result.threshold_rule = "given";
+  } else {
+    std::tie(result.threshold, result.threshold_rule) = automatic_threshold(result.input_distances);
+  }
+  Metric current = input;
+  for (std::size_t k = 0; k < input.pieces.size(); ++k) result.groups.push_back({k});
+
+  while (current.pieces.size() > 1) {
+    const std::vector<double> d = adjacent_distances(current);
+    const auto closest = static_cast<std::size_t>(std::min_element(d.begin(), d.end()) - d.begin());
+    if (!(d[closest] < result.threshold)) break;
+    MetricPiece& left = current.pieces[closest];
+    const MetricPiece& right = current.pieces[closest + 1];
+    result.merges.push_back({closest, d[closest], left.t_end});
+    const double wl = left.t_end - left.t_begin, wr = right.t_end - right.t_begin;
+    // Without relearning: the duration-weighted mean of the two effective metrics.
+    const Eigen::MatrixXd mean = (wl * left.alpha * left.M + wr * right.alpha * right.M) / (wl + wr);
+    left.t_end = right.t_end;
+    normalize_piece(mean, 1.0, left);
+    if (!left.rho) left.rho = right.rho;
+    current.pieces.erase(current.pieces.begin() + static_cast<std::ptrdiff_t>(closest + 1));
+    auto& group = result.groups[closest];
+    group.insert(group.end(), result.groups[closest + 1].begin(), result.groups[closest + 1].end());
+    result.groups.erase(result.groups.begin() + static_cast<std::ptrdiff_t>(closest + 1));
+
+    if (options.relearn) {
+      std::vector<double> boundaries{0.0};
+      for (const MetricPiece& p : current.pieces) boundaries.push_back(p.t_end);
+      const Metric fresh = init_metric_on(set, boundaries, options.init);
+      const auto rho = current.pieces[closest].rho;
+      current.pieces[closest] = fresh.pieces[closest];
+      current.pieces[closest].rho = rho;
+      const std::unique_ptr<MetricCost> cost = make_cost(options.cost, set, current);
+      const Json record = current.record;
+      current = refine_metric(current, *cost, options.refine).metric;
+      current.record = record;
+    }
+  }
+  result.final_distances = adjacent_distances(current);
+
+  Json record = Json::object();
+  record["made_by"] = "segment";
+  record["threshold"] = result.threshold;
+  record["threshold_rule"] = result.threshold_rule;
+  record["adjacent_distances"] = result.input_distances;
+  std::vector<double> boundaries;
+  for (std::size_t k = 0; k + 1 < current.pieces.size(); ++k) boundaries.push_back(current.pieces[k].t_end);
+  record["boundaries"] = boundaries;
+  Json groups = Json::array();
+  for (const auto& g : result.groups) groups.push_back(g);
+  record["segments"] = groups;
+  Json merges = Json::array();
+  for (const Merge& m : result.merges)
+    merges.push_back(Json{{"left", m.left}, {"distance", m.distance}, {"boundary_removed", m.t_boundary}});
+  record["merges"] = merges;
+  record["final_distances"] = result.final_distances;
+  record["relearn"] = options.relearn;
+  if (!input.record.empty()) record["input"] = input.record;
+  current.record = record;
+  result.metric = current;
+  return result;
+}
+
+}  // namespace tsm

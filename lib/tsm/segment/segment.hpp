@@ -1,0 +1,60 @@
+#pragma once
+// Autonomous segmentation by learned time-dependent metrics (paper section III).
+//
+// The distance between adjacent pieces is the Frobenius norm of the difference of
+// their normalized (unit-trace) matrices, d_k = ||M_k - M_{k+1}||_F (paper eq. 5).
+// Adjacent pieces closer than the threshold belong to the same skill: the closest
+// pair is merged first, and merging goes on while the closest distance is below the
+// threshold. With relearning (the default) a merged piece gets its metric learned
+// again over its whole time range (metric-init, then the chosen refinement of the
+// whole metric, the others starting where they are) before the next comparison;
+// without it, the merged matrix is the duration-weighted mean of the two.
+//
+// The automatic threshold (--auto): the adjacent distances of the input, sorted,
+// are split at their widest gap on a log scale, and the threshold is the geometric
+// mean of the two distances on either side of it; when the widest gap is less than a
+// factor 3 there are no two kinds of distance, and the threshold is 0.1 (on unit-trace
+// matrices, whose distances lie in [0, sqrt 2]): every piece merges when all the
+// distances are below it, none when all are above. With a single distance the
+// 0.1 rule decides too.
+#include <optional>
+#include <vector>
+
+#include "tsm/learn/costs.hpp"
+#include "tsm/learn/refine.hpp"
+#include "tsm/metric/mds.hpp"
+
+namespace tsm {
+
+struct SegmentOptions {
+  std::optional<double> threshold;   // or automatic when unset
+  bool relearn = true;
+  MetricInitOptions init;            // for relearning (its pieces and times are ignored)
+  RefineOptions refine;              // for relearning
+  CostSpec cost;                     // for relearning
+};
+
+struct Merge {
+  std::size_t left = 0;              // index of the left segment at the time of merging
+  double distance = 0;
+  double t_boundary = 0;             // the boundary that went away
+};
+
+struct SegmentResult {
+  Metric metric;                     // one piece per segment, with the record
+  double threshold = 0;
+  std::string threshold_rule;        // "given", "widest gap", "fallback 0.1"
+  std::vector<double> input_distances;
+  std::vector<double> final_distances;
+  std::vector<std::vector<std::size_t>> groups;  // the input pieces of each segment
+  std::vector<Merge> merges;
+};
+
+// The automatic threshold for these adjacent distances, and the name of the rule used.
+std::pair<double, std::string> automatic_threshold(const std::vector<double>& distances);
+
+std::vector<double> adjacent_distances(const Metric& metric);
+
+SegmentResult segment(const DmpSet& set, const Metric& metric, const SegmentOptions& options);
+
+}  // namespace tsm

@@ -1,0 +1,55 @@
+#include "refine_cli.hpp"
+
+#include <thread>
+
+#include "tool.hpp"
+#include "tsm/io/errors.hpp"
+
+namespace tsm::tool {
+
+void RefineCli::add_to(CLI::App& app) {
+  options_.search.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  app.add_option("--algorithm", algorithm_, "power, pi2, pg, cmaes or lbfgs (default: lbfgs for loo, else cmaes)");
+  app.add_option("--cost", cost_name_, "loo, truth or task (or give --cost-command)")->capture_default_str();
+  app.add_option("--task", task_path_, "task file, for the truth and task costs");
+  app.add_option("--queries", queries_path_, "CSV of queries (columns: the query names) for truth, task and command");
+  app.add_option("--query", query_text_, "one query, comma-separated (instead of --queries)");
+  app.add_option("--cost-command", command_, "score each blend by running CMD TRAJ.csv QUERY; the last number it prints");
+  app.add_option("--cost-timeout", timeout_, "seconds a cost command may take")->capture_default_str();
+  app.add_option("--iterations", iterations_, "updates (default 50; lbfgs: at most 500 iterations)");
+  app.add_option("--rollouts", options_.search.rollouts, "rollouts per update")->capture_default_str();
+  app.add_option("--sigma", options_.search.sigma, "initial exploration per parameter")->capture_default_str();
+  app.add_option("--seed", options_.search.seed, "seed of the exploration")->capture_default_str();
+  app.add_option("--threads", options_.search.threads, "threads evaluating rollouts (default: all cores)")
+      ->check(CLI::Range(1, 1024));
+  app.add_option("--anchor", options_.anchor, "weight of the penalty toward the initial metric")->capture_default_str();
+  app.add_option("--normalization", normalization_, "trace (unit trace) or m00 (the seed authors' M[0][0] = 1)")
+      ->capture_default_str();
+  app.add_flag("--fix-alpha", options_.fix_alpha, "keep each piece's bandwidth (in the chosen normalization)");
+}
+
+CostSpec RefineCli::cost(const DmpSet& set) const {
+  CostSpec spec;
+  spec.name = cost_name_;
+  spec.task_path = task_path_;
+  spec.command = command_;
+  spec.timeout = timeout_;
+  if (!queries_path_.empty() && !query_text_.empty()) throw UsageError("give --queries or --query, not both");
+  if (!queries_path_.empty()) spec.queries = read_queries(queries_path_, set.query_names);
+  if (!query_text_.empty())
+    spec.queries.push_back(parse_numbers(query_text_, "--query", static_cast<Eigen::Index>(set.query_names.size())));
+  return spec;
+}
+
+RefineOptions RefineCli::refine(bool differentiable_cost) const {
+  RefineOptions o = options_;
+  if (normalization_ == "trace") o.normalization = Normalization::trace;
+  else if (normalization_ == "m00") o.normalization = Normalization::m00;
+  else throw UsageError("--normalization: expected trace or m00");
+  o.algorithm = algorithm_.empty() ? (differentiable_cost ? RefineAlgorithm::lbfgs : RefineAlgorithm::cmaes)
+                                   : algorithm_from_name(algorithm_);
+  o.search.iterations = iterations_.value_or(o.algorithm == RefineAlgorithm::lbfgs ? 500 : 50);
+  return o;
+}
+
+}  // namespace tsm::tool

@@ -1,0 +1,59 @@
+// segment: merge adjacent metric pieces whose matrices are alike into segments.
+#include <cstdio>
+
+#include "refine_cli.hpp"
+#include "tool.hpp"
+#include "tsm/dmp/dmp_set_io.hpp"
+#include "tsm/io/errors.hpp"
+#include "tsm/io/text.hpp"
+#include "tsm/segment/segment.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app("", "segment");
+  tsm::tool::describe(app,
+                      "Segments a task into skills (paper section III): adjacent metric pieces whose unit-trace "
+                      "matrices are closer than the threshold in Frobenius norm are merged, the closest first, and a "
+                      "merged piece is learned again (metric-init, then refinement) before the next comparison.",
+                      "segment dmps.json --metric refined8.json -o segments.json --auto");
+  std::string dmps, metric_path, output = "-";
+  std::optional<double> threshold;
+  bool automatic = false, no_relearn = false, quiet = false;
+  tsm::tool::RefineCli refine_cli;
+  app.add_option("DMPS", dmps, "DMP set (from dmp-fit)")->required();
+  app.add_option("--metric", metric_path, "the over-segmented metric (from metric-init or metric-refine)")->required();
+  app.add_option("-o,--output", output, "segmented metric to write (JSON), - for stdout")->capture_default_str();
+  auto* t = app.add_option("--threshold", threshold, "merge while the closest adjacent distance is below this");
+  app.add_flag("--auto", automatic, "choose the threshold at the widest gap of the sorted distances")->excludes(t);
+  app.add_flag("--no-relearn", no_relearn, "merge by the duration-weighted mean instead of learning again");
+  refine_cli.add_to(app);
+  app.add_flag("-q,--quiet", quiet, "print no report");
+
+  return tsm::tool::run(app, argc, argv, [&] {
+    if (!threshold && !automatic) throw tsm::UsageError("give --threshold X or --auto");
+    const tsm::DmpSet set = tsm::load_dmp_set(dmps);
+    const tsm::Metric metric = tsm::load_metric(metric_path);
+    tsm::require_same_queries(metric, set.query_names, metric_path);
+    tsm::SegmentOptions options;
+    options.threshold = threshold;
+    options.relearn = !no_relearn;
+    options.cost = refine_cli.cost(set);
+    options.refine = refine_cli.refine(tsm::make_cost(options.cost, set, metric)->differentiable());
+    const tsm::SegmentResult result = tsm::segment(set, metric, options);
+    tsm::write_text_file_atomic(output, tsm::to_json_text(tsm::metric_to_json(result.metric)));
+    if (quiet) return;
+    std::string line = "segment: adjacent distances";
+    for (double d : result.input_distances) line += " " + tsm::format_number(d);
+    tsm::tool::note(line);
+    char text[256];
+    std::snprintf(text, sizeof text, "segment: threshold %.6g (%s), %zu merges, %zu segments", result.threshold,
+                  result.threshold_rule.c_str(), result.merges.size(), result.metric.pieces.size());
+    tsm::tool::note(text);
+    for (std::size_t k = 0; k < result.metric.pieces.size(); ++k) {
+      std::string members;
+      for (std::size_t g : result.groups[k]) members += (members.empty() ? "" : ",") + std::to_string(g);
+      std::snprintf(text, sizeof text, "  segment %zu: [%g, %g] s, input pieces %s", k, result.metric.pieces[k].t_begin,
+                    result.metric.pieces[k].t_end, members.c_str());
+      tsm::tool::note(text);
+    }
+  });
+}
