@@ -38,6 +38,9 @@ int main(int argc, char** argv) {
   app.add_option("-o,--output", output, "metric file to write (JSON), - for stdout")->capture_default_str();
   app.add_option("--pieces", pieces, "N uniform pieces over the mean duration");
   app.add_option("--times", times_text, "pieces centred at these times (s), boundaries at the midpoints");
+  std::string split = "uniform";
+  app.add_option("--split", split, "uniform, or extrema: boundaries at the mean trajectory's extrema and speed minima")
+      ->capture_default_str();
   app.add_option("--alpha", alpha_text,
                  "bandwidth: loo (minimizes the leave-one-out cost), nearest (1 / median nearest-neighbour d^2), paper "
                  "(M / M[0][0] with alpha 1), or a number")
@@ -48,6 +51,8 @@ int main(int argc, char** argv) {
   return tsm::tool::run(app, argc, argv, [&] {
     tsm::MetricInitOptions options;
     options.pieces = pieces;
+    if (split == "extrema") options.split_extrema = true;
+    else if (split != "uniform") throw tsm::UsageError("--split: expected uniform or extrema");
     if (!times_text.empty()) {
       const Eigen::VectorXd t = tsm::tool::parse_numbers(times_text, "--times");
       options.times.assign(t.data(), t.data() + t.size());

@@ -33,6 +33,7 @@ enum class BandwidthRule {
 };
 
 struct MetricInitOptions {
+  bool split_extrema = false;         // boundaries at the mean trajectory's extrema and speed minima
   std::optional<int> pieces;          // N uniform pieces over [0, duration]
   std::vector<double> times;          // or pieces centred at these times (boundaries at midpoints)
   BandwidthRule bandwidth = BandwidthRule::loo;
@@ -51,6 +52,15 @@ struct MetricInitReport {
   std::vector<PieceReport> pieces;
   std::vector<std::string> warnings;
 };
+
+// Candidate boundaries of an over-segmentation from the geometry of the motion (the
+// paper's suggestion for future work): the times of the extrema of each degree of
+// freedom of the demonstrations' mean trajectory (in normalized time) and of the
+// local minima of its speed, sorted, with candidates closer than 2 % of the duration
+// to each other or to either end dropped. Only prominent ones count: within 5 % of the
+// movement either side, an extremum moves away by 1 % of its DOF's range, a speed
+// minimum is below half the fastest speed on each side. Returns [0, ..., duration].
+std::vector<double> extrema_boundaries(const DmpSet& set, double duration);
 
 // The piece boundaries metric-init uses: one piece, N uniform, or centred on `times`.
 std::vector<double> piece_boundaries(double duration, const MetricInitOptions& options);
