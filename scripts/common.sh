@@ -9,9 +9,13 @@ TSM_JOBS=${TSM_JOBS:-2}
 TSM_PACKAGES=(cmake make g++ libeigen3-dev libcli11-dev nlohmann-json3-dev libyaml-cpp-dev catch2
               libbenchmark-dev liblbfgspp-dev python3 python3-jsonschema python3-yaml)
 
+# Only the main job's plots need these.
+TSM_DEMO_PACKAGES=(gnuplot-nox)
+
+# tsm_install_missing [extra packages...]
 tsm_install_missing() {
   local missing=() p
-  for p in "${TSM_PACKAGES[@]}"; do
+  for p in "${TSM_PACKAGES[@]}" "$@"; do
     if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
       missing+=("$p")
     fi

@@ -25,6 +25,9 @@ int main(int argc, char** argv) {
   auto* t = app.add_option("--threshold", threshold, "merge while the closest adjacent distance is below this");
   app.add_flag("--auto", automatic, "choose the threshold at the widest gap of the sorted distances")->excludes(t);
   app.add_flag("--no-relearn", no_relearn, "merge by the duration-weighted mean instead of learning again");
+  std::string alpha_text;
+  app.add_option("--alpha", alpha_text,
+                 "bandwidth rule of relearning, as metric-init's (default: the rule the input was made with, else loo)");
   refine_cli.add_to(app);
   app.add_flag("-q,--quiet", quiet, "print no report");
 
@@ -36,6 +39,21 @@ int main(int argc, char** argv) {
     tsm::SegmentOptions options;
     options.threshold = threshold;
     options.relearn = !no_relearn;
+    if (alpha_text.empty()) {
+      if (const auto rule = tsm::bandwidth_rule_of(metric)) {
+        options.init.bandwidth = rule->first;
+        options.init.alpha = rule->second;
+      }
+    } else if (alpha_text == "loo") {
+      options.init.bandwidth = tsm::BandwidthRule::loo;
+    } else if (alpha_text == "nearest") {
+      options.init.bandwidth = tsm::BandwidthRule::nearest;
+    } else if (alpha_text == "paper") {
+      options.init.bandwidth = tsm::BandwidthRule::paper;
+    } else {
+      options.init.bandwidth = tsm::BandwidthRule::fixed;
+      options.init.alpha = tsm::tool::parse_numbers(alpha_text, "--alpha", 1)(0);
+    }
     options.cost = refine_cli.cost(set);
     options.refine = refine_cli.refine(tsm::make_cost(options.cost, set, metric)->differentiable());
     const tsm::SegmentResult result = tsm::segment(set, metric, options);

@@ -35,6 +35,14 @@ int main(int argc, char** argv) {
   run->add_option("--query", query_text, "the query, comma-separated")->required();
   run->add_option("-o,--output", output, "report to write (JSON), - for stdout")->capture_default_str();
 
+  int count = 40;
+  CLI::App* queries = app.add_subcommand("queries", "draw held-out test queries uniformly from the task's query range");
+  queries->add_option("TASK", task_path, "task file (YAML or JSON)")->required();
+  queries->add_option("--count", count, "how many")->capture_default_str();
+  queries->add_option("--seed", seed, "seed of the draw")->capture_default_str();
+  queries->add_option("-o,--output", output, "CSV to write (columns: the query names), - for stdout")
+      ->capture_default_str();
+
   return tsm::tool::run(app, argc, argv, [&] {
     const auto task = tsm::load_task(task_path);
     if (*demos) {
@@ -51,6 +59,11 @@ int main(int argc, char** argv) {
       // The manifest last: it only ever names CSVs that are complete.
       tsm::write_text_file_atomic((std::filesystem::path(folder) / "dataset.json").string(),
                                   tsm::to_json_text(tsm::dataset_manifest(task->query_names(), entries)));
+    } else if (*queries) {
+      const std::vector<Eigen::VectorXd> drawn = tsm::draw_queries(*task, count, seed);
+      Eigen::MatrixXd rows(static_cast<Eigen::Index>(drawn.size()), static_cast<Eigen::Index>(task->query_names().size()));
+      for (std::size_t k = 0; k < drawn.size(); ++k) rows.row(static_cast<Eigen::Index>(k)) = drawn[k].transpose();
+      tsm::write_text_file_atomic(output, tsm::format_csv_table(task->query_names(), rows));
     } else if (*run) {
       const auto names = task->query_names();
       const Eigen::VectorXd query =

@@ -97,6 +97,25 @@ class Refine(ToolTest):
         self.expect_failure(1, "exit status 127", "--cost-command", self.path("missing.sh"), *few)
         self.expect_failure(2, "needs --queries", "--cost-command", self.script("ok.sh", "echo 1\n"))
 
+    def test_segment(self):
+        m10 = self.path("m10.json")
+        self.assertEqual(run("metric-init", self.dmps, "-o", m10, "--pieces", "10", "-q")[0], 0)
+        code, _, err = run("segment", self.dmps, "--metric", m10, "-o", self.path("s.json"), "--auto")
+        self.assertEqual(code, 0, err)
+        self.assertIn("threshold", err)
+        with open(self.path("s.json")) as f:
+            record = json.load(f)["record"]
+        self.assertEqual(record["made_by"], "segment")
+        self.assertEqual(len(record["adjacent_distances"]), 9)
+        self.assertEqual(sum(len(s) for s in record["segments"]), 10)
+        self.write("out.json", PREVIOUS)
+        for args, text in ((["--threshold", "0.1", "--auto"], "excludes"), ([], "give --threshold X or --auto"),
+                           (["--auto", "--alpha", "wide"], "--alpha")):
+            code, _, err = run("segment", self.dmps, "--metric", m10, "-o", self.path("out.json"), *args)
+            self.assertEqual(code, 2, err)
+            self.assertIn(text, err)
+        self.assertEqual(self.read("out.json").decode(), PREVIOUS)
+
     def test_usage_errors(self):
         self.expect_failure(2, "unknown algorithm", "--algorithm", "sgd")
         self.expect_failure(2, "lbfgs needs a cost with a gradient", "--algorithm", "lbfgs", "--cost", "truth",

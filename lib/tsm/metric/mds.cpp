@@ -14,6 +14,25 @@
 
 namespace tsm {
 
+std::optional<std::pair<BandwidthRule, double>> bandwidth_rule_of(const Metric& metric) {
+  const Json* record = &metric.record;
+  for (int depth = 0; depth < 64 && record->is_object(); ++depth) {
+    if (record->value("made_by", "") == "metric-init" && record->contains("bandwidth")) {
+      const std::string rule = (*record)["bandwidth"].is_string() ? (*record)["bandwidth"].get<std::string>() : "";
+      if (rule == "loo") return std::make_pair(BandwidthRule::loo, 1.0);
+      if (rule == "nearest") return std::make_pair(BandwidthRule::nearest, 1.0);
+      if (rule == "paper") return std::make_pair(BandwidthRule::paper, 1.0);
+      if (rule == "fixed" && record->contains("alpha") && (*record)["alpha"].is_number())
+        return std::make_pair(BandwidthRule::fixed, (*record)["alpha"].get<double>());
+      return std::nullopt;
+    }
+    const char* inner = record->contains("initial") ? "initial" : record->contains("input") ? "input" : nullptr;
+    if (!inner) break;
+    record = &(*record)[inner];
+  }
+  return std::nullopt;
+}
+
 std::vector<double> piece_boundaries(double duration, const MetricInitOptions& options) {
   std::vector<double> b{0.0};
   if (!options.times.empty()) {
@@ -234,6 +253,7 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
                         : options.bandwidth == BandwidthRule::nearest ? "nearest"
                         : options.bandwidth == BandwidthRule::paper   ? "paper"
                                                                       : "fixed";
+  if (options.bandwidth == BandwidthRule::fixed) record["alpha"] = options.alpha;
   Json residuals = Json::array();
   for (const PieceReport& r : out.pieces) residuals.push_back(r.residual);
   record["fit_residual"] = residuals;

@@ -62,6 +62,11 @@ struct MetricInitReport {
 // minimum is below half the fastest speed on each side. Returns [0, ..., duration].
 std::vector<double> extrema_boundaries(const DmpSet& set, double duration);
 
+// The bandwidth rule a metric was made with, from its record (metric-init's, or the
+// one it was refined or segmented from), with the fixed alpha where there is one.
+// Unset when the record does not say.
+std::optional<std::pair<BandwidthRule, double>> bandwidth_rule_of(const Metric& metric);
+
 // The piece boundaries metric-init uses: one piece, N uniform, or centred on `times`.
 std::vector<double> piece_boundaries(double duration, const MetricInitOptions& options);
 

@@ -1,5 +1,6 @@
 #include "tsm/sim/paper_synthetic.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -47,6 +48,12 @@ PaperSyntheticTask PaperSyntheticTask::from_node(const Node& root) {
     task.v_grid = grid_values(grid.at("v"));
   }
   return task;
+}
+
+std::vector<std::pair<double, double>> PaperSyntheticTask::query_range() const {
+  const auto [h0, h1] = std::minmax_element(h_grid.begin(), h_grid.end());
+  const auto [v0, v1] = std::minmax_element(v_grid.begin(), v_grid.end());
+  return {{*h0, *h1}, {*v0, *v1}};
 }
 
 double PaperSyntheticTask::value(double t, double h, double v) {

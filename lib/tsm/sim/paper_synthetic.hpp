@@ -25,6 +25,8 @@ class PaperSyntheticTask : public SimulatedTask {
   std::vector<std::string> query_names() const override { return {"h", "v"}; }
   std::vector<std::string> dof_names() const override { return {"y"}; }
   std::vector<GeneratedDemo> demonstrations(std::uint64_t seed) const override;
+  // The grid's span: h in [min h, max h], v in [min v, max v] ([3, 11] x [1, 3] by default).
+  std::vector<std::pair<double, double>> query_range() const override;
   Trajectory truth(const Eigen::VectorXd& query) const override;
   // Scores a trajectory against the formula at its own sample times: cost = RMSE,
   // with the RMSE before and after the reach starts (t <= 3 and t > 3). There is

@@ -1,10 +1,26 @@
 #include "tsm/sim/task.hpp"
 
+#include <random>
+
 #include "tsm/io/document.hpp"
 #include "tsm/io/errors.hpp"
 #include "tsm/sim/paper_synthetic.hpp"
 
 namespace tsm {
+
+std::vector<Eigen::VectorXd> draw_queries(const SimulatedTask& task, int count, std::uint64_t seed) {
+  if (count < 1) throw UsageError("--count must be at least 1");
+  const auto range = task.query_range();
+  std::mt19937_64 rng(seed);
+  std::vector<Eigen::VectorXd> out;
+  for (int k = 0; k < count; ++k) {
+    Eigen::VectorXd q(static_cast<Eigen::Index>(range.size()));
+    for (std::size_t d = 0; d < range.size(); ++d)
+      q(static_cast<Eigen::Index>(d)) = std::uniform_real_distribution<double>(range[d].first, range[d].second)(rng);
+    out.push_back(q);
+  }
+  return out;
+}
 
 std::unique_ptr<SimulatedTask> load_task(const std::string& path) {
   const Document doc = load_document(path);

@@ -30,6 +30,8 @@ class SimulatedTask {
   virtual std::vector<std::string> dof_names() const = 0;
   // The demonstrations of the task file's grid; `seed` drives any teaching noise.
   virtual std::vector<GeneratedDemo> demonstrations(std::uint64_t seed) const = 0;
+  // The box of situations held-out test queries are drawn from: [low, high] per query variable.
+  virtual std::vector<std::pair<double, double>> query_range() const = 0;
   // The oracle's trajectory for `query` (UsageError for a query of the wrong length).
   virtual Trajectory truth(const Eigen::VectorXd& query) const = 0;
   // Executes `trajectory` in the situation `query` and scores it: a report with a
@@ -37,6 +39,11 @@ class SimulatedTask {
   // InputError naming `file` for a trajectory that does not fit the task.
   virtual Json run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file) const = 0;
 };
+
+// `count` queries drawn uniformly from the task's query range with std::mt19937_64
+// seeded by `seed` (libstdc++'s uniform_real_distribution: the same bytes on every
+// run of the same build).
+std::vector<Eigen::VectorXd> draw_queries(const SimulatedTask& task, int count, std::uint64_t seed);
 
 // Reads and checks a task file; an unknown `task` type is an InputError.
 std::unique_ptr<SimulatedTask> load_task(const std::string& path);

@@ -1,0 +1,31 @@
+"""The paper experiment's Makefile end to end (without the plots): every step runs,
+a rerun does nothing, and the table reports the segmentation at t = 3."""
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+sys.path.insert(0, os.path.dirname(__file__))
+from common import BIN, SOURCE  # noqa: E402
+
+
+class PaperMakefile(unittest.TestCase):
+    def test_pipeline(self):
+        with tempfile.TemporaryDirectory(prefix="tsm-paper-") as out:
+            make = ["make", "-f", os.path.join(SOURCE, "scripts", "paper.mk"), f"BIN={BIN}", f"OUT={out}", "PLOTS=0",
+                    "HELD_OUT=8", "-j2"]
+            first = subprocess.run(make, capture_output=True, text=True, timeout=600)
+            self.assertEqual(first.returncode, 0, first.stdout + first.stderr)
+            again = subprocess.run(make + ["-q"], capture_output=True, text=True, timeout=60)
+            self.assertEqual(again.returncode, 0, "a rerun would do something: " + again.stdout)
+            with open(os.path.join(out, "results.md")) as f:
+                table = f.read()
+            self.assertIn("## Segmentation", table)
+            row = next(l for l in table.splitlines() if l.startswith("| b-10-refined"))
+            self.assertIn("| 3 | {0,1,2,3,4,5} {6,7,8,9} |", row)
+            self.assertIn("Held-out: 8 queries", table)
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
