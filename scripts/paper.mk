@@ -1,5 +1,6 @@
 # The paper's simulated experiment (Hangl, Ugur, Piater, section IV), end to end.
-# Every step is a file target, so `make -j` works and a rerun does only what changed:
+# Every step is a file target (the tools it runs are prerequisites too), so `make -j`
+# works and a rerun does only what changed:
 #
 #   make -f scripts/paper.mk BIN=build/bin OUT=out/paper -j2
 #
@@ -41,40 +42,40 @@ PLOT_FILES = $(foreach f,fig2a fig2b learning-curves weights,$(OUT)/plots/$(f).p
 all: $(OUT)/results.md $(if $(filter 1,$(PLOTS)),plots)
 plots: $(PLOT_FILES)
 
-$(OUT)/demos/dataset.json: $(TASK)
+$(OUT)/demos/dataset.json: $(TASK) $(BIN)/simulate-lwr
 	$(BIN)/simulate-lwr demos $(TASK) -o $(OUT)/demos
-$(OUT)/dmps.json: $(OUT)/demos/dataset.json
+$(OUT)/dmps.json: $(OUT)/demos/dataset.json $(BIN)/dmp-fit
 	$(BIN)/dmp-fit $< -o $@ -q
-$(OUT)/truth.csv: $(TASK)
+$(OUT)/truth.csv: $(TASK) $(BIN)/simulate-lwr
 	@mkdir -p $(OUT)
 	$(BIN)/simulate-lwr truth $(TASK) --query $(QUERY) -o $@
-$(OUT)/queries.csv: $(TASK)
+$(OUT)/queries.csv: $(TASK) $(BIN)/simulate-lwr
 	@mkdir -p $(OUT)
 	$(BIN)/simulate-lwr queries $(TASK) --count $(HELD_OUT) --seed $(SEED) -o $@
 
 # Initial metrics by multidimensional scaling.
-$(OUT)/a-1-init.json: $(OUT)/dmps.json
+$(OUT)/a-1-init.json: $(OUT)/dmps.json $(BIN)/metric-init
 	$(BIN)/metric-init $< -o $@ --alpha paper -q
-$(OUT)/a-3-init.json: $(OUT)/dmps.json
+$(OUT)/a-3-init.json: $(OUT)/dmps.json $(BIN)/metric-init
 	$(BIN)/metric-init $< -o $@ --alpha paper --times 1,2.5,4 -q
-$(OUT)/b-1-init.json: $(OUT)/dmps.json
+$(OUT)/b-1-init.json: $(OUT)/dmps.json $(BIN)/metric-init
 	$(BIN)/metric-init $< -o $@ -q
-$(OUT)/b-3-init.json: $(OUT)/dmps.json
+$(OUT)/b-3-init.json: $(OUT)/dmps.json $(BIN)/metric-init
 	$(BIN)/metric-init $< -o $@ --times 1,2.5,4 -q
-$(OUT)/b-10-init.json: $(OUT)/dmps.json
+$(OUT)/b-10-init.json: $(OUT)/dmps.json $(BIN)/metric-init
 	$(BIN)/metric-init $< -o $@ --pieces 10 -q
-$(OUT)/b-ext-init.json: $(OUT)/dmps.json
+$(OUT)/b-ext-init.json: $(OUT)/dmps.json $(BIN)/metric-init
 	$(BIN)/metric-init $< -o $@ --split extrema -q
 
 # Refinement and segmentation, per setting.
-$(OUT)/a-%-refined.json: $(OUT)/a-%-init.json $(OUT)/dmps.json
+$(OUT)/a-%-refined.json: $(OUT)/a-%-init.json $(OUT)/dmps.json $(BIN)/metric-refine
 	@mkdir -p $(OUT)/curves
 	$(BIN)/metric-refine $(OUT)/dmps.json --metric $< -o $@ $(REFINE_a) --log $(OUT)/curves/a-$*-power.csv
-$(OUT)/b-%-refined.json: $(OUT)/b-%-init.json $(OUT)/dmps.json
+$(OUT)/b-%-refined.json: $(OUT)/b-%-init.json $(OUT)/dmps.json $(BIN)/metric-refine
 	$(BIN)/metric-refine $(OUT)/dmps.json --metric $< -o $@ $(REFINE_b)
-$(OUT)/a-%-segmented.json: $(OUT)/a-%-refined.json $(OUT)/dmps.json
+$(OUT)/a-%-segmented.json: $(OUT)/a-%-refined.json $(OUT)/dmps.json $(BIN)/segment
 	$(BIN)/segment $(OUT)/dmps.json --metric $< -o $@ --auto $(REFINE_a)
-$(OUT)/b-%-segmented.json: $(OUT)/b-%-refined.json $(OUT)/dmps.json
+$(OUT)/b-%-segmented.json: $(OUT)/b-%-refined.json $(OUT)/dmps.json $(BIN)/segment
 	$(BIN)/segment $(OUT)/dmps.json --metric $< -o $@ --auto $(REFINE_b)
 
 # Learning curves of every algorithm on the leave-one-out cost (setting b).
@@ -84,11 +85,11 @@ $(OUT)/curves/b-%.csv: $(OUT)/dmps.json $(OUT)/b-1-init.json $(OUT)/b-3-init.jso
 	  -o $(OUT)/curves/b-$*.json --algorithm $(lastword $(subst -, ,$*)) --seed $(SEED) --log $@ 2> $(OUT)/curves/b-$*.txt
 
 # Scores: the blend at the test query and at the held-out queries.
-$(OUT)/eval/%.csv: $(OUT)/%.json $(OUT)/dmps.json $(OUT)/queries.csv
+$(OUT)/eval/%.csv: $(OUT)/%.json $(OUT)/dmps.json $(OUT)/queries.csv $(BIN)/blend $(ROOT)/scripts/paper_eval.py
 	@mkdir -p $(OUT)/eval
 	$(PYTHON) $(ROOT)/scripts/paper_eval.py --bin $(BIN) --task $(TASK) --dmps $(OUT)/dmps.json --metric $< \
 	  --query $(QUERY) --queries $(OUT)/queries.csv -o $@
-$(OUT)/blend/%.csv: $(OUT)/%.json $(OUT)/dmps.json
+$(OUT)/blend/%.csv: $(OUT)/%.json $(OUT)/dmps.json $(BIN)/blend
 	@mkdir -p $(OUT)/blend
 	$(BIN)/blend $(OUT)/dmps.json --metric $< --query $(QUERY) -o $@ --weights-out $(OUT)/blend/$*-weights.csv -q
 
