@@ -57,17 +57,7 @@ int main(int argc, char** argv) {
       const Eigen::VectorXd t = tsm::tool::parse_numbers(times_text, "--times");
       options.times.assign(t.data(), t.data() + t.size());
     }
-    if (alpha_text == "loo") {
-      options.bandwidth = tsm::BandwidthRule::loo;
-    } else if (alpha_text == "nearest") {
-      options.bandwidth = tsm::BandwidthRule::nearest;
-    } else if (alpha_text == "paper") {
-      options.bandwidth = tsm::BandwidthRule::paper;
-    } else {
-      options.bandwidth = tsm::BandwidthRule::fixed;
-      options.alpha = tsm::tool::parse_numbers(alpha_text, "--alpha", 1)(0);
-      if (options.alpha < 0) throw tsm::UsageError("--alpha must be >= 0");
-    }
+    tsm::tool::parse_bandwidth(alpha_text, options);
     if (rho && !(*rho > 0)) throw tsm::UsageError("--rho must be positive");
     options.rho = rho;
     const tsm::DmpSet set = tsm::load_dmp_set(dmps);

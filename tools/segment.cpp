@@ -44,15 +44,8 @@ int main(int argc, char** argv) {
         options.init.bandwidth = rule->first;
         options.init.alpha = rule->second;
       }
-    } else if (alpha_text == "loo") {
-      options.init.bandwidth = tsm::BandwidthRule::loo;
-    } else if (alpha_text == "nearest") {
-      options.init.bandwidth = tsm::BandwidthRule::nearest;
-    } else if (alpha_text == "paper") {
-      options.init.bandwidth = tsm::BandwidthRule::paper;
     } else {
-      options.init.bandwidth = tsm::BandwidthRule::fixed;
-      options.init.alpha = tsm::tool::parse_numbers(alpha_text, "--alpha", 1)(0);
+      tsm::tool::parse_bandwidth(alpha_text, options.init);
     }
     options.cost = refine_cli.cost(set);
     options.refine = refine_cli.refine(tsm::make_cost(options.cost, set, metric)->differentiable());

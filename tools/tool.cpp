@@ -73,6 +73,20 @@ Eigen::VectorXd parse_numbers(const std::string& text, const std::string& option
   return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
 }
 
+void parse_bandwidth(const std::string& text, MetricInitOptions& options) {
+  if (text == "loo") {
+    options.bandwidth = BandwidthRule::loo;
+  } else if (text == "nearest") {
+    options.bandwidth = BandwidthRule::nearest;
+  } else if (text == "paper") {
+    options.bandwidth = BandwidthRule::paper;
+  } else {
+    options.bandwidth = BandwidthRule::fixed;
+    options.alpha = parse_numbers(text, "--alpha", 1)(0);
+    if (options.alpha < 0) throw UsageError("--alpha must be >= 0");
+  }
+}
+
 void note(const std::string& line) { std::cerr << line << '\n'; }
 
 }  // namespace tsm::tool

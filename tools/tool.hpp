@@ -8,6 +8,8 @@
 #include <CLI/CLI.hpp>
 #include <Eigen/Core>
 
+#include "tsm/metric/mds.hpp"
+
 namespace tsm::tool {
 
 // Sets the description, the example footer and --version.
@@ -19,6 +21,9 @@ int run(CLI::App& app, int argc, char** argv, const std::function<void()>& body)
 // "6,2.5" -> (6, 2.5); a UsageError naming `option` for anything else, or for a
 // count other than `expected` (when expected >= 0).
 Eigen::VectorXd parse_numbers(const std::string& text, const std::string& option, Eigen::Index expected = -1);
+
+// metric-init's --alpha: loo, nearest, paper, or a number (fixed, >= 0) into `options`.
+void parse_bandwidth(const std::string& text, MetricInitOptions& options);
 
 // Prints to stderr (the library never prints).
 void note(const std::string& line);

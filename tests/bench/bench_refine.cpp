@@ -11,25 +11,15 @@
 
 namespace {
 
-const tsm::Metric& metric(int pieces) {
-  static const tsm::Metric one = tsm::init_metric(tsm::test::paper_dmps(), {});
-  static const tsm::Metric three = [] {
-    tsm::MetricInitOptions o;
-    o.times = {1.0, 2.5, 4.0};
-    return tsm::init_metric(tsm::test::paper_dmps(), o);
-  }();
-  return pieces == 1 ? one : three;
-}
-
 void BM_LooCostEvaluation(benchmark::State& state) {
-  const tsm::Metric& m = metric(static_cast<int>(state.range(0)));
+  const tsm::Metric& m = tsm::test::paper_metric(static_cast<int>(state.range(0)));
   const tsm::LooCost cost(tsm::test::paper_dmps(), m);
   for (auto _ : state) benchmark::DoNotOptimize(cost.evaluate(m));
 }
 BENCHMARK(BM_LooCostEvaluation)->Arg(1)->Arg(3)->Unit(benchmark::kMicrosecond);
 
 void BM_LooCostWithGradient(benchmark::State& state) {
-  const tsm::Metric& m = metric(static_cast<int>(state.range(0)));
+  const tsm::Metric& m = tsm::test::paper_metric(static_cast<int>(state.range(0)));
   const tsm::LooCost cost(tsm::test::paper_dmps(), m);
   std::vector<Eigen::MatrixXd> a, g;
   for (const auto& p : m.pieces) a.push_back(p.alpha * p.M);
@@ -38,7 +28,7 @@ void BM_LooCostWithGradient(benchmark::State& state) {
 BENCHMARK(BM_LooCostWithGradient)->Arg(1)->Arg(3)->Unit(benchmark::kMicrosecond);
 
 void refine(benchmark::State& state, tsm::RefineAlgorithm algorithm) {
-  const tsm::Metric& m = metric(static_cast<int>(state.range(0)));
+  const tsm::Metric& m = tsm::test::paper_metric(static_cast<int>(state.range(0)));
   const tsm::LooCost cost(tsm::test::paper_dmps(), m);
   tsm::RefineOptions o;
   o.algorithm = algorithm;

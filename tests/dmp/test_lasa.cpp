@@ -5,6 +5,8 @@
 #define CATCH_CONFIG_RUNNER
 #include <catch2/catch.hpp>
 
+#include "support/lasa.hpp"
+
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -14,17 +16,11 @@
 #include "tsm/stats.hpp"
 
 namespace {
-std::string lasa_dir() {
-  const char* dir = std::getenv("TSM_LASA_DIR");
-  return dir ? dir : "../shared/data/lasa";
-}
+using tsm::test::lasa_dir;
 }  // namespace
 
 TEST_CASE("every LASA demonstration is reproduced within 1 % of its bounding-box diagonal", "[lasa]") {
-  std::vector<std::filesystem::path> manifests;
-  for (const auto& entry : std::filesystem::directory_iterator(lasa_dir()))
-    if (std::filesystem::exists(entry.path() / "dataset.json")) manifests.push_back(entry.path() / "dataset.json");
-  std::sort(manifests.begin(), manifests.end());
+  const std::vector<std::filesystem::path> manifests = tsm::test::lasa_manifests();
   REQUIRE(manifests.size() == 30);
   std::vector<double> relative;
   std::string worst;
@@ -49,10 +45,5 @@ TEST_CASE("every LASA demonstration is reproduced within 1 % of its bounding-box
 }
 
 int main(int argc, char** argv) {
-  if (!std::filesystem::is_directory(lasa_dir())) {
-    std::cout << "SKIPPED: LASA demonstrations not found at " << lasa_dir()
-              << " (set TSM_LASA_DIR); the real-data reproduction test did not run.\n";
-    return 77;
-  }
-  return Catch::Session().run(argc, argv);
+  return tsm::test::lasa_main<Catch::Session>(argc, argv, "the real-data reproduction test");
 }

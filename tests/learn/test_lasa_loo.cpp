@@ -7,6 +7,8 @@
 #define CATCH_CONFIG_RUNNER
 #include <catch2/catch.hpp>
 
+#include "support/lasa.hpp"
+
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
@@ -22,10 +24,7 @@
 #include "tsm/stats.hpp"
 
 namespace {
-std::string lasa_dir() {
-  const char* dir = std::getenv("TSM_LASA_DIR");
-  return dir ? dir : "../shared/data/lasa";
-}
+using tsm::test::lasa_dir;
 
 double quantile(std::vector<double> v, double p) {
   std::sort(v.begin(), v.end());
@@ -54,10 +53,7 @@ double blend_error(const tsm::DmpSet& others, const tsm::MetricPiece& piece, con
 }  // namespace
 
 TEST_CASE("LASA leave-one-out: MDS metric beside nearest neighbour and a tuned isotropic metric", "[lasa][loo]") {
-  std::vector<std::filesystem::path> manifests;
-  for (const auto& entry : std::filesystem::directory_iterator(lasa_dir()))
-    if (std::filesystem::exists(entry.path() / "dataset.json")) manifests.push_back(entry.path() / "dataset.json");
-  std::sort(manifests.begin(), manifests.end());
+  const std::vector<std::filesystem::path> manifests = tsm::test::lasa_manifests();
   REQUIRE(manifests.size() == 30);
   const std::size_t nodes = 201;
   std::vector<double> mds, nn, iso;  // relative to the held-out demonstration's bounding-box diagonal
@@ -120,10 +116,5 @@ TEST_CASE("LASA leave-one-out: MDS metric beside nearest neighbour and a tuned i
 }
 
 int main(int argc, char** argv) {
-  if (!std::filesystem::is_directory(lasa_dir())) {
-    std::cout << "SKIPPED: LASA demonstrations not found at " << lasa_dir()
-              << " (set TSM_LASA_DIR); the real-data leave-one-out test did not run.\n";
-    return 77;
-  }
-  return Catch::Session().run(argc, argv);
+  return tsm::test::lasa_main<Catch::Session>(argc, argv, "the real-data leave-one-out test");
 }

@@ -12,15 +12,7 @@
 #include "tsm/sim/paper_synthetic.hpp"
 
 namespace {
-const tsm::Metric& paper_metric(int pieces) {
-  static const tsm::Metric one = tsm::init_metric(tsm::test::paper_dmps(), {});
-  static const tsm::Metric three = [] {
-    tsm::MetricInitOptions o;
-    o.times = {1.0, 2.5, 4.0};
-    return tsm::init_metric(tsm::test::paper_dmps(), o);
-  }();
-  return pieces == 1 ? one : three;
-}
+using tsm::test::paper_metric;
 
 double rmse_after_3(const tsm::Metric& metric) {
   const tsm::Trajectory b = tsm::blend(tsm::test::paper_dmps(), metric, Eigen::Vector2d(6, 2.5), 0.01).trajectory;

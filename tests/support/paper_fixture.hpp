@@ -2,6 +2,7 @@
 // The paper's simulated demonstrations fitted with the default DMP formulation:
 // the common input of metric, blend and learning tests.
 #include "tsm/dmp/fit.hpp"
+#include "tsm/metric/mds.hpp"
 #include "tsm/sim/paper_synthetic.hpp"
 
 namespace tsm::test {
@@ -24,6 +25,17 @@ inline Dataset paper_dataset() {
 inline const DmpSet& paper_dmps() {
   static const DmpSet set = fit_dmp_set(Formulation{}, 1e-9, paper_dataset());
   return set;
+}
+
+// metric-init's metrics of the paper set: one piece (pieces = 1) or pieces at 1, 2.5, 4 (3).
+inline const Metric& paper_metric(int pieces) {
+  static const Metric one = init_metric(paper_dmps(), {});
+  static const Metric three = [] {
+    MetricInitOptions o;
+    o.times = {1.0, 2.5, 4.0};
+    return init_metric(paper_dmps(), o);
+  }();
+  return pieces == 1 ? one : three;
 }
 
 }  // namespace tsm::test
