@@ -1,4 +1,5 @@
 find_package(Catch2 2 REQUIRED)
+find_package(orocos_kdl REQUIRED)  # test-only: the kinematics cross-check
 include(Catch)
 
 # The interpreter that has jsonschema and yaml: Debian's python3 (python3-jsonschema,
@@ -28,8 +29,10 @@ add_executable(tsm_unit_tests
   learn/test_leave_one_out.cpp
   learn/test_refine.cpp
   segment/test_segment.cpp
+  sim/test_lwr.cpp
 )
-target_link_libraries(tsm_unit_tests PRIVATE tsm_test_support)
+target_link_libraries(tsm_unit_tests PRIVATE tsm_test_support ${orocos_kdl_LIBRARIES})
+target_include_directories(tsm_unit_tests PRIVATE ${orocos_kdl_INCLUDE_DIRS})
 target_compile_definitions(tsm_unit_tests PRIVATE TSM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 catch_discover_tests(tsm_unit_tests)
 

@@ -5,6 +5,7 @@
 #include "tsm/io/dataset.hpp"
 #include "tsm/io/errors.hpp"
 #include "tsm/io/text.hpp"
+#include "tsm/sim/lwr.hpp"
 #include "tsm/sim/task.hpp"
 
 int main(int argc, char** argv) {
@@ -43,7 +44,52 @@ int main(int argc, char** argv) {
   queries->add_option("-o,--output", output, "CSV to write (columns: the query names), - for stdout")
       ->capture_default_str();
 
+  std::string joints_text, position_text, rotation_text, seed_text;
+  CLI::App* fk = app.add_subcommand("fk", "KUKA LWR 4+ forward kinematics: the flange pose for joint angles (rad), as JSON");
+  fk->add_option("--joints", joints_text, "q1,...,q7 in radians")->required();
+  CLI::App* ik = app.add_subcommand("ik", "KUKA LWR 4+ inverse kinematics (damped least squares), as JSON; exit 1 "
+                                          "when the pose cannot be reached");
+  ik->add_option("--position", position_text, "flange position x,y,z in metres")->required();
+  ik->add_option("--rotation", rotation_text, "flange orientation as a quaternion w,x,y,z (default: position only)");
+  ik->add_option("--seed-joints", seed_text, "q1,...,q7 to start from (default: the home pose of the robot tasks)");
+
   return tsm::tool::run(app, argc, argv, [&] {
+    if (*fk || *ik) {
+      tsm::Json out = tsm::Json::object();
+      tsm::lwr::Joints q;
+      bool reached = true;
+      if (*fk) {
+        q = tsm::tool::parse_numbers(joints_text, "--joints", 7);
+      } else {
+        const Eigen::Vector3d target = tsm::tool::parse_numbers(position_text, "--position", 3);
+        const tsm::lwr::Joints seed = seed_text.empty() ? tsm::lwr::home() : tsm::lwr::Joints(tsm::tool::parse_numbers(seed_text, "--seed-joints", 7));
+        std::optional<Eigen::Matrix3d> rotation;
+        if (!rotation_text.empty()) {
+          const Eigen::VectorXd w = tsm::tool::parse_numbers(rotation_text, "--rotation", 4);
+          if (!(w.norm() > 0)) throw tsm::UsageError("--rotation: the quaternion must not be zero");
+          rotation = Eigen::Quaterniond(w(0), w(1), w(2), w(3)).normalized().toRotationMatrix();
+        }
+        const tsm::lwr::IkResult r = tsm::lwr::inverse(target, seed, {}, rotation ? &*rotation : nullptr);
+        q = r.q;
+        reached = r.success;
+        out["success"] = r.success;
+        out["residual"] = r.residual;
+        out["iterations"] = r.iterations;
+      }
+      const tsm::lwr::Pose pose = tsm::lwr::forward(q);
+      const Eigen::Quaterniond quaternion(pose.rotation);
+      out["joints"] = std::vector<double>(q.data(), q.data() + 7);
+      out["position"] = std::vector<double>{pose.position.x(), pose.position.y(), pose.position.z()};
+      out["quaternion"] = std::vector<double>{quaternion.w(), quaternion.x(), quaternion.y(), quaternion.z()};
+      tsm::Json rows = tsm::Json::array();
+      for (int r = 0; r < 3; ++r) rows.push_back(std::vector<double>{pose.rotation(r, 0), pose.rotation(r, 1), pose.rotation(r, 2)});
+      out["rotation"] = rows;
+      tsm::write_text_file_atomic("-", tsm::to_json_text(out));
+      if (!reached)
+        throw tsm::RunError("inverse kinematics failed: the pose is out of reach within the joint limits (residual " +
+                            tsm::format_number(out["residual"].get<double>()) + ")");
+      return;
+    }
     const auto task = tsm::load_task(task_path);
     if (*demos) {
       std::error_code ec;

@@ -25,6 +25,7 @@ add_library(tsm STATIC
   segment/segment.cpp
   sim/task.cpp
   sim/paper_synthetic.cpp
+  sim/lwr.cpp
 )
 target_include_directories(tsm PUBLIC ${PROJECT_SOURCE_DIR}/lib)
 find_path(LBFGSPP_INCLUDE_DIR LBFGS.h PATH_SUFFIXES include REQUIRED)  # Debian liblbfgspp-dev, header-only
