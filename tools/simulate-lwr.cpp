@@ -35,6 +35,8 @@ int main(int argc, char** argv) {
   run->add_option("TRAJ", trajectory_path, "trajectory CSV to execute, - for stdin")->required();
   run->add_option("--query", query_text, "the query, comma-separated")->required();
   run->add_option("-o,--output", output, "report to write (JSON), - for stdout")->capture_default_str();
+  std::string joints_out;
+  run->add_option("--joints", joints_out, "also write the robot's joint trajectory (CSV: t, q1..q7)");
 
   int count = 40;
   CLI::App* queries = app.add_subcommand("queries", "draw held-out test queries uniformly from the task's query range");
@@ -115,7 +117,10 @@ int main(int argc, char** argv) {
       const Eigen::VectorXd query =
           tsm::tool::parse_numbers(query_text, "--query", static_cast<Eigen::Index>(names.size()));
       const tsm::Trajectory trajectory = tsm::read_trajectory_csv(trajectory_path);
-      tsm::write_text_file_atomic(output, tsm::to_json_text(task->run(trajectory, query, trajectory_path)));
+      tsm::Trajectory joints;
+      const tsm::Json report = task->run(trajectory, query, trajectory_path, joints_out.empty() ? nullptr : &joints);
+      if (!joints_out.empty()) tsm::write_text_file_atomic(joints_out, tsm::format_trajectory_csv(joints));
+      tsm::write_text_file_atomic(output, tsm::to_json_text(report));
     } else {
       const auto names = task->query_names();
       const Eigen::VectorXd query =

@@ -26,6 +26,8 @@ add_library(tsm STATIC
   sim/task.cpp
   sim/paper_synthetic.cpp
   sim/lwr.cpp
+  sim/robot.cpp
+  sim/reach.cpp
 )
 target_include_directories(tsm PUBLIC ${PROJECT_SOURCE_DIR}/lib)
 find_path(LBFGSPP_INCLUDE_DIR LBFGS.h PATH_SUFFIXES include REQUIRED)  # Debian liblbfgspp-dev, header-only

@@ -130,6 +130,51 @@ class PaperPipeline(ToolTest):
         self.assertEqual(first, second)
 
 
+class Robot(ToolTest):
+    def test_fk_and_ik(self):
+        code, out, err = run("simulate-lwr", "fk", "--joints", "0,0,0,0,0,0,0")
+        self.assertEqual(code, 0, err)
+        pose = json.loads(out)
+        self.assertAlmostEqual(pose["position"][2], 1.1785, places=12)
+        code, out, err = run("simulate-lwr", "ik", "--position", "0.5,0.1,0.3")
+        self.assertEqual(code, 0, err)
+        r = json.loads(out)
+        self.assertTrue(r["success"])
+        self.assertLess(max(abs(a - b) for a, b in zip(r["position"], (0.5, 0.1, 0.3))), 1e-5)
+        # The answer's joints give back the pose by fk.
+        back = json.loads(run("simulate-lwr", "fk", "--joints", ",".join(map(repr, r["joints"])))[1])
+        self.assertLess(max(abs(a - b) for a, b in zip(back["position"], (0.5, 0.1, 0.3))), 1e-5)
+        code, out, err = run("simulate-lwr", "ik", "--position", "0.4,0,0.4", "--rotation", "0,0,1,0")
+        self.assertEqual(code, 0, err)
+        self.assertLess(abs(abs(json.loads(out)["quaternion"][2]) - 1), 1e-6)
+        code, out, err = run("simulate-lwr", "ik", "--position", "2,0,0")
+        self.assertEqual(code, 1)
+        self.assertFalse(json.loads(out)["success"])
+        self.assertIn("out of reach", err)
+        self.assertEqual(run("simulate-lwr", "fk", "--joints", "0,0,0")[0], 2)
+        self.assertEqual(run("simulate-lwr", "ik", "--position", "1,2")[0], 2)
+
+    def test_reach_run_writes_report_and_joints(self):
+        task = os.path.join(SOURCE, "data", "tasks", "reach.yaml")
+        self.assertEqual(run("simulate-lwr", "truth", task, "--query", "0.5,0.1,0.15", "-o", self.path("t.csv"))[0], 0)
+        code, out, err = run("simulate-lwr", "run", task, self.path("t.csv"), "--query", "0.5,0.1,0.15",
+                             "--joints", self.path("q.csv"))
+        self.assertEqual(code, 0, err)
+        report = json.loads(out)
+        self.assertTrue(report["success"])
+        self.assertLess(report["measures"]["final_error"], 1e-5)
+        with open(self.path("q.csv")) as f:
+            header, rows = read_csv(f.read())
+        self.assertEqual(header, ["t", "q1", "q2", "q3", "q4", "q5", "q6", "q7"])
+        self.assertEqual(len(rows), 301)
+        self.write("bad.csv", "t,a,b\n0,1,2\n1,2,3\n")
+        code, _, err = run("simulate-lwr", "run", task, self.path("bad.csv"), "--query", "0.5,0.1,0.15")
+        self.assertEqual(code, 1)
+        self.assertIn("bad.csv:1: no column `x`", err)
+        code, _, err = run("simulate-lwr", "run", task, self.path("t.csv"), "--query", "0.5,0.1")
+        self.assertEqual(code, 2)
+
+
 @unittest.skipUnless(os.path.isdir(LASA), f"LASA demonstrations not found at {LASA}")
 class Lasa(ToolTest):
     def test_non_uniform_grid_is_kept(self):

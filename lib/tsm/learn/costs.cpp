@@ -118,7 +118,7 @@ TaskCost::TaskCost(const DmpSet& set, std::shared_ptr<const SimulatedTask> task,
 double TaskCost::evaluate(const Metric& metric) const {
   double sum = 0;
   for (const auto& q : context_.queries)
-    sum += task_->run(context_.blend_at(metric, q), q, "blend").at("cost").get<double>();
+    sum += task_->run(context_.blend_at(metric, q), q, "blend", nullptr).at("cost").get<double>();
   return sum / static_cast<double>(context_.queries.size());
 }
 

@@ -96,8 +96,9 @@ std::vector<GeneratedDemo> PaperSyntheticTask::demonstrations(std::uint64_t /*se
   return out;
 }
 
-Json PaperSyntheticTask::run(const Trajectory& trajectory, const Eigen::VectorXd& query,
-                             const std::string& file) const {
+Json PaperSyntheticTask::run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
+                             Trajectory* joints) const {
+  if (joints) throw UsageError("the paper-synthetic task has no robot: it has no joint trajectory");
   if (query.size() != 2)
     throw UsageError("the paper-synthetic query is (h, v): expected 2 values, got " + std::to_string(query.size()));
   if (trajectory.dof_names != dof_names())

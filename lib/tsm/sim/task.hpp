@@ -35,9 +35,11 @@ class SimulatedTask {
   // The oracle's trajectory for `query` (UsageError for a query of the wrong length).
   virtual Trajectory truth(const Eigen::VectorXd& query) const = 0;
   // Executes `trajectory` in the situation `query` and scores it: a report with a
-  // scalar `cost` (lower is better), `success`, and the task's own measures.
-  // InputError naming `file` for a trajectory that does not fit the task.
-  virtual Json run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file) const = 0;
+  // scalar `cost` (lower is better), `success`, and the task's own measures; with
+  // `joints`, the robot's joint trajectory too (UsageError for a task without a
+  // robot). InputError naming `file` for a trajectory that does not fit the task.
+  virtual Json run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
+                   Trajectory* joints = nullptr) const = 0;
 };
 
 // `count` queries drawn uniformly from the task's query range with std::mt19937_64

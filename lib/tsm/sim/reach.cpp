@@ -1,0 +1,114 @@
+#include "tsm/sim/reach.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "tsm/io/errors.hpp"
+#include "tsm/io/text.hpp"
+#include "tsm/sim/robot.hpp"
+
+namespace tsm {
+
+namespace {
+std::vector<double> grid_values(const Node& node) {
+  std::vector<double> values = node.numbers();
+  if (values.empty()) node.fail("expected at least one value");
+  if (std::set<double>(values.begin(), values.end()).size() != values.size()) node.fail("expected distinct values");
+  return values;
+}
+double positive(const Node& node) {
+  const double v = node.number();
+  if (!(v > 0)) node.fail("expected a positive number");
+  return v;
+}
+}  // namespace
+
+ReachTask ReachTask::from_node(const Node& root) {
+  ReachTask task;
+  for (const auto& [key, value] : root.json().items()) {
+    (void)value;
+    if (key != "format" && key != "version" && key != "task" && key != "duration" && key != "sampling_step" &&
+        key != "tolerance" && key != "grid")
+      root.at(key).fail("unknown field for task reach (expected duration, sampling_step, tolerance, grid)");
+  }
+  if (root.has("duration")) task.duration = positive(root.at("duration"));
+  if (root.has("sampling_step")) {
+    task.sampling_step = positive(root.at("sampling_step"));
+    if (task.duration / task.sampling_step > 1e7) root.at("sampling_step").fail("expected at most 1e7 steps");
+  }
+  if (root.has("tolerance")) task.tolerance = positive(root.at("tolerance"));
+  if (root.has("grid")) {
+    const Node grid = root.at("grid");
+    for (const auto& [key, value] : grid.json().items()) {
+      (void)value;
+      if (key != "x" && key != "y" && key != "z") grid.at(key).fail("unknown query name (expected x, y and z)");
+    }
+    task.x_grid = grid_values(grid.at("x"));
+    task.y_grid = grid_values(grid.at("y"));
+    task.z_grid = grid_values(grid.at("z"));
+  }
+  return task;
+}
+
+std::vector<std::pair<double, double>> ReachTask::query_range() const {
+  auto span = [](const std::vector<double>& v) {
+    const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+    return std::make_pair(*lo, *hi);
+  };
+  return {span(x_grid), span(y_grid), span(z_grid)};
+}
+
+Trajectory ReachTask::truth(const Eigen::VectorXd& query) const {
+  if (query.size() != 3) throw UsageError("the reach query is (x, y, z): expected 3 values, got " + std::to_string(query.size()));
+  const Eigen::Vector3d start = lwr::forward(lwr::home()).position;
+  Trajectory out;
+  out.dof_names = dof_names();
+  const auto steps = static_cast<Eigen::Index>(std::round(duration / sampling_step));
+  out.t.resize(steps + 1);
+  out.y.resize(steps + 1, 3);
+  for (Eigen::Index k = 0; k <= steps; ++k) {
+    out.t(k) = k == steps ? duration : static_cast<double>(k) * sampling_step;
+    const double s = out.t(k) / duration;
+    for (int d = 0; d < 3; ++d) out.y(k, d) = minimum_jerk(start(d), query(d), s);
+  }
+  return out;
+}
+
+std::vector<GeneratedDemo> ReachTask::demonstrations(std::uint64_t /*seed: noise-free oracle*/) const {
+  std::vector<GeneratedDemo> out;
+  for (double x : x_grid)
+    for (double y : y_grid)
+      for (double z : z_grid) {
+        GeneratedDemo demo;
+        demo.entry.id = "x" + format_number(x) + "-y" + format_number(y) + "-z" + format_number(z);
+        demo.entry.query = Eigen::Vector3d(x, y, z);
+        demo.entry.trajectory = demo.entry.id + ".csv";
+        demo.trajectory = truth(demo.entry.query);
+        out.push_back(std::move(demo));
+      }
+  return out;
+}
+
+Json ReachTask::run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
+                    Trajectory* joints) const {
+  if (query.size() != 3) throw UsageError("the reach query is (x, y, z): expected 3 values, got " + std::to_string(query.size()));
+  const Execution e = execute_flange(trajectory, file, lwr::home());
+  const double error = (e.final_position - query.head<3>()).norm();
+  const bool success = e.ik_failures == 0 && e.velocity_violations == 0 && error <= tolerance;
+  Json report = Json::object();
+  report["format"] = "tsm-report";
+  report["version"] = 1;
+  report["task"] = type();
+  report["query"] = std::vector<double>(query.data(), query.data() + query.size());
+  report["cost"] = error + (success ? 0.0 : 1.0);
+  report["success"] = success;
+  Json measures = Json::object();
+  measures["final_error"] = error;
+  add_execution_measures(e, measures);
+  report["measures"] = measures;
+  if (joints) *joints = e.joints;
+  return report;
+}
+
+}  // namespace tsm

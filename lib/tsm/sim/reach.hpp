@@ -1,0 +1,33 @@
+#pragma once
+// The reach task: the query is a target position (x, y, z) on a table; the
+// demonstrations are minimum-jerk Cartesian reaches of the flange from the home
+// pose's position; the score is the flange's final position error after the robot
+// executes the trajectory (IK per sample, limits).
+//
+// cost = final error (m) + 1 for a failed run; success = no IK failure, no joint
+// velocity beyond its limit, final error below `tolerance`.
+#include "tsm/io/document.hpp"
+#include "tsm/sim/task.hpp"
+
+namespace tsm {
+
+class ReachTask : public SimulatedTask {
+ public:
+  double duration = 3.0;
+  double sampling_step = 0.01;
+  double tolerance = 0.01;  // m
+  std::vector<double> x_grid{0.45, 0.55, 0.65}, y_grid{-0.2, 0.0, 0.2}, z_grid{0.1, 0.25};
+
+  static ReachTask from_node(const Node& root);
+
+  std::string type() const override { return "reach"; }
+  std::vector<std::string> query_names() const override { return {"x", "y", "z"}; }
+  std::vector<std::string> dof_names() const override { return {"x", "y", "z"}; }
+  std::vector<GeneratedDemo> demonstrations(std::uint64_t seed) const override;
+  std::vector<std::pair<double, double>> query_range() const override;
+  Trajectory truth(const Eigen::VectorXd& query) const override;
+  Json run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
+           Trajectory* joints = nullptr) const override;
+};
+
+}  // namespace tsm

@@ -1,0 +1,32 @@
+#pragma once
+// Executing a Cartesian flange trajectory on the simulated KUKA LWR 4+: inverse
+// kinematics sample by sample, each seeded with the previous solution (the first with
+// the home pose) so the arm stays on one branch, then the checks every robot task
+// shares: IK failures, joint velocity limits (finite differences between samples).
+// Position limits hold by construction (the IK clamps to them).
+#include "tsm/io/document.hpp"
+#include "tsm/io/trajectory_csv.hpp"
+#include "tsm/sim/lwr.hpp"
+
+namespace tsm {
+
+struct Execution {
+  Trajectory joints;            // t, q1..q7
+  Eigen::Vector3d final_position = Eigen::Vector3d::Zero();  // FK of the last joint sample
+  int ik_failures = 0;
+  double max_ik_residual = 0;   // m
+  int velocity_violations = 0;  // samples with some |dq/dt| above its limit
+  double max_speed_ratio = 0;   // max over samples and joints of |dq/dt| / limit
+};
+
+// `flange` holds the columns x, y, z (metres; others ignored) of the trajectory.
+// InputError naming `file` when a column is missing.
+Execution execute_flange(const Trajectory& trajectory, const std::string& file, const lwr::Joints& start);
+
+// The measures every robot report carries.
+void add_execution_measures(const Execution& execution, Json& measures);
+
+// Minimum-jerk interpolation from a to b over s in [0, 1]: a + (b - a)(10 s^3 - 15 s^4 + 6 s^5).
+double minimum_jerk(double a, double b, double s);
+
+}  // namespace tsm

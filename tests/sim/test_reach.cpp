@@ -1,0 +1,75 @@
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "support/temp_dir.hpp"
+#include "tsm/io/errors.hpp"
+#include "tsm/sim/reach.hpp"
+#include "tsm/sim/robot.hpp"
+#include "tsm/sim/task.hpp"
+
+TEST_CASE("reach demonstrations are minimum-jerk reaches from the home pose", "[sim][reach]") {
+  const auto task = tsm::load_task(TSM_SOURCE_DIR "/data/tasks/reach.yaml");
+  const auto demos = task->demonstrations(1);
+  REQUIRE(demos.size() == 18);
+  const Eigen::Vector3d home = tsm::lwr::forward(tsm::lwr::home()).position;
+  for (const auto& d : demos) {
+    const tsm::Trajectory& tr = d.trajectory;
+    REQUIRE(tr.samples() == 301);
+    CHECK((tr.y.row(0).transpose() - home).norm() < 1e-12);
+    CHECK((tr.y.row(300).transpose() - d.entry.query).norm() < 1e-12);
+    // Minimum jerk: half way at half time, at rest at both ends.
+    CHECK((tr.y.row(150).transpose() - 0.5 * (home + d.entry.query)).norm() < 1e-12);
+    CHECK((tr.y.row(1) - tr.y.row(0)).norm() < 1e-5);
+  }
+}
+
+TEST_CASE("executing the truth reaches the target; a wrong trajectory is scored as such", "[sim][reach]") {
+  tsm::ReachTask task;
+  const Eigen::Vector3d target(0.5, 0.1, 0.15);
+  tsm::Trajectory joints;
+  const tsm::Json ok = task.run(task.truth(target), target, "truth.csv", &joints);
+  CHECK(ok["success"].get<bool>());
+  CHECK(ok["measures"]["final_error"].get<double>() < 1e-5);
+  CHECK(ok["measures"]["ik_failures"].get<int>() == 0);
+  CHECK(ok["cost"].get<double>() < 1e-5);
+  REQUIRE(joints.samples() == 301);
+  CHECK((tsm::lwr::forward(tsm::lwr::Joints(joints.y.row(300).transpose())).position - target).norm() < 1e-5);
+  const tsm::Json off = task.run(task.truth(Eigen::Vector3d(0.5, 0.1, 0.2)), target, "off.csv");
+  CHECK(!off["success"].get<bool>());
+  CHECK(off["measures"]["final_error"].get<double>() == Approx(0.05).epsilon(1e-3));
+  CHECK(off["cost"].get<double>() == Approx(1.05).epsilon(1e-3));
+  // Out of reach: IK failures, reported, not thrown.
+  tsm::Trajectory far = task.truth(Eigen::Vector3d(1.6, 0, 0.2));
+  const tsm::Json unreachable = task.run(far, Eigen::Vector3d(1.6, 0, 0.2), "far.csv");
+  CHECK(unreachable["measures"]["ik_failures"].get<int>() > 0);
+  CHECK(!unreachable["success"].get<bool>());
+}
+
+TEST_CASE("reach input errors", "[sim][reach]") {
+  tsm::ReachTask task;
+  tsm::Trajectory wrong;
+  wrong.dof_names = {"a", "b"};
+  wrong.t = Eigen::Vector2d(0, 1);
+  wrong.y = Eigen::Matrix2d::Zero();
+  CHECK_THROWS_AS(task.run(wrong, Eigen::Vector3d(0.5, 0, 0.1), "w.csv"), tsm::InputError);
+  CHECK_THROWS_AS(task.run(task.truth(Eigen::Vector3d(0.5, 0, 0.1)), Eigen::Vector2d(1, 2), "w.csv"), tsm::UsageError);
+  tsm::test::TempDir dir;
+  auto line_of_error = [&](const std::string& text) {
+    try {
+      tsm::load_task(dir.write("t.yaml", text));
+    } catch (const tsm::InputError& e) {
+      return e.line();
+    }
+    return -1;
+  };
+  CHECK(line_of_error("format: tsm-task\nversion: 1\ntask: reach\ngrid:\n  x: [1]\n  y: [1]\n") == 5);  // no z
+  CHECK(line_of_error("format: tsm-task\nversion: 1\ntask: reach\ntolerance: 0\n") == 4);
+  CHECK(line_of_error("format: tsm-task\nversion: 1\ntask: reach\nspeed: 1\n") == 4);
+}
+
+TEST_CASE("minimum jerk", "[sim]") {
+  CHECK(tsm::minimum_jerk(1, 3, 0) == 1);
+  CHECK(tsm::minimum_jerk(1, 3, 1) == 3);
+  CHECK(tsm::minimum_jerk(1, 3, 0.5) == 2);
+  CHECK(tsm::minimum_jerk(1, 3, 2) == 3);
+}
