@@ -1,5 +1,5 @@
 find_package(benchmark REQUIRED)
-add_executable(tsm_bench bench_main.cpp bench_dmp.cpp bench_blend.cpp bench_refine.cpp ${PROJECT_SOURCE_DIR}/tests/support/alloc_counter.cpp)
+add_executable(tsm_bench bench_main.cpp bench_dmp.cpp bench_blend.cpp bench_refine.cpp bench_sim.cpp ${PROJECT_SOURCE_DIR}/tests/support/alloc_counter.cpp)
 target_include_directories(tsm_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(tsm_bench PRIVATE tsm benchmark::benchmark)
 if(TSM_TESTS)
