@@ -28,6 +28,7 @@ add_library(tsm STATIC
   sim/lwr.cpp
   sim/robot.cpp
   sim/reach.cpp
+  sim/obstacle_reach.cpp
 )
 target_include_directories(tsm PUBLIC ${PROJECT_SOURCE_DIR}/lib)
 find_path(LBFGSPP_INCLUDE_DIR LBFGS.h PATH_SUFFIXES include REQUIRED)  # Debian liblbfgspp-dev, header-only

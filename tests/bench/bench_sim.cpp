@@ -3,6 +3,7 @@
 #include <benchmark/benchmark.h>
 
 #include "tsm/sim/lwr.hpp"
+#include "tsm/sim/obstacle_reach.hpp"
 #include "tsm/sim/reach.hpp"
 
 namespace {
@@ -36,4 +37,15 @@ void BM_ReachRun3s100Hz(benchmark::State& state) {
 }
 BENCHMARK(BM_ReachRun3s100Hz)->Unit(benchmark::kMillisecond);
 
+}  // namespace
+
+namespace {
+void BM_ObstacleReachRun5s100Hz(benchmark::State& state) {
+  // The target: at most 5 ms (IK per sample, capsule-box clearance per link).
+  tsm::ObstacleReachTask task;
+  const Eigen::Vector2d query(0.17, 0.11);
+  const tsm::Trajectory trajectory = task.truth(query);
+  for (auto _ : state) benchmark::DoNotOptimize(task.run(trajectory, query, "bench"));
+}
+BENCHMARK(BM_ObstacleReachRun5s100Hz)->Unit(benchmark::kMillisecond);
 }  // namespace

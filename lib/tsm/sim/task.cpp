@@ -5,6 +5,7 @@
 #include "tsm/io/document.hpp"
 #include "tsm/io/errors.hpp"
 #include "tsm/sim/paper_synthetic.hpp"
+#include "tsm/sim/obstacle_reach.hpp"
 #include "tsm/sim/reach.hpp"
 
 namespace tsm {
@@ -31,7 +32,8 @@ std::unique_ptr<SimulatedTask> load_task(const std::string& path) {
   const std::string name = type.string();
   if (name == "paper-synthetic") return std::make_unique<PaperSyntheticTask>(PaperSyntheticTask::from_node(root));
   if (name == "reach") return std::make_unique<ReachTask>(ReachTask::from_node(root));
-  type.fail("unknown task type \"" + name + "\", expected paper-synthetic or reach");
+  if (name == "obstacle-reach") return std::make_unique<ObstacleReachTask>(ObstacleReachTask::from_node(root));
+  type.fail("unknown task type \"" + name + "\", expected paper-synthetic, reach or obstacle-reach");
 }
 
 }  // namespace tsm

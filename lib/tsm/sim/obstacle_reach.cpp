@@ -1,0 +1,197 @@
+#include "tsm/sim/obstacle_reach.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <set>
+
+#include "tsm/io/errors.hpp"
+#include "tsm/io/text.hpp"
+#include "tsm/sim/robot.hpp"
+
+namespace tsm {
+
+namespace {
+std::vector<double> grid_values(const Node& node) {
+  std::vector<double> values = node.numbers();
+  if (values.empty()) node.fail("expected at least one value");
+  if (std::set<double>(values.begin(), values.end()).size() != values.size()) node.fail("expected distinct values");
+  for (double v : values)
+    if (!(v > 0)) node.fail("expected positive values");
+  return values;
+}
+double positive(const Node& node) {
+  const double v = node.number();
+  if (!(v > 0)) node.fail("expected a positive number");
+  return v;
+}
+double point_box_distance(const Eigen::Vector3d& p, const Box& box) {
+  return (p.cwiseMax(box.low).cwiseMin(box.high) - p).norm();
+}
+}  // namespace
+
+double segment_box_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Box& box) {
+  auto f = [&](double s) { return point_box_distance(a + s * (b - a), box); };
+  double lo = 0, hi = 1;
+  const double ratio = 0.6180339887498949;
+  double x1 = hi - ratio * (hi - lo), x2 = lo + ratio * (hi - lo);
+  double f1 = f(x1), f2 = f(x2);
+  while (hi - lo > 1e-10) {
+    if (f1 < f2) {
+      hi = x2;
+      x2 = x1;
+      f2 = f1;
+      x1 = hi - ratio * (hi - lo);
+      f1 = f(x1);
+    } else {
+      lo = x1;
+      x1 = x2;
+      f1 = f2;
+      x2 = lo + ratio * (hi - lo);
+      f2 = f(x2);
+    }
+  }
+  return std::min({f(0), f(1), f1, f2});
+}
+
+ObstacleReachTask ObstacleReachTask::from_node(const Node& root) {
+  ObstacleReachTask task;
+  for (const auto& [key, value] : root.json().items()) {
+    (void)value;
+    if (key != "format" && key != "version" && key != "task" && key != "duration" && key != "sampling_step" &&
+        key != "noise" && key != "grid")
+      root.at(key).fail("unknown field for task obstacle-reach (expected duration, sampling_step, noise, grid)");
+  }
+  if (root.has("duration")) {
+    task.duration = positive(root.at("duration"));
+    if (task.duration <= 3.5) root.at("duration").fail("expected more than 3.5 s: the reach starts at t = 3");
+  }
+  if (root.has("sampling_step")) task.sampling_step = positive(root.at("sampling_step"));
+  if (task.duration / task.sampling_step > 1e7) root.at("sampling_step").fail("expected at most 1e7 steps");
+  if (root.has("noise")) {
+    task.noise = root.at("noise").number();
+    if (task.noise < 0) root.at("noise").fail("expected a standard deviation >= 0 (m)");
+  }
+  if (root.has("grid")) {
+    const Node grid = root.at("grid");
+    for (const auto& [key, value] : grid.json().items()) {
+      (void)value;
+      if (key != "h" && key != "v") grid.at(key).fail("unknown query name (expected h and v)");
+    }
+    task.h_grid = grid_values(grid.at("h"));
+    task.v_grid = grid_values(grid.at("v"));
+  }
+  return task;
+}
+
+Box ObstacleReachTask::box(double h) const {
+  return {Eigen::Vector3d(box_x - box_depth / 2, -box_width / 2, -1.0), Eigen::Vector3d(box_x + box_depth / 2, box_width / 2, h)};
+}
+
+std::vector<std::pair<double, double>> ObstacleReachTask::query_range() const {
+  const auto [h0, h1] = std::minmax_element(h_grid.begin(), h_grid.end());
+  const auto [v0, v1] = std::minmax_element(v_grid.begin(), v_grid.end());
+  return {{*h0, *h1}, {*v0, *v1}};
+}
+
+Trajectory ObstacleReachTask::truth(const Eigen::VectorXd& query) const {
+  if (query.size() != 2)
+    throw UsageError("the obstacle-reach query is (h, v): expected 2 values, got " + std::to_string(query.size()));
+  const double h = query(0), v = query(1);
+  Trajectory out;
+  out.dof_names = dof_names();
+  const auto steps = static_cast<Eigen::Index>(std::round(duration / sampling_step));
+  out.t.resize(steps + 1);
+  out.y.resize(steps + 1, 3);
+  for (Eigen::Index k = 0; k <= steps; ++k) {
+    const double t = k == steps ? duration : static_cast<double>(k) * sampling_step;
+    out.t(k) = t;
+    out.y(k, 0) = minimum_jerk(x_start, x_end, t / 3.0);
+    out.y(k, 1) = t > 3 ? v * (t - 3) : 0.0;
+    out.y(k, 2) = z0 + std::max(0.0, h + lift - z0) * std::exp(-(t - 1.5) * (t - 1.5) / 0.6);
+  }
+  return out;
+}
+
+std::vector<GeneratedDemo> ObstacleReachTask::demonstrations(std::uint64_t seed) const {
+  std::vector<GeneratedDemo> out;
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const double pi = std::acos(-1.0);
+  for (double h : h_grid)
+    for (double v : v_grid) {
+      GeneratedDemo demo;
+      demo.entry.id = "h" + format_number(h) + "-v" + format_number(v);
+      demo.entry.query = Eigen::Vector2d(h, v);
+      demo.entry.trajectory = demo.entry.id + ".csv";
+      demo.trajectory = truth(demo.entry.query);
+      if (noise > 0) {
+        // Kinesthetic teaching: a smooth perturbation of a few sine modes, zero at both ends.
+        for (int d = 0; d < 3; ++d) {
+          const double a1 = noise * normal(rng), a2 = noise * normal(rng) / 2, a3 = noise * normal(rng) / 3;
+          for (Eigen::Index k = 0; k < demo.trajectory.samples(); ++k) {
+            const double s = demo.trajectory.t(k) / duration;
+            demo.trajectory.y(k, d) += a1 * std::sin(pi * s) + a2 * std::sin(2 * pi * s) + a3 * std::sin(3 * pi * s);
+          }
+        }
+      }
+      out.push_back(std::move(demo));
+    }
+  return out;
+}
+
+Json ObstacleReachTask::run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
+                            Trajectory* joints) const {
+  if (query.size() != 2)
+    throw UsageError("the obstacle-reach query is (h, v): expected 2 values, got " + std::to_string(query.size()));
+  const Execution e = execute_flange(trajectory, file, lwr::home());
+  const Box obstacle = box(query(0));
+  double clearance = 1e300;
+  std::array<Eigen::Vector3d, lwr::kJoints + 1> origins;
+  for (Eigen::Index k = 0; k < e.joints.samples(); ++k) {
+    lwr::forward(lwr::Joints(e.joints.y.row(k).transpose()), &origins);
+    for (int link = 0; link < lwr::kJoints; ++link) {
+      const double radius = link == lwr::kJoints - 1 ? 0.08 : 0.07;
+      clearance = std::min(clearance, segment_box_distance(origins[static_cast<std::size_t>(link)],
+                                                           origins[static_cast<std::size_t>(link) + 1], obstacle) -
+                                          radius);
+    }
+  }
+  const Trajectory oracle = truth(query);
+  const Eigen::Vector3d goal = oracle.y.row(oracle.samples() - 1).transpose();
+  const double reach_error = (e.final_position - goal).norm();
+  // The executed flange's mean y speed over t in [3.5, end].
+  double y_begin = 0, t_begin = 0;
+  bool found = false;
+  for (Eigen::Index k = 0; k < e.joints.samples(); ++k)
+    if (e.joints.t(k) >= 3.5) {
+      y_begin = lwr::forward(lwr::Joints(e.joints.y.row(k).transpose())).position.y();
+      t_begin = e.joints.t(k);
+      found = true;
+      break;
+    }
+  const double t_end = e.joints.t(e.joints.samples() - 1);
+  const double speed = found && t_end > t_begin ? (e.final_position.y() - y_begin) / (t_end - t_begin) : 0.0;
+  const double speed_error = std::fabs(speed - query(1));
+  const bool collision = clearance <= 0;
+  const bool success = !collision && e.ik_failures == 0 && e.velocity_violations == 0;
+  Json report = Json::object();
+  report["format"] = "tsm-report";
+  report["version"] = 1;
+  report["task"] = type();
+  report["query"] = std::vector<double>{query(0), query(1)};
+  report["cost"] = reach_error + speed_error + (success ? 0.0 : 1.0);
+  report["success"] = success;
+  Json measures = Json::object();
+  measures["min_clearance"] = clearance;
+  measures["collision"] = collision;
+  measures["reach_error"] = reach_error;
+  measures["speed"] = speed;
+  measures["speed_error"] = speed_error;
+  add_execution_measures(e, measures);
+  report["measures"] = measures;
+  if (joints) *joints = e.joints;
+  return report;
+}
+
+}  // namespace tsm
