@@ -32,6 +32,7 @@ add_executable(tsm_unit_tests
   sim/test_lwr.cpp
   sim/test_reach.cpp
   sim/test_obstacle_reach.cpp
+  sim/test_pour.cpp
 )
 target_link_libraries(tsm_unit_tests PRIVATE tsm_test_support ${orocos_kdl_LIBRARIES})
 target_include_directories(tsm_unit_tests PRIVATE ${orocos_kdl_INCLUDE_DIRS})

@@ -35,8 +35,9 @@ int main(int argc, char** argv) {
   run->add_option("TRAJ", trajectory_path, "trajectory CSV to execute, - for stdin")->required();
   run->add_option("--query", query_text, "the query, comma-separated")->required();
   run->add_option("-o,--output", output, "report to write (JSON), - for stdout")->capture_default_str();
-  std::string joints_out;
+  std::string joints_out, schedule_path;
   run->add_option("--joints", joints_out, "also write the robot's joint trajectory (CSV: t, q1..q7)");
+  run->add_option("--schedule", schedule_path, "CSV of situation changes during execution (columns t and the query names)");
 
   int count = 40;
   CLI::App* queries = app.add_subcommand("queries", "draw held-out test queries uniformly from the task's query range");
@@ -118,7 +119,10 @@ int main(int argc, char** argv) {
           tsm::tool::parse_numbers(query_text, "--query", static_cast<Eigen::Index>(names.size()));
       const tsm::Trajectory trajectory = tsm::read_trajectory_csv(trajectory_path);
       tsm::Trajectory joints;
-      const tsm::Json report = task->run(trajectory, query, trajectory_path, joints_out.empty() ? nullptr : &joints);
+      std::optional<tsm::QuerySchedule> schedule;
+      if (!schedule_path.empty()) schedule = tsm::read_query_schedule(schedule_path, names);
+      const tsm::Json report = task->run(trajectory, query, trajectory_path, joints_out.empty() ? nullptr : &joints,
+                                         schedule ? &*schedule : nullptr);
       if (!joints_out.empty()) tsm::write_text_file_atomic(joints_out, tsm::format_trajectory_csv(joints));
       tsm::write_text_file_atomic(output, tsm::to_json_text(report));
     } else {

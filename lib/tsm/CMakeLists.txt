@@ -5,6 +5,7 @@ add_library(tsm STATIC
   io/trajectory_csv.cpp
   io/dataset.cpp
   io/stream_input.cpp
+  io/query_schedule.cpp
   dmp/finite_difference.cpp
   dmp/formulation.cpp
   dmp/dmp.cpp
@@ -29,6 +30,7 @@ add_library(tsm STATIC
   sim/robot.cpp
   sim/reach.cpp
   sim/obstacle_reach.cpp
+  sim/pour.cpp
 )
 target_include_directories(tsm PUBLIC ${PROJECT_SOURCE_DIR}/lib)
 find_path(LBFGSPP_INCLUDE_DIR LBFGS.h PATH_SUFFIXES include REQUIRED)  # Debian liblbfgspp-dev, header-only

@@ -5,19 +5,11 @@
 #include <vector>
 
 #include "tsm/blend/blender.hpp"
+#include "tsm/io/query_schedule.hpp"
 #include "tsm/io/trajectory_csv.hpp"
 
 namespace tsm {
 
-// Step changes of the query during execution: from times[k] on, the query is
-// queries[k]. Times strictly increasing.
-struct QuerySchedule {
-  std::vector<double> times;
-  std::vector<Eigen::VectorXd> queries;
-};
-
-// Reads a schedule CSV (columns `t` and the query names, in any order after `t`).
-QuerySchedule read_query_schedule(const std::string& path, const std::vector<std::string>& query_names);
 
 struct BlendResult {
   Trajectory trajectory;

@@ -27,7 +27,7 @@ class ReachTask : public SimulatedTask {
   std::vector<std::pair<double, double>> query_range() const override;
   Trajectory truth(const Eigen::VectorXd& query) const override;
   Json run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
-           Trajectory* joints = nullptr) const override;
+           Trajectory* joints = nullptr, const QuerySchedule* schedule = nullptr) const override;
 };
 
 }  // namespace tsm

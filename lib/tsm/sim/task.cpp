@@ -6,6 +6,7 @@
 #include "tsm/io/errors.hpp"
 #include "tsm/sim/paper_synthetic.hpp"
 #include "tsm/sim/obstacle_reach.hpp"
+#include "tsm/sim/pour.hpp"
 #include "tsm/sim/reach.hpp"
 
 namespace tsm {
@@ -33,7 +34,8 @@ std::unique_ptr<SimulatedTask> load_task(const std::string& path) {
   if (name == "paper-synthetic") return std::make_unique<PaperSyntheticTask>(PaperSyntheticTask::from_node(root));
   if (name == "reach") return std::make_unique<ReachTask>(ReachTask::from_node(root));
   if (name == "obstacle-reach") return std::make_unique<ObstacleReachTask>(ObstacleReachTask::from_node(root));
-  type.fail("unknown task type \"" + name + "\", expected paper-synthetic, reach or obstacle-reach");
+  if (name == "pour") return std::make_unique<PourTask>(PourTask::from_node(root));
+  type.fail("unknown task type \"" + name + "\", expected paper-synthetic, reach, obstacle-reach or pour");
 }
 
 }  // namespace tsm

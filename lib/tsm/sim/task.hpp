@@ -13,6 +13,7 @@
 
 #include "tsm/io/dataset.hpp"
 #include "tsm/io/document.hpp"
+#include "tsm/io/query_schedule.hpp"
 #include "tsm/io/trajectory_csv.hpp"
 
 namespace tsm {
@@ -37,9 +38,11 @@ class SimulatedTask {
   // Executes `trajectory` in the situation `query` and scores it: a report with a
   // scalar `cost` (lower is better), `success`, and the task's own measures; with
   // `joints`, the robot's joint trajectory too (UsageError for a task without a
-  // robot). InputError naming `file` for a trajectory that does not fit the task.
+  // robot). With `schedule`, the situation changes during execution (the tasks that
+  // allow it; UsageError otherwise). InputError naming `file` for a trajectory that
+  // does not fit the task.
   virtual Json run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
-                   Trajectory* joints = nullptr) const = 0;
+                   Trajectory* joints = nullptr, const QuerySchedule* schedule = nullptr) const = 0;
 };
 
 // `count` queries drawn uniformly from the task's query range with std::mt19937_64

@@ -1,0 +1,208 @@
+#include "tsm/sim/pour.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "tsm/io/errors.hpp"
+#include "tsm/io/text.hpp"
+#include "tsm/sim/robot.hpp"
+
+namespace tsm {
+
+namespace {
+constexpr double kGravity = 9.81;
+constexpr double kPi = 3.14159265358979323846;
+
+std::vector<double> grid_values(const Node& node) {
+  std::vector<double> values = node.numbers();
+  if (values.empty()) node.fail("expected at least one value");
+  if (std::set<double>(values.begin(), values.end()).size() != values.size()) node.fail("expected distinct values");
+  return values;
+}
+double positive(const Node& node) {
+  const double v = node.number();
+  if (!(v > 0)) node.fail("expected a positive number");
+  return v;
+}
+}  // namespace
+
+PourTask PourTask::from_node(const Node& root) {
+  PourTask task;
+  const std::set<std::string> known{"format", "version", "task", "duration", "sampling_step", "cup_radius",
+                                    "cup_height", "fill", "target_radius", "target_height", "amount", "grid"};
+  for (const auto& [key, value] : root.json().items()) {
+    (void)value;
+    if (!known.count(key))
+      root.at(key).fail("unknown field for task pour (expected duration, sampling_step, cup_radius, cup_height, fill, "
+                        "target_radius, target_height, amount, grid)");
+  }
+  if (root.has("duration")) task.duration = positive(root.at("duration"));
+  if (task.duration <= 3) root.at("duration").fail("expected more than 3 s (approach 2 s, then the pour)");
+  if (root.has("sampling_step")) task.sampling_step = positive(root.at("sampling_step"));
+  if (task.duration / task.sampling_step > 1e7) root.at("sampling_step").fail("expected at most 1e7 steps");
+  if (root.has("cup_radius")) task.cup_radius = positive(root.at("cup_radius"));
+  if (root.has("cup_height")) task.cup_height = positive(root.at("cup_height"));
+  if (root.has("fill")) task.fill = positive(root.at("fill"));
+  if (task.fill >= task.cup_height) root.at("fill").fail("expected less than cup_height");
+  if (root.has("target_radius")) task.target_radius = positive(root.at("target_radius"));
+  if (root.has("target_height")) task.target_height = positive(root.at("target_height"));
+  if (root.has("amount")) {
+    task.amount = positive(root.at("amount"));
+    if (task.amount > 1) root.at("amount").fail("expected a fraction of the contents in (0, 1]");
+  }
+  if (root.has("grid")) {
+    const Node grid = root.at("grid");
+    for (const auto& [key, value] : grid.json().items()) {
+      (void)value;
+      if (key != "x" && key != "y") grid.at(key).fail("unknown query name (expected x and y)");
+    }
+    task.x_grid = grid_values(grid.at("x"));
+    task.y_grid = grid_values(grid.at("y"));
+  }
+  return task;
+}
+
+std::vector<std::pair<double, double>> PourTask::query_range() const {
+  const auto [x0, x1] = std::minmax_element(x_grid.begin(), x_grid.end());
+  const auto [y0, y1] = std::minmax_element(y_grid.begin(), y_grid.end());
+  return {{*x0, *x1}, {*y0, *y1}};
+}
+
+double PourTask::initial_volume() const { return kPi * cup_radius * cup_radius * fill; }
+
+Eigen::Vector3d PourTask::lip_offset(double theta) const {
+  return {cup_radius * std::cos(theta) + 0.5 * cup_height * std::sin(theta), 0.0,
+          -cup_radius * std::sin(theta) + 0.5 * cup_height * std::cos(theta)};
+}
+
+double PourTask::head_over_lip(double theta, double volume) const {
+  // h + R tan(theta) - H, but never more than the contents' own height h: past the
+  // point where the lip is the lowest point of the cup, what is left runs out under
+  // at most its own height.
+  const double level = volume / (kPi * cup_radius * cup_radius);
+  const double tangent = theta >= 0.5 * kPi - 1e-9 ? 1e9 : std::tan(theta);
+  return std::min(level + cup_radius * tangent - cup_height, level);
+}
+
+void PourTask::pour_step(double theta, const Eigen::Vector3d& lip, const Eigen::Vector3d& lip_velocity,
+                         const Eigen::Vector2d& cup, double dt, PourState& state) const {
+  if (state.volume <= 0 || theta <= 0) return;
+  const double excess = head_over_lip(theta, state.volume);
+  if (excess <= 0) return;
+  const double flow = 0.6 * cup_radius * std::sqrt(2 * kGravity) * std::pow(excess, 1.5);
+  const double out = std::min(state.volume, flow * dt);
+  state.volume -= out;
+  const double speed = std::sqrt(2 * kGravity * excess);
+  const double drop = lip.z() - target_height;
+  const double fall = drop > 0 ? std::sqrt(2 * drop / kGravity) : 0.0;
+  const Eigen::Vector2d land(lip.x() + (speed + lip_velocity.x()) * fall, lip.y() + lip_velocity.y() * fall);
+  if (drop > 0 && (land - cup).norm() <= target_radius) state.poured += out;
+  else state.spilled += out;
+}
+
+Trajectory PourTask::truth(const Eigen::VectorXd& query) const {
+  if (query.size() != 2) throw UsageError("the pour query is (x, y): expected 2 values, got " + std::to_string(query.size()));
+  const Eigen::Vector3d home = lwr::forward(lwr::home()).position;
+  const Eigen::Vector2d cup = query.head<2>();
+  const double z_pour = target_height + pour_height - lip_offset(0).z();  // the lip pour_height over the rim at tilt 0
+  Trajectory out;
+  out.dof_names = dof_names();
+  const auto steps = static_cast<Eigen::Index>(std::round(duration / sampling_step));
+  out.t.resize(steps + 1);
+  out.y.resize(steps + 1, 4);
+  // The oracle pours while it plans: it aims the stream at the cup's centre, moving
+  // the held cup so that lip + stream lands there as the tilt ramps up.
+  PourState state;
+  state.volume = initial_volume();
+  const Eigen::Vector3d approach(cup.x() - lip_offset(0).x(), cup.y(), z_pour);
+  double following = approach.x();
+  Eigen::Vector3d previous_lip = approach + lip_offset(0);
+  for (Eigen::Index k = 0; k <= steps; ++k) {
+    const double t = k == steps ? duration : static_cast<double>(k) * sampling_step;
+    out.t(k) = t;
+    Eigen::Vector3d p;
+    double theta = 0;
+    if (t <= 2.0) {
+      for (int d = 0; d < 3; ++d) p(d) = minimum_jerk(home(d), approach(d), t / 2.0);
+    } else {
+      theta = minimum_jerk(0, max_tilt, (t - 2.0) / std::min(3.0, duration - 2.0));
+      const double head = std::max(0.0, head_over_lip(theta, state.volume));
+      const Eigen::Vector3d offset = lip_offset(theta);
+      // The lip stays pour_height over the target's rim as the cup turns.
+      const double z = target_height + pour_height - offset.z();
+      const double drop = pour_height;
+      const double reach = std::sqrt(2 * kGravity * head) * std::sqrt(2 * drop / kGravity);
+      // A person follows the stream smoothly: the held cup moves towards where it
+      // should be with a time constant of 0.15 s rather than jumping there.
+      const double aim = cup.x() - offset.x() - reach;
+      following += (aim - following) * (1 - std::exp(-sampling_step / 0.15));
+      p = Eigen::Vector3d(following, cup.y(), z);
+      const Eigen::Vector3d lip = p + offset;
+      pour_step(theta, lip, (lip - previous_lip) / sampling_step, cup, sampling_step, state);
+    }
+    out.y.row(k) << p.x(), p.y(), p.z(), theta;
+    previous_lip = p + lip_offset(theta);
+  }
+  return out;
+}
+
+std::vector<GeneratedDemo> PourTask::demonstrations(std::uint64_t /*seed: noise-free oracle*/) const {
+  std::vector<GeneratedDemo> out;
+  for (double x : x_grid)
+    for (double y : y_grid) {
+      GeneratedDemo demo;
+      demo.entry.id = "x" + format_number(x) + "-y" + format_number(y);
+      demo.entry.query = Eigen::Vector2d(x, y);
+      demo.entry.trajectory = demo.entry.id + ".csv";
+      demo.trajectory = truth(demo.entry.query);
+      out.push_back(std::move(demo));
+    }
+  return out;
+}
+
+Json PourTask::run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
+                   Trajectory* joints, const QuerySchedule* schedule) const {
+  if (query.size() != 2) throw UsageError("the pour query is (x, y): expected 2 values, got " + std::to_string(query.size()));
+  const auto tilt_it = std::find(trajectory.dof_names.begin(), trajectory.dof_names.end(), "tilt");
+  if (tilt_it == trajectory.dof_names.end())
+    throw InputError(file, 1, "no column `tilt`: a pour trajectory has the columns x, y, z, tilt");
+  const auto tilt = static_cast<Eigen::Index>(tilt_it - trajectory.dof_names.begin());
+  const Execution e = execute_flange(trajectory, file, lwr::home());
+  PourState state;
+  state.volume = initial_volume();
+  const Eigen::VectorXd initial = query;
+  for (Eigen::Index k = 1; k < e.joints.samples(); ++k) {
+    const double dt = e.joints.t(k) - e.joints.t(k - 1);
+    const double theta = trajectory.y(k, tilt);
+    const Eigen::Vector3d now = lwr::forward(lwr::Joints(e.joints.y.row(k).transpose())).position;
+    const Eigen::Vector3d before = lwr::forward(lwr::Joints(e.joints.y.row(k - 1).transpose())).position;
+    const Eigen::Vector3d lip = now + lip_offset(theta);
+    const Eigen::Vector3d lip_before = before + lip_offset(trajectory.y(k - 1, tilt));
+    const Eigen::VectorXd& cup = schedule ? schedule->at(e.joints.t(k), initial) : initial;
+    pour_step(theta, lip, (lip - lip_before) / dt, cup.head<2>(), dt, state);
+  }
+  const double v0 = initial_volume();
+  const double spilled = state.spilled / v0, poured = state.poured / v0;
+  const double poured_error = std::fabs(poured - amount);
+  const bool robot_ok = e.ik_failures == 0 && e.velocity_violations == 0;
+  const bool success = robot_ok && spilled < 0.1 && poured_error < 0.1;
+  Json report = Json::object();
+  report["format"] = "tsm-report";
+  report["version"] = 1;
+  report["task"] = type();
+  report["query"] = std::vector<double>{query(0), query(1)};
+  report["cost"] = spilled + poured_error + (robot_ok ? 0.0 : 1.0);
+  report["success"] = success;
+  Json measures = Json::object();
+  measures["spilled_fraction"] = spilled;
+  measures["poured_fraction"] = poured;
+  measures["left_in_cup_fraction"] = state.volume / v0;
+  measures["poured_error"] = poured_error;
+  add_execution_measures(e, measures);
+  report["measures"] = measures;
+  if (joints) *joints = e.joints;
+  return report;
+}
+
+}  // namespace tsm
