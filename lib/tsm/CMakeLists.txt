@@ -26,6 +26,7 @@ add_library(tsm STATIC
   segment/segment.cpp
   sim/task.cpp
   sim/paper_synthetic.cpp
+  sim/task_fields.cpp
   sim/lwr.cpp
   sim/robot.cpp
   sim/reach.cpp

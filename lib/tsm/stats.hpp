@@ -1,7 +1,8 @@
 #pragma once
-// Small summary statistics used by reports and tests.
+// Small summary statistics and one-dimensional search used across the library.
 #include <algorithm>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 namespace tsm {
@@ -13,6 +14,31 @@ inline double median(std::vector<double> values) {
   std::nth_element(values.begin(), mid, values.end());
   if (values.size() % 2 == 1) return *mid;
   return 0.5 * (*mid + *std::max_element(values.begin(), mid));
+}
+
+// Golden-section search for the minimum of a unimodal f on [a, b], until the bracket
+// is narrower than `tolerance` or after `iterations` steps. Returns (x, f(x)).
+template <class F>
+std::pair<double, double> golden_section(F&& f, double a, double b, double tolerance, int iterations = 200) {
+  constexpr double ratio = 0.6180339887498949;
+  double x1 = b - ratio * (b - a), x2 = a + ratio * (b - a);
+  double f1 = f(x1), f2 = f(x2);
+  for (int it = 0; it < iterations && b - a > tolerance; ++it) {
+    if (f1 < f2) {
+      b = x2;
+      x2 = x1;
+      f2 = f1;
+      x1 = b - ratio * (b - a);
+      f1 = f(x1);
+    } else {
+      a = x1;
+      x1 = x2;
+      f1 = f2;
+      x2 = a + ratio * (b - a);
+      f2 = f(x2);
+    }
+  }
+  return f1 < f2 ? std::make_pair(x1, f1) : std::make_pair(x2, f2);
 }
 
 }  // namespace tsm

@@ -178,27 +178,7 @@ double tune_bandwidth(const LeaveOneOut& loo, MetricPiece& piece) {
     }
   }
   const double step = (hi - lo) / (scan - 1);
-  double a = best_x - step, b = best_x + step;
-  const double ratio = 0.6180339887498949;
-  double x1 = b - ratio * (b - a), x2 = a + ratio * (b - a);
-  double f1 = cost_at(x1), f2 = cost_at(x2);
-  for (int it = 0; it < 40; ++it) {
-    if (f1 < f2) {
-      b = x2;
-      x2 = x1;
-      f2 = f1;
-      x1 = b - ratio * (b - a);
-      f1 = cost_at(x1);
-    } else {
-      a = x1;
-      x1 = x2;
-      f1 = f2;
-      x2 = a + ratio * (b - a);
-      f2 = cost_at(x2);
-    }
-  }
-  const double x = f1 < f2 ? x1 : x2;
-  const double fx = std::min(f1, f2);
+  const auto [x, fx] = golden_section(cost_at, best_x - step, best_x + step, 0, 40);
   piece.alpha = std::exp(fx <= best ? x : best_x);
   return std::min(fx, best);
 }

@@ -7,24 +7,13 @@
 
 #include "tsm/io/errors.hpp"
 #include "tsm/io/text.hpp"
+#include "tsm/sim/task_fields.hpp"
 #include "tsm/sim/robot.hpp"
+#include "tsm/stats.hpp"
 
 namespace tsm {
 
 namespace {
-std::vector<double> grid_values(const Node& node) {
-  std::vector<double> values = node.numbers();
-  if (values.empty()) node.fail("expected at least one value");
-  if (std::set<double>(values.begin(), values.end()).size() != values.size()) node.fail("expected distinct values");
-  for (double v : values)
-    if (!(v > 0)) node.fail("expected positive values");
-  return values;
-}
-double positive(const Node& node) {
-  const double v = node.number();
-  if (!(v > 0)) node.fail("expected a positive number");
-  return v;
-}
 double point_box_distance(const Eigen::Vector3d& p, const Box& box) {
   return (p.cwiseMax(box.low).cwiseMin(box.high) - p).norm();
 }
@@ -32,41 +21,17 @@ double point_box_distance(const Eigen::Vector3d& p, const Box& box) {
 
 double segment_box_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Box& box) {
   auto f = [&](double s) { return point_box_distance(a + s * (b - a), box); };
-  double lo = 0, hi = 1;
-  const double ratio = 0.6180339887498949;
-  double x1 = hi - ratio * (hi - lo), x2 = lo + ratio * (hi - lo);
-  double f1 = f(x1), f2 = f(x2);
-  while (hi - lo > 1e-10) {
-    if (f1 < f2) {
-      hi = x2;
-      x2 = x1;
-      f2 = f1;
-      x1 = hi - ratio * (hi - lo);
-      f1 = f(x1);
-    } else {
-      lo = x1;
-      x1 = x2;
-      f1 = f2;
-      x2 = lo + ratio * (hi - lo);
-      f2 = f(x2);
-    }
-  }
-  return std::min({f(0), f(1), f1, f2});
+  return std::min({f(0), f(1), golden_section(f, 0, 1, 1e-10).second});
 }
 
 ObstacleReachTask ObstacleReachTask::from_node(const Node& root) {
   ObstacleReachTask task;
-  for (const auto& [key, value] : root.json().items()) {
-    (void)value;
-    if (key != "format" && key != "version" && key != "task" && key != "duration" && key != "sampling_step" &&
-        key != "noise" && key != "grid")
-      root.at(key).fail("unknown field for task obstacle-reach (expected duration, sampling_step, noise, grid)");
-  }
+  require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "noise", "grid"}, "obstacle-reach");
   if (root.has("duration")) {
-    task.duration = positive(root.at("duration"));
+    task.duration = positive_number(root.at("duration"));
     if (task.duration <= 3.5) root.at("duration").fail("expected more than 3.5 s: the reach starts at t = 3");
   }
-  if (root.has("sampling_step")) task.sampling_step = positive(root.at("sampling_step"));
+  if (root.has("sampling_step")) task.sampling_step = positive_number(root.at("sampling_step"));
   if (task.duration / task.sampling_step > 1e7) root.at("sampling_step").fail("expected at most 1e7 steps");
   if (root.has("noise")) {
     task.noise = root.at("noise").number();
@@ -74,12 +39,9 @@ ObstacleReachTask ObstacleReachTask::from_node(const Node& root) {
   }
   if (root.has("grid")) {
     const Node grid = root.at("grid");
-    for (const auto& [key, value] : grid.json().items()) {
-      (void)value;
-      if (key != "h" && key != "v") grid.at(key).fail("unknown query name (expected h and v)");
-    }
-    task.h_grid = grid_values(grid.at("h"));
-    task.v_grid = grid_values(grid.at("v"));
+    require_known_fields(grid, {"h", "v"}, "obstacle-reach's grid");
+    task.h_grid = grid_values(grid.at("h"), true);
+    task.v_grid = grid_values(grid.at("v"), true);
   }
   return task;
 }
@@ -89,9 +51,7 @@ Box ObstacleReachTask::box(double h) const {
 }
 
 std::vector<std::pair<double, double>> ObstacleReachTask::query_range() const {
-  const auto [h0, h1] = std::minmax_element(h_grid.begin(), h_grid.end());
-  const auto [v0, v1] = std::minmax_element(v_grid.begin(), v_grid.end());
-  return {{*h0, *h1}, {*v0, *v1}};
+  return {span(h_grid), span(v_grid)};
 }
 
 Trajectory ObstacleReachTask::truth(const Eigen::VectorXd& query) const {
@@ -176,11 +136,7 @@ Json ObstacleReachTask::run(const Trajectory& trajectory, const Eigen::VectorXd&
   const double speed_error = std::fabs(speed - query(1));
   const bool collision = clearance <= 0;
   const bool success = !collision && e.ik_failures == 0 && e.velocity_violations == 0;
-  Json report = Json::object();
-  report["format"] = "tsm-report";
-  report["version"] = 1;
-  report["task"] = type();
-  report["query"] = std::vector<double>{query(0), query(1)};
+  Json report = report_header(type(), query);
   report["cost"] = reach_error + speed_error + (success ? 0.0 : 1.0);
   report["success"] = success;
   Json measures = Json::object();

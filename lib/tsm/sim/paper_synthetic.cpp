@@ -6,27 +6,13 @@
 
 #include "tsm/io/errors.hpp"
 #include "tsm/io/text.hpp"
+#include "tsm/sim/task_fields.hpp"
 
 namespace tsm {
 
-namespace {
-std::vector<double> grid_values(const Node& node) {
-  std::vector<double> values = node.numbers();
-  if (values.empty()) node.fail("expected at least one value");
-  if (std::set<double>(values.begin(), values.end()).size() != values.size())
-    node.fail("expected distinct values");
-  return values;
-}
-}  // namespace
-
 PaperSyntheticTask PaperSyntheticTask::from_node(const Node& root) {
   PaperSyntheticTask task;
-  for (const auto& [key, value] : root.json().items()) {
-    (void)value;
-    if (key != "format" && key != "version" && key != "task" && key != "duration" && key != "sampling_step" &&
-        key != "grid")
-      root.at(key).fail("unknown field for task paper-synthetic (expected duration, sampling_step, grid)");
-  }
+  require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "grid"}, "paper-synthetic");
   if (root.has("duration")) {
     const Node n = root.at("duration");
     task.duration = n.number();
@@ -40,10 +26,7 @@ PaperSyntheticTask PaperSyntheticTask::from_node(const Node& root) {
   }
   if (root.has("grid")) {
     const Node grid = root.at("grid");
-    for (const auto& [key, value] : grid.json().items()) {
-      (void)value;
-      if (key != "h" && key != "v") grid.at(key).fail("unknown query name (expected h and v)");
-    }
+    require_known_fields(grid, {"h", "v"}, "paper-synthetic's grid");
     task.h_grid = grid_values(grid.at("h"));
     task.v_grid = grid_values(grid.at("v"));
   }
@@ -51,9 +34,7 @@ PaperSyntheticTask PaperSyntheticTask::from_node(const Node& root) {
 }
 
 std::vector<std::pair<double, double>> PaperSyntheticTask::query_range() const {
-  const auto [h0, h1] = std::minmax_element(h_grid.begin(), h_grid.end());
-  const auto [v0, v1] = std::minmax_element(v_grid.begin(), v_grid.end());
-  return {{*h0, *h1}, {*v0, *v1}};
+  return {span(h_grid), span(v_grid)};
 }
 
 double PaperSyntheticTask::value(double t, double h, double v) {
@@ -119,11 +100,7 @@ Json PaperSyntheticTask::run(const Trajectory& trajectory, const Eigen::VectorXd
     }
   }
   auto rms = [](double sum, Eigen::Index n) { return n > 0 ? Json(std::sqrt(sum / static_cast<double>(n))) : Json(nullptr); };
-  Json report = Json::object();
-  report["format"] = "tsm-report";
-  report["version"] = 1;
-  report["task"] = type();
-  report["query"] = std::vector<double>{query(0), query(1)};
+  Json report = report_header(type(), query);
   report["cost"] = std::sqrt(all / static_cast<double>(trajectory.samples()));
   report["success"] = true;
   report["measures"] = Json{{"rmse", report["cost"]}, {"rmse_t_le_3", rms(early, n_early)}, {"rmse_t_gt_3", rms(late, n_late)}};

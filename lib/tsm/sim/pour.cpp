@@ -6,6 +6,7 @@
 
 #include "tsm/io/errors.hpp"
 #include "tsm/io/text.hpp"
+#include "tsm/sim/task_fields.hpp"
 #include "tsm/sim/robot.hpp"
 
 namespace tsm {
@@ -14,49 +15,29 @@ namespace {
 constexpr double kGravity = 9.81;
 constexpr double kPi = 3.14159265358979323846;
 
-std::vector<double> grid_values(const Node& node) {
-  std::vector<double> values = node.numbers();
-  if (values.empty()) node.fail("expected at least one value");
-  if (std::set<double>(values.begin(), values.end()).size() != values.size()) node.fail("expected distinct values");
-  return values;
-}
-double positive(const Node& node) {
-  const double v = node.number();
-  if (!(v > 0)) node.fail("expected a positive number");
-  return v;
-}
 }  // namespace
 
 PourTask PourTask::from_node(const Node& root) {
   PourTask task;
-  const std::set<std::string> known{"format", "version", "task", "duration", "sampling_step", "cup_radius",
-                                    "cup_height", "fill", "target_radius", "target_height", "amount", "grid"};
-  for (const auto& [key, value] : root.json().items()) {
-    (void)value;
-    if (!known.count(key))
-      root.at(key).fail("unknown field for task pour (expected duration, sampling_step, cup_radius, cup_height, fill, "
-                        "target_radius, target_height, amount, grid)");
-  }
-  if (root.has("duration")) task.duration = positive(root.at("duration"));
+  require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "cup_radius", "cup_height", "fill",
+                              "target_radius", "target_height", "amount", "grid"}, "pour");
+  if (root.has("duration")) task.duration = positive_number(root.at("duration"));
   if (task.duration <= 3) root.at("duration").fail("expected more than 3 s (approach 2 s, then the pour)");
-  if (root.has("sampling_step")) task.sampling_step = positive(root.at("sampling_step"));
+  if (root.has("sampling_step")) task.sampling_step = positive_number(root.at("sampling_step"));
   if (task.duration / task.sampling_step > 1e7) root.at("sampling_step").fail("expected at most 1e7 steps");
-  if (root.has("cup_radius")) task.cup_radius = positive(root.at("cup_radius"));
-  if (root.has("cup_height")) task.cup_height = positive(root.at("cup_height"));
-  if (root.has("fill")) task.fill = positive(root.at("fill"));
+  if (root.has("cup_radius")) task.cup_radius = positive_number(root.at("cup_radius"));
+  if (root.has("cup_height")) task.cup_height = positive_number(root.at("cup_height"));
+  if (root.has("fill")) task.fill = positive_number(root.at("fill"));
   if (task.fill >= task.cup_height) root.at("fill").fail("expected less than cup_height");
-  if (root.has("target_radius")) task.target_radius = positive(root.at("target_radius"));
-  if (root.has("target_height")) task.target_height = positive(root.at("target_height"));
+  if (root.has("target_radius")) task.target_radius = positive_number(root.at("target_radius"));
+  if (root.has("target_height")) task.target_height = positive_number(root.at("target_height"));
   if (root.has("amount")) {
-    task.amount = positive(root.at("amount"));
+    task.amount = positive_number(root.at("amount"));
     if (task.amount > 1) root.at("amount").fail("expected a fraction of the contents in (0, 1]");
   }
   if (root.has("grid")) {
     const Node grid = root.at("grid");
-    for (const auto& [key, value] : grid.json().items()) {
-      (void)value;
-      if (key != "x" && key != "y") grid.at(key).fail("unknown query name (expected x and y)");
-    }
+    require_known_fields(grid, {"x", "y"}, "pour's grid");
     task.x_grid = grid_values(grid.at("x"));
     task.y_grid = grid_values(grid.at("y"));
   }
@@ -64,9 +45,7 @@ PourTask PourTask::from_node(const Node& root) {
 }
 
 std::vector<std::pair<double, double>> PourTask::query_range() const {
-  const auto [x0, x1] = std::minmax_element(x_grid.begin(), x_grid.end());
-  const auto [y0, y1] = std::minmax_element(y_grid.begin(), y_grid.end());
-  return {{*x0, *x1}, {*y0, *y1}};
+  return {span(x_grid), span(y_grid)};
 }
 
 double PourTask::initial_volume() const { return kPi * cup_radius * cup_radius * fill; }
@@ -187,11 +166,7 @@ Json PourTask::run(const Trajectory& trajectory, const Eigen::VectorXd& query, c
   const double poured_error = std::fabs(poured - amount);
   const bool robot_ok = e.ik_failures == 0 && e.velocity_violations == 0;
   const bool success = robot_ok && spilled < 0.1 && poured_error < 0.1;
-  Json report = Json::object();
-  report["format"] = "tsm-report";
-  report["version"] = 1;
-  report["task"] = type();
-  report["query"] = std::vector<double>{query(0), query(1)};
+  Json report = report_header(type(), query);
   report["cost"] = spilled + poured_error + (robot_ok ? 0.0 : 1.0);
   report["success"] = success;
   Json measures = Json::object();

@@ -6,44 +6,23 @@
 
 #include "tsm/io/errors.hpp"
 #include "tsm/io/text.hpp"
+#include "tsm/sim/task_fields.hpp"
 #include "tsm/sim/robot.hpp"
 
 namespace tsm {
 
-namespace {
-std::vector<double> grid_values(const Node& node) {
-  std::vector<double> values = node.numbers();
-  if (values.empty()) node.fail("expected at least one value");
-  if (std::set<double>(values.begin(), values.end()).size() != values.size()) node.fail("expected distinct values");
-  return values;
-}
-double positive(const Node& node) {
-  const double v = node.number();
-  if (!(v > 0)) node.fail("expected a positive number");
-  return v;
-}
-}  // namespace
-
 ReachTask ReachTask::from_node(const Node& root) {
   ReachTask task;
-  for (const auto& [key, value] : root.json().items()) {
-    (void)value;
-    if (key != "format" && key != "version" && key != "task" && key != "duration" && key != "sampling_step" &&
-        key != "tolerance" && key != "grid")
-      root.at(key).fail("unknown field for task reach (expected duration, sampling_step, tolerance, grid)");
-  }
-  if (root.has("duration")) task.duration = positive(root.at("duration"));
+  require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "tolerance", "grid"}, "reach");
+  if (root.has("duration")) task.duration = positive_number(root.at("duration"));
   if (root.has("sampling_step")) {
-    task.sampling_step = positive(root.at("sampling_step"));
+    task.sampling_step = positive_number(root.at("sampling_step"));
     if (task.duration / task.sampling_step > 1e7) root.at("sampling_step").fail("expected at most 1e7 steps");
   }
-  if (root.has("tolerance")) task.tolerance = positive(root.at("tolerance"));
+  if (root.has("tolerance")) task.tolerance = positive_number(root.at("tolerance"));
   if (root.has("grid")) {
     const Node grid = root.at("grid");
-    for (const auto& [key, value] : grid.json().items()) {
-      (void)value;
-      if (key != "x" && key != "y" && key != "z") grid.at(key).fail("unknown query name (expected x, y and z)");
-    }
+    require_known_fields(grid, {"x", "y", "z"}, "reach's grid");
     task.x_grid = grid_values(grid.at("x"));
     task.y_grid = grid_values(grid.at("y"));
     task.z_grid = grid_values(grid.at("z"));
@@ -52,10 +31,6 @@ ReachTask ReachTask::from_node(const Node& root) {
 }
 
 std::vector<std::pair<double, double>> ReachTask::query_range() const {
-  auto span = [](const std::vector<double>& v) {
-    const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
-    return std::make_pair(*lo, *hi);
-  };
   return {span(x_grid), span(y_grid), span(z_grid)};
 }
 
@@ -97,11 +72,7 @@ Json ReachTask::run(const Trajectory& trajectory, const Eigen::VectorXd& query, 
   const Execution e = execute_flange(trajectory, file, lwr::home());
   const double error = (e.final_position - query.head<3>()).norm();
   const bool success = e.ik_failures == 0 && e.velocity_violations == 0 && error <= tolerance;
-  Json report = Json::object();
-  report["format"] = "tsm-report";
-  report["version"] = 1;
-  report["task"] = type();
-  report["query"] = std::vector<double>(query.data(), query.data() + query.size());
+  Json report = report_header(type(), query);
   report["cost"] = error + (success ? 0.0 : 1.0);
   report["success"] = success;
   Json measures = Json::object();

@@ -1,0 +1,49 @@
+#include "tsm/sim/task_fields.hpp"
+
+#include <algorithm>
+#include <set>
+
+namespace tsm {
+
+std::vector<double> grid_values(const Node& node, bool positive_only) {
+  std::vector<double> values = node.numbers();
+  if (values.empty()) node.fail("expected at least one value");
+  if (std::set<double>(values.begin(), values.end()).size() != values.size()) node.fail("expected distinct values");
+  if (positive_only)
+    for (double v : values)
+      if (!(v > 0)) node.fail("expected positive values");
+  return values;
+}
+
+double positive_number(const Node& node) {
+  const double v = node.number();
+  if (!(v > 0)) node.fail("expected a positive number");
+  return v;
+}
+
+void require_known_fields(const Node& node, const std::vector<std::string>& known, const std::string& task) {
+  for (const auto& [key, value] : node.json().items()) {
+    (void)value;
+    if (std::find(known.begin(), known.end(), key) != known.end()) continue;
+    std::string list;
+    for (const std::string& k : known)
+      if (k != "format" && k != "version" && k != "task") list += (list.empty() ? "" : ", ") + k;
+    node.at(key).fail("unknown field for task " + task + " (expected " + list + ")");
+  }
+}
+
+std::pair<double, double> span(const std::vector<double>& values) {
+  const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
+  return {*lo, *hi};
+}
+
+Json report_header(const std::string& task, const Eigen::VectorXd& query) {
+  Json report = Json::object();
+  report["format"] = "tsm-report";
+  report["version"] = 1;
+  report["task"] = task;
+  report["query"] = std::vector<double>(query.data(), query.data() + query.size());
+  return report;
+}
+
+}  // namespace tsm

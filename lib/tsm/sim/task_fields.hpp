@@ -1,0 +1,24 @@
+#pragma once
+// What the task readers and reports share: checked fields of a task file and the
+// report's header.
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "tsm/io/document.hpp"
+
+namespace tsm {
+
+// A grid of query values: non-empty and distinct (and positive with `positive_only`).
+std::vector<double> grid_values(const Node& node, bool positive_only = false);
+double positive_number(const Node& node);
+// Every key of `node` is one of `known`; otherwise the error names the field and the task.
+void require_known_fields(const Node& node, const std::vector<std::string>& known, const std::string& task);
+std::pair<double, double> span(const std::vector<double>& values);
+
+// The report's format, version, task and query; the task adds cost, success, measures.
+Json report_header(const std::string& task, const Eigen::VectorXd& query);
+
+}  // namespace tsm
