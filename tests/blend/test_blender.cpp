@@ -133,7 +133,7 @@ TEST_CASE("piece boundaries on the paper task: never faster than the demonstrati
   options.times = {1.0, 2.5, 4.0};
   const tsm::Metric metric = tsm::init_metric(set, options);
   const tsm::Dataset demos = tsm::test::paper_dataset();
-  for (const Eigen::Vector2d query : {Eigen::Vector2d(6, 2.5), Eigen::Vector2d(4.2, 1.3), Eigen::Vector2d(10, 2.9)}) {
+  for (const Eigen::Vector2d& query : {Eigen::Vector2d(6, 2.5), Eigen::Vector2d(4.2, 1.3), Eigen::Vector2d(10, 2.9)}) {
     const tsm::BlendResult smooth = tsm::blend(set, metric, query, 0.01);
     tsm::BlendOptions sharp_options;
     sharp_options.alpha_s = 1e9;

@@ -30,7 +30,7 @@ TEST_CASE("the pour model: rim angle, weir outflow, parabolic stream", "[sim][po
 
 TEST_CASE("the oracle pours everything it can without spilling, anywhere on the grid", "[sim][pour]") {
   const auto task = tsm::load_task(TSM_SOURCE_DIR "/data/tasks/pour.yaml");
-  for (const Eigen::Vector2d q : {Eigen::Vector2d(0.45, -0.15), Eigen::Vector2d(0.6, 0.1), Eigen::Vector2d(0.65, 0.15)}) {
+  for (const Eigen::Vector2d& q : {Eigen::Vector2d(0.45, -0.15), Eigen::Vector2d(0.6, 0.1), Eigen::Vector2d(0.65, 0.15)}) {
     const tsm::Json r = task->run(task->truth(q), q, "truth");
     INFO(r.dump());
     CHECK(r["success"].get<bool>());
