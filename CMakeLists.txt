@@ -32,6 +32,19 @@ find_package(yaml-cpp REQUIRED)
 add_subdirectory(lib/tsm)
 add_subdirectory(tools)
 
+# Installation: the tools, the library and its headers, the schemas, the man pages,
+# and a CMake package (find_package(tsm) gives tsm::tsm).
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/schemas/ DESTINATION ${CMAKE_INSTALL_DATADIR}/tsm/schemas)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/data/tasks/ DESTINATION ${CMAKE_INSTALL_DATADIR}/tsm/tasks)
+install(EXPORT tsmTargets NAMESPACE tsm:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tsm)
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/tsmConfig.cmake.in ${CMAKE_BINARY_DIR}/tsmConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tsm)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/tsmConfigVersion.cmake COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/tsmConfig.cmake ${CMAKE_BINARY_DIR}/tsmConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tsm)
+
 if(TSM_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -57,3 +57,8 @@ foreach(suite cli/test_errors cli/test_tools cli/test_blend cli/test_refine cli/
   set_tests_properties(${name} PROPERTIES ENVIRONMENT
     "TSM_BIN=${CMAKE_RUNTIME_OUTPUT_DIRECTORY};TSM_SOURCE_DIR=${PROJECT_SOURCE_DIR};TSM_LASA_DIR=${TSM_LASA_DIR}")
 endforeach()
+
+# Installation and a consumer project built against it.
+add_test(NAME install.consumer COMMAND ${TSM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.py)
+set_tests_properties(install.consumer PROPERTIES ENVIRONMENT
+  "TSM_BUILD_DIR=${CMAKE_BINARY_DIR};TSM_SOURCE_DIR=${PROJECT_SOURCE_DIR}" TIMEOUT 600)

@@ -8,3 +8,27 @@ foreach(tool IN LISTS TSM_TOOLS)
   target_link_libraries(${tool} PRIVATE tsm_tool)
 endforeach()
 set(TSM_TOOLS ${TSM_TOOLS} PARENT_SCOPE)
+
+include(GNUInstallDirs)
+install(TARGETS ${TSM_TOOLS} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# Man pages from --help and --version (Debian's help2man), when it is there.
+find_program(HELP2MAN help2man)
+if(HELP2MAN)
+  set(TSM_MAN_PAGES)
+  foreach(tool IN LISTS TSM_TOOLS)
+    set(page ${CMAKE_BINARY_DIR}/man/${tool}.1)
+    add_custom_command(OUTPUT ${page}
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/man
+      COMMAND ${HELP2MAN} --no-info --no-discard-stderr --section 1 --source "tsm ${PROJECT_VERSION}"
+              --name "${tool} (tsm: learning from demonstration with task-specific metrics)" --output ${page} $<TARGET_FILE:${tool}>
+      DEPENDS ${tool}
+      COMMENT "man page ${tool}.1"
+      VERBATIM)
+    list(APPEND TSM_MAN_PAGES ${page})
+  endforeach()
+  add_custom_target(man ALL DEPENDS ${TSM_MAN_PAGES})
+  install(FILES ${TSM_MAN_PAGES} DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+else()
+  message(STATUS "help2man not found: no man pages (Debian package help2man)")
+endif()

@@ -33,8 +33,14 @@ add_library(tsm STATIC
   sim/obstacle_reach.cpp
   sim/pour.cpp
 )
-target_include_directories(tsm PUBLIC ${PROJECT_SOURCE_DIR}/lib)
+target_include_directories(tsm PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/lib> $<INSTALL_INTERFACE:include>)
+add_library(tsm::tsm ALIAS tsm)
 find_path(LBFGSPP_INCLUDE_DIR LBFGS.h PATH_SUFFIXES include REQUIRED)  # Debian liblbfgspp-dev, header-only
 find_package(Threads REQUIRED)
 target_include_directories(tsm PRIVATE ${LBFGSPP_INCLUDE_DIR})
 target_link_libraries(tsm PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads PRIVATE yaml-cpp)
+
+include(GNUInstallDirs)
+install(TARGETS tsm EXPORT tsmTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tsm
+        FILES_MATCHING PATTERN "*.hpp")

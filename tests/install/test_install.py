@@ -1,0 +1,39 @@
+"""cmake --install puts the tools, library, headers, schemas, man pages and the CMake
+package in place; a project outside tsm builds against it with find_package(tsm)
+and calls the blender."""
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+BUILD = os.environ["TSM_BUILD_DIR"]
+SOURCE = os.environ["TSM_SOURCE_DIR"]
+
+
+class Install(unittest.TestCase):
+    def test_install_and_consume(self):
+        with tempfile.TemporaryDirectory(prefix="tsm-install-") as d:
+            prefix = os.path.join(d, "prefix")
+            r = subprocess.run(["cmake", "--install", BUILD, "--prefix", prefix], capture_output=True, text=True)
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            for tool in ("dmp-fit", "dmp-rollout", "metric-init", "metric-refine", "segment", "blend", "simulate-lwr"):
+                self.assertTrue(os.access(os.path.join(prefix, "bin", tool), os.X_OK), tool)
+                if subprocess.run(["which", "help2man"], capture_output=True).returncode == 0:
+                    self.assertTrue(os.path.exists(os.path.join(prefix, "share", "man", "man1", tool + ".1")), tool)
+            self.assertTrue(os.path.exists(os.path.join(prefix, "include", "tsm", "blend", "blender.hpp")))
+            self.assertTrue(os.path.exists(os.path.join(prefix, "share", "tsm", "schemas", "metric.schema.json")))
+            self.assertTrue(os.path.exists(os.path.join(prefix, "lib", "cmake", "tsm", "tsmConfig.cmake")))
+            out = os.path.join(d, "consumer")
+            r = subprocess.run(["cmake", "-S", os.path.join(SOURCE, "tests", "install", "consumer"), "-B", out,
+                                f"-DCMAKE_PREFIX_PATH={prefix}", "-DCMAKE_BUILD_TYPE=Release"], capture_output=True, text=True)
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            r = subprocess.run(["cmake", "--build", out, "-j2"], capture_output=True, text=True)
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            r = subprocess.run([os.path.join(out, "consumer")], capture_output=True, text=True)
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            self.assertAlmostEqual(float(r.stdout), 1.5, places=3)
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
