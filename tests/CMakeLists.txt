@@ -26,6 +26,7 @@ add_executable(tsm_unit_tests
   metric/test_weights.cpp
   metric/test_mds.cpp
   blend/test_blender.cpp
+  blend/test_edge_cases.cpp
   learn/test_leave_one_out.cpp
   learn/test_refine.cpp
   segment/test_segment.cpp

@@ -4,12 +4,13 @@ and 2 threads."""
 import json
 import os
 import stat
+import subprocess
 import sys
 import tempfile
 import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
-from common import SOURCE, ToolTest, run  # noqa: E402
+from common import BIN, SOURCE, ToolTest, run  # noqa: E402
 
 TASK = os.path.join(SOURCE, "data", "tasks", "paper-synthetic.yaml")
 PREVIOUS = "previous result\n"
@@ -115,6 +116,20 @@ class Refine(ToolTest):
             self.assertEqual(code, 2, err)
             self.assertIn(text, err)
         self.assertEqual(self.read("out.json").decode(), PREVIOUS)
+
+    def test_killed_midway_leaves_the_previous_output(self):
+        import signal
+        import time
+        out = self.write("kept.json", PREVIOUS)
+        proc = subprocess.Popen([os.path.join(BIN, "metric-refine"), self.dmps, "--metric", self.m3, "-o", out,
+                                 "--cost", "truth", "--task", TASK, "--query", "6,2.5", "--iterations", "100000",
+                                 "--threads", "1", "-q"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        time.sleep(1.0)
+        self.assertIsNone(proc.poll(), "finished before it could be killed")
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+        self.assertEqual(self.read("kept.json").decode(), PREVIOUS)
+        self.assertEqual([f for f in os.listdir(self.dir) if ".tmp." in f], [])
 
     def test_usage_errors(self):
         self.expect_failure(2, "unknown algorithm", "--algorithm", "sgd")
