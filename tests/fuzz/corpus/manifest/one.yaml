@@ -1,0 +1,5 @@
+format: tsm-dataset
+version: 1
+query_names: [h]
+demos:
+  - {id: a, query: [1], trajectory: input.csv}
