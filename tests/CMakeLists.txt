@@ -59,7 +59,10 @@ foreach(suite cli/test_errors cli/test_tools cli/test_blend cli/test_refine cli/
     "TSM_BIN=${CMAKE_RUNTIME_OUTPUT_DIRECTORY};TSM_SOURCE_DIR=${PROJECT_SOURCE_DIR};TSM_LASA_DIR=${TSM_LASA_DIR}")
 endforeach()
 
-# Installation and a consumer project built against it.
-add_test(NAME install.consumer COMMAND ${TSM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.py)
-set_tests_properties(install.consumer PROPERTIES ENVIRONMENT
-  "TSM_BUILD_DIR=${CMAKE_BINARY_DIR};TSM_SOURCE_DIR=${PROJECT_SOURCE_DIR}" TIMEOUT 600)
+# Installation and a consumer project built against it (not in the sanitizer build,
+# whose library a plain consumer cannot link).
+if(NOT TSM_SANITIZE)
+  add_test(NAME install.consumer COMMAND ${TSM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.py)
+  set_tests_properties(install.consumer PROPERTIES ENVIRONMENT
+    "TSM_BUILD_DIR=${CMAKE_BINARY_DIR};TSM_SOURCE_DIR=${PROJECT_SOURCE_DIR}" TIMEOUT 600)
+endif()

@@ -12,6 +12,14 @@ namespace tsm::test {
 std::size_t allocation_count() { return g_allocations.load(); }
 }  // namespace tsm::test
 
+// Under AddressSanitizer the replacement would mix ASan's allocator with malloc/free
+// (ASan reports alloc-dealloc-mismatch): the sanitizer build checks memory errors,
+// the normal build checks allocations.
+#if !defined(__SANITIZE_ADDRESS__)
+#define TSM_COUNT_ALLOCATIONS 1
+#endif
+#ifdef TSM_COUNT_ALLOCATIONS
+
 void* operator new(std::size_t size) {
   ++g_allocations;
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
@@ -22,3 +30,4 @@ void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#endif

@@ -1,6 +1,8 @@
 #pragma once
 // Counts global heap allocations, so a test can show that a real-time step
-// allocates nothing. Linking tests/support replaces the global operator new.
+// allocates nothing. Linking tests/support replaces the global operator new, except
+// in the AddressSanitizer build, where the count stays 0 (that build checks memory
+// errors; the normal build checks allocations).
 #include <cstddef>
 
 namespace tsm::test {
