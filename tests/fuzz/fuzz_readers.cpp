@@ -22,7 +22,7 @@
 
 namespace {
 // Readers that take a path get the input through a file of the process's own.
-std::string as_file(const std::string& text, const char* suffix) {
+[[maybe_unused]] std::string as_file(const std::string& text, const char* suffix) {
   static const std::string folder = [] {
     std::string f = (std::filesystem::temp_directory_path() / ("tsm-fuzz-" + std::to_string(::getpid()))).string();
     std::filesystem::create_directories(f);
