@@ -60,12 +60,10 @@ Trajectory ObstacleReachTask::truth(const Eigen::VectorXd& query) const {
   const double h = query(0), v = query(1);
   Trajectory out;
   out.dof_names = dof_names();
-  const auto steps = static_cast<Eigen::Index>(std::round(duration / sampling_step));
-  out.t.resize(steps + 1);
-  out.y.resize(steps + 1, 3);
-  for (Eigen::Index k = 0; k <= steps; ++k) {
-    const double t = k == steps ? duration : static_cast<double>(k) * sampling_step;
-    out.t(k) = t;
+  out.t = sample_times(duration, sampling_step);
+  out.y.resize(out.t.size(), 3);
+  for (Eigen::Index k = 0; k < out.t.size(); ++k) {
+    const double t = out.t(k);
     out.y(k, 0) = minimum_jerk(x_start, x_end, t / 3.0);
     out.y(k, 1) = t > 3 ? v * (t - 3) : 0.0;
     out.y(k, 2) = z0 + std::max(0.0, h + lift - z0) * std::exp(-(t - 1.5) * (t - 1.5) / 0.6);

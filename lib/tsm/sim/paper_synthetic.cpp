@@ -42,14 +42,7 @@ double PaperSyntheticTask::value(double t, double h, double v) {
   return t > 3.0 ? bump + 0.1 * h * v * (t - 3.0) : bump;
 }
 
-Eigen::VectorXd PaperSyntheticTask::times() const {
-  const auto steps = static_cast<Eigen::Index>(std::floor(duration / sampling_step + 1e-9));
-  const bool exact = std::fabs(duration / sampling_step - static_cast<double>(steps)) < 1e-9;
-  Eigen::VectorXd t(steps + (exact ? 1 : 2));
-  for (Eigen::Index k = 0; k <= steps; ++k) t(k) = static_cast<double>(k) * sampling_step;
-  t(t.size() - 1) = duration;
-  return t;
-}
+Eigen::VectorXd PaperSyntheticTask::times() const { return sample_times(duration, sampling_step); }
 
 Trajectory PaperSyntheticTask::truth(const Eigen::VectorXd& query) const {
   if (query.size() != 2)

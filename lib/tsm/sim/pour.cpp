@@ -87,9 +87,8 @@ Trajectory PourTask::truth(const Eigen::VectorXd& query) const {
   const double z_pour = target_height + pour_height - lip_offset(0).z();  // the lip pour_height over the rim at tilt 0
   Trajectory out;
   out.dof_names = dof_names();
-  const auto steps = static_cast<Eigen::Index>(std::round(duration / sampling_step));
-  out.t.resize(steps + 1);
-  out.y.resize(steps + 1, 4);
+  out.t = sample_times(duration, sampling_step);
+  out.y.resize(out.t.size(), 4);
   // The oracle pours while it plans: it aims the stream at the cup's centre, moving
   // the held cup so that lip + stream lands there as the tilt ramps up.
   PourState state;
@@ -97,9 +96,8 @@ Trajectory PourTask::truth(const Eigen::VectorXd& query) const {
   const Eigen::Vector3d approach(cup.x() - lip_offset(0).x(), cup.y(), z_pour);
   double following = approach.x();
   Eigen::Vector3d previous_lip = approach + lip_offset(0);
-  for (Eigen::Index k = 0; k <= steps; ++k) {
-    const double t = k == steps ? duration : static_cast<double>(k) * sampling_step;
-    out.t(k) = t;
+  for (Eigen::Index k = 0; k < out.t.size(); ++k) {
+    const double t = out.t(k);
     Eigen::Vector3d p;
     double theta = 0;
     if (t <= 2.0) {

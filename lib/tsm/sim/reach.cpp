@@ -39,11 +39,9 @@ Trajectory ReachTask::truth(const Eigen::VectorXd& query) const {
   const Eigen::Vector3d start = lwr::forward(lwr::home()).position;
   Trajectory out;
   out.dof_names = dof_names();
-  const auto steps = static_cast<Eigen::Index>(std::round(duration / sampling_step));
-  out.t.resize(steps + 1);
-  out.y.resize(steps + 1, 3);
-  for (Eigen::Index k = 0; k <= steps; ++k) {
-    out.t(k) = k == steps ? duration : static_cast<double>(k) * sampling_step;
+  out.t = sample_times(duration, sampling_step);
+  out.y.resize(out.t.size(), 3);
+  for (Eigen::Index k = 0; k < out.t.size(); ++k) {
     const double s = out.t(k) / duration;
     for (int d = 0; d < 3; ++d) out.y(k, d) = minimum_jerk(start(d), query(d), s);
   }

@@ -1,6 +1,7 @@
 #include "tsm/sim/task_fields.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <set>
 
 namespace tsm {
@@ -35,6 +36,15 @@ void require_known_fields(const Node& node, const std::vector<std::string>& know
 std::pair<double, double> span(const std::vector<double>& values) {
   const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
   return {*lo, *hi};
+}
+
+Eigen::VectorXd sample_times(double duration, double step) {
+  const auto steps = static_cast<Eigen::Index>(std::floor(duration / step + 1e-9));
+  const bool exact = std::fabs(duration / step - static_cast<double>(steps)) < 1e-9;
+  Eigen::VectorXd t(steps + (exact ? 1 : 2));
+  for (Eigen::Index k = 0; k <= steps; ++k) t(k) = static_cast<double>(k) * step;
+  t(t.size() - 1) = duration;
+  return t;
 }
 
 Json report_header(const std::string& task, const Eigen::VectorXd& query) {

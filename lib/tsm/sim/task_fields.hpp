@@ -18,6 +18,10 @@ double positive_number(const Node& node);
 void require_known_fields(const Node& node, const std::vector<std::string>& known, const std::string& task);
 std::pair<double, double> span(const std::vector<double>& values);
 
+// The sample times of a task: 0, step, 2 step, ... and always `duration` last (a
+// shorter final step when duration is not a whole number of steps).
+Eigen::VectorXd sample_times(double duration, double step);
+
 // The report's format, version, task and query; the task adds cost, success, measures.
 Json report_header(const std::string& task, const Eigen::VectorXd& query);
 
