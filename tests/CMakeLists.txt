@@ -52,7 +52,8 @@ add_test(NAME lasa.leave_one_out COMMAND tsm_lasa_loo_tests)
 set_tests_properties(lasa.leave_one_out PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "TSM_LASA_DIR=${TSM_LASA_DIR}")
 
 # Command-line behaviour and schemas: the built tools run on files.
-foreach(suite cli/test_errors cli/test_tools cli/test_blend cli/test_refine cli/test_paper schemas/validate golden/pipeline)
+foreach(suite cli/test_errors cli/test_tools cli/test_blend cli/test_refine cli/test_paper schemas/validate golden/pipeline
+              readme/test_readme)
   string(REPLACE "/" "." name ${suite})
   add_test(NAME ${name} COMMAND ${TSM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/${suite}.py)
   set_tests_properties(${name} PROPERTIES ENVIRONMENT

@@ -1,0 +1,167 @@
+"""The README's examples, run: every `sh` block of "Worked examples", in order, in an
+empty folder with build/bin first on PATH (a `text` block right after one lists lines
+its output must contain, in order; `...` skips), and every example file of "File
+formats" read by the tools and valid against its schema. So the README cannot drift
+from the tools."""
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import unittest
+
+import jsonschema
+import yaml
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "cli"))
+from common import BIN, LASA, SOURCE  # noqa: E402
+
+README = os.path.join(SOURCE, "README.md")
+TOOLS = ["simulate-lwr", "dmp-fit", "dmp-rollout", "metric-init", "blend", "metric-refine", "segment"]
+SCHEMAS = {"tsm-dataset": "dataset", "tsm-metric": "metric", "tsm-dmps": "dmps", "tsm-task": "task"}
+
+
+class Block:
+    def __init__(self, section, info, line, text):
+        self.section, self.info, self.line, self.text = section, info, line, text
+
+    def where(self):
+        return f"README.md:{self.line} ({self.section})"
+
+
+def blocks(part):
+    """The fenced blocks under the '## PART' heading, with their '###' section."""
+    with open(README) as f:
+        lines = f.read().split("\n")
+    out, inside, section, fence = [], False, "", None
+    for number, line in enumerate(lines, 1):
+        if fence is not None:
+            if line.startswith("```"):
+                out.append(Block(section, fence[0], fence[1], "\n".join(fence[2])))
+                fence = None
+            else:
+                fence[2].append(line)
+            continue
+        if line.startswith("## "):
+            inside = line[3:].strip() == part
+        elif not inside:
+            continue
+        elif line.startswith("### "):
+            section = line[4:].strip()
+        elif line.startswith("```"):
+            fence = (line[3:].strip(), number, [])
+    return out
+
+
+def words(line):
+    return line.split()
+
+
+def contains_in_order(output, expected):
+    """Every line of EXPECTED but '...' is a line of OUTPUT (whitespace-insensitive), in order."""
+    got = [words(l) for l in output.split("\n")]
+    i = 0
+    for want in expected.split("\n"):
+        if want.strip() in ("", "..."):
+            continue
+        while i < len(got) and got[i] != words(want):
+            i += 1
+        if i == len(got):
+            return want
+        i += 1
+    return None
+
+
+class Readme(unittest.TestCase):
+    def setUp(self):
+        self._tmp = tempfile.TemporaryDirectory(prefix="tsm-readme-")
+        self.dir = os.path.join(self._tmp.name, "tsm")
+        os.makedirs(self.dir)
+        os.symlink(os.path.join(os.path.abspath(SOURCE), "data"), os.path.join(self.dir, "data"))
+        self.lasa = os.path.isdir(LASA)
+        if self.lasa:
+            os.makedirs(os.path.join(self._tmp.name, "shared", "data"))
+            os.symlink(os.path.abspath(LASA), os.path.join(self._tmp.name, "shared", "data", "lasa"))
+        self.env = dict(os.environ, PATH=os.path.abspath(BIN) + os.pathsep + os.environ["PATH"])
+
+    def tearDown(self):
+        self._tmp.cleanup()
+
+    def sh(self, block):
+        proc = subprocess.run(["bash", "-euo", "pipefail", "-c", block.text], cwd=self.dir, env=self.env,
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=600)
+        self.assertEqual(proc.returncode, 0, f"{block.where()}: the example failed:\n{block.text}\n{proc.stdout}")
+        return proc.stdout
+
+    def run_examples(self):
+        ran, output = [], None
+        for block in blocks("Worked examples"):
+            if block.info == "sh":
+                if "../shared/data/lasa" in block.text and not self.lasa:
+                    print(f"{block.where()}: skipped: {LASA} is absent", file=sys.stderr)
+                    output = None
+                    continue
+                output = self.sh(block)
+                ran.append(block)
+            elif block.info == "text" and output is not None:
+                missing = contains_in_order(output, block.text)
+                self.assertIsNone(missing, f"{block.where()}: the output of the example before it lacks\n"
+                                  f"  {missing}\nit was:\n{output}")
+            else:
+                self.fail(f"{block.where()}: a fenced block is `sh` or `text` (after an `sh`), not `{block.info}`")
+        return ran
+
+    def test_examples_run_and_every_tool_has_its_section(self):
+        ran = self.run_examples()
+        for tool in TOOLS:
+            own = [b for b in ran if b.section.startswith(tool + ":")]
+            self.assertTrue(own, f"README.md: no section '### {tool}: ...' with an `sh` example")
+            calls = [b for b in own if re.search(rf"(^|\|)\s*{re.escape(tool)}\s", b.text, re.M)]
+            self.assertTrue(calls, f"README.md: the section of {tool} has no example that runs it")
+        # The examples wrote what they say, and it is valid.
+        for name, schema in [("dmps.json", "dmps"), ("metric3.json", "metric"), ("refined3.json", "metric"),
+                             ("segments.json", "metric"), ("robot-report.json", "report"),
+                             ("pour-report.json", "report")]:
+            with open(os.path.join(self.dir, name)) as f:
+                jsonschema.validate(json.load(f), self.schema(schema))
+
+    def schema(self, name):
+        with open(os.path.join(SOURCE, "schemas", f"{name}.schema.json")) as f:
+            return json.load(f)
+
+    def test_format_examples_are_valid_and_read_by_the_tools(self):
+        self.sh(Block("setup", "sh", 0, "simulate-lwr demos data/tasks/paper-synthetic.yaml -o demos/\n"
+                      "dmp-fit demos/dataset.json -o dmps.json -q"))
+        seen = set()
+        for block in blocks("File formats"):
+            if block.info == "csv":
+                with open(os.path.join(self.dir, "demos", "example.csv"), "w") as f:
+                    f.write(block.text + "\n")
+                # A one-demonstration manifest around it: dmp-fit reads the CSV.
+                with open(os.path.join(self.dir, "demos", "example.yaml"), "w") as f:
+                    f.write("format: tsm-dataset\nversion: 1\nquery_names: [a]\n"
+                            "demos:\n  - {id: example, query: [0], trajectory: example.csv}\n")
+                self.sh(Block(block.section, "sh", block.line, "dmp-fit demos/example.yaml --basis 2 -q -o /dev/null"))
+                seen.add("csv")
+                continue
+            self.assertEqual(block.info, "yaml", f"{block.where()}: a format example is `csv` or `yaml`")
+            doc = yaml.safe_load(block.text)
+            kind = SCHEMAS[doc["format"]]
+            try:
+                jsonschema.validate(doc, self.schema(kind))
+            except jsonschema.ValidationError as e:
+                self.fail(f"{block.where()}: the {kind} example is not valid: {e.message}")
+            path = os.path.join(self.dir, "demos", f"example-{kind}.yaml")
+            with open(path, "w") as f:
+                f.write(block.text + "\n")
+            command = {"dataset": f"dmp-fit {path} -q -o /dev/null",
+                       "metric": f"blend dmps.json --metric {path} --query 6,2.5 -o /dev/null 2>/dev/null"}[kind]
+            self.sh(Block(block.section, "sh", block.line, command))
+            seen.add(kind)
+        self.assertEqual(seen, {"csv", "dataset", "metric"}, "README.md: File formats has its three examples")
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
