@@ -51,6 +51,13 @@ target_link_libraries(tsm_lasa_loo_tests PRIVATE tsm_test_support)
 add_test(NAME lasa.leave_one_out COMMAND tsm_lasa_loo_tests)
 set_tests_properties(lasa.leave_one_out PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "TSM_LASA_DIR=${TSM_LASA_DIR}")
 
+# The fuzz corpora (seeds and every input a fuzzer found) replayed through the readers.
+add_executable(tsm_fuzz_replay fuzz/fuzz_readers.cpp)
+target_link_libraries(tsm_fuzz_replay PRIVATE tsm)
+foreach(name csv json yaml manifest dmps metric task schedule stream)
+  add_test(NAME fuzz.replay.${name} COMMAND tsm_fuzz_replay ${name} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${name})
+endforeach()
+
 # Command-line behaviour and schemas: the built tools run on files.
 foreach(suite cli/test_errors cli/test_tools cli/test_blend cli/test_refine cli/test_paper schemas/validate golden/pipeline
               readme/test_readme)
