@@ -12,6 +12,11 @@ TSM_PACKAGES=(cmake make g++ libeigen3-dev libcli11-dev nlohmann-json3-dev libya
 # Only the main job's plots need these.
 TSM_DEMO_PACKAGES=(gnuplot-nox)
 
+# The sanitizer build (scripts/test's second pass): -O1 with line tables (-g1), the
+# usual setting for ASan: readable reports, a shorter build than -O2 -g.
+TSM_SANITIZE_OPTIONS=(-DTSM_TESTS=ON -DTSM_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
+                      "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1")
+
 # tsm_install_missing [extra packages...]
 tsm_install_missing() {
   local missing=() p
