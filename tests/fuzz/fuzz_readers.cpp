@@ -39,8 +39,6 @@ std::string as_file(const std::string& text, const char* suffix) {
   return path;
 }
 
-constexpr const char* kTargets[] = {"csv", "json", "yaml", "manifest", "dmps", "metric", "task", "schedule", "stream"};
-
 void exercise(int target, const std::string& text) {
   switch (target) {
     case 1:
@@ -108,6 +106,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 // as a regression test in every build, sanitizers included.
 //   tsm_fuzz_replay TARGET FILE_OR_FOLDER...
 int main(int argc, char** argv) {
+  constexpr const char* kTargets[] = {"csv", "json", "yaml", "manifest", "dmps", "metric", "task", "schedule", "stream"};
   int target = 0;
   for (int i = 0; argc > 1 && i < 9; ++i)
     if (std::string(argv[1]) == kTargets[i]) target = i + 1;

@@ -1,8 +1,8 @@
 """The README's examples, run: every `sh` block of "Worked examples", in order, in an
 empty folder with build/bin first on PATH (a `text` block right after one lists lines
 its output must contain, in order; `...` skips), and every example file of "File
-formats" read by the tools and valid against its schema. So the README cannot drift
-from the tools."""
+formats" read by the tools and valid against its schema, and the benchmark table
+has a row for every benchmark. So the README cannot drift from the tools."""
 import json
 import os
 import re
@@ -161,6 +161,17 @@ class Readme(unittest.TestCase):
             self.sh(Block(block.section, "sh", block.line, command))
             seen.add(kind)
         self.assertEqual(seen, {"csv", "dataset", "metric"}, "README.md: File formats has its three examples")
+
+    def test_the_benchmark_table_lists_every_benchmark(self):
+        bench = os.path.join(BIN, "tsm_bench")
+        if not os.path.exists(bench):
+            self.skipTest("tsm_bench is not built (-DTSM_BENCH=ON)")
+        names = subprocess.run([bench, "--benchmark_list_tests"], capture_output=True, text=True,
+                               check=True).stdout.split()
+        with open(README) as f:
+            rows = [line.split("|")[1].strip() for line in f if line.startswith("| BM_")]
+        self.assertEqual(sorted(rows), sorted(names),
+                         "README.md: the benchmark table is scripts/bench's (out/bench.md), one row per benchmark")
 
 
 if __name__ == "__main__":
