@@ -58,6 +58,10 @@ write_basic_package_version_file(${CMAKE_BINARY_DIR}/tsmConfigVersion.cmake COMP
 install(FILES ${CMAKE_BINARY_DIR}/tsmConfig.cmake ${CMAKE_BINARY_DIR}/tsmConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tsm)
 
+# The readers under fuzzing, in the order of TSM_FUZZ_TARGET (tests/fuzz/fuzz_readers.cpp);
+# the libFuzzer targets and the corpus replay tests both come from this list.
+set(TSM_FUZZ_TARGETS csv json yaml manifest dmps metric task schedule stream)
+
 if(TSM_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -54,7 +54,7 @@ set_tests_properties(lasa.leave_one_out PROPERTIES SKIP_RETURN_CODE 77 ENVIRONME
 # The fuzz corpora (seeds and every input a fuzzer found) replayed through the readers.
 add_executable(tsm_fuzz_replay fuzz/fuzz_readers.cpp)
 target_link_libraries(tsm_fuzz_replay PRIVATE tsm)
-foreach(name csv json yaml manifest dmps metric task schedule stream)
+foreach(name IN LISTS TSM_FUZZ_TARGETS)
   add_test(NAME fuzz.replay.${name} COMMAND tsm_fuzz_replay ${name} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${name})
 endforeach()
 

@@ -1,6 +1,5 @@
 # libFuzzer targets (clang: configure with -DCMAKE_CXX_COMPILER=clang++ -DTSM_FUZZ=ON;
 # scripts/fuzz does it). Seed corpora in tests/fuzz/corpus/TARGET/.
-set(TSM_FUZZ_TARGETS csv json yaml manifest dmps metric task schedule stream)
 set(index 1)
 foreach(name IN LISTS TSM_FUZZ_TARGETS)
   add_executable(fuzz_${name} fuzz_readers.cpp)
