@@ -6,7 +6,6 @@
 #include <set>
 
 #include "tsm/io/errors.hpp"
-#include "tsm/io/text.hpp"
 #include "tsm/sim/task_fields.hpp"
 #include "tsm/sim/robot.hpp"
 #include "tsm/stats.hpp"
@@ -78,11 +77,7 @@ std::vector<GeneratedDemo> ObstacleReachTask::demonstrations(std::uint64_t seed)
   const double pi = std::acos(-1.0);
   for (double h : h_grid)
     for (double v : v_grid) {
-      GeneratedDemo demo;
-      demo.entry.id = "h" + format_number(h) + "-v" + format_number(v);
-      demo.entry.query = Eigen::Vector2d(h, v);
-      demo.entry.trajectory = demo.entry.id + ".csv";
-      demo.trajectory = truth(demo.entry.query);
+      GeneratedDemo demo = demonstration_at(Eigen::Vector2d(h, v));
       if (noise > 0) {
         // Kinesthetic teaching: a smooth perturbation of a few sine modes, zero at both ends.
         for (int d = 0; d < 3; ++d) {

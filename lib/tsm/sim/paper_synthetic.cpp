@@ -5,7 +5,6 @@
 #include <set>
 
 #include "tsm/io/errors.hpp"
-#include "tsm/io/text.hpp"
 #include "tsm/sim/task_fields.hpp"
 
 namespace tsm {
@@ -59,12 +58,7 @@ std::vector<GeneratedDemo> PaperSyntheticTask::demonstrations(std::uint64_t /*se
   std::vector<GeneratedDemo> out;
   for (double h : h_grid) {
     for (double v : v_grid) {
-      GeneratedDemo demo;
-      demo.entry.id = "h" + format_number(h) + "-v" + format_number(v);
-      demo.entry.query = Eigen::Vector2d(h, v);
-      demo.entry.trajectory = demo.entry.id + ".csv";
-      demo.trajectory = truth(demo.entry.query);
-      out.push_back(std::move(demo));
+      out.push_back(demonstration_at(Eigen::Vector2d(h, v)));
     }
   }
   return out;

@@ -5,7 +5,6 @@
 #include <set>
 
 #include "tsm/io/errors.hpp"
-#include "tsm/io/text.hpp"
 #include "tsm/sim/task_fields.hpp"
 #include "tsm/sim/robot.hpp"
 
@@ -128,12 +127,7 @@ std::vector<GeneratedDemo> PourTask::demonstrations(std::uint64_t /*seed: noise-
   std::vector<GeneratedDemo> out;
   for (double x : x_grid)
     for (double y : y_grid) {
-      GeneratedDemo demo;
-      demo.entry.id = "x" + format_number(x) + "-y" + format_number(y);
-      demo.entry.query = Eigen::Vector2d(x, y);
-      demo.entry.trajectory = demo.entry.id + ".csv";
-      demo.trajectory = truth(demo.entry.query);
-      out.push_back(std::move(demo));
+      out.push_back(demonstration_at(Eigen::Vector2d(x, y)));
     }
   return out;
 }

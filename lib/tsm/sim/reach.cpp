@@ -5,7 +5,6 @@
 #include <set>
 
 #include "tsm/io/errors.hpp"
-#include "tsm/io/text.hpp"
 #include "tsm/sim/task_fields.hpp"
 #include "tsm/sim/robot.hpp"
 
@@ -53,12 +52,7 @@ std::vector<GeneratedDemo> ReachTask::demonstrations(std::uint64_t /*seed: noise
   for (double x : x_grid)
     for (double y : y_grid)
       for (double z : z_grid) {
-        GeneratedDemo demo;
-        demo.entry.id = "x" + format_number(x) + "-y" + format_number(y) + "-z" + format_number(z);
-        demo.entry.query = Eigen::Vector3d(x, y, z);
-        demo.entry.trajectory = demo.entry.id + ".csv";
-        demo.trajectory = truth(demo.entry.query);
-        out.push_back(std::move(demo));
+        out.push_back(demonstration_at(Eigen::Vector3d(x, y, z)));
       }
   return out;
 }

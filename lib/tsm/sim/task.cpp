@@ -4,12 +4,24 @@
 
 #include "tsm/io/document.hpp"
 #include "tsm/io/errors.hpp"
+#include "tsm/io/text.hpp"
 #include "tsm/sim/paper_synthetic.hpp"
 #include "tsm/sim/obstacle_reach.hpp"
 #include "tsm/sim/pour.hpp"
 #include "tsm/sim/reach.hpp"
 
 namespace tsm {
+
+GeneratedDemo SimulatedTask::demonstration_at(const Eigen::VectorXd& query) const {
+  const std::vector<std::string> names = query_names();
+  GeneratedDemo demo;
+  for (std::size_t i = 0; i < names.size(); ++i)
+    demo.entry.id += (i ? "-" : "") + names[i] + format_number(query(static_cast<Eigen::Index>(i)));
+  demo.entry.query = query;
+  demo.entry.trajectory = demo.entry.id + ".csv";
+  demo.trajectory = truth(query);
+  return demo;
+}
 
 std::vector<Eigen::VectorXd> draw_queries(const SimulatedTask& task, int count, std::uint64_t seed) {
   if (count < 1) throw UsageError("--count must be at least 1");

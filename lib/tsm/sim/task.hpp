@@ -43,6 +43,10 @@ class SimulatedTask {
   // does not fit the task.
   virtual Json run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
                    Trajectory* joints = nullptr, const QuerySchedule* schedule = nullptr) const = 0;
+
+  // The oracle's demonstration at `query`: id from the query names and values
+  // ("h3-v1"), CSV file "ID.csv", trajectory truth(query).
+  GeneratedDemo demonstration_at(const Eigen::VectorXd& query) const;
 };
 
 // `count` queries drawn uniformly from the task's query range with std::mt19937_64
