@@ -62,6 +62,14 @@ void stream(const tsm::DmpSet& set, const tsm::Metric& metric, std::optional<Eig
   auto apply = [&] {
     if (t_in < last_time) throw tsm::InputError("stdin", line, "time went backwards");
     last_time = t_in;
+    if (t_in > blender.duration()) {
+      // Past the movement's end: its rest with the query in force, then the last
+      // setpoint held, one line for this input line (never every dt up to t_in).
+      emit_until(blender.duration(), true);
+      current = update;
+      write_setpoint(t_in, y);
+      return;
+    }
     emit_until(t_in, false);  // before the update: the query in force until now
     current = update;
     emit_until(t_in, true);
@@ -93,10 +101,13 @@ int main(int argc, char** argv) {
                                        "and the demonstrations' speed)");
   app.add_option("--schedule", schedule_path, "CSV of query changes during execution: columns t and the query names");
   app.add_option("--weights-out", weights_out, "CSV of every demonstration's weight over time");
-  app.add_flag("--stream", streaming, "read `t q1 q2 ...` lines from stdin, write `t y1 y2 ...` setpoints to stdout");
+  app.add_flag("--stream", streaming,
+               "read `t q1 q2 ...` lines from stdin, write `t y1 y2 ...` setpoints to stdout: every dt up to each "
+               "update's time; an update after the movement's end gets one line, its time and the last setpoint held");
   app.add_flag("-q,--quiet", quiet, "print no transition report");
 
   return tsm::tool::run(app, argc, argv, [&] {
+    tsm::require_distinct_outputs({{"-o", output}, {"--weights-out", weights_out}});
     const tsm::DmpSet set = tsm::load_dmp_set(dmps);
     const tsm::Metric metric = tsm::load_metric(metric_path);
     tsm::require_same_queries(metric, set.query_names, metric_path);
@@ -123,15 +134,17 @@ int main(int argc, char** argv) {
     }
     const tsm::BlendResult result =
         tsm::blend(set, metric, *query, step, options, schedule ? &*schedule : nullptr);
+    tsm::OutputFiles outputs;
     if (!weights_out.empty()) {
       std::vector<std::string> names{"t"};
       for (const tsm::Dmp& d : set.dmps) names.push_back(d.id);
       Eigen::MatrixXd rows(result.weights.rows(), result.weights.cols() + 1);
       rows.col(0) = result.trajectory.t;
       rows.rightCols(result.weights.cols()) = result.weights;
-      tsm::write_text_file_atomic(weights_out, tsm::format_csv_table(names, rows));
+      outputs.add(weights_out, tsm::format_csv_table(names, rows));
     }
-    tsm::write_text_file_atomic(output, tsm::format_trajectory_csv(result.trajectory));
+    outputs.add(output, tsm::format_trajectory_csv(result.trajectory));
+    outputs.commit();
     if (quiet) return;
     for (const tsm::TransitionEvent& e : result.transitions) {
       char line[256];

@@ -35,7 +35,7 @@ int main(int argc, char** argv) {
     formulation.kind = tsm::Formulation::kind_from_name(formulation_name);
     const tsm::Dataset dataset = tsm::load_dataset(manifest);
     const tsm::DmpSet set = tsm::fit_dmp_set(formulation, regularization, dataset);
-    tsm::write_text_file_atomic(output, tsm::to_json_text(tsm::dmp_set_to_json(set)));
+    tsm::write_output_file(output, tsm::to_json_text(tsm::dmp_set_to_json(set)));
     if (quiet) return;
     std::vector<double> relative;
     tsm::tool::note("dmp-fit: " + std::to_string(set.dmps.size()) + " demonstrations, formulation " +

@@ -29,6 +29,6 @@ int main(int argc, char** argv) {
     const auto dofs = static_cast<Eigen::Index>(set.dof_names.size());
     if (!goal.empty()) options.goal = tsm::tool::parse_numbers(goal, "--goal", dofs);
     if (!start.empty()) options.start = tsm::tool::parse_numbers(start, "--start", dofs);
-    tsm::write_text_file_atomic(output, tsm::format_trajectory_csv(tsm::rollout(set, dmp, options)));
+    tsm::write_output_file(output, tsm::format_trajectory_csv(tsm::rollout(set, dmp, options)));
   });
 }

@@ -63,7 +63,7 @@ int main(int argc, char** argv) {
     const tsm::DmpSet set = tsm::load_dmp_set(dmps);
     tsm::MetricInitReport report;
     const tsm::Metric metric = tsm::init_metric(set, options, &report, dmps);
-    tsm::write_text_file_atomic(output, tsm::to_json_text(tsm::metric_to_json(metric)));
+    tsm::write_output_file(output, tsm::to_json_text(tsm::metric_to_json(metric)));
     for (const std::string& w : report.warnings) tsm::tool::note("metric-init: warning: " + w);
     if (quiet) return;
     for (std::size_t p = 0; p < metric.pieces.size(); ++p) {

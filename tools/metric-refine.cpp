@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", quiet, "no progress and no summary on stderr");
 
   return tsm::tool::run(app, argc, argv, [&] {
+    tsm::require_distinct_outputs({{"-o", output}, {"--log", log_path}});
     const tsm::DmpSet set = tsm::load_dmp_set(dmps);
     const tsm::Metric initial = tsm::load_metric(metric_path);
     tsm::require_same_queries(initial, set.query_names, metric_path);
@@ -46,8 +47,10 @@ int main(int argc, char** argv) {
     });
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     if (show_progress) std::fprintf(stderr, "\n");
-    if (!log_path.empty()) tsm::write_text_file_atomic(log_path, tsm::format_refine_log(result));
-    tsm::write_text_file_atomic(output, tsm::to_json_text(tsm::metric_to_json(result.metric)));
+    tsm::OutputFiles outputs;
+    if (!log_path.empty()) outputs.add(log_path, tsm::format_refine_log(result));
+    outputs.add(output, tsm::to_json_text(tsm::metric_to_json(result.metric)));
+    outputs.commit();
     for (const std::string& note : result.search.notes) tsm::tool::note("metric-refine: note: " + note);
     if (quiet) return;
     char line[512];

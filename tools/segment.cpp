@@ -50,7 +50,7 @@ int main(int argc, char** argv) {
     options.cost = refine_cli.cost(set);
     options.refine = refine_cli.refine(tsm::make_cost(options.cost, set, metric)->differentiable());
     const tsm::SegmentResult result = tsm::segment(set, metric, options);
-    tsm::write_text_file_atomic(output, tsm::to_json_text(tsm::metric_to_json(result.metric)));
+    tsm::write_output_file(output, tsm::to_json_text(tsm::metric_to_json(result.metric)));
     if (quiet) return;
     std::string line = "segment: adjacent distances";
     for (double d : result.input_distances) line += " " + tsm::format_number(d);

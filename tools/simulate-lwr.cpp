@@ -87,12 +87,13 @@ int main(int argc, char** argv) {
       tsm::Json rows = tsm::Json::array();
       for (int r = 0; r < 3; ++r) rows.push_back(std::vector<double>{pose.rotation(r, 0), pose.rotation(r, 1), pose.rotation(r, 2)});
       out["rotation"] = rows;
-      tsm::write_text_file_atomic("-", tsm::to_json_text(out));
+      tsm::write_output_file("-", tsm::to_json_text(out));
       if (!reached)
         throw tsm::RunError("inverse kinematics failed: the pose is out of reach within the joint limits (residual " +
                             tsm::format_number(out["residual"].get<double>()) + ")");
       return;
     }
+    if (*run) tsm::require_distinct_outputs({{"-o", output}, {"--joints", joints_out}});
     const auto task = tsm::load_task(task_path);
     if (*demos) {
       std::error_code ec;
@@ -100,19 +101,21 @@ int main(int argc, char** argv) {
       if (ec) throw tsm::RunError("cannot create folder " + folder + ": " + ec.message());
       const std::vector<tsm::GeneratedDemo> generated = task->demonstrations(seed);
       std::vector<tsm::ManifestEntry> entries;
+      tsm::OutputFiles outputs;
       for (const tsm::GeneratedDemo& demo : generated) {
-        tsm::write_text_file_atomic((std::filesystem::path(folder) / demo.entry.trajectory).string(),
-                                    tsm::format_trajectory_csv(demo.trajectory));
+        outputs.add((std::filesystem::path(folder) / demo.entry.trajectory).string(),
+                    tsm::format_trajectory_csv(demo.trajectory));
         entries.push_back(demo.entry);
       }
       // The manifest last: it only ever names CSVs that are complete.
-      tsm::write_text_file_atomic((std::filesystem::path(folder) / "dataset.json").string(),
-                                  tsm::to_json_text(tsm::dataset_manifest(task->query_names(), entries)));
+      outputs.add((std::filesystem::path(folder) / "dataset.json").string(),
+                  tsm::to_json_text(tsm::dataset_manifest(task->query_names(), entries)));
+      outputs.commit();
     } else if (*queries) {
       const std::vector<Eigen::VectorXd> drawn = tsm::draw_queries(*task, count, seed);
       Eigen::MatrixXd rows(static_cast<Eigen::Index>(drawn.size()), static_cast<Eigen::Index>(task->query_names().size()));
       for (std::size_t k = 0; k < drawn.size(); ++k) rows.row(static_cast<Eigen::Index>(k)) = drawn[k].transpose();
-      tsm::write_text_file_atomic(output, tsm::format_csv_table(task->query_names(), rows));
+      tsm::write_output_file(output, tsm::format_csv_table(task->query_names(), rows));
     } else if (*run) {
       const auto names = task->query_names();
       const Eigen::VectorXd query =
@@ -123,13 +126,15 @@ int main(int argc, char** argv) {
       if (!schedule_path.empty()) schedule = tsm::read_query_schedule(schedule_path, names);
       const tsm::Json report = task->run(trajectory, query, trajectory_path, joints_out.empty() ? nullptr : &joints,
                                          schedule ? &*schedule : nullptr);
-      if (!joints_out.empty()) tsm::write_text_file_atomic(joints_out, tsm::format_trajectory_csv(joints));
-      tsm::write_text_file_atomic(output, tsm::to_json_text(report));
+      tsm::OutputFiles outputs;
+      if (!joints_out.empty()) outputs.add(joints_out, tsm::format_trajectory_csv(joints));
+      outputs.add(output, tsm::to_json_text(report));
+      outputs.commit();
     } else {
       const auto names = task->query_names();
       const Eigen::VectorXd query =
           tsm::tool::parse_numbers(query_text, "--query", static_cast<Eigen::Index>(names.size()));
-      tsm::write_text_file_atomic(output, tsm::format_trajectory_csv(task->truth(query)));
+      tsm::write_output_file(output, tsm::format_trajectory_csv(task->truth(query)));
     }
   });
 }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <iostream>
 
+#include "tsm/io/cleanup.hpp"
 #include "tsm/io/errors.hpp"
 
 #ifndef TSM_VERSION
@@ -21,6 +22,7 @@ void describe(CLI::App& app, const std::string& description, const std::string& 
 
 int run(CLI::App& app, int argc, char** argv, const std::function<void()>& body) {
   const std::string name = app.get_name();
+  install_interrupt_cleanup();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

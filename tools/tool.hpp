@@ -8,6 +8,7 @@
 #include <CLI/CLI.hpp>
 #include <Eigen/Core>
 
+#include "tsm/io/output.hpp"
 #include "tsm/metric/mds.hpp"
 
 namespace tsm::tool {

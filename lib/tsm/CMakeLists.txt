@@ -1,6 +1,8 @@
 add_library(tsm STATIC
   io/errors.cpp
   io/text.cpp
+  io/output.cpp
+  io/cleanup.cpp
   io/document.cpp
   io/trajectory_csv.cpp
   io/dataset.cpp

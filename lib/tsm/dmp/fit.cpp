@@ -7,6 +7,7 @@
 #include "tsm/dmp/finite_difference.hpp"
 #include "tsm/dmp/rollout.hpp"
 #include "tsm/io/errors.hpp"
+#include "tsm/io/text.hpp"
 
 namespace tsm {
 
@@ -20,8 +21,11 @@ void fit_weights(const Formulation& formulation, double regularization, const Tr
   dmp.start = demo.y.row(0).transpose();
   dmp.goal = demo.y.row(n - 1).transpose();
   dmp.grid.t = demo.t;
+  // Times since t0 before any arithmetic: a logger's t0 (1e15 us since the epoch) is
+  // far larger than the steps.
+  const Eigen::VectorXd t = demo.t.array() - dmp.t0;
 
-  differentiate(demo.t, demo.y, ws.dy, ws.ddy);
+  differentiate(t, demo.y, ws.dy, ws.ddy);
   dmp.start_velocity = ws.dy.row(0).transpose();
   const double tau = dmp.duration;
   const double az = formulation.alpha_z, bz = formulation.beta_z;
@@ -31,7 +35,7 @@ void fit_weights(const Formulation& formulation, double regularization, const Tr
   ws.phi.resize(n, nb);
   ws.psi.resize(nb);
   for (Eigen::Index k = 0; k < n; ++k) {
-    const double s = (demo.t(k) - dmp.t0) / tau;
+    const double s = t(k) / tau;
     formulation.basis(s, ws.psi);
     ws.phi.row(k) = formulation.gate(s) * ws.psi.transpose();
   }
@@ -68,7 +72,14 @@ Dmp fit_dmp(const Formulation& formulation, double regularization, const Traject
   FitWorkspace& ws = workspace ? *workspace : local;
   Dmp dmp;
   fit_weights(formulation, regularization, demo, dmp, ws);
-  const Eigen::MatrixXd reproduced = rollout_positions(formulation, dmp, {}, demo.t);
+  if (!ws.dy.allFinite() || !ws.ddy.allFinite() || !ws.targets.allFinite() || !dmp.weights.allFinite()) {
+    Eigen::VectorXd steps = demo.t.tail(n - 1) - demo.t.head(n - 1);
+    throw InputError(file, 0,
+                     "its velocities or accelerations overflow a double (largest |value| " +
+                         format_number(demo.y.cwiseAbs().maxCoeff()) + ", smallest time step " +
+                         format_number(steps.minCoeff()) + " s); expected values and steps in usable units");
+  }
+  const Eigen::MatrixXd reproduced = rollout_positions(formulation, dmp, {}, demo.t.array() - dmp.t0);
   const Eigen::MatrixXd error = reproduced - demo.y;
   dmp.rmse_per_dof = (error.colwise().squaredNorm() / static_cast<double>(n)).cwiseSqrt().transpose();
   dmp.rmse = std::sqrt(error.squaredNorm() / static_cast<double>(error.size()));

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "tsm/io/errors.hpp"
+#include "tsm/io/text.hpp"
 
 namespace tsm {
 
@@ -28,7 +29,7 @@ void DmpIntegrator::reset() {
   tau_ = dmp_.duration;
   y0_ = dmp_.start;
   goal_ = dmp_.goal;
-  t_ = dmp_.t0;
+  t_ = 0;
   y_ = y0_;
   z_ = tau_ * dmp_.start_velocity;
   for (Eigen::Index k = 0; k < amplitude_.size(); ++k) amplitude_(k) = formulation_.amplitude(y0_(k), goal_(k));
@@ -57,7 +58,7 @@ void DmpIntegrator::set_duration(double tau) {
 }
 
 void DmpIntegrator::forcing_at(double t, Eigen::VectorXd& out) {
-  const double s = (t - dmp_.t0) / tau_;
+  const double s = t / tau_;
   formulation_.basis(s, psi_);
   weighted_.noalias() = dmp_.weights * psi_;
   out = formulation_.gate(s) * amplitude_.cwiseProduct(weighted_);
@@ -93,6 +94,15 @@ void DmpIntegrator::step(double h) {
   forcing_start_valid_ = true;
 }
 
+void require_finite_rollout(const Dmp& dmp, const Eigen::Ref<const Eigen::MatrixXd>& positions) {
+  if (positions.allFinite()) return;
+  const double weight = dmp.weights.size() ? dmp.weights.cwiseAbs().maxCoeff() : 0.0;
+  throw RunError("demonstration " + (dmp.id.empty() ? std::string("(unnamed)") : dmp.id) +
+                 ": its rollout overflows a double (largest |weight| " + format_number(weight) + ", |start| " +
+                 format_number(dmp.start.cwiseAbs().maxCoeff()) + ", |goal| " +
+                 format_number(dmp.goal.cwiseAbs().maxCoeff()) + ")");
+}
+
 Eigen::VectorXd rollout_times(const Dmp& dmp, const RolloutOptions& options) {
   const double tau = options.duration.value_or(dmp.duration);
   if (!(tau > 0) || !std::isfinite(tau)) throw UsageError("--duration must be a positive number of seconds");
@@ -126,6 +136,7 @@ Eigen::MatrixXd rollout_positions(const Formulation& formulation, const Dmp& dmp
     for (int j = 0; j < substeps; ++j) integrator.step(h);
     out.row(k) = integrator.position().transpose();
   }
+  require_finite_rollout(dmp, out);
   return out;
 }
 
@@ -133,6 +144,11 @@ Trajectory rollout(const DmpSet& set, const Dmp& dmp, const RolloutOptions& opti
   Trajectory out;
   out.dof_names = set.dof_names;
   out.t = rollout_times(dmp, options);
+  for (Eigen::Index k = 1; k < out.t.size(); ++k)
+    if (!(out.t(k) > out.t(k - 1)))
+      throw RunError("demonstration " + dmp.id + ": its start time t0 = " + format_number(dmp.t0) +
+                     " is too large for steps of " + format_number(out.t.size() > 1 ? (out.t(out.t.size() - 1) - dmp.t0) / static_cast<double>(out.t.size() - 1) : 0.0) +
+                     " s: the time column would not increase");
   out.y = rollout_positions(set.formulation, dmp, options, out.t);
   return out;
 }

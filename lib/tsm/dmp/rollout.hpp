@@ -25,7 +25,7 @@ class DmpIntegrator {
   // One classical Runge-Kutta step of length h. No heap allocation.
   void step(double h);
 
-  double time() const { return t_; }
+  double time() const { return dmp_.t0 + t_; }
   double duration() const { return tau_; }
   const Eigen::VectorXd& position() const { return y_; }
   // y' = z / tau
@@ -40,7 +40,7 @@ class DmpIntegrator {
 
   const Formulation& formulation_;
   const Dmp& dmp_;
-  double t_ = 0, tau_ = 1;
+  double t_ = 0, tau_ = 1;  // t_: time since t0 (a logger's t0 of 1e15 would swallow the steps)
   Eigen::VectorXd y0_, goal_, amplitude_;
   Eigen::VectorXd y_, z_;
   Eigen::VectorXd psi_, weighted_;
@@ -59,6 +59,9 @@ struct RolloutOptions {
 
 // The output times of a rollout: the demonstration's own grid (scaled to a new
 // duration), or t0, t0 + dt, ... up to t0 + tau, ending exactly at t0 + tau.
+// RunError naming the demonstration when a rollout has left the range of a double.
+void require_finite_rollout(const Dmp& dmp, const Eigen::Ref<const Eigen::MatrixXd>& positions);
+
 Eigen::VectorXd rollout_times(const Dmp& dmp, const RolloutOptions& options);
 
 // Integrates the DMP over `times` (strictly increasing, times(0) = t0). Long output

@@ -282,8 +282,16 @@ Json yaml_scalar(const YAML::Node& node) {
   return Json(text);
 }
 
-Json from_yaml(const YAML::Node& node, const std::string& pointer, Document& doc, int depth) {
+// No real tsm file comes near this; YAML aliases can make a few hundred bytes expand
+// to billions of values (an alias bomb), so the conversion counts what it makes.
+constexpr std::size_t kMaxYamlValues = 1000000;
+
+Json from_yaml(const YAML::Node& node, const std::string& pointer, Document& doc, int depth, std::size_t& values) {
   if (depth > 512) throw InputError(doc.file, node.Mark().line + 1, "nesting deeper than 512 levels");
+  if (++values > kMaxYamlValues)
+    throw InputError(doc.file, node.Mark().line + 1,
+                     "the document expands to more than " + std::to_string(kMaxYamlValues) +
+                         " values (nested YAML aliases?); expected a data file of ordinary size");
   if (node.Mark().line >= 0) doc.lines.emplace(pointer, node.Mark().line + 1);
   switch (node.Type()) {
     case YAML::NodeType::Null:
@@ -294,7 +302,7 @@ Json from_yaml(const YAML::Node& node, const std::string& pointer, Document& doc
     case YAML::NodeType::Sequence: {
       Json out = Json::array();
       for (std::size_t k = 0; k < node.size(); ++k)
-        out.push_back(from_yaml(node[k], pointer + "/" + std::to_string(k), doc, depth + 1));
+        out.push_back(from_yaml(node[k], pointer + "/" + std::to_string(k), doc, depth + 1, values));
       return out;
     }
     case YAML::NodeType::Map: {
@@ -305,7 +313,7 @@ Json from_yaml(const YAML::Node& node, const std::string& pointer, Document& doc
         const std::string key = kv.first.Scalar();
         if (out.contains(key))
           throw InputError(doc.file, kv.first.Mark().line + 1, "duplicate key \"" + key + "\"");
-        out[key] = from_yaml(kv.second, pointer + "/" + pointer_token(key), doc, depth + 1);
+        out[key] = from_yaml(kv.second, pointer + "/" + pointer_token(key), doc, depth + 1, values);
       }
       return out;
     }
@@ -430,7 +438,8 @@ Document parse_yaml_document(const std::string& text, const std::string& file) {
   } catch (const YAML::Exception& e) {
     throw InputError(file, e.mark.line >= 0 ? e.mark.line + 1 : 0, "YAML syntax error: " + e.msg);
   }
-  doc.root = from_yaml(node, "", doc, 0);
+  std::size_t values = 0;
+  doc.root = from_yaml(node, "", doc, 0, values);
   return doc;
 }
 

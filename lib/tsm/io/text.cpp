@@ -34,49 +34,6 @@ std::string read_text_file(const std::string& path) {
   return text;
 }
 
-void write_text_file_atomic(const std::string& path, std::string_view content) {
-  if (path == "-") {
-    std::cout.write(content.data(), static_cast<std::streamsize>(content.size()));
-    std::cout.flush();
-    if (!std::cout) throw RunError("cannot write to stdout");
-    return;
-  }
-  const std::string folder = parent_folder(path);
-  std::string pattern = (folder.empty() ? std::string() : folder + "/") + "." +
-                        std::filesystem::path(path).filename().string() + ".tmp.XXXXXX";
-  const int fd = ::mkstemp(pattern.data());
-  if (fd < 0)
-    throw RunError("cannot write " + path + ": " + std::strerror(errno));
-  const char* data = content.data();
-  std::size_t left = content.size();
-  while (left > 0) {
-    const ssize_t n = ::write(fd, data, left);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      const std::string reason = std::strerror(errno);
-      ::close(fd);
-      ::unlink(pattern.c_str());
-      throw RunError("cannot write " + path + ": " + reason);
-    }
-    data += n;
-    left -= static_cast<std::size_t>(n);
-  }
-  // mkstemp creates 0600; an output file should have the usual permissions.
-  const mode_t mask = ::umask(0);
-  ::umask(mask);
-  ::fchmod(fd, 0666 & ~mask);
-  if (::fsync(fd) != 0 || ::close(fd) != 0) {
-    const std::string reason = std::strerror(errno);
-    ::unlink(pattern.c_str());
-    throw RunError("cannot write " + path + ": " + reason);
-  }
-  if (std::rename(pattern.c_str(), path.c_str()) != 0) {
-    const std::string reason = std::strerror(errno);
-    ::unlink(pattern.c_str());
-    throw RunError("cannot write " + path + ": " + reason);
-  }
-}
-
 std::string parent_folder(const std::string& path) {
   return std::filesystem::path(path).parent_path().string();
 }

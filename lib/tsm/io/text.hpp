@@ -1,7 +1,5 @@
 #pragma once
-// Whole-file text input and output. Output is atomic: a temporary file in the same
-// folder, renamed over the target only once it is complete, so a failed run never
-// leaves a truncated file and never clobbers the previous result.
+// Whole-file text input, paths and number formatting. Output files: io/output.hpp.
 #include <string>
 #include <string_view>
 
@@ -11,9 +9,6 @@ namespace tsm {
 // naming the path.
 std::string read_text_file(const std::string& path);
 
-// Writes `content` to `path` atomically; "-" writes stdout. Throws RunError when the
-// file cannot be written (the target is then left as it was).
-void write_text_file_atomic(const std::string& path, std::string_view content);
 
 // The folder part of a path ("" for a bare file name), and a path joined to it.
 std::string parent_folder(const std::string& path);

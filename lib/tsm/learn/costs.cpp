@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <sys/syscall.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -14,6 +15,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "tsm/io/cleanup.hpp"
 #include "tsm/io/errors.hpp"
 #include "tsm/io/text.hpp"
 
@@ -123,6 +125,17 @@ double TaskCost::evaluate(const Metric& metric) const {
 }
 
 // ---------------------------------------------------------------------------------
+namespace {
+int open_pidfd(pid_t pid) {
+#ifdef SYS_pidfd_open
+  return static_cast<int>(::syscall(SYS_pidfd_open, pid, 0));
+#else
+  (void)pid;
+  return -1;
+#endif
+}
+}  // namespace
+
 double run_cost_command(const std::string& command, const std::vector<std::string>& args, double timeout) {
   // Everything the child needs is prepared before fork(): other threads may hold
   // the allocator's lock, so the child only calls async-signal-safe functions.
@@ -143,40 +156,79 @@ double run_cost_command(const std::string& command, const std::vector<std::strin
   }
   if (pid == 0) {
     ::setpgid(0, 0);
+    ::signal(SIGINT, SIG_DFL);
+    ::signal(SIGTERM, SIG_DFL);
+    ::signal(SIGHUP, SIG_DFL);
     ::dup2(out_pipe[1], STDOUT_FILENO);
     if (devnull >= 0) ::dup2(devnull, STDIN_FILENO);
     ::execv("/bin/sh", argv.data());
     ::_exit(127);
   }
+  ::setpgid(pid, pid);  // also here, so that the group exists before anyone signals it
+  const ProcessGroupGuard group(pid);
   if (devnull >= 0) ::close(devnull);
   ::close(out_pipe[1]);
+  const int pidfd = open_pidfd(pid);
   std::string output;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout);
-  bool timed_out = false;
+  // A timeout beyond a year is no timeout (and keeps the clock arithmetic finite).
+  const bool bounded = timeout < 3.2e7;
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                            std::chrono::duration<double>(bounded ? timeout : 0.0));
+  bool timed_out = false, exited = false, pipe_open = true;
+  int status = 0;
   char buffer[4096];
-  while (true) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
-    if (left.count() <= 0) {
-      timed_out = true;
-      break;
-    }
-    pollfd fd{out_pipe[0], POLLIN, 0};
-    const int ready = ::poll(&fd, 1, static_cast<int>(std::min<long long>(left.count(), 1000)));
-    if (ready < 0 && errno == EINTR) continue;
-    if (ready == 0) continue;
+  auto read_some = [&] {
     const ssize_t n = ::read(out_pipe[0], buffer, sizeof buffer);
-    if (n <= 0) break;
-    output.append(buffer, static_cast<std::size_t>(n));
-    if (output.size() > (16u << 20)) output.erase(0, output.size() - (1u << 20));
+    if (n > 0) {
+      output.append(buffer, static_cast<std::size_t>(n));
+      if (output.size() > (16u << 20)) output.erase(0, output.size() - (1u << 20));
+    } else if (n == 0 || (errno != EINTR && errno != EAGAIN)) {
+      pipe_open = false;
+    }
+  };
+  // Wait for the command's exit, not for the end of its output: a background child
+  // may keep the pipe open long after the command has printed its number.
+  while (!exited) {
+    int wait_ms = 1000;
+    if (bounded) {
+      const auto left =
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+      if (left.count() <= 0) {
+        timed_out = true;
+        break;
+      }
+      wait_ms = static_cast<int>(std::min<long long>(left.count(), 1000));
+    }
+    if (pidfd < 0) wait_ms = std::min(wait_ms, 5);
+    pollfd fds[2];
+    nfds_t count = 0;
+    if (pipe_open) fds[count++] = {out_pipe[0], POLLIN, 0};
+    if (pidfd >= 0) fds[count++] = {pidfd, POLLIN, 0};
+    const int ready = ::poll(fds, count, wait_ms);
+    if (ready < 0 && errno != EINTR) break;
+    if (pipe_open && ready > 0 && (fds[0].revents & (POLLIN | POLLHUP | POLLERR))) read_some();
+    const pid_t done = ::waitpid(pid, &status, WNOHANG);
+    if (done == pid) exited = true;
+  }
+  if (pidfd >= 0) ::close(pidfd);
+  ::kill(-pid, SIGKILL);  // what the command left running in its group
+  if (!exited) {
+    while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
+  } else if (pipe_open) {
+    // The rest of what it wrote before it exited.
+    ::fcntl(out_pipe[0], F_SETFL, O_NONBLOCK);
+    while (pipe_open) {
+      const ssize_t n = ::read(out_pipe[0], buffer, sizeof buffer);
+      if (n > 0) output.append(buffer, static_cast<std::size_t>(n));
+      else if (n < 0 && errno == EINTR) continue;
+      else break;
+    }
   }
   ::close(out_pipe[0]);
-  if (timed_out) ::kill(-pid, SIGKILL);
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
   if (timed_out)
-    throw RunError("cost command `" + command + "` timed out after " + format_number(timeout) +
-                   " s (--cost-timeout)");
+    throw RunError("cost command `" + command + "` timed out after " + format_number(timeout) + " s");
   if (WIFSIGNALED(status))
     throw RunError("cost command `" + command + "` was killed by signal " + std::to_string(WTERMSIG(status)));
   if (WEXITSTATUS(status) != 0)
@@ -185,23 +237,33 @@ double run_cost_command(const std::string& command, const std::vector<std::strin
   std::istringstream tokens(output);
   std::string word;
   double value = 0;
-  bool found = false;
+  bool found = false, overflow = false;
   while (tokens >> word) {
     double v = 0;
     const char* first = word.data() + (word[0] == '+' ? 1 : 0);
     const auto r = std::from_chars(first, word.data() + word.size(), v);
-    if (r.ec == std::errc() && r.ptr == word.data() + word.size() && std::isfinite(v)) {
+    if (r.ptr == word.data() + word.size() && r.ec == std::errc::result_out_of_range) {
+      overflow = true;
+      found = false;
+    } else if (r.ec == std::errc() && r.ptr == word.data() + word.size() && std::isfinite(v)) {
       value = v;
       found = true;
+      overflow = false;
     }
   }
+  if (overflow)
+    throw RunError("cost command `" + command + "` printed a number beyond the range of a double");
   if (!found) throw RunError("cost command `" + command + "` printed no number on stdout (exit status 0)");
+  // A cost so large that the mean of a few of them overflows is no cost to optimize.
+  if (std::abs(value) > 1e300)
+    throw RunError("cost command `" + command + "` printed " + format_number(value) +
+                   ", beyond the usable range (|cost| <= 1e300)");
   return value;
 }
 
 CommandCost::CommandCost(const DmpSet& set, std::string command, std::vector<Eigen::VectorXd> queries, double timeout)
     : context_(set, std::move(queries)), command_(std::move(command)), timeout_(timeout) {
-  if (!(timeout > 0)) throw UsageError("--cost-timeout must be positive");
+  if (!(timeout > 0) || !std::isfinite(timeout)) throw UsageError("the cost command's timeout must be a positive finite number of seconds");
 }
 
 double CommandCost::evaluate(const Metric& metric) const {
@@ -209,15 +271,25 @@ double CommandCost::evaluate(const Metric& metric) const {
   for (const auto& q : context_.queries) {
     const Trajectory blended = context_.blend_at(metric, q);
     std::string path = (std::filesystem::temp_directory_path() / "tsm-cost-XXXXXX.csv").string();
-    const int fd = ::mkstemps(path.data(), 4);
+    int fd = ::mkstemps(path.data(), 4);
     if (fd < 0) throw RunError(std::string("cannot create a temporary file: ") + std::strerror(errno));
-    ::close(fd);
+    const TemporaryFileGuard guard(path);
     std::string query;
     for (Eigen::Index k = 0; k < q.size(); ++k) query += (k ? "," : "") + format_number(q(k));
     try {
-      write_text_file_atomic(path, format_trajectory_csv(blended));
+      const std::string text = format_trajectory_csv(blended);
+      std::size_t done = 0;
+      while (done < text.size()) {
+        const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) throw RunError("cannot write " + path + ": " + std::strerror(errno));
+        done += static_cast<std::size_t>(n);
+      }
+      ::close(fd);
+      fd = -1;
       sum += run_cost_command(command_, {path, query}, timeout_);
     } catch (...) {
+      if (fd >= 0) ::close(fd);
       ::unlink(path.c_str());
       throw;
     }

@@ -16,15 +16,23 @@ std::size_t Metric::piece_at(double t) const {
 }
 
 void normalize_piece(const Eigen::MatrixXd& raw, double alpha, MetricPiece& piece) {
-  const double trace = raw.trace();
   const Eigen::Index n = raw.rows();
-  if (!(trace > 1e-300) || !std::isfinite(trace)) {
+  // Scaled by a power of two near the largest entry first (exact), so that a matrix
+  // near the largest double keeps its trace finite.
+  const double largest = raw.cwiseAbs().maxCoeff();
+  const double s = largest > 0 && std::isfinite(largest) ? std::ldexp(1.0, std::ilogb(largest)) : 1.0;
+  const Eigen::MatrixXd scaled = raw / s;
+  const double trace = scaled.trace();
+  if (!(trace * s > 1e-300) || !std::isfinite(trace)) {
     piece.M = Eigen::MatrixXd::Identity(n, n) / static_cast<double>(n);
     piece.alpha = 0;
     return;
   }
-  piece.M = 0.5 * (raw + raw.transpose()) / trace;
-  piece.alpha = alpha * trace;
+  piece.M = 0.5 * (scaled + scaled.transpose()) / trace;
+  piece.alpha = alpha > 0 ? alpha * s * trace : 0.0;
+  if (!std::isfinite(piece.alpha))
+    throw RunError("the bandwidth alpha x trace(M) = " + format_number(alpha) + " x " + format_number(trace) + " x 2^" +
+                   std::to_string(std::ilogb(s)) + " overflows a double");
 }
 
 Eigen::MatrixXd paper_form(const MetricPiece& piece) {
@@ -125,7 +133,11 @@ Metric metric_from_document(const Document& doc) {
       alpha = node.at("alpha").number();
       if (alpha < 0) node.at("alpha").fail("expected a bandwidth >= 0");
     }
-    normalize_piece(raw, alpha, p);
+    try {
+      normalize_piece(raw, alpha, p);
+    } catch (const RunError& e) {
+      (node.has("alpha") ? node.at("alpha") : m).fail(e.what());
+    }
     if (node.has("rho") && !node.at("rho").json().is_null()) {
       const Node rho = node.at("rho");
       p.rho = rho.number();

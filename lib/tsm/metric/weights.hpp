@@ -27,7 +27,7 @@ class KernelWeights {
  private:
   Eigen::MatrixXd queries_;
   Eigen::MatrixXd diff_, mdiff_;
-  Eigen::VectorXd d2_;
+  Eigen::VectorXd d2_, r_;
 };
 
 }  // namespace tsm
