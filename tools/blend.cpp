@@ -96,9 +96,11 @@ int main(int argc, char** argv) {
   app.add_option("--metric", metric_path, "metric file (from metric-init, metric-refine or segment)")->required();
   app.add_option("--query", query_text, "the query, comma-separated, one value per query name");
   app.add_option("-o,--output", output, "trajectory CSV to write, - for stdout")->capture_default_str();
-  app.add_option("--dt", dt, "output (control) step in seconds (default: the demonstrations' median step)");
+  app.add_option("--dt", dt, "output (control) step in seconds (default: the demonstrations' median step)")
+      ->check(tsm::tool::finite_number());
   app.add_option("--alpha-s", alpha_s, "fixed eq. 3 transition rate in 1/s (default: chosen per change from the gap "
-                                       "and the demonstrations' speed)");
+                                       "and the demonstrations' speed)")
+      ->check(tsm::tool::finite_number());
   app.add_option("--schedule", schedule_path, "CSV of query changes during execution: columns t and the query names");
   app.add_option("--weights-out", weights_out, "CSV of every demonstration's weight over time");
   app.add_flag("--stream", streaming,

@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--regularization", regularization, "ridge weight, relative to the mean diagonal of Phi^T Phi")
       ->capture_default_str()
+      ->check(tsm::tool::finite_number())
       ->check(CLI::NonNegativeNumber);
   app.add_flag("-q,--quiet", quiet, "print no summary");
 

@@ -15,10 +15,12 @@ int main(int argc, char** argv) {
   app.add_option("DMPS", dmps, "DMP set (from dmp-fit), - for stdin")->required();
   app.add_option("--demo", demo, "id of the demonstration to roll out")->required();
   app.add_option("-o,--output", output, "trajectory CSV to write, - for stdout")->capture_default_str();
-  app.add_option("--dt", dt, "uniform output step in seconds (default: the demonstration's own grid)");
+  app.add_option("--dt", dt, "uniform output step in seconds (default: the demonstration's own grid)")
+      ->check(tsm::tool::finite_number());
   app.add_option("--goal", goal, "new goal, one value per degree of freedom, comma-separated");
   app.add_option("--start", start, "new start, one value per degree of freedom, comma-separated");
-  app.add_option("--duration", duration, "new duration tau in seconds (temporal scaling)");
+  app.add_option("--duration", duration, "new duration tau in seconds (temporal scaling)")
+      ->check(tsm::tool::finite_number());
 
   return tsm::tool::run(app, argc, argv, [&] {
     const tsm::DmpSet set = tsm::load_dmp_set(dmps);

@@ -45,7 +45,8 @@ int main(int argc, char** argv) {
                  "bandwidth: loo (minimizes the leave-one-out cost), nearest (1 / median nearest-neighbour d^2), paper "
                  "(M / M[0][0] with alpha 1), or a number")
       ->capture_default_str();
-  app.add_option("--rho", rho, "cutoff written into every piece: s_i = 0 where d_i^2 > rho mean d^2");
+  app.add_option("--rho", rho, "cutoff written into every piece: s_i = 0 where d_i^2 > rho mean d^2")
+      ->check(tsm::tool::finite_number());
   app.add_flag("-q,--quiet", quiet, "print no report");
 
   return tsm::tool::run(app, argc, argv, [&] {
@@ -64,7 +65,7 @@ int main(int argc, char** argv) {
     tsm::MetricInitReport report;
     const tsm::Metric metric = tsm::init_metric(set, options, &report, dmps);
     tsm::write_output_file(output, tsm::to_json_text(tsm::metric_to_json(metric)));
-    for (const std::string& w : report.warnings) tsm::tool::note("metric-init: warning: " + w);
+    tsm::tool::warn_once_each("metric-init", report.warnings);
     if (quiet) return;
     for (std::size_t p = 0; p < metric.pieces.size(); ++p) {
       const tsm::MetricPiece& piece = metric.pieces[p];

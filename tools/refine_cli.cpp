@@ -14,15 +14,25 @@ void RefineCli::add_to(CLI::App& app) {
   app.add_option("--task", task_path_, "task file, for the truth and task costs");
   app.add_option("--queries", queries_path_, "CSV of queries (columns: the query names) for truth, task and command");
   app.add_option("--query", query_text_, "one query, comma-separated (instead of --queries)");
-  app.add_option("--cost-command", command_, "score each blend by running CMD TRAJ.csv QUERY; the last number it prints");
-  app.add_option("--cost-timeout", timeout_, "seconds a cost command may take")->capture_default_str();
+  app.add_option("--cost-command", command_, "score each blend by running CMD TRAJ.csv QUERY with /bin/sh -c (as make runs recipes), in "
+                 "a process group of its own that is killed when it exits, times out or metric-refine is "
+                 "interrupted; the cost is the last number it prints");
+  app.add_option("--cost-timeout", timeout_, "seconds a cost command may take (beyond a year: no limit)")
+      ->capture_default_str()
+      ->check(tsm::tool::finite_number());
   app.add_option("--iterations", iterations_, "updates (default 50; lbfgs: at most 500 iterations)");
   app.add_option("--rollouts", options_.search.rollouts, "rollouts per update")->capture_default_str();
-  app.add_option("--sigma", options_.search.sigma, "initial exploration per parameter")->capture_default_str();
-  app.add_option("--seed", options_.search.seed, "seed of the exploration")->capture_default_str();
+  app.add_option("--sigma", options_.search.sigma, "initial exploration per parameter")
+      ->capture_default_str()
+      ->check(tsm::tool::finite_number());
+  app.add_option("--seed", options_.search.seed, "seed of the exploration")
+      ->capture_default_str()
+      ->check(tsm::tool::seed_number());
   app.add_option("--threads", options_.search.threads, "threads evaluating rollouts (default: all cores)")
       ->check(CLI::Range(1, 1024));
-  app.add_option("--anchor", options_.anchor, "weight of the penalty toward the initial metric")->capture_default_str();
+  app.add_option("--anchor", options_.anchor, "weight of the penalty toward the initial metric")
+      ->capture_default_str()
+      ->check(tsm::tool::finite_number());
   app.add_option("--normalization", normalization_, "trace (unit trace) or m00 (the seed authors' M[0][0] = 1)")
       ->capture_default_str();
   app.add_flag("--fix-alpha", options_.fix_alpha, "keep each piece's bandwidth (in the chosen normalization)");

@@ -22,7 +22,8 @@ int main(int argc, char** argv) {
   app.add_option("DMPS", dmps, "DMP set (from dmp-fit)")->required();
   app.add_option("--metric", metric_path, "the over-segmented metric (from metric-init or metric-refine)")->required();
   app.add_option("-o,--output", output, "segmented metric to write (JSON), - for stdout")->capture_default_str();
-  auto* t = app.add_option("--threshold", threshold, "merge while the closest adjacent distance is below this");
+  auto* t = app.add_option("--threshold", threshold, "merge while the closest adjacent distance is below this")
+               ->check(tsm::tool::finite_number());
   app.add_flag("--auto", automatic, "choose the threshold at the widest gap of the sorted distances")->excludes(t);
   app.add_flag("--no-relearn", no_relearn, "merge by the duration-weighted mean instead of learning again");
   std::string alpha_text;

@@ -22,7 +22,9 @@ int main(int argc, char** argv) {
   CLI::App* demos = app.add_subcommand("demos", "write the task's demonstrations: DIR/dataset.json and one CSV each");
   demos->add_option("TASK", task_path, "task file (YAML or JSON)")->required();
   demos->add_option("-o,--output", folder, "folder to write into (created if missing)")->required();
-  demos->add_option("--seed", seed, "seed of the demonstrations' teaching noise")->capture_default_str();
+  demos->add_option("--seed", seed, "seed of the demonstrations' teaching noise")
+      ->capture_default_str()
+      ->check(tsm::tool::seed_number());
 
   CLI::App* truth = app.add_subcommand("truth", "write the ground-truth trajectory for a query");
   truth->add_option("TASK", task_path, "task file (YAML or JSON)")->required();
@@ -43,7 +45,7 @@ int main(int argc, char** argv) {
   CLI::App* queries = app.add_subcommand("queries", "draw held-out test queries uniformly from the task's query range");
   queries->add_option("TASK", task_path, "task file (YAML or JSON)")->required();
   queries->add_option("--count", count, "how many")->capture_default_str();
-  queries->add_option("--seed", seed, "seed of the draw")->capture_default_str();
+  queries->add_option("--seed", seed, "seed of the draw")->capture_default_str()->check(tsm::tool::seed_number());
   queries->add_option("-o,--output", output, "CSV to write (columns: the query names), - for stdout")
       ->capture_default_str();
 

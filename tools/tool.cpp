@@ -2,7 +2,9 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <iostream>
+#include <map>
 
 #include "tsm/io/cleanup.hpp"
 #include "tsm/io/errors.hpp"
@@ -87,6 +89,47 @@ void parse_bandwidth(const std::string& text, MetricInitOptions& options) {
     options.alpha = parse_numbers(text, "--alpha", 1)(0);
     if (options.alpha < 0) throw UsageError("--alpha must be >= 0");
   }
+}
+
+const CLI::Validator& finite_number() {
+  static const CLI::Validator check(
+      [](std::string& text) -> std::string {
+        double v = 0;
+        const char* first = text.data() + (!text.empty() && text[0] == '+' ? 1 : 0);
+        const auto r = std::from_chars(first, text.data() + text.size(), v);
+        if (text.empty() || r.ptr != text.data() + text.size() || r.ec == std::errc::invalid_argument)
+          return "\"" + text + "\" is not a number";
+        if (r.ec == std::errc::result_out_of_range || !std::isfinite(v))
+          return "\"" + text + "\" is not a finite number (no nan, inf, or values beyond 1.8e308)";
+        return "";
+      },
+      "FINITE");
+  return check;
+}
+
+const CLI::Validator& seed_number() {
+  static const CLI::Validator check(
+      [](std::string& text) -> std::string {
+        std::uint64_t v = 0;
+        const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
+        if (text.empty() || r.ptr != text.data() + text.size() || r.ec != std::errc())
+          return "\"" + text + "\" is not a seed: expected a whole number from 0 to 18446744073709551615";
+        return "";
+      },
+      "SEED");
+  return check;
+}
+
+void warn_once_each(const std::string& tool, const std::vector<std::string>& warnings) {
+  std::vector<std::pair<std::string, std::size_t>> distinct;
+  std::map<std::string, std::size_t> index;
+  for (const std::string& w : warnings) {
+    const auto [it, added] = index.emplace(w, distinct.size());
+    if (added) distinct.emplace_back(w, 0);
+    ++distinct[it->second].second;
+  }
+  for (const auto& [text, count] : distinct)
+    note(tool + ": warning: " + text + (count > 1 ? " (" + std::to_string(count) + " times)" : ""));
 }
 
 void note(const std::string& line) { std::cerr << line << '\n'; }

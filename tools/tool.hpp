@@ -26,6 +26,14 @@ Eigen::VectorXd parse_numbers(const std::string& text, const std::string& option
 // metric-init's --alpha: loo, nearest, paper, or a number (fixed, >= 0) into `options`.
 void parse_bandwidth(const std::string& text, MetricInitOptions& options);
 
+// Option checks at parse time (exit 2): a finite number (no nan, inf or overflow), and
+// a seed (a whole number from 0 to 2^64 - 1, never clamped).
+const CLI::Validator& finite_number();
+const CLI::Validator& seed_number();
+
+// Prints each distinct warning once, in first-seen order, with how often it came.
+void warn_once_each(const std::string& tool, const std::vector<std::string>& warnings);
+
 // Prints to stderr (the library never prints).
 void note(const std::string& line);
 

@@ -143,7 +143,7 @@ class Readme(unittest.TestCase):
                 with open(os.path.join(self.dir, "demos", "example.yaml"), "w") as f:
                     f.write("format: tsm-dataset\nversion: 1\nquery_names: [a]\n"
                             "demos:\n  - {id: example, query: [0], trajectory: example.csv}\n")
-                self.sh(Block(block.section, "sh", block.line, "dmp-fit demos/example.yaml --basis 2 -q -o /dev/null"))
+                self.sh(Block(block.section, "sh", block.line, "dmp-fit demos/example.yaml --basis 2 -q -o example-check.json"))
                 seen.add("csv")
                 continue
             self.assertEqual(block.info, "yaml", f"{block.where()}: a format example is `csv` or `yaml`")
@@ -156,8 +156,8 @@ class Readme(unittest.TestCase):
             path = os.path.join(self.dir, "demos", f"example-{kind}.yaml")
             with open(path, "w") as f:
                 f.write(block.text + "\n")
-            command = {"dataset": f"dmp-fit {path} -q -o /dev/null",
-                       "metric": f"blend dmps.json --metric {path} --query 6,2.5 -o /dev/null 2>/dev/null"}[kind]
+            command = {"dataset": f"dmp-fit {path} -q -o example-check.json",
+                       "metric": f"blend dmps.json --metric {path} --query 6,2.5 -o example-check.csv 2>/dev/null"}[kind]
             self.sh(Block(block.section, "sh", block.line, command))
             seen.add(kind)
         self.assertEqual(seen, {"csv", "dataset", "metric"}, "README.md: File formats has its three examples")

@@ -112,7 +112,7 @@ DmpSet dmp_set_from_document(const Document& doc) {
     const Node id = entry.at("id");
     dmp.id = id.string();
     if (dmp.id.empty()) id.fail("expected a non-empty id");
-    if (!ids.insert(dmp.id).second) id.fail("duplicate demonstration id \"" + dmp.id + "\"");
+    if (!ids.insert(dmp.id).second) id.fail("duplicate demonstration id \"" + excerpt(dmp.id) + "\"");
     dmp.query = vector_of(entry.at("query"), queries, "one per query name");
     dmp.t0 = entry.at("t0").number();
     dmp.duration = positive(entry.at("duration"));

@@ -14,7 +14,7 @@ std::string Formulation::name() const {
 FormulationKind Formulation::kind_from_name(const std::string& name) {
   if (name == "linear-phase") return FormulationKind::linear_phase;
   if (name == "ijspeert2013") return FormulationKind::ijspeert2013;
-  throw UsageError("unknown DMP formulation \"" + name + "\", expected linear-phase or ijspeert2013");
+  throw UsageError("unknown DMP formulation \"" + excerpt(name) + "\", expected linear-phase or ijspeert2013");
 }
 
 double Formulation::center(int i) const {

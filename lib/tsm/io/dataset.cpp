@@ -36,7 +36,7 @@ Dataset load_dataset(const std::string& manifest_path) {
     const Node id = entry.at("id");
     demo.id = id.string();
     if (demo.id.empty()) id.fail("expected a non-empty id");
-    if (!ids.insert(demo.id).second) id.fail("duplicate demonstration id \"" + demo.id + "\"");
+    if (!ids.insert(demo.id).second) id.fail("duplicate demonstration id \"" + excerpt(demo.id) + "\"");
 
     const Node query = entry.at("query");
     const std::vector<double> q = query.numbers();

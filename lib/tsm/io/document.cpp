@@ -104,7 +104,7 @@ class JsonParser {
         std::string key = string();
         if (out.contains(key)) {
           line_ = key_line;
-          fail("duplicate key \"" + key + "\"");
+          fail("duplicate key \"" + excerpt(key) + "\"");
         }
         expect(':', "':' after a key");
         out[key] = value(pointer + "/" + pointer_token(key));
@@ -312,7 +312,7 @@ Json from_yaml(const YAML::Node& node, const std::string& pointer, Document& doc
           throw InputError(doc.file, kv.first.Mark().line + 1, "a mapping key must be a plain value");
         const std::string key = kv.first.Scalar();
         if (out.contains(key))
-          throw InputError(doc.file, kv.first.Mark().line + 1, "duplicate key \"" + key + "\"");
+          throw InputError(doc.file, kv.first.Mark().line + 1, "duplicate key \"" + excerpt(key) + "\"");
         out[key] = from_yaml(kv.second, pointer + "/" + pointer_token(key), doc, depth + 1, values);
       }
       return out;
@@ -463,7 +463,7 @@ Node::Node(const Document& doc, const Json& value, std::string pointer, std::str
 Node Node::root(const Document& doc) { return Node(doc, doc.root, "", ""); }
 
 void Node::fail(const std::string& message) const {
-  throw InputError(doc_->file, line(), name_.empty() ? message : "`" + name_ + "`: " + message);
+  throw InputError(doc_->file, line(), name_.empty() ? message : "`" + excerpt(name_) + "`: " + message);
 }
 
 bool Node::has(const std::string& key) const {
@@ -545,7 +545,7 @@ void require_format(const Node& root, const std::string& format, std::int64_t ne
   if (!root.is_object()) root.fail("expected a mapping with `format: " + format + "`");
   const std::string found = root.at("format").string();
   if (found != format)
-    root.at("format").fail("unknown format \"" + found + "\", expected \"" + format + "\"");
+    root.at("format").fail("unknown format \"" + excerpt(found) + "\", expected \"" + format + "\"");
   const std::int64_t version = root.at("version").integer();
   if (version > newest_version)
     root.at("version").fail("version " + std::to_string(version) + " is newer than this tsm reads (" +

@@ -3,6 +3,7 @@
 // these, and each tool turns them into `TOOL: error: ...` and an exit code.
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace tsm {
 
@@ -20,6 +21,12 @@ class InputError : public std::runtime_error {
   int line_;
   std::string message_;
 };
+
+// A piece of input text fit to quote in a message: at most about 80 characters (a
+// longer text is cut, with its length said), control bytes and bytes that are not
+// UTF-8 as \xNN, a byte-order mark named as such. Input text of any size or kind may
+// reach a message only through this.
+std::string excerpt(std::string_view text);
 
 // Bad use of a tool or a library call: an option value that cannot be right
 // whatever the data. Tools exit 2 on it.

@@ -30,7 +30,7 @@ bool parse_stream_line(const std::string& text, int line, double& t, Eigen::Ref<
     const char* first = field.data() + (field[0] == '+' ? 1 : 0);
     const auto r = std::from_chars(first, field.data() + field.size(), v);
     if (r.ec != std::errc() || r.ptr != field.data() + field.size() || !std::isfinite(v))
-      throw InputError(source, line, "\"" + std::string(field) + "\" is not a finite number");
+      throw InputError(source, line, "\"" + excerpt(field) + "\" is not a finite number");
     if (k == 0) t = v;
     else query(k - 1) = v;
   }

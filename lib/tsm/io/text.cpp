@@ -18,11 +18,24 @@
 
 namespace tsm {
 
+namespace {
+// A UTF-8 byte-order mark (Excel writes one) is dropped; UTF-16 and UTF-32 are named.
+std::string checked_encoding(std::string text, const std::string& path) {
+  if (text.compare(0, 3, "\xEF\xBB\xBF") == 0) return text.substr(3);
+  if (text.compare(0, 4, std::string("\xFF\xFE\0\0", 4)) == 0 || text.compare(0, 4, std::string("\0\0\xFE\xFF", 4)) == 0)
+    throw InputError(path, 1, "is UTF-32 text (it starts with a UTF-32 byte-order mark); expected UTF-8");
+  if (text.compare(0, 2, "\xFF\xFE") == 0 || text.compare(0, 2, "\xFE\xFF") == 0)
+    throw InputError(path, 1, "is UTF-16 text (it starts with a UTF-16 byte-order mark); expected UTF-8: save it as "
+                              "UTF-8 or plain text");
+  return text;
+}
+}  // namespace
+
 std::string read_text_file(const std::string& path) {
   if (path == "-") {
     std::ostringstream buffer;
     buffer << std::cin.rdbuf();
-    return buffer.str();
+    return checked_encoding(buffer.str(), path);
   }
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec))
@@ -31,7 +44,7 @@ std::string read_text_file(const std::string& path) {
   if (!in) throw InputError(path, 0, std::string("cannot open: ") + std::strerror(errno));
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (in.bad()) throw InputError(path, 0, "read failed");
-  return text;
+  return checked_encoding(std::move(text), path);
 }
 
 std::string parent_folder(const std::string& path) {

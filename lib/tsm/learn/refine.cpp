@@ -11,7 +11,7 @@ RefineAlgorithm algorithm_from_name(const std::string& name) {
   if (name == "pg") return RefineAlgorithm::pg;
   if (name == "cmaes") return RefineAlgorithm::cmaes;
   if (name == "lbfgs") return RefineAlgorithm::lbfgs;
-  throw UsageError("unknown algorithm \"" + name + "\", expected power, pi2, pg, cmaes or lbfgs");
+  throw UsageError("unknown algorithm \"" + excerpt(name) + "\", expected power, pi2, pg, cmaes or lbfgs");
 }
 
 std::string algorithm_name(RefineAlgorithm algorithm) {

@@ -136,12 +136,39 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
       out.warnings.push_back("the queries are collinear (they span fewer than " + std::to_string(q) +
                              " dimensions): the metric along the missing directions is set by regularization to 0");
   }
-  for (Eigen::Index i = 0; i < n; ++i)
-    for (Eigen::Index j = i + 1; j < n; ++j)
-      if (queries.row(i) == queries.row(j))
-        out.warnings.push_back("demonstrations " + set.dmps[static_cast<std::size_t>(i)].id + " and " +
-                               set.dmps[static_cast<std::size_t>(j)].id +
-                               " have the same query: their trajectory distance cannot be explained by a metric");
+  {
+    // Demonstrations that share a query, found by sorting (not pair by pair), and said
+    // once: with 1,000 identical queries a line per pair would be half a million.
+    std::vector<Eigen::Index> order(static_cast<std::size_t>(n));
+    for (Eigen::Index i = 0; i < n; ++i) order[static_cast<std::size_t>(i)] = i;
+    auto less = [&](Eigen::Index a, Eigen::Index b) {
+      for (Eigen::Index c = 0; c < q; ++c)
+        if (queries(a, c) != queries(b, c)) return queries(a, c) < queries(b, c);
+      return a < b;
+    };
+    std::sort(order.begin(), order.end(), less);
+    std::size_t shared = 0, groups = 0;
+    std::string example;
+    for (std::size_t k = 0; k < order.size();) {
+      std::size_t e = k + 1;
+      while (e < order.size() && queries.row(order[e]) == queries.row(order[k])) ++e;
+      if (e - k > 1) {
+        shared += e - k;
+        ++groups;
+        if (example.empty())
+          example = set.dmps[static_cast<std::size_t>(order[k])].id + " and " +
+                    set.dmps[static_cast<std::size_t>(order[k + 1])].id + (e - k > 2 ? " and " + std::to_string(e - k - 2) + " more" : "");
+      }
+      k = e;
+    }
+    if (groups == 1 && shared == 2)
+      out.warnings.push_back("demonstrations " + example +
+                             " have the same query: their trajectory distance cannot be explained by a metric");
+    else if (groups > 0)
+      out.warnings.push_back(std::to_string(shared) + " demonstrations share " + std::to_string(groups) +
+                             " queries with others (first: " + example +
+                             "): their trajectory distances cannot be explained by a metric");
+  }
   gram.diagonal().array() += 1e-9 * gram_trace / static_cast<double>(q);
   const Eigen::LDLT<Eigen::MatrixXd> solver(gram);
 

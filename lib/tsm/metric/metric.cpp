@@ -84,7 +84,7 @@ Metric metric_from_document(const Document& doc) {
   if (metric.query_names.empty()) names.fail("expected at least one query name");
   const auto n = static_cast<Eigen::Index>(metric.query_names.size());
   if (root.has("kernel") && root.at("kernel").string() != "gaussian")
-    root.at("kernel").fail("unknown kernel \"" + root.at("kernel").string() + "\", expected gaussian");
+    root.at("kernel").fail("unknown kernel \"" + excerpt(root.at("kernel").string()) + "\", expected gaussian");
   if (root.has("normalization") && root.at("normalization").string() != "unit-trace")
     root.at("normalization").fail("expected unit-trace");
   const Node duration = root.at("duration");

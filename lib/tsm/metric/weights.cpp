@@ -9,20 +9,18 @@ namespace tsm {
 
 KernelWeights::KernelWeights(const Eigen::MatrixXd& queries)
     : queries_(queries), diff_(queries.rows(), queries.cols()), mdiff_(queries.rows(), queries.cols()),
-      d2_(queries.cols()), r_(queries.cols()) {
+      d2_(queries.cols()), r_(queries.cols()), delta_(queries.cols()),
+      mu_(queries.rows(), queries.cols()), anchor_(queries.rows()) {
   if (queries.cols() == 0) throw UsageError("weights need at least one demonstration");
 }
 
 void KernelWeights::compute(const MetricPiece& piece, const Eigen::Ref<const Eigen::VectorXd>& query,
                             Eigen::Ref<Eigen::VectorXd> out) {
   const Eigen::Index n = queries_.cols();
-  // Scale before squaring: the differences are divided by a power of two near their
-  // largest magnitude, so d_i^2 = c^2 r_i with every r_i finite, and the bandwidth
-  // absorbs c^2. A query far from every demonstration (|q| up to the largest double)
-  // then still ranks them by distance instead of overflowing to uniform weights.
+  // e_i = q_i - q; where that overflows (|q| near the largest double), e_i / 2.
   diff_ = queries_.colwise() - query;
   double halve = 1;
-  if (!diff_.allFinite()) {  // |q - q_i| beyond the largest double: halve first
+  if (!diff_.allFinite()) {
     diff_ = queries_ * 0.5;
     diff_.colwise() -= query * 0.5;
     halve = 2;
@@ -33,20 +31,31 @@ void KernelWeights::compute(const MetricPiece& piece, const Eigen::Ref<const Eig
     out.setConstant(1.0 / static_cast<double>(n));
     return;
   }
+  // Squared distances in scaled units (a power of two near the largest difference, so
+  // exact), for the ranking and the cutoff: r_i = d_i^2 / c^2, always finite.
   const double c = std::ldexp(1.0, std::ilogb(largest));
   diff_ /= c;
   mdiff_.noalias() = piece.M * diff_;
   r_ = diff_.cwiseProduct(mdiff_).colwise().sum().transpose().cwiseMax(0.0);
+  diff_ *= c;
   const double scale = c * halve;
   d2_ = r_ * (scale * scale);  // may be infinite for a far query; the weights do not use it
   Eigen::Index nearest = 0;
-  const double r_min = r_.minCoeff(&nearest);
-  // log s_i - log s_nearest = -alpha c^2 (r_i - r_min): the largest weight is exp(0).
-  const double a = piece.alpha > 0 ? piece.alpha * scale * scale : 0.0;
-  if (std::isinf(a)) {
-    for (Eigen::Index i = 0; i < n; ++i) out(i) = r_(i) == r_min ? 1.0 : 0.0;
-  } else {
-    out = (-a * (r_.array() - r_min)).exp().matrix();
+  r_.minCoeff(&nearest);
+  // log s_i - log s_nearest = -alpha (d_i^2 - d_n^2), with the difference taken without
+  // cancellation: d_i^2 - d_n^2 = (q_i - q_n)^T M (e_i + e_n). For a query far from
+  // every demonstration, d_i^2 itself has lost the demonstrations' differences; this
+  // keeps them, so the nearest dominates as it should.
+  anchor_ = diff_.col(nearest);
+  mdiff_ = queries_.colwise() - queries_.col(nearest);  // q_i - q_n
+  diff_.colwise() += anchor_;                            // (e_i + e_n) / halve
+  mu_.noalias() = piece.M * mdiff_;
+  delta_ = mu_.cwiseProduct(diff_).colwise().sum().transpose();
+  const double delta_min = delta_.minCoeff(&nearest);  // the true nearest, if rounding misranked
+  const double a = piece.alpha * halve;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double gap = delta_(i) - delta_min;
+    out(i) = gap <= 0 || piece.alpha == 0 ? 1.0 : std::exp(-a * gap);
   }
   if (piece.rho) {
     const double limit = *piece.rho * r_.mean();

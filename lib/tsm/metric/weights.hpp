@@ -27,7 +27,9 @@ class KernelWeights {
  private:
   Eigen::MatrixXd queries_;
   Eigen::MatrixXd diff_, mdiff_;
-  Eigen::VectorXd d2_, r_;
+  Eigen::VectorXd d2_, r_, delta_;
+  Eigen::MatrixXd mu_;
+  Eigen::VectorXd anchor_;
 };
 
 }  // namespace tsm

@@ -47,7 +47,7 @@ std::unique_ptr<SimulatedTask> load_task(const std::string& path) {
   if (name == "reach") return std::make_unique<ReachTask>(ReachTask::from_node(root));
   if (name == "obstacle-reach") return std::make_unique<ObstacleReachTask>(ObstacleReachTask::from_node(root));
   if (name == "pour") return std::make_unique<PourTask>(PourTask::from_node(root));
-  type.fail("unknown task type \"" + name + "\", expected paper-synthetic, reach, obstacle-reach or pour");
+  type.fail("unknown task type \"" + excerpt(name) + "\", expected paper-synthetic, reach, obstacle-reach or pour");
 }
 
 }  // namespace tsm
