@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <map>
 #include <filesystem>
 #include <regex>
 
@@ -286,6 +287,29 @@ Json yaml_scalar(const YAML::Node& node) {
 // to billions of values (an alias bomb), so the conversion counts what it makes.
 constexpr std::size_t kMaxYamlValues = 1000000;
 
+// The number of values `node` expands to, saturating past the limit. An alias is the
+// node it names, at the same source position, so each position is counted once and
+// reused: the count costs the size of the text, not of the expansion.
+std::size_t expanded_size(const YAML::Node& node, std::map<int, std::size_t>& sizes, int depth, int& line) {
+  if (depth > 512) return 1;  // from_yaml reports the nesting with its line
+  const int pos = node.Mark().pos;
+  const bool container = node.IsSequence() || node.IsMap();
+  if (container && pos >= 0) {
+    const auto it = sizes.find(pos);
+    if (it != sizes.end()) return it->second;
+  }
+  std::size_t total = 1;
+  if (node.IsSequence()) {
+    for (const auto& child : node) total = std::min(kMaxYamlValues + 1, total + expanded_size(child, sizes, depth + 1, line));
+  } else if (node.IsMap()) {
+    for (const auto& kv : node)
+      total = std::min(kMaxYamlValues + 1, total + 1 + expanded_size(kv.second, sizes, depth + 1, line));
+  }
+  if (container && pos >= 0) sizes.emplace(pos, total);
+  if (total > kMaxYamlValues && line == 0) line = node.Mark().line + 1;  // the first to cross: the deepest
+  return total;
+}
+
 Json from_yaml(const YAML::Node& node, const std::string& pointer, Document& doc, int depth, std::size_t& values) {
   if (depth > 512) throw InputError(doc.file, node.Mark().line + 1, "nesting deeper than 512 levels");
   if (++values > kMaxYamlValues)
@@ -438,6 +462,12 @@ Document parse_yaml_document(const std::string& text, const std::string& file) {
   } catch (const YAML::Exception& e) {
     throw InputError(file, e.mark.line >= 0 ? e.mark.line + 1 : 0, "YAML syntax error: " + e.msg);
   }
+  std::map<int, std::size_t> sizes;
+  int line = 0;
+  if (expanded_size(node, sizes, 0, line) > kMaxYamlValues)
+    throw InputError(file, line,
+                     "the document expands to more than " + std::to_string(kMaxYamlValues) +
+                         " values (nested YAML aliases?); expected a data file of ordinary size");
   std::size_t values = 0;
   doc.root = from_yaml(node, "", doc, 0, values);
   return doc;
