@@ -1,7 +1,7 @@
 #pragma once
 // Dataset manifest (`format: tsm-dataset`, `version: 1`), JSON or YAML:
 // `query_names`, and `demos`: a list of {id, query, trajectory} where `trajectory`
-// is a CSV path relative to the manifest.
+// is a CSV path, relative to the manifest's folder (`../` allowed) or absolute.
 #include <string>
 #include <vector>
 
