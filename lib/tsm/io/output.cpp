@@ -126,6 +126,19 @@ bool same_file(const Target& a, const Target& b) {
 }
 
 // /dev/null named twice is harmless; `-` twice is not (two outputs interleaved in one stream).
+// The names under which a target may be staged twice: its descriptor, its inode, its
+// absolute path. Two targets are the same file when they share one.
+std::vector<std::string> names_of(const Target& t) {
+  std::vector<std::string> names;
+  if (t.way == Way::descriptor) names.push_back("fd:" + std::to_string(t.fd));
+  if (t.exists) names.push_back("inode:" + std::to_string(t.st.st_dev) + ":" + std::to_string(t.st.st_ino));
+  if (t.way != Way::descriptor) {
+    std::error_code ec;
+    names.push_back("path:" + std::filesystem::absolute(t.path, ec).lexically_normal().string());
+  }
+  return names;
+}
+
 bool may_repeat(const Target& t) { return t.way == Way::direct && t.character_device; }
 
 void write_all(int fd, std::string_view content, const std::string& path) {
@@ -245,11 +258,12 @@ void write_direct(const Target& target, std::string_view content, const std::str
 
 void OutputFiles::add(const std::string& path, std::string content) {
   const Target target = resolve(path);
-  for (const Entry& e : entries_) {
-    const Target other = resolve(e.path);
-    if (same_file(target, other) && !(may_repeat(target) && may_repeat(other)))
-      throw UsageError("two outputs name the same file: " + e.path + " and " + path);
-  }
+  const std::vector<std::string> names = names_of(target);
+  if (!may_repeat(target))
+    for (const std::string& name : names)
+      if (const auto it = names_.find(name); it != names_.end())
+        throw UsageError("two outputs name the same file: " + entries_[it->second].path + " and " + path);
+  for (const std::string& name : names) names_.emplace(name, entries_.size());
   entries_.push_back({path, std::move(content)});
 }
 
@@ -280,6 +294,7 @@ void OutputFiles::commit() {
   for (std::size_t k = 0; k < entries_.size(); ++k)
     if (targets[k].way != Way::atomic) write_direct(targets[k], entries_[k].content, entries_[k].path);
   entries_.clear();
+  names_.clear();
 }
 
 void write_output_file(const std::string& path, std::string_view content) {

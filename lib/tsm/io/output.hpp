@@ -13,8 +13,10 @@
 // commit leaves every output as it was. Temporary files are named
 // `.NAME.tmp.PID.XXXXXX`; a commit removes the stale ones of its targets whose process
 // is gone (left behind by a SIGKILL), and the interrupt cleanup removes a run's own.
+#include <memory>
 #include <string>
 #include <string_view>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -37,6 +39,9 @@ class OutputFiles {
     std::string content;
   };
   std::vector<Entry> entries_;
+  // What names each staged file (its descriptor, inode, absolute path) -> its entry:
+  // a thousand outputs are checked against each other in linear time.
+  std::unordered_map<std::string, std::size_t> names_;
 };
 
 // One output on its own: OutputFiles with one entry.
