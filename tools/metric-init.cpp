@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
     tsm::MetricInitReport report;
     const tsm::Metric metric = tsm::init_metric(set, options, &report, dmps);
     tsm::write_output_file(output, tsm::to_json_text(tsm::metric_to_json(metric)));
-    tsm::tool::warn_once_each("metric-init", report.warnings);
+    for (const std::string& w : report.warnings) tsm::tool::note("metric-init: warning: " + w);
     if (quiet) return;
     for (std::size_t p = 0; p < metric.pieces.size(); ++p) {
       const tsm::MetricPiece& piece = metric.pieces[p];

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstdint>
 #include <iostream>
-#include <map>
 
 #include "tsm/io/cleanup.hpp"
 #include "tsm/io/errors.hpp"
@@ -118,18 +117,6 @@ const CLI::Validator& seed_number() {
       },
       "SEED");
   return check;
-}
-
-void warn_once_each(const std::string& tool, const std::vector<std::string>& warnings) {
-  std::vector<std::pair<std::string, std::size_t>> distinct;
-  std::map<std::string, std::size_t> index;
-  for (const std::string& w : warnings) {
-    const auto [it, added] = index.emplace(w, distinct.size());
-    if (added) distinct.emplace_back(w, 0);
-    ++distinct[it->second].second;
-  }
-  for (const auto& [text, count] : distinct)
-    note(tool + ": warning: " + text + (count > 1 ? " (" + std::to_string(count) + " times)" : ""));
 }
 
 void note(const std::string& line) { std::cerr << line << '\n'; }

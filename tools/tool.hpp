@@ -31,9 +31,6 @@ void parse_bandwidth(const std::string& text, MetricInitOptions& options);
 const CLI::Validator& finite_number();
 const CLI::Validator& seed_number();
 
-// Prints each distinct warning once, in first-seen order, with how often it came.
-void warn_once_each(const std::string& tool, const std::vector<std::string>& warnings);
-
 // Prints to stderr (the library never prints).
 void note(const std::string& line);
 

@@ -9,10 +9,12 @@ SOURCE = os.environ.get("TSM_SOURCE_DIR", os.path.join(os.path.dirname(__file__)
 LASA = os.environ.get("TSM_LASA_DIR", os.path.join(SOURCE, "..", "shared", "data", "lasa"))
 
 
-def run(tool, *args, stdin=None):
-    """Runs bin/TOOL with ARGS; returns (exit code, stdout, stderr)."""
+def run(tool, *args, stdin=None, env=None):
+    """Runs bin/TOOL with ARGS (and `env` added to the environment); returns (exit code,
+    stdout, stderr)."""
     proc = subprocess.run([os.path.join(BIN, tool), *map(str, args)], input=stdin,
-                          capture_output=True, text=True, timeout=300)
+                          capture_output=True, text=True, timeout=300,
+                          env=dict(os.environ, **env) if env else None)
     return proc.returncode, proc.stdout, proc.stderr
 
 

@@ -102,22 +102,21 @@ class Overflow(ToolTest):
         self.assertEqual(code, 1, err)
         self.assertIn("demonstration h3-v1: its rollout overflows a double (largest |weight| 1e+308", err)
 
-    def test_alpha_times_trace_overflows(self):
+    def blend_with_piece(self, alpha, m):
         def edit(doc):
-            doc["pieces"][0]["alpha"] = 1e308
-            doc["pieces"][0]["M"] = [[2, 0], [0, 2]]
+            doc["pieces"][0]["alpha"] = alpha
+            doc["pieces"][0]["M"] = m
         metric = self.edited("m1.json", edit)
         code, _, err = run("blend", f"{fixture()}/dmps.json", "--metric", metric, "--query", "6,2.5", "-q")
         self.assertEqual(code, 1, err)
+        return err
+
+    def test_alpha_times_trace_overflows(self):
+        err = self.blend_with_piece(1e308, [[2, 0], [0, 2]])
         self.assertRegex(err, r"m1\.json:\d+: `pieces\[0\]\.alpha`: the bandwidth alpha x trace\(M\) .* overflows")
 
     def test_m_of_1e308_times_identity(self):
-        def edit(doc):
-            doc["pieces"][0]["alpha"] = 1
-            doc["pieces"][0]["M"] = [[1e308, 0], [0, 1e308]]
-        metric = self.edited("m1.json", edit)
-        code, _, err = run("blend", f"{fixture()}/dmps.json", "--metric", metric, "--query", "6,2.5", "-q")
-        self.assertEqual(code, 1, err)
+        err = self.blend_with_piece(1, [[1e308, 0], [0, 1e308]])
         self.assertIn("overflows a double", err)
 
     def weights_at(self, query):
@@ -144,9 +143,11 @@ class Overflow(ToolTest):
         script = self.write("score.sh", "#!/bin/sh\necho 1e308\n")
         os.chmod(script, 0o755)
         code, _, err = run("metric-refine", f"{d}/dmps.json", "--metric", f"{d}/m1.json", "--cost-command", script,
-                           "--query", "6,2.5", "--iterations", "1", "-q", "-o", self.path("r.json"))
+                           "--query", "6,2.5", "--iterations", "1", "-q", "-o", self.path("r.json"),
+                           env={"TMPDIR": self.dir})
         self.assertEqual(code, 1, err)
         self.assertIn("printed 1e+308, beyond the usable range", err)
+        self.assertEqual([n for n in os.listdir(self.dir) if n.startswith("tsm-cost-")], [])
 
 
 class NonFiniteOptions(ToolTest):

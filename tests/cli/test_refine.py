@@ -31,8 +31,8 @@ class Refine(ToolTest):
     def tearDownClass(cls):
         cls._shared.cleanup()
 
-    def refine(self, *args):
-        code, out, err = run("metric-refine", self.dmps, "--metric", self.m3, *args)
+    def refine(self, *args, env=None):
+        code, out, err = run("metric-refine", self.dmps, "--metric", self.m3, *args, env=env)
         self.assertEqual(code, 0, err)
         return err
 
@@ -75,10 +75,14 @@ class Refine(ToolTest):
                                         'echo "scoring $1"\n'
                                         'awk -F, \'NR > 1 { s += ($2 > 1 ? $2 - 1 : 1 - $2); n++ } '
                                         'END { print s / n }\' "$1"\n')
+        # Its own temporary folder: other runs of metric-refine (other tests, another
+        # checkout's suite) may have their CSVs in /tmp at the same moment.
+        private = self.path("tmp")
+        os.mkdir(private)
         err = self.refine("-o", self.path("c.json"), "--cost-command", script, "--query", "6,2.5",
-                          "--iterations", "3", "--rollouts", "4", "--threads", "2")
+                          "--iterations", "3", "--rollouts", "4", "--threads", "2", env={"TMPDIR": private})
         self.assertIn("cmaes on the command cost", err)
-        self.assertEqual([f for f in os.listdir(tempfile.gettempdir()) if f.startswith("tsm-cost-")], [])
+        self.assertEqual(os.listdir(private), [])
 
     def expect_failure(self, code, text, *args):
         self.write("out.json", PREVIOUS)

@@ -30,8 +30,6 @@ NormalizedRollouts normalized_rollouts(const DmpSet& set, std::size_t nodes) {
       integrator.velocity(velocity);
       out.positions.col(j * out.demos + i) = integrator.position();
       out.slopes.col(j * out.demos + i) = velocity * dmp.duration;
-    }
-    for (Eigen::Index j = 0; j < n; ++j) {
       require_finite_rollout(dmp, out.positions.col(j * out.demos + i));
       require_finite_rollout(dmp, out.slopes.col(j * out.demos + i));
     }

@@ -147,8 +147,7 @@ Trajectory rollout(const DmpSet& set, const Dmp& dmp, const RolloutOptions& opti
   for (Eigen::Index k = 1; k < out.t.size(); ++k)
     if (!(out.t(k) > out.t(k - 1)))
       throw RunError("demonstration " + dmp.id + ": its start time t0 = " + format_number(dmp.t0) +
-                     " is too large for steps of " + format_number(out.t.size() > 1 ? (out.t(out.t.size() - 1) - dmp.t0) / static_cast<double>(out.t.size() - 1) : 0.0) +
-                     " s: the time column would not increase");
+                     " is too large for its steps: the time column would not increase");
   out.y = rollout_positions(set.formulation, dmp, options, out.t);
   return out;
 }

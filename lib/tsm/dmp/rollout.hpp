@@ -57,11 +57,11 @@ struct RolloutOptions {
   std::optional<Eigen::VectorXd> goal;      // new g
 };
 
-// The output times of a rollout: the demonstration's own grid (scaled to a new
-// duration), or t0, t0 + dt, ... up to t0 + tau, ending exactly at t0 + tau.
 // RunError naming the demonstration when a rollout has left the range of a double.
 void require_finite_rollout(const Dmp& dmp, const Eigen::Ref<const Eigen::MatrixXd>& positions);
 
+// The output times of a rollout: the demonstration's own grid (scaled to a new
+// duration), or t0, t0 + dt, ... up to t0 + tau, ending exactly at t0 + tau.
 Eigen::VectorXd rollout_times(const Dmp& dmp, const RolloutOptions& options);
 
 // Integrates the DMP over `times` (strictly increasing, times(0) = t0). Long output

@@ -284,7 +284,7 @@ Json yaml_scalar(const YAML::Node& node) {
 }
 
 // No real tsm file comes near this; YAML aliases can make a few hundred bytes expand
-// to billions of values (an alias bomb), so the conversion counts what it makes.
+// to billions of values (an alias bomb), so the expansion is counted before converting.
 constexpr std::size_t kMaxYamlValues = 1000000;
 
 // The number of values `node` expands to, saturating past the limit. An alias is the
@@ -310,12 +310,8 @@ std::size_t expanded_size(const YAML::Node& node, std::map<int, std::size_t>& si
   return total;
 }
 
-Json from_yaml(const YAML::Node& node, const std::string& pointer, Document& doc, int depth, std::size_t& values) {
+Json from_yaml(const YAML::Node& node, const std::string& pointer, Document& doc, int depth) {
   if (depth > 512) throw InputError(doc.file, node.Mark().line + 1, "nesting deeper than 512 levels");
-  if (++values > kMaxYamlValues)
-    throw InputError(doc.file, node.Mark().line + 1,
-                     "the document expands to more than " + std::to_string(kMaxYamlValues) +
-                         " values (nested YAML aliases?); expected a data file of ordinary size");
   if (node.Mark().line >= 0) doc.lines.emplace(pointer, node.Mark().line + 1);
   switch (node.Type()) {
     case YAML::NodeType::Null:
@@ -326,7 +322,7 @@ Json from_yaml(const YAML::Node& node, const std::string& pointer, Document& doc
     case YAML::NodeType::Sequence: {
       Json out = Json::array();
       for (std::size_t k = 0; k < node.size(); ++k)
-        out.push_back(from_yaml(node[k], pointer + "/" + std::to_string(k), doc, depth + 1, values));
+        out.push_back(from_yaml(node[k], pointer + "/" + std::to_string(k), doc, depth + 1));
       return out;
     }
     case YAML::NodeType::Map: {
@@ -337,7 +333,7 @@ Json from_yaml(const YAML::Node& node, const std::string& pointer, Document& doc
         const std::string key = kv.first.Scalar();
         if (out.contains(key))
           throw InputError(doc.file, kv.first.Mark().line + 1, "duplicate key \"" + excerpt(key) + "\"");
-        out[key] = from_yaml(kv.second, pointer + "/" + pointer_token(key), doc, depth + 1, values);
+        out[key] = from_yaml(kv.second, pointer + "/" + pointer_token(key), doc, depth + 1);
       }
       return out;
     }
@@ -468,8 +464,7 @@ Document parse_yaml_document(const std::string& text, const std::string& file) {
     throw InputError(file, line,
                      "the document expands to more than " + std::to_string(kMaxYamlValues) +
                          " values (nested YAML aliases?); expected a data file of ordinary size");
-  std::size_t values = 0;
-  doc.root = from_yaml(node, "", doc, 0, values);
+  doc.root = from_yaml(node, "", doc, 0);
   return doc;
 }
 

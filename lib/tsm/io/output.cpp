@@ -16,7 +16,10 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <map>
 #include <optional>
+#include <set>
+#include <unordered_map>
 
 #include "tsm/io/cleanup.hpp"
 #include "tsm/io/errors.hpp"
@@ -109,23 +112,6 @@ Target resolve(const std::string& path) {
   }
 }
 
-// What makes two targets the same file.
-bool same_file(const Target& a, const Target& b) {
-  if (a.way == Way::descriptor && b.way == Way::descriptor && a.fd == b.fd) return true;
-  if (a.exists && b.exists && a.st.st_dev == b.st.st_dev && a.st.st_ino == b.st.st_ino) {
-    // Two descriptors on one pipe or terminal are the same stream too.
-    return true;
-  }
-  if (a.way != Way::descriptor && b.way != Way::descriptor) {
-    std::error_code ec;
-    const auto x = std::filesystem::absolute(a.path, ec).lexically_normal();
-    const auto y = std::filesystem::absolute(b.path, ec).lexically_normal();
-    return x == y;
-  }
-  return false;
-}
-
-// /dev/null named twice is harmless; `-` twice is not (two outputs interleaved in one stream).
 // The names under which a target may be staged twice: its descriptor, its inode, its
 // absolute path. Two targets are the same file when they share one.
 std::vector<std::string> names_of(const Target& t) {
@@ -141,7 +127,9 @@ std::vector<std::string> names_of(const Target& t) {
 
 bool may_repeat(const Target& t) { return t.way == Way::direct && t.character_device; }
 
-void write_all(int fd, std::string_view content, const std::string& path) {
+}  // namespace
+
+void write_to_descriptor(int fd, std::string_view content, const std::string& path) {
   const char* data = content.data();
   std::size_t left = content.size();
   while (left > 0) {
@@ -155,20 +143,25 @@ void write_all(int fd, std::string_view content, const std::string& path) {
   }
 }
 
-// Removes `.BASE.tmp.PID.XXXXXX` files in `folder` whose process no longer exists.
-void remove_stale_temporaries(const std::string& folder, const std::string& base) {
+namespace {
+
+// Removes `.BASE.tmp.PID.XXXXXX` files in `folder`, for each BASE of `bases`, whose
+// process no longer exists. One scan of the folder however many outputs it holds.
+void remove_stale_temporaries(const std::string& folder, const std::set<std::string>& bases) {
   DIR* dir = ::opendir(folder.c_str());
   if (!dir) return;
-  const std::string prefix = "." + base + ".tmp.";
   const pid_t self = ::getpid();
   while (const dirent* entry = ::readdir(dir)) {
+    // `.` BASE `.tmp.` PID `.` six characters (mkstemp's), read from the end.
     const std::string name = entry->d_name;
-    if (!starts_with(name, prefix)) continue;
-    const std::string rest = name.substr(prefix.size());
+    if (name.size() < 14 || name[0] != '.' || name[name.size() - 7] != '.') continue;
+    const std::string head = name.substr(0, name.size() - 7);  // `.BASE.tmp.PID`
+    const std::size_t at = head.rfind(".tmp.");
+    if (at == std::string::npos || at < 2 || !bases.count(head.substr(1, at - 1))) continue;
+    const std::string digits = head.substr(at + 5);
     long pid = 0;
-    const auto r = std::from_chars(rest.data(), rest.data() + rest.size(), pid);
-    if (r.ec != std::errc() || r.ptr == rest.data() || *r.ptr != '.' || pid <= 0 || pid == self) continue;
-    if (std::strlen(r.ptr + 1) != 6) continue;
+    const auto r = std::from_chars(digits.data(), digits.data() + digits.size(), pid);
+    if (r.ec != std::errc() || r.ptr != digits.data() + digits.size() || pid <= 0 || pid == self) continue;
     if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // alive, or not ours to judge
     const std::string full = folder + "/" + name;
     struct stat st {};
@@ -183,19 +176,21 @@ struct Staged {
   std::unique_ptr<TemporaryFileGuard> guard;
 };
 
-Staged write_temporary(const Target& target, std::string_view content, const std::string& shown) {
+std::pair<std::string, std::string> folder_and_base(const Target& target) {
   const std::filesystem::path p(target.path);
   std::string folder = p.parent_path().string();
-  if (folder.empty()) folder = ".";
-  const std::string base = p.filename().string();
-  remove_stale_temporaries(folder, base);
+  return {folder.empty() ? "." : folder, p.filename().string()};
+}
+
+Staged write_temporary(const Target& target, std::string_view content, const std::string& shown) {
+  const auto [folder, base] = folder_and_base(target);
   Staged staged;
   staged.temporary = folder + "/." + base + ".tmp." + std::to_string(::getpid()) + ".XXXXXX";
   const int fd = ::mkstemp(staged.temporary.data());
   if (fd < 0) fail(shown, std::strerror(errno));
   staged.guard = std::make_unique<TemporaryFileGuard>(staged.temporary);
   try {
-    write_all(fd, content, shown);
+    write_to_descriptor(fd, content, shown);
     if (target.exists) {
       ::fchmod(fd, target.st.st_mode & 07777);
       if (::geteuid() == 0 && ::fchown(fd, target.st.st_uid, target.st.st_gid) != 0) {
@@ -226,7 +221,7 @@ void write_direct(const Target& target, std::string_view content, const std::str
       std::cout.flush();
       std::fflush(stdout);
     }
-    write_all(target.fd, content, shown);
+    write_to_descriptor(target.fd, content, shown);
     return;
   }
   int fd = -1;
@@ -246,7 +241,7 @@ void write_direct(const Target& target, std::string_view content, const std::str
     if (fd < 0) fail(shown, std::strerror(errno));
   }
   try {
-    write_all(fd, content, shown);
+    write_to_descriptor(fd, content, shown);
   } catch (...) {
     ::close(fd);
     throw;
@@ -269,7 +264,15 @@ void OutputFiles::add(const std::string& path, std::string content) {
 
 void OutputFiles::commit() {
   std::vector<Target> targets;
-  for (const Entry& e : entries_) targets.push_back(resolve(e.path));
+  std::map<std::string, std::set<std::string>> folders;  // folder -> the outputs' names in it
+  for (const Entry& e : entries_) {
+    targets.push_back(resolve(e.path));
+    if (targets.back().way == Way::atomic) {
+      auto [folder, base] = folder_and_base(targets.back());
+      folders[folder].insert(base);
+    }
+  }
+  for (const auto& [folder, bases] : folders) remove_stale_temporaries(folder, bases);
   std::vector<Staged> staged(entries_.size());
   auto discard = [&](std::size_t from) {
     for (std::size_t k = from; k < staged.size(); ++k)
@@ -304,7 +307,7 @@ void write_output_file(const std::string& path, std::string_view content) {
 }
 
 void require_distinct_outputs(const std::vector<std::pair<std::string, std::string>>& outputs) {
-  std::vector<std::pair<std::string, Target>> seen;
+  std::unordered_map<std::string, std::string> seen;  // a name of a file -> the option that named it
   for (const auto& [option, path] : outputs) {
     if (path.empty()) continue;
     Target target;
@@ -313,11 +316,13 @@ void require_distinct_outputs(const std::vector<std::pair<std::string, std::stri
     } catch (const RunError&) {
       continue;  // reported when the output is written
     }
-    for (const auto& [other_option, other] : seen)
-      if (same_file(target, other) && !(may_repeat(target) && may_repeat(other)))
-        throw UsageError(other_option + " and " + option + " name the same file (" + path +
-                         "): give each output its own file");
-    seen.emplace_back(option, target);
+    const std::vector<std::string> names = names_of(target);
+    if (!may_repeat(target))
+      for (const std::string& name : names)
+        if (const auto it = seen.find(name); it != seen.end())
+          throw UsageError(it->second + " and " + option + " name the same file (" + path +
+                           "): give each output its own file");
+    for (const std::string& name : names) seen.emplace(name, option);
   }
 }
 

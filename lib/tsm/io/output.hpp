@@ -44,6 +44,10 @@ class OutputFiles {
   std::unordered_map<std::string, std::size_t> names_;
 };
 
+// Writes all of `content` to an open descriptor (retrying short writes and EINTR);
+// RunError naming `path` otherwise.
+void write_to_descriptor(int fd, std::string_view content, const std::string& path);
+
 // One output on its own: OutputFiles with one entry.
 void write_output_file(const std::string& path, std::string_view content);
 

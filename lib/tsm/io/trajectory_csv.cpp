@@ -277,7 +277,14 @@ Trajectory read_trajectory_csv(const std::string& path) {
   const std::unique_ptr<std::FILE, int (*)(std::FILE*)> closer(f, std::fclose);
   struct stat st {};
   const bool seekable = ::fstat(::fileno(f), &st) == 0 && S_ISREG(st.st_mode);
-  if (!seekable) return parse_trajectory_csv(read_text_file(path), path);  // a FIFO or device: read it once
+  if (!seekable) {  // a FIFO or a device: read once, from the descriptor already open
+    std::string text;
+    char buffer[1 << 16];
+    std::size_t n = 0;
+    while ((n = std::fread(buffer, 1, sizeof buffer, f)) > 0) text.append(buffer, n);
+    if (std::ferror(f)) throw InputError(path, 0, std::string("read failed: ") + std::strerror(errno));
+    return parse_trajectory_csv(text, path);
+  }
   if (st.st_size == 0) throw InputError(path, 0, "empty file, expected a header line");
   // Two passes over the file: count the rows, then parse them into arrays of exactly
   // that size; the text is never held whole (peak memory: the numbers themselves).

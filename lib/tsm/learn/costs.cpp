@@ -17,6 +17,7 @@
 
 #include "tsm/io/cleanup.hpp"
 #include "tsm/io/errors.hpp"
+#include "tsm/io/output.hpp"
 #include "tsm/io/text.hpp"
 
 namespace tsm {
@@ -277,14 +278,7 @@ double CommandCost::evaluate(const Metric& metric) const {
     std::string query;
     for (Eigen::Index k = 0; k < q.size(); ++k) query += (k ? "," : "") + format_number(q(k));
     try {
-      const std::string text = format_trajectory_csv(blended);
-      std::size_t done = 0;
-      while (done < text.size()) {
-        const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
-        if (n < 0 && errno == EINTR) continue;
-        if (n < 0) throw RunError("cannot write " + path + ": " + std::strerror(errno));
-        done += static_cast<std::size_t>(n);
-      }
+      write_to_descriptor(fd, format_trajectory_csv(blended), path);
       ::close(fd);
       fd = -1;
       sum += run_cost_command(command_, {path, query}, timeout_);
