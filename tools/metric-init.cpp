@@ -1,4 +1,7 @@
 // metric-init: the first estimate of the metric by multidimensional scaling.
+#include <unistd.h>
+
+#include <chrono>
 #include <cstdio>
 
 #include "tool.hpp"
@@ -47,7 +50,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--rho", rho, "cutoff written into every piece: s_i = 0 where d_i^2 > rho mean d^2")
       ->check(tsm::tool::finite_number());
-  app.add_flag("-q,--quiet", quiet, "print no report");
+  app.add_flag("-q,--quiet", quiet, "print no report and no progress");
 
   return tsm::tool::run(app, argc, argv, [&] {
     tsm::MetricInitOptions options;
@@ -61,9 +64,25 @@ int main(int argc, char** argv) {
     tsm::tool::parse_bandwidth(alpha_text, options);
     if (rho && !(*rho > 0)) throw tsm::UsageError("--rho must be positive");
     options.rho = rho;
+    // Progress on stderr when it is a terminal, one line rewritten in place.
+    const bool show_progress = !quiet && ::isatty(STDERR_FILENO);
+    const auto started = std::chrono::steady_clock::now();
+    auto progress = [&](const std::string& what) {
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+      std::fprintf(stderr, "\rmetric-init: %.1f s: %s\033[K", seconds, what.c_str());
+      std::fflush(stderr);
+    };
+    if (show_progress) {
+      options.progress = progress;
+      progress("loading " + dmps);
+    }
     const tsm::DmpSet set = tsm::load_dmp_set(dmps);
     tsm::MetricInitReport report;
     const tsm::Metric metric = tsm::init_metric(set, options, &report, dmps);
+    if (show_progress) {
+      progress("done");
+      std::fprintf(stderr, "\n");
+    }
     tsm::write_output_file(output, tsm::to_json_text(tsm::metric_to_json(metric)));
     for (const std::string& w : report.warnings) tsm::tool::note("metric-init: warning: " + w);
     if (quiet) return;

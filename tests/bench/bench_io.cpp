@@ -1,8 +1,6 @@
 // Reading a large trajectory CSV: time, and the peak memory of the read relative to the
-// numbers' own size (8 bytes x rows x columns; target: at most 3). The peak is measured
-// in a forked child, whose resident-set high-water mark is reset (clear_refs) just
-// before the read, so it counts the read alone: Eigen's buffers come from malloc, which
-// an operator-new counter would miss.
+// numbers' own size (8 bytes x rows x columns; target: at most 3), measured in a forked
+// child (peak_memory.hpp).
 #include <benchmark/benchmark.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -12,18 +10,10 @@
 #include <fstream>
 #include <string>
 
+#include "bench/peak_memory.hpp"
 #include "tsm/io/trajectory_csv.hpp"
 
 namespace {
-
-long status_kib(const char* field) {
-  std::ifstream in("/proc/self/status");
-  std::string line;
-  const std::string key = std::string(field) + ":";
-  while (std::getline(in, line))
-    if (line.compare(0, key.size(), key) == 0) return std::atol(line.c_str() + key.size());
-  return -1;
-}
 
 // A CSV of `rows` samples of t, x, y, written once per size.
 std::string csv_of(long rows) {
@@ -41,34 +31,12 @@ std::string csv_of(long rows) {
   return path;
 }
 
-// Peak resident memory of one read, in KiB, from a child process; -1 on failure.
+// Peak resident memory of one read, in KiB; -1 on failure.
 long peak_kib_of_read(const std::string& path) {
-  int pipe_fd[2];
-  if (::pipe(pipe_fd) != 0) return -1;
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    ::close(pipe_fd[0]);
-    if (std::FILE* c = std::fopen("/proc/self/clear_refs", "w")) {
-      std::fputs("5", c);  // resets the high-water mark to the current resident set
-      std::fclose(c);
-    }
-    const long before = status_kib("VmRSS");
-    long peak = -1;
-    {
-      const tsm::Trajectory t = tsm::read_trajectory_csv(path);
-      benchmark::DoNotOptimize(t.y.data());
-      peak = status_kib("VmHWM") - before;
-    }
-    const ssize_t n = ::write(pipe_fd[1], &peak, sizeof peak);
-    ::_exit(n == sizeof peak ? 0 : 1);
-  }
-  ::close(pipe_fd[1]);
-  long peak = -1;
-  if (::read(pipe_fd[0], &peak, sizeof peak) != sizeof peak) peak = -1;
-  ::close(pipe_fd[0]);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  return peak;
+  return tsm::bench::peak_kib_of([&] {
+    const tsm::Trajectory t = tsm::read_trajectory_csv(path);
+    benchmark::DoNotOptimize(t.y.data());
+  });
 }
 
 void BM_ReadTrajectoryCsv(benchmark::State& state) {

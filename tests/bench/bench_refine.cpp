@@ -2,7 +2,17 @@
 // one leave-one-out cost evaluation (target at most 50 us), PoWER with 50 updates of
 // 16 rollouts (at most 0.2 s), and L-BFGS to convergence (at most 20 ms), all on
 // one piece and on the three pieces at t = 1, 2.5, 4, on one thread.
+//
+// metric-init (multidimensional scaling and the leave-one-out bandwidth) on the paper
+// task over a square grid of about N demonstrations (N = 1,000 and 10,000; target for
+// 10,000: under 30 s), with its peak memory in MiB (peak_memory.hpp).
 #include <benchmark/benchmark.h>
+
+#include <cmath>
+
+#include "bench/peak_memory.hpp"
+#include "tsm/dmp/fit.hpp"
+#include "tsm/sim/paper_synthetic.hpp"
 
 #include "support/paper_fixture.hpp"
 #include "tsm/learn/costs.hpp"
@@ -49,5 +59,39 @@ void BM_RefinePower50x16(benchmark::State& state) { refine(state, tsm::RefineAlg
 BENCHMARK(BM_RefinePower50x16)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond);
 void BM_RefineLbfgsToConvergence(benchmark::State& state) { refine(state, tsm::RefineAlgorithm::lbfgs); }
 BENCHMARK(BM_RefineLbfgsToConvergence)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond);
+
+// The paper task's demonstrations on a side x side grid of (h, v), fitted.
+tsm::DmpSet paper_grid_dmps(int side) {
+  tsm::PaperSyntheticTask task;
+  task.h_grid.clear();
+  task.v_grid.clear();
+  for (int k = 0; k < side; ++k) {
+    task.h_grid.push_back(3 + 8.0 * k / (side - 1));
+    task.v_grid.push_back(1 + 2.0 * k / (side - 1));
+  }
+  tsm::Dataset dataset;
+  dataset.query_names = task.query_names();
+  dataset.dof_names = task.dof_names();
+  for (const tsm::GeneratedDemo& g : task.demonstrations(1)) {
+    tsm::Demonstration d;
+    d.id = g.entry.id;
+    d.query = g.entry.query;
+    d.trajectory = g.trajectory;
+    dataset.demos.push_back(d);
+  }
+  return tsm::fit_dmp_set(tsm::Formulation{}, 1e-9, dataset);
+}
+
+void BM_MetricInitPaperGrid(benchmark::State& state) {
+  const auto side = static_cast<int>(std::lround(std::sqrt(static_cast<double>(state.range(0)))));
+  const tsm::DmpSet set = paper_grid_dmps(side);
+  double alpha = 0;
+  for (auto _ : state) alpha = tsm::init_metric(set, {}).pieces[0].alpha;
+  state.counters["demos"] = static_cast<double>(set.dmps.size());
+  state.counters["alpha"] = alpha;
+  state.counters["peak_MiB"] =
+      static_cast<double>(tsm::bench::peak_kib_of([&] { benchmark::DoNotOptimize(tsm::init_metric(set, {})); })) / 1024;
+}
+BENCHMARK(BM_MetricInitPaperGrid)->Arg(1000)->Arg(10000)->Iterations(1)->Unit(benchmark::kSecond);
 
 }  // namespace

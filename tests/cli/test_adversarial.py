@@ -268,6 +268,45 @@ class Messages(ToolTest):
         self.assertIn("301 demonstrations share 1 queries with others (first: h3-v1 and copy0 and 299 more)",
                       warnings[0])
 
+    def test_metric_init_shows_progress_on_a_terminal_only(self):
+        # 400 demonstrations: the leave-one-out's factor form (above 256).
+        grid = ", ".join(str(3 + 8 * k / 19) for k in range(20)), ", ".join(str(1 + 2 * k / 19) for k in range(20))
+        task = self.write("grid.yaml", "format: tsm-task\nversion: 1\ntask: paper-synthetic\nduration: 5\n"
+                                       f"sampling_step: 0.01\ngrid:\n  h: [{grid[0]}]\n  v: [{grid[1]}]\n")
+        for tool, *args in [("simulate-lwr", "demos", task, "-o", self.path("demos")),
+                            ("dmp-fit", self.path("demos/dataset.json"), "-q", "-o", self.path("dmps.json"))]:
+            code, _, err = run(tool, *args)
+            self.assertEqual(code, 0, err)
+        code, _, err = run("metric-init", self.path("dmps.json"), "-o", self.path("plain.json"))
+        self.assertEqual(code, 0, err)
+        self.assertNotIn("\r", err)
+        self.assertNotIn("bandwidth search", err)
+        import pty
+        master, slave = pty.openpty()
+        proc = subprocess.Popen([os.path.join(BIN, "metric-init"), self.path("dmps.json"), "-o", self.path("tty.json")],
+                                stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=slave)
+        os.close(slave)
+        seen = b""
+        while True:
+            try:
+                chunk = os.read(master, 4096)
+            except OSError:  # EIO: the child closed its end
+                break
+            if not chunk:
+                break
+            seen += chunk
+        os.close(master)
+        proc.wait(timeout=120)
+        proc.stdout.close()
+        self.assertEqual(proc.returncode, 0, seen[-2000:])
+        text = seen.decode()
+        for step in ("loading ", "rolling out 400 demonstrations", "piece 1/1: scaling 400 demonstrations",
+                     "piece 1/1: bandwidth search, evaluation 1 of 30", "evaluation 30 of 30", "done"):
+            self.assertIn(step, text)
+        self.assertEqual(self.read("tty.json"), self.read("plain.json"))
+        code, _, err = run("metric-init", self.path("dmps.json"), "-q", "-o", self.path("quiet.json"))
+        self.assertEqual((code, err), (0, ""))
+
 
 if __name__ == "__main__":
     unittest.main(verbosity=2)

@@ -2,18 +2,23 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+
+#include <Eigen/Eigenvalues>
 
 #include "tsm/io/errors.hpp"
 #include "tsm/stats.hpp"
 
 namespace tsm {
 
-LeaveOneOut::LeaveOneOut(const DmpSet& set, NormalizedRollouts rollouts, double duration)
+LeaveOneOut::LeaveOneOut(const DmpSet& set, NormalizedRollouts rollouts, double duration, Form form)
     : rollouts_(std::move(rollouts)), duration_(duration), dofs_(static_cast<Eigen::Index>(set.dof_names.size())) {
   const auto n = static_cast<Eigen::Index>(set.dmps.size());
   if (n < 2) throw UsageError("leave-one-out needs at least two demonstrations");
   queries_.resize(static_cast<Eigen::Index>(set.query_names.size()), n);
   for (Eigen::Index i = 0; i < n; ++i) queries_.col(i) = set.dmps[static_cast<std::size_t>(i)].query;
+  factored_ = form == Form::factor || (form == Form::automatic && n > gram_form_limit);
+  if (factored_) centred_ = queries_.colwise() - queries_.rowwise().mean();
 }
 
 std::pair<std::size_t, std::size_t> LeaveOneOut::node_range(double t_begin, double t_end) const {
@@ -25,9 +30,26 @@ std::pair<std::size_t, std::size_t> LeaveOneOut::node_range(double t_begin, doub
   return {lo, hi};
 }
 
+namespace {
+// Every k-th index, k = ceil(n / 2000): the demonstrations whose pairs give a median.
+std::vector<Eigen::Index> median_subset(Eigen::Index n) {
+  const Eigen::Index stride = (n + 1999) / 2000;
+  std::vector<Eigen::Index> out;
+  for (Eigen::Index i = 0; i < n; i += stride) out.push_back(i);
+  return out;
+}
+}  // namespace
+
 LeaveOneOut::Piece LeaveOneOut::prepare(double t_begin, double t_end, std::ptrdiff_t after_node) const {
   auto [lo, hi] = node_range(t_begin, t_end);
   if (after_node >= 0) lo = std::max(lo, static_cast<std::size_t>(after_node + 1));
+  Piece piece = factored_ ? prepare_factor(lo, hi) : prepare_gram(lo, hi);
+  piece.nodes = static_cast<double>(std::max<std::size_t>(hi, lo) - lo);
+  piece.samples = piece.nodes * static_cast<double>(dofs_);
+  return piece;
+}
+
+LeaveOneOut::Piece LeaveOneOut::prepare_gram(std::size_t lo, std::size_t hi) const {
   const Eigen::Index n = demos();
   Piece piece;
   piece.gram = Eigen::MatrixXd::Zero(n, n);
@@ -36,7 +58,6 @@ LeaveOneOut::Piece LeaveOneOut::prepare(double t_begin, double t_end, std::ptrdi
     piece.gram.selfadjointView<Eigen::Lower>().rankUpdate(y.transpose());
   }
   piece.gram = piece.gram.selfadjointView<Eigen::Lower>();
-  piece.samples = static_cast<double>(std::max<std::size_t>(hi, lo) - lo) * static_cast<double>(dofs_);
   // Twins: mean squared trajectory distance below 1e-4 of the median pairwise one.
   std::vector<double> distances;
   Eigen::MatrixXd d2(n, n);
@@ -46,14 +67,83 @@ LeaveOneOut::Piece LeaveOneOut::prepare(double t_begin, double t_end, std::ptrdi
       if (j > i) distances.push_back(d2(i, j));
     }
   const double twin = distances.empty() ? 0.0 : 1e-4 * median(distances);
-  piece.allowed.resize(static_cast<std::size_t>(n));
+  piece.twins.resize(static_cast<std::size_t>(n));
   for (Eigen::Index i = 0; i < n; ++i) {
-    auto& allowed = piece.allowed[static_cast<std::size_t>(i)];
+    auto& twins = piece.twins[static_cast<std::size_t>(i)];
     for (Eigen::Index j = 0; j < n; ++j)
-      if (j != i && d2(i, j) > twin) allowed.push_back(j);
-    if (allowed.empty())
-      for (Eigen::Index j = 0; j < n; ++j)
-        if (j != i) allowed.push_back(j);
+      if (j != i && !(d2(i, j) > twin)) twins.push_back(j);
+    if (static_cast<Eigen::Index>(twins.size()) == n - 1) twins.clear();  // all twins: keep them all
+  }
+  return piece;
+}
+
+LeaveOneOut::Piece LeaveOneOut::prepare_factor(std::size_t lo, std::size_t hi) const {
+  const Eigen::Index n = demos();
+  Piece piece;
+  piece.factored = true;
+  // The centred samples Yc (rows: nodes x DOFs, columns: demonstrations).
+  const auto rows = static_cast<Eigen::Index>(std::max<std::size_t>(hi, lo) - lo) * dofs_;
+  Eigen::MatrixXd y(rows, n);
+  for (std::size_t j = lo; j < hi; ++j)
+    y.middleRows(static_cast<Eigen::Index>(j - lo) * dofs_, dofs_) = rollouts_.node_positions(j);
+  if (rows > 0) y.colwise() -= y.rowwise().mean();
+  // The factor by pivoted Cholesky of the Gram matrix G = Yc^T Yc, one column of G
+  // (Yc^T y_p) at a time and never the whole: it stops when no residual diagonal
+  // entry exceeds 1e-13 of the largest diagonal entry, at the numerical rank r, after
+  // O(r n (samples + r)) work. The rows are then turned to G's principal axes
+  // (F <- V^T F with F F^T = V diag(lambda) V^T, r x r), largest first, so that row k's
+  // squared norm is the k-th eigenvalue of G and the embedding of multidimensional
+  // scaling is F^T / sqrt(nodes).
+  Eigen::VectorXd residual = rows > 0 ? Eigen::VectorXd(y.colwise().squaredNorm().transpose()) : Eigen::VectorXd::Zero(n);
+  const double largest = residual.size() ? residual.maxCoeff() : 0.0;
+  Eigen::MatrixXd lower(std::min(n, rows), n);
+  Eigen::Index r = 0;
+  Eigen::VectorXd column(n);
+  while (r < lower.rows()) {
+    Eigen::Index p = 0;
+    const double pivot = residual.maxCoeff(&p);
+    if (!(pivot > 1e-13 * largest) || !(largest > 0)) break;
+    column.noalias() = y.transpose() * y.col(p);
+    if (r > 0) column.noalias() -= lower.topRows(r).transpose() * lower.topRows(r).col(p);
+    lower.row(r) = column.transpose() / std::sqrt(pivot);
+    residual -= lower.row(r).transpose().cwiseAbs2();
+    residual(p) = 0;
+    ++r;
+  }
+  y.resize(0, 0);
+  if (r == 0) {
+    piece.factor = Eigen::MatrixXd::Zero(0, n);
+  } else {
+    const Eigen::MatrixXd inner = lower.topRows(r) * lower.topRows(r).transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(inner);
+    piece.factor.noalias() = eig.eigenvectors().rowwise().reverse().transpose() * lower.topRows(r);
+  }
+  // Twins, as in the Gram form, with distances ||f_i - f_j||^2 taken a block at a time.
+  const Eigen::MatrixXd& f = piece.factor;
+  const Eigen::VectorXd norms = f.colwise().squaredNorm().transpose();
+  const std::vector<Eigen::Index> subset = median_subset(n);
+  const auto m = static_cast<Eigen::Index>(subset.size());
+  Eigen::MatrixXd fs(f.rows(), m);
+  Eigen::VectorXd ns(m);
+  for (Eigen::Index k = 0; k < m; ++k) {
+    fs.col(k) = f.col(subset[static_cast<std::size_t>(k)]);
+    ns(k) = norms(subset[static_cast<std::size_t>(k)]);
+  }
+  std::vector<double> distances;
+  distances.reserve(static_cast<std::size_t>(m * (m - 1) / 2));
+  Eigen::VectorXd cross(std::max(m, n));
+  for (Eigen::Index a = 0; a < m; ++a) {
+    cross.head(m).noalias() = fs.transpose() * fs.col(a);
+    for (Eigen::Index b = a + 1; b < m; ++b) distances.push_back(std::max(0.0, ns(a) + ns(b) - 2 * cross(b)));
+  }
+  const double twin = distances.empty() ? 0.0 : 1e-4 * median(std::move(distances));
+  piece.twins.resize(static_cast<std::size_t>(n));
+  for (Eigen::Index i = 0; i < n; ++i) {
+    cross.head(n).noalias() = f.transpose() * f.col(i);
+    auto& twins = piece.twins[static_cast<std::size_t>(i)];
+    for (Eigen::Index j = 0; j < n; ++j)
+      if (j != i && !(std::max(0.0, norms(i) + norms(j) - 2 * cross(j)) > twin)) twins.push_back(j);
+    if (static_cast<Eigen::Index>(twins.size()) == n - 1) twins.clear();  // all twins: keep them all
   }
   return piece;
 }
@@ -74,14 +164,27 @@ double LeaveOneOut::squared_error(const Piece& piece, const Eigen::MatrixXd& A, 
   if (gradient) gradient->setZero(q, q);
   if (per_demo) per_demo->assign(static_cast<std::size_t>(n), 0.0);
   if (piece.samples <= 0) return 0;
+  return piece.factored ? factor_error(piece, A, gradient, per_demo, nearest_only)
+                        : gram_error(piece, A, gradient, per_demo, nearest_only);
+}
+
+double LeaveOneOut::gram_error(const Piece& piece, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
+                               std::vector<double>* per_demo, bool nearest_only) const {
+  const Eigen::Index n = demos(), q = queries_.rows();
   double total = 0;
   Eigen::VectorXd w(n), g(n), d(n);
   Eigen::VectorXd diff(q);
+  std::vector<char> out(static_cast<std::size_t>(n), 0);  // left out with the held-out one
   for (Eigen::Index i = 0; i < n; ++i) {
-    const auto& allowed = piece.allowed[static_cast<std::size_t>(i)];
+    const auto& twins = piece.twins[static_cast<std::size_t>(i)];
+    out[static_cast<std::size_t>(i)] = 1;
+    for (Eigen::Index k : twins) out[static_cast<std::size_t>(k)] = 1;
+    auto kept = [&](Eigen::Index k) { return !out[static_cast<std::size_t>(k)]; };
     double d_min = 1e300;
-    Eigen::Index nearest = allowed.front();
-    for (Eigen::Index k : allowed) {
+    Eigen::Index nearest = -1;
+    for (Eigen::Index k = 0; k < n; ++k) {
+      if (!kept(k)) continue;
+      if (nearest < 0) nearest = k;
       diff = queries_.col(i) - queries_.col(k);
       d(k) = std::max(0.0, diff.dot(A * diff));
       if (d(k) < d_min) {
@@ -91,7 +194,8 @@ double LeaveOneOut::squared_error(const Piece& piece, const Eigen::MatrixXd& A, 
     }
     w.setZero();
     double sum = 0;
-    for (Eigen::Index k : allowed) sum += (w(k) = nearest_only ? (k == nearest ? 1.0 : 0.0) : std::exp(-(d(k) - d_min)));
+    for (Eigen::Index k = 0; k < n; ++k)
+      if (kept(k)) sum += (w(k) = nearest_only ? (k == nearest ? 1.0 : 0.0) : std::exp(-(d(k) - d_min)));
     w /= sum;
     w(i) -= 1;  // w - e_i
     g.noalias() = piece.gram * w;
@@ -102,12 +206,125 @@ double LeaveOneOut::squared_error(const Piece& piece, const Eigen::MatrixXd& A, 
       w(i) += 1;
       g *= 2;
       double gbar = 0;
-      for (Eigen::Index k : allowed) gbar += w(k) * g(k);
-      for (Eigen::Index k : allowed) {
+      for (Eigen::Index k = 0; k < n; ++k)
+        if (kept(k)) gbar += w(k) * g(k);
+      for (Eigen::Index k = 0; k < n; ++k) {
+        if (!kept(k)) continue;
         diff = queries_.col(i) - queries_.col(k);
         gradient->noalias() += (w(k) * (gbar - g(k))) * diff * diff.transpose();
       }
     }
+    out[static_cast<std::size_t>(i)] = 0;
+    for (Eigen::Index k : twins) out[static_cast<std::size_t>(k)] = 0;
+  }
+  return total;
+}
+
+double LeaveOneOut::factor_error(const Piece& piece, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
+                                 std::vector<double>* per_demo, bool nearest_only) const {
+  const Eigen::Index n = demos(), q = queries_.rows(), r = piece.factor.rows();
+  const Eigen::MatrixXd& f = piece.factor;
+  constexpr double cutoff = 50;  // weights below e^-50 of the nearest are dropped
+  // d_k = ||z_k - z_i||^2 with z = L^T q, A = L L^T (from the symmetric part of A,
+  // negative rounding eigenvalues clipped): differences, so no cancellation.
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> split(0.5 * (A + A.transpose()));
+  const Eigen::MatrixXd z =
+      (split.eigenvectors() * split.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal()).transpose() * centred_;
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  Eigen::VectorXd d(n), fv(r), column_sums, s, g(n), w(n), c(n);
+  Eigen::MatrixXd u;
+  if (gradient) {
+    column_sums = Eigen::VectorXd::Zero(n);
+    s = Eigen::VectorXd::Zero(n);
+    u = Eigen::MatrixXd::Zero(q, n);
+  }
+  std::vector<Eigen::Index> index;
+  std::vector<double> weight;
+  index.reserve(static_cast<std::size_t>(n));
+  weight.reserve(static_cast<std::size_t>(n));
+  double total = 0;
+  {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const auto& twins = piece.twins[static_cast<std::size_t>(i)];
+      if (nearest_only) {
+        // The Gram form's arithmetic, so that ties between equidistant demonstrations
+        // fall the same way (a report, not the search's hot path).
+        Eigen::VectorXd diff(q);
+        for (Eigen::Index k = 0; k < n; ++k) {
+          diff = queries_.col(i) - queries_.col(k);
+          d(k) = std::max(0.0, diff.dot(A * diff));
+        }
+      } else {
+        d = (z.colwise() - z.col(i)).colwise().squaredNorm().transpose();
+      }
+      d(i) = inf;
+      for (Eigen::Index k : twins) d(k) = inf;
+      // Vectorized passes: the nearest distance, then the count of weights kept.
+      const double d_min = d.minCoeff(), limit = d_min + cutoff;
+      const Eigen::Index kept = nearest_only ? 1 : (d.array() <= limit).count();
+      double error = 0;
+      if (kept * 4 > n) {
+        // Most weights count: dense and vectorized (exp(-inf) = 0 for the left-out ones).
+        w = (d_min - d.array()).exp().matrix();
+        w /= w.sum();
+        fv.noalias() = f * w;
+        fv -= f.col(i);
+        error = fv.squaredNorm();
+        if (gradient) {
+          g.noalias() = f.transpose() * fv;
+          g *= 2;
+          const double gbar = w.dot(g);
+          c = w.cwiseProduct(Eigen::VectorXd::Constant(n, gbar) - g);
+          s(i) = c.sum();
+          column_sums += c;
+          u.col(i).noalias() = centred_ * c;
+        }
+      } else {
+        index.clear();
+        weight.clear();
+        double sum = 0;
+        if (nearest_only) {
+          Eigen::Index nearest = 0;
+          while (!(d(nearest) <= d_min)) ++nearest;  // the first at the smallest distance
+          index.push_back(nearest);
+          weight.push_back(1.0);
+          sum = 1;
+        } else {
+          for (Eigen::Index k = 0; k < n; ++k) {
+            if (!(d(k) <= limit)) continue;
+            index.push_back(k);
+            weight.push_back(std::exp(d_min - d(k)));
+            sum += weight.back();
+          }
+        }
+        fv = -f.col(i);
+        for (std::size_t m = 0; m < index.size(); ++m) {
+          weight[m] /= sum;
+          fv.noalias() += weight[m] * f.col(index[m]);
+        }
+        error = fv.squaredNorm();
+        if (gradient && !nearest_only) {
+          // g_k = 2 f_k . fv for the kept k; c_k = w_k (gbar - g_k).
+          double gbar = 0;
+          for (std::size_t m = 0; m < index.size(); ++m) {
+            g(static_cast<Eigen::Index>(m)) = 2 * f.col(index[m]).dot(fv);
+            gbar += weight[m] * g(static_cast<Eigen::Index>(m));
+          }
+          for (std::size_t m = 0; m < index.size(); ++m) {
+            const double cm = weight[m] * (gbar - g(static_cast<Eigen::Index>(m)));
+            s(i) += cm;
+            column_sums(index[m]) += cm;
+            u.col(i).noalias() += cm * centred_.col(index[m]);
+          }
+        }
+      }
+      total += error;
+      if (per_demo) (*per_demo)[static_cast<std::size_t>(i)] = error;
+    }
+  }
+  if (gradient && !nearest_only) {
+    const Eigen::MatrixXd cu = centred_ * u.transpose();  // sum_i q_i u_i^T
+    gradient->noalias() = centred_ * (s + column_sums).asDiagonal() * centred_.transpose() - cu - cu.transpose();
   }
   return total;
 }
@@ -150,24 +367,35 @@ std::vector<double> LeaveOneOut::nearest_neighbour_rmse(const MetricPiece& piece
 
 double LeaveOneOut::median_squared_distance(const Eigen::MatrixXd& M) const {
   std::vector<double> d2;
-  for (Eigen::Index i = 0; i < queries_.cols(); ++i)
-    for (Eigen::Index j = i + 1; j < queries_.cols(); ++j) {
-      const Eigen::VectorXd diff = queries_.col(i) - queries_.col(j);
+  const std::vector<Eigen::Index> subset = median_subset(queries_.cols());
+  for (std::size_t a = 0; a < subset.size(); ++a)
+    for (std::size_t b = a + 1; b < subset.size(); ++b) {
+      const Eigen::VectorXd diff = queries_.col(subset[a]) - queries_.col(subset[b]);
       const double d = diff.dot(M * diff);
       if (d > 0) d2.push_back(d);
     }
   return d2.empty() ? 1.0 : median(d2);
 }
 
-double tune_bandwidth(const LeaveOneOut& loo, MetricPiece& piece) {
-  const LeaveOneOut::Piece data = loo.prepare(piece.t_begin, piece.t_end);
+double tune_bandwidth(const LeaveOneOut& loo, MetricPiece& piece, const BandwidthProgress& evaluated) {
+  return tune_bandwidth(loo, loo.prepare(piece.t_begin, piece.t_end), piece, evaluated);
+}
+
+double tune_bandwidth(const LeaveOneOut& loo, const LeaveOneOut::Piece& data, MetricPiece& piece,
+                      const BandwidthProgress& evaluated) {
   const double norm = static_cast<double>(loo.demos()) * data.samples;
-  auto cost_at = [&](double log_alpha) { return loo.squared_error(data, std::exp(log_alpha) * piece.M) / norm; };
   // Scan 14 decades of alpha around 1 / (median squared distance), then refine the
   // best bracket by golden-section search.
+  const int scan = data.factored ? 15 : 57, refine = data.factored ? 13 : 40;
+  const double tolerance = data.factored ? 0.01 : 0.0;
+  int evaluations = 0;
+  auto cost_at = [&](double log_alpha) {
+    const double c = loo.squared_error(data, std::exp(log_alpha) * piece.M) / norm;
+    if (evaluated) evaluated(++evaluations, scan + refine + 2);
+    return c;
+  };
   const double centre = -std::log(loo.median_squared_distance(piece.M));
   const double lo = centre + std::log(1e-6), hi = centre + std::log(1e8);
-  const int scan = 57;
   double best_x = lo, best = cost_at(lo);
   for (int k = 1; k < scan; ++k) {
     const double x = lo + (hi - lo) * k / (scan - 1);
@@ -178,7 +406,7 @@ double tune_bandwidth(const LeaveOneOut& loo, MetricPiece& piece) {
     }
   }
   const double step = (hi - lo) / (scan - 1);
-  const auto [x, fx] = golden_section(cost_at, best_x - step, best_x + step, 0, 40);
+  const auto [x, fx] = golden_section(cost_at, best_x - step, best_x + step, tolerance, refine);
   piece.alpha = std::exp(fx <= best ? x : best_x);
   return std::min(fx, best);
 }

@@ -14,14 +14,32 @@
 // function of the metric. When every other demonstration is a twin, all are kept.
 //
 // Per piece, with Y the stacked samples (rows: times x DOFs, columns:
-// demonstrations) and G = Y^T Y, the squared error of held-out i is
-// (w_i - e_i)^T G (w_i - e_i), w_i its weights over the others; so after G is built
-// a cost evaluation costs O(n^2 q^2 + n^3), independent of the sample count, and
-// its gradient with respect to the effective metric A = alpha M is (Weinberger and
+// demonstrations), the squared error of held-out i is ||Y (w_i - e_i)||^2, w_i its
+// weights over the others. Two forms compute it; they agree to rounding (a test
+// checks that):
+//  - the Gram form, for up to 256 demonstrations: with G = Y^T Y the error is
+//    (w_i - e_i)^T G (w_i - e_i); an evaluation costs O(n^2 q^2 + n^3);
+//  - the factor form, above: as w_i - e_i sums to 0 the rows of Y may be centred,
+//    and the centred samples are kept as F (r x n) with F^T F = Yc^T Yc, r their
+//    numerical rank, found by pivoted Cholesky one Gram column at a time (it stops
+//    when no residual diagonal entry exceeds 1e-13 of the largest) and turned to the
+//    principal axes. Weights below e^-50 of the nearest one are dropped (less than
+//    1e-18 of the sum for 10^4 demonstrations), so an evaluation costs
+//    O(n^2 q + nnz (r + q)) with nnz the kept weights, and no n x n matrix is
+//    stored: 10,000 demonstrations fit in memory.
+// The gradient with respect to the effective metric A = alpha M is (Weinberger and
 // Tesauro, Metric Learning for Kernel Regression, 2007, for one output)
 //
 //   dC/dA = sum_i sum_k w_ik (gbar_i - g_ik) (q_i - q_k)(q_i - q_k)^T,
-//   g_i = 2 G (w_i - e_i),  gbar_i = sum_k w_ik g_ik.
+//   g_i = 2 Y^T Y (w_i - e_i),  gbar_i = sum_k w_ik g_ik,
+//
+// which the factor form sums as Q diag(s + c) Q^T - Q U^T - U Q^T with
+// c_ik = w_ik (gbar_i - g_ik), s_i = sum_k c_ik, c_k = sum_i c_ik, u_i = sum_k c_ik q_k.
+//
+// The median pairwise distances (the twin rule's and the bandwidth scan's centre)
+// are taken over every pair up to 2,000 demonstrations, and over the pairs of every
+// k-th demonstration above (k = ceil(n / 2000), about 2 million pairs).
+#include <functional>
 #include <vector>
 
 #include "tsm/dmp/normalized_rollouts.hpp"
@@ -31,15 +49,22 @@ namespace tsm {
 
 class LeaveOneOut {
  public:
-  // What one piece's cost needs: the Gram matrix of its samples and the twins.
+  enum class Form { automatic, gram, factor };
+  static constexpr Eigen::Index gram_form_limit = 256;  // demonstrations; above, the factor form
+
+  // What one piece's cost needs: its samples in one of the two forms and the twins.
   struct Piece {
-    Eigen::MatrixXd gram;                       // n x n
-    std::vector<std::vector<Eigen::Index>> allowed;  // the demonstrations each held-out one is blended from
-    double samples = 1;                         // times x DOFs in the piece
+    bool factored = false;
+    Eigen::MatrixXd gram;                          // n x n (Gram form)
+    Eigen::MatrixXd factor;                        // r x n, factor^T factor = centred Gram (factor form)
+    std::vector<std::vector<Eigen::Index>> twins;  // left out with each held-out demonstration
+    double samples = 1;                            // times x DOFs in the piece
+    double nodes = 0;                              // time nodes in the piece
   };
 
-  // `duration` is the metric time axis length (the metric's duration).
-  LeaveOneOut(const DmpSet& set, NormalizedRollouts rollouts, double duration);
+  // `duration` is the metric time axis length (the metric's duration). `form`
+  // forces one form (for tests); by default the Gram form up to gram_form_limit.
+  LeaveOneOut(const DmpSet& set, NormalizedRollouts rollouts, double duration, Form form = Form::automatic);
 
   // The piece over the nodes whose metric time lies in [t_begin, t_end]; with
   // `after_node`, nodes up to that one are left out (they belong to the piece before).
@@ -66,19 +91,37 @@ class LeaveOneOut {
   const Eigen::MatrixXd& queries() const { return queries_; }
   double duration() const { return duration_; }
   Eigen::Index demos() const { return queries_.cols(); }
+  bool factored() const { return factored_; }
 
  private:
+  Piece prepare_gram(std::size_t lo, std::size_t hi) const;
+  Piece prepare_factor(std::size_t lo, std::size_t hi) const;
+  double gram_error(const Piece& piece, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
+                    std::vector<double>* per_demo, bool nearest_only) const;
+  double factor_error(const Piece& piece, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
+                      std::vector<double>* per_demo, bool nearest_only) const;
+
   std::pair<std::size_t, std::size_t> node_range(double t_begin, double t_end) const;
 
   NormalizedRollouts rollouts_;
   Eigen::MatrixXd queries_;  // q x n
+  Eigen::MatrixXd centred_;  // q x n, queries_ minus their mean (the factor form's distances)
   double duration_;
+  bool factored_ = false;
   Eigen::Index dofs_;
 };
 
 // The bandwidth of `piece` that minimizes the leave-one-out cost over its time
 // range: a scan of log alpha over 14 decades around 1 / (median squared distance)
-// then golden-section refinement. Returns the cost at the chosen alpha.
-double tune_bandwidth(const LeaveOneOut& loo, MetricPiece& piece);
+// then golden-section refinement of the best bracket. The Gram form scans 57 points
+// and refines for 40 steps; the factor form, whose evaluations cost more, scans one
+// point a decade (15) and refines to 0.01 in log alpha (13 steps). Returns the cost
+// at the chosen alpha. `evaluated` (if set) is called after each evaluation with
+// the count so far and the total planned.
+using BandwidthProgress = std::function<void(int evaluations, int planned)>;
+double tune_bandwidth(const LeaveOneOut& loo, MetricPiece& piece, const BandwidthProgress& evaluated = {});
+// The same on a piece already prepared over the piece's time range.
+double tune_bandwidth(const LeaveOneOut& loo, const LeaveOneOut::Piece& data, MetricPiece& piece,
+                      const BandwidthProgress& evaluated = {});
 
 }  // namespace tsm

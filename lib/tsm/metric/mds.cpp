@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -173,7 +174,8 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
   const Eigen::LDLT<Eigen::MatrixXd> solver(gram);
 
   const auto nodes = static_cast<std::size_t>(std::max(201.0, 1 + std::ceil(duration / options.sample_step)));
-  const LeaveOneOut loo(set, normalized_rollouts(set, nodes), duration);
+  if (options.progress) options.progress("rolling out " + std::to_string(n) + " demonstrations");
+  const LeaveOneOut loo(set, normalized_rollouts(set, nodes), duration, options.loo_form);
   const NormalizedRollouts& rollouts = loo.rollouts();
 
   Metric metric;
@@ -181,44 +183,65 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
   metric.duration = duration;
   for (std::size_t p = 0; p + 1 < boundaries.size(); ++p) {
     const double a = boundaries[p], b = boundaries[p + 1];
-    // Squared distances averaged over the nodes inside the piece (at least one).
-    Eigen::MatrixXd d2 = Eigen::MatrixXd::Zero(n, n);
-    int count = 0;
-    std::size_t closest = 0;
-    double closest_gap = 1e300;
-    for (std::size_t j = 0; j < nodes; ++j) {
-      const double t = duration * static_cast<double>(j) / static_cast<double>(nodes - 1);
-      const double centre_gap = std::fabs(t - 0.5 * (a + b));
-      if (centre_gap < closest_gap) {
-        closest_gap = centre_gap;
-        closest = j;
+    auto say = [&](const std::string& what) {
+      if (options.progress)
+        options.progress("piece " + std::to_string(p + 1) + "/" + std::to_string(boundaries.size() - 1) + ": " + what);
+    };
+    say("scaling " + std::to_string(n) + " demonstrations");
+    Eigen::MatrixXd x;
+    std::optional<LeaveOneOut::Piece> samples;
+    if (loo.factored()) {
+      // Classical MDS of the mean squared trajectory distances over the piece: the
+      // double-centred distance matrix is B = Yc^T Yc / nodes, so the embedding is the
+      // piece's centred samples in their principal axes, which the leave-one-out factor
+      // already is (F^T F = Yc^T Yc): x = F^T / sqrt(nodes), no n x n matrix.
+      samples = loo.prepare(a, b);
+      const double nodes_in_piece = std::max(1.0, samples->nodes);
+      const Eigen::VectorXd lambda = samples->factor.rowwise().squaredNorm() / nodes_in_piece;
+      const double top = lambda.size() ? lambda.maxCoeff() : 0.0;
+      Eigen::Index k = 0;
+      while (k < lambda.size() && top > 0 && lambda(k) > 1e-10 * top) ++k;
+      x = samples->factor.topRows(k).transpose() / std::sqrt(nodes_in_piece);
+    } else {
+      // Squared distances averaged over the nodes inside the piece (at least one).
+      Eigen::MatrixXd d2 = Eigen::MatrixXd::Zero(n, n);
+      int count = 0;
+      std::size_t closest = 0;
+      double closest_gap = 1e300;
+      for (std::size_t j = 0; j < nodes; ++j) {
+        const double t = duration * static_cast<double>(j) / static_cast<double>(nodes - 1);
+        const double centre_gap = std::fabs(t - 0.5 * (a + b));
+        if (centre_gap < closest_gap) {
+          closest_gap = centre_gap;
+          closest = j;
+        }
+        if (t < a - 1e-12 || t > b + 1e-12) continue;
+        const auto y = rollouts.node_positions(j);
+        const Eigen::VectorXd sq = y.colwise().squaredNorm().transpose();
+        d2 += (sq.replicate(1, n) + sq.transpose().replicate(n, 1) - 2 * y.transpose() * y);
+        ++count;
       }
-      if (t < a - 1e-12 || t > b + 1e-12) continue;
-      const auto y = rollouts.node_positions(j);
-      const Eigen::VectorXd sq = y.colwise().squaredNorm().transpose();
-      d2 += (sq.replicate(1, n) + sq.transpose().replicate(n, 1) - 2 * y.transpose() * y);
-      ++count;
-    }
-    if (count == 0) {
-      const auto y = rollouts.node_positions(closest);
-      const Eigen::VectorXd sq = y.colwise().squaredNorm().transpose();
-      d2 = sq.replicate(1, n) + sq.transpose().replicate(n, 1) - 2 * y.transpose() * y;
-      count = 1;
-    }
-    d2 /= count;
-    d2 = d2.cwiseMax(0.0);
-    d2.diagonal().setZero();
+      if (count == 0) {
+        const auto y = rollouts.node_positions(closest);
+        const Eigen::VectorXd sq = y.colwise().squaredNorm().transpose();
+        d2 = sq.replicate(1, n) + sq.transpose().replicate(n, 1) - 2 * y.transpose() * y;
+        count = 1;
+      }
+      d2 /= count;
+      d2 = d2.cwiseMax(0.0);
+      d2.diagonal().setZero();
 
-    const Eigen::MatrixXd centring = Eigen::MatrixXd::Identity(n, n) - Eigen::MatrixXd::Constant(n, n, 1.0 / n);
-    const Eigen::MatrixXd bmat = -0.5 * centring * d2 * centring;
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (bmat + bmat.transpose()));
-    const double top = eig.eigenvalues().maxCoeff();
-    std::vector<Eigen::Index> kept;
-    for (Eigen::Index k = 0; k < n; ++k)
-      if (top > 0 && eig.eigenvalues()(k) > 1e-10 * top) kept.push_back(k);
-    Eigen::MatrixXd x(n, static_cast<Eigen::Index>(kept.size()));
-    for (std::size_t c = 0; c < kept.size(); ++c)
-      x.col(static_cast<Eigen::Index>(c)) = eig.eigenvectors().col(kept[c]) * std::sqrt(eig.eigenvalues()(kept[c]));
+      const Eigen::MatrixXd centring = Eigen::MatrixXd::Identity(n, n) - Eigen::MatrixXd::Constant(n, n, 1.0 / n);
+      const Eigen::MatrixXd bmat = -0.5 * centring * d2 * centring;
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (bmat + bmat.transpose()));
+      const double top = eig.eigenvalues().maxCoeff();
+      std::vector<Eigen::Index> kept;
+      for (Eigen::Index k = 0; k < n; ++k)
+        if (top > 0 && eig.eigenvalues()(k) > 1e-10 * top) kept.push_back(k);
+      x.resize(n, static_cast<Eigen::Index>(kept.size()));
+      for (std::size_t c = 0; c < kept.size(); ++c)
+        x.col(static_cast<Eigen::Index>(c)) = eig.eigenvectors().col(kept[c]) * std::sqrt(eig.eigenvalues()(kept[c]));
+    }
 
     PieceReport piece_report;
     piece_report.embedding_dims = x.cols();
@@ -249,9 +272,15 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
                                       "normalization is undefined; use another --alpha");
           piece.alpha = 1.0 / piece.M(0, 0);  // M / M[0][0] with alpha 1, in unit-trace form
           break;
-        case BandwidthRule::loo:
-          tune_bandwidth(loo, piece);
+        case BandwidthRule::loo: {
+          auto evaluated = [&](int k, int planned) {
+            say("bandwidth search, evaluation " + std::to_string(k) + " of " + std::to_string(planned));
+          };
+          const BandwidthProgress report_to = options.progress ? BandwidthProgress(evaluated) : BandwidthProgress();
+          if (samples) tune_bandwidth(loo, *samples, piece, report_to);
+          else tune_bandwidth(loo, piece, report_to);
           break;
+        }
         case BandwidthRule::nearest: {
           const double distinct = 1e-6 * loo.median_squared_distance(piece.M);
           std::vector<double> nearest;

@@ -15,11 +15,16 @@
 //     distances a metric on the queries cannot explain;
 //  5. M is stored with unit trace and the bandwidth alpha set by the rule chosen
 //     (default: the alpha that minimizes the leave-one-out cost over the piece).
+// Above LeaveOneOut::gram_form_limit demonstrations, steps 1-2 take the embedding
+// from the leave-one-out's factor of the piece's centred samples (B = F^T F / nodes,
+// X = F^T / sqrt(nodes)), with no n x n matrix.
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "tsm/dmp/dmp.hpp"
+#include "tsm/learn/leave_one_out.hpp"
 #include "tsm/metric/metric.hpp"
 
 namespace tsm {
@@ -40,6 +45,10 @@ struct MetricInitOptions {
   double alpha = 1;                   // for BandwidthRule::fixed
   std::optional<double> rho;          // cutoff written into every piece
   double sample_step = 0.005;         // seconds of metric time between distance samples
+  // The leave-one-out's form (tests force one; by default it follows the set's size).
+  LeaveOneOut::Form loo_form = LeaveOneOut::Form::automatic;
+  // Called with a line on what is being done (piece, bandwidth evaluations); unset: silent.
+  std::function<void(const std::string&)> progress;
 };
 
 struct PieceReport {
