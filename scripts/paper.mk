@@ -8,7 +8,10 @@
 #   a  as the paper and its authors' code ran it: bandwidth fixed at 1, M normalized
 #      to M[0][0] = 1, MDS initial metrics, PoWER with the ground-truth reward at the
 #      test query (6, 2.5);
-#   b  bandwidth learned, leave-one-out cost, L-BFGS on its exact gradient.
+#   b  the Gaussian kernel (paper eq. 1) with its bandwidth learned, leave-one-out
+#      cost, L-BFGS on its exact gradient;
+#   c  tsm's defaults: each piece's kernel (Gaussian or local-linear, with its ridge)
+#      and bandwidth chosen by the leave-one-out, then L-BFGS.
 # Metrics: 1 piece; pieces at t = 1, 2.5, 4 (then segmented); b also 10 uniform
 # pieces and the extrema split, both segmented. Each metric's blend is scored at the
 # test query and at 40 held-out queries drawn uniformly from h in [3, 11] x v in [1, 3].
@@ -30,7 +33,8 @@ ALGORITHMS = lbfgs cmaes power pi2 pg
 METRICS_a = a-1-init a-1-refined a-3-init a-3-refined a-3-segmented
 METRICS_b = b-1-init b-1-refined b-3-init b-3-refined b-3-segmented b-10-refined b-10-segmented \
             b-ext-refined b-ext-segmented
-METRICS = $(METRICS_a) $(METRICS_b)
+METRICS_c = c-1-init c-1-refined c-3-init c-3-refined
+METRICS = $(METRICS_a) $(METRICS_b) $(METRICS_c)
 EVALS = $(patsubst %,$(OUT)/eval/%.csv,$(METRICS))
 CURVES = $(foreach p,1 3,$(foreach a,$(ALGORITHMS),$(OUT)/curves/b-$(p)-$(a).csv))
 PLOT_FILES = $(foreach f,fig2a fig2b learning-curves weights,$(OUT)/plots/$(f).png $(OUT)/plots/$(f).svg)
@@ -59,19 +63,25 @@ $(OUT)/a-1-init.json: $(OUT)/dmps.json $(BIN)/metric-init
 $(OUT)/a-3-init.json: $(OUT)/dmps.json $(BIN)/metric-init
 	$(BIN)/metric-init $< -o $@ --alpha paper --times 1,2.5,4 -q
 $(OUT)/b-1-init.json: $(OUT)/dmps.json $(BIN)/metric-init
-	$(BIN)/metric-init $< -o $@ -q
+	$(BIN)/metric-init $< -o $@ --kernel gaussian -q
 $(OUT)/b-3-init.json: $(OUT)/dmps.json $(BIN)/metric-init
-	$(BIN)/metric-init $< -o $@ --times 1,2.5,4 -q
+	$(BIN)/metric-init $< -o $@ --kernel gaussian --times 1,2.5,4 -q
 $(OUT)/b-10-init.json: $(OUT)/dmps.json $(BIN)/metric-init
-	$(BIN)/metric-init $< -o $@ --pieces 10 -q
+	$(BIN)/metric-init $< -o $@ --kernel gaussian --pieces 10 -q
 $(OUT)/b-ext-init.json: $(OUT)/dmps.json $(BIN)/metric-init
-	$(BIN)/metric-init $< -o $@ --split extrema -q
+	$(BIN)/metric-init $< -o $@ --kernel gaussian --split extrema -q
+$(OUT)/c-1-init.json: $(OUT)/dmps.json $(BIN)/metric-init
+	$(BIN)/metric-init $< -o $@ -q
+$(OUT)/c-3-init.json: $(OUT)/dmps.json $(BIN)/metric-init
+	$(BIN)/metric-init $< -o $@ --times 1,2.5,4 -q
 
 # Refinement and segmentation, per setting.
 $(OUT)/a-%-refined.json: $(OUT)/a-%-init.json $(OUT)/dmps.json $(BIN)/metric-refine
 	@mkdir -p $(OUT)/curves
 	$(BIN)/metric-refine $(OUT)/dmps.json --metric $< -o $@ $(REFINE_a) --log $(OUT)/curves/a-$*-power.csv
 $(OUT)/b-%-refined.json: $(OUT)/b-%-init.json $(OUT)/dmps.json $(BIN)/metric-refine
+	$(BIN)/metric-refine $(OUT)/dmps.json --metric $< -o $@ $(REFINE_b)
+$(OUT)/c-%-refined.json: $(OUT)/c-%-init.json $(OUT)/dmps.json $(BIN)/metric-refine
 	$(BIN)/metric-refine $(OUT)/dmps.json --metric $< -o $@ $(REFINE_b)
 $(OUT)/a-%-segmented.json: $(OUT)/a-%-refined.json $(OUT)/dmps.json $(BIN)/segment
 	$(BIN)/segment $(OUT)/dmps.json --metric $< -o $@ --auto $(REFINE_a)

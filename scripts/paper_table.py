@@ -90,7 +90,7 @@ def main():
     held = 0
     for k in ("a-1-init", "a-1-refined", "a-3-init", "a-3-refined", "a-3-segmented", "b-1-init", "b-1-refined",
               "b-3-init", "b-3-refined", "b-3-segmented", "b-10-refined", "b-10-segmented", "b-ext-refined",
-              "b-ext-segmented"):
+              "b-ext-segmented", "c-1-init", "c-1-refined", "c-3-init", "c-3-refined"):
         s = scores(out, k)
         held = s[4]
         setting, pieces_name, stage = k.split("-")

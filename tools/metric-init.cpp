@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 
 #include "tool.hpp"
 #include "tsm/dmp/dmp_set_io.hpp"
@@ -50,6 +51,16 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--rho", rho, "cutoff written into every piece: s_i = 0 where d_i^2 > rho mean d^2")
       ->check(tsm::tool::finite_number());
+  std::string kernel = "loo";
+  std::optional<double> ridge;
+  app.add_option("--kernel", kernel,
+                 "loo (per piece, whichever of the two below has the lowest leave-one-out cost, with --alpha loo), "
+                 "gaussian (paper eq. 1, a convex combination) or local-linear (locally weighted linear regression "
+                 "on the whitened query)")
+      ->capture_default_str();
+  app.add_option("--ridge", ridge, "local-linear: the ridge on the whitened slopes (default: chosen with alpha by the "
+                                   "leave-one-out from 1e-4, 0.01, 1, 100)")
+      ->check(tsm::tool::finite_number());
   app.add_flag("-q,--quiet", quiet, "print no report and no progress");
 
   return tsm::tool::run(app, argc, argv, [&] {
@@ -63,6 +74,12 @@ int main(int argc, char** argv) {
     }
     tsm::tool::parse_bandwidth(alpha_text, options);
     if (rho && !(*rho > 0)) throw tsm::UsageError("--rho must be positive");
+    if (kernel == "local-linear") options.kernel = tsm::Kernel::local_linear;
+    else if (kernel == "gaussian") options.kernel = tsm::Kernel::gaussian;
+    else if (kernel != "loo") throw tsm::UsageError("--kernel: expected loo, gaussian or local-linear");
+    if (ridge && !(*ridge >= 0)) throw tsm::UsageError("--ridge must be >= 0");
+    if (ridge && options.kernel == tsm::Kernel::gaussian) throw tsm::UsageError("--ridge needs a local-linear kernel");
+    options.ridge = ridge;
     options.rho = rho;
     // Progress on stderr when it is a terminal, one line rewritten in place.
     const bool show_progress = !quiet && ::isatty(STDERR_FILENO);
@@ -92,6 +109,8 @@ int main(int argc, char** argv) {
       std::snprintf(line, sizeof line, "piece %zu [%g, %g] s: fit residual %.4g, %ld embedding dims, alpha %.6g", p,
                     piece.t_begin, piece.t_end, report.pieces[p].residual,
                     static_cast<long>(report.pieces[p].embedding_dims), piece.alpha);
+      if (piece.kernel == tsm::Kernel::local_linear)
+        std::snprintf(line + std::strlen(line), sizeof line - std::strlen(line), ", local-linear, ridge %g", piece.ridge);
       tsm::tool::note(line);
       tsm::tool::note("  M (unit trace) = " + matrix_text(piece.M) +
                       "   M / M[0][0] = " + matrix_text(tsm::paper_form(piece)));

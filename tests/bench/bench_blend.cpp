@@ -35,7 +35,7 @@ tsm::DmpSet random_set(int demos, int dofs) {
   return set;
 }
 
-tsm::Metric two_pieces() {
+tsm::Metric two_pieces(tsm::Kernel kernel = tsm::Kernel::gaussian) {
   tsm::Metric m;
   m.query_names = {"x", "y", "z"};
   m.duration = 2.0;
@@ -48,12 +48,16 @@ tsm::Metric two_pieces() {
   b.t_end = 2;
   b.M = Eigen::Vector3d(0.6, 0.3, 0.1).asDiagonal();
   m.pieces = {a, b};
+  for (tsm::MetricPiece& p : m.pieces) {
+    p.kernel = kernel;
+    p.ridge = kernel == tsm::Kernel::local_linear ? 0.01 : 0.0;
+  }
   return m;
 }
 
-void BM_BlenderStep_7dof(benchmark::State& state) {
+void blender_step(benchmark::State& state, tsm::Kernel kernel) {
   const tsm::DmpSet set = random_set(static_cast<int>(state.range(0)), 7);
-  const tsm::Metric metric = two_pieces();
+  const tsm::Metric metric = two_pieces(kernel);
   tsm::Blender blender(set, metric, Eigen::Vector3d(0.1, 0.2, 0.3), {});
   Eigen::VectorXd y(7);
   Eigen::Vector3d q(0.1, 0.2, 0.3);
@@ -73,7 +77,11 @@ void BM_BlenderStep_7dof(benchmark::State& state) {
   state.counters["allocs/step"] = static_cast<double>(tsm::test::allocation_count() - before) /
                                   static_cast<double>(std::max<std::int64_t>(steps, 1));
 }
+void BM_BlenderStep_7dof(benchmark::State& state) { blender_step(state, tsm::Kernel::gaussian); }
 BENCHMARK(BM_BlenderStep_7dof)->Arg(15)->Arg(1000)->Unit(benchmark::kMicrosecond);
+// The same with local-linear weights (ridge 0.01) in both pieces.
+void BM_BlenderStep_7dof_LocalLinear(benchmark::State& state) { blender_step(state, tsm::Kernel::local_linear); }
+BENCHMARK(BM_BlenderStep_7dof_LocalLinear)->Arg(15)->Arg(1000)->Unit(benchmark::kMicrosecond);
 
 void BM_BlendPaperTaskEndToEnd(benchmark::State& state) {
   const tsm::DmpSet& set = tsm::test::paper_dmps();

@@ -1,9 +1,12 @@
 // Leave-one-out on real data: for every LASA shape, each demonstration is blended
 // from the other six at its own query (its start point), with the metric that
-// metric-init learns from those six, and compared with its own rollout in normalized
-// time. Beside it, two baselines computed by the same code: the nearest neighbour in
-// query space, and an isotropic metric whose bandwidth is tuned on the same
-// leave-one-out error of the six. Skipped (exit 77) without the data.
+// metric-init learns from those six (its defaults: the kernel chosen by their own
+// leave-one-out, so the choice is scored on a demonstration it did not see), and
+// compared with its own rollout in normalized time. Beside it, computed by the same
+// code: metric-init with the Gaussian kernel and with the local-linear one, the
+// nearest neighbour in query space, and an isotropic metric whose bandwidth (and
+// ridge, for local-linear) is tuned on the same leave-one-out error of the six.
+// Skipped (exit 77) without the data.
 #define CATCH_CONFIG_RUNNER
 #include <catch2/catch.hpp>
 
@@ -56,14 +59,14 @@ TEST_CASE("LASA leave-one-out: MDS metric beside nearest neighbour and a tuned i
   const std::vector<std::filesystem::path> manifests = tsm::test::lasa_manifests();
   REQUIRE(manifests.size() == 30);
   const std::size_t nodes = 201;
-  std::vector<double> mds, nn, iso;  // relative to the held-out demonstration's bounding-box diagonal
+  std::vector<double> mds, nn, iso, mds_ll, iso_ll, mds_g;  // relative to the held-out demonstration's bounding-box diagonal
   int mds_beats_nn = 0, mds_beats_iso = 0;
   std::cout << std::fixed << std::setprecision(2)
             << "shape: median RMSE / bbox diagonal (%) of MDS metric | nearest neighbour | tuned isotropic\n";
   for (const auto& manifest : manifests) {
     const tsm::Dataset dataset = tsm::load_dataset(manifest.string());
     const tsm::DmpSet all = tsm::fit_dmp_set(tsm::Formulation{}, 1e-9, dataset);
-    std::vector<double> shape_mds, shape_nn, shape_iso;
+    std::vector<double> shape_mds, shape_nn, shape_iso, shape_mds_ll, shape_iso_ll, shape_mds_g;
     for (std::size_t i = 0; i < all.dmps.size(); ++i) {
       tsm::DmpSet others = all, held = all;
       others.dmps.erase(others.dmps.begin() + static_cast<std::ptrdiff_t>(i));
@@ -84,6 +87,25 @@ TEST_CASE("LASA leave-one-out: MDS metric beside nearest neighbour and a tuned i
       tsm::tune_bandwidth(loo, isotropic);
       const double e_iso = blend_error(others, isotropic, mine, theirs, q, false) / diagonal;
       const double e_nn = blend_error(others, isotropic, mine, theirs, q, true) / diagonal;
+      // The same two metrics with local-linear weights, alpha and ridge by the leave-one-out.
+      tsm::MetricInitOptions local, gaussian;
+      local.kernel = tsm::Kernel::local_linear;
+      gaussian.kernel = tsm::Kernel::gaussian;
+      const tsm::Metric learned_ll = tsm::init_metric(others, local);
+      const double e_mds_ll = blend_error(others, learned_ll.pieces[0], mine, theirs, q, false) / diagonal;
+      const tsm::Metric learned_g = tsm::init_metric(others, gaussian);
+      shape_mds_g.push_back(blend_error(others, learned_g.pieces[0], mine, theirs, q, false) / diagonal);
+      tsm::MetricPiece isotropic_ll = isotropic, best_ll = isotropic;
+      isotropic_ll.kernel = tsm::Kernel::local_linear;
+      double best_cost = 1e300;
+      for (double ridge : local.ridge_candidates) {
+        isotropic_ll.ridge = ridge;
+        const double c = tsm::tune_bandwidth(loo, isotropic_ll);
+        if (c < best_cost) best_cost = c, best_ll = isotropic_ll;
+      }
+      const double e_iso_ll = blend_error(others, best_ll, mine, theirs, q, false) / diagonal;
+      shape_mds_ll.push_back(e_mds_ll);
+      shape_iso_ll.push_back(e_iso_ll);
       REQUIRE(std::isfinite(e_mds));
       shape_mds.push_back(e_mds);
       shape_nn.push_back(e_nn);
@@ -97,17 +119,26 @@ TEST_CASE("LASA leave-one-out: MDS metric beside nearest neighbour and a tuned i
     mds.insert(mds.end(), shape_mds.begin(), shape_mds.end());
     nn.insert(nn.end(), shape_nn.begin(), shape_nn.end());
     iso.insert(iso.end(), shape_iso.begin(), shape_iso.end());
+    mds_ll.insert(mds_ll.end(), shape_mds_ll.begin(), shape_mds_ll.end());
+    iso_ll.insert(iso_ll.end(), shape_iso_ll.begin(), shape_iso_ll.end());
+    mds_g.insert(mds_g.end(), shape_mds_g.begin(), shape_mds_g.end());
   }
   REQUIRE(mds.size() == 210);
   auto line = [](const char* name, const std::vector<double>& v) {
-    std::cout << "  " << std::setw(18) << std::left << name << std::right << " median " << 100 * tsm::median(v)
+    double mean = 0;
+    for (double x : v) mean += x / static_cast<double>(v.size());
+    std::cout << "  " << std::setw(22) << std::left << name << std::right << " mean " << 100 * mean << " %, median "
+              << 100 * tsm::median(v)
               << " %, quartiles " << 100 * quantile(v, 0.25) << " / " << 100 * quantile(v, 0.75) << " %, 90th "
               << 100 * quantile(v, 0.9) << " %, max " << 100 * quantile(v, 1.0) << " %\n";
   };
   std::cout << "LASA leave-one-out, 210 held-out demonstrations, RMSE / bounding-box diagonal:\n";
-  line("MDS metric", mds);
+  line("MDS, kernel by LOO", mds);
+  line("MDS Gaussian (paper)", mds_g);
   line("nearest neighbour", nn);
   line("tuned isotropic", iso);
+  line("MDS local-linear", mds_ll);
+  line("isotropic local-linear", iso_ll);
   std::cout << "  MDS metric better than nearest neighbour on " << mds_beats_nn << " / 210, than tuned isotropic on "
             << mds_beats_iso << " / 210\n";
   // Blending with a learned bandwidth must not be worse than copying the nearest

@@ -85,3 +85,27 @@ TEST_CASE("query names must match the DMP set's", "[metric]") {
   CHECK_NOTHROW(tsm::require_same_queries(m, {"h", "v"}, "m.json"));
   CHECK_THROWS_AS(tsm::require_same_queries(m, {"v", "h"}, "m.json"), tsm::InputError);
 }
+
+TEST_CASE("a piece's kernel and ridge read, round-trip, and are checked", "[metric]") {
+  const tsm::Metric m = tsm::metric_from_document(tsm::parse_yaml_document(
+      metric_text("  - {t_begin: 0, t_end: 2, M: [[1, 0], [0, 1]]}\n"
+                  "  - {t_begin: 2, t_end: 5, M: [[1, 0], [0, 1]], kernel: local-linear, ridge: 0.01}\n"),
+      "m.yaml"));
+  REQUIRE(m.pieces.size() == 2);
+  CHECK(m.pieces[0].kernel == tsm::Kernel::gaussian);
+  CHECK(m.pieces[1].kernel == tsm::Kernel::local_linear);
+  CHECK(m.pieces[1].ridge == 0.01);
+  const tsm::Metric back =
+      tsm::metric_from_document(tsm::parse_json_document(tsm::to_json_text(tsm::metric_to_json(m)), "b.json"));
+  CHECK(back.pieces[1].kernel == tsm::Kernel::local_linear);
+  CHECK(back.pieces[1].ridge == 0.01);
+  CHECK_FALSE(tsm::metric_to_json(back)["pieces"][0].contains("kernel"));
+  std::string msg;
+  CHECK(error_line(metric_text("  - {t_begin: 0, t_end: 5, M: [[1, 0], [0, 1]], kernel: cubic}\n"), &msg) == 6);
+  CHECK(msg.find("unknown kernel \"cubic\", expected gaussian or local-linear") != std::string::npos);
+  CHECK(error_line(metric_text("  - {t_begin: 0, t_end: 5, M: [[1, 0], [0, 1]], ridge: 1}\n"), &msg) == 6);
+  CHECK(msg.find("a ridge needs kernel: local-linear") != std::string::npos);
+  CHECK(error_line(metric_text("  - {t_begin: 0, t_end: 5, M: [[1, 0], [0, 1]], kernel: local-linear, ridge: -1}\n"),
+                   &msg) == 6);
+  CHECK(msg.find("expected a ridge >= 0") != std::string::npos);
+}

@@ -87,3 +87,85 @@ TEST_CASE("computing weights allocates nothing", "[metric][weights]") {
           for (int k = 0; k < 100; ++k) kernel.compute(piece, q, w);
         }) == 0);
 }
+
+namespace {
+// The local-linear weights by a second, plain route: weighted least squares on the raw
+// query differences X = [1, (q_i - q)^T] through a QR of sqrt(K) X; the weights are the
+// first row of (X^T K X)^-1 X^T K.
+Eigen::VectorXd plain_local_linear(const tsm::MetricPiece& p, const Eigen::MatrixXd& queries, const Eigen::VectorXd& q) {
+  const Eigen::Index n = queries.cols(), d = queries.rows();
+  Eigen::VectorXd k(n);
+  Eigen::MatrixXd x(n, d + 1);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::VectorXd e = queries.col(i) - q;
+    k(i) = std::exp(-p.alpha * e.dot(p.M * e));
+    x(i, 0) = 1;
+    x.row(i).tail(d) = e.transpose();
+  }
+  const Eigen::MatrixXd sx = k.cwiseSqrt().asDiagonal() * x;
+  const Eigen::MatrixXd pinv = sx.colPivHouseholderQr().solve(Eigen::MatrixXd(k.cwiseSqrt().asDiagonal()));
+  return pinv.row(0).transpose();
+}
+}  // namespace
+
+TEST_CASE("local-linear weights are weighted least squares and reproduce linear functions", "[metric][weights]") {
+  std::mt19937_64 rng(5);
+  for (int q : {1, 2, 3}) {
+    tsm::MetricPiece piece = random_piece(rng, q);
+    piece.kernel = tsm::Kernel::local_linear;
+    piece.ridge = 0;
+    const Eigen::MatrixXd queries = Eigen::MatrixXd::Random(q, 40);
+    tsm::KernelWeights kernel(queries);
+    Eigen::VectorXd w(40);
+    const Eigen::VectorXd a = Eigen::VectorXd::Random(q);
+    for (int trial = 0; trial < 5; ++trial) {
+      const Eigen::VectorXd query = 1.3 * Eigen::VectorXd::Random(q);  // some outside the demonstrations' box
+      kernel.compute(piece, query, w);
+      CHECK_FALSE(kernel.fell_back());
+      CHECK(w.sum() == Approx(1).epsilon(1e-12));
+      CHECK((w - plain_local_linear(piece, queries, query)).norm() <= 1e-9 * w.norm());
+      // y = 0.5 + a^T q is reproduced exactly; the Gaussian blend is biased off centre.
+      const Eigen::VectorXd y = (a.transpose() * queries).transpose().array() + 0.5;
+      CHECK(w.dot(y) == Approx(0.5 + a.dot(query)).epsilon(1e-10));
+    }
+  }
+}
+
+TEST_CASE("a large ridge gives the Gaussian weights; a singular system falls back and says so", "[metric][weights]") {
+  std::mt19937_64 rng(9);
+  tsm::MetricPiece gaussian = random_piece(rng, 2);
+  tsm::MetricPiece local = gaussian;
+  local.kernel = tsm::Kernel::local_linear;
+  local.ridge = 1e12;
+  const Eigen::MatrixXd queries = Eigen::MatrixXd::Random(2, 20);
+  tsm::KernelWeights kernel(queries);
+  Eigen::VectorXd wg(20), wl(20);
+  const Eigen::Vector2d q(0.2, -0.4);
+  kernel.compute(gaussian, q, wg);
+  kernel.compute(local, q, wl);
+  CHECK((wl - wg).cwiseAbs().maxCoeff() <= 1e-9);
+  // Two demonstrations cannot fit a plane in 2-D without a ridge.
+  const Eigen::MatrixXd two = (Eigen::MatrixXd(2, 2) << 0, 1, 0, 1).finished();
+  tsm::KernelWeights pair(two);
+  Eigen::VectorXd w2(2);
+  local.ridge = 0;
+  pair.compute(local, q, w2);
+  CHECK(pair.fell_back());
+  CHECK(pair.fallbacks() == 1);
+  CHECK(w2.sum() == Approx(1));
+  CHECK(w2.minCoeff() >= 0);
+}
+
+TEST_CASE("computing local-linear weights allocates nothing", "[metric][weights]") {
+  std::mt19937_64 rng(3);
+  tsm::MetricPiece piece = random_piece(rng, 3);
+  piece.kernel = tsm::Kernel::local_linear;
+  piece.ridge = 0.01;
+  const Eigen::MatrixXd queries = Eigen::MatrixXd::Random(3, 100);
+  tsm::KernelWeights kernel(queries);
+  Eigen::VectorXd w(100);
+  const Eigen::Vector3d q(0.1, 0.2, 0.3);
+  CHECK(tsm::test::allocations_during([&] {
+          for (int k = 0; k < 100; ++k) kernel.compute(piece, q, w);
+        }) == 0);
+}

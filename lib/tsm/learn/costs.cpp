@@ -34,6 +34,7 @@ LooCost::LooCost(const DmpSet& set, const Metric& layout)
            layout.duration),
       pieces_(loo_.prepare(layout)) {
   for (const auto& p : pieces_) samples_ += p.samples;
+  for (const MetricPiece& p : layout.pieces) weightings_.push_back(LooWeighting::of(p));
 }
 
 double LooCost::evaluate(const std::vector<Eigen::MatrixXd>& effective, std::vector<Eigen::MatrixXd>* gradient) const {
@@ -41,7 +42,8 @@ double LooCost::evaluate(const std::vector<Eigen::MatrixXd>& effective, std::vec
   double sum = 0;
   if (gradient) gradient->resize(pieces_.size());
   for (std::size_t p = 0; p < pieces_.size(); ++p) {
-    sum += loo_.squared_error(pieces_[p], effective[p], gradient ? &(*gradient)[p] : nullptr);
+    sum += loo_.squared_error(pieces_[p], effective[p], gradient ? &(*gradient)[p] : nullptr, nullptr, false,
+                              weightings_[p]);
     if (gradient) (*gradient)[p] /= norm;
   }
   return sum / norm;
@@ -56,7 +58,8 @@ double LooCost::evaluate(const Metric& metric) const {
 std::vector<double> LooCost::piece_costs(const Metric& metric) const {
   std::vector<double> out;
   for (std::size_t p = 0; p < pieces_.size(); ++p)
-    out.push_back(loo_.squared_error(pieces_[p], metric.pieces[p].alpha * metric.pieces[p].M) /
+    out.push_back(loo_.squared_error(pieces_[p], metric.pieces[p].alpha * metric.pieces[p].M, nullptr, nullptr, false,
+                                     LooWeighting::of(metric.pieces[p])) /
                   (static_cast<double>(loo_.demos()) * std::max(pieces_[p].samples, 1.0)));
   return out;
 }

@@ -42,6 +42,7 @@ class LooCost : public MetricCost {
  private:
   LeaveOneOut loo_;
   std::vector<LeaveOneOut::Piece> pieces_;
+  std::vector<LooWeighting> weightings_;  // the layout's kernels, ridges and cutoffs
   double samples_ = 0;
 };
 

@@ -7,6 +7,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "tsm/io/errors.hpp"
+#include "tsm/metric/weights.hpp"
 #include "tsm/stats.hpp"
 
 namespace tsm {
@@ -159,18 +160,48 @@ std::vector<LeaveOneOut::Piece> LeaveOneOut::prepare(const Metric& metric) const
 }
 
 double LeaveOneOut::squared_error(const Piece& piece, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
-                                  std::vector<double>* per_demo, bool nearest_only) const {
+                                  std::vector<double>* per_demo, bool nearest_only,
+                                  const LooWeighting& weighting) const {
   const Eigen::Index n = demos(), q = queries_.rows();
   if (gradient) gradient->setZero(q, q);
   if (per_demo) per_demo->assign(static_cast<std::size_t>(n), 0.0);
   if (piece.samples <= 0) return 0;
-  return piece.factored ? factor_error(piece, A, gradient, per_demo, nearest_only)
-                        : gram_error(piece, A, gradient, per_demo, nearest_only);
+  const bool local = weighting.kernel == Kernel::local_linear && !nearest_only;
+  auto error = [&](const Eigen::MatrixXd& a, Eigen::MatrixXd* g, std::vector<double>* each) {
+    return piece.factored ? factor_error(piece, a, g, each, nearest_only, weighting)
+                          : gram_error(piece, a, g, each, nearest_only, weighting);
+  };
+  const double value = error(A, local ? nullptr : gradient, per_demo);
+  if (gradient && local) {
+    // dC/dA by central differences, symmetric perturbations: dC = <G, dA>.
+    const double h = 1e-5 * std::max(1e-300, A.cwiseAbs().maxCoeff());
+    for (Eigen::Index a = 0; a < q; ++a)
+      for (Eigen::Index b = a; b < q; ++b) {
+        Eigen::MatrixXd up = A, down = A;
+        up(a, b) += h;
+        down(a, b) -= h;
+        if (a != b) {
+          up(b, a) += h;
+          down(b, a) -= h;
+        }
+        const double slope = (error(up, nullptr, nullptr) - error(down, nullptr, nullptr)) / (2 * h);
+        (*gradient)(a, b) = (*gradient)(b, a) = a == b ? slope : slope / 2;
+      }
+  }
+  return value;
 }
 
 double LeaveOneOut::gram_error(const Piece& piece, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
-                               std::vector<double>* per_demo, bool nearest_only) const {
+                               std::vector<double>* per_demo, bool nearest_only,
+                               const LooWeighting& weighting) const {
   const Eigen::Index n = demos(), q = queries_.rows();
+  const bool local = weighting.kernel == Kernel::local_linear && !nearest_only;
+  LocalLinear fit(q);
+  Eigen::MatrixXd z, u;
+  if (local) {
+    z = fit.whitening(A) * queries_;
+    u.resize(q, n);
+  }
   double total = 0;
   Eigen::VectorXd w(n), g(n), d(n);
   Eigen::VectorXd diff(q);
@@ -194,9 +225,22 @@ double LeaveOneOut::gram_error(const Piece& piece, const Eigen::MatrixXd& A, Eig
     }
     w.setZero();
     double sum = 0;
+    double limit = 1e300;
+    if (weighting.rho && !nearest_only) {
+      double mean = 0;
+      int count = 0;
+      for (Eigen::Index k = 0; k < n; ++k)
+        if (kept(k)) mean += d(k), ++count;
+      limit = *weighting.rho * mean / std::max(1, count);
+    }
     for (Eigen::Index k = 0; k < n; ++k)
-      if (kept(k)) sum += (w(k) = nearest_only ? (k == nearest ? 1.0 : 0.0) : std::exp(-(d(k) - d_min)));
+      if (kept(k) && (k == nearest || !(d(k) > limit)))
+        sum += (w(k) = nearest_only ? (k == nearest ? 1.0 : 0.0) : std::exp(-(d(k) - d_min)));
     w /= sum;
+    if (local) {
+      u = z.colwise() - z.col(i);
+      fit.weights(w, u, weighting.ridge, w);
+    }
     w(i) -= 1;  // w - e_i
     g.noalias() = piece.gram * w;
     const double error = w.dot(g);
@@ -221,7 +265,10 @@ double LeaveOneOut::gram_error(const Piece& piece, const Eigen::MatrixXd& A, Eig
 }
 
 double LeaveOneOut::factor_error(const Piece& piece, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
-                                 std::vector<double>* per_demo, bool nearest_only) const {
+                                 std::vector<double>* per_demo, bool nearest_only,
+                                 const LooWeighting& weighting) const {
+  const bool local = weighting.kernel == Kernel::local_linear && !nearest_only;
+  LocalLinear fit(queries_.rows());
   const Eigen::Index n = demos(), q = queries_.rows(), r = piece.factor.rows();
   const Eigen::MatrixXd& f = piece.factor;
   constexpr double cutoff = 50;  // weights below e^-50 of the nearest are dropped
@@ -231,7 +278,8 @@ double LeaveOneOut::factor_error(const Piece& piece, const Eigen::MatrixXd& A, E
   const Eigen::MatrixXd z =
       (split.eigenvectors() * split.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal()).transpose() * centred_;
   constexpr double inf = std::numeric_limits<double>::infinity();
-  Eigen::VectorXd d(n), fv(r), column_sums, s, g(n), w(n), c(n);
+  Eigen::VectorXd d(n), fv(r), column_sums, s, g(n), w(n), c(n), kbuf(n);
+  Eigen::MatrixXd ubuf(queries_.rows(), n);
   Eigen::MatrixXd u;
   if (gradient) {
     column_sums = Eigen::VectorXd::Zero(n);
@@ -243,8 +291,14 @@ double LeaveOneOut::factor_error(const Piece& piece, const Eigen::MatrixXd& A, E
   index.reserve(static_cast<std::size_t>(n));
   weight.reserve(static_cast<std::size_t>(n));
   double total = 0;
+  // Above 1,000 demonstrations, without per-demonstration errors, every k-th one is
+  // held out (k = ceil(n / 1000)) and the sum scaled by n / held: an estimate
+  // of the full sum on a systematic sample, k times cheaper.
+  const Eigen::Index stride = per_demo ? 1 : (n + 999) / 1000;
+  Eigen::Index held = 0;
   {
-    for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index i = 0; i < n; i += stride) {
+      ++held;
       const auto& twins = piece.twins[static_cast<std::size_t>(i)];
       if (nearest_only) {
         // The Gram form's arithmetic, so that ties between equidistant demonstrations
@@ -260,13 +314,25 @@ double LeaveOneOut::factor_error(const Piece& piece, const Eigen::MatrixXd& A, E
       d(i) = inf;
       for (Eigen::Index k : twins) d(k) = inf;
       // Vectorized passes: the nearest distance, then the count of weights kept.
-      const double d_min = d.minCoeff(), limit = d_min + cutoff;
+      const double d_min = d.minCoeff();
+      if (weighting.rho && !nearest_only) {
+        // The cutoff, as blend applies it: the nearest always stays.
+        const auto finite = (d.array() < inf);
+        const double mean = finite.select(d.array(), 0.0).sum() / std::max<Eigen::Index>(1, finite.count());
+        const double rho_limit = std::max(d_min, *weighting.rho * mean);
+        d = (d.array() > rho_limit).select(inf, d.array()).matrix();
+      }
+      const double limit = d_min + cutoff;
       const Eigen::Index kept = nearest_only ? 1 : (d.array() <= limit).count();
       double error = 0;
       if (kept * 4 > n) {
         // Most weights count: dense and vectorized (exp(-inf) = 0 for the left-out ones).
         w = (d_min - d.array()).exp().matrix();
         w /= w.sum();
+        if (local) {
+          ubuf = z.colwise() - z.col(i);
+          fit.weights(w, ubuf, weighting.ridge, w);
+        }
         fv.noalias() = f * w;
         fv -= f.col(i);
         error = fv.squaredNorm();
@@ -297,11 +363,18 @@ double LeaveOneOut::factor_error(const Piece& piece, const Eigen::MatrixXd& A, E
             sum += weight.back();
           }
         }
-        fv = -f.col(i);
-        for (std::size_t m = 0; m < index.size(); ++m) {
-          weight[m] /= sum;
-          fv.noalias() += weight[m] * f.col(index[m]);
+        for (double& wm : weight) wm /= sum;
+        if (local) {
+          const auto m = static_cast<Eigen::Index>(index.size());
+          for (Eigen::Index j = 0; j < m; ++j) {
+            kbuf(j) = weight[static_cast<std::size_t>(j)];
+            ubuf.col(j) = z.col(index[static_cast<std::size_t>(j)]) - z.col(i);
+          }
+          fit.weights(kbuf.head(m), ubuf.leftCols(m), weighting.ridge, kbuf.head(m));
+          for (Eigen::Index j = 0; j < m; ++j) weight[static_cast<std::size_t>(j)] = kbuf(j);
         }
+        fv = -f.col(i);
+        for (std::size_t m = 0; m < index.size(); ++m) fv.noalias() += weight[m] * f.col(index[m]);
         error = fv.squaredNorm();
         if (gradient && !nearest_only) {
           // g_k = 2 f_k . fv for the kept k; c_k = w_k (gbar - g_k).
@@ -322,23 +395,27 @@ double LeaveOneOut::factor_error(const Piece& piece, const Eigen::MatrixXd& A, E
       if (per_demo) (*per_demo)[static_cast<std::size_t>(i)] = error;
     }
   }
+  const double scale = static_cast<double>(n) / static_cast<double>(held);
   if (gradient && !nearest_only) {
     const Eigen::MatrixXd cu = centred_ * u.transpose();  // sum_i q_i u_i^T
     gradient->noalias() = centred_ * (s + column_sums).asDiagonal() * centred_.transpose() - cu - cu.transpose();
+    *gradient *= scale;
   }
-  return total;
+  return total * scale;
 }
 
 double LeaveOneOut::piece_cost(const MetricPiece& piece) const {
   const Piece data = prepare(piece.t_begin, piece.t_end);
-  return squared_error(data, piece.alpha * piece.M) / (static_cast<double>(demos()) * data.samples);
+  return squared_error(data, piece.alpha * piece.M, nullptr, nullptr, false, LooWeighting::of(piece)) /
+         (static_cast<double>(demos()) * data.samples);
 }
 
 double LeaveOneOut::cost(const Metric& metric) const {
   const std::vector<Piece> pieces = prepare(metric);
   double sum = 0, samples = 0;
   for (std::size_t p = 0; p < pieces.size(); ++p) {
-    sum += squared_error(pieces[p], metric.pieces[p].alpha * metric.pieces[p].M);
+    sum += squared_error(pieces[p], metric.pieces[p].alpha * metric.pieces[p].M, nullptr, nullptr, false,
+                         LooWeighting::of(metric.pieces[p]));
     samples += pieces[p].samples;
   }
   return sum / (static_cast<double>(demos()) * samples);
@@ -349,7 +426,8 @@ std::vector<double> LeaveOneOut::demo_rmse(const Metric& metric) const {
   std::vector<double> total(static_cast<std::size_t>(demos()), 0.0), part;
   double samples = 0;
   for (std::size_t p = 0; p < pieces.size(); ++p) {
-    squared_error(pieces[p], metric.pieces[p].alpha * metric.pieces[p].M, nullptr, &part);
+    squared_error(pieces[p], metric.pieces[p].alpha * metric.pieces[p].M, nullptr, &part, false,
+                  LooWeighting::of(metric.pieces[p]));
     for (std::size_t i = 0; i < total.size(); ++i) total[i] += part[i];
     samples += pieces[p].samples;
   }
@@ -390,7 +468,8 @@ double tune_bandwidth(const LeaveOneOut& loo, const LeaveOneOut::Piece& data, Me
   const double tolerance = data.factored ? 0.01 : 0.0;
   int evaluations = 0;
   auto cost_at = [&](double log_alpha) {
-    const double c = loo.squared_error(data, std::exp(log_alpha) * piece.M) / norm;
+    const double c =
+        loo.squared_error(data, std::exp(log_alpha) * piece.M, nullptr, nullptr, false, LooWeighting::of(piece)) / norm;
     if (evaluated) evaluated(++evaluations, scan + refine + 2);
     return c;
   };

@@ -26,7 +26,9 @@
 //    principal axes. Weights below e^-50 of the nearest one are dropped (less than
 //    1e-18 of the sum for 10^4 demonstrations), so an evaluation costs
 //    O(n^2 q + nnz (r + q)) with nnz the kept weights, and no n x n matrix is
-//    stored: 10,000 demonstrations fit in memory.
+//    stored: 10,000 demonstrations fit in memory. Above 1,000 demonstrations (and
+//    when no per-demonstration errors are asked for) every k-th one is held out,
+//    k = ceil(n / 1000), and the sum scaled by n over the number held out.
 // The gradient with respect to the effective metric A = alpha M is (Weinberger and
 // Tesauro, Metric Learning for Kernel Regression, 2007, for one output)
 //
@@ -40,12 +42,23 @@
 // are taken over every pair up to 2,000 demonstrations, and over the pairs of every
 // k-th demonstration above (k = ceil(n / 2000), about 2 million pairs).
 #include <functional>
+#include <optional>
 #include <vector>
 
 #include "tsm/dmp/normalized_rollouts.hpp"
 #include "tsm/metric/metric.hpp"
 
 namespace tsm {
+
+// How the held-out demonstration's weights are made, beyond the effective metric:
+// the piece's kernel, its ridge and its cutoff rho, as blend makes them
+// (metric/weights.hpp; the cutoff's mean is over the demonstrations it is blended from).
+struct LooWeighting {
+  Kernel kernel = Kernel::gaussian;
+  double ridge = 0;
+  std::optional<double> rho;
+  static LooWeighting of(const MetricPiece& piece) { return {piece.kernel, piece.ridge, piece.rho}; }
+};
 
 class LeaveOneOut {
  public:
@@ -73,8 +86,10 @@ class LeaveOneOut {
 
   // Sum over held-out demonstrations of the squared error (not yet averaged), under
   // the effective metric A = alpha M; with `gradient`, dC/dA is written there.
+  // A local-linear weighting's gradient is by central differences over A's entries.
   double squared_error(const Piece& piece, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient = nullptr,
-                       std::vector<double>* per_demo = nullptr, bool nearest_only = false) const;
+                       std::vector<double>* per_demo = nullptr, bool nearest_only = false,
+                       const LooWeighting& weighting = {}) const;
 
   // Mean squared error over the piece's time range.
   double piece_cost(const MetricPiece& piece) const;
@@ -97,9 +112,9 @@ class LeaveOneOut {
   Piece prepare_gram(std::size_t lo, std::size_t hi) const;
   Piece prepare_factor(std::size_t lo, std::size_t hi) const;
   double gram_error(const Piece& piece, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
-                    std::vector<double>* per_demo, bool nearest_only) const;
+                    std::vector<double>* per_demo, bool nearest_only, const LooWeighting& weighting) const;
   double factor_error(const Piece& piece, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
-                      std::vector<double>* per_demo, bool nearest_only) const;
+                      std::vector<double>* per_demo, bool nearest_only, const LooWeighting& weighting) const;
 
   std::pair<std::size_t, std::size_t> node_range(double t_begin, double t_end) const;
 

@@ -34,6 +34,25 @@ std::optional<std::pair<BandwidthRule, double>> bandwidth_rule_of(const Metric& 
   return std::nullopt;
 }
 
+std::optional<Kernel> kernel_rule_of(const Metric& metric) {
+  const Json* record = &metric.record;
+  for (int depth = 0; depth < 64 && record->is_object(); ++depth) {
+    if (record->value("made_by", "") == "metric-init") {
+      // Records from before the kernel choice name none: they were Gaussian.
+      const std::string kernel = record->contains("kernel") && (*record)["kernel"].is_string()
+                                     ? (*record)["kernel"].get<std::string>()
+                                     : "gaussian";
+      if (kernel == "local-linear") return Kernel::local_linear;
+      if (kernel == "gaussian") return Kernel::gaussian;
+      return std::nullopt;
+    }
+    const char* inner = record->contains("initial") ? "initial" : record->contains("input") ? "input" : nullptr;
+    if (!inner) break;
+    record = &(*record)[inner];
+  }
+  return std::nullopt;
+}
+
 std::vector<double> piece_boundaries(double duration, const MetricInitOptions& options) {
   std::vector<double> b{0.0};
   if (!options.times.empty()) {
@@ -260,6 +279,9 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
     piece.t_begin = a;
     piece.t_end = b;
     piece.rho = options.rho;
+    piece.kernel = options.kernel.value_or(Kernel::gaussian);
+    if (piece.kernel == Kernel::local_linear)
+      piece.ridge = options.ridge.value_or(options.ridge_candidates.empty() ? 0.0 : options.ridge_candidates.front());
     normalize_piece(raw, 1.0, piece);
     if (piece.alpha > 0) {
       switch (options.bandwidth) {
@@ -277,8 +299,33 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
             say("bandwidth search, evaluation " + std::to_string(k) + " of " + std::to_string(planned));
           };
           const BandwidthProgress report_to = options.progress ? BandwidthProgress(evaluated) : BandwidthProgress();
-          if (samples) tune_bandwidth(loo, *samples, piece, report_to);
-          else tune_bandwidth(loo, piece, report_to);
+          auto tune = [&] {
+            return samples ? tune_bandwidth(loo, *samples, piece, report_to) : tune_bandwidth(loo, piece, report_to);
+          };
+          const bool choose = !options.kernel;
+          if (choose || (piece.kernel == Kernel::local_linear && !options.ridge)) {
+            // alpha with the kernel and the ridge: the best alpha for each candidate
+            // (the Gaussian first when the kernel is chosen too; ties keep the earlier).
+            std::vector<std::pair<Kernel, double>> candidates;
+            if (choose) candidates.emplace_back(Kernel::gaussian, 0.0);
+            if (options.ridge) candidates.emplace_back(Kernel::local_linear, *options.ridge);
+            else
+              for (double ridge : options.ridge_candidates) candidates.emplace_back(Kernel::local_linear, ridge);
+            double best = 1e300;
+            MetricPiece chosen = piece;
+            for (const auto& [kernel, ridge] : candidates) {
+              piece.kernel = kernel;
+              piece.ridge = ridge;
+              const double c = tune();
+              if (c < best) {
+                best = c;
+                chosen = piece;
+              }
+            }
+            piece = chosen;
+          } else {
+            tune();
+          }
           break;
         }
         case BandwidthRule::nearest: {
@@ -310,6 +357,8 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
                         : options.bandwidth == BandwidthRule::paper   ? "paper"
                                                                       : "fixed";
   if (options.bandwidth == BandwidthRule::fixed) record["alpha"] = options.alpha;
+  record["kernel"] = options.kernel ? kernel_name(*options.kernel)
+                     : options.bandwidth == BandwidthRule::loo ? "loo" : "gaussian";
   Json residuals = Json::array();
   for (const PieceReport& r : out.pieces) residuals.push_back(r.residual);
   record["fit_residual"] = residuals;

@@ -44,6 +44,14 @@ struct MetricInitOptions {
   BandwidthRule bandwidth = BandwidthRule::loo;
   double alpha = 1;                   // for BandwidthRule::fixed
   std::optional<double> rho;          // cutoff written into every piece
+  // The kernel written into every piece. Unset (the default): with the loo bandwidth
+  // rule, each piece takes whichever of the Gaussian and local-linear (with each
+  // candidate ridge) has the lowest leave-one-out cost; with the other rules, gaussian.
+  std::optional<Kernel> kernel;
+  // local-linear: the ridge; unset: chosen with alpha by the leave-one-out (loo rule)
+  // from ridge_candidates, or the smallest candidate for the other rules.
+  std::optional<double> ridge;
+  std::vector<double> ridge_candidates{1e-4, 1e-2, 1, 100};
   double sample_step = 0.005;         // seconds of metric time between distance samples
   // The leave-one-out's form (tests force one; by default it follows the set's size).
   LeaveOneOut::Form loo_form = LeaveOneOut::Form::automatic;
@@ -75,6 +83,11 @@ std::vector<double> extrema_boundaries(const DmpSet& set, double duration);
 // one it was refined or segmented from), with the fixed alpha where there is one.
 // Unset when the record does not say.
 std::optional<std::pair<BandwidthRule, double>> bandwidth_rule_of(const Metric& metric);
+
+// The kernel rule a metric was made with (from its record, as bandwidth_rule_of):
+// gaussian or local-linear when it was named, unset when metric-init chose it by the
+// leave-one-out or the record does not say.
+std::optional<Kernel> kernel_rule_of(const Metric& metric);
 
 // The piece boundaries metric-init uses: one piece, N uniform, or centred on `times`.
 std::vector<double> piece_boundaries(double duration, const MetricInitOptions& options);

@@ -52,6 +52,8 @@ Json matrix_json(const Eigen::MatrixXd& m) {
 }
 }  // namespace
 
+std::string kernel_name(Kernel kernel) { return kernel == Kernel::local_linear ? "local-linear" : "gaussian"; }
+
 Json metric_to_json(const Metric& metric) {
   Json doc = Json::object();
   doc["format"] = "tsm-metric";
@@ -68,6 +70,10 @@ Json metric_to_json(const Metric& metric) {
     j["M"] = matrix_json(p.M);
     j["alpha"] = p.alpha;
     if (p.rho) j["rho"] = *p.rho;
+    if (p.kernel != Kernel::gaussian) {
+      j["kernel"] = kernel_name(p.kernel);
+      j["ridge"] = p.ridge;
+    }
     pieces.push_back(std::move(j));
   }
   doc["pieces"] = std::move(pieces);
@@ -142,6 +148,19 @@ Metric metric_from_document(const Document& doc) {
       const Node rho = node.at("rho");
       p.rho = rho.number();
       if (!(*p.rho > 0)) rho.fail("expected a cutoff > 0");
+    }
+    if (node.has("kernel")) {
+      const Node kernel = node.at("kernel");
+      const std::string name = kernel.string();
+      if (name == "local-linear") p.kernel = Kernel::local_linear;
+      else if (name != "gaussian")
+        kernel.fail("unknown kernel \"" + excerpt(name) + "\", expected gaussian or local-linear");
+    }
+    if (node.has("ridge")) {
+      const Node ridge = node.at("ridge");
+      p.ridge = ridge.number();
+      if (!(p.ridge >= 0) || !std::isfinite(p.ridge)) ridge.fail("expected a ridge >= 0");
+      if (p.kernel != Kernel::local_linear) ridge.fail("a ridge needs kernel: local-linear");
     }
     metric.pieces.push_back(std::move(p));
   }

@@ -23,12 +23,23 @@
 
 namespace tsm {
 
+// How a piece turns kernel values into blend weights (metric/weights.hpp).
+enum class Kernel {
+  gaussian,     // paper eq. 1: w_i = s_i / sum_j s_j, a convex combination
+  local_linear  // locally weighted linear regression on the query (Ude et al. 2010), with a ridge
+};
+
 struct MetricPiece {
   double t_begin = 0, t_end = 1;
   Eigen::MatrixXd M;              // unit trace, symmetric positive semi-definite
   double alpha = 1;               // bandwidth, >= 0 (0: every demonstration weighs the same)
   std::optional<double> rho;      // cutoff: s_i = 0 where d_i^2 > rho * mean_j d_j^2 (nearest kept)
+  Kernel kernel = Kernel::gaussian;
+  double ridge = 0;               // local-linear: lambda >= 0 on the whitened slopes (infinity: gaussian)
 };
+
+// "gaussian" or "local-linear".
+std::string kernel_name(Kernel kernel);
 
 struct Metric {
   std::vector<std::string> query_names;
@@ -49,6 +60,8 @@ void normalize_piece(const Eigen::MatrixXd& raw, double alpha, MetricPiece& piec
 Eigen::MatrixXd paper_form(const MetricPiece& piece);
 
 // The metric file (`format: tsm-metric`, `version: 1`; schemas/metric.schema.json).
+// A piece may name its own `kernel` ("local-linear" with its `ridge`); without one it
+// takes the file's (gaussian).
 // The reader refuses: M not square or of the wrong size, M not symmetric, a negative
 // eigenvalue beyond rounding, pieces that overlap or leave gaps or do not cover
 // [0, duration]. A matrix without unit trace is accepted and normalized (its trace

@@ -7,10 +7,53 @@
 
 namespace tsm {
 
+LocalLinear::LocalLinear(Eigen::Index q)
+    : eigen_(q), root_(q, q), system_(q + 1, q + 1), slope_(q), b_(q + 1), solver_(q + 1) {}
+
+const Eigen::MatrixXd& LocalLinear::whitening(const Eigen::MatrixXd& A) {
+  system_.topLeftCorner(A.rows(), A.cols()) = 0.5 * (A + A.transpose());  // scratch: the symmetric part
+  eigen_.compute(system_.topLeftCorner(A.rows(), A.cols()));
+  for (Eigen::Index k = 0; k < A.rows(); ++k)
+    root_.row(k) = std::sqrt(std::max(0.0, eigen_.eigenvalues()(k))) * eigen_.eigenvectors().col(k).transpose();
+  return root_;
+}
+
+bool LocalLinear::weights(const Eigen::Ref<const Eigen::VectorXd>& k, const Eigen::Ref<const Eigen::MatrixXd>& u,
+                          double ridge, Eigen::Ref<Eigen::VectorXd> out) {
+  const Eigen::Index q = u.rows(), n = k.size();
+  const double total = k.sum();
+  // The normal equations of the weighted fit, with the kernel values scaled to sum 1.
+  system_.setZero();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double ki = k(i) / total;
+    if (ki == 0) continue;
+    system_(0, 0) += ki;
+    system_.block(1, 0, q, 1).noalias() += ki * u.col(i);
+    system_.bottomRightCorner(q, q).noalias() += ki * u.col(i) * u.col(i).transpose();
+  }
+  system_.block(0, 1, 1, q) = system_.block(1, 0, q, 1).transpose();
+  system_.bottomRightCorner(q, q).diagonal().array() += ridge;
+  solver_.compute(system_);
+  const auto& d = solver_.vectorD();
+  const double largest = d.cwiseAbs().maxCoeff();
+  if (solver_.info() != Eigen::Success || !(d.minCoeff() > 1e-12 * largest)) {
+    out = k / total;
+    return false;
+  }
+  b_.setZero();
+  b_(0) = 1;
+  solver_.solveInPlace(b_);
+  slope_ = b_.tail(q);
+  for (Eigen::Index i = 0; i < n; ++i) out(i) = k(i) == 0 ? 0.0 : k(i) / total * (b_(0) + slope_.dot(u.col(i)));
+  out /= out.sum();  // 1 up to the solve's rounding; exactly 1 after
+  return true;
+}
+
 KernelWeights::KernelWeights(const Eigen::MatrixXd& queries)
     : queries_(queries), diff_(queries.rows(), queries.cols()), mdiff_(queries.rows(), queries.cols()),
       d2_(queries.cols()), r_(queries.cols()), delta_(queries.cols()),
-      mu_(queries.rows(), queries.cols()), anchor_(queries.rows()) {
+      mu_(queries.rows(), queries.cols()), anchor_(queries.rows()), local_(queries.rows()),
+      whitened_(queries.rows(), queries.cols()), effective_(queries.rows(), queries.rows()) {
   if (queries.cols() == 0) throw UsageError("weights need at least one demonstration");
 }
 
@@ -63,6 +106,16 @@ void KernelWeights::compute(const MetricPiece& piece, const Eigen::Ref<const Eig
       if (r_(i) > limit && i != nearest) out(i) = 0.0;
   }
   out /= out.sum();  // >= 1: the nearest term is exactly 1
+  fell_back_ = false;
+  if (piece.kernel == Kernel::local_linear && piece.alpha > 0) {
+    // u_i = T^T (q_i - q), T T^T = alpha M (the differences as computed above, e_i / halve).
+    diff_ = queries_.colwise() - query;
+    if (!diff_.allFinite()) return;  // a query beyond the doubles: the Gaussian weights stand
+    effective_ = piece.alpha * piece.M;
+    whitened_.noalias() = local_.whitening(effective_) * diff_;
+    fell_back_ = !local_.weights(out, whitened_, piece.ridge, out);
+    if (fell_back_) ++fallbacks_;
+  }
 }
 
 }  // namespace tsm

@@ -5,11 +5,49 @@
 // finite result dominated by the nearest one, never 0/0. With a cutoff rho, s_i = 0
 // where d_i^2 > rho * mean_j d_j^2, except for the nearest demonstration, which always
 // keeps its weight.
+//
+// A local-linear piece (Kernel::local_linear) turns those kernel values into the
+// weights of locally weighted linear regression on the query (Ude, Gams, Asfour and
+// Morimoto, Task-specific generalization of discrete and periodic dynamic movement
+// primitives, IEEE T-RO 2010; Cleveland 1979), so that anything linear in the query is
+// reproduced exactly, off the demonstrations' grid too:
+//
+//   w = e1^T (X^T K X + lambda R)^-1 X^T K,  X = [1, u_i^T],  K = diag(s_i),  R = diag(0, I),
+//
+// with u_i = T^T (q_i - q) the whitened query differences (T T^T = alpha M, so
+// ||u_i||^2 = alpha d_i^2) and lambda the piece's ridge. The weights still sum to 1 and
+// the blend stays a linear combination of the demonstrations (eq. 1), but they may be
+// negative; lambda -> infinity gives back the Gaussian blend. The ridge acts on
+// whitened slopes, so it is dimensionless and does not depend on the units of the
+// query. When the system is singular (no ridge and fewer than q + 1 demonstrations
+// with weight, in general position) the Gaussian weights are used and the call says so.
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 
 #include "tsm/metric/metric.hpp"
 
 namespace tsm {
+
+class LocalLinear {
+ public:
+  explicit LocalLinear(Eigen::Index query_dims);  // allocates every buffer
+
+  // T^T for the effective metric A (q x q): rows are sqrt(lambda_k) v_k^T. No allocation.
+  const Eigen::MatrixXd& whitening(const Eigen::MatrixXd& A);
+
+  // The local-linear weights from kernel values `k` (>= 0, any scale; zeros are left
+  // out) and whitened differences `u` (q x n). Returns false when the system was
+  // singular; `out` is then k / sum k. No allocation.
+  bool weights(const Eigen::Ref<const Eigen::VectorXd>& k, const Eigen::Ref<const Eigen::MatrixXd>& u, double ridge,
+               Eigen::Ref<Eigen::VectorXd> out);
+
+ private:
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen_;
+  Eigen::MatrixXd root_, system_;
+  Eigen::VectorXd slope_, b_;
+  Eigen::LDLT<Eigen::MatrixXd> solver_;
+};
 
 class KernelWeights {
  public:
@@ -22,6 +60,10 @@ class KernelWeights {
 
   // The squared distances of the last compute().
   const Eigen::VectorXd& squared_distances() const { return d2_; }
+  // Whether the last compute() of a local-linear piece had to fall back to the
+  // Gaussian weights (a singular system), and how often that happened so far.
+  bool fell_back() const { return fell_back_; }
+  long fallbacks() const { return fallbacks_; }
   Eigen::Index demos() const { return queries_.cols(); }
 
  private:
@@ -30,6 +72,10 @@ class KernelWeights {
   Eigen::VectorXd d2_, r_, delta_;
   Eigen::MatrixXd mu_;
   Eigen::VectorXd anchor_;
+  LocalLinear local_;
+  Eigen::MatrixXd whitened_, effective_;
+  bool fell_back_ = false;
+  long fallbacks_ = 0;
 };
 
 }  // namespace tsm
