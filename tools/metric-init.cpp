@@ -1,6 +1,7 @@
 // metric-init: the first estimate of the metric by multidimensional scaling.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -61,6 +62,18 @@ int main(int argc, char** argv) {
   app.add_option("--ridge", ridge, "local-linear: the ridge on the whitened slopes (default: chosen with alpha by the "
                                    "leave-one-out from 1e-4, 0.01, 1, 100)")
       ->check(tsm::tool::finite_number());
+  std::vector<std::string> bind_start, bind_goal;
+  app.add_option("--bind-start", bind_start,
+                 "DOF=QUERY: roll the blend out from the query variable's value for that degree of freedom (for "
+                 "LASA: x=x0 y=y0)")
+      ->delimiter(',');
+  app.add_option("--bind-goal", bind_goal, "DOF=QUERY: roll the blend out to the query variable's value")->delimiter(',');
+  std::string matrix = "mds";
+  app.add_option("--matrix", matrix,
+                 "mds (multidimensional scaling), standardized (isotropic in units of each query variable's standard "
+                 "deviation) or loo (per piece, whichever of the two has the lower leave-one-out cost, with --alpha "
+                 "loo and up to 256 demonstrations; mds above)")
+      ->capture_default_str();
   app.add_flag("-q,--quiet", quiet, "print no report and no progress");
 
   return tsm::tool::run(app, argc, argv, [&] {
@@ -80,6 +93,10 @@ int main(int argc, char** argv) {
     if (ridge && !(*ridge >= 0)) throw tsm::UsageError("--ridge must be >= 0");
     if (ridge && options.kernel == tsm::Kernel::gaussian) throw tsm::UsageError("--ridge needs a local-linear kernel");
     options.ridge = ridge;
+    if (matrix == "mds") options.shape = tsm::MetricShape::mds;
+    else if (matrix == "standardized") options.shape = tsm::MetricShape::standardized;
+    else if (matrix == "loo") options.shape.reset();
+    else throw tsm::UsageError("--matrix: expected loo, mds or standardized");
     options.rho = rho;
     // Progress on stderr when it is a terminal, one line rewritten in place.
     const bool show_progress = !quiet && ::isatty(STDERR_FILENO);
@@ -95,7 +112,21 @@ int main(int argc, char** argv) {
     }
     const tsm::DmpSet set = tsm::load_dmp_set(dmps);
     tsm::MetricInitReport report;
-    const tsm::Metric metric = tsm::init_metric(set, options, &report, dmps);
+    tsm::Metric metric = tsm::init_metric(set, options, &report, dmps);
+    for (const auto& [list, to] : {std::pair{&bind_start, tsm::QueryBinding::To::start},
+                                   std::pair{&bind_goal, tsm::QueryBinding::To::goal}})
+      for (const std::string& item : *list) {
+        const auto eq = item.find('=');
+        if (eq == std::string::npos) throw tsm::UsageError("--bind-start/--bind-goal: expected DOF=QUERY, got \"" + item + "\"");
+        tsm::QueryBinding b{item.substr(eq + 1), item.substr(0, eq), to};
+        if (std::find(set.dof_names.begin(), set.dof_names.end(), b.dof) == set.dof_names.end())
+          throw tsm::UsageError("\"" + b.dof + "\" is not a degree of freedom of " + dmps);
+        if (std::find(set.query_names.begin(), set.query_names.end(), b.query) == set.query_names.end())
+          throw tsm::UsageError("\"" + b.query + "\" is not a query variable of " + dmps);
+        for (const tsm::QueryBinding& other : metric.bindings)
+          if (other.dof == b.dof && other.to == b.to) throw tsm::UsageError("\"" + b.dof + "\" is bound twice");
+        metric.bindings.push_back(b);
+      }
     if (show_progress) {
       progress("done");
       std::fprintf(stderr, "\n");
@@ -109,6 +140,8 @@ int main(int argc, char** argv) {
       std::snprintf(line, sizeof line, "piece %zu [%g, %g] s: fit residual %.4g, %ld embedding dims, alpha %.6g", p,
                     piece.t_begin, piece.t_end, report.pieces[p].residual,
                     static_cast<long>(report.pieces[p].embedding_dims), piece.alpha);
+      if (report.pieces[p].shape == tsm::MetricShape::standardized)
+        std::snprintf(line + std::strlen(line), sizeof line - std::strlen(line), ", standardized isotropic M");
       if (piece.kernel == tsm::Kernel::local_linear)
         std::snprintf(line + std::strlen(line), sizeof line - std::strlen(line), ", local-linear, ridge %g", piece.ridge);
       tsm::tool::note(line);

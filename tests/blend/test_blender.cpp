@@ -207,3 +207,47 @@ TEST_CASE("a query far from every demonstration blends to the nearest one", "[bl
   CHECK(r.weights.allFinite());
   CHECK(r.weights.row(0).maxCoeff() == Approx(1.0));
 }
+
+TEST_CASE("query bindings roll the blend out from the bound start and to the bound goal", "[blend][bindings]") {
+  std::mt19937_64 rng(21);
+  for (int trial = 0; trial < 6; ++trial) {
+    const int demos = 3 + trial, dofs = 2, queries = 2;
+    const tsm::DmpSet set = random_set(rng, demos, dofs, queries, trial % 2 == 0);
+    tsm::Metric metric = one_piece(rng, queries, 1.0);
+    metric.bindings = {{"q0", "y0", tsm::QueryBinding::To::start}, {"q1", "y1", tsm::QueryBinding::To::goal}};
+    const Eigen::Vector2d query(0.3, -0.8);
+    const tsm::BlendResult bound = tsm::blend(set, metric, query, 0.01);
+    tsm::Metric plain_metric = metric;
+    plain_metric.bindings.clear();
+    const tsm::BlendResult plain = tsm::blend(set, plain_metric, query, 0.01);
+    const Eigen::VectorXd w = plain.weights.row(0).tail(demos).transpose();
+    double start = 0, goal = 0;
+    for (int i = 0; i < demos; ++i) {
+      start += w(i) * set.dmps[i].start(0);
+      goal += w(i) * set.dmps[i].goal(1);
+    }
+    CHECK(bound.trajectory.y(0, 0) == Approx(0.3).margin(1e-12));
+    // The change is the response of a DMP's own rollout to moving its start and goal
+    // (the same in every demonstration's normalized time): demonstration 0 moved by
+    // the same amounts, rolled out by the integrator, minus its own rollout.
+    tsm::Dmp moved = set.dmps[0];
+    moved.start(0) += 0.3 - start;
+    moved.goal(1) += -0.8 - goal;
+    const Eigen::VectorXd& t = plain.trajectory.t;
+    const Eigen::VectorXd own = (set.dmps[0].t0 + t.array() / t(t.size() - 1) * set.dmps[0].duration).matrix();
+    const Eigen::MatrixXd response = tsm::rollout_positions(set.formulation, moved, {}, own) -
+                                     tsm::rollout_positions(set.formulation, set.dmps[0], {}, own);
+    INFO("trial " << trial);
+    // (the closed form is exact; the RK4 integrator is good to about 1e-6 here)
+    CHECK((bound.trajectory.y - plain.trajectory.y - response).cwiseAbs().maxCoeff() < 1e-5);
+  }
+}
+
+TEST_CASE("a binding to a degree of freedom the set lacks is a usage error", "[blend][bindings]") {
+  std::mt19937_64 rng(2);
+  const tsm::DmpSet set = random_set(rng, 3, 1, 1, true);
+  tsm::Metric metric = one_piece(rng, 1, 1.0);
+  metric.bindings = {{"q0", "elbow", tsm::QueryBinding::To::start}};
+  CHECK_THROWS_WITH(tsm::blend(set, metric, Eigen::VectorXd::Zero(1), 0.01),
+                    Catch::Contains("binds \"q0\" to \"elbow\", which is not a degree of freedom of the DMP set"));
+}

@@ -36,7 +36,8 @@ double quantile(std::vector<double> v, double p) {
 
 // RMSE of blending `held` from `others` under `piece`, over the normalized nodes.
 double blend_error(const tsm::DmpSet& others, const tsm::MetricPiece& piece, const tsm::NormalizedRollouts& mine,
-                   const tsm::NormalizedRollouts& theirs, const Eigen::VectorXd& query, bool nearest) {
+                   const tsm::NormalizedRollouts& theirs, const Eigen::VectorXd& query, bool nearest,
+                   bool bind_start = false) {
   Eigen::MatrixXd queries(query.size(), static_cast<Eigen::Index>(others.dmps.size()));
   for (std::size_t j = 0; j < others.dmps.size(); ++j) queries.col(static_cast<Eigen::Index>(j)) = others.dmps[j].query;
   tsm::KernelWeights kernel(queries);
@@ -48,9 +49,17 @@ double blend_error(const tsm::DmpSet& others, const tsm::MetricPiece& piece, con
     w.setZero();
     w(best) = 1;
   }
+  // With the start bound to the query (x0, y0 is the start point), the blend is rolled
+  // out from it: + (q - blended start) h(s) (metric bindings, blend/blender.hpp).
+  const Eigen::VectorXd offset = bind_start ? Eigen::VectorXd(query - theirs.node_positions(0) * w)
+                                            : Eigen::VectorXd::Zero(query.size());
   double sum = 0;
-  for (std::size_t k = 0; k < mine.nodes; ++k)
-    sum += (theirs.node_positions(k) * w - mine.node_positions(k).col(0)).squaredNorm();
+  for (std::size_t k = 0; k < mine.nodes; ++k) {
+    const double s = static_cast<double>(k) / static_cast<double>(mine.nodes - 1);
+    sum += (theirs.node_positions(k) * w + offset * tsm::unit_start_response(others.formulation, s) -
+            mine.node_positions(k).col(0))
+               .squaredNorm();
+  }
   return std::sqrt(sum / static_cast<double>(mine.nodes * static_cast<std::size_t>(mine.positions.rows())));
 }
 }  // namespace
@@ -59,14 +68,14 @@ TEST_CASE("LASA leave-one-out: MDS metric beside nearest neighbour and a tuned i
   const std::vector<std::filesystem::path> manifests = tsm::test::lasa_manifests();
   REQUIRE(manifests.size() == 30);
   const std::size_t nodes = 201;
-  std::vector<double> mds, nn, iso, mds_ll, iso_ll, mds_g;  // relative to the held-out demonstration's bounding-box diagonal
+  std::vector<double> mds, nn, iso, mds_ll, iso_ll, mds_g, choice, bound_mds, bound_iso;  // relative to the held-out demonstration's bounding-box diagonal
   int mds_beats_nn = 0, mds_beats_iso = 0;
   std::cout << std::fixed << std::setprecision(2)
             << "shape: median RMSE / bbox diagonal (%) of MDS metric | nearest neighbour | tuned isotropic\n";
   for (const auto& manifest : manifests) {
     const tsm::Dataset dataset = tsm::load_dataset(manifest.string());
     const tsm::DmpSet all = tsm::fit_dmp_set(tsm::Formulation{}, 1e-9, dataset);
-    std::vector<double> shape_mds, shape_nn, shape_iso, shape_mds_ll, shape_iso_ll, shape_mds_g;
+    std::vector<double> shape_mds, shape_nn, shape_iso, shape_mds_ll, shape_iso_ll, shape_mds_g, shape_choice;
     for (std::size_t i = 0; i < all.dmps.size(); ++i) {
       tsm::DmpSet others = all, held = all;
       others.dmps.erase(others.dmps.begin() + static_cast<std::ptrdiff_t>(i));
@@ -78,6 +87,7 @@ TEST_CASE("LASA leave-one-out: MDS metric beside nearest neighbour and a tuned i
 
       const tsm::Metric learned = tsm::init_metric(others, {});
       const double e_mds = blend_error(others, learned.pieces[0], mine, theirs, q, false) / diagonal;
+      bound_mds.push_back(blend_error(others, learned.pieces[0], mine, theirs, q, false, true) / diagonal);
 
       tsm::MetricPiece isotropic;
       isotropic.M = Eigen::MatrixXd::Identity(q.size(), q.size()) / static_cast<double>(q.size());
@@ -86,6 +96,7 @@ TEST_CASE("LASA leave-one-out: MDS metric beside nearest neighbour and a tuned i
       const tsm::LeaveOneOut loo(others, theirs, learned.duration);
       tsm::tune_bandwidth(loo, isotropic);
       const double e_iso = blend_error(others, isotropic, mine, theirs, q, false) / diagonal;
+      bound_iso.push_back(blend_error(others, isotropic, mine, theirs, q, false, true) / diagonal);
       const double e_nn = blend_error(others, isotropic, mine, theirs, q, true) / diagonal;
       // The same two metrics with local-linear weights, alpha and ridge by the leave-one-out.
       tsm::MetricInitOptions local, gaussian;
@@ -94,6 +105,10 @@ TEST_CASE("LASA leave-one-out: MDS metric beside nearest neighbour and a tuned i
       const tsm::Metric learned_ll = tsm::init_metric(others, local);
       const double e_mds_ll = blend_error(others, learned_ll.pieces[0], mine, theirs, q, false) / diagonal;
       const tsm::Metric learned_g = tsm::init_metric(others, gaussian);
+      tsm::MetricInitOptions either;
+      either.shape.reset();  // mds or standardized, chosen by the six's leave-one-out
+      shape_choice.push_back(blend_error(others, tsm::init_metric(others, either).pieces[0], mine, theirs, q, false) /
+                             diagonal);
       shape_mds_g.push_back(blend_error(others, learned_g.pieces[0], mine, theirs, q, false) / diagonal);
       tsm::MetricPiece isotropic_ll = isotropic, best_ll = isotropic;
       isotropic_ll.kernel = tsm::Kernel::local_linear;
@@ -122,6 +137,7 @@ TEST_CASE("LASA leave-one-out: MDS metric beside nearest neighbour and a tuned i
     mds_ll.insert(mds_ll.end(), shape_mds_ll.begin(), shape_mds_ll.end());
     iso_ll.insert(iso_ll.end(), shape_iso_ll.begin(), shape_iso_ll.end());
     mds_g.insert(mds_g.end(), shape_mds_g.begin(), shape_mds_g.end());
+    choice.insert(choice.end(), shape_choice.begin(), shape_choice.end());
   }
   REQUIRE(mds.size() == 210);
   auto line = [](const char* name, const std::vector<double>& v) {
@@ -135,10 +151,13 @@ TEST_CASE("LASA leave-one-out: MDS metric beside nearest neighbour and a tuned i
   std::cout << "LASA leave-one-out, 210 held-out demonstrations, RMSE / bounding-box diagonal:\n";
   line("MDS, kernel by LOO", mds);
   line("MDS Gaussian (paper)", mds_g);
+  line("matrix by LOO too", choice);
   line("nearest neighbour", nn);
   line("tuned isotropic", iso);
   line("MDS local-linear", mds_ll);
   line("isotropic local-linear", iso_ll);
+  line("defaults, start bound", bound_mds);
+  line("isotropic, start bound", bound_iso);
   std::cout << "  MDS metric better than nearest neighbour on " << mds_beats_nn << " / 210, than tuned isotropic on "
             << mds_beats_iso << " / 210\n";
   // Blending with a learned bandwidth must not be worse than copying the nearest

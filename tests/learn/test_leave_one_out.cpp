@@ -143,3 +143,34 @@ TEST_CASE("tune_bandwidth in the factor form lands where the Gram form's does", 
     CHECK(cf <= cg * (1 + 1e-4));
   }
 }
+
+TEST_CASE("the local-linear leave-one-out gradient matches central differences", "[learn][loo]") {
+  for (const tsm::DmpSet* set : {&tsm::test::paper_dmps(), &noisy_paper_dmps()}) {
+    const tsm::LeaveOneOut loo(*set, tsm::normalized_rollouts(*set, 201), 5.0, tsm::LeaveOneOut::Form::gram);
+    for (double ridge : {0.0, 1e-3, 1.0}) {
+      tsm::LooWeighting weighting;
+      weighting.kernel = tsm::Kernel::local_linear;
+      weighting.ridge = ridge;
+      for (const auto& [t0, t1] : {std::pair{0.0, 5.0}, std::pair{3.2, 5.0}}) {
+        const tsm::LeaveOneOut::Piece piece = loo.prepare(t0, t1);
+        const Eigen::MatrixXd A = full_metric(0.5);
+        Eigen::MatrixXd gradient;
+        loo.squared_error(piece, A, &gradient, nullptr, false, weighting);
+        const double h = 1e-6;
+        for (Eigen::Index a = 0; a < 2; ++a)
+          for (Eigen::Index b = a; b < 2; ++b) {
+            Eigen::MatrixXd up = A, down = A;
+            up(a, b) += h;
+            down(a, b) -= h;
+            if (a != b) up(b, a) += h, down(b, a) -= h;
+            const double fd = (loo.squared_error(piece, up, nullptr, nullptr, false, weighting) -
+                               loo.squared_error(piece, down, nullptr, nullptr, false, weighting)) /
+                              (2 * h);
+            const double analytic = a == b ? gradient(a, b) : 2 * gradient(a, b);  // dC = <G, dA>
+            INFO("ridge " << ridge << ", piece [" << t0 << ", " << t1 << "], entry " << a << b);
+            CHECK(analytic == Approx(fd).epsilon(1e-5).margin(1e-8));
+          }
+      }
+    }
+  }
+}

@@ -60,6 +60,25 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
     rollouts_ = std::make_shared<const NormalizedRollouts>(normalized_rollouts(set, nodes));
   }
   nodes_ = rollouts_->nodes;
+  formulation_ = set.formulation;
+  starts_.resize(dofs_, demos_);
+  goals_.resize(dofs_, demos_);
+  for (Eigen::Index i = 0; i < demos_; ++i) {
+    starts_.col(i) = set.dmps[static_cast<std::size_t>(i)].start;
+    goals_.col(i) = set.dmps[static_cast<std::size_t>(i)].goal;
+  }
+  for (const QueryBinding& b : metric.bindings) {
+    const auto q = std::find(metric.query_names.begin(), metric.query_names.end(), b.query);
+    const auto d = std::find(set.dof_names.begin(), set.dof_names.end(), b.dof);
+    if (q == metric.query_names.end()) throw UsageError("a binding names the unknown query \"" + b.query + "\"");
+    if (d == set.dof_names.end())
+      throw UsageError("the metric binds \"" + b.query + "\" to \"" + b.dof +
+                       "\", which is not a degree of freedom of the DMP set");
+    bound_.push_back({q - metric.query_names.begin(), d - set.dof_names.begin(), b.to == QueryBinding::To::start});
+  }
+  start_offset_ = Eigen::VectorXd::Zero(dofs_);
+  goal_value_ = Eigen::VectorXd::Zero(dofs_);
+  goal_target_ = Eigen::VectorXd::Zero(dofs_);
   const auto nodes = static_cast<Eigen::Index>(nodes_);
   node_speed_.setZero(dofs_, nodes);
   for (Eigen::Index j = 0; j < nodes; ++j)
@@ -85,6 +104,13 @@ void Blender::reset(const Eigen::Ref<const Eigen::VectorXd>& query) {
   set_target(0, query_);
   weights_ = target_;
   duration_ = weighted_duration(weights_);
+  // Bound starts: the offset from the blended start, fixed for the run (the movement
+  // starts there). Bound goals: the value to reach, moved by eq. 3 on query changes.
+  start_offset_.setZero();
+  for (const Bound& b : bound_) {
+    if (b.start) start_offset_(b.dof) = query_(b.query) - starts_.row(b.dof).dot(weights_);
+    else goal_value_(b.dof) = goal_target_(b.dof) = query_(b.query);
+  }
   time_ = 0;
   rate_ = kInfinity;
   event_ = TransitionEvent{};
@@ -137,8 +163,10 @@ void Blender::step(double t, const Eigen::Ref<const Eigen::VectorXd>& query, Eig
   const double decay = std::exp(-rate_ * (t - time_));
   if (std::isfinite(rate_)) {
     weights_ = target_ + (weights_ - target_) * decay;
+    goal_value_ = goal_target_ + (goal_value_ - goal_target_) * decay;
   } else {
     weights_ = target_;
+    goal_value_ = goal_target_;
   }
   time_ = t;
   event_.kind = TransitionKind::none;
@@ -151,6 +179,8 @@ void Blender::step(double t, const Eigen::Ref<const Eigen::VectorXd>& query, Eig
     query_ = query;
     piece_ = piece;
     set_target(piece_, query_);
+    for (const Bound& b : bound_)
+      if (!b.start) goal_target_(b.dof) = query_(b.query);
     rate_ = options_.alpha_s ? *options_.alpha_s : adaptive_rate(t);
     event_.kind = query_changed ? TransitionKind::query : TransitionKind::boundary;
     event_.time = t;
@@ -158,6 +188,15 @@ void Blender::step(double t, const Eigen::Ref<const Eigen::VectorXd>& query, Eig
     event_.piece = piece_;
   }
   blend_at(t / duration_, weights_, y);
+  if (!bound_.empty()) bound_offsets(t / duration_, y);
+}
+
+void Blender::bound_offsets(double s, Eigen::Ref<Eigen::VectorXd> y) {
+  const double h = unit_start_response(formulation_, s);
+  for (const Bound& b : bound_) {
+    if (b.start) y(b.dof) += start_offset_(b.dof) * h;
+    else y(b.dof) += (goal_value_(b.dof) - goals_.row(b.dof).dot(weights_)) * (1 - h);
+  }
 }
 
 }  // namespace tsm

@@ -78,6 +78,10 @@ class Blender {
 
  private:
   double adaptive_rate(double t);
+  // The metric's query bindings: y += start_offset h(s) + goal_offset (1 - h(s)), with
+  // h the transformation system's response to a unit start offset (exact for the
+  // linear-phase formulation, whose rollout is linear in start, goal and forcing).
+  void bound_offsets(double s, Eigen::Ref<Eigen::VectorXd> y);
   double weighted_duration(const Eigen::VectorXd& w) const;
   void set_target(std::size_t piece, const Eigen::Ref<const Eigen::VectorXd>& query);
 
@@ -96,6 +100,14 @@ class Blender {
   Eigen::VectorXd query_, weights_, target_;
   Eigen::VectorXd gap_a_, gap_b_, gap_, speed_;
   TransitionEvent event_;
+  struct Bound {
+    Eigen::Index query, dof;
+    bool start;
+  };
+  std::vector<Bound> bound_;
+  Eigen::MatrixXd starts_, goals_;             // dofs x demos
+  Eigen::VectorXd start_offset_, goal_value_, goal_target_;  // per DOF (goal_*: the bound goal, moving by eq. 3)
+  Formulation formulation_;
 };
 
 }  // namespace tsm

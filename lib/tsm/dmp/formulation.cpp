@@ -64,4 +64,20 @@ double Formulation::amplitude(double start, double goal) const {
   return kind == FormulationKind::ijspeert2013 ? goal - start : 1.0;
 }
 
+double unit_start_response(const Formulation& formulation, double s) {
+  s = std::clamp(s, 0.0, 1.0);
+  const double a = formulation.alpha_z, k = formulation.alpha_z * formulation.beta_z;
+  const double disc = a * a - 4 * k;
+  if (std::fabs(disc) <= 1e-12 * a * a) {
+    const double r = a / 2;
+    return (1 + r * s) * std::exp(-r * s);
+  }
+  if (disc > 0) {
+    const double r1 = (-a + std::sqrt(disc)) / 2, r2 = (-a - std::sqrt(disc)) / 2;
+    return (r2 * std::exp(r1 * s) - r1 * std::exp(r2 * s)) / (r2 - r1);
+  }
+  const double sigma = a / 2, omega = std::sqrt(-disc) / 2;
+  return std::exp(-sigma * s) * (std::cos(omega * s) + sigma / omega * std::sin(omega * s));
+}
+
 }  // namespace tsm

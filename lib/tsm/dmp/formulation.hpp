@@ -56,4 +56,11 @@ struct Formulation {
   double amplitude(double start, double goal) const;
 };
 
+// The transformation system's response to a unit start offset with no forcing, in
+// normalized time s in [0, 1] (clamped): y'' + alpha_z y' + alpha_z beta_z y = 0,
+// y(0) = 1, y'(0) = 0 (critically damped by default: (1 + alpha_z s / 2) e^(-alpha_z s / 2)).
+// A rollout of the linear-phase formulation moved by delta in start and Delta in goal
+// changes by delta h(s) + Delta (1 - h(s)).
+double unit_start_response(const Formulation& formulation, double s);
+
 }  // namespace tsm

@@ -166,14 +166,15 @@ double LeaveOneOut::squared_error(const Piece& piece, const Eigen::MatrixXd& A, 
   if (gradient) gradient->setZero(q, q);
   if (per_demo) per_demo->assign(static_cast<std::size_t>(n), 0.0);
   if (piece.samples <= 0) return 0;
-  const bool local = weighting.kernel == Kernel::local_linear && !nearest_only;
+  const bool local = weighting.kernel == Kernel::local_linear && !nearest_only && piece.factored;
   auto error = [&](const Eigen::MatrixXd& a, Eigen::MatrixXd* g, std::vector<double>* each) {
     return piece.factored ? factor_error(piece, a, g, each, nearest_only, weighting)
                           : gram_error(piece, a, g, each, nearest_only, weighting);
   };
   const double value = error(A, local ? nullptr : gradient, per_demo);
   if (gradient && local) {
-    // dC/dA by central differences, symmetric perturbations: dC = <G, dA>.
+    // The factor form's local-linear gradient: dC/dA by central differences,
+    // symmetric perturbations, dC = <G, dA> (the Gram form's is analytic).
     const double h = 1e-5 * std::max(1e-300, A.cwiseAbs().maxCoeff());
     for (Eigen::Index a = 0; a < q; ++a)
       for (Eigen::Index b = a; b < q; ++b) {
@@ -196,12 +197,10 @@ double LeaveOneOut::gram_error(const Piece& piece, const Eigen::MatrixXd& A, Eig
                                const LooWeighting& weighting) const {
   const Eigen::Index n = demos(), q = queries_.rows();
   const bool local = weighting.kernel == Kernel::local_linear && !nearest_only;
-  LocalLinear fit(q);
-  Eigen::MatrixXd z, u;
-  if (local) {
-    z = fit.whitening(A) * queries_;
-    u.resize(q, n);
-  }
+  LocalLinear fit(q, n);
+  Eigen::MatrixXd e(q, n);
+  Eigen::VectorXd kernel(n), c(q + 1), beta(q + 1), p(n), m(n);
+  Eigen::MatrixXd x_sum(q, q);
   double total = 0;
   Eigen::VectorXd w(n), g(n), d(n);
   Eigen::VectorXd diff(q);
@@ -238,15 +237,47 @@ double LeaveOneOut::gram_error(const Piece& piece, const Eigen::MatrixXd& A, Eig
         sum += (w(k) = nearest_only ? (k == nearest ? 1.0 : 0.0) : std::exp(-(d(k) - d_min)));
     w /= sum;
     if (local) {
-      u = z.colwise() - z.col(i);
-      fit.weights(w, u, weighting.ridge, w);
+      kernel = w;
+      e = queries_.colwise() - queries_.col(i);  // e_k = q_k - q_i
+      fit.weights(kernel, e, A, weighting.ridge, w);
     }
     w(i) -= 1;  // w - e_i
     g.noalias() = piece.gram * w;
     const double error = w.dot(g);
     total += error;
     if (per_demo) (*per_demo)[static_cast<std::size_t>(i)] = error;
-    if (gradient && !nearest_only) {
+    if (gradient && local) {
+      // Through the local-linear fit (regressors x_k = [1, A e_k], ridge lambda diag(0, A),
+      // b = S^+ e1, w_k = s_k p_k with p_k = x_k^T b and s the normalized kernel values):
+      //   dE/dA = -sum_k s_k (phi_k - phibar) e_k e_k^T
+      //           + sym(sum_k s_k ((g_k - m_k) b_u - p_k beta_u) e_k^T) - lambda sym(beta_u b_u^T),
+      // beta = S^+ c, c = sum_k g_k s_k x_k, m_k = x_k^T beta, phi_k = p_k (g_k - m_k).
+      g *= 2;
+      const auto ae = fit.regressors(n);
+      const Eigen::VectorXd& b = fit.b();
+      c.setZero();
+      for (Eigen::Index k = 0; k < n; ++k) {
+        if (kernel(k) == 0) continue;
+        c(0) += g(k) * kernel(k);
+        c.tail(q) += g(k) * kernel(k) * ae.col(k);
+      }
+      fit.solve(c, beta);
+      double phibar = 0;
+      for (Eigen::Index k = 0; k < n; ++k) {
+        p(k) = b(0) + b.tail(q).dot(ae.col(k));
+        m(k) = beta(0) + beta.tail(q).dot(ae.col(k));
+        phibar += kernel(k) * p(k) * (g(k) - m(k));
+      }
+      x_sum.setZero();
+      for (Eigen::Index k = 0; k < n; ++k) {
+        if (kernel(k) == 0) continue;
+        const double phi = p(k) * (g(k) - m(k));
+        gradient->noalias() -= (kernel(k) * (phi - phibar)) * e.col(k) * e.col(k).transpose();
+        x_sum.noalias() += kernel(k) * ((g(k) - m(k)) * b.tail(q) - p(k) * beta.tail(q)) * e.col(k).transpose();
+      }
+      x_sum.noalias() -= weighting.ridge * beta.tail(q) * b.tail(q).transpose();
+      *gradient += 0.5 * (x_sum + x_sum.transpose());
+    } else if (gradient && !nearest_only) {
       w(i) += 1;
       g *= 2;
       double gbar = 0;
@@ -268,7 +299,7 @@ double LeaveOneOut::factor_error(const Piece& piece, const Eigen::MatrixXd& A, E
                                  std::vector<double>* per_demo, bool nearest_only,
                                  const LooWeighting& weighting) const {
   const bool local = weighting.kernel == Kernel::local_linear && !nearest_only;
-  LocalLinear fit(queries_.rows());
+  LocalLinear fit(queries_.rows(), demos());
   const Eigen::Index n = demos(), q = queries_.rows(), r = piece.factor.rows();
   const Eigen::MatrixXd& f = piece.factor;
   constexpr double cutoff = 50;  // weights below e^-50 of the nearest are dropped
@@ -330,8 +361,9 @@ double LeaveOneOut::factor_error(const Piece& piece, const Eigen::MatrixXd& A, E
         w = (d_min - d.array()).exp().matrix();
         w /= w.sum();
         if (local) {
-          ubuf = z.colwise() - z.col(i);
-          fit.weights(w, ubuf, weighting.ridge, w);
+          ubuf = queries_.colwise() - queries_.col(i);
+          kbuf = w;
+          fit.weights(kbuf, ubuf, A, weighting.ridge, w);
         }
         fv.noalias() = f * w;
         fv -= f.col(i);
@@ -368,10 +400,10 @@ double LeaveOneOut::factor_error(const Piece& piece, const Eigen::MatrixXd& A, E
           const auto m = static_cast<Eigen::Index>(index.size());
           for (Eigen::Index j = 0; j < m; ++j) {
             kbuf(j) = weight[static_cast<std::size_t>(j)];
-            ubuf.col(j) = z.col(index[static_cast<std::size_t>(j)]) - z.col(i);
+            ubuf.col(j) = queries_.col(index[static_cast<std::size_t>(j)]) - queries_.col(i);
           }
-          fit.weights(kbuf.head(m), ubuf.leftCols(m), weighting.ridge, kbuf.head(m));
-          for (Eigen::Index j = 0; j < m; ++j) weight[static_cast<std::size_t>(j)] = kbuf(j);
+          fit.weights(kbuf.head(m), ubuf.leftCols(m), A, weighting.ridge, w.head(m));
+          for (Eigen::Index j = 0; j < m; ++j) weight[static_cast<std::size_t>(j)] = w(j);
         }
         fv = -f.col(i);
         for (std::size_t m = 0; m < index.size(); ++m) fv.noalias() += weight[m] * f.col(index[m]);

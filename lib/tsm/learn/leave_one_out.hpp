@@ -86,7 +86,8 @@ class LeaveOneOut {
 
   // Sum over held-out demonstrations of the squared error (not yet averaged), under
   // the effective metric A = alpha M; with `gradient`, dC/dA is written there.
-  // A local-linear weighting's gradient is by central differences over A's entries.
+  // A local-linear weighting's gradient is analytic in the Gram form and by central
+  // differences over A's entries in the factor form.
   double squared_error(const Piece& piece, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient = nullptr,
                        std::vector<double>* per_demo = nullptr, bool nearest_only = false,
                        const LooWeighting& weighting = {}) const;

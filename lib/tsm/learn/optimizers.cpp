@@ -273,7 +273,11 @@ SearchResult search_lbfgs(const GradientObjective& f, const Eigen::VectorXd& sta
   LBFGSpp::LBFGSParam<double> param;
   param.epsilon = result.gradient_tolerance;
   param.epsilon_rel = 0;
-  param.past = 0;
+  // Also stop when the cost changed by less than 1e-6 (relative) over 3 iterations:
+  // along directions the cost cannot see (or with a finite-difference gradient) the
+  // gradient test alone never ends the search.
+  param.past = 3;
+  param.delta = 1e-6;
   param.max_iterations = o.iterations;
   param.linesearch = LBFGSpp::LBFGS_LINESEARCH_BACKTRACKING_STRONG_WOLFE;
   // A line search that fails (LBFGSpp throws) restarts the solver from the best point

@@ -189,6 +189,14 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
                              " queries with others (first: " + example +
                              "): their trajectory distances cannot be explained by a metric");
   }
+  // The isotropic alternative in standardized units: diag(1 / var(q_j)), unit trace
+  // (a query variable that never varies gets 0).
+  Eigen::MatrixXd standardized = Eigen::MatrixXd::Zero(q, q);
+  for (Eigen::Index c = 0; c < q; ++c) {
+    const double var = centred.col(c).squaredNorm() / static_cast<double>(n);
+    standardized(c, c) = var > 0 ? 1.0 / var : 0.0;
+  }
+  standardized /= standardized.trace();
   gram.diagonal().array() += 1e-9 * gram_trace / static_cast<double>(q);
   const Eigen::LDLT<Eigen::MatrixXd> solver(gram);
 
@@ -283,6 +291,10 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
     if (piece.kernel == Kernel::local_linear)
       piece.ridge = options.ridge.value_or(options.ridge_candidates.empty() ? 0.0 : options.ridge_candidates.front());
     normalize_piece(raw, 1.0, piece);
+    if (options.shape == MetricShape::standardized && piece.alpha > 0) {
+      piece.M = standardized;
+      piece_report.shape = MetricShape::standardized;
+    }
     if (piece.alpha > 0) {
       switch (options.bandwidth) {
         case BandwidthRule::fixed:
@@ -303,7 +315,8 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
             return samples ? tune_bandwidth(loo, *samples, piece, report_to) : tune_bandwidth(loo, piece, report_to);
           };
           const bool choose = !options.kernel;
-          if (choose || (piece.kernel == Kernel::local_linear && !options.ridge)) {
+          const bool choose_shape = !options.shape && !loo.factored();
+          if (choose || choose_shape || (piece.kernel == Kernel::local_linear && !options.ridge)) {
             // alpha with the kernel and the ridge: the best alpha for each candidate
             // (the Gaussian first when the kernel is chosen too; ties keep the earlier).
             std::vector<std::pair<Kernel, double>> candidates;
@@ -311,17 +324,25 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
             if (options.ridge) candidates.emplace_back(Kernel::local_linear, *options.ridge);
             else
               for (double ridge : options.ridge_candidates) candidates.emplace_back(Kernel::local_linear, ridge);
+            if (candidates.empty()) candidates.emplace_back(piece.kernel, piece.ridge);
+            std::vector<std::pair<MetricShape, Eigen::MatrixXd>> shapes;
+            if (options.shape != MetricShape::standardized) shapes.emplace_back(MetricShape::mds, piece.M);
+            if (choose_shape || options.shape == MetricShape::standardized)
+              shapes.emplace_back(MetricShape::standardized, standardized);
             double best = 1e300;
             MetricPiece chosen = piece;
-            for (const auto& [kernel, ridge] : candidates) {
-              piece.kernel = kernel;
-              piece.ridge = ridge;
-              const double c = tune();
-              if (c < best) {
-                best = c;
-                chosen = piece;
+            for (const auto& [shape, matrix] : shapes)
+              for (const auto& [kernel, ridge] : candidates) {
+                piece.M = matrix;
+                piece.kernel = kernel;
+                piece.ridge = ridge;
+                const double c = tune();
+                if (c < best) {
+                  best = c;
+                  chosen = piece;
+                  piece_report.shape = shape;
+                }
               }
-            }
             piece = chosen;
           } else {
             tune();
@@ -357,6 +378,9 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
                         : options.bandwidth == BandwidthRule::paper   ? "paper"
                                                                       : "fixed";
   if (options.bandwidth == BandwidthRule::fixed) record["alpha"] = options.alpha;
+  Json shapes = Json::array();
+  for (const PieceReport& r : out.pieces) shapes.push_back(r.shape == MetricShape::mds ? "mds" : "standardized");
+  record["matrix"] = shapes;
   record["kernel"] = options.kernel ? kernel_name(*options.kernel)
                      : options.bandwidth == BandwidthRule::loo ? "loo" : "gaussian";
   Json residuals = Json::array();

@@ -37,6 +37,8 @@ enum class BandwidthRule {
   fixed     // alpha given
 };
 
+enum class MetricShape { mds, standardized };
+
 struct MetricInitOptions {
   bool split_extrema = false;         // boundaries at the mean trajectory's extrema and speed minima
   std::optional<int> pieces;          // N uniform pieces over [0, duration]
@@ -52,6 +54,14 @@ struct MetricInitOptions {
   // from ridge_candidates, or the smallest candidate for the other rules.
   std::optional<double> ridge;
   std::vector<double> ridge_candidates{1e-4, 1e-2, 1, 100};
+  // The matrix of every piece: the one multidimensional scaling learns (mds, the
+  // default), or the isotropic one in standardized query units, M = diag(1 / var(q_j))
+  // (standardized). Unset: with the loo bandwidth rule and up to
+  // LeaveOneOut::gram_form_limit demonstrations, whichever has the lower leave-one-out
+  // cost; otherwise mds. (On LASA's six demonstrations per fold that choice scores
+  // worse on the held-out seventh than mds alone, 4.48 % against 4.32 %: it is not
+  // the default.)
+  std::optional<MetricShape> shape = MetricShape::mds;
   double sample_step = 0.005;         // seconds of metric time between distance samples
   // The leave-one-out's form (tests force one; by default it follows the set's size).
   LeaveOneOut::Form loo_form = LeaveOneOut::Form::automatic;
@@ -60,6 +70,7 @@ struct MetricInitOptions {
 };
 
 struct PieceReport {
+  MetricShape shape = MetricShape::mds;  // the matrix the piece kept
   double residual = 0;                // relative, in [0, 1]
   Eigen::Index embedding_dims = 0;
   Eigen::MatrixXd raw_M;              // before normalization (units of trajectory^2 per query^2)

@@ -1,5 +1,7 @@
 #include "tsm/metric/metric.hpp"
 
+#include <algorithm>
+
 #include <cmath>
 
 #include <Eigen/Eigenvalues>
@@ -77,6 +79,12 @@ Json metric_to_json(const Metric& metric) {
     pieces.push_back(std::move(j));
   }
   doc["pieces"] = std::move(pieces);
+  if (!metric.bindings.empty()) {
+    Json bindings = Json::array();
+    for (const QueryBinding& b : metric.bindings)
+      bindings.push_back(Json{{"query", b.query}, {"dof", b.dof}, {"to", b.to == QueryBinding::To::start ? "start" : "goal"}});
+    doc["bindings"] = std::move(bindings);
+  }
   if (!metric.record.empty()) doc["record"] = metric.record;
   return doc;
 }
@@ -169,6 +177,24 @@ Metric metric_from_document(const Document& doc) {
     pieces.at(pieces.size() - 1).at("t_end").fail("the last piece must end at the duration " +
                                                  format_number(metric.duration));
   metric.pieces.back().t_end = metric.duration;
+  if (root.has("bindings")) {
+    const Node bindings = root.at("bindings");
+    for (std::size_t k = 0; k < bindings.size(); ++k) {
+      const Node b = bindings.at(k);
+      QueryBinding binding;
+      binding.query = b.at("query").string();
+      if (std::find(metric.query_names.begin(), metric.query_names.end(), binding.query) == metric.query_names.end())
+        b.at("query").fail("\"" + excerpt(binding.query) + "\" is not one of the query names");
+      binding.dof = b.at("dof").string();
+      const std::string to = b.at("to").string();
+      if (to == "goal") binding.to = QueryBinding::To::goal;
+      else if (to != "start") b.at("to").fail("expected start or goal");
+      for (const QueryBinding& other : metric.bindings)
+        if (other.dof == binding.dof && other.to == binding.to)
+          b.fail("the " + to + " of \"" + excerpt(binding.dof) + "\" is bound twice");
+      metric.bindings.push_back(binding);
+    }
+  }
   if (root.has("record")) metric.record = root.at("record").json();
   return metric;
 }

@@ -41,10 +41,21 @@ struct MetricPiece {
 // "gaussian" or "local-linear".
 std::string kernel_name(Kernel kernel);
 
+// A query variable bound to a degree of freedom's start or goal (LASA's start point,
+// reach's target): the blended DMP is then rolled out from, or to, the bound value,
+// by the DMP's own start and goal adaptation on top of the blended forcing terms.
+struct QueryBinding {
+  enum class To { start, goal };
+  std::string query;  // a query name
+  std::string dof;    // a degree of freedom of the DMP set (checked when blending)
+  To to = To::start;
+};
+
 struct Metric {
   std::vector<std::string> query_names;
   double duration = 1;
   std::vector<MetricPiece> pieces;
+  std::vector<QueryBinding> bindings;
   Json record = Json::object();   // provenance: how the metric was made (metric-init, segment)
 
   // The piece that covers metric time t (the first for t < 0, the last past the end).

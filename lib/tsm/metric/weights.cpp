@@ -7,53 +7,64 @@
 
 namespace tsm {
 
-LocalLinear::LocalLinear(Eigen::Index q)
-    : eigen_(q), root_(q, q), system_(q + 1, q + 1), slope_(q), b_(q + 1), solver_(q + 1) {}
+LocalLinear::LocalLinear(Eigen::Index q, Eigen::Index n)
+    : eigen_(q + 1), metric_eigen_(q), system_(q + 1, q + 1), ae_(q, n), b_(q + 1), rhs_(q + 1), projected_(q + 1),
+      scale_(q + 1) {}
 
-const Eigen::MatrixXd& LocalLinear::whitening(const Eigen::MatrixXd& A) {
-  system_.topLeftCorner(A.rows(), A.cols()) = 0.5 * (A + A.transpose());  // scratch: the symmetric part
-  eigen_.compute(system_.topLeftCorner(A.rows(), A.cols()));
-  for (Eigen::Index k = 0; k < A.rows(); ++k)
-    root_.row(k) = std::sqrt(std::max(0.0, eigen_.eigenvalues()(k))) * eigen_.eigenvectors().col(k).transpose();
-  return root_;
+void LocalLinear::solve(const Eigen::Ref<const Eigen::VectorXd>& c, Eigen::Ref<Eigen::VectorXd> out) {
+  // S^+ c as D S'^+ D c, S' = D S D with unit diagonal (D = diag(S)^-1/2), so that the
+  // tolerance does not depend on the scales of the intercept, the slopes and the ridge.
+  const auto& values = eigen_.eigenvalues();
+  const double tolerance = 1e-12 * values.cwiseAbs().maxCoeff();
+  projected_.noalias() = eigen_.eigenvectors().transpose() * scale_.cwiseProduct(c);
+  for (Eigen::Index k = 0; k < values.size(); ++k) projected_(k) = values(k) > tolerance ? projected_(k) / values(k) : 0.0;
+  out.noalias() = eigen_.eigenvectors() * projected_;
+  out.array() *= scale_.array();
 }
 
-bool LocalLinear::weights(const Eigen::Ref<const Eigen::VectorXd>& k, const Eigen::Ref<const Eigen::MatrixXd>& u,
-                          double ridge, Eigen::Ref<Eigen::VectorXd> out) {
-  const Eigen::Index q = u.rows(), n = k.size();
+bool LocalLinear::weights(const Eigen::Ref<const Eigen::VectorXd>& k, const Eigen::Ref<const Eigen::MatrixXd>& e,
+                          const Eigen::MatrixXd& A, double ridge, Eigen::Ref<Eigen::VectorXd> out) {
+  const Eigen::Index q = e.rows(), n = k.size();
   const double total = k.sum();
+  ae_.leftCols(n).noalias() = A * e;
   // The normal equations of the weighted fit, with the kernel values scaled to sum 1.
   system_.setZero();
   for (Eigen::Index i = 0; i < n; ++i) {
     const double ki = k(i) / total;
     if (ki == 0) continue;
     system_(0, 0) += ki;
-    system_.block(1, 0, q, 1).noalias() += ki * u.col(i);
-    system_.bottomRightCorner(q, q).noalias() += ki * u.col(i) * u.col(i).transpose();
+    system_.block(1, 0, q, 1).noalias() += ki * ae_.col(i);
+    system_.bottomRightCorner(q, q).noalias() += ki * ae_.col(i) * ae_.col(i).transpose();
   }
   system_.block(0, 1, 1, q) = system_.block(1, 0, q, 1).transpose();
-  system_.bottomRightCorner(q, q).diagonal().array() += ridge;
-  solver_.compute(system_);
-  const auto& d = solver_.vectorD();
-  const double largest = d.cwiseAbs().maxCoeff();
-  if (solver_.info() != Eigen::Success || !(d.minCoeff() > 1e-12 * largest)) {
-    out = k / total;
+  system_.bottomRightCorner(q, q).noalias() += ridge * A;
+  for (Eigen::Index r = 0; r <= q; ++r) scale_(r) = system_(r, r) > 0 ? 1 / std::sqrt(system_(r, r)) : 0.0;
+  system_ = scale_.asDiagonal() * system_ * scale_.asDiagonal();
+  eigen_.compute(system_);
+  rhs_.setZero();
+  rhs_(0) = 1;
+  solve(rhs_, b_);
+  for (Eigen::Index i = 0; i < n; ++i) out(i) = k(i) == 0 ? 0.0 : k(i) / total * (b_(0) + b_.tail(q).dot(ae_.col(i)));
+  const double sum = out.sum();  // `k` and `out` must not overlap
+  // Rank of S against 1 + rank(A): fewer means the fit is underdetermined.
+  const double s_tolerance = 1e-12 * eigen_.eigenvalues().cwiseAbs().maxCoeff();
+  const Eigen::Index s_rank = (eigen_.eigenvalues().array() > s_tolerance).count();
+  metric_eigen_.compute(A, Eigen::EigenvaluesOnly);
+  const double a_tolerance = 1e-12 * metric_eigen_.eigenvalues().cwiseAbs().maxCoeff();
+  const Eigen::Index a_rank = (metric_eigen_.eigenvalues().array() > a_tolerance).count();
+  if (!(std::fabs(sum) > 1e-12) || !std::isfinite(sum) || !out.allFinite()) {
+    out = k / total;  // nothing sensible (a query so far that the fit overflows): the Gaussian weights
     return false;
   }
-  b_.setZero();
-  b_(0) = 1;
-  solver_.solveInPlace(b_);
-  slope_ = b_.tail(q);
-  for (Eigen::Index i = 0; i < n; ++i) out(i) = k(i) == 0 ? 0.0 : k(i) / total * (b_(0) + slope_.dot(u.col(i)));
-  out /= out.sum();  // 1 up to the solve's rounding; exactly 1 after
-  return true;
+  out /= sum;  // 1 up to the solve's rounding; exactly 1 after
+  return s_rank >= 1 + a_rank;
 }
 
 KernelWeights::KernelWeights(const Eigen::MatrixXd& queries)
     : queries_(queries), diff_(queries.rows(), queries.cols()), mdiff_(queries.rows(), queries.cols()),
       d2_(queries.cols()), r_(queries.cols()), delta_(queries.cols()),
-      mu_(queries.rows(), queries.cols()), anchor_(queries.rows()), local_(queries.rows()),
-      whitened_(queries.rows(), queries.cols()), effective_(queries.rows(), queries.rows()) {
+      mu_(queries.rows(), queries.cols()), anchor_(queries.rows()), local_(queries.rows(), queries.cols()),
+      effective_(queries.rows(), queries.rows()), gaussian_(queries.cols()) {
   if (queries.cols() == 0) throw UsageError("weights need at least one demonstration");
 }
 
@@ -108,12 +119,11 @@ void KernelWeights::compute(const MetricPiece& piece, const Eigen::Ref<const Eig
   out /= out.sum();  // >= 1: the nearest term is exactly 1
   fell_back_ = false;
   if (piece.kernel == Kernel::local_linear && piece.alpha > 0) {
-    // u_i = T^T (q_i - q), T T^T = alpha M (the differences as computed above, e_i / halve).
-    diff_ = queries_.colwise() - query;
-    if (!diff_.allFinite()) return;  // a query beyond the doubles: the Gaussian weights stand
+    diff_ = queries_.colwise() - query;  // e_i = q_i - q
+    if (!diff_.allFinite()) return;      // a query beyond the doubles: the Gaussian weights stand
     effective_ = piece.alpha * piece.M;
-    whitened_.noalias() = local_.whitening(effective_) * diff_;
-    fell_back_ = !local_.weights(out, whitened_, piece.ridge, out);
+    gaussian_ = out;
+    fell_back_ = !local_.weights(gaussian_, diff_, effective_, piece.ridge, out);
     if (fell_back_) ++fallbacks_;
   }
 }

@@ -15,12 +15,13 @@
 //   w = e1^T (X^T K X + lambda R)^-1 X^T K,  X = [1, u_i^T],  K = diag(s_i),  R = diag(0, I),
 //
 // with u_i = T^T (q_i - q) the whitened query differences (T T^T = alpha M, so
-// ||u_i||^2 = alpha d_i^2) and lambda the piece's ridge. The weights still sum to 1 and
+// ||u_i||^2 = alpha d_i^2) and lambda the piece's ridge (computed in the equivalent
+// dual form of LocalLinear::weights). The weights still sum to 1 and
 // the blend stays a linear combination of the demonstrations (eq. 1), but they may be
 // negative; lambda -> infinity gives back the Gaussian blend. The ridge acts on
 // whitened slopes, so it is dimensionless and does not depend on the units of the
 // query. When the system is singular (no ridge and fewer than q + 1 demonstrations
-// with weight, in general position) the Gaussian weights are used and the call says so.
+// with weight, in general position) the minimum-norm fit is used and the call says so.
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
@@ -31,22 +32,31 @@ namespace tsm {
 
 class LocalLinear {
  public:
-  explicit LocalLinear(Eigen::Index query_dims);  // allocates every buffer
-
-  // T^T for the effective metric A (q x q): rows are sqrt(lambda_k) v_k^T. No allocation.
-  const Eigen::MatrixXd& whitening(const Eigen::MatrixXd& A);
+  // Buffers for q query variables and up to n demonstrations.
+  LocalLinear(Eigen::Index query_dims, Eigen::Index demos);
 
   // The local-linear weights from kernel values `k` (>= 0, any scale; zeros are left
-  // out) and whitened differences `u` (q x n). Returns false when the system was
-  // singular; `out` is then k / sum k. No allocation.
-  bool weights(const Eigen::Ref<const Eigen::VectorXd>& k, const Eigen::Ref<const Eigen::MatrixXd>& u, double ridge,
-               Eigen::Ref<Eigen::VectorXd> out);
+  // out; `k` and `out` must not overlap), query differences `e` (q x n, e_j = q_j - q) and the effective metric A =
+  // alpha M. The fit uses the regressors x_j = [1, (A e_j)^T] with the ridge
+  // lambda diag(0, A): the whitened form above in its dual variables (slope c = T^T g
+  // for x = [1, A e]), the same weights with no square root of A, so that they are a
+  // smooth function of A. S = X^T K X + lambda diag(0, A) is solved by its
+  // pseudo-inverse (eigenvalues below 1e-12 of the largest dropped): the directions A
+  // ignores drop out. Returns false when S has a smaller rank than 1 + rank(A) (fewer
+  // demonstrations with weight than the fit needs; the minimum-norm fit is used then).
+  // No allocation.
+  bool weights(const Eigen::Ref<const Eigen::VectorXd>& k, const Eigen::Ref<const Eigen::MatrixXd>& e,
+               const Eigen::MatrixXd& A, double ridge, Eigen::Ref<Eigen::VectorXd> out);
+
+  // After weights(): b = S^+ e1, the regressors A e (q x n), and S^+ c for any c.
+  const Eigen::VectorXd& b() const { return b_; }
+  auto regressors(Eigen::Index n) const { return ae_.leftCols(n); }
+  void solve(const Eigen::Ref<const Eigen::VectorXd>& c, Eigen::Ref<Eigen::VectorXd> out);
 
  private:
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen_;
-  Eigen::MatrixXd root_, system_;
-  Eigen::VectorXd slope_, b_;
-  Eigen::LDLT<Eigen::MatrixXd> solver_;
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen_, metric_eigen_;
+  Eigen::MatrixXd system_, ae_;
+  Eigen::VectorXd b_, rhs_, projected_, scale_;
 };
 
 class KernelWeights {
@@ -60,8 +70,8 @@ class KernelWeights {
 
   // The squared distances of the last compute().
   const Eigen::VectorXd& squared_distances() const { return d2_; }
-  // Whether the last compute() of a local-linear piece had to fall back to the
-  // Gaussian weights (a singular system), and how often that happened so far.
+  // Whether the last compute() of a local-linear piece had a singular system (fewer
+  // demonstrations with weight than the fit needs), and how often that happened so far.
   bool fell_back() const { return fell_back_; }
   long fallbacks() const { return fallbacks_; }
   Eigen::Index demos() const { return queries_.cols(); }
@@ -73,7 +83,8 @@ class KernelWeights {
   Eigen::MatrixXd mu_;
   Eigen::VectorXd anchor_;
   LocalLinear local_;
-  Eigen::MatrixXd whitened_, effective_;
+  Eigen::MatrixXd effective_;
+  Eigen::VectorXd gaussian_;
   bool fell_back_ = false;
   long fallbacks_ = 0;
 };
