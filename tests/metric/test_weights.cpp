@@ -76,16 +76,20 @@ TEST_CASE("the cutoff zeroes distant demonstrations but never the nearest", "[me
   CHECK((w.array() == 0.25).all());
 }
 
-TEST_CASE("computing weights allocates nothing", "[metric][weights]") {
+TEST_CASE("computing weights allocates nothing, Gaussian or local-linear", "[metric][weights]") {
   std::mt19937_64 rng(3);
-  const tsm::MetricPiece piece = random_piece(rng, 3);
+  tsm::MetricPiece piece = random_piece(rng, 3);
   const Eigen::MatrixXd queries = Eigen::MatrixXd::Random(3, 100);
   tsm::KernelWeights kernel(queries);
   Eigen::VectorXd w(100);
   const Eigen::Vector3d q(0.1, 0.2, 0.3);
-  CHECK(tsm::test::allocations_during([&] {
-          for (int k = 0; k < 100; ++k) kernel.compute(piece, q, w);
-        }) == 0);
+  for (const tsm::Kernel k : {tsm::Kernel::gaussian, tsm::Kernel::local_linear}) {
+    piece.kernel = k;
+    piece.ridge = k == tsm::Kernel::local_linear ? 0.01 : 0.0;
+    CHECK(tsm::test::allocations_during([&] {
+            for (int r = 0; r < 100; ++r) kernel.compute(piece, q, w);
+          }) == 0);
+  }
 }
 
 namespace {
@@ -153,18 +157,4 @@ TEST_CASE("a large ridge gives the Gaussian weights; a singular system is said",
   CHECK(pair.fell_back());
   CHECK(pair.fallbacks() == 1);
   CHECK(w2.sum() == Approx(1));  // the minimum-norm fit along the line through the two
-}
-
-TEST_CASE("computing local-linear weights allocates nothing", "[metric][weights]") {
-  std::mt19937_64 rng(3);
-  tsm::MetricPiece piece = random_piece(rng, 3);
-  piece.kernel = tsm::Kernel::local_linear;
-  piece.ridge = 0.01;
-  const Eigen::MatrixXd queries = Eigen::MatrixXd::Random(3, 100);
-  tsm::KernelWeights kernel(queries);
-  Eigen::VectorXd w(100);
-  const Eigen::Vector3d q(0.1, 0.2, 0.3);
-  CHECK(tsm::test::allocations_during([&] {
-          for (int k = 0; k < 100; ++k) kernel.compute(piece, q, w);
-        }) == 0);
 }
