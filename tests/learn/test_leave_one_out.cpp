@@ -1,4 +1,5 @@
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -23,17 +24,46 @@ TEST_CASE("the leave-one-out cost equals the blend of the others written out", "
   const tsm::LeaveOneOut loo(set, r, 5.0);
   const tsm::MetricPiece piece = isotropic(0.3, 5.0);
   const auto n = static_cast<Eigen::Index>(set.dmps.size());
-  double sum = 0;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    Eigen::VectorXd w = Eigen::VectorXd::Zero(n);
-    for (Eigen::Index j = 0; j < n; ++j) {
-      if (j == i) continue;
-      const Eigen::Vector2d d = set.dmps[j].query - set.dmps[i].query;
-      w(j) = std::exp(-0.3 * 0.5 * d.squaredNorm());
+  // The twin rule written out plainly: in each of 20 equal windows of the nodes, j is
+  // a twin of i when their squared distance summed over the window is at most 1e-4
+  // of the median over pairs (none when every other one is).
+  const std::size_t windows = 20;
+  std::vector<std::vector<std::vector<char>>> twin(windows, std::vector<std::vector<char>>(n, std::vector<char>(n, 0)));
+  for (std::size_t k = 0; k < windows; ++k) {
+    Eigen::MatrixXd d2 = Eigen::MatrixXd::Zero(n, n);
+    for (std::size_t node = k * r.nodes / windows; node < (k + 1) * r.nodes / windows; ++node)
+      for (Eigen::Index i = 0; i < n; ++i)
+        for (Eigen::Index j = 0; j < n; ++j) d2(i, j) += std::pow(r.node_positions(node)(0, i) - r.node_positions(node)(0, j), 2);
+    std::vector<double> pairs;
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (Eigen::Index j = i + 1; j < n; ++j) pairs.push_back(d2(i, j));
+    std::sort(pairs.begin(), pairs.end());
+    const double median = pairs.size() % 2 ? pairs[pairs.size() / 2]
+                                           : 0.5 * (pairs[pairs.size() / 2 - 1] + pairs[pairs.size() / 2]);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      int count = 0;
+      for (Eigen::Index j = 0; j < n; ++j) count += (twin[k][i][j] = j != i && d2(i, j) <= 1e-4 * median);
+      if (count == n - 1) std::fill(twin[k][i].begin(), twin[k][i].end(), 0);
     }
-    w /= w.sum();
-    for (std::size_t k = 0; k < r.nodes; ++k) sum += std::pow(r.node_positions(k).row(0).dot(w) - r.node_positions(k)(0, i), 2);
   }
+  double sum = 0;
+  int same_h_twins = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    same_h_twins += twin[0][i][(i / 3) * 3 + (i + 1) % 3];  // h-major grid: i's next-v neighbour
+    for (std::size_t node = 0; node < r.nodes; ++node) {
+      const std::size_t k = node * windows / r.nodes;
+      const std::size_t window = (k + 1) * r.nodes / windows <= node ? k + 1 : k;
+      Eigen::VectorXd w = Eigen::VectorXd::Zero(n);
+      for (Eigen::Index j = 0; j < n; ++j) {
+        if (j == i || twin[window][i][j]) continue;
+        const Eigen::Vector2d d = set.dmps[j].query - set.dmps[i].query;
+        w(j) = std::exp(-0.3 * 0.5 * d.squaredNorm());
+      }
+      w /= w.sum();
+      sum += std::pow(r.node_positions(node).row(0).dot(w) - r.node_positions(node)(0, i), 2);
+    }
+  }
+  CHECK(same_h_twins == n);  // at the start y does not depend on v: same-h demonstrations are twins
   CHECK(loo.piece_cost(piece) == Approx(sum / (15.0 * 101)).epsilon(1e-12));
   tsm::Metric m;
   m.query_names = {"h", "v"};
@@ -88,18 +118,74 @@ TEST_CASE("the factor form of the leave-one-out agrees with the Gram form", "[le
     for (const auto& [t0, t1] : {std::pair{0.0, 5.0}, std::pair{0.0, 3.0}, std::pair{3.2, 5.0}}) {
       const tsm::LeaveOneOut::Piece pg = gram.prepare(t0, t1), pf = factor.prepare(t0, t1);
       CHECK(pg.samples == pf.samples);
-      CHECK(pg.twins == pf.twins);  // before t = 3 the noiseless set has twins (same h)
+      CHECK(pg.twins == pf.twins);
+      // The Gram form's rounding: (w - e)^T G (w - e) loses about eps * max|G| per
+      // held-out demonstration when the error is near zero (same-h neighbours before t = 3).
+      const double rounding = 1e-13 * static_cast<double>(pg.gram.rows()) * pg.gram.cwiseAbs().maxCoeff();
       for (double alpha : {0.01, 0.3, 3.0, 300.0}) {
         const Eigen::MatrixXd A = full_metric(alpha);
         Eigen::MatrixXd grad_g, grad_f;
         std::vector<double> per_g, per_f;
         const double eg = gram.squared_error(pg, A, &grad_g, &per_g);
         const double ef = factor.squared_error(pf, A, &grad_f, &per_f);
-        CHECK(ef == Approx(eg).epsilon(1e-9));
-        CHECK((grad_f - grad_g).norm() <= 1e-8 * grad_g.norm() + 1e-12 * eg);
-        for (std::size_t i = 0; i < per_g.size(); ++i) CHECK(per_f[i] == Approx(per_g[i]).epsilon(1e-8).margin(1e-12 * eg));
+        CHECK(ef == Approx(eg).epsilon(1e-9).margin(rounding));
+        CHECK((grad_f - grad_g).norm() <= 1e-8 * grad_g.norm() + 1e-12 * eg + rounding);
+        for (std::size_t i = 0; i < per_g.size(); ++i) CHECK(per_f[i] == Approx(per_g[i]).epsilon(1e-8).margin(rounding));
         CHECK(factor.squared_error(pf, A, nullptr, nullptr, true) ==
-              Approx(gram.squared_error(pg, A, nullptr, nullptr, true)).epsilon(1e-9));
+              Approx(gram.squared_error(pg, A, nullptr, nullptr, true)).epsilon(1e-9).margin(rounding));
+      }
+    }
+  }
+}
+
+TEST_CASE("the leave-one-out cost of a metric does not depend on its piece layout", "[learn][loo]") {
+  // One piece over [0, 5] and the same piece written three times (cut at 1 and 2.6,
+  // neither on a twin window's edge): every node is judged with the same weights and
+  // the same twins left out, so the costs must agree to rounding, whatever the kernel
+  // and the form. The noiseless paper set has twins before t = 3 only (same h), so
+  // its one piece is scored as blocks; the noisy set has a duplicated demonstration
+  // (another query, the same trajectory), a twin over the whole axis.
+  tsm::DmpSet duplicated = noisy_paper_dmps();
+  duplicated.dmps.push_back(duplicated.dmps[4]);
+  duplicated.dmps.back().query(1) += 0.5;
+  for (const tsm::DmpSet* set : {&tsm::test::paper_dmps(), static_cast<const tsm::DmpSet*>(&duplicated)}) {
+    for (const tsm::LeaveOneOut::Form form : {tsm::LeaveOneOut::Form::gram, tsm::LeaveOneOut::Form::factor}) {
+      const tsm::LeaveOneOut loo(*set, tsm::normalized_rollouts(*set, 201), 5.0, form);
+      for (const tsm::Kernel kernel : {tsm::Kernel::gaussian, tsm::Kernel::local_linear}) {
+        tsm::MetricPiece piece;
+        piece.t_begin = 0;
+        piece.t_end = 5;
+        piece.M = full_metric(1.0);
+        piece.alpha = 0.4;
+        piece.kernel = kernel;
+        piece.ridge = kernel == tsm::Kernel::local_linear ? 0.01 : 0.0;
+        tsm::Metric one, three;
+        one.duration = three.duration = 5;
+        one.pieces = {piece};
+        for (const auto& [t0, t1] : {std::pair{0.0, 1.0}, std::pair{1.0, 2.6}, std::pair{2.6, 5.0}}) {
+          tsm::MetricPiece p = piece;
+          p.t_begin = t0;
+          p.t_end = t1;
+          three.pieces.push_back(p);
+        }
+        const double c1 = loo.cost(one), c3 = loo.cost(three);
+        CHECK(c1 > 0);
+        CHECK(c3 == Approx(c1).epsilon(1e-12));
+      }
+      const tsm::LeaveOneOut::Piece early = loo.prepare(0, 1), late = loo.prepare(4, 5), whole = loo.prepare(0, 5);
+      INFO("duplicated set " << (set == &duplicated) << ", late blocks " << late.blocks.size());
+      REQUIRE(late.blocks.empty());
+      CHECK(late.twins[0].empty());
+      if (set == &duplicated) {
+        CHECK(late.twins[4] == std::vector<Eigen::Index>{15});
+        CHECK(late.twins[15] == std::vector<Eigen::Index>{4});
+      } else {
+        // Demonstrations 0, 1, 2 are h = 3 at v = 1, 2, 3: twins at the start, not
+        // after t = 3 (the DMPs' smoothing of the kink at t = 3 makes the windows just
+        // before and after it segments of their own).
+        REQUIRE(early.blocks.empty());
+        CHECK(early.twins[0] == std::vector<Eigen::Index>{1, 2});
+        CHECK(whole.blocks.size() >= 2);
       }
     }
   }

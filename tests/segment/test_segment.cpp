@@ -7,9 +7,12 @@
 #include "tsm/segment/segment.hpp"
 
 namespace {
+// Gaussian pieces (paper.mk's setting b): with the default kernel choice some pieces
+// are local-linear, and comparing their M alone says little (the segmentation issue).
 tsm::Metric refined_uniform(int pieces) {
   tsm::MetricInitOptions o;
   o.pieces = pieces;
+  o.kernel = tsm::Kernel::gaussian;
   const tsm::Metric init = tsm::init_metric(tsm::test::paper_dmps(), o);
   const tsm::LooCost cost(tsm::test::paper_dmps(), init);
   tsm::RefineOptions r;

@@ -20,6 +20,19 @@ LeaveOneOut::LeaveOneOut(const DmpSet& set, NormalizedRollouts rollouts, double 
   for (Eigen::Index i = 0; i < n; ++i) queries_.col(i) = set.dmps[static_cast<std::size_t>(i)].query;
   factored_ = form == Form::factor || (form == Form::automatic && n > gram_form_limit);
   if (factored_) centred_ = queries_.colwise() - queries_.rowwise().mean();
+  // The twins, once, in fixed windows of the time axis (layout-independent; see the header).
+  const std::size_t nodes = rollouts_.nodes;
+  const std::size_t windows = n <= window_twin_limit ? std::min<std::size_t>(twin_windows, nodes) : 1;
+  for (std::size_t k = 0; k < windows; ++k) {
+    const std::size_t a = k * nodes / windows, b = (k + 1) * nodes / windows;
+    if (b <= a) continue;
+    Piece window = factored_ ? prepare_factor(a, b) : prepare_gram(a, b);
+    std::vector<std::vector<Eigen::Index>> twins = find_twins(window);
+    if (!segments_.empty() && segments_.back().twins == twins)
+      segments_.back().end = b;
+    else
+      segments_.push_back({a, b, std::move(twins)});
+  }
 }
 
 std::pair<std::size_t, std::size_t> LeaveOneOut::node_range(double t_begin, double t_end) const {
@@ -45,6 +58,23 @@ LeaveOneOut::Piece LeaveOneOut::prepare(double t_begin, double t_end, std::ptrdi
   auto [lo, hi] = node_range(t_begin, t_end);
   if (after_node >= 0) lo = std::max(lo, static_cast<std::size_t>(after_node + 1));
   Piece piece = factored_ ? prepare_factor(lo, hi) : prepare_gram(lo, hi);
+  // The twin segments the piece overlaps: one gives the piece its twins; several
+  // split it into blocks, each with its own samples and twins.
+  std::vector<const TwinSegment*> overlap;
+  for (const TwinSegment& segment : segments_)
+    if (segment.begin < hi && segment.end > lo) overlap.push_back(&segment);
+  if (overlap.size() == 1) {
+    piece.twins = overlap.front()->twins;
+  } else {
+    for (const TwinSegment* segment : overlap) {
+      const std::size_t a = std::max(lo, segment->begin), b = std::min(hi, segment->end);
+      Piece block = factored_ ? prepare_factor(a, b) : prepare_gram(a, b);
+      block.twins = segment->twins;
+      block.nodes = static_cast<double>(b - a);
+      block.samples = block.nodes * static_cast<double>(dofs_);
+      piece.blocks.push_back(std::move(block));
+    }
+  }
   piece.nodes = static_cast<double>(std::max<std::size_t>(hi, lo) - lo);
   piece.samples = piece.nodes * static_cast<double>(dofs_);
   return piece;
@@ -59,22 +89,6 @@ LeaveOneOut::Piece LeaveOneOut::prepare_gram(std::size_t lo, std::size_t hi) con
     piece.gram.selfadjointView<Eigen::Lower>().rankUpdate(y.transpose());
   }
   piece.gram = piece.gram.selfadjointView<Eigen::Lower>();
-  // Twins: mean squared trajectory distance below 1e-4 of the median pairwise one.
-  std::vector<double> distances;
-  Eigen::MatrixXd d2(n, n);
-  for (Eigen::Index i = 0; i < n; ++i)
-    for (Eigen::Index j = 0; j < n; ++j) {
-      d2(i, j) = std::max(0.0, piece.gram(i, i) + piece.gram(j, j) - 2 * piece.gram(i, j));
-      if (j > i) distances.push_back(d2(i, j));
-    }
-  const double twin = distances.empty() ? 0.0 : 1e-4 * median(distances);
-  piece.twins.resize(static_cast<std::size_t>(n));
-  for (Eigen::Index i = 0; i < n; ++i) {
-    auto& twins = piece.twins[static_cast<std::size_t>(i)];
-    for (Eigen::Index j = 0; j < n; ++j)
-      if (j != i && !(d2(i, j) > twin)) twins.push_back(j);
-    if (static_cast<Eigen::Index>(twins.size()) == n - 1) twins.clear();  // all twins: keep them all
-  }
   return piece;
 }
 
@@ -119,34 +133,41 @@ LeaveOneOut::Piece LeaveOneOut::prepare_factor(std::size_t lo, std::size_t hi) c
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(inner);
     piece.factor.noalias() = eig.eigenvectors().rowwise().reverse().transpose() * lower.topRows(r);
   }
-  // Twins, as in the Gram form, with distances ||f_i - f_j||^2 taken a block at a time.
-  const Eigen::MatrixXd& f = piece.factor;
-  const Eigen::VectorXd norms = f.colwise().squaredNorm().transpose();
+  return piece;
+}
+
+// Twins: mean squared trajectory distance over the whole time axis below 1e-4 of the
+// median pairwise one (the median over the pairs of median_subset), from the Gram
+// matrix or the factor's columns, one column of cross products at a time.
+std::vector<std::vector<Eigen::Index>> LeaveOneOut::find_twins(const Piece& piece) const {
+  const Eigen::Index n = demos();
+  const Eigen::VectorXd norms = piece.factored ? Eigen::VectorXd(piece.factor.colwise().squaredNorm().transpose())
+                                               : Eigen::VectorXd(piece.gram.diagonal());
+  Eigen::VectorXd cross(n);
+  auto cross_with = [&](Eigen::Index i) {
+    if (piece.factored)
+      cross.noalias() = piece.factor.transpose() * piece.factor.col(i);
+    else
+      cross = piece.gram.col(i);
+  };
   const std::vector<Eigen::Index> subset = median_subset(n);
-  const auto m = static_cast<Eigen::Index>(subset.size());
-  Eigen::MatrixXd fs(f.rows(), m);
-  Eigen::VectorXd ns(m);
-  for (Eigen::Index k = 0; k < m; ++k) {
-    fs.col(k) = f.col(subset[static_cast<std::size_t>(k)]);
-    ns(k) = norms(subset[static_cast<std::size_t>(k)]);
-  }
   std::vector<double> distances;
-  distances.reserve(static_cast<std::size_t>(m * (m - 1) / 2));
-  Eigen::VectorXd cross(std::max(m, n));
-  for (Eigen::Index a = 0; a < m; ++a) {
-    cross.head(m).noalias() = fs.transpose() * fs.col(a);
-    for (Eigen::Index b = a + 1; b < m; ++b) distances.push_back(std::max(0.0, ns(a) + ns(b) - 2 * cross(b)));
+  distances.reserve(subset.size() * (subset.size() - 1) / 2);
+  for (std::size_t a = 0; a < subset.size(); ++a) {
+    cross_with(subset[a]);
+    for (std::size_t b = a + 1; b < subset.size(); ++b)
+      distances.push_back(std::max(0.0, norms(subset[a]) + norms(subset[b]) - 2 * cross(subset[b])));
   }
   const double twin = distances.empty() ? 0.0 : 1e-4 * median(std::move(distances));
-  piece.twins.resize(static_cast<std::size_t>(n));
+  std::vector<std::vector<Eigen::Index>> twins(static_cast<std::size_t>(n));
   for (Eigen::Index i = 0; i < n; ++i) {
-    cross.head(n).noalias() = f.transpose() * f.col(i);
-    auto& twins = piece.twins[static_cast<std::size_t>(i)];
+    cross_with(i);
+    auto& mine = twins[static_cast<std::size_t>(i)];
     for (Eigen::Index j = 0; j < n; ++j)
-      if (j != i && !(std::max(0.0, norms(i) + norms(j) - 2 * cross(j)) > twin)) twins.push_back(j);
-    if (static_cast<Eigen::Index>(twins.size()) == n - 1) twins.clear();  // all twins: keep them all
+      if (j != i && !(std::max(0.0, norms(i) + norms(j) - 2 * cross(j)) > twin)) mine.push_back(j);
+    if (static_cast<Eigen::Index>(mine.size()) == n - 1) mine.clear();  // all twins: keep them all
   }
-  return piece;
+  return twins;
 }
 
 std::vector<LeaveOneOut::Piece> LeaveOneOut::prepare(const Metric& metric) const {
@@ -166,10 +187,17 @@ double LeaveOneOut::squared_error(const Piece& piece, const Eigen::MatrixXd& A, 
   if (gradient) gradient->setZero(q, q);
   if (per_demo) per_demo->assign(static_cast<std::size_t>(n), 0.0);
   if (piece.samples <= 0) return 0;
+  // A piece over several twin segments is scored as its blocks, each held-out
+  // demonstration's weights made once per distinct set of its twins.
+  std::vector<const Piece*> parts;
+  if (piece.blocks.empty())
+    parts.push_back(&piece);
+  else
+    for (const Piece& block : piece.blocks) parts.push_back(&block);
   const bool local = weighting.kernel == Kernel::local_linear && !nearest_only && piece.factored;
   auto error = [&](const Eigen::MatrixXd& a, Eigen::MatrixXd* g, std::vector<double>* each) {
-    return piece.factored ? factor_error(piece, a, g, each, nearest_only, weighting)
-                          : gram_error(piece, a, g, each, nearest_only, weighting);
+    return piece.factored ? factor_error(parts, a, g, each, nearest_only, weighting)
+                          : gram_error(parts, a, g, each, nearest_only, weighting);
   };
   const double value = error(A, local ? nullptr : gradient, per_demo);
   if (gradient && local) {
@@ -192,7 +220,24 @@ double LeaveOneOut::squared_error(const Piece& piece, const Eigen::MatrixXd& A, 
   return value;
 }
 
-double LeaveOneOut::gram_error(const Piece& piece, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
+namespace {
+// The parts of a piece grouped by the twins of held-out i (the part's index of the
+// group's first, for each part), so that weights are made once per group.
+void group_by_twins(const std::vector<const LeaveOneOut::Piece*>& parts, Eigen::Index i, std::vector<std::size_t>& first) {
+  first.resize(parts.size());
+  const auto at = static_cast<std::size_t>(i);
+  for (std::size_t b = 0; b < parts.size(); ++b) {
+    first[b] = b;
+    for (std::size_t a = 0; a < b; ++a)
+      if (first[a] == a && parts[a]->twins[at] == parts[b]->twins[at]) {
+        first[b] = a;
+        break;
+      }
+  }
+}
+}  // namespace
+
+double LeaveOneOut::gram_error(const std::vector<const Piece*>& parts, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
                                std::vector<double>* per_demo, bool nearest_only,
                                const LooWeighting& weighting) const {
   const Eigen::Index n = demos(), q = queries_.rows();
@@ -205,8 +250,13 @@ double LeaveOneOut::gram_error(const Piece& piece, const Eigen::MatrixXd& A, Eig
   Eigen::VectorXd w(n), g(n), d(n);
   Eigen::VectorXd diff(q);
   std::vector<char> out(static_cast<std::size_t>(n), 0);  // left out with the held-out one
+  std::vector<std::size_t> first;
   for (Eigen::Index i = 0; i < n; ++i) {
-    const auto& twins = piece.twins[static_cast<std::size_t>(i)];
+   group_by_twins(parts, i, first);
+   if (per_demo) (*per_demo)[static_cast<std::size_t>(i)] = 0;
+   for (std::size_t group = 0; group < parts.size(); ++group) {
+    if (first[group] != group) continue;
+    const auto& twins = parts[group]->twins[static_cast<std::size_t>(i)];
     out[static_cast<std::size_t>(i)] = 1;
     for (Eigen::Index k : twins) out[static_cast<std::size_t>(k)] = 1;
     auto kept = [&](Eigen::Index k) { return !out[static_cast<std::size_t>(k)]; };
@@ -242,10 +292,12 @@ double LeaveOneOut::gram_error(const Piece& piece, const Eigen::MatrixXd& A, Eig
       fit.weights(kernel, e, A, weighting.ridge, w);
     }
     w(i) -= 1;  // w - e_i
-    g.noalias() = piece.gram * w;
+    g.setZero();
+    for (std::size_t b = group; b < parts.size(); ++b)
+      if (first[b] == group) g.noalias() += parts[b]->gram * w;
     const double error = w.dot(g);
     total += error;
-    if (per_demo) (*per_demo)[static_cast<std::size_t>(i)] = error;
+    if (per_demo) (*per_demo)[static_cast<std::size_t>(i)] += error;
     if (gradient && local) {
       // Through the local-linear fit (regressors x_k = [1, A e_k], ridge lambda diag(0, A),
       // b = S^+ e1, w_k = s_k p_k with p_k = x_k^T b and s the normalized kernel values):
@@ -291,17 +343,19 @@ double LeaveOneOut::gram_error(const Piece& piece, const Eigen::MatrixXd& A, Eig
     }
     out[static_cast<std::size_t>(i)] = 0;
     for (Eigen::Index k : twins) out[static_cast<std::size_t>(k)] = 0;
+   }
   }
   return total;
 }
 
-double LeaveOneOut::factor_error(const Piece& piece, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
+double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
                                  std::vector<double>* per_demo, bool nearest_only,
                                  const LooWeighting& weighting) const {
   const bool local = weighting.kernel == Kernel::local_linear && !nearest_only;
   LocalLinear fit(queries_.rows(), demos());
-  const Eigen::Index n = demos(), q = queries_.rows(), r = piece.factor.rows();
-  const Eigen::MatrixXd& f = piece.factor;
+  const Eigen::Index n = demos(), q = queries_.rows();
+  Eigen::Index r = 0;
+  for (const Piece* part : parts) r = std::max(r, part->factor.rows());
   constexpr double cutoff = 50;  // weights below e^-50 of the nearest are dropped
   // d_k = ||z_k - z_i||^2 with z = L^T q, A = L L^T (from the symmetric part of A,
   // negative rounding eigenvalues clipped): differences, so no cancellation.
@@ -328,9 +382,19 @@ double LeaveOneOut::factor_error(const Piece& piece, const Eigen::MatrixXd& A, E
   const Eigen::Index stride = per_demo ? 1 : (n + 999) / 1000;
   Eigen::Index held = 0;
   {
+    std::vector<std::size_t> first;
     for (Eigen::Index i = 0; i < n; i += stride) {
       ++held;
-      const auto& twins = piece.twins[static_cast<std::size_t>(i)];
+      group_by_twins(parts, i, first);
+      if (per_demo) (*per_demo)[static_cast<std::size_t>(i)] = 0;
+      for (std::size_t group = 0; group < parts.size(); ++group) {
+      if (first[group] != group) continue;
+      // The group's parts: the factor blocks whose errors these weights make.
+      auto each_part = [&](auto&& visit) {
+        for (std::size_t b = group; b < parts.size(); ++b)
+          if (first[b] == group) visit(parts[b]->factor);
+      };
+      const auto& twins = parts[group]->twins[static_cast<std::size_t>(i)];
       if (nearest_only) {
         // The Gram form's arithmetic, so that ties between equidistant demonstrations
         // fall the same way (a report, not the search's hot path).
@@ -365,17 +429,21 @@ double LeaveOneOut::factor_error(const Piece& piece, const Eigen::MatrixXd& A, E
           kbuf = w;
           fit.weights(kbuf, ubuf, A, weighting.ridge, w);
         }
-        fv.noalias() = f * w;
-        fv -= f.col(i);
-        error = fv.squaredNorm();
+        if (gradient) g.setZero();
+        each_part([&](const Eigen::MatrixXd& f) {
+          auto v = fv.head(f.rows());
+          v.noalias() = f * w;
+          v -= f.col(i);
+          error += v.squaredNorm();
+          if (gradient) g.noalias() += f.transpose() * v;
+        });
         if (gradient) {
-          g.noalias() = f.transpose() * fv;
           g *= 2;
           const double gbar = w.dot(g);
           c = w.cwiseProduct(Eigen::VectorXd::Constant(n, gbar) - g);
-          s(i) = c.sum();
+          s(i) += c.sum();
           column_sums += c;
-          u.col(i).noalias() = centred_ * c;
+          u.col(i).noalias() += centred_ * c;
         }
       } else {
         index.clear();
@@ -405,16 +473,20 @@ double LeaveOneOut::factor_error(const Piece& piece, const Eigen::MatrixXd& A, E
           fit.weights(kbuf.head(m), ubuf.leftCols(m), A, weighting.ridge, w.head(m));
           for (Eigen::Index j = 0; j < m; ++j) weight[static_cast<std::size_t>(j)] = w(j);
         }
-        fv = -f.col(i);
-        for (std::size_t m = 0; m < index.size(); ++m) fv.noalias() += weight[m] * f.col(index[m]);
-        error = fv.squaredNorm();
-        if (gradient && !nearest_only) {
-          // g_k = 2 f_k . fv for the kept k; c_k = w_k (gbar - g_k).
+        const bool differentiate = gradient && !nearest_only;
+        if (differentiate) g.head(static_cast<Eigen::Index>(index.size())).setZero();
+        each_part([&](const Eigen::MatrixXd& f) {
+          auto v = fv.head(f.rows());
+          v = -f.col(i);
+          for (std::size_t m = 0; m < index.size(); ++m) v.noalias() += weight[m] * f.col(index[m]);
+          error += v.squaredNorm();
+          if (differentiate)
+            for (std::size_t m = 0; m < index.size(); ++m) g(static_cast<Eigen::Index>(m)) += 2 * f.col(index[m]).dot(v);
+        });
+        if (differentiate) {
+          // g_k = 2 f_k . fv for the kept k (summed over the group's parts); c_k = w_k (gbar - g_k).
           double gbar = 0;
-          for (std::size_t m = 0; m < index.size(); ++m) {
-            g(static_cast<Eigen::Index>(m)) = 2 * f.col(index[m]).dot(fv);
-            gbar += weight[m] * g(static_cast<Eigen::Index>(m));
-          }
+          for (std::size_t m = 0; m < index.size(); ++m) gbar += weight[m] * g(static_cast<Eigen::Index>(m));
           for (std::size_t m = 0; m < index.size(); ++m) {
             const double cm = weight[m] * (gbar - g(static_cast<Eigen::Index>(m)));
             s(i) += cm;
@@ -424,7 +496,8 @@ double LeaveOneOut::factor_error(const Piece& piece, const Eigen::MatrixXd& A, E
         }
       }
       total += error;
-      if (per_demo) (*per_demo)[static_cast<std::size_t>(i)] = error;
+      if (per_demo) (*per_demo)[static_cast<std::size_t>(i)] += error;
+      }
     }
   }
   const double scale = static_cast<double>(n) / static_cast<double>(held);

@@ -5,13 +5,21 @@
 // cost is the mean squared error over times, degrees of freedom and demonstrations.
 // No simulator is needed: it asks only that the demonstrations explain each other.
 //
-// A held-out demonstration's twins, the demonstrations whose trajectories over the
-// piece are the same as its own (mean squared distance below 1e-4 of the median
-// pairwise one, 1 % in RMS), are left out with it: a twin cannot test
-// generalization, and along a query direction that does not matter (h and v in
-// the paper task before t = 3) keeping it would make any large bandwidth look
-// perfect. The rule depends on the trajectories only, so the cost stays a smooth
-// function of the metric. When every other demonstration is a twin, all are kept.
+// A held-out demonstration's twins are left out with it: the demonstrations whose
+// trajectories are the same as its own (mean squared distance below 1e-4 of the
+// median pairwise one, 1 % in RMS) over a window of the time axis. A twin cannot test
+// generalization, and along a query direction that does not matter there (h and v in
+// the paper task before t = 3) keeping it would make a nearest-neighbour bandwidth
+// along the other directions look perfect. The windows are fixed, 20 equal ones of
+// the time axis whatever the metric's pieces (one, the whole axis, above 2,000
+// demonstrations, where finding twins per window would cost O(n^2) per node); runs
+// of windows with the same twins form twin segments, and a piece over several is
+// scored as blocks, each with its own twins. So the cost of a metric does not depend
+// on how its time axis is cut: one piece and the same piece written three times
+// cost the same (a test checks that). (Twins taken per piece made the paper task's
+// three-piece cost incomparable with one piece's: 0.416 against 0.115.) The rule
+// depends on the trajectories only, so the cost stays a smooth function of the
+// metric. When every other demonstration is a twin, all are kept.
 //
 // Per piece, with Y the stacked samples (rows: times x DOFs, columns:
 // demonstrations), the squared error of held-out i is ||Y (w_i - e_i)||^2, w_i its
@@ -64,6 +72,8 @@ class LeaveOneOut {
  public:
   enum class Form { automatic, gram, factor };
   static constexpr Eigen::Index gram_form_limit = 256;  // demonstrations; above, the factor form
+  static constexpr std::size_t twin_windows = 20;        // windows of the time axis the twins are found in
+  static constexpr Eigen::Index window_twin_limit = 2000;  // demonstrations; above, one window
 
   // What one piece's cost needs: its samples in one of the two forms and the twins.
   struct Piece {
@@ -73,6 +83,10 @@ class LeaveOneOut {
     std::vector<std::vector<Eigen::Index>> twins;  // left out with each held-out demonstration
     double samples = 1;                            // times x DOFs in the piece
     double nodes = 0;                              // time nodes in the piece
+    // A piece that overlaps several twin segments: one block per overlap, each with
+    // its own samples and twins (then `twins` is empty); the piece's error is theirs
+    // summed. gram / factor still hold the whole piece's samples (the scaling uses them).
+    std::vector<Piece> blocks;
   };
 
   // `duration` is the metric time axis length (the metric's duration). `form`
@@ -111,10 +125,11 @@ class LeaveOneOut {
 
  private:
   Piece prepare_gram(std::size_t lo, std::size_t hi) const;
+  std::vector<std::vector<Eigen::Index>> find_twins(const Piece& piece) const;
   Piece prepare_factor(std::size_t lo, std::size_t hi) const;
-  double gram_error(const Piece& piece, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
+  double gram_error(const std::vector<const Piece*>& parts, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
                     std::vector<double>* per_demo, bool nearest_only, const LooWeighting& weighting) const;
-  double factor_error(const Piece& piece, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
+  double factor_error(const std::vector<const Piece*>& parts, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
                       std::vector<double>* per_demo, bool nearest_only, const LooWeighting& weighting) const;
 
   std::pair<std::size_t, std::size_t> node_range(double t_begin, double t_end) const;
@@ -125,6 +140,12 @@ class LeaveOneOut {
   double duration_;
   bool factored_ = false;
   Eigen::Index dofs_;
+  // The time axis cut into runs of windows with the same twins.
+  struct TwinSegment {
+    std::size_t begin, end;  // nodes [begin, end)
+    std::vector<std::vector<Eigen::Index>> twins;
+  };
+  std::vector<TwinSegment> segments_;
 };
 
 // The bandwidth of `piece` that minimizes the leave-one-out cost over its time
