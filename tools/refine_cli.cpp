@@ -30,8 +30,8 @@ void RefineCli::add_to(CLI::App& app) {
       ->check(tsm::tool::seed_number());
   app.add_option("--threads", options_.search.threads, "threads evaluating rollouts (default: all cores)")
       ->check(CLI::Range(1, 1024));
-  app.add_option("--anchor", options_.anchor, "weight of the penalty toward the initial metric")
-      ->capture_default_str()
+  app.add_option("--anchor", options_.anchor,
+                 "weight of the penalty toward the initial metric (default 0.01; lbfgs: 0)")
       ->check(tsm::tool::finite_number());
   app.add_option("--normalization", normalization_, "trace (unit trace) or m00 (the seed authors' M[0][0] = 1)")
       ->capture_default_str();

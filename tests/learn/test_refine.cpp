@@ -37,6 +37,85 @@ TEST_CASE("the parameters encode a metric and decode it back", "[learn][refine]"
   }
 }
 
+TEST_CASE("the Cholesky parameters encode a metric and decode it back", "[learn][refine]") {
+  for (int pieces : {1, 3}) {
+    const tsm::Metric& m = paper_metric(pieces);
+    const tsm::MetricParameters params(m, tsm::Normalization::trace, false, tsm::Parameterization::cholesky);
+    CHECK(params.size() == 3 * pieces);  // q (q + 1) / 2 per piece, no separate alpha
+    const tsm::Metric back = params.decode(params.initial());
+    for (std::size_t k = 0; k < m.pieces.size(); ++k) {
+      const Eigen::MatrixXd a = m.pieces[k].alpha * m.pieces[k].M, b = back.pieces[k].alpha * back.pieces[k].M;
+      CHECK((a - b).cwiseAbs().maxCoeff() <= 1e-10 * a.cwiseAbs().maxCoeff());
+    }
+  }
+  CHECK_THROWS_AS(tsm::MetricParameters(paper_metric(1), tsm::Normalization::m00, false, tsm::Parameterization::cholesky),
+                  tsm::UsageError);
+}
+
+TEST_CASE("the Cholesky parameters' gradient, penalty included, agrees with central differences",
+          "[learn][refine][gradient]") {
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  for (int pieces : {1, 3}) {
+    const tsm::Metric& m = paper_metric(pieces);
+    const tsm::LooCost cost(set, m);
+    const tsm::MetricParameters params(m, tsm::Normalization::trace, false, tsm::Parameterization::cholesky);
+    const std::vector<Eigen::MatrixXd> n0 = params.normalized(params.initial());
+    std::mt19937_64 rng(11);
+    std::normal_distribution<double> noise(0, 0.05);
+    Eigen::VectorXd theta = params.initial();
+    for (Eigen::Index i = 0; i < theta.size(); ++i) theta(i) += noise(rng) * std::max(0.1, std::fabs(theta(i)));
+    const double weight = 0.3;
+    auto objective = [&](const Eigen::VectorXd& t) {
+      double p = 0;
+      const std::vector<Eigen::MatrixXd> n = params.normalized(t);
+      for (std::size_t k = 0; k < n.size(); ++k) p += (n[k] - n0[k]).squaredNorm();
+      return cost.evaluate(params.decode(t)) + weight * p;
+    };
+    std::vector<Eigen::MatrixXd> d_a, d_n;
+    cost.evaluate(params.effective(theta), &d_a);
+    const std::vector<Eigen::MatrixXd> n = params.normalized(theta);
+    for (std::size_t k = 0; k < n.size(); ++k) d_n.push_back(2 * weight * (n[k] - n0[k]));
+    const Eigen::VectorXd analytic = params.chain(theta, d_a, d_n);
+    for (Eigen::Index i = 0; i < theta.size(); ++i) {
+      const double h = 1e-6 * std::max(1.0, std::fabs(theta(i)));
+      Eigen::VectorXd plus = theta, minus = theta;
+      plus(i) += h;
+      minus(i) -= h;
+      const double numeric = (objective(plus) - objective(minus)) / (2 * h);
+      INFO("pieces " << pieces << ", parameter " << i);
+      CHECK(analytic(i) == Approx(numeric).margin(1e-7 * std::max(1.0, std::fabs(numeric))).epsilon(1e-5));
+    }
+  }
+}
+
+TEST_CASE("lbfgs on the paper task's one piece: at most 60 evaluations, a log row per iteration",
+          "[learn][refine]") {
+  // Before the Cholesky parameterization (Z and log alpha, the anchor on) the Gaussian
+  // piece took 800 evaluations (LBFGSpp's gradient test alone), then 204 with a
+  // relative-change stop, for the same cost.
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  for (const bool gaussian : {true, false}) {
+    tsm::MetricInitOptions init;
+    if (gaussian) init.kernel = tsm::Kernel::gaussian;
+    const tsm::Metric m = tsm::init_metric(set, init);
+    const tsm::LooCost cost(set, m);
+    tsm::RefineOptions o;
+    o.search.iterations = 500;
+    const tsm::RefineResult r = tsm::refine_metric(m, cost, o);
+    std::cout << (gaussian ? "gaussian" : "default kernel") << " one piece, lbfgs: " << r.initial_cost << " -> "
+              << r.final_cost << " in " << r.search.evaluations << " evaluations, " << r.log.size() << " log rows\n";
+    CHECK(r.search.evaluations <= 60);
+    CHECK(r.final_cost < r.initial_cost);
+    CHECK(r.log.size() >= 3);
+    for (std::size_t i = 1; i < r.log.size(); ++i) {
+      CHECK(r.log[i].search.iteration == r.log[i - 1].search.iteration + 1);
+      CHECK(r.log[i].search.best_cost <= r.log[i - 1].search.best_cost);
+    }
+    CHECK(r.metric.record["parameters"] == "cholesky");
+    CHECK(r.metric.record["anchor"] == 0.0);
+  }
+}
+
 TEST_CASE("the loo gradient agrees with central finite differences", "[learn][refine][gradient]") {
   const tsm::DmpSet& set = tsm::test::paper_dmps();
   for (int pieces : {1, 3}) {

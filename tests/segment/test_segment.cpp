@@ -35,7 +35,9 @@ TEST_CASE("the automatic threshold splits the distances at their widest gap", "[
 TEST_CASE("on the paper task, ten uniform pieces segment at t = 3", "[segment][paper]") {
   const tsm::Metric metric = refined_uniform(10);
   tsm::SegmentOptions o;
+  o.init.kernel = tsm::Kernel::gaussian;  // relearn as the pieces were made (segment reads it from the record)
   const tsm::SegmentResult r = tsm::segment(tsm::test::paper_dmps(), metric, o);
+  INFO("adjacent distances " << ::Catch::Detail::stringify(r.input_distances) << ", threshold " << r.threshold << ", final " << ::Catch::Detail::stringify(r.final_distances));
   REQUIRE(r.metric.pieces.size() == 2);
   std::cout << "paper task, 10 uniform pieces refined by lbfgs on loo, segment --auto: threshold " << r.threshold
             << ", boundary at t = " << r.metric.pieces[0].t_end << "\n";

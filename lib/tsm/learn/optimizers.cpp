@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cmath>
 #include <exception>
+#include <limits>
 #include <mutex>
 #include <numeric>
 #include <random>
@@ -253,66 +254,106 @@ SearchResult search_lbfgs(const GradientObjective& f, const Eigen::VectorXd& sta
                           const SearchProgress& progress) {
   if (o.iterations < 1) throw UsageError("--iterations must be at least 1");
   SearchResult result;
-  Eigen::VectorXd gradient(start.size());
-  result.start_cost = result.best_cost = f(start, gradient);
+  const Eigen::Index n = start.size();
+  Eigen::VectorXd x = start, grad(n);
+  result.start_cost = result.best_cost = f(x, grad);
   result.best = start;
   result.evaluations = 1;
-  result.gradient_norm = gradient.norm();
+  result.gradient_norm = grad.norm();
   result.gradient_tolerance = o.tolerance * std::max(result.start_cost, 1e-300);
-  int iteration = 0;
-  auto tracked = [&](const Eigen::VectorXd& x, Eigen::VectorXd& g) {
-    const double fx = f(x, g);
+  if (!std::isfinite(result.start_cost) || !grad.allFinite())
+    throw RunError("the L-BFGS search's starting point has a cost or gradient that is not finite");
+  // The search sees the objective divided by its starting value, so that the
+  // relative-change stop below is relative whatever the cost's units (LBFGSpp's own
+  // test compares the change with max(|f|, 1)).
+  const double scale = 1.0 / std::max(std::fabs(result.start_cost), 1e-300);
+  auto scaled = [&](const Eigen::VectorXd& at, Eigen::VectorXd& g) {
+    const double fx = f(at, g);
     ++result.evaluations;
-    if (std::isfinite(fx) && fx < result.best_cost) {
+    if (std::isfinite(fx) && g.allFinite() && fx < result.best_cost) {
       result.best_cost = fx;
-      result.best = x;
+      result.best = at;
       result.gradient_norm = g.norm();
     }
-    return fx;
+    g *= scale;
+    // A non-finite value ends the line search (LBFGSpp throws on it); the restart
+    // below goes on from the best finite point.
+    return std::isfinite(fx) && g.allFinite() ? fx * scale : std::numeric_limits<double>::infinity();
   };
   LBFGSpp::LBFGSParam<double> param;
-  param.epsilon = result.gradient_tolerance;
-  param.epsilon_rel = 0;
-  // Also stop when the cost changed by less than 1e-6 (relative) over 3 iterations:
-  // along directions the cost cannot see (or with a finite-difference gradient) the
-  // gradient test alone never ends the search.
-  param.past = 3;
-  param.delta = 1e-6;
-  param.max_iterations = o.iterations;
   param.linesearch = LBFGSpp::LBFGS_LINESEARCH_BACKTRACKING_STRONG_WOLFE;
-  // A line search that fails (LBFGSpp throws) restarts the solver from the best point
-  // with a fresh curvature memory, as long as the restart before it made progress.
-  Eigen::VectorXd x = start;
-  double fx = 0;
-  double restart_cost = result.best_cost;
+  constexpr int memory = 6, past = 3;
+  constexpr double delta = 1e-6;  // relative change of the objective over `past` iterations
+  LBFGSpp::BFGSMat<double> bfgs;
+  bfgs.reset(static_cast<int>(n), memory);
+  double fx = 1.0;  // scaled
+  grad *= scale;
+  Eigen::VectorXd direction = -grad, xp(n), gp(n);
+  double step = 1.0 / std::max(direction.norm(), 1e-300);
+  std::vector<double> history{fx};
   int restarts = 0;
-  while (true) {
-    LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchNocedalWright> solver(param);
-    try {
-      iteration += solver.minimize(tracked, x, fx);
+  auto log_row = [&](int iteration) {
+    SearchLogRow row;
+    row.iteration = iteration;
+    row.evaluations = result.evaluations;
+    row.mean_cost = fx / scale;
+    row.best_cost = result.best_cost;
+    row.best = result.best;
+    result.log.push_back(row);
+    if (progress) progress(row);
+  };
+  for (int iteration = 1; iteration <= o.iterations; ++iteration) {
+    if (result.gradient_norm <= result.gradient_tolerance) {
+      result.converged = true;
       break;
+    }
+    xp = x;
+    gp = grad;
+    const double before = fx;
+    try {
+      LBFGSpp::LineSearchNocedalWright<double>::LineSearch(scaled, fx, x, grad, step, direction, xp, param);
     } catch (const std::exception& e) {
-      const bool progress_made = result.best_cost < restart_cost;
-      if (!progress_made || restarts >= 20 || iteration >= o.iterations) {
+      // A failed line search (no descent along the direction, a non-finite value, no
+      // step found): start again from the best point with an empty curvature memory,
+      // as long as the restart before it made progress.
+      x = result.best;
+      fx = scaled(x, grad);
+      if (!(fx < before) || restarts >= 20) {
         result.notes.push_back(std::string("the L-BFGS line search stopped (") + e.what() + ") after " +
                                std::to_string(restarts) + " restarts; finished with the best point found");
+        log_row(iteration);
         break;
       }
       ++restarts;
-      restart_cost = result.best_cost;
-      x = result.best;
-      param.max_iterations = std::max(1, o.iterations - iteration);
+      bfgs.reset(static_cast<int>(n), memory);
+      direction = -grad;
+      step = 1.0 / std::max(direction.norm(), 1e-300);
+      history.assign(1, fx);
+      log_row(iteration);
+      continue;
     }
+    log_row(iteration);
+    history.push_back(fx);
+    if (static_cast<int>(history.size()) > past) {
+      const double old = history[history.size() - 1 - past];
+      if (std::fabs(old - fx) <= delta * std::max(std::fabs(old), std::fabs(fx))) {
+        result.converged = true;
+        break;
+      }
+    }
+    // The curvature update only when y^T s > 0 (it keeps the inverse Hessian
+    // estimate positive definite, so the next direction descends).
+    const Eigen::VectorXd sk = x - xp, yk = grad - gp;
+    if (sk.dot(yk) > 1e-12 * sk.norm() * yk.norm()) bfgs.add_correction(sk, yk);
+    bfgs.apply_Hv(grad, -1.0, direction);
+    if (!(direction.dot(grad) < 0)) {
+      bfgs.reset(static_cast<int>(n), memory);
+      direction = -grad;
+    }
+    step = 1.0;
   }
-  result.converged = result.gradient_norm <= result.gradient_tolerance;
-  SearchLogRow row;
-  row.iteration = iteration;
-  row.evaluations = result.evaluations;
-  row.mean_cost = result.best_cost;
-  row.best_cost = result.best_cost;
-  row.best = result.best;
-  result.log.push_back(row);
-  if (progress) progress(row);
+  result.converged = result.converged || result.gradient_norm <= result.gradient_tolerance;
+  if (result.log.empty()) log_row(0);
   return result;
 }
 

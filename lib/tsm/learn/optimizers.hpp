@@ -64,7 +64,7 @@ struct SearchResult {
   long evaluations = 0;
   std::vector<SearchLogRow> log;
   std::vector<std::string> notes;
-  bool converged = false;     // lbfgs: gradient norm below tolerance
+  bool converged = false;     // lbfgs: stopped by the gradient test or by a relative change below 1e-6 over 3 iterations
   double gradient_norm = -1;  // lbfgs: at the best point
   double gradient_tolerance = -1;
 };
@@ -79,7 +79,13 @@ SearchResult search_pgpe(const Objective& f, const Eigen::VectorXd& start, const
                          const SearchProgress& progress = {});
 SearchResult search_cmaes(const Objective& f, const Eigen::VectorXd& start, const SearchOptions& o,
                           const SearchProgress& progress = {});
-// `iterations` bounds the L-BFGS iterations.
+// L-BFGS (memory 6) with the strong-Wolfe line search of Nocedal and Wright and the
+// curvature memory of LBFGSpp; `iterations` bounds the iterations, each logged (and
+// passed to `progress`). It stops when the gradient norm is below tolerance times the
+// starting cost, or when the objective changed by less than 1e-6 (relative) over 3
+// iterations. The curvature pair of a step is kept only when y^T s > 0, a
+// non-descent direction is replaced by the steepest one, and a failed line search
+// (a non-finite value included) restarts from the best point with an empty memory.
 SearchResult search_lbfgs(const GradientObjective& f, const Eigen::VectorXd& start, const SearchOptions& o,
                           const SearchProgress& progress = {});
 

@@ -1,9 +1,15 @@
 #pragma once
-// The parameters metric-refine searches: for each piece k, a q x q matrix Z_k with
-// M_k = N(Z_k Z_k^T) (positive semi-definite by construction) and log alpha_k. N is
-// the normalization: unit trace (default), or the seed authors' M[0][0] = 1. The
-// effective metric of a piece is A_k = alpha_k N(Z_k Z_k^T); the metric file stores it
-// with unit trace as always.
+// The parameters metric-refine searches, per piece k, in one of two forms:
+//  - factor (the policy searches, and any fixed alpha or M[0][0] = 1 setting): a
+//    q x q matrix Z_k with M_k = N(Z_k Z_k^T) (positive semi-definite by
+//    construction) and log alpha_k. N is the normalization: unit trace (default), or
+//    the seed authors' M[0][0] = 1. The effective metric is A_k = alpha_k N(Z_k Z_k^T).
+//    Rotations Z -> Z R and the scale of Z leave A unchanged: q (q - 1) / 2 + 1 flat
+//    directions, harmless to a policy search, costly to a quasi-Newton one;
+//  - cholesky (lbfgs with learned alpha and unit trace): the q (q + 1) / 2 entries of
+//    a lower-triangular L_k with A_k = L_k L_k^T, which is one-to-one up to the signs
+//    of L's columns: no flat directions.
+// The metric file stores A with unit trace as always.
 #include <vector>
 
 #include <Eigen/Core>
@@ -13,12 +19,15 @@
 namespace tsm {
 
 enum class Normalization { trace, m00 };
+enum class Parameterization { factor, cholesky };
 
 class MetricParameters {
  public:
   // The layout and the starting point come from `initial`. With `fix_alpha`, alpha is
   // not a parameter: it keeps the value it has in the chosen normalization.
-  MetricParameters(const Metric& initial, Normalization normalization, bool fix_alpha);
+  // `cholesky` needs a learned alpha and the unit-trace normalization.
+  MetricParameters(const Metric& initial, Normalization normalization, bool fix_alpha,
+                   Parameterization form = Parameterization::factor);
 
   Eigen::Index size() const { return pieces_ * per_piece_; }
   Eigen::Index pieces() const { return pieces_; }
@@ -38,7 +47,10 @@ class MetricParameters {
   double alpha_of(const Eigen::VectorXd& theta, Eigen::Index piece) const;
   Eigen::MatrixXd normalize(const Eigen::MatrixXd& p) const;
 
+  Eigen::MatrixXd l_of(const Eigen::VectorXd& theta, Eigen::Index piece) const;
+
   Metric base_;
+  Parameterization form_;
   Normalization normalization_;
   bool fix_alpha_;
   Eigen::Index q_, pieces_, per_piece_;

@@ -44,17 +44,24 @@ std::string format_refine_log(const RefineResult& result) {
 
 RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const RefineOptions& options,
                            const SearchProgress& progress) {
-  if (options.anchor < 0) throw UsageError("--anchor must be >= 0");
+  if (options.anchor && !(*options.anchor >= 0)) throw UsageError("the anchor weight must be at least 0");
   if (options.algorithm == RefineAlgorithm::lbfgs && !cost.differentiable())
     throw UsageError("lbfgs needs a cost with a gradient (loo); use power, pi2, pg or cmaes for the " + cost.name() +
                      " cost");
-  const MetricParameters params(initial, options.normalization, options.fix_alpha);
+  // lbfgs searches the Cholesky factor of each piece's A (no flat directions) when
+  // alpha is learned with the unit-trace normalization; the policy searches and the
+  // other settings search Z and log alpha.
+  const bool cholesky = options.algorithm == RefineAlgorithm::lbfgs && !options.fix_alpha &&
+                        options.normalization == Normalization::trace;
+  const MetricParameters params(initial, options.normalization, options.fix_alpha,
+                                cholesky ? Parameterization::cholesky : Parameterization::factor);
   const Eigen::VectorXd theta0 = params.initial();
   const std::vector<Eigen::MatrixXd> n0 = params.normalized(theta0);
 
   RefineResult result;
   result.initial_cost = cost.evaluate(params.decode(theta0));
-  const double weight = options.anchor * result.initial_cost;
+  const double anchor = options.anchor.value_or(cholesky ? 0.0 : 0.01);
+  const double weight = anchor * result.initial_cost;
   auto penalty = [&](const std::vector<Eigen::MatrixXd>& n) {
     double p = 0;
     for (std::size_t k = 0; k < n.size(); ++k) p += (n[k] - n0[k]).squaredNorm();
@@ -101,7 +108,8 @@ RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const 
   record["initial_cost"] = result.initial_cost;
   record["final_cost"] = result.final_cost;
   record["evaluations"] = result.search.evaluations;
-  record["anchor"] = options.anchor;
+  record["anchor"] = anchor;
+  record["parameters"] = cholesky ? "cholesky" : "factor";
   record["normalization"] = options.normalization == Normalization::trace ? "unit-trace" : "m00";
   record["alpha"] = options.fix_alpha ? "fixed" : "learned";
   if (options.algorithm != RefineAlgorithm::lbfgs) {

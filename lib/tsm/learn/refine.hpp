@@ -10,7 +10,13 @@
 // does not matter in a piece the cost is flat along it, and without the penalty an
 // optimizer may leave that part of M anywhere (and segmentation would then compare
 // noise); with it, flat directions stay at metric-init's values. It is scaled by the
-// initial cost so that `anchor` (default 0.01) does not depend on the cost's units.
+// initial cost so that `anchor` does not depend on the cost's units. It is needed
+// where the parameters have flat directions of their own and the search is random:
+// the default is 0.01 for the policy searches and 0 for lbfgs on the Cholesky
+// parameterization, which has none, and whose gradient steps do not move along what
+// the cost cannot see (with the penalty, the paper task's one piece took 93
+// evaluations instead of 35, for the same cost).
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,7 +35,7 @@ struct RefineOptions {
   SearchOptions search;
   Normalization normalization = Normalization::trace;
   bool fix_alpha = false;
-  double anchor = 0.01;
+  std::optional<double> anchor;  // unset: 0.01, and 0 for lbfgs with the Cholesky parameterization
 };
 
 struct RefineLogRow {
