@@ -132,3 +132,32 @@ TEST_CASE("the same demonstration fits to bit-identical weights", "[dmp][fit]") 
   CHECK(a.weights == b.weights);
   CHECK(a.rmse == b.rmse);
 }
+
+TEST_CASE("the ends are fitted by a quadratic: exact where the movement is quadratic, noise averaged", "[dmp][fit]") {
+  // y = 1 + 2 t + 3 t^2 near the start and 5 - (t - 2)^2 near the end (a movement
+  // coming to rest): start 1, start velocity 2, goal 5, exactly.
+  const Eigen::VectorXd t = uniform(2.0, 0.01);
+  const tsm::Trajectory smooth = sampled(t, [](double s) {
+    return s < 1 ? 1 + 2 * s + 3 * s * s : 5 - (s - 2) * (s - 2);
+  });
+  const tsm::Dmp exact = tsm::fit_dmp(tsm::Formulation{}, 1e-9, smooth);
+  CHECK(exact.start(0) == Approx(1.0).epsilon(1e-12));
+  CHECK(exact.start_velocity(0) == Approx(2.0).epsilon(1e-9));
+  CHECK(exact.goal(0) == Approx(5.0).epsilon(1e-12));
+  // White noise of 0.01 on every sample: the start velocity from the first samples
+  // alone would be off by about 0.01 sqrt(2) / 0.01 = 1.4; the quadratic over 10
+  // samples (0.09 s) has a standard deviation of about 0.01 sqrt(12 * 4 / 10) / 0.09 ~ 0.24.
+  std::mt19937 random(3);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  double worst_velocity = 0, worst_start = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    tsm::Trajectory noisy = smooth;
+    for (Eigen::Index k = 0; k < noisy.samples(); ++k) noisy.y(k, 0) += noise(random);
+    const tsm::Dmp d = tsm::fit_dmp(tsm::Formulation{}, 1e-9, noisy);
+    worst_velocity = std::max(worst_velocity, std::fabs(d.start_velocity(0) - 2.0));
+    worst_start = std::max(worst_start, std::fabs(d.start(0) - 1.0));
+  }
+  INFO("worst start velocity error " << worst_velocity << ", worst start error " << worst_start);
+  CHECK(worst_velocity < 0.8);
+  CHECK(worst_start < 0.03);
+}

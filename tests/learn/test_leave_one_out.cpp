@@ -172,7 +172,7 @@ TEST_CASE("the leave-one-out cost of a metric does not depend on its piece layou
         CHECK(c1 > 0);
         CHECK(c3 == Approx(c1).epsilon(1e-12));
       }
-      const tsm::LeaveOneOut::Piece early = loo.prepare(0, 1), late = loo.prepare(4, 5), whole = loo.prepare(0, 5);
+      const tsm::LeaveOneOut::Piece early = loo.prepare(0, 1), late = loo.prepare(4.05, 4.2), whole = loo.prepare(0, 5);
       INFO("duplicated set " << (set == &duplicated) << ", late blocks " << late.blocks.size());
       REQUIRE(late.blocks.empty());
       CHECK(late.twins[0].empty());

@@ -1,8 +1,10 @@
 #include "tsm/dmp/fit.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Cholesky>
+#include <Eigen/QR>
 
 #include "tsm/dmp/finite_difference.hpp"
 #include "tsm/dmp/rollout.hpp"
@@ -11,6 +13,27 @@
 
 namespace tsm {
 
+namespace {
+constexpr Eigen::Index kEndSamples = 10;
+
+// Replaces rows [lo, lo + k) of y by their least-squares quadratic in t (time
+// centred and scaled over the window for conditioning); with fewer than 3 rows, or
+// all times equal, nothing changes.
+void smooth_end(const Eigen::VectorXd& t, Eigen::MatrixXd& y, Eigen::Index lo, Eigen::Index k) {
+  if (k < 4) return;
+  const double centre = t.segment(lo, k).mean();
+  const double span = t(lo + k - 1) - t(lo);
+  if (!(span > 0)) return;
+  Eigen::MatrixXd x(k, 3);
+  for (Eigen::Index i = 0; i < k; ++i) {
+    const double u = (t(lo + i) - centre) / span;
+    x.row(i) << 1.0, u, u * u;
+  }
+  const Eigen::MatrixXd coefficients = x.colPivHouseholderQr().solve(y.middleRows(lo, k));
+  y.middleRows(lo, k) = x * coefficients;
+}
+}  // namespace
+
 void fit_weights(const Formulation& formulation, double regularization, const Trajectory& demo, Dmp& dmp,
                  FitWorkspace& ws) {
   const Eigen::Index n = demo.samples();
@@ -18,19 +41,26 @@ void fit_weights(const Formulation& formulation, double regularization, const Tr
   const int nb = formulation.basis_count;
   dmp.t0 = demo.t(0);
   dmp.duration = demo.t(n - 1) - demo.t(0);
-  dmp.start = demo.y.row(0).transpose();
-  dmp.goal = demo.y.row(n - 1).transpose();
   dmp.grid.t = demo.t;
   // Times since t0 before any arithmetic: a logger's t0 (1e15 us since the epoch) is
   // far larger than the steps.
   const Eigen::VectorXd t = demo.t.array() - dmp.t0;
+  // The ends smoothed (see the header): the first and last kEndSamples samples, a
+  // quarter of the samples each when there are fewer than 40, none below 16.
+  ws.y = demo.y;
+  const Eigen::Index k = std::min(kEndSamples, n / 4);
+  smooth_end(t, ws.y, 0, k);
+  smooth_end(t, ws.y, n - k, k);
+  const Eigen::MatrixXd& y = ws.y;
+  dmp.start = y.row(0).transpose();
+  dmp.goal = y.row(n - 1).transpose();
 
-  differentiate(t, demo.y, ws.dy, ws.ddy);
+  differentiate(t, y, ws.dy, ws.ddy);
   dmp.start_velocity = ws.dy.row(0).transpose();
   const double tau = dmp.duration;
   const double az = formulation.alpha_z, bz = formulation.beta_z;
   ws.targets.resize(n, d);
-  ws.targets = tau * tau * ws.ddy - az * (bz * (dmp.goal.transpose().replicate(n, 1) - demo.y) - tau * ws.dy);
+  ws.targets = tau * tau * ws.ddy - az * (bz * (dmp.goal.transpose().replicate(n, 1) - y) - tau * ws.dy);
 
   ws.phi.resize(n, nb);
   ws.psi.resize(nb);
