@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <optional>
 #include <cstdio>
 
 #include "refine_cli.hpp"
@@ -21,12 +22,15 @@ int main(int argc, char** argv) {
       "metric-refine dmps.json --metric init.json -o refined.json --algorithm cmaes --seed 3 --log curve.csv");
   std::string dmps, metric_path, output = "-", log_path;
   tsm::tool::RefineCli refine_cli;
-  bool quiet = false;
+  bool quiet = false, no_nested = false;
   app.add_option("DMPS", dmps, "DMP set (from dmp-fit)")->required();
   app.add_option("--metric", metric_path, "the metric to refine")->required();
   app.add_option("-o,--output", output, "refined metric to write (JSON), - for stdout")->capture_default_str();
   refine_cli.add_to(app);
   app.add_option("--log", log_path, "learning curve CSV");
+  app.add_flag("--no-nested", no_nested,
+               "loo, up to 64 demonstrations: keep the refined metric even when a nested leave-one-out finds the "
+               "initial one generalizes better");
   app.add_flag("-q,--quiet", quiet, "no progress and no summary on stderr");
 
   return tsm::tool::run(app, argc, argv, [&] {
@@ -45,11 +49,27 @@ int main(int argc, char** argv) {
                    row.evaluations, row.best_cost);
       std::fflush(stderr);
     });
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     if (show_progress) std::fprintf(stderr, "\n");
+    // With few demonstrations, the refinement judged on data it did not see.
+    tsm::Metric chosen = result.metric;
+    std::optional<tsm::NestedCheck> nested;
+    if (cost->name() == "loo" && !no_nested && set.dmps.size() <= tsm::nested_check_limit && set.dmps.size() >= 3) {
+      if (show_progress) std::fprintf(stderr, "metric-refine: nested leave-one-out, %zu folds\n", set.dmps.size());
+      nested = tsm::nested_check(set, initial, options);
+      chosen.record["nested"] = tsm::Json{{"folds", nested->folds},
+                                          {"initial_error", nested->initial_error},
+                                          {"refined_error", nested->refined_error},
+                                          {"kept", nested->refined_better() ? "refined" : "initial"}};
+      if (!nested->refined_better()) {
+        tsm::Json record = chosen.record;
+        chosen = initial;
+        chosen.record = record;
+      }
+    }
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     tsm::OutputFiles outputs;
     if (!log_path.empty()) outputs.add(log_path, tsm::format_refine_log(result));
-    outputs.add(output, tsm::to_json_text(tsm::metric_to_json(result.metric)));
+    outputs.add(output, tsm::to_json_text(tsm::metric_to_json(chosen)));
     outputs.commit();
     for (const std::string& note : result.search.notes) tsm::tool::note("metric-refine: note: " + note);
     if (quiet) return;
@@ -63,6 +83,13 @@ int main(int argc, char** argv) {
     if (options.algorithm == tsm::RefineAlgorithm::lbfgs) {
       std::snprintf(line, sizeof line, "metric-refine: gradient norm %.3g (tolerance %.3g): %s", result.search.gradient_norm,
                     result.search.gradient_tolerance, result.search.converged ? "converged" : "not converged");
+      tsm::tool::note(line);
+    }
+    if (nested) {
+      std::snprintf(line, sizeof line,
+                    "metric-refine: nested leave-one-out over %d folds: %.6g initial, %.6g refined: kept the %s metric",
+                    nested->folds, nested->initial_error, nested->refined_error,
+                    nested->refined_better() ? "refined" : "initial");
       tsm::tool::note(line);
     }
     for (std::size_t k = 0; k < result.final_piece_costs.size(); ++k) {

@@ -253,3 +253,20 @@ TEST_CASE("refinement refuses what it cannot do", "[learn][refine]") {
   CHECK_THROWS_AS(tsm::algorithm_from_name("sgd"), tsm::UsageError);
   CHECK_THROWS_AS(tsm::TruthCost(tsm::test::paper_dmps(), task, {}), tsm::UsageError);
 }
+
+TEST_CASE("the nested leave-one-out judges the refinement on held-out demonstrations", "[learn][refine]") {
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  const tsm::Metric m = tsm::init_metric(set, tsm::MetricInitOptions{});
+  tsm::RefineOptions o;
+  const tsm::NestedCheck check = tsm::nested_check(set, m, o);
+  CHECK(check.folds == 15);
+  // The initial metric is the same in every fold, so its error is its own
+  // leave-one-out cost (the mean over demonstrations of the squared per-sample RMSE).
+  CHECK(check.initial_error == Approx(tsm::LooCost(set, m).evaluate(m)).epsilon(1e-9));
+  std::cout << "paper task, nested leave-one-out of lbfgs: initial " << check.initial_error << ", refined "
+            << check.refined_error << "\n";
+  CHECK(check.refined_better());  // 15 demonstrations of a noise-free task: the refinement generalizes
+  tsm::DmpSet two = set;
+  two.dmps.resize(2);
+  CHECK_THROWS_AS(tsm::nested_check(two, m, o), tsm::UsageError);
+}

@@ -1,5 +1,8 @@
 #include "tsm/learn/refine.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "tsm/io/errors.hpp"
 #include "tsm/io/trajectory_csv.hpp"
 
@@ -125,6 +128,28 @@ RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const 
   if (!initial.record.empty()) record["initial"] = initial.record;
   result.metric.record = record;
   return result;
+}
+
+NestedCheck nested_check(const DmpSet& set, const Metric& initial, const RefineOptions& options) {
+  const std::size_t n = set.dmps.size();
+  if (n < 3) throw UsageError("the nested leave-one-out needs at least three demonstrations");
+  const auto nodes = static_cast<std::size_t>(std::max(201.0, 1 + std::ceil(initial.duration / 0.01)));
+  const LeaveOneOut outer(set, normalized_rollouts(set, nodes), initial.duration);
+  const std::vector<double> before = outer.demo_rmse(initial);
+  NestedCheck check;
+  for (std::size_t j = 0; j < n; ++j) {
+    DmpSet others = set;
+    others.dmps.erase(others.dmps.begin() + static_cast<std::ptrdiff_t>(j));
+    const LooCost inner(others, initial);
+    const Metric refined = refine_metric(initial, inner, options).metric;
+    const double after = outer.demo_rmse(refined)[j];
+    check.initial_error += before[j] * before[j];
+    check.refined_error += after * after;
+    ++check.folds;
+  }
+  check.initial_error /= static_cast<double>(n);
+  check.refined_error /= static_cast<double>(n);
+  return check;
 }
 
 }  // namespace tsm

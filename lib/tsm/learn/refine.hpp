@@ -58,4 +58,19 @@ std::string format_refine_log(const RefineResult& result);
 RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const RefineOptions& options,
                            const SearchProgress& progress = {});
 
+// The leave-one-out refinement judged on data it did not see (nested leave-one-out):
+// for each demonstration j, `initial` is refined on the leave-one-out cost of the
+// others, and j is blended from the others under the result; the mean over j of its
+// squared error (over all nodes, per sample) is compared with the same under
+// `initial`. With few demonstrations a refinement fits the cost it minimizes (on LASA,
+// 6 demonstrations a shape, it raised the held-out error from 6.13 % to 6.41 %);
+// metric-refine keeps the initial metric when the refined one does not do better here.
+struct NestedCheck {
+  double initial_error = 0, refined_error = 0;  // mean squared error per sample over the folds
+  int folds = 0;
+  bool refined_better() const { return refined_error < initial_error; }
+};
+constexpr std::size_t nested_check_limit = 64;  // demonstrations; above, metric-refine does not check
+NestedCheck nested_check(const DmpSet& set, const Metric& initial, const RefineOptions& options);
+
 }  // namespace tsm

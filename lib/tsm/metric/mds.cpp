@@ -205,6 +205,23 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
   const LeaveOneOut loo(set, normalized_rollouts(set, nodes), duration, options.loo_form);
   const NormalizedRollouts& rollouts = loo.rollouts();
 
+  // Up to nested_choice_limit demonstrations a choice among candidate kernels, ridges
+  // and matrices is made by nested leave-one-out: each candidate's bandwidth is tuned
+  // without demonstration j and j is scored under it, for every j. The inner folds'
+  // leave-one-outs, built once.
+  const bool choosing = options.bandwidth == BandwidthRule::loo &&
+                        (!options.kernel || !options.shape || (options.kernel == Kernel::local_linear && !options.ridge));
+  const bool nested = choosing && n <= static_cast<Eigen::Index>(nested_choice_limit) && n >= 4 && !loo.factored();
+  std::vector<LeaveOneOut> folds;
+  if (nested) {
+    if (options.progress) options.progress("nested leave-one-out: " + std::to_string(n) + " folds");
+    for (Eigen::Index j = 0; j < n; ++j) {
+      DmpSet others = set;
+      others.dmps.erase(others.dmps.begin() + j);
+      folds.emplace_back(others, normalized_rollouts(others, nodes), duration, options.loo_form);
+    }
+  }
+
   Metric metric;
   metric.query_names = set.query_names;
   metric.duration = duration;
@@ -329,6 +346,25 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
             if (options.shape != MetricShape::standardized) shapes.emplace_back(MetricShape::mds, piece.M);
             if (choose_shape || options.shape == MetricShape::standardized)
               shapes.emplace_back(MetricShape::standardized, standardized);
+            // The nested score of the candidate in `piece`: its bandwidth tuned on
+            // every fold, the fold's held-out demonstration scored on the whole set.
+            std::optional<LeaveOneOut::Piece> whole;
+            std::vector<LeaveOneOut::Piece> fold_data;
+            if (nested) {
+              whole = loo.prepare(a, b);
+              for (const LeaveOneOut& fold : folds) fold_data.push_back(fold.prepare(a, b));
+            }
+            auto nested_score = [&](const MetricPiece& candidate) {
+              double sum = 0;
+              std::vector<double> per_demo;
+              for (std::size_t j = 0; j < folds.size(); ++j) {
+                MetricPiece inner = candidate;
+                tune_bandwidth(folds[j], fold_data[j], inner);
+                loo.squared_error(*whole, inner.alpha * inner.M, nullptr, &per_demo, false, LooWeighting::of(inner));
+                sum += per_demo[j];
+              }
+              return sum / (static_cast<double>(n) * std::max(whole->samples, 1.0));
+            };
             double best = 1e300;
             MetricPiece chosen = piece;
             for (const auto& [shape, matrix] : shapes)
@@ -336,7 +372,8 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
                 piece.M = matrix;
                 piece.kernel = kernel;
                 piece.ridge = ridge;
-                const double c = tune();
+                double c = tune();
+                if (nested) c = nested_score(piece);
                 if (c < best) {
                   best = c;
                   chosen = piece;
@@ -381,6 +418,7 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
   Json shapes = Json::array();
   for (const PieceReport& r : out.pieces) shapes.push_back(r.shape == MetricShape::mds ? "mds" : "standardized");
   record["matrix"] = shapes;
+  if (nested) record["choice"] = "nested leave-one-out";
   record["kernel"] = options.kernel ? kernel_name(*options.kernel)
                      : options.bandwidth == BandwidthRule::loo ? "loo" : "gaussian";
   Json residuals = Json::array();

@@ -39,6 +39,10 @@ enum class BandwidthRule {
 
 enum class MetricShape { mds, standardized };
 
+// Up to this many demonstrations (and in the Gram form), metric-init chooses each
+// piece's kernel, ridge and matrix by nested leave-one-out; above, by leave-one-out.
+constexpr std::size_t nested_choice_limit = 64;
+
 struct MetricInitOptions {
   bool split_extrema = false;         // boundaries at the mean trajectory's extrema and speed minima
   std::optional<int> pieces;          // N uniform pieces over [0, duration]
@@ -58,9 +62,10 @@ struct MetricInitOptions {
   // default), or the isotropic one in standardized query units, M = diag(1 / var(q_j))
   // (standardized). Unset: with the loo bandwidth rule and up to
   // LeaveOneOut::gram_form_limit demonstrations, whichever has the lower leave-one-out
-  // cost; otherwise mds. (On LASA's six demonstrations per fold that choice scores
-  // worse on the held-out seventh than mds alone, 4.48 % against 4.32 %: it is not
-  // the default.)
+  // cost (nested, up to nested_choice_limit demonstrations); otherwise mds. (On LASA's
+  // six demonstrations per fold that choice scores worse on the held-out seventh than
+  // mds alone, 6.30 % against 6.08 % of the bounding-box diagonal against the
+  // recordings (scripts/generalize.mk): it is not the default.)
   std::optional<MetricShape> shape = MetricShape::mds;
   double sample_step = 0.005;         // seconds of metric time between distance samples
   // The leave-one-out's form (tests force one; by default it follows the set's size).
