@@ -260,3 +260,21 @@ TEST_CASE("the local-linear leave-one-out gradient matches central differences",
     }
   }
 }
+
+TEST_CASE("a demonstration its neighbours reproduce exactly has error 0, not a negative rounding", "[learn][loo]") {
+  // (7, 2) is the centre of the paper grid: symmetric weights reproduce anything
+  // bilinear there, so its error is 0 up to rounding, which (w - e)^T G (w - e) can
+  // make negative; the square root of the report must never see that (it was NaN).
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  const tsm::LeaveOneOut loo(set, tsm::normalized_rollouts(set, 201), 5.0, tsm::LeaveOneOut::Form::gram);
+  for (double alpha : {0.01, 0.5, 3.0}) {
+    tsm::Metric m;
+    m.query_names = {"h", "v"};
+    m.duration = 5;
+    m.pieces = {isotropic(alpha, 5.0)};
+    m.pieces[0].M << 0.2, 0, 0, 0.8;  // h spacing 2, v spacing 1: the same weight per grid step
+    const std::vector<double> rmse = loo.demo_rmse(m);
+    for (double e : rmse) CHECK((std::isfinite(e) && e >= 0));
+    CHECK(rmse[7] < 1e-6);
+  }
+}

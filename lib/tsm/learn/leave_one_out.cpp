@@ -295,7 +295,9 @@ double LeaveOneOut::gram_error(const std::vector<const Piece*>& parts, const Eig
     g.setZero();
     for (std::size_t b = group; b < parts.size(); ++b)
       if (first[b] == group) g.noalias() += parts[b]->gram * w;
-    const double error = w.dot(g);
+    // A quadratic form of a PSD matrix: below 0 only by rounding (a demonstration
+    // its neighbours reproduce exactly), which a square root downstream must not see.
+    const double error = std::max(0.0, w.dot(g));
     total += error;
     if (per_demo) (*per_demo)[static_cast<std::size_t>(i)] += error;
     if (gradient && local) {
@@ -536,7 +538,7 @@ std::vector<double> LeaveOneOut::demo_rmse(const Metric& metric) const {
     for (std::size_t i = 0; i < total.size(); ++i) total[i] += part[i];
     samples += pieces[p].samples;
   }
-  for (double& t : total) t = std::sqrt(t / samples);
+  for (double& t : total) t = std::sqrt(std::max(0.0, t) / samples);
   return total;
 }
 

@@ -263,6 +263,18 @@ SearchResult search_lbfgs(const GradientObjective& f, const Eigen::VectorXd& sta
   result.gradient_tolerance = o.tolerance * std::max(result.start_cost, 1e-300);
   if (!std::isfinite(result.start_cost) || !grad.allFinite())
     throw RunError("the L-BFGS search's starting point has a cost or gradient that is not finite");
+  if (!(result.start_cost > 0) || !(result.gradient_norm > 0)) {
+    // Nothing to do (a zero cost cannot be lowered, a zero gradient gives no
+    // direction), and no scale to divide by.
+    result.converged = true;
+    SearchLogRow row;
+    row.evaluations = 1;
+    row.mean_cost = row.best_cost = result.start_cost;
+    row.best = start;
+    result.log.push_back(row);
+    if (progress) progress(row);
+    return result;
+  }
   // The search sees the objective divided by its starting value, so that the
   // relative-change stop below is relative whatever the cost's units (LBFGSpp's own
   // test compares the change with max(|f|, 1)).

@@ -16,6 +16,7 @@
 // parameterization, which has none, and whose gradient steps do not move along what
 // the cost cannot see (with the penalty, the paper task's one piece took 93
 // evaluations instead of 35, for the same cost).
+#include <cmath>
 #include <optional>
 #include <string>
 #include <vector>
@@ -68,7 +69,7 @@ RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const 
 struct NestedCheck {
   double initial_error = 0, refined_error = 0;  // mean squared error per sample over the folds
   int folds = 0;
-  bool refined_better() const { return refined_error < initial_error; }
+  bool refined_better() const { return std::isfinite(refined_error) && refined_error < initial_error; }
 };
 constexpr std::size_t nested_check_limit = 64;  // demonstrations; above, metric-refine does not check
 NestedCheck nested_check(const DmpSet& set, const Metric& initial, const RefineOptions& options);
