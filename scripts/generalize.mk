@@ -1,0 +1,73 @@
+# The generalization benchmark: tsm's defaults against its peers on the same data and
+# the same held-out queries, every step a file target (`make -j` works, a rerun does
+# only what changed):
+#
+#   make -f scripts/generalize.mk BIN=build/bin OUT=out/generalize -j2
+#
+# Tasks: the paper task (40 held-out queries), LASA leave-one-out (210 folds; skipped
+# when LASA is absent), a three-sub-task task (30 noisy demonstrations at random
+# queries, 20 held-out), and the robot tasks reach, obstacle-reach and pour (20
+# held-out queries each). Methods: see scripts/generalize.py. Writes $(OUT)/table.md
+# (method x task, with a paired bootstrap interval of tsm against the best peer) and,
+# with PLOTS=1, $(OUT)/generalize.svg (each method's error over the best peer's).
+ROOT := $(abspath $(dir $(lastword $(MAKEFILE_LIST)))..)
+BIN ?= $(ROOT)/build/bin
+OUT ?= $(ROOT)/out/generalize
+PYTHON ?= /usr/bin/python3
+LASA ?= $(abspath $(ROOT)/../shared/data/lasa)
+SEED ?= 1
+PLOTS ?= 1
+METHODS ?= tsm tsm-segmented nearest isotropic isotropic-ll gp gp-windows
+LASA_METHODS ?= tsm tsm-start-bound nearest isotropic isotropic-ll gp gp-windows
+SIM_TASKS = paper reach obstacle-reach pour
+TASK_paper = paper-synthetic
+TASK_reach = reach
+TASK_obstacle-reach = obstacle-reach
+TASK_pour = pour
+HELD_OUT_paper = 40
+HELD_OUT_reach = 20
+HELD_OUT_obstacle-reach = 20
+HELD_OUT_pour = 20
+G = $(PYTHON) $(ROOT)/scripts/generalize.py
+TOOLS = $(addprefix $(BIN)/,simulate-lwr dmp-fit metric-init metric-refine segment blend) $(ROOT)/scripts/generalize.py
+
+SIM_RESULTS = $(foreach t,$(SIM_TASKS),$(foreach m,$(METHODS),$(OUT)/$(t)/$(m).csv))
+THREE_RESULTS = $(foreach m,$(METHODS),$(OUT)/three-phase/$(m).csv)
+LASA_RESULTS = $(if $(wildcard $(LASA)/Angle/dataset.json),$(foreach m,$(LASA_METHODS),$(OUT)/lasa/$(m).csv))
+
+.PHONY: all
+.DELETE_ON_ERROR:
+.SECONDARY:
+all: $(OUT)/table.md $(if $(filter 1,$(PLOTS)),$(OUT)/generalize.svg)
+
+# The simulated tasks: demonstrations on the task file's grid, DMPs, held-out queries.
+$(OUT)/%/demos/dataset.json: $(TOOLS)
+	$(BIN)/simulate-lwr demos $(ROOT)/data/tasks/$(TASK_$*).yaml -o $(OUT)/$*/demos
+$(OUT)/%/queries.csv: $(TOOLS)
+	@mkdir -p $(OUT)/$*
+	$(BIN)/simulate-lwr queries $(ROOT)/data/tasks/$(TASK_$*).yaml --count $(HELD_OUT_$*) --seed $(SEED) -o $@
+$(OUT)/three-phase/demos/dataset.json $(OUT)/three-phase/queries.csv &: $(ROOT)/scripts/generalize.py
+	$(G) three-phase --out $(OUT)/three-phase --seed $(SEED)
+$(OUT)/%/dmps.json: $(OUT)/%/demos/dataset.json $(BIN)/dmp-fit
+	$(BIN)/dmp-fit $< -o $@ -q
+
+define sim_rule
+$(OUT)/$(1)/%.csv: $(OUT)/$(1)/dmps.json $(OUT)/$(1)/queries.csv $(TOOLS)
+	$(G) run --kind sim --method $$* --bin $(BIN) --task $(ROOT)/data/tasks/$(TASK_$(1)).yaml \
+	  --manifest $(OUT)/$(1)/demos/dataset.json --dmps $(OUT)/$(1)/dmps.json --queries $(OUT)/$(1)/queries.csv -o $$@
+endef
+$(foreach t,$(SIM_TASKS),$(eval $(call sim_rule,$(t))))
+
+$(OUT)/three-phase/%.csv: $(OUT)/three-phase/dmps.json $(OUT)/three-phase/queries.csv $(TOOLS)
+	$(G) run --kind three-phase --method $* --bin $(BIN) --manifest $(OUT)/three-phase/demos/dataset.json \
+	  --dmps $(OUT)/three-phase/dmps.json --queries $(OUT)/three-phase/queries.csv -o $@
+
+$(OUT)/lasa/%.csv: $(TOOLS)
+	$(G) run --kind lasa --method $* --bin $(BIN) --data $(LASA) -o $@
+
+$(OUT)/table.md $(OUT)/plot.tsv &: $(SIM_RESULTS) $(THREE_RESULTS) $(LASA_RESULTS)
+	$(G) table --out $(OUT) -o $(OUT)/table.md --plot-data $(OUT)/plot.tsv
+
+$(OUT)/generalize.svg: $(OUT)/plot.tsv $(ROOT)/scripts/plots/generalize.gp
+	gnuplot -e "data='$<'; output='$@.tmp'; columns=$$(head -1 $< | awk -F'\t' '{print NF}')" \
+	  $(ROOT)/scripts/plots/generalize.gp && mv $@.tmp $@

@@ -1,0 +1,47 @@
+"""The generalization benchmark's Makefile on a small scale (the paper task with 6
+held-out queries and the three-sub-task task, three methods, no LASA, no plot):
+every step runs, a rerun does nothing, the three-sub-task data is what the script
+documents, and the table has its rows and the bootstrap interval."""
+import csv
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+sys.path.insert(0, os.path.dirname(__file__))
+from common import BIN, SOURCE  # noqa: E402
+
+
+class GeneralizeMakefile(unittest.TestCase):
+    def test_pipeline(self):
+        with tempfile.TemporaryDirectory(prefix="tsm-generalize-") as out:
+            make = ["make", "-f", os.path.join(SOURCE, "scripts", "generalize.mk"), f"BIN={BIN}", f"OUT={out}",
+                    "PLOTS=0", "LASA=/nonexistent", "SIM_TASKS=paper", "HELD_OUT_paper=6",
+                    "METHODS=tsm isotropic-ll gp", "-j2"]
+            first = subprocess.run(make, capture_output=True, text=True, timeout=900)
+            self.assertEqual(first.returncode, 0, first.stdout + first.stderr)
+            again = subprocess.run(make + ["-q"], capture_output=True, text=True, timeout=60)
+            self.assertEqual(again.returncode, 0, "a rerun would do something: " + again.stdout)
+            with open(os.path.join(out, "three-phase", "demos", "dataset.json")) as f:
+                manifest = json.load(f)
+            self.assertEqual(len(manifest["demos"]), 30)
+            self.assertEqual(manifest["query_names"], ["a", "b", "c"])
+            with open(os.path.join(out, "three-phase", "queries.csv")) as f:
+                self.assertEqual(len(list(csv.reader(f))), 21)
+            with open(os.path.join(out, "paper", "gp.csv")) as f:
+                rows = list(csv.DictReader(f))
+            self.assertEqual(len(rows), 6)
+            # The GP interpolates the noise-free paper task's t <= 3 part (linear in h) closely.
+            self.assertLess(max(float(r["rmse_t_le_3"]) for r in rows), 0.01)
+            with open(os.path.join(out, "table.md")) as f:
+                table = f.read()
+            for method in ("tsm", "isotropic-ll", "gp"):
+                self.assertIn(f"\n| {method} |", table)
+            row = next(l for l in table.splitlines() if l.startswith("| tsm - best peer"))
+            self.assertRegex(row, r"\[[-0-9.e]+, [-0-9.e]+\] vs (gp|isotropic-ll)")
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
