@@ -147,6 +147,11 @@ int main(int argc, char** argv) {
     }
     outputs.add(output, tsm::format_trajectory_csv(result.trajectory));
     outputs.commit();
+    if (result.weight_fallbacks > 0)
+      tsm::tool::note("blend: warning: " + std::to_string(result.weight_fallbacks) +
+                      " weight computation(s) of a local-linear piece had fewer demonstrations with weight than "
+                      "its query needs (q + 1): the minimum-norm fit was used, with no slope along the missing "
+                      "directions");
     if (quiet) return;
     for (const tsm::TransitionEvent& e : result.transitions) {
       char line[256];

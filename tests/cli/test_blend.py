@@ -68,6 +68,25 @@ class Paper(ToolTest):
         err_early = math.sqrt(sum((y - truth(t, 6, 2.5)) ** 2 for t, y in rows if t <= 3) / 301)
         self.assertLess(err_early, 0.1)
 
+    def test_local_linear_fallback_is_said(self):
+        # A local-linear piece so narrow that at (6, 1.5), between four demonstrations,
+        # only the nearest has a weight that is not 0: no line through one point.
+        with open(self.m1) as f:
+            m = json.load(f)
+        m["pieces"][0]["kernel"] = "local-linear"
+        m["pieces"][0]["ridge"] = 0  # with a ridge the slopes are determined (shrunk to 0)
+        m["pieces"][0]["alpha"] = 1e6
+        narrow = os.path.join(self._shared.name, "narrow.json")
+        with open(narrow, "w") as f:
+            json.dump(m, f)
+        code, out, err = run("blend", self.dmps, "--metric", narrow, "--query", "6.1,1.5", "-q")
+        self.assertEqual(code, 0, err)
+        self.assertIn("blend: warning:", err)
+        self.assertIn("minimum-norm fit", err)
+        code, out, err = run("blend", self.dmps, "--metric", self.m1, "--query", "6.1,1.5", "-q")
+        self.assertEqual(code, 0, err)
+        self.assertNotIn("warning", err)
+
     def test_weights_out_and_transitions(self):
         code, out, err = run("blend", self.dmps, "--metric", self.m3, "--query", "4.2,1.3", "--weights-out",
                              self.path("w.csv"), "-o", self.path("b.csv"))

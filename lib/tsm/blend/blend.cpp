@@ -45,6 +45,7 @@ BlendResult blend(const DmpSet& set, const Metric& metric, const Eigen::VectorXd
     result.trajectory.y.row(k) = y.transpose();
     result.weights.row(k) = blender.weights().transpose();
   }
+  result.weight_fallbacks = blender.weight_fallbacks();
   return result;
 }
 

@@ -15,6 +15,7 @@ struct BlendResult {
   Trajectory trajectory;
   Eigen::MatrixXd weights;                     // samples x demonstrations
   std::vector<TransitionEvent> transitions;
+  long weight_fallbacks = 0;  // Blender::weight_fallbacks() at the end
 };
 
 // Blends at `query` on the grid t_k = k T / K, K = max(1, round(T / dt)), which ends

@@ -71,6 +71,9 @@ class Blender {
   const Eigen::VectorXd& weights() const { return weights_; }
   // The change handled by the last step() (kind none when there was none).
   const TransitionEvent& last_event() const { return event_; }
+  // How many weight computations so far had a local-linear fit with too few
+  // demonstrations with weight for its query dimensions (the minimum-norm fit was used).
+  long weight_fallbacks() const { return kernel_.fallbacks(); }
   std::size_t grid_nodes() const { return nodes_; }
 
   // sum_i w_i y_i(s) at normalized time s, for any weights w. No allocation.
