@@ -27,7 +27,7 @@ add_executable(tsm_unit_tests
   metric/test_mds.cpp
   blend/test_blender.cpp
   blend/test_edge_cases.cpp
-  learn/test_leave_one_out.cpp
+  metric/test_leave_one_out.cpp
   learn/test_refine.cpp
   segment/test_segment.cpp
   sim/test_lwr.cpp
@@ -46,7 +46,7 @@ target_link_libraries(tsm_lasa_tests PRIVATE tsm_test_support)
 add_test(NAME lasa.reproduction COMMAND tsm_lasa_tests)
 set_tests_properties(lasa.reproduction PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "TSM_LASA_DIR=${TSM_LASA_DIR}")
 
-add_executable(tsm_lasa_loo_tests learn/test_lasa_loo.cpp)
+add_executable(tsm_lasa_loo_tests metric/test_lasa_loo.cpp)
 target_link_libraries(tsm_lasa_loo_tests PRIVATE tsm_test_support)
 add_test(NAME lasa.leave_one_out COMMAND tsm_lasa_loo_tests)
 set_tests_properties(lasa.leave_one_out PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "TSM_LASA_DIR=${TSM_LASA_DIR}")

@@ -20,7 +20,7 @@ add_library(tsm STATIC
   metric/mds.cpp
   blend/blender.cpp
   blend/blend.cpp
-  learn/leave_one_out.cpp
+  metric/leave_one_out.cpp
   learn/parameters.cpp
   learn/costs.cpp
   learn/optimizers.cpp

@@ -29,9 +29,7 @@ double MetricCost::evaluate(const std::vector<Eigen::MatrixXd>& /*effective*/,
 
 // ---------------------------------------------------------------------------------
 LooCost::LooCost(const DmpSet& set, const Metric& layout)
-    : loo_(set,
-           normalized_rollouts(set, static_cast<std::size_t>(std::max(201.0, 1 + std::ceil(layout.duration / 0.01)))),
-           layout.duration),
+    : loo_(set, normalized_rollouts(set, loo_nodes(layout.duration)), layout.duration),
       pieces_(loo_.prepare(layout)) {
   for (const auto& p : pieces_) samples_ += p.samples;
   for (const MetricPiece& p : layout.pieces) weightings_.push_back(LooWeighting::of(p));

@@ -12,7 +12,7 @@
 
 #include "tsm/blend/blend.hpp"
 #include "tsm/dmp/normalized_rollouts.hpp"
-#include "tsm/learn/leave_one_out.hpp"
+#include "tsm/metric/leave_one_out.hpp"
 #include "tsm/sim/task.hpp"
 
 namespace tsm {

@@ -133,8 +133,7 @@ RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const 
 NestedCheck nested_check(const DmpSet& set, const Metric& initial, const RefineOptions& options) {
   const std::size_t n = set.dmps.size();
   if (n < 3) throw UsageError("the nested leave-one-out needs at least three demonstrations");
-  const auto nodes = static_cast<std::size_t>(std::max(201.0, 1 + std::ceil(initial.duration / 0.01)));
-  const LeaveOneOut outer(set, normalized_rollouts(set, nodes), initial.duration);
+  const LeaveOneOut outer(set, normalized_rollouts(set, loo_nodes(initial.duration)), initial.duration);
   const std::vector<double> before = outer.demo_rmse(initial);
   NestedCheck check;
   for (std::size_t j = 0; j < n; ++j) {

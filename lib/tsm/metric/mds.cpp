@@ -10,7 +10,7 @@
 #include "tsm/dmp/normalized_rollouts.hpp"
 #include "tsm/io/errors.hpp"
 #include "tsm/io/text.hpp"
-#include "tsm/learn/leave_one_out.hpp"
+#include "tsm/metric/leave_one_out.hpp"
 #include "tsm/stats.hpp"
 
 namespace tsm {
@@ -200,7 +200,7 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
   gram.diagonal().array() += 1e-9 * gram_trace / static_cast<double>(q);
   const Eigen::LDLT<Eigen::MatrixXd> solver(gram);
 
-  const auto nodes = static_cast<std::size_t>(std::max(201.0, 1 + std::ceil(duration / options.sample_step)));
+  const std::size_t nodes = loo_nodes(duration);
   if (options.progress) options.progress("rolling out " + std::to_string(n) + " demonstrations");
   const LeaveOneOut loo(set, normalized_rollouts(set, nodes), duration, options.loo_form);
   const NormalizedRollouts& rollouts = loo.rollouts();

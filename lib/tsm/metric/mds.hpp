@@ -24,7 +24,7 @@
 #include <vector>
 
 #include "tsm/dmp/dmp.hpp"
-#include "tsm/learn/leave_one_out.hpp"
+#include "tsm/metric/leave_one_out.hpp"
 #include "tsm/metric/metric.hpp"
 
 namespace tsm {
@@ -67,7 +67,6 @@ struct MetricInitOptions {
   // mds alone, 6.30 % against 6.08 % of the bounding-box diagonal against the
   // recordings (scripts/generalize.mk): it is not the default.)
   std::optional<MetricShape> shape = MetricShape::mds;
-  double sample_step = 0.005;         // seconds of metric time between distance samples
   // The leave-one-out's form (tests force one; by default it follows the set's size).
   LeaveOneOut::Form loo_form = LeaveOneOut::Form::automatic;
   // Called with a line on what is being done (piece, bandwidth evaluations); unset: silent.

@@ -21,7 +21,7 @@
 #include "tsm/dmp/fit.hpp"
 #include "tsm/dmp/normalized_rollouts.hpp"
 #include "tsm/io/dataset.hpp"
-#include "tsm/learn/leave_one_out.hpp"
+#include "tsm/metric/leave_one_out.hpp"
 #include "tsm/metric/mds.hpp"
 #include "tsm/metric/weights.hpp"
 #include "tsm/stats.hpp"

@@ -58,6 +58,10 @@
 
 namespace tsm {
 
+// The time nodes of every leave-one-out (metric-init's, metric-refine's, the nested
+// checks'): one per 10 ms of the metric's duration, at least 201.
+std::size_t loo_nodes(double duration);
+
 // How the held-out demonstration's weights are made, beyond the effective metric:
 // the piece's kernel, its ridge and its cutoff rho, as blend makes them
 // (metric/weights.hpp; the cutoff's mean is over the demonstrations it is blended from).

@@ -1,4 +1,4 @@
-#include "tsm/learn/leave_one_out.hpp"
+#include "tsm/metric/leave_one_out.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -33,6 +33,10 @@ LeaveOneOut::LeaveOneOut(const DmpSet& set, NormalizedRollouts rollouts, double 
     else
       segments_.push_back({a, b, std::move(twins)});
   }
+}
+
+std::size_t loo_nodes(double duration) {
+  return static_cast<std::size_t>(std::max(201.0, 1 + std::ceil(duration / 0.01)));
 }
 
 std::pair<std::size_t, std::size_t> LeaveOneOut::node_range(double t_begin, double t_end) const {

@@ -5,7 +5,7 @@
 
 #include "support/paper_fixture.hpp"
 #include "tsm/dmp/normalized_rollouts.hpp"
-#include "tsm/learn/leave_one_out.hpp"
+#include "tsm/metric/leave_one_out.hpp"
 
 namespace {
 tsm::MetricPiece isotropic(double alpha, double t_end) {
