@@ -11,8 +11,9 @@
 // generalization, and along a query direction that does not matter there (h and v in
 // the paper task before t = 3) keeping it would make a nearest-neighbour bandwidth
 // along the other directions look perfect. The windows are fixed, 20 equal ones of
-// the time axis whatever the metric's pieces (one, the whole axis, above 2,000
-// demonstrations, where finding twins per window would cost O(n^2) per node); runs
+// the time axis whatever the metric's pieces (one, the whole axis, above 256
+// demonstrations: there every block multiplies the weights' O(n^2) work per
+// evaluation, and metric-init on a 32 x 32 grid took 8.1 s instead of 0.5 s); runs
 // of windows with the same twins form twin segments, and a piece over several is
 // scored as blocks, each with its own twins. So the cost of a metric does not depend
 // on how its time axis is cut: one piece and the same piece written three times
@@ -77,7 +78,7 @@ class LeaveOneOut {
   enum class Form { automatic, gram, factor };
   static constexpr Eigen::Index gram_form_limit = 256;  // demonstrations; above, the factor form
   static constexpr std::size_t twin_windows = 20;        // windows of the time axis the twins are found in
-  static constexpr Eigen::Index window_twin_limit = 2000;  // demonstrations; above, one window
+  static constexpr Eigen::Index window_twin_limit = 256;  // demonstrations; above, one window
 
   // What one piece's cost needs: its samples in one of the two forms and the twins.
   struct Piece {
