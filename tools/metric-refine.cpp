@@ -29,8 +29,8 @@ int main(int argc, char** argv) {
   refine_cli.add_to(app);
   app.add_option("--log", log_path, "learning curve CSV");
   app.add_flag("--no-nested", no_nested,
-               "loo, up to 64 demonstrations: keep the refined metric even when a nested leave-one-out finds the "
-               "initial one generalizes better");
+               "lbfgs on loo, up to 64 demonstrations: keep the refined metric even when a nested leave-one-out "
+               "finds the initial one generalizes better");
   app.add_flag("-q,--quiet", quiet, "no progress and no summary on stderr");
 
   return tsm::tool::run(app, argc, argv, [&] {
@@ -53,7 +53,8 @@ int main(int argc, char** argv) {
     // With few demonstrations, the refinement judged on data it did not see.
     tsm::Metric chosen = result.metric;
     std::optional<tsm::NestedCheck> nested;
-    if (cost->name() == "loo" && !no_nested && set.dmps.size() <= tsm::nested_check_limit && set.dmps.size() >= 3) {
+    if (cost->name() == "loo" && options.algorithm == tsm::RefineAlgorithm::lbfgs && !no_nested &&
+        set.dmps.size() <= tsm::nested_check_limit && set.dmps.size() >= 3) {
       if (show_progress) std::fprintf(stderr, "metric-refine: nested leave-one-out, %zu folds\n", set.dmps.size());
       nested = tsm::nested_check(set, initial, options);
       chosen.record["nested"] = tsm::Json{{"folds", nested->folds},

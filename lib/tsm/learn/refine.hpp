@@ -65,7 +65,8 @@ RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const 
 // squared error (over all nodes, per sample) is compared with the same under
 // `initial`. With few demonstrations a refinement fits the cost it minimizes (on LASA,
 // 6 demonstrations a shape, it raised the held-out error from 6.13 % to 6.41 %);
-// metric-refine keeps the initial metric when the refined one does not do better here.
+// metric-refine (lbfgs on loo) keeps the initial metric when the refined one does not
+// do better here.
 struct NestedCheck {
   double initial_error = 0, refined_error = 0;  // mean squared error per sample over the folds
   int folds = 0;

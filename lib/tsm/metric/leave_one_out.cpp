@@ -571,12 +571,13 @@ double tune_bandwidth(const LeaveOneOut& loo, MetricPiece& piece, const Bandwidt
 }
 
 double tune_bandwidth(const LeaveOneOut& loo, const LeaveOneOut::Piece& data, MetricPiece& piece,
-                      const BandwidthProgress& evaluated) {
+                      const BandwidthProgress& evaluated, bool coarse) {
   const double norm = static_cast<double>(loo.demos()) * data.samples;
   // Scan 14 decades of alpha around 1 / (median squared distance), then refine the
   // best bracket by golden-section search.
-  const int scan = data.factored ? 15 : 57, refine = data.factored ? 13 : 40;
-  const double tolerance = data.factored ? 0.01 : 0.0;
+  const bool few = data.factored || coarse;
+  const int scan = few ? 15 : 57, refine = few ? 13 : 40;
+  const double tolerance = few ? 0.01 : 0.0;
   int evaluations = 0;
   auto cost_at = [&](double log_alpha) {
     const double c =

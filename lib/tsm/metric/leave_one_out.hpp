@@ -163,7 +163,9 @@ class LeaveOneOut {
 using BandwidthProgress = std::function<void(int evaluations, int planned)>;
 double tune_bandwidth(const LeaveOneOut& loo, MetricPiece& piece, const BandwidthProgress& evaluated = {});
 // The same on a piece already prepared over the piece's time range.
+// `coarse` takes the factor form's 15 + 13 evaluations in either form (the nested
+// choices' inner folds).
 double tune_bandwidth(const LeaveOneOut& loo, const LeaveOneOut::Piece& data, MetricPiece& piece,
-                      const BandwidthProgress& evaluated = {});
+                      const BandwidthProgress& evaluated = {}, bool coarse = false);
 
 }  // namespace tsm

@@ -359,7 +359,7 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
               std::vector<double> per_demo;
               for (std::size_t j = 0; j < folds.size(); ++j) {
                 MetricPiece inner = candidate;
-                tune_bandwidth(folds[j], fold_data[j], inner);
+                tune_bandwidth(folds[j], fold_data[j], inner, {}, true);
                 loo.squared_error(*whole, inner.alpha * inner.M, nullptr, &per_demo, false, LooWeighting::of(inner));
                 sum += per_demo[j];
               }
