@@ -18,7 +18,7 @@ LASA ?= $(abspath $(ROOT)/../shared/data/lasa)
 SEED ?= 1
 PLOTS ?= 1
 METHODS ?= tsm tsm-segmented nearest isotropic isotropic-ll gp gp-windows
-LASA_METHODS ?= tsm tsm-start-bound nearest isotropic isotropic-ll gp gp-windows
+LASA_METHODS ?= tsm tsm-unbound nearest isotropic isotropic-ll gp gp-windows
 SIM_TASKS = paper reach obstacle-reach pour
 TASK_paper = paper-synthetic
 TASK_reach = reach
@@ -51,18 +51,20 @@ $(OUT)/three-phase/demos/dataset.json $(OUT)/three-phase/queries.csv &: $(ROOT)/
 $(OUT)/%/dmps.json: $(OUT)/%/demos/dataset.json $(BIN)/dmp-fit
 	$(BIN)/dmp-fit $< -o $@ -q
 
+# Static pattern rules: only the methods' result files (a plain pattern would also
+# match queries.csv, and for a task name longer than "queries" make would prefer it).
 define sim_rule
-$(OUT)/$(1)/%.csv: $(OUT)/$(1)/dmps.json $(OUT)/$(1)/queries.csv $(TOOLS)
+$(foreach m,$(METHODS),$(OUT)/$(1)/$(m).csv): $(OUT)/$(1)/%.csv: $(OUT)/$(1)/dmps.json $(OUT)/$(1)/queries.csv $(TOOLS)
 	$(G) run --kind sim --method $$* --bin $(BIN) --task $(ROOT)/data/tasks/$(TASK_$(1)).yaml \
 	  --manifest $(OUT)/$(1)/demos/dataset.json --dmps $(OUT)/$(1)/dmps.json --queries $(OUT)/$(1)/queries.csv -o $$@
 endef
 $(foreach t,$(SIM_TASKS),$(eval $(call sim_rule,$(t))))
 
-$(OUT)/three-phase/%.csv: $(OUT)/three-phase/dmps.json $(OUT)/three-phase/queries.csv $(TOOLS)
+$(THREE_RESULTS): $(OUT)/three-phase/%.csv: $(OUT)/three-phase/dmps.json $(OUT)/three-phase/queries.csv $(TOOLS)
 	$(G) run --kind three-phase --method $* --bin $(BIN) --manifest $(OUT)/three-phase/demos/dataset.json \
 	  --dmps $(OUT)/three-phase/dmps.json --queries $(OUT)/three-phase/queries.csv -o $@
 
-$(OUT)/lasa/%.csv: $(TOOLS)
+$(foreach m,$(LASA_METHODS),$(OUT)/lasa/$(m).csv): $(OUT)/lasa/%.csv: $(TOOLS)
 	$(G) run --kind lasa --method $* --bin $(BIN) --data $(LASA) -o $@
 
 $(OUT)/table.md $(OUT)/plot.tsv &: $(SIM_RESULTS) $(THREE_RESULTS) $(LASA_RESULTS)

@@ -13,7 +13,11 @@ neighbour), isotropic (Gaussian kernel, isotropic in standardized units, bandwid
 by leave-one-out), isotropic-ll (local-linear, the same), gp (scikit-learn's
 GaussianProcessRegressor, ARD RBF kernel plus white noise, marginal-likelihood
 hyperparameters, on the trajectories in normalized time, after Forte et al. 2012),
-gp-windows (the same, one GP per tenth of the normalized time axis).
+gp-windows (the same, one GP per tenth of the normalized time axis), and on LASA
+tsm-unbound (the defaults with metric-init --no-bind). The methods run by
+metric-init all take the query bindings it finds in the data: LASA's start point,
+reach's and pour's targets (see lib/tsm/metric/bindings.hpp); the GPs regress the
+trajectories as they are.
 
 Every output is written whole or not at all (a temporary file renamed).
 """
@@ -36,10 +40,10 @@ C_METHODS = {
     "nearest": [["metric-init", "--kernel", "gaussian", "--matrix", "standardized", "--alpha", "1e9"]],
     "isotropic": [["metric-init", "--kernel", "gaussian", "--matrix", "standardized"]],
     "isotropic-ll": [["metric-init", "--kernel", "local-linear", "--matrix", "standardized"]],
-    # LASA only: the query is the start point, bound to the DMP's start (an expert flag).
-    "tsm-start-bound": [["metric-init", "--bind-start", "x=x0", "y=y0"], ["metric-refine"]],
+    # LASA only: the defaults without the query bindings metric-init finds (the start point).
+    "tsm-unbound": [["metric-init", "--no-bind"], ["metric-refine"]],
 }
-METHODS = [m for m in C_METHODS if m != "tsm-start-bound"] + ["gp", "gp-windows", "tsm-start-bound"]
+METHODS = [m for m in C_METHODS if m != "tsm-unbound"] + ["gp", "gp-windows", "tsm-unbound"]
 
 
 def write_whole(path, text):

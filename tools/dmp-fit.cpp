@@ -1,5 +1,7 @@
 // dmp-fit: encode each demonstration of a dataset manifest as a discrete DMP.
+#include <algorithm>
 #include <cstdio>
+#include <optional>
 #include <iostream>
 
 #include "tool.hpp"
@@ -14,15 +16,18 @@ int main(int argc, char** argv) {
   tsm::tool::describe(app,
                       "Fits one multi-DOF discrete DMP per demonstration of a dataset manifest and writes the DMP "
                       "set. Prints each demonstration's reproduction RMSE on stderr.",
-                      "dmp-fit ../shared/data/lasa/Angle/dataset.json -o angle.dmps.json --basis 50");
+                      "dmp-fit ../shared/data/lasa/Angle/dataset.json -o angle.dmps.json --basis 100");
   std::string manifest, output = "-", formulation_name = "linear-phase";
   tsm::Formulation formulation;
   double regularization = 1e-9;
   bool quiet = false;
   app.add_option("MANIFEST", manifest, "dataset manifest (JSON or YAML), - for stdin")->required();
   app.add_option("-o,--output", output, "DMP set to write (JSON), - for stdout")->capture_default_str();
-  app.add_option("--basis", formulation.basis_count, "basis functions per degree of freedom")
-      ->capture_default_str()
+  std::optional<int> basis;
+  app.add_option("--basis", basis,
+                 "basis functions per degree of freedom (default 100, or as many as the shortest demonstration has "
+                 "samples, but at least 50; 100 reproduce the paper task's demonstrations to 0.0012 RMSE, 50 to "
+                 "0.0032)")
       ->check(CLI::Range(1, 100000));
   app.add_option("--formulation", formulation_name, "linear-phase (well posed when start = goal) or ijspeert2013")
       ->capture_default_str();
@@ -35,12 +40,23 @@ int main(int argc, char** argv) {
   return tsm::tool::run(app, argc, argv, [&] {
     formulation.kind = tsm::Formulation::kind_from_name(formulation_name);
     const tsm::Dataset dataset = tsm::load_dataset(manifest);
+    if (basis) {
+      formulation.basis_count = *basis;
+    } else {
+      Eigen::Index shortest = formulation.basis_count;
+      for (const tsm::Demonstration& d : dataset.demos) shortest = std::min(shortest, d.trajectory.samples());
+      if (shortest < formulation.basis_count)
+        formulation.basis_count = static_cast<int>(std::max<Eigen::Index>(shortest, 50));
+    }
     const tsm::DmpSet set = tsm::fit_dmp_set(formulation, regularization, dataset);
     tsm::write_output_file(output, tsm::to_json_text(tsm::dmp_set_to_json(set)));
     if (quiet) return;
     std::vector<double> relative;
     tsm::tool::note("dmp-fit: " + std::to_string(set.dmps.size()) + " demonstrations, formulation " +
-                    formulation.name() + ", " + std::to_string(formulation.basis_count) + " basis functions");
+                    formulation.name() + ", " + std::to_string(formulation.basis_count) + " basis functions" +
+                    (!basis && formulation.basis_count < tsm::Formulation{}.basis_count
+                         ? " (as many as the shortest demonstration has samples)"
+                         : ""));
     tsm::tool::note("id\trmse\trmse/bbox-diagonal");
     for (std::size_t k = 0; k < set.dmps.size(); ++k) {
       const double diagonal = tsm::bounding_box_diagonal(dataset.demos[k].trajectory.y);

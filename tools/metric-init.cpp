@@ -10,6 +10,7 @@
 #include "tsm/dmp/dmp_set_io.hpp"
 #include "tsm/io/errors.hpp"
 #include "tsm/io/text.hpp"
+#include "tsm/metric/bindings.hpp"
 #include "tsm/metric/mds.hpp"
 
 namespace {
@@ -68,6 +69,12 @@ int main(int argc, char** argv) {
                  "LASA: x=x0 y=y0)")
       ->delimiter(',');
   app.add_option("--bind-goal", bind_goal, "DOF=QUERY: roll the blend out to the query variable's value")->delimiter(',');
+  bool no_bind = false;
+  app.add_flag("--no-bind", no_bind,
+               "no query bindings (by default a query variable equal to a DOF's start or goal in every demonstration "
+               "is bound to it; none with --alpha paper)")
+      ->excludes(app.get_option("--bind-start"))
+      ->excludes(app.get_option("--bind-goal"));
   std::string matrix = "mds";
   app.add_option("--matrix", matrix,
                  "mds (multidimensional scaling), standardized (isotropic in units of each query variable's standard "
@@ -111,22 +118,22 @@ int main(int argc, char** argv) {
       progress("loading " + dmps);
     }
     const tsm::DmpSet set = tsm::load_dmp_set(dmps);
+    if (!bind_start.empty() || !bind_goal.empty() || no_bind) {
+      std::vector<tsm::QueryBinding> bindings;
+      for (const auto& [list, to] : {std::pair{&bind_start, tsm::QueryBinding::To::start},
+                                     std::pair{&bind_goal, tsm::QueryBinding::To::goal}})
+        for (const std::string& item : *list) {
+          const auto eq = item.find('=');
+          if (eq == std::string::npos)
+            throw tsm::UsageError("--bind-start/--bind-goal: expected DOF=QUERY, got \"" + item + "\"");
+          tsm::add_binding(set, {item.substr(eq + 1), item.substr(0, eq), to}, bindings);
+        }
+      options.bindings = bindings;
+    } else if (options.bandwidth == tsm::BandwidthRule::paper) {
+      options.bindings.emplace();  // the paper's setting: no bindings unless asked for
+    }
     tsm::MetricInitReport report;
     tsm::Metric metric = tsm::init_metric(set, options, &report, dmps);
-    for (const auto& [list, to] : {std::pair{&bind_start, tsm::QueryBinding::To::start},
-                                   std::pair{&bind_goal, tsm::QueryBinding::To::goal}})
-      for (const std::string& item : *list) {
-        const auto eq = item.find('=');
-        if (eq == std::string::npos) throw tsm::UsageError("--bind-start/--bind-goal: expected DOF=QUERY, got \"" + item + "\"");
-        tsm::QueryBinding b{item.substr(eq + 1), item.substr(0, eq), to};
-        if (std::find(set.dof_names.begin(), set.dof_names.end(), b.dof) == set.dof_names.end())
-          throw tsm::UsageError("\"" + b.dof + "\" is not a degree of freedom of " + dmps);
-        if (std::find(set.query_names.begin(), set.query_names.end(), b.query) == set.query_names.end())
-          throw tsm::UsageError("\"" + b.query + "\" is not a query variable of " + dmps);
-        for (const tsm::QueryBinding& other : metric.bindings)
-          if (other.dof == b.dof && other.to == b.to) throw tsm::UsageError("\"" + b.dof + "\" is bound twice");
-        metric.bindings.push_back(b);
-      }
     if (show_progress) {
       progress("done");
       std::fprintf(stderr, "\n");
@@ -134,6 +141,11 @@ int main(int argc, char** argv) {
     tsm::write_output_file(output, tsm::to_json_text(tsm::metric_to_json(metric)));
     for (const std::string& w : report.warnings) tsm::tool::note("metric-init: warning: " + w);
     if (quiet) return;
+    if (report.bindings_detected)
+      for (const tsm::QueryBinding& b : metric.bindings)
+        tsm::tool::note("query " + b.query + " bound to the " +
+                        (b.to == tsm::QueryBinding::To::start ? "start" : "goal") + " of " + b.dof +
+                        " (equal in every demonstration; --no-bind blends it instead)");
     for (std::size_t p = 0; p < metric.pieces.size(); ++p) {
       const tsm::MetricPiece& piece = metric.pieces[p];
       char line[512];

@@ -17,6 +17,7 @@ add_library(tsm STATIC
   dmp/normalized_rollouts.cpp
   metric/metric.cpp
   metric/weights.cpp
+  metric/bindings.cpp
   metric/mds.cpp
   blend/blender.cpp
   blend/blend.cpp

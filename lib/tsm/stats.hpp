@@ -1,6 +1,7 @@
 #pragma once
 // Small summary statistics and one-dimensional search used across the library.
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <utility>
 #include <vector>
@@ -14,6 +15,23 @@ inline double median(std::vector<double> values) {
   std::nth_element(values.begin(), mid, values.end());
   if (values.size() % 2 == 1) return *mid;
   return 0.5 * (*mid + *std::max_element(values.begin(), mid));
+}
+
+// The mean (0 for no values).
+inline double mean(const std::vector<double>& values) {
+  double sum = 0;
+  for (double v : values) sum += v;
+  return values.empty() ? 0.0 : sum / static_cast<double>(values.size());
+}
+
+// The standard error of the mean: the sample standard deviation (n - 1) over sqrt(n);
+// 0 for fewer than two values.
+inline double standard_error(const std::vector<double>& values) {
+  if (values.size() < 2) return 0.0;
+  const double m = mean(values);
+  double var = 0;
+  for (double v : values) var += (v - m) * (v - m);
+  return std::sqrt(var / static_cast<double>(values.size() - 1) / static_cast<double>(values.size()));
 }
 
 // Golden-section search for the minimum of a unimodal f on [a, b], until the bracket

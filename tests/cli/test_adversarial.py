@@ -76,7 +76,7 @@ class Overflow(ToolTest):
                                     "demos:\n  - {id: a, query: [1], trajectory: a.csv}\n")
 
     def test_csv_values_near_the_largest_double(self):
-        m = self.manifest([(k / 10, 1e306 * (-1) ** k) for k in range(60)])
+        m = self.manifest([(k / 10, 1e306 * (-1) ** k) for k in range(120)])
         code, _, err = run("dmp-fit", m, "-o", self.path("out.json"))
         self.assertEqual(code, 1, err)
         self.assertRegex(err, r"^dmp-fit: error: .*a\.csv: its velocities or accelerations overflow a double")

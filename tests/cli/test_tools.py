@@ -85,7 +85,7 @@ class PaperPipeline(ToolTest):
         with open(dmps) as f:
             s = json.load(f)
         self.assertEqual(s["formulation"]["name"], "linear-phase")
-        self.assertEqual(s["formulation"]["basis"]["count"], 50)
+        self.assertEqual(s["formulation"]["basis"]["count"], 100)
         stored = {d["id"]: d["rmse"] for d in s["demos"]}
         for ident in ("h3-v1", "h11-v3"):
             code, out, err = run("dmp-rollout", dmps, "--demo", ident)

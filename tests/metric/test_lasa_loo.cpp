@@ -21,6 +21,7 @@
 #include "tsm/dmp/fit.hpp"
 #include "tsm/dmp/normalized_rollouts.hpp"
 #include "tsm/io/dataset.hpp"
+#include "tsm/metric/bindings.hpp"
 #include "tsm/metric/leave_one_out.hpp"
 #include "tsm/metric/mds.hpp"
 #include "tsm/metric/weights.hpp"
@@ -85,9 +86,15 @@ TEST_CASE("LASA leave-one-out: MDS metric beside nearest neighbour and a tuned i
       const double diagonal = tsm::bounding_box_diagonal(dataset.demos[i].trajectory.y);
       const Eigen::VectorXd& q = all.dmps[i].query;
 
-      const tsm::Metric learned = tsm::init_metric(others, {});
+      // The rows without bindings ask metric-init for none; the defaults find the
+      // start point bound (bindings.hpp) and learn the metric for the bound blend.
+      tsm::MetricInitOptions unbound;
+      unbound.bindings.emplace();
+      const tsm::Metric learned = tsm::init_metric(others, unbound);
       const double e_mds = blend_error(others, learned.pieces[0], mine, theirs, q, false) / diagonal;
-      bound_mds.push_back(blend_error(others, learned.pieces[0], mine, theirs, q, false, true) / diagonal);
+      const tsm::Metric defaults = tsm::init_metric(others, {});
+      REQUIRE(defaults.bindings.size() == 2);
+      bound_mds.push_back(blend_error(others, defaults.pieces[0], mine, theirs, q, false, true) / diagonal);
 
       tsm::MetricPiece isotropic;
       isotropic.M = Eigen::MatrixXd::Identity(q.size(), q.size()) / static_cast<double>(q.size());
@@ -96,16 +103,19 @@ TEST_CASE("LASA leave-one-out: MDS metric beside nearest neighbour and a tuned i
       const tsm::LeaveOneOut loo(others, theirs, learned.duration);
       tsm::tune_bandwidth(loo, isotropic);
       const double e_iso = blend_error(others, isotropic, mine, theirs, q, false) / diagonal;
-      bound_iso.push_back(blend_error(others, isotropic, mine, theirs, q, false, true) / diagonal);
+      tsm::MetricPiece isotropic_bound = isotropic;
+      tsm::tune_bandwidth(tsm::LeaveOneOut(others, tsm::loo_rollouts(others, nodes, defaults.bindings), learned.duration),
+                          isotropic_bound);
+      bound_iso.push_back(blend_error(others, isotropic_bound, mine, theirs, q, false, true) / diagonal);
       const double e_nn = blend_error(others, isotropic, mine, theirs, q, true) / diagonal;
       // The same two metrics with local-linear weights, alpha and ridge by the leave-one-out.
-      tsm::MetricInitOptions local, gaussian;
+      tsm::MetricInitOptions local = unbound, gaussian = unbound;
       local.kernel = tsm::Kernel::local_linear;
       gaussian.kernel = tsm::Kernel::gaussian;
       const tsm::Metric learned_ll = tsm::init_metric(others, local);
       const double e_mds_ll = blend_error(others, learned_ll.pieces[0], mine, theirs, q, false) / diagonal;
       const tsm::Metric learned_g = tsm::init_metric(others, gaussian);
-      tsm::MetricInitOptions either;
+      tsm::MetricInitOptions either = unbound;
       either.shape.reset();  // mds or standardized, chosen by the six's leave-one-out
       shape_choice.push_back(blend_error(others, tsm::init_metric(others, either).pieces[0], mine, theirs, q, false) /
                              diagonal);

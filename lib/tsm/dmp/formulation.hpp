@@ -33,7 +33,7 @@ struct Formulation {
   double alpha_z = 25.0;
   double beta_z = 6.25;                    // alpha_z / 4: critically damped
   double alpha_x = 4.605170185988091;      // ln 100: x(1) = 0.01 (ijspeert2013 only)
-  int basis_count = 50;
+  int basis_count = 100;
   double basis_width = 1.0;                // sigma in units of the centre spacing
 
   std::string name() const;

@@ -19,6 +19,7 @@
 #include "tsm/io/errors.hpp"
 #include "tsm/io/output.hpp"
 #include "tsm/io/text.hpp"
+#include "tsm/metric/bindings.hpp"
 
 namespace tsm {
 
@@ -29,7 +30,7 @@ double MetricCost::evaluate(const std::vector<Eigen::MatrixXd>& /*effective*/,
 
 // ---------------------------------------------------------------------------------
 LooCost::LooCost(const DmpSet& set, const Metric& layout)
-    : loo_(set, normalized_rollouts(set, loo_nodes(layout.duration)), layout.duration),
+    : loo_(set, loo_rollouts(set, loo_nodes(layout.duration), layout.bindings), layout.duration),
       pieces_(loo_.prepare(layout)) {
   for (const auto& p : pieces_) samples_ += p.samples;
   for (const MetricPiece& p : layout.pieces) weightings_.push_back(LooWeighting::of(p));

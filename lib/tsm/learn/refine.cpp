@@ -5,6 +5,7 @@
 
 #include "tsm/io/errors.hpp"
 #include "tsm/io/trajectory_csv.hpp"
+#include "tsm/metric/bindings.hpp"
 
 namespace tsm {
 
@@ -133,7 +134,7 @@ RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const 
 NestedCheck nested_check(const DmpSet& set, const Metric& initial, const RefineOptions& options) {
   const std::size_t n = set.dmps.size();
   if (n < 3) throw UsageError("the nested leave-one-out needs at least three demonstrations");
-  const LeaveOneOut outer(set, normalized_rollouts(set, loo_nodes(initial.duration)), initial.duration);
+  const LeaveOneOut outer(set, loo_rollouts(set, loo_nodes(initial.duration), initial.bindings), initial.duration);
   const std::vector<double> before = outer.demo_rmse(initial);
   NestedCheck check;
   for (std::size_t j = 0; j < n; ++j) {

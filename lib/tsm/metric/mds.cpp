@@ -10,6 +10,7 @@
 #include "tsm/dmp/normalized_rollouts.hpp"
 #include "tsm/io/errors.hpp"
 #include "tsm/io/text.hpp"
+#include "tsm/metric/bindings.hpp"
 #include "tsm/metric/leave_one_out.hpp"
 #include "tsm/stats.hpp"
 
@@ -118,6 +119,82 @@ std::vector<double> extrema_boundaries(const DmpSet& set, double duration) {
   return out;
 }
 
+namespace {
+// Classical MDS (Gram form) of the mean squared trajectory distances over the nodes
+// whose time lies in [a, b] (at least one: the node nearest the piece's centre): the
+// embedding x (n x k), one column per positive eigenvalue of the double-centred matrix.
+Eigen::MatrixXd gram_embedding(const NormalizedRollouts& rollouts, double duration, double a, double b) {
+  const Eigen::Index n = rollouts.demos;
+  const std::size_t nodes = rollouts.nodes;
+  Eigen::MatrixXd d2 = Eigen::MatrixXd::Zero(n, n);
+  int count = 0;
+  std::size_t closest = 0;
+  double closest_gap = 1e300;
+  for (std::size_t j = 0; j < nodes; ++j) {
+    const double t = duration * static_cast<double>(j) / static_cast<double>(nodes - 1);
+    const double centre_gap = std::fabs(t - 0.5 * (a + b));
+    if (centre_gap < closest_gap) {
+      closest_gap = centre_gap;
+      closest = j;
+    }
+    if (t < a - 1e-12 || t > b + 1e-12) continue;
+    const auto y = rollouts.node_positions(j);
+    const Eigen::VectorXd sq = y.colwise().squaredNorm().transpose();
+    d2 += (sq.replicate(1, n) + sq.transpose().replicate(n, 1) - 2 * y.transpose() * y);
+    ++count;
+  }
+  if (count == 0) {
+    const auto y = rollouts.node_positions(closest);
+    const Eigen::VectorXd sq = y.colwise().squaredNorm().transpose();
+    d2 = sq.replicate(1, n) + sq.transpose().replicate(n, 1) - 2 * y.transpose() * y;
+    count = 1;
+  }
+  d2 /= count;
+  d2 = d2.cwiseMax(0.0);
+  d2.diagonal().setZero();
+
+  const Eigen::MatrixXd centring = Eigen::MatrixXd::Identity(n, n) - Eigen::MatrixXd::Constant(n, n, 1.0 / n);
+  const Eigen::MatrixXd bmat = -0.5 * centring * d2 * centring;
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (bmat + bmat.transpose()));
+  const double top = eig.eigenvalues().maxCoeff();
+  std::vector<Eigen::Index> kept;
+  for (Eigen::Index k = 0; k < n; ++k)
+    if (top > 0 && eig.eigenvalues()(k) > 1e-10 * top) kept.push_back(k);
+  Eigen::MatrixXd x(n, static_cast<Eigen::Index>(kept.size()));
+  for (std::size_t c = 0; c < kept.size(); ++c)
+    x.col(static_cast<Eigen::Index>(c)) = eig.eigenvectors().col(kept[c]) * std::sqrt(eig.eigenvalues()(kept[c]));
+  return x;
+}
+
+// The metric that maps the centred queries (n x q) onto the embedding x by least
+// squares (paper eq. 4: x ~ Z (q - mean q), M = Z^T Z), with the queries' Gram matrix
+// regularized by 1e-9 of its mean diagonal; `residual` (if set) gets the relative fit
+// residual.
+Eigen::MatrixXd embedding_metric(const Eigen::MatrixXd& centred, const Eigen::MatrixXd& x, double* residual = nullptr) {
+  const Eigen::Index q = centred.cols();
+  if (x.cols() == 0) {
+    if (residual) *residual = 0;
+    return Eigen::MatrixXd::Zero(q, q);
+  }
+  Eigen::MatrixXd gram = centred.transpose() * centred;
+  gram.diagonal().array() += 1e-9 * gram.trace() / static_cast<double>(q);
+  const Eigen::MatrixXd map = gram.ldlt().solve(centred.transpose() * x);  // A: q x k
+  if (residual) *residual = (centred * map - x).squaredNorm() / x.squaredNorm();
+  return map * map.transpose();  // Z^T Z with Z = A^T
+}
+
+// diag(1 / var(q_j)) of the centred queries, unit trace (0 for a variable that never varies).
+Eigen::MatrixXd standardized_metric(const Eigen::MatrixXd& centred) {
+  const Eigen::Index q = centred.cols();
+  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(q, q);
+  for (Eigen::Index c = 0; c < q; ++c) {
+    const double var = centred.col(c).squaredNorm() / static_cast<double>(centred.rows());
+    m(c, c) = var > 0 ? 1.0 / var : 0.0;
+  }
+  return m / m.trace();
+}
+}  // namespace
+
 Metric init_metric(const DmpSet& set, const MetricInitOptions& options, MetricInitReport* report,
                    const std::string& file) {
   double duration = 0;
@@ -147,9 +224,8 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
   Eigen::MatrixXd queries(n, q);
   for (Eigen::Index i = 0; i < n; ++i) queries.row(i) = set.dmps[static_cast<std::size_t>(i)].query.transpose();
   const Eigen::MatrixXd centred = queries.rowwise() - queries.colwise().mean();
-  Eigen::MatrixXd gram = centred.transpose() * centred;
-  const double gram_trace = gram.trace();
-  if (!(gram_trace > 0)) throw InputError(file, 0, "every demonstration has the same query: no metric can be learned");
+  const Eigen::MatrixXd gram = centred.transpose() * centred;
+  if (!(gram.trace() > 0)) throw InputError(file, 0, "every demonstration has the same query: no metric can be learned");
   {
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(gram);
     if (eig.eigenvalues().minCoeff() < 1e-10 * eig.eigenvalues().maxCoeff())
@@ -189,20 +265,17 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
                              " queries with others (first: " + example +
                              "): their trajectory distances cannot be explained by a metric");
   }
-  // The isotropic alternative in standardized units: diag(1 / var(q_j)), unit trace
-  // (a query variable that never varies gets 0).
-  Eigen::MatrixXd standardized = Eigen::MatrixXd::Zero(q, q);
-  for (Eigen::Index c = 0; c < q; ++c) {
-    const double var = centred.col(c).squaredNorm() / static_cast<double>(n);
-    standardized(c, c) = var > 0 ? 1.0 / var : 0.0;
-  }
-  standardized /= standardized.trace();
-  gram.diagonal().array() += 1e-9 * gram_trace / static_cast<double>(q);
-  const Eigen::LDLT<Eigen::MatrixXd> solver(gram);
+  // The isotropic alternative in standardized units.
+  const Eigen::MatrixXd standardized = standardized_metric(centred);
 
   const std::size_t nodes = loo_nodes(duration);
   if (options.progress) options.progress("rolling out " + std::to_string(n) + " demonstrations");
-  const LeaveOneOut loo(set, normalized_rollouts(set, nodes), duration, options.loo_form);
+  // The bindings first: every leave-one-out below compares what the weights blend under them.
+  NormalizedRollouts rolled = normalized_rollouts(set, nodes);
+  const std::vector<QueryBinding> bindings = options.bindings ? *options.bindings : detect_bindings(set, rolled);
+  out.bindings_detected = !options.bindings && !bindings.empty();
+  remove_bound_parts(set, bindings, rolled);
+  const LeaveOneOut loo(set, std::move(rolled), duration, options.loo_form);
   const NormalizedRollouts& rollouts = loo.rollouts();
 
   // Up to nested_choice_limit demonstrations a choice among candidate kernels, ridges
@@ -218,12 +291,13 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
     for (Eigen::Index j = 0; j < n; ++j) {
       DmpSet others = set;
       others.dmps.erase(others.dmps.begin() + j);
-      folds.emplace_back(others, normalized_rollouts(others, nodes), duration, options.loo_form);
+      folds.emplace_back(others, loo_rollouts(others, nodes, bindings), duration, options.loo_form);
     }
   }
 
   Metric metric;
   metric.query_names = set.query_names;
+  metric.bindings = bindings;
   metric.duration = duration;
   for (std::size_t p = 0; p + 1 < boundaries.size(); ++p) {
     const double a = boundaries[p], b = boundaries[p + 1];
@@ -247,54 +321,13 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
       while (k < lambda.size() && top > 0 && lambda(k) > 1e-10 * top) ++k;
       x = samples->factor.topRows(k).transpose() / std::sqrt(nodes_in_piece);
     } else {
-      // Squared distances averaged over the nodes inside the piece (at least one).
-      Eigen::MatrixXd d2 = Eigen::MatrixXd::Zero(n, n);
-      int count = 0;
-      std::size_t closest = 0;
-      double closest_gap = 1e300;
-      for (std::size_t j = 0; j < nodes; ++j) {
-        const double t = duration * static_cast<double>(j) / static_cast<double>(nodes - 1);
-        const double centre_gap = std::fabs(t - 0.5 * (a + b));
-        if (centre_gap < closest_gap) {
-          closest_gap = centre_gap;
-          closest = j;
-        }
-        if (t < a - 1e-12 || t > b + 1e-12) continue;
-        const auto y = rollouts.node_positions(j);
-        const Eigen::VectorXd sq = y.colwise().squaredNorm().transpose();
-        d2 += (sq.replicate(1, n) + sq.transpose().replicate(n, 1) - 2 * y.transpose() * y);
-        ++count;
-      }
-      if (count == 0) {
-        const auto y = rollouts.node_positions(closest);
-        const Eigen::VectorXd sq = y.colwise().squaredNorm().transpose();
-        d2 = sq.replicate(1, n) + sq.transpose().replicate(n, 1) - 2 * y.transpose() * y;
-        count = 1;
-      }
-      d2 /= count;
-      d2 = d2.cwiseMax(0.0);
-      d2.diagonal().setZero();
-
-      const Eigen::MatrixXd centring = Eigen::MatrixXd::Identity(n, n) - Eigen::MatrixXd::Constant(n, n, 1.0 / n);
-      const Eigen::MatrixXd bmat = -0.5 * centring * d2 * centring;
-      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (bmat + bmat.transpose()));
-      const double top = eig.eigenvalues().maxCoeff();
-      std::vector<Eigen::Index> kept;
-      for (Eigen::Index k = 0; k < n; ++k)
-        if (top > 0 && eig.eigenvalues()(k) > 1e-10 * top) kept.push_back(k);
-      x.resize(n, static_cast<Eigen::Index>(kept.size()));
-      for (std::size_t c = 0; c < kept.size(); ++c)
-        x.col(static_cast<Eigen::Index>(c)) = eig.eigenvectors().col(kept[c]) * std::sqrt(eig.eigenvalues()(kept[c]));
+      x = gram_embedding(rollouts, duration, a, b);
     }
 
     PieceReport piece_report;
     piece_report.embedding_dims = x.cols();
-    Eigen::MatrixXd raw = Eigen::MatrixXd::Zero(q, q);
-    if (x.cols() > 0) {
-      const Eigen::MatrixXd map = solver.solve(centred.transpose() * x);  // A: q x k
-      raw = map * map.transpose();                                        // Z^T Z with Z = A^T
-      piece_report.residual = (centred * map - x).squaredNorm() / x.squaredNorm();
-    } else {
+    const Eigen::MatrixXd raw = embedding_metric(centred, x, &piece_report.residual);
+    if (x.cols() == 0) {
       out.warnings.push_back("piece " + std::to_string(p) + " [" + format_number(a) + ", " + format_number(b) +
                              "]: every trajectory is identical there: all demonstrations weigh the same (alpha 0)");
     }
@@ -354,32 +387,84 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
               whole = loo.prepare(a, b);
               for (const LeaveOneOut& fold : folds) fold_data.push_back(fold.prepare(a, b));
             }
-            auto nested_score = [&](const MetricPiece& candidate) {
-              double sum = 0;
-              std::vector<double> per_demo;
+            // Each fold's own matrices, learned without its held-out demonstration: a
+            // scaling that has seen it would score the learned matrix too well.
+            std::vector<Eigen::MatrixXd> fold_mds, fold_standardized;
+            if (nested)
+              for (std::size_t j = 0; j < folds.size(); ++j) {
+                Eigen::MatrixXd others(n - 1, q);
+                for (Eigen::Index i = 0, r = 0; i < n; ++i)
+                  if (i != static_cast<Eigen::Index>(j)) others.row(r++) = queries.row(i);
+                const Eigen::MatrixXd fold_centred = others.rowwise() - others.colwise().mean();
+                fold_standardized.push_back(standardized_metric(fold_centred));
+                const Eigen::MatrixXd raw_j =
+                    embedding_metric(fold_centred, gram_embedding(folds[j].rollouts(), duration, a, b));
+                fold_mds.push_back(raw_j.trace() > 0 ? Eigen::MatrixXd(raw_j / raw_j.trace()) : fold_standardized.back());
+              }
+            // Per fold: the held-out demonstration's squared error per sample.
+            auto nested_errors = [&](const MetricPiece& candidate, MetricShape shape) {
+              std::vector<double> errors(folds.size()), per_demo;
               for (std::size_t j = 0; j < folds.size(); ++j) {
                 MetricPiece inner = candidate;
+                inner.M = shape == MetricShape::mds ? fold_mds[j] : fold_standardized[j];
                 tune_bandwidth(folds[j], fold_data[j], inner, {}, true);
                 loo.squared_error(*whole, inner.alpha * inner.M, nullptr, &per_demo, false, LooWeighting::of(inner));
-                sum += per_demo[j];
+                errors[j] = per_demo[j] / std::max(whole->samples, 1.0);
               }
-              return sum / (static_cast<double>(n) * std::max(whole->samples, 1.0));
+              return errors;
             };
-            double best = 1e300;
-            MetricPiece chosen = piece;
+            struct Scored {
+              MetricPiece piece;
+              MetricShape shape;
+              int simplicity;              // lower: fewer effective parameters
+              std::vector<double> errors;  // nested: per fold
+              double mean = 0;
+            };
+            std::vector<Scored> scored;
             for (const auto& [shape, matrix] : shapes)
-              for (const auto& [kernel, ridge] : candidates) {
+              for (std::size_t k = 0; k < candidates.size(); ++k) {
                 piece.M = matrix;
-                piece.kernel = kernel;
-                piece.ridge = ridge;
-                double c = tune();
-                if (nested) c = nested_score(piece);
-                if (c < best) {
-                  best = c;
-                  chosen = piece;
-                  piece_report.shape = shape;
+                piece.kernel = candidates[k].first;
+                piece.ridge = candidates[k].second;
+                const double cost = tune();
+                Scored sc{piece, shape, 0, {}, cost};
+                // The standardized matrix before the learned one (whose entries the
+                // scaling estimates), then the Gaussian before local-linear and a larger
+                // ridge before a smaller one (a stiffer fit).
+                const int kernel_rank =
+                    sc.piece.kernel == Kernel::gaussian
+                        ? 0
+                        : 1 + static_cast<int>(std::count_if(candidates.begin(), candidates.end(), [&](const auto& c) {
+                            return c.first == Kernel::local_linear && c.second > sc.piece.ridge;
+                          }));
+                sc.simplicity = kernel_rank + (shape == MetricShape::mds ? 100 : 0);
+                if (nested) {
+                  sc.errors = nested_errors(piece, shape);
+                  sc.mean = mean(sc.errors);
                 }
+                scored.push_back(std::move(sc));
               }
+            // The lowest cost (ties keep the earlier). Nested: the one-standard-error
+            // rule (Breiman et al. 1984; Hastie, Tibshirani, Friedman, The Elements of
+            // Statistical Learning, 7.10): the simplest candidate whose nested error is
+            // above the lowest by no more than the standard error of their paired
+            // difference across folds. With six demonstrations (LASA) the lowest of
+            // several nested errors is mostly the luckiest.
+            std::size_t best = 0;
+            for (std::size_t k = 1; k < scored.size(); ++k)
+              if (scored[k].mean < scored[best].mean) best = k;
+            std::size_t pick = best;
+            if (nested) {
+              for (std::size_t k = 0; k < scored.size(); ++k) {
+                if (k == best || scored[k].simplicity >= scored[pick].simplicity) continue;
+                std::vector<double> diff(folds.size());
+                for (std::size_t j = 0; j < folds.size(); ++j) diff[j] = scored[k].errors[j] - scored[best].errors[j];
+                // (A difference in one fold alone has mean = standard error: within, up to rounding.)
+                if (mean(diff) <= standard_error(diff) + 1e-12 * scored[best].mean) pick = k;
+              }
+            }
+            MetricPiece chosen = scored[pick].piece;
+            piece_report.shape = scored[pick].shape;
             piece = chosen;
           } else {
             tune();

@@ -53,6 +53,12 @@ struct MetricInitOptions {
   // The kernel written into every piece. Unset (the default): with the loo bandwidth
   // rule, each piece takes whichever of the Gaussian and local-linear (with each
   // candidate ridge) has the lowest leave-one-out cost; with the other rules, gaussian.
+  // Up to nested_choice_limit demonstrations the choice (of kernel, ridge and, when
+  // unset, matrix) is by nested leave-one-out with the one-standard-error rule: the
+  // simplest candidate (the standardized matrix before the learned one, the Gaussian
+  // before local-linear, a larger ridge before a smaller one) whose nested error is
+  // above the lowest by at most the standard error of their paired difference over
+  // the folds; each fold learns its own matrices without its held-out demonstration.
   std::optional<Kernel> kernel;
   // local-linear: the ridge; unset: chosen with alpha by the leave-one-out (loo rule)
   // from ridge_candidates, or the smallest candidate for the other rules.
@@ -64,9 +70,13 @@ struct MetricInitOptions {
   // LeaveOneOut::gram_form_limit demonstrations, whichever has the lower leave-one-out
   // cost (nested, up to nested_choice_limit demonstrations); otherwise mds. (On LASA's
   // six demonstrations per fold that choice scores worse on the held-out seventh than
-  // mds alone, 6.30 % against 6.08 % of the bounding-box diagonal against the
+  // mds alone, 5.97 % against 5.81 % of the bounding-box diagonal against the
   // recordings (scripts/generalize.mk): it is not the default.)
   std::optional<MetricShape> shape = MetricShape::mds;
+  // The query bindings written into the metric, and under which every leave-one-out
+  // compares the demonstrations (bindings.hpp). Unset (the default): the ones the data
+  // show (detect_bindings); empty: none.
+  std::optional<std::vector<QueryBinding>> bindings;
   // The leave-one-out's form (tests force one; by default it follows the set's size).
   LeaveOneOut::Form loo_form = LeaveOneOut::Form::automatic;
   // Called with a line on what is being done (piece, bandwidth evaluations); unset: silent.
@@ -82,6 +92,7 @@ struct PieceReport {
 
 struct MetricInitReport {
   std::vector<PieceReport> pieces;
+  bool bindings_detected = false;     // the metric's bindings are detect_bindings' (none were given)
   std::vector<std::string> warnings;
 };
 

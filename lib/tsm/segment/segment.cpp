@@ -44,6 +44,8 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
     std::tie(result.threshold, result.threshold_rule) = automatic_threshold(result.input_distances);
   }
   Metric current = input;
+  MetricInitOptions init = options.init;
+  init.bindings = input.bindings;  // relearned pieces are scored under the input's bindings
   for (std::size_t k = 0; k < input.pieces.size(); ++k) result.groups.push_back({k});
 
   while (current.pieces.size() > 1) {
@@ -67,7 +69,7 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
     if (options.relearn) {
       std::vector<double> boundaries{0.0};
       for (const MetricPiece& p : current.pieces) boundaries.push_back(p.t_end);
-      const Metric fresh = init_metric_on(set, boundaries, options.init);
+      const Metric fresh = init_metric_on(set, boundaries, init);
       const auto rho = current.pieces[closest].rho;
       current.pieces[closest] = fresh.pieces[closest];
       current.pieces[closest].rho = rho;
