@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 cmake_minimum_required(VERSION 3.25)
 project(tsm VERSION 0.1.0 LANGUAGES CXX)
 
@@ -49,6 +50,7 @@ add_subdirectory(tools)
 # and a CMake package (find_package(tsm) gives tsm::tsm).
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
+install(FILES ${PROJECT_SOURCE_DIR}/LICENSE ${PROJECT_SOURCE_DIR}/CITATION.cff DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/tsm)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/schemas/ DESTINATION ${CMAKE_INSTALL_DATADIR}/tsm/schemas)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/data/tasks/ DESTINATION ${CMAKE_INSTALL_DATADIR}/tsm/tasks)
 install(EXPORT tsmTargets NAMESPACE tsm:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tsm)

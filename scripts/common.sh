@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # Shared by scripts/demo, scripts/test and scripts/bench: install what is missing,
 # configure and build. Source it; do not run it.
 set -euo pipefail

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # The generalization benchmark: tsm's defaults against its peers on the same data and
 # the same held-out queries, every step a file target (`make -j` works, a rerun does
 # only what changed):

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: BSD-3-Clause
 """The generalization benchmark's steps (scripts/generalize.mk runs them):
 
   three-phase  writes the three-sub-task task: 30 noisy demonstrations at random

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # The paper's simulated experiment (Hangl, Ugur, Piater, section IV), end to end.
 # Every step is a file target (the tools it runs are prerequisites too), so `make -j`
 # works and a rerun does only what changed:

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: BSD-3-Clause
 """Scores one metric on the paper task: its blend at the test query and at every
 held-out query, each executed by `simulate-lwr run`. Writes a CSV (query, the RMSE
 for t <= 3, t > 3 and overall), the test query first, whole or not at all."""

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: BSD-3-Clause
 """The results table of the paper experiment (scripts/paper.mk), in Markdown."""
 import argparse
 import csv

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: BSD-3-Clause
 """The robot tasks' evaluation: for each task, demonstrations on its grid, DMPs, the
 MDS metric, a nearest-demonstration metric (bandwidth 1e9) and a metric refined with
 the task's own cost on training queries; then each metric's blend at held-out

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 find_package(Catch2 2 REQUIRED)
 find_package(orocos_kdl REQUIRED)  # test-only: the kinematics cross-check
 include(Catch)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 add_library(tsm_tool STATIC tool.cpp refine_cli.cpp)
 target_link_libraries(tsm_tool PUBLIC tsm CLI11::CLI11)
 target_compile_definitions(tsm_tool PRIVATE TSM_VERSION="${PROJECT_VERSION}")

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // blend: a new trajectory for a new query, from the demonstrations' DMPs and a
 // metric (paper eq. 1-3), offline to a CSV or online as a streaming controller.
 #include <cstdio>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // dmp-fit: encode each demonstration of a dataset manifest as a discrete DMP.
 #include <algorithm>
 #include <cstdio>

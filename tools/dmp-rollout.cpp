@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // dmp-rollout: integrate one DMP of a DMP set and write the trajectory CSV.
 #include "tool.hpp"
 #include "tsm/dmp/dmp_set_io.hpp"

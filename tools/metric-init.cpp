@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // metric-init: the first estimate of the metric by multidimensional scaling.
 #include <unistd.h>
 

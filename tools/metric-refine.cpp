@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // metric-refine: refine a metric by policy search or by L-BFGS on the leave-one-out cost.
 #include <unistd.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The options metric-refine and segment share: the cost, the algorithm and the
 // search. Adds them to an app; after parsing, builds the library's option structs.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // segment: merge adjacent metric pieces whose matrices are alike into segments.
 #include <cstdio>
 

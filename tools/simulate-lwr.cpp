@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // simulate-lwr: the simulated tasks: demonstrations, ground truth.
 #include <filesystem>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // What every tsm executable shares: the CLI11 set-up, the one place that turns a
 // library error into `TOOL: error: ...` and an exit code (0 success, 1 bad data or

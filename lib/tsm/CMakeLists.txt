@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 add_library(tsm STATIC
   io/errors.cpp
   io/text.cpp

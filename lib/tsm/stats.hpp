@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Small summary statistics and one-dimensional search used across the library.
 #include <algorithm>

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # The analog of the paper's Fig. 2 (a): one metric, no segmentation (setting a).
 if (fmt eq 'png') set terminal pngcairo size 900,560 font ',11'; else set terminal svg size 900,560 font 'sans,11'
 set datafile separator ','

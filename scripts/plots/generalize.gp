@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # Each method's mean error on each task over the best peer's (1: as good as the best
 # peer; below 1: better), log scale, one cluster per method, one bar per task.
 # Data: generalize.py table --plot-data (tab-separated, a header row); `columns` is

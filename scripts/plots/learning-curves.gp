@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # Learning curves on the leave-one-out cost (setting b): best cost against cost evaluations.
 if (fmt eq 'png') set terminal pngcairo size 1000,480 font ',10'; else set terminal svg size 1000,480 font 'sans,10'
 set datafile separator ','

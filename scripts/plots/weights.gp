@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # The weight of every demonstration over time, segmented metric (setting b), query (6, 2.5).
 if (fmt eq 'png') set terminal pngcairo size 900,560 font ',10'; else set terminal svg size 900,560 font 'sans,10'
 set datafile separator ','

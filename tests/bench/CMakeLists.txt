@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 find_package(benchmark REQUIRED)
 add_executable(tsm_bench bench_main.cpp bench_dmp.cpp bench_blend.cpp bench_refine.cpp bench_sim.cpp bench_io.cpp ${PROJECT_SOURCE_DIR}/tests/support/alloc_counter.cpp)
 target_include_directories(tsm_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Blending: one Blender::step for 15 demonstrations of 7 DOF (target at most 0.5 us)
 // and for 1000 (at most 20 us), with no heap allocation (`allocs/step` must read
 // 0); and `blend` on the paper task end to end (at most 5 ms): the Blender's

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // DMP kernels: fitting a 2-DOF, 1000-sample demonstration with 25 bases (target
 // at most 0.5 ms) and one RK4 rollout step of that DMP (target at most 1 us, no
 // heap allocation: the `allocs/step` counter must read 0).

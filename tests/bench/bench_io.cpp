@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Reading a large trajectory CSV: time, and the peak memory of the read relative to the
 // numbers' own size (8 bytes x rows x columns; target: at most 3), measured in a forked
 // child (peak_memory.hpp).

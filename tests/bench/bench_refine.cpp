@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Metric refinement on the paper-synthetic set (15 demonstrations, 501 samples):
 // one leave-one-out cost evaluation (target at most 50 us), PoWER with 50 updates of
 // 16 rollouts (at most 0.2 s), and L-BFGS to convergence (at most 20 ms), all on

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The simulated KUKA LWR 4+: one IK solve (target at most 20 us) and the execution
 // of a reach trajectory (3 s at 100 Hz: IK per sample, velocity checks).
 #include <benchmark/benchmark.h>

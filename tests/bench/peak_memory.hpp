@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The peak resident memory of one piece of work, measured in a forked child whose
 // resident-set high-water mark is reset (clear_refs) just before the work, so that

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Numerical edge cases of fitting and blending: a metric with a zero eigenvalue, a
 // single demonstration, two demonstrations with the same query, demonstrations one
 // sample longer or shorter than the others, a trajectory of constant value.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Shared helpers for the command-line tests: run a built tool, make temp files."""
 import os
 import subprocess

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Bad input that used to hang, explode or lie: YAML alias bombs, a stream time far past
 the end, numbers that overflow inside a computation, non-finite option values,
 timestamps far from zero, huge or odd text in messages, and repeated warnings. Each

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """metric-init and blend on the paper's demonstrations: outputs, the schedule, the
 weights file, streaming (one setpoint per update, flushed at once), errors and
 byte-identical reruns."""

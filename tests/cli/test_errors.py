@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Bad input to the tools: each case checks the exit code, that the message has the
 form `TOOL: error: FILE[:LINE]: ...` naming the right file (and line), and that an
 output file from an earlier run is left untouched."""

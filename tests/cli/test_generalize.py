@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The generalization benchmark's Makefile on a small scale (the paper task with 6
 held-out queries and the three-sub-task task, three methods, no LASA, no plot):
 every step runs, a rerun does nothing, the three-sub-task data is what the script

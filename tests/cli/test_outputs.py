@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Outputs never damage what they replace: every tool's -o through a symbolic link, a
 FIFO, /dev/stdout, `-`, an existing file of mode 0600 and (in a private mount
 namespace, as root) a null device; side outputs left byte-identical by a failed run;

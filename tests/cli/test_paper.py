@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The paper experiment's Makefile end to end (without the plots): every step runs,
 a rerun does nothing, and the table reports the segmentation at t = 3."""
 import os

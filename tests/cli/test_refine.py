@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """metric-refine on the paper's demonstrations: every cost, a shell script as the
 cost and each way it fails, the learning curve, and byte-identical outputs for 1
 and 2 threads."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The tools on real files: the paper's demonstrations, fitting, rollout, LASA,
 stdin/stdout, and byte-identical outputs for the same inputs."""
 import csv

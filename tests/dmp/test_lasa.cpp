@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Reproduction of real human demonstrations: every LASA handwriting demonstration
 // (30 shapes x 7) is fitted with the default formulation and basis count, and its
 // reproduction RMSE must be at most 1 % of its bounding-box diagonal. Skipped

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # libFuzzer targets (clang: configure with -DCMAKE_CXX_COMPILER=clang++ -DTSM_FUZZ=ON;
 # scripts/fuzz does it). Seed corpora in tests/fuzz/corpus/TARGET/.
 set(index 1)

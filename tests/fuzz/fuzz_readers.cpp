@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // libFuzzer targets for every reader. One source, one target per reader, chosen
 // at compile time by TSM_FUZZ_TARGET; without it, the program that replays a corpus
 // (main below). A reader may reject its input with the library's typed errors (that

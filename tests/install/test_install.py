@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """cmake --install puts the tools, library, headers, schemas, man pages and the CMake
 package in place; a project outside tsm builds against it with find_package(tsm)
 and calls the blender."""

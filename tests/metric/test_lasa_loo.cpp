@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Leave-one-out on real data: for every LASA shape, each demonstration is blended
 // from the other six at its own query (its start point), with the metric that
 // metric-init learns from those six (its defaults: the kernel chosen by their own

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The README's examples, run: every `sh` block of "Worked examples", in order, in an
 empty folder with build/bin first on PATH (a `text` block right after one lists lines
 its output must contain, in order; `...` skips), and every example file of "File
@@ -172,6 +173,42 @@ class Readme(unittest.TestCase):
             rows = [line.split("|")[1].strip() for line in f if line.startswith("| BM_")]
         self.assertEqual(sorted(rows), sorted(names),
                          "README.md: the benchmark table is scripts/bench's (out/bench.md), one row per benchmark")
+
+
+class Licence(unittest.TestCase):
+    """The licence, the citation and the SPDX identifiers a lab needs to reuse the code."""
+
+    def test_licence_and_citation(self):
+        with open(os.path.join(SOURCE, "LICENSE")) as f:
+            text = f.read()
+        self.assertTrue(text.startswith("BSD 3-Clause License"), "LICENSE: the BSD 3-Clause text")
+        self.assertIn("Neither the name of the copyright holder", text)
+        with open(os.path.join(SOURCE, "CITATION.cff")) as f:
+            cff = yaml.safe_load(f)
+        self.assertEqual(cff["cff-version"], "1.2.0")
+        self.assertEqual(cff["license"], "BSD-3-Clause")
+        paper = cff["preferred-citation"]
+        self.assertEqual([a["family-names"] for a in paper["authors"]], ["Hangl", "Ugur", "Piater"])
+        self.assertIn("learned task-specific environment metrics", paper["title"])
+
+    def test_every_source_file_names_its_licence(self):
+        listed = subprocess.run(["git", "-C", SOURCE, "ls-files"], capture_output=True, text=True)
+        if listed.returncode != 0:
+            self.skipTest("not a git checkout")
+        missing = []
+        for path in listed.stdout.split():
+            if path.startswith(("tests/golden/", "tests/fuzz/corpus/")):
+                continue
+            name = os.path.basename(path)
+            code = re.search(r"\.(cpp|hpp|py|sh|cmake|mk|gp|in)$", name) or name == "CMakeLists.txt" or \
+                path.startswith(("scripts/", ".ci/")) and "." not in name
+            if not code or not os.path.isfile(os.path.join(SOURCE, path)):
+                continue
+            with open(os.path.join(SOURCE, path)) as f:
+                head = [f.readline() for _ in range(2)]
+            if not any("SPDX-License-Identifier: BSD-3-Clause" in line for line in head):
+                missing.append(path)
+        self.assertEqual(missing, [], "source files without an SPDX identifier in their first two lines")
 
 
 if __name__ == "__main__":

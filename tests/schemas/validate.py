@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Validates the tools' real outputs and the example inputs against schemas/ with
 jsonschema, and checks that each schema rejects what it must (so that the test can
 fail)."""

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Counts global heap allocations, so a test can show that a real-time step
 // allocates nothing. Linking tests/support replaces the global operator new, except

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The LASA handwriting demonstrations for the real-data tests: where they are, their
 // manifests, and a main() that skips (exit 77, ctest's SKIP_RETURN_CODE) without them.

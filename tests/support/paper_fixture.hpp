@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The paper's simulated demonstrations fitted with the default DMP formulation:
 // the common input of metric, blend and learning tests.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // A fresh temporary folder, removed with everything in it at scope exit.
 #include <string>

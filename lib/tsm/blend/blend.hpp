@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The offline blend (what the `blend` tool writes): the Blender stepped over a
 // uniform grid of the blended duration, optionally under a query schedule, with the

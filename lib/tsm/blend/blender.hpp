@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The blend of paper eq. 1 as a controller object: y(t) = sum_i s_i(t) y_i(t), the
 // weights s_i from the metric piece that covers t and the current query (eq. 2), and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // One demonstration encoded as a multi-DOF discrete DMP (see formulation.hpp for
 // the equations), and the set of them that dmp-fit writes.

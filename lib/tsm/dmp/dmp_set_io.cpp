@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "tsm/dmp/dmp_set_io.hpp"
 
 #include <set>

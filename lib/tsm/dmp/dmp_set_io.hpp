@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The DMP set file (`format: tsm-dmps`, `version: 1`): the formulation and its
 // constants, the basis, `dof_names`, `query_names`, and for each demonstration its

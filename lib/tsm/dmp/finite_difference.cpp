@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "tsm/dmp/finite_difference.hpp"
 
 #include "tsm/io/errors.hpp"

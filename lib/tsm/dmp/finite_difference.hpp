@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Velocities and accelerations of sampled trajectories by three-point finite
 // differences on non-uniform time steps: the derivatives of the quadratic through

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Fitting a DMP to one demonstration by ridge regression of the forcing term.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The DMP formulations tsm offers. Both share the transformation system
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Every demonstration's DMP rolled out on one grid of normalized time
 // s_j = j / (nodes - 1), so that demonstrations of different durations can be

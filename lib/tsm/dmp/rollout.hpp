@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Integrating a DMP: a preallocated RK4 integrator whose step allocates nothing
 // (the real-time path), and the whole-trajectory rollout built on it.

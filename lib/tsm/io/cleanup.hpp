@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // What a run must undo when it is interrupted: the temporary files it has created and
 // the process groups of the cost commands it has started. The registry is a fixed set

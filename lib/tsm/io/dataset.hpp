@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Dataset manifest (`format: tsm-dataset`, `version: 1`), JSON or YAML:
 // `query_names`, and `demos`: a list of {id, query, trajectory} where `trajectory`

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // One document type for every JSON or YAML file a person writes or a tool reads:
 // the value tree plus the line each value starts on, so that a reader can say

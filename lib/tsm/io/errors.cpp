@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "tsm/io/errors.hpp"
 
 #include <string_view>

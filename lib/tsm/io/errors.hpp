@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Typed errors of the library. The library never prints and never exits: it throws
 // these, and each tool turns them into `TOOL: error: ...` and an exit code.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Writing a run's outputs without damaging what they replace. How a path is written
 // follows what it names:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // A query schedule: step changes of the query during execution (the target cup is
 // moved while pouring). From times[k] on, the query is queries[k]; times strictly

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The `blend --stream` input: one query update per line, `t q1 q2 ...`, separated
 // by spaces, tabs or commas; blank lines and `#` comments are skipped.

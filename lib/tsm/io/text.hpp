@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Whole-file text input, paths and number formatting. Output files: io/output.hpp.
 #include <string>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Trajectory CSV: a header line whose first column is `t` (seconds, strictly
 // increasing) and one named column per degree of freedom. Accepts CRLF line ends,

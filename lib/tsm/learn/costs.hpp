@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The costs metric-refine minimizes. Every cost is a function of the metric alone
 // and is safe to evaluate from several threads at once.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Policy search over a parameter vector theta for a cost to minimize. The black-box
 // methods draw each rollout's exploration from its own seeded stream (seed,

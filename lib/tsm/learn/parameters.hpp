@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The parameters metric-refine searches, per piece k, in one of two forms:
 //  - factor (the policy searches, and any fixed alpha or M[0][0] = 1 setting): a

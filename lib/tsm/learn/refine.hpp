@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // metric-refine: the MDS metric refined by policy search (paper II.C) or, for the
 // leave-one-out cost, by L-BFGS on its exact gradient.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Query bindings (metric.hpp's QueryBinding): a query variable that is a degree of
 // freedom's start or goal. The blend then rolls out from, or to, the bound value by

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The leave-one-out reproduction cost: each demonstration is blended from the
 // others at its own query (paper eq. 1-2, in normalized time, each piece's weights

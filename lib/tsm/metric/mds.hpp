@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // metric-init: the first estimate of each piece's metric by multidimensional
 // scaling (paper II.C), using distances between the demonstrations' trajectories

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // A time-dependent Mahalanobis metric on query space (paper eq. 2 and 4): pieces
 // that cover the time axis [0, duration] in order, each with its matrix M, its

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The weights of paper eq. 1 from the metric of eq. 2: for demonstration i with
 // query q_i, d_i^2 = (q - q_i)^T M (q - q_i) and s_i = exp(-alpha d_i^2), normalized to

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Autonomous segmentation by learned time-dependent metrics (paper section III).
 //

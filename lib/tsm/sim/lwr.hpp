@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // KUKA LWR 4+ kinematics, as in the public URDF (CentroEPiaggio/kuka-lwr,
 // lwr_description): seven revolute joints; frame i sits d_i along z of frame i-1 and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // obstacle-reach: the robot's version of the paper's simulated experiment. The flange
 // passes over a box of height h on the table (query h) and then reaches sideways at

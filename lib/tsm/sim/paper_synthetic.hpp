@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The paper's simulated experiment (Hangl, Ugur, Piater, section IV): a 1-D
 // trajectory on t in [0, T] for the query q = (h, v),

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // pour: the robot holds a cup of contents and pours them into a target cup on the
 // table; the query is the target cup's position (x, y), which may change during the

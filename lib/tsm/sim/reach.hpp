@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The reach task: the query is a target position (x, y, z) on a table; the
 // demonstrations are minimum-jerk Cartesian reaches of the flange from the home

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Executing a Cartesian flange trajectory on the simulated KUKA LWR 4+: inverse
 // kinematics sample by sample, each seeded with the previous solution (the first with

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Simulated tasks that simulate-lwr serves: each generates demonstrations on a grid
 // of queries and the ground-truth trajectory for any query. Task files are YAML or

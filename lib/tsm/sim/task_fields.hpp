@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // What the task readers and reports share: checked fields of a task file and the
 // report's header.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # A project outside tsm that finds the installed package and calls the blender.
 cmake_minimum_required(VERSION 3.25)
 project(tsm_consumer LANGUAGES CXX)

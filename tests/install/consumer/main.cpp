@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Embeds the blender as a 1 kHz controller would: fit two demonstrations, blend.
 #include <cstdio>
 
