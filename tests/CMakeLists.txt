@@ -26,6 +26,7 @@ add_executable(tsm_unit_tests
   metric/test_metric.cpp
   metric/test_weights.cpp
   metric/test_bindings.cpp
+  metric/test_bandwidth.cpp
   metric/test_mds.cpp
   blend/test_blender.cpp
   blend/test_edge_cases.cpp

@@ -78,12 +78,9 @@ Eigen::VectorXd parse_numbers(const std::string& text, const std::string& option
 }
 
 void parse_bandwidth(const std::string& text, MetricInitOptions& options) {
-  if (text == "loo") {
-    options.bandwidth = BandwidthRule::loo;
-  } else if (text == "nearest") {
-    options.bandwidth = BandwidthRule::nearest;
-  } else if (text == "paper") {
-    options.bandwidth = BandwidthRule::paper;
+  const std::optional<BandwidthRule> rule = bandwidth_rule_from_name(text);
+  if (rule && *rule != BandwidthRule::fixed) {
+    options.bandwidth = *rule;
   } else {
     options.bandwidth = BandwidthRule::fixed;
     options.alpha = parse_numbers(text, "--alpha", 1)(0);

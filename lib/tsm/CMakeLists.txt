@@ -19,6 +19,7 @@ add_library(tsm STATIC
   metric/metric.cpp
   metric/weights.cpp
   metric/bindings.cpp
+  metric/bandwidth.cpp
   metric/mds.cpp
   blend/blender.cpp
   blend/blend.cpp

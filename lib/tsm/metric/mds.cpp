@@ -17,44 +17,6 @@
 
 namespace tsm {
 
-std::optional<std::pair<BandwidthRule, double>> bandwidth_rule_of(const Metric& metric) {
-  const Json* record = &metric.record;
-  for (int depth = 0; depth < 64 && record->is_object(); ++depth) {
-    if (record->value("made_by", "") == "metric-init" && record->contains("bandwidth")) {
-      const std::string rule = (*record)["bandwidth"].is_string() ? (*record)["bandwidth"].get<std::string>() : "";
-      if (rule == "loo") return std::make_pair(BandwidthRule::loo, 1.0);
-      if (rule == "nearest") return std::make_pair(BandwidthRule::nearest, 1.0);
-      if (rule == "paper") return std::make_pair(BandwidthRule::paper, 1.0);
-      if (rule == "fixed" && record->contains("alpha") && (*record)["alpha"].is_number())
-        return std::make_pair(BandwidthRule::fixed, (*record)["alpha"].get<double>());
-      return std::nullopt;
-    }
-    const char* inner = record->contains("initial") ? "initial" : record->contains("input") ? "input" : nullptr;
-    if (!inner) break;
-    record = &(*record)[inner];
-  }
-  return std::nullopt;
-}
-
-std::optional<Kernel> kernel_rule_of(const Metric& metric) {
-  const Json* record = &metric.record;
-  for (int depth = 0; depth < 64 && record->is_object(); ++depth) {
-    if (record->value("made_by", "") == "metric-init") {
-      // Records from before the kernel choice name none: they were Gaussian.
-      const std::string kernel = record->contains("kernel") && (*record)["kernel"].is_string()
-                                     ? (*record)["kernel"].get<std::string>()
-                                     : "gaussian";
-      if (kernel == "local-linear") return Kernel::local_linear;
-      if (kernel == "gaussian") return Kernel::gaussian;
-      return std::nullopt;
-    }
-    const char* inner = record->contains("initial") ? "initial" : record->contains("input") ? "input" : nullptr;
-    if (!inner) break;
-    record = &(*record)[inner];
-  }
-  return std::nullopt;
-}
-
 std::vector<double> piece_boundaries(double duration, const MetricInitOptions& options) {
   std::vector<double> b{0.0};
   if (!options.times.empty()) {
@@ -473,19 +435,7 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
           break;
         }
         case BandwidthRule::nearest: {
-          const double distinct = 1e-6 * loo.median_squared_distance(piece.M);
-          std::vector<double> nearest;
-          for (Eigen::Index i = 0; i < n; ++i) {
-            double best = 1e300;
-            for (Eigen::Index j = 0; j < n; ++j) {
-              if (i == j) continue;
-              const Eigen::VectorXd diff = (queries.row(i) - queries.row(j)).transpose();
-              const double d = diff.dot(piece.M * diff);
-              if (d > distinct) best = std::min(best, d);
-            }
-            if (best < 1e300) nearest.push_back(best);
-          }
-          piece.alpha = nearest.empty() ? 0.0 : 1.0 / median(nearest);
+          piece.alpha = nearest_bandwidth(queries, piece.M, 1e-6 * loo.median_squared_distance(piece.M));
           break;
         }
       }
@@ -496,10 +446,7 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
   Json record = Json::object();
   record["made_by"] = "metric-init";
   record["method"] = "classical multidimensional scaling of mean squared trajectory distances";
-  record["bandwidth"] = options.bandwidth == BandwidthRule::loo       ? "loo"
-                        : options.bandwidth == BandwidthRule::nearest ? "nearest"
-                        : options.bandwidth == BandwidthRule::paper   ? "paper"
-                                                                      : "fixed";
+  record["bandwidth"] = bandwidth_rule_name(options.bandwidth);
   if (options.bandwidth == BandwidthRule::fixed) record["alpha"] = options.alpha;
   Json shapes = Json::array();
   for (const PieceReport& r : out.pieces) shapes.push_back(r.shape == MetricShape::mds ? "mds" : "standardized");

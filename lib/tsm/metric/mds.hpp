@@ -25,18 +25,11 @@
 #include <vector>
 
 #include "tsm/dmp/dmp.hpp"
+#include "tsm/metric/bandwidth.hpp"
 #include "tsm/metric/leave_one_out.hpp"
 #include "tsm/metric/metric.hpp"
 
 namespace tsm {
-
-enum class BandwidthRule {
-  loo,      // alpha minimizing the leave-one-out reproduction cost over the piece
-  nearest,  // alpha = 1 / median over demonstrations of the squared distance to the nearest
-            // other at a distinct distance (above 1e-6 of the median pairwise distance)
-  paper,    // the seed authors': M / M[0][0] with alpha 1
-  fixed     // alpha given
-};
 
 enum class MetricShape { mds, standardized };
 
@@ -105,16 +98,6 @@ struct MetricInitReport {
 // movement either side, an extremum moves away by 1 % of its DOF's range, a speed
 // minimum is below half the fastest speed on each side. Returns [0, ..., duration].
 std::vector<double> extrema_boundaries(const DmpSet& set, double duration);
-
-// The bandwidth rule a metric was made with, from its record (metric-init's, or the
-// one it was refined or segmented from), with the fixed alpha where there is one.
-// Unset when the record does not say.
-std::optional<std::pair<BandwidthRule, double>> bandwidth_rule_of(const Metric& metric);
-
-// The kernel rule a metric was made with (from its record, as bandwidth_rule_of):
-// gaussian or local-linear when it was named, unset when metric-init chose it by the
-// leave-one-out or the record does not say.
-std::optional<Kernel> kernel_rule_of(const Metric& metric);
 
 // The piece boundaries metric-init uses: one piece, N uniform, or centred on `times`.
 std::vector<double> piece_boundaries(double duration, const MetricInitOptions& options);
