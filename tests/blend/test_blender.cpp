@@ -252,3 +252,34 @@ TEST_CASE("a binding to a degree of freedom the set lacks is a usage error", "[b
   CHECK_THROWS_WITH(tsm::blend(set, metric, Eigen::VectorXd::Zero(1), 0.01),
                     Catch::Contains("binds \"q0\" to \"elbow\", which is not a degree of freedom of the DMP set"));
 }
+
+TEST_CASE("a Blender made from temporaries owns what it needs (no dangling reference)", "[blend]") {
+  // The misuse of issue 14: the metric (and the DMP set) as temporaries. The Blender
+  // keeps its own copy of the metric, so stepping reads nothing freed (the ASan pass
+  // of scripts/test would report it) and gives what a Blender over kept objects gives.
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  const tsm::Metric& metric = tsm::test::paper_metric(3);
+  const Eigen::Vector2d q(6, 2.5);
+  tsm::Blender kept(set, metric, q);
+  tsm::Blender temporary(tsm::DmpSet(set), tsm::Metric(metric), q);
+  Eigen::VectorXd a(1), b(1);
+  for (int k = 0; k <= 500; ++k) {
+    const double t = 0.01 * k;
+    kept.step(t, q, a);
+    temporary.step(t, q, b);
+    REQUIRE(b(0) == a(0));
+  }
+}
+
+TEST_CASE("a DmpIntegrator made from temporaries owns what it needs", "[dmp][rollout]") {
+  const tsm::Dmp& dmp = tsm::test::paper_dmps().dmps[4];
+  tsm::DmpIntegrator kept(tsm::test::paper_dmps().formulation, dmp);
+  tsm::DmpIntegrator temporary(tsm::Formulation(tsm::test::paper_dmps().formulation), tsm::Dmp(dmp));
+  kept.reset();
+  temporary.reset();
+  for (int k = 0; k < 500; ++k) {
+    kept.step(0.01);
+    temporary.step(0.01);
+    REQUIRE(temporary.position()(0) == kept.position()(0));
+  }
+}

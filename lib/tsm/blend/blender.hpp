@@ -52,6 +52,8 @@ struct TransitionEvent {
 
 class Blender {
  public:
+  // The Blender keeps what it needs (its own copy of the metric, the DMPs' rollouts,
+  // starts, goals and formulation): `set` and `metric` may be temporaries.
   // With `rollouts`, the DMPs are not rolled out again (many blends of one DMP set:
   // metric-refine); their grid then sets the resolution.
   Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd& initial_query,
@@ -89,7 +91,7 @@ class Blender {
   double weighted_duration(const Eigen::VectorXd& w) const;
   void set_target(std::size_t piece, const Eigen::Ref<const Eigen::VectorXd>& query);
 
-  const Metric& metric_;
+  Metric metric_;  // a copy: the Blender may outlive the metric it was made with
   Eigen::Index dofs_, demos_;
   std::size_t nodes_;
   BlendOptions options_;

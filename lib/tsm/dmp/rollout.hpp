@@ -13,7 +13,8 @@ namespace tsm {
 
 class DmpIntegrator {
  public:
-  // Allocates every buffer; the formulation and DMP must outlive the integrator.
+  // Allocates every buffer and keeps its own copies of the formulation and the DMP
+  // (the integrator may outlive them).
   DmpIntegrator(const Formulation& formulation, const Dmp& dmp);
 
   // Back to t = t0, y = start, z = tau * start_velocity, with the DMP's own start,
@@ -39,8 +40,8 @@ class DmpIntegrator {
   void derivative(const Eigen::VectorXd& y, const Eigen::VectorXd& z, const Eigen::VectorXd& forcing,
                   Eigen::VectorXd& dy, Eigen::VectorXd& dz) const;
 
-  const Formulation& formulation_;
-  const Dmp& dmp_;
+  Formulation formulation_;
+  Dmp dmp_;
   double t_ = 0, tau_ = 1;  // t_: time since t0 (a logger's t0 of 1e15 would swallow the steps)
   Eigen::VectorXd y0_, goal_, amplitude_;
   Eigen::VectorXd y_, z_;
