@@ -1,6 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // dmp-fit: encode each demonstration of a dataset manifest as a discrete DMP.
-#include <algorithm>
 #include <cstdio>
 #include <optional>
 #include <iostream>
@@ -41,14 +40,7 @@ int main(int argc, char** argv) {
   return tsm::tool::run(app, argc, argv, [&] {
     formulation.kind = tsm::Formulation::kind_from_name(formulation_name);
     const tsm::Dataset dataset = tsm::load_dataset(manifest);
-    if (basis) {
-      formulation.basis_count = *basis;
-    } else {
-      Eigen::Index shortest = formulation.basis_count;
-      for (const tsm::Demonstration& d : dataset.demos) shortest = std::min(shortest, d.trajectory.samples());
-      if (shortest < formulation.basis_count)
-        formulation.basis_count = static_cast<int>(std::max<Eigen::Index>(shortest, 50));
-    }
+    formulation.basis_count = basis ? *basis : tsm::default_basis_count(dataset);
     const tsm::DmpSet set = tsm::fit_dmp_set(formulation, regularization, dataset);
     tsm::write_output_file(output, tsm::to_json_text(tsm::dmp_set_to_json(set)));
     if (quiet) return;

@@ -162,3 +162,19 @@ TEST_CASE("the ends are fitted by a quadratic: exact where the movement is quadr
   CHECK(worst_velocity < 0.8);
   CHECK(worst_start < 0.03);
 }
+
+TEST_CASE("default_basis_count: 100, fewer for short demonstrations, never below 50", "[dmp][fit]") {
+  auto dataset_of = [](std::vector<int> samples) {
+    tsm::Dataset d;
+    for (int n : samples) {
+      tsm::Demonstration demo;
+      demo.trajectory.t = Eigen::VectorXd::LinSpaced(n, 0, 1);
+      demo.trajectory.y = Eigen::MatrixXd::Zero(n, 1);
+      d.demos.push_back(demo);
+    }
+    return d;
+  };
+  CHECK(tsm::default_basis_count(dataset_of({1000, 300})) == 100);
+  CHECK(tsm::default_basis_count(dataset_of({1000, 60})) == 60);
+  CHECK(tsm::default_basis_count(dataset_of({1000, 3})) == 50);
+}

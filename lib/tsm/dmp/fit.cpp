@@ -140,4 +140,11 @@ double bounding_box_diagonal(const Eigen::MatrixXd& y) {
   return (y.colwise().maxCoeff() - y.colwise().minCoeff()).norm();
 }
 
+int default_basis_count(const Dataset& dataset) {
+  const int preferred = Formulation{}.basis_count;
+  Eigen::Index shortest = preferred;
+  for (const Demonstration& d : dataset.demos) shortest = std::min(shortest, d.trajectory.samples());
+  return static_cast<int>(std::max<Eigen::Index>(shortest, 50));
+}
+
 }  // namespace tsm

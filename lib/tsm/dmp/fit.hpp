@@ -49,6 +49,12 @@ void fit_weights(const Formulation& formulation, double regularization, const Tr
 // Fits every demonstration of a dataset (what dmp-fit does).
 DmpSet fit_dmp_set(const Formulation& formulation, double regularization, const Dataset& dataset);
 
+// The basis count dmp-fit uses when none is given: Formulation's default (100), or as
+// many as the shortest demonstration has samples when that is fewer, but at least 50
+// (the earlier default, so every dataset that fitted then still fits, and one too
+// short for 50 gets the same error as then).
+int default_basis_count(const Dataset& dataset);
+
 // The diagonal of the axis-aligned bounding box of a trajectory's samples: the
 // scale the reproduction error is judged against.
 double bounding_box_diagonal(const Eigen::MatrixXd& y);
