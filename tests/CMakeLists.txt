@@ -17,6 +17,7 @@ add_executable(tsm_unit_tests
   io/test_document.cpp
   io/test_trajectory_csv.cpp
   io/test_dataset.cpp
+  io/test_recording_import.cpp
   dmp/test_finite_difference.cpp
   dmp/test_formulation.cpp
   dmp/test_fit.cpp
@@ -62,7 +63,7 @@ foreach(name IN LISTS TSM_FUZZ_TARGETS)
 endforeach()
 
 # Command-line behaviour and schemas: the built tools run on files.
-foreach(suite cli/test_errors cli/test_tools cli/test_blend cli/test_refine cli/test_paper cli/test_generalize cli/test_outputs cli/test_adversarial
+foreach(suite cli/test_errors cli/test_tools cli/test_demo_import cli/test_blend cli/test_refine cli/test_paper cli/test_generalize cli/test_outputs cli/test_adversarial
               schemas/validate golden/pipeline
               readme/test_readme)
   string(REPLACE "/" "." name ${suite})

@@ -3,7 +3,7 @@ add_library(tsm_tool STATIC tool.cpp refine_cli.cpp)
 target_link_libraries(tsm_tool PUBLIC tsm CLI11::CLI11)
 target_compile_definitions(tsm_tool PRIVATE TSM_VERSION="${PROJECT_VERSION}")
 
-set(TSM_TOOLS dmp-fit dmp-rollout simulate-lwr metric-init blend metric-refine segment)
+set(TSM_TOOLS dmp-fit dmp-rollout simulate-lwr metric-init blend metric-refine segment demo-import)
 foreach(tool IN LISTS TSM_TOOLS)
   add_executable(${tool} ${tool}.cpp)
   target_link_libraries(${tool} PRIVATE tsm_tool)

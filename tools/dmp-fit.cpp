@@ -15,8 +15,8 @@ int main(int argc, char** argv) {
   CLI::App app("", "dmp-fit");
   tsm::tool::describe(app,
                       "Fits one multi-DOF discrete DMP per demonstration of a dataset manifest and writes the DMP "
-                      "set. Prints each demonstration's reproduction RMSE on stderr.",
-                      "dmp-fit ../shared/data/lasa/Angle/dataset.json -o angle.dmps.json --basis 100");
+                      "set. Prints each demonstration's duration, sampling rate and reproduction RMSE on stderr, and warns about times that look like a wrong unit (even with -q).",
+                      "simulate-lwr demos data/tasks/paper-synthetic.yaml -o demos/ && dmp-fit demos/dataset.json -o dmps.json");
   std::string manifest, output = "-", formulation_name = "linear-phase";
   tsm::Formulation formulation;
   double regularization = 1e-9;
@@ -43,6 +43,8 @@ int main(int argc, char** argv) {
     formulation.basis_count = basis ? *basis : tsm::default_basis_count(dataset);
     const tsm::DmpSet set = tsm::fit_dmp_set(formulation, regularization, dataset);
     tsm::write_output_file(output, tsm::to_json_text(tsm::dmp_set_to_json(set)));
+    // Implausible times are reported even with -q: a unit mistake is not a summary.
+    for (const std::string& warning : tsm::timing_warnings(dataset)) tsm::tool::note("dmp-fit: warning: " + warning);
     if (quiet) return;
     std::vector<double> relative;
     tsm::tool::note("dmp-fit: " + std::to_string(set.dmps.size()) + " demonstrations, formulation " +
@@ -50,13 +52,15 @@ int main(int argc, char** argv) {
                     (!basis && formulation.basis_count < tsm::Formulation{}.basis_count
                          ? " (as many as the shortest demonstration has samples)"
                          : ""));
-    tsm::tool::note("id\trmse\trmse/bbox-diagonal");
+    tsm::tool::note("id\tduration_s\trate_hz\trmse\trmse/bbox-diagonal");
     for (std::size_t k = 0; k < set.dmps.size(); ++k) {
       const double diagonal = tsm::bounding_box_diagonal(dataset.demos[k].trajectory.y);
       const double r = diagonal > 0 ? set.dmps[k].rmse / diagonal : 0.0;
       relative.push_back(r);
+      const tsm::Timing timing = tsm::timing_of(dataset.demos[k].trajectory);
       char line[256];
-      std::snprintf(line, sizeof line, "%s\t%.6g\t%.4f%%", set.dmps[k].id.c_str(), set.dmps[k].rmse, 100 * r);
+      std::snprintf(line, sizeof line, "%s\t%.4g\t%.4g\t%.6g\t%.4f%%", set.dmps[k].id.c_str(), timing.duration,
+                    timing.rate, set.dmps[k].rmse, 100 * r);
       tsm::tool::note(line);
     }
     char line[256];

@@ -7,6 +7,7 @@ add_library(tsm STATIC
   io/document.cpp
   io/trajectory_csv.cpp
   io/dataset.cpp
+  io/recording_import.cpp
   io/stream_input.cpp
   io/query_schedule.cpp
   dmp/finite_difference.cpp

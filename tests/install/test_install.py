@@ -18,7 +18,7 @@ class Install(unittest.TestCase):
             prefix = os.path.join(d, "prefix")
             r = subprocess.run(["cmake", "--install", BUILD, "--prefix", prefix], capture_output=True, text=True)
             self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
-            for tool in ("dmp-fit", "dmp-rollout", "metric-init", "metric-refine", "segment", "blend", "simulate-lwr"):
+            for tool in ("dmp-fit", "dmp-rollout", "metric-init", "metric-refine", "segment", "blend", "simulate-lwr", "demo-import"):
                 self.assertTrue(os.access(os.path.join(prefix, "bin", tool), os.X_OK), tool)
                 if subprocess.run(["which", "help2man"], capture_output=True).returncode == 0:
                     self.assertTrue(os.path.exists(os.path.join(prefix, "share", "man", "man1", tool + ".1")), tool)

@@ -51,6 +51,23 @@ TEST_CASE("trajectory CSV errors name the line and say what was expected", "[io]
   CHECK(csv_error_line("t,x\n0,\n") == 2);
 }
 
+TEST_CASE("trajectory CSV: an Excel byte-order mark is skipped; semicolons and tabs are named", "[io][csv]") {
+  // Excel's "CSV UTF-8" starts with EF BB BF.
+  const tsm::Trajectory tr = tsm::parse_trajectory_csv("\xEF\xBB\xBFt,x\n0,1\n1,2\n", "d.csv");
+  CHECK(tr.dof_names == std::vector<std::string>{"x"});
+  std::string m;
+  // A German-locale export: BOM, semicolons, decimal commas.
+  CHECK(csv_error_line("\xEF\xBB\xBFt;x;y\n0;1,5;2\n", &m) == 1);
+  CHECK(m.find("one column named `t;x;y`; the line is separated by semicolons, expected commas") != std::string::npos);
+  CHECK(csv_error_line("t\tx\n0\t1\n", &m) == 1);
+  CHECK(m.find("separated by tabs, expected commas") != std::string::npos);
+  // A comma header, then a row with another separator.
+  CHECK(csv_error_line("t,x\n0,1\n1;2\n", &m) == 3);
+  CHECK(m.find("expected 2 fields as in the header, found 1; the line is separated by semicolons") != std::string::npos);
+  // A header with commas and a semicolon inside a name is fine.
+  CHECK(tsm::parse_trajectory_csv("t,\"x;mm\"\n0,1\n", "d.csv").dof_names == std::vector<std::string>{"x;mm"});
+}
+
 TEST_CASE("trajectory CSV round-trips every double exactly", "[io][csv]") {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(-1e3, 1e3);

@@ -20,7 +20,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "cli"))
 from common import BIN, LASA, SOURCE  # noqa: E402
 
 README = os.path.join(SOURCE, "README.md")
-TOOLS = ["simulate-lwr", "dmp-fit", "dmp-rollout", "metric-init", "blend", "metric-refine", "segment"]
+TOOLS = ["simulate-lwr", "dmp-fit", "dmp-rollout", "metric-init", "blend", "metric-refine", "segment", "demo-import"]
 SCHEMAS = {"tsm-dataset": "dataset", "tsm-metric": "metric", "tsm-dmps": "dmps", "tsm-task": "task"}
 
 

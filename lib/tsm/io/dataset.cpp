@@ -1,11 +1,14 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "tsm/io/dataset.hpp"
 
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <set>
 
 #include "tsm/io/errors.hpp"
 #include "tsm/io/text.hpp"
+#include "tsm/stats.hpp"
 
 namespace tsm {
 
@@ -15,12 +18,19 @@ std::string join(const std::vector<std::string>& names) {
   for (std::size_t k = 0; k < names.size(); ++k) out += (k ? ", " : "") + names[k];
   return out + "]";
 }
+
+std::string rounded(double value) {  // four significant digits, for messages
+  char text[32];
+  std::snprintf(text, sizeof text, "%.4g", value);
+  return text;
+}
 }  // namespace
 
 Dataset load_dataset(const std::string& manifest_path) {
   const Document doc = load_document(manifest_path);
   const Node root = Node::root(doc);
   require_format(root, "tsm-dataset", 1);
+  require_known_fields(root, {"format", "version", "query_names", "demos"}, "a dataset manifest");
 
   Dataset out;
   const Node names = root.at("query_names");
@@ -34,6 +44,7 @@ Dataset load_dataset(const std::string& manifest_path) {
   std::set<std::string> ids;
   for (const Node& entry : demos.items()) {
     Demonstration demo;
+    require_known_fields(entry, {"id", "query", "trajectory"}, "a demonstration");
     const Node id = entry.at("id");
     demo.id = id.string();
     if (demo.id.empty()) id.fail("expected a non-empty id");
@@ -62,6 +73,47 @@ Dataset load_dataset(const std::string& manifest_path) {
     }
     out.demos.push_back(std::move(demo));
   }
+  return out;
+}
+
+Timing timing_of(const Trajectory& trajectory) {
+  Timing out;
+  const Eigen::Index n = trajectory.samples();
+  if (n == 0) return out;
+  out.t0 = trajectory.t(0);
+  out.duration = trajectory.t(n - 1) - trajectory.t(0);
+  if (n > 1) {
+    std::vector<double> steps(static_cast<std::size_t>(n - 1));
+    for (Eigen::Index k = 0; k + 1 < n; ++k) steps[static_cast<std::size_t>(k)] = trajectory.t(k + 1) - trajectory.t(k);
+    const double step = median(steps);
+    out.rate = step > 0 ? 1 / step : 0;
+  }
+  return out;
+}
+
+std::vector<std::string> timing_warnings(const Dataset& dataset) {
+  std::vector<std::string> out;
+  const Demonstration* slowest = nullptr;
+  const Demonstration* fastest = nullptr;
+  double slow = INFINITY, fast = 0;
+  for (const Demonstration& demo : dataset.demos) {
+    const Timing t = timing_of(demo.trajectory);
+    const std::string who = "demonstration \"" + excerpt(demo.id) + "\" (" + demo.trajectory_path + ")";
+    if (t.duration > 3600)
+      out.push_back(who + " lasts " + rounded(t.duration) + " s, over an hour: is its time column in seconds?");
+    if (std::fabs(t.t0) > 60 && std::fabs(t.t0) > 10 * t.duration)
+      out.push_back(who + " starts at t = " + rounded(t.t0) +
+                    " s, far from 0: an absolute timestamp? (the fit uses t - t0, but check the unit)");
+    if (t.rate > 0 && t.rate <= 1)
+      out.push_back(who + " is sampled every " + rounded(1 / t.rate) +
+                    " s (median step): is its time column in milliseconds?");
+    if (t.rate > 0 && t.rate < slow) slow = t.rate, slowest = &demo;
+    if (t.rate > fast) fast = t.rate, fastest = &demo;
+  }
+  if (slowest && fastest && fast > 1.5 * slow)
+    out.push_back("sampling rates differ between demonstrations: " + rounded(slow) + " Hz (\"" +
+                  excerpt(slowest->id) + "\") to " + rounded(fast) + " Hz (\"" + excerpt(fastest->id) +
+                  "\"): recorded with different loggers or units?");
   return out;
 }
 

@@ -31,6 +31,22 @@ struct Dataset {
 // present and valid, the same degree-of-freedom names in every trajectory.
 Dataset load_dataset(const std::string& manifest_path);
 
+// A recording's timing as its file gives it: the first time, the duration and the
+// rate (one over the median sampling step), in the file's unit, taken as seconds.
+struct Timing {
+  double t0 = 0, duration = 0, rate = 0;
+};
+Timing timing_of(const Trajectory& trajectory);
+
+// What looks wrong with the times of a dataset, one sentence per finding (empty when
+// nothing does): a recording over an hour long, one whose first time is far from 0
+// (|t0| over a minute and over ten durations: an absolute timestamp), a median
+// sampling step of a second or more (a time column in milliseconds reads as a 100 Hz
+// logger at 0.1 Hz), and rates that differ by more than a factor 1.5 between
+// recordings. The DMPs use t - t0, so none of these stops a fit; each is a unit that
+// was probably not seconds.
+std::vector<std::string> timing_warnings(const Dataset& dataset);
+
 // A manifest document for demonstrations whose CSVs lie beside it.
 struct ManifestEntry {
   std::string id;

@@ -1,7 +1,10 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "tsm/io/document.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <charconv>
+#include <limits>
 #include <cmath>
 #include <map>
 #include <filesystem>
@@ -565,6 +568,48 @@ std::vector<std::string> Node::strings() const {
   std::vector<std::string> out;
   for (const Node& item : items()) out.push_back(item.string());
   return out;
+}
+
+std::string nearest_name(const std::string& word, const std::vector<std::string>& names) {
+  auto lower = [](std::string s) {
+    for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return s;
+  };
+  const std::string a = lower(word);
+  std::string best;
+  std::size_t best_distance = std::numeric_limits<std::size_t>::max();
+  for (const std::string& name : names) {
+    const std::string b = lower(name);
+    // d[i][j]: the distance between a's first i and b's first j letters.
+    std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
+    for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
+    for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i)
+      for (std::size_t j = 1; j <= b.size(); ++j) {
+        d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+        if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+      }
+    if (d[a.size()][b.size()] < best_distance) {
+      best_distance = d[a.size()][b.size()];
+      best = name;
+    }
+  }
+  const std::size_t longest = std::max(a.size(), best.size());
+  return 3 * best_distance <= longest ? best : std::string();
+}
+
+void require_known_fields(const Node& node, const std::vector<std::string>& known, const std::string& what) {
+  if (!node.is_object()) return;
+  for (const auto& [key, value] : node.json().items()) {
+    (void)value;
+    if (std::find(known.begin(), known.end(), key) != known.end()) continue;
+    std::string list;
+    for (const std::string& k : known)
+      if (k != "format" && k != "version") list += (list.empty() ? "" : ", ") + k;
+    const std::string near = nearest_name(key, known);
+    node.at(key).fail("unknown field in " + what + (near.empty() ? "" : "; did you mean `" + near + "`?") +
+                      " (expected " + list + ")");
+  }
 }
 
 void require_format(const Node& root, const std::string& format, std::int64_t newest_version) {

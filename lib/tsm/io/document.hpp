@@ -70,6 +70,17 @@ class Node {
 // is refused with a clear message.
 void require_format(const Node& root, const std::string& format, std::int64_t newest_version);
 
+// Every key of the mapping `node` is one of `known`. Otherwise the error stands at
+// the unknown key's line, says what the mapping is (`what`, e.g. "a dataset
+// manifest"), suggests the known key nearest in spelling when there is one ("did you
+// mean `query_names`?") and lists the known keys (all but format and version).
+void require_known_fields(const Node& node, const std::vector<std::string>& known, const std::string& what);
+
+// The name in `names` nearest to `word` in spelling (case-insensitive optimal string
+// alignment distance: insertions, deletions, substitutions and swaps of neighbours),
+// or "" when even that one differs in more than a third of the letters.
+std::string nearest_name(const std::string& word, const std::vector<std::string>& names);
+
 // Serializes a document as JSON: two-space indent, arrays of numbers on one line,
 // numbers in shortest round-trip form. Ends with a newline.
 std::string to_json_text(const Json& value);

@@ -143,6 +143,18 @@ std::size_t split_fields(std::string_view line, const std::string& file, int lin
   return count;
 }
 
+// When a line with no comma has semicolons or tabs: what the file probably is, for
+// the message (a spreadsheet exported with a locale's separator, a logger's TSV).
+std::string separator_hint(std::string_view line) {
+  if (line.find(',') != std::string_view::npos) return "";
+  if (line.find(';') != std::string_view::npos)
+    return "; the line is separated by semicolons, expected commas (a spreadsheet's locale export? save as CSV "
+           "with comma separators and decimal points)";
+  if (line.find('\t') != std::string_view::npos)
+    return "; the line is separated by tabs, expected commas (a TSV file? convert the tabs to commas)";
+  return "";
+}
+
 double parse_field(const std::string& field, const std::string& column, const std::string& file, int lineno) {
   const char* first = field.data();
   const char* last = field.data() + field.size();
@@ -183,6 +195,11 @@ int read_header(LineSource& source, const std::string& file, std::vector<std::st
   std::vector<std::string> fields;
   const std::size_t count = split_fields(line, file, source.number(), fields);
   names.assign(fields.begin(), fields.begin() + static_cast<std::ptrdiff_t>(count));
+  if (count == 1) {
+    const std::string hint = separator_hint(line);
+    if (!hint.empty())
+      throw InputError(file, source.number(), "one column named `" + excerpt(names[0]) + "`" + hint);
+  }
   std::set<std::string> seen;
   for (const std::string& name : names) {
     if (name.empty()) throw InputError(file, source.number(), "empty column name in the header");
@@ -204,7 +221,7 @@ void read_rows(LineSource& source, const std::string& file, const std::vector<st
     if (count != names.size())
       throw InputError(file, lineno,
                        "expected " + std::to_string(names.size()) + " fields as in the header, found " +
-                           std::to_string(count));
+                           std::to_string(count) + separator_hint(line));
     for (std::size_t c = 0; c < count; ++c) values[c] = parse_field(fields[c], names[c], file, lineno);
     row(values, lineno);
   }

@@ -26,7 +26,7 @@ double segment_box_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, 
 
 ObstacleReachTask ObstacleReachTask::from_node(const Node& root) {
   ObstacleReachTask task;
-  require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "noise", "grid"}, "obstacle-reach");
+  require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "noise", "grid"}, "task obstacle-reach");
   if (root.has("duration")) {
     task.duration = positive_number(root.at("duration"));
     if (task.duration <= 3.5) root.at("duration").fail("expected more than 3.5 s: the reach starts at t = 3");
@@ -39,7 +39,7 @@ ObstacleReachTask ObstacleReachTask::from_node(const Node& root) {
   }
   if (root.has("grid")) {
     const Node grid = root.at("grid");
-    require_known_fields(grid, {"h", "v"}, "obstacle-reach's grid");
+    require_known_fields(grid, {"h", "v"}, "task obstacle-reach's grid");
     task.h_grid = grid_values(grid.at("h"), true);
     task.v_grid = grid_values(grid.at("v"), true);
   }

@@ -12,7 +12,7 @@ namespace tsm {
 
 PaperSyntheticTask PaperSyntheticTask::from_node(const Node& root) {
   PaperSyntheticTask task;
-  require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "grid"}, "paper-synthetic");
+  require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "grid"}, "task paper-synthetic");
   if (root.has("duration")) {
     const Node n = root.at("duration");
     task.duration = n.number();
@@ -26,7 +26,7 @@ PaperSyntheticTask PaperSyntheticTask::from_node(const Node& root) {
   }
   if (root.has("grid")) {
     const Node grid = root.at("grid");
-    require_known_fields(grid, {"h", "v"}, "paper-synthetic's grid");
+    require_known_fields(grid, {"h", "v"}, "task paper-synthetic's grid");
     task.h_grid = grid_values(grid.at("h"));
     task.v_grid = grid_values(grid.at("v"));
   }

@@ -20,7 +20,7 @@ constexpr double kPi = 3.14159265358979323846;
 PourTask PourTask::from_node(const Node& root) {
   PourTask task;
   require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "cup_radius", "cup_height", "fill",
-                              "target_radius", "target_height", "amount", "grid"}, "pour");
+                              "target_radius", "target_height", "amount", "grid"}, "task pour");
   if (root.has("duration")) task.duration = positive_number(root.at("duration"));
   if (task.duration <= 3) root.at("duration").fail("expected more than 3 s (approach 2 s, then the pour)");
   if (root.has("sampling_step")) task.sampling_step = positive_number(root.at("sampling_step"));
@@ -37,7 +37,7 @@ PourTask PourTask::from_node(const Node& root) {
   }
   if (root.has("grid")) {
     const Node grid = root.at("grid");
-    require_known_fields(grid, {"x", "y"}, "pour's grid");
+    require_known_fields(grid, {"x", "y"}, "task pour's grid");
     task.x_grid = grid_values(grid.at("x"));
     task.y_grid = grid_values(grid.at("y"));
   }

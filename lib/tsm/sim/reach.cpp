@@ -13,7 +13,7 @@ namespace tsm {
 
 ReachTask ReachTask::from_node(const Node& root) {
   ReachTask task;
-  require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "tolerance", "grid"}, "reach");
+  require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "tolerance", "grid"}, "task reach");
   if (root.has("duration")) task.duration = positive_number(root.at("duration"));
   if (root.has("sampling_step")) {
     task.sampling_step = positive_number(root.at("sampling_step"));
@@ -22,7 +22,7 @@ ReachTask ReachTask::from_node(const Node& root) {
   if (root.has("tolerance")) task.tolerance = positive_number(root.at("tolerance"));
   if (root.has("grid")) {
     const Node grid = root.at("grid");
-    require_known_fields(grid, {"x", "y", "z"}, "reach's grid");
+    require_known_fields(grid, {"x", "y", "z"}, "task reach's grid");
     task.x_grid = grid_values(grid.at("x"));
     task.y_grid = grid_values(grid.at("y"));
     task.z_grid = grid_values(grid.at("z"));

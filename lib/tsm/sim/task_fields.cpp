@@ -23,17 +23,6 @@ double positive_number(const Node& node) {
   return v;
 }
 
-void require_known_fields(const Node& node, const std::vector<std::string>& known, const std::string& task) {
-  for (const auto& [key, value] : node.json().items()) {
-    (void)value;
-    if (std::find(known.begin(), known.end(), key) != known.end()) continue;
-    std::string list;
-    for (const std::string& k : known)
-      if (k != "format" && k != "version" && k != "task") list += (list.empty() ? "" : ", ") + k;
-    node.at(key).fail("unknown field for task " + task + " (expected " + list + ")");
-  }
-}
-
 std::pair<double, double> span(const std::vector<double>& values) {
   const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
   return {*lo, *hi};

@@ -15,8 +15,6 @@ namespace tsm {
 // A grid of query values: non-empty and distinct (and positive with `positive_only`).
 std::vector<double> grid_values(const Node& node, bool positive_only = false);
 double positive_number(const Node& node);
-// Every key of `node` is one of `known`; otherwise the error names the field and the task.
-void require_known_fields(const Node& node, const std::vector<std::string>& known, const std::string& task);
 std::pair<double, double> span(const std::vector<double>& values);
 
 // The sample times of a task: 0, step, 2 step, ... and always `duration` last (a

@@ -1,0 +1,194 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// demo-import: recordings as loggers write them -> a dataset manifest and trajectory CSVs.
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <set>
+
+#include "tool.hpp"
+#include "tsm/io/dataset.hpp"
+#include "tsm/io/document.hpp"
+#include "tsm/io/errors.hpp"
+#include "tsm/io/recording_import.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// The recordings named on the command line: files as given, folders expanded to their
+// .csv, .tsv and .txt files in name order.
+std::vector<std::string> recording_paths(const std::vector<std::string>& inputs) {
+  std::vector<std::string> out;
+  for (const std::string& in : inputs) {
+    std::error_code ec;
+    if (fs::is_directory(in, ec)) {
+      std::vector<std::string> found;
+      for (const fs::directory_entry& e : fs::directory_iterator(in, ec)) {
+        const std::string ext = e.path().extension().string();
+        if (e.is_regular_file(ec) && (ext == ".csv" || ext == ".tsv" || ext == ".txt")) found.push_back(e.path().string());
+      }
+      if (ec) throw tsm::InputError(in, 0, "cannot list the folder: " + ec.message());
+      if (found.empty()) throw tsm::InputError(in, 0, "the folder holds no .csv, .tsv or .txt file");
+      std::sort(found.begin(), found.end());
+      out.insert(out.end(), found.begin(), found.end());
+    } else {
+      out.push_back(in);
+    }
+  }
+  return out;
+}
+
+char delimiter_of(const std::string& name) {
+  if (name.empty()) return 0;
+  if (name == "tab" || name == "\\t") return '\t';
+  if (name == "comma") return ',';
+  if (name == "semicolon") return ';';
+  if (name.size() == 1) return name[0];
+  throw tsm::UsageError("--delimiter: \"" + tsm::excerpt(name) + "\" is not tab, comma, semicolon or one character");
+}
+
+std::string fixed(const char* format, double value) {
+  char text[64];
+  std::snprintf(text, sizeof text, format, value);
+  return text;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app("", "demo-import");
+  tsm::tool::describe(app,
+                      "Turns recordings as loggers write them (CSV or TSV, with a preamble, units, missing cells) into "
+                      "a dataset manifest and one trajectory CSV each, in seconds, ready for dmp-fit. Prints each "
+                      "recording's duration, rate and degrees of freedom, and warns about implausible times.",
+                      "demo-import recordings/ --queries queries.csv --columns-like 'Hand top *' --scale 0.001 -o demos/");
+  std::vector<std::string> inputs;
+  std::string queries_path, folder, time_unit, delimiter_name, missing = "refuse", columns_text;
+  tsm::ImportOptions options;
+  std::optional<int> skip_rows;
+  std::optional<double> start, end;
+  bool quiet = false;
+  app.add_option("RECORDINGS", inputs, "recording files, or folders of .csv/.tsv/.txt files")->required();
+  app.add_option("--queries", queries_path,
+                 "CSV of one query per recording: a first column naming the recording (file name, with or without "
+                 "extension), then one column per query variable")
+      ->required();
+  app.add_option("-o,--output", folder, "folder to write dataset.json and the trajectories into (created if missing)")
+      ->required();
+  app.add_option("--time-column", options.time_column, "the time column (default: the first named t, time or timestamp)");
+  app.add_option("--time-unit", time_unit, "s, ms, us or ns (default: from the column's name, as in `timestamp [ms]`, else s)")
+      ->check(CLI::IsMember({"s", "ms", "us", "ns"}));
+  app.add_option("--columns", columns_text, "the degree-of-freedom columns, comma-separated, in this order");
+  app.add_option("--columns-like", options.columns_like, "the degree-of-freedom columns matching this glob (* and ?)");
+  app.add_option("--scale", options.scale, "multiply every degree of freedom (0.001: millimetres to metres)")
+      ->capture_default_str()
+      ->check(tsm::tool::finite_number());
+  app.add_option("--skip-rows", skip_rows, "lines before the header (default: found from the file)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--delimiter", delimiter_name, "tab, comma, semicolon or one character (default: found from the file)");
+  app.add_option("--missing", missing, "missing cells (null, NaN, NA, empty): refuse, or interpolate linearly in time")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"refuse", "interpolate"}));
+  app.add_option("--start", start, "drop rows before this time (seconds)")->check(tsm::tool::finite_number());
+  app.add_option("--end", end, "drop rows after this time (seconds)")->check(tsm::tool::finite_number());
+  app.add_flag("-q,--quiet", quiet, "print no summary (warnings still)");
+  app.get_option("--columns")->excludes(app.get_option("--columns-like"));
+
+  return tsm::tool::run(app, argc, argv, [&] {
+    if (!time_unit.empty()) options.seconds_per_unit = tsm::seconds_per_time_unit(time_unit);
+    if (!columns_text.empty()) {
+      std::string item;
+      for (std::size_t k = 0; k <= columns_text.size(); ++k) {
+        if (k == columns_text.size() || columns_text[k] == ',') {
+          if (item.empty()) throw tsm::UsageError("--columns: an empty column name in \"" + tsm::excerpt(columns_text) + "\"");
+          options.columns.push_back(item);
+          item.clear();
+        } else {
+          item += columns_text[k];
+        }
+      }
+    }
+    if (!(options.scale != 0)) throw tsm::UsageError("--scale: 0 would erase every degree of freedom");
+    if (start && end && !(*end > *start)) throw tsm::UsageError("--end must be after --start");
+    options.skip_rows = skip_rows;
+    options.delimiter = delimiter_of(delimiter_name);
+    options.interpolate_missing = missing == "interpolate";
+    options.start = start;
+    options.end = end;
+
+    const tsm::QueryTable queries = tsm::read_query_table(queries_path);
+    std::map<std::string, std::size_t> query_row;
+    for (std::size_t k = 0; k < queries.ids.size(); ++k) query_row[queries.ids[k]] = k;
+
+    tsm::Dataset dataset;  // for the timing checks
+    dataset.query_names = queries.names;
+    std::vector<tsm::ManifestEntry> entries;
+    std::set<std::string> ids, used_rows;
+    std::vector<std::string> summary;
+    for (const std::string& path : recording_paths(inputs)) {
+      tsm::ImportedRecording r = tsm::import_recording_file(path, options);
+      const fs::path p(path);
+      const std::string id = p.stem().string();
+      if (!ids.insert(id).second)
+        throw tsm::UsageError("two recordings are named \"" + tsm::excerpt(id) + "\"; give each its own file name");
+      auto row = query_row.find(p.filename().string());
+      if (row == query_row.end()) row = query_row.find(id);
+      if (row == query_row.end())
+        throw tsm::InputError(queries_path, 0, "no query for the recording \"" + tsm::excerpt(id) + "\" (" + path + ")");
+      used_rows.insert(row->first);
+      if (!dataset.demos.empty() && r.trajectory.dof_names != dataset.dof_names)
+        throw tsm::InputError(path, r.header_line, "its degree-of-freedom columns differ from " +
+                                                       dataset.demos.front().trajectory_path + "'s");
+      const tsm::Timing timing = tsm::timing_of(r.trajectory);
+      std::string line = id + "\t" + std::to_string(r.trajectory.samples()) + "\t" + fixed("%.4g", timing.duration) +
+                         "\t" + fixed("%.4g", timing.rate) + "\t" + std::to_string(r.trajectory.dofs()) + "\t" +
+                         std::to_string(r.header_line) + "\t" + std::to_string(r.interpolated);
+      summary.push_back(line);
+      if (dataset.demos.empty()) {
+        dataset.dof_names = r.trajectory.dof_names;
+        std::string about = "time column `" + r.time_column + "`, unit " +
+                            (r.seconds_per_unit == 1 ? "s" : r.seconds_per_unit == 1e-3 ? "ms"
+                                                         : r.seconds_per_unit == 1e-6 ? "us" : "ns") +
+                            " (" + r.time_unit_source + ")";
+        if (!r.skipped_columns.empty()) {
+          about += "; text columns left out:";
+          for (const std::string& c : r.skipped_columns) about += " `" + c + "`";
+        }
+        summary.insert(summary.begin(), about);
+      }
+      tsm::Demonstration demo;
+      demo.id = id;
+      const std::vector<double>& q = queries.values[row->second];
+      demo.query = Eigen::Map<const Eigen::VectorXd>(q.data(), static_cast<Eigen::Index>(q.size()));
+      demo.trajectory_path = path;
+      demo.trajectory = std::move(r.trajectory);
+      entries.push_back({id, demo.query, id + ".csv"});
+      dataset.demos.push_back(std::move(demo));
+    }
+    for (std::size_t k = 0; k < queries.ids.size(); ++k)
+      if (!used_rows.count(queries.ids[k]))
+        throw tsm::InputError(queries_path, queries.lines[k],
+                              "the query of \"" + tsm::excerpt(queries.ids[k]) + "\" names no recording given");
+
+    std::error_code ec;
+    fs::create_directories(folder, ec);
+    if (ec) throw tsm::RunError("cannot create folder " + folder + ": " + ec.message());
+    tsm::OutputFiles outputs;
+    for (const tsm::Demonstration& demo : dataset.demos)
+      outputs.add((fs::path(folder) / (demo.id + ".csv")).string(), tsm::format_trajectory_csv(demo.trajectory));
+    // The manifest last: it only ever names CSVs that are complete.
+    outputs.add((fs::path(folder) / "dataset.json").string(),
+                tsm::to_json_text(tsm::dataset_manifest(queries.names, entries)));
+    outputs.commit();
+
+    for (const std::string& warning : tsm::timing_warnings(dataset))
+      tsm::tool::note("demo-import: warning: " + warning);
+    if (quiet) return;
+    tsm::tool::note("demo-import: " + std::to_string(dataset.demos.size()) + " recordings, " +
+                    std::to_string(dataset.dof_names.size()) + " degrees of freedom, " + summary.front());
+    tsm::tool::note("id\trows\tduration_s\trate_hz\tdofs\theader_line\tfilled");
+    for (std::size_t k = 1; k < summary.size(); ++k) tsm::tool::note(summary[k]);
+  });
+}
