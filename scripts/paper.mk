@@ -5,14 +5,15 @@
 #
 #   make -f scripts/paper.mk BIN=build/bin OUT=out/paper -j2
 #
-# Two settings:
+# Three settings:
 #   a  as the paper and its authors' code ran it: bandwidth fixed at 1, M normalized
 #      to M[0][0] = 1, MDS initial metrics, PoWER with the ground-truth reward at the
 #      test query (6, 2.5);
-#   b  the Gaussian kernel (paper eq. 1) with its bandwidth learned, leave-one-out
-#      cost, L-BFGS on its exact gradient;
-#   c  tsm's defaults: each piece's kernel (Gaussian or local-linear, with its ridge)
-#      and bandwidth chosen by the leave-one-out, then L-BFGS.
+#   b  the Gaussian kernel (paper eq. 1) on the MDS matrices with its bandwidth
+#      learned, leave-one-out cost, L-BFGS on its exact gradient;
+#   c  tsm's defaults: each piece's kernel (Gaussian or local-linear, with its ridge),
+#      matrix (MDS or standardized) and bandwidth chosen by nested leave-one-out, then
+#      L-BFGS (which keeps the pieces whose standardized matrix was chosen).
 # Metrics: 1 piece; pieces at t = 1, 2.5, 4 (then segmented); b also 10 uniform
 # pieces and the extrema split, both segmented. Each metric's blend is scored at the
 # test query and at 40 held-out queries drawn uniformly from h in [3, 11] x v in [1, 3].
@@ -64,13 +65,13 @@ $(OUT)/a-1-init.json: $(OUT)/dmps.json $(BIN)/metric-init
 $(OUT)/a-3-init.json: $(OUT)/dmps.json $(BIN)/metric-init
 	$(BIN)/metric-init $< -o $@ --alpha paper --times 1,2.5,4 -q
 $(OUT)/b-1-init.json: $(OUT)/dmps.json $(BIN)/metric-init
-	$(BIN)/metric-init $< -o $@ --kernel gaussian -q
+	$(BIN)/metric-init $< -o $@ --kernel gaussian --matrix mds -q
 $(OUT)/b-3-init.json: $(OUT)/dmps.json $(BIN)/metric-init
-	$(BIN)/metric-init $< -o $@ --kernel gaussian --times 1,2.5,4 -q
+	$(BIN)/metric-init $< -o $@ --kernel gaussian --matrix mds --times 1,2.5,4 -q
 $(OUT)/b-10-init.json: $(OUT)/dmps.json $(BIN)/metric-init
-	$(BIN)/metric-init $< -o $@ --kernel gaussian --pieces 10 -q
+	$(BIN)/metric-init $< -o $@ --kernel gaussian --matrix mds --pieces 10 -q
 $(OUT)/b-ext-init.json: $(OUT)/dmps.json $(BIN)/metric-init
-	$(BIN)/metric-init $< -o $@ --kernel gaussian --split extrema -q
+	$(BIN)/metric-init $< -o $@ --kernel gaussian --matrix mds --split extrema -q
 $(OUT)/c-1-init.json: $(OUT)/dmps.json $(BIN)/metric-init
 	$(BIN)/metric-init $< -o $@ -q
 $(OUT)/c-3-init.json: $(OUT)/dmps.json $(BIN)/metric-init

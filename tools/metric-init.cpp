@@ -76,11 +76,11 @@ int main(int argc, char** argv) {
                "is bound to it; none with --alpha paper)")
       ->excludes(app.get_option("--bind-start"))
       ->excludes(app.get_option("--bind-goal"));
-  std::string matrix = "mds";
+  std::string matrix = "loo";
   app.add_option("--matrix", matrix,
-                 "mds (multidimensional scaling), standardized (isotropic in units of each query variable's standard "
-                 "deviation) or loo (per piece, whichever of the two has the lower leave-one-out cost, with --alpha "
-                 "loo and up to 256 demonstrations; mds above)")
+                 "loo (per piece, the learned or the standardized matrix, whichever the nested leave-one-out "
+                 "prefers, with --alpha loo; mds without it), mds (multidimensional scaling) or standardized "
+                 "(isotropic in units of each query variable's standard deviation)")
       ->capture_default_str();
   app.add_flag("-q,--quiet", quiet, "print no report and no progress");
 
@@ -161,10 +161,19 @@ int main(int argc, char** argv) {
       tsm::tool::note("  M (unit trace) = " + matrix_text(piece.M) +
                       "   M / M[0][0] = " + matrix_text(tsm::paper_form(piece)));
     }
+    // Adjacent pieces compared as segment compares them: a piece whose standardized
+    // matrix was chosen by its scaling's matrix (the raw one, to unit trace).
+    auto compared = [&](std::size_t p) -> Eigen::MatrixXd {
+      const tsm::PieceReport& r = report.pieces[p];
+      if (r.shape != tsm::MetricShape::standardized || !r.shape_chosen || !(r.raw_M.trace() > 0)) return metric.pieces[p].M;
+      return r.raw_M / r.raw_M.trace();
+    };
     for (std::size_t p = 0; p + 1 < metric.pieces.size(); ++p) {
+      const bool scaled = compared(p) != metric.pieces[p].M || compared(p + 1) != metric.pieces[p + 1].M;
       char line[256];
-      std::snprintf(line, sizeof line, "||M_%zu - M_%zu||_F = %.6g (unit trace)", p, p + 1,
-                    (metric.pieces[p].M - metric.pieces[p + 1].M).norm());
+      std::snprintf(line, sizeof line, "||M_%zu - M_%zu||_F = %.6g (unit trace%s)", p, p + 1,
+                    (compared(p) - compared(p + 1)).norm(),
+                    scaled ? "; the scaling's matrix for a standardized piece, as segment compares them" : "");
       tsm::tool::note(line);
     }
   });

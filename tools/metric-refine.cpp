@@ -2,6 +2,7 @@
 // metric-refine: refine a metric by policy search or by L-BFGS on the leave-one-out cost.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <optional>
 #include <cstdio>
@@ -54,7 +55,9 @@ int main(int argc, char** argv) {
     // With few demonstrations, the refinement judged on data it did not see.
     tsm::Metric chosen = result.metric;
     std::optional<tsm::NestedCheck> nested;
-    if (cost->name() == "loo" && options.algorithm == tsm::RefineAlgorithm::lbfgs && !no_nested &&
+    const bool all_kept =
+        !result.kept.empty() && std::all_of(result.kept.begin(), result.kept.end(), [](bool k) { return k; });
+    if (cost->name() == "loo" && options.algorithm == tsm::RefineAlgorithm::lbfgs && !no_nested && !all_kept &&
         set.dmps.size() <= tsm::nested_check_limit && set.dmps.size() >= 3) {
       if (show_progress) std::fprintf(stderr, "metric-refine: nested leave-one-out, %zu folds\n", set.dmps.size());
       nested = tsm::nested_check(set, initial, options);
@@ -82,7 +85,9 @@ int main(int argc, char** argv) {
                   result.final_cost, 100 * (result.final_cost - result.initial_cost) / result.initial_cost,
                   result.search.evaluations, seconds);
     tsm::tool::note(line);
-    if (options.algorithm == tsm::RefineAlgorithm::lbfgs) {
+    if (all_kept) {
+      tsm::tool::note("metric-refine: every piece kept as it was: nothing to refine");
+    } else if (options.algorithm == tsm::RefineAlgorithm::lbfgs) {
       std::snprintf(line, sizeof line, "metric-refine: gradient norm %.3g (tolerance %.3g): %s", result.search.gradient_norm,
                     result.search.gradient_tolerance, result.search.converged ? "converged" : "not converged");
       tsm::tool::note(line);
@@ -95,8 +100,12 @@ int main(int argc, char** argv) {
       tsm::tool::note(line);
     }
     for (std::size_t k = 0; k < result.final_piece_costs.size(); ++k) {
-      std::snprintf(line, sizeof line, "  piece %zu: cost %.6g -> %.6g", k, result.initial_piece_costs[k],
-                    result.final_piece_costs[k]);
+      const bool kept = k < result.kept.size() && result.kept[k];
+      std::snprintf(line, sizeof line, "  piece %zu: cost %.6g -> %.6g%s", k, result.initial_piece_costs[k],
+                    result.final_piece_costs[k],
+                    kept ? " (kept: metric-init chose its standardized matrix by nested leave-one-out; "
+                           "--refine-all refines it)"
+                         : "");
       tsm::tool::note(line);
     }
   });

@@ -37,6 +37,9 @@ void RefineCli::add_to(CLI::App& app) {
   app.add_option("--normalization", normalization_, "trace (unit trace) or m00 (the seed authors' M[0][0] = 1)")
       ->capture_default_str();
   app.add_flag("--fix-alpha", options_.fix_alpha, "keep each piece's bandwidth (in the chosen normalization)");
+  app.add_flag("--refine-all", refine_all_,
+               "loo cost: refine the pieces whose standardized matrix metric-init chose by nested leave-one-out too "
+               "(by default they are kept as they are)");
 }
 
 CostSpec RefineCli::cost(const DmpSet& set) const {
@@ -54,6 +57,7 @@ CostSpec RefineCli::cost(const DmpSet& set) const {
 
 RefineOptions RefineCli::refine(bool differentiable_cost) const {
   RefineOptions o = options_;
+  o.keep_chosen_standardized = !refine_all_;
   if (normalization_ == "trace") o.normalization = Normalization::trace;
   else if (normalization_ == "m00") o.normalization = Normalization::m00;
   else throw UsageError("--normalization: expected trace or m00");

@@ -27,6 +27,7 @@ class RefineCli {
   std::optional<int> iterations_;
   RefineOptions options_;
   double timeout_ = 60;
+  bool refine_all_ = false;
 };
 
 }  // namespace tsm::tool

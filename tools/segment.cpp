@@ -47,6 +47,7 @@ int main(int argc, char** argv) {
         options.init.alpha = rule->second;
       }
       options.init.kernel = tsm::kernel_rule_of(metric);
+      options.init.shape = tsm::matrix_rule_of(metric);
     } else {
       tsm::tool::parse_bandwidth(alpha_text, options.init);
     }

@@ -3,6 +3,7 @@
 // Small summary statistics and one-dimensional search used across the library.
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <stdexcept>
 #include <utility>
 #include <vector>
@@ -33,6 +34,23 @@ inline double standard_error(const std::vector<double>& values) {
   double var = 0;
   for (double v : values) var += (v - m) * (v - m);
   return std::sqrt(var / static_cast<double>(values.size() - 1) / static_cast<double>(values.size()));
+}
+
+// The 95 % quantile of Student's t distribution with `df` degrees of freedom (the
+// critical value of a one-sided test at the 5 % level): a table to 30 (scipy's
+// t.ppf(0.95, df) to six decimals), the Cornish-Fisher expansion in 1/df above
+// (Abramowitz and Stegun 26.7.5; within 1e-6 of scipy's from 31 on). df >= 1.
+inline double student_t_95(std::size_t df) {
+  static constexpr double table[] = {6.313752, 2.919986, 2.353363, 2.131847, 2.015048, 1.943180, 1.894579, 1.859548,
+                                     1.833113, 1.812461, 1.795885, 1.782288, 1.770933, 1.761310, 1.753050, 1.745884,
+                                     1.739607, 1.734064, 1.729133, 1.724718, 1.720743, 1.717144, 1.713872, 1.710882,
+                                     1.708141, 1.705618, 1.703288, 1.701131, 1.699127, 1.697261};
+  if (df == 0) throw std::invalid_argument("a t quantile needs at least one degree of freedom");
+  if (df <= 30) return table[df - 1];
+  const double z = 1.6448536269514722, n = static_cast<double>(df);  // the normal's 95 % quantile
+  const double g1 = (z * z * z + z) / 4, g2 = (5 * std::pow(z, 5) + 16 * z * z * z + 3 * z) / 96,
+               g3 = (3 * std::pow(z, 7) + 19 * std::pow(z, 5) + 17 * z * z * z - 15 * z) / 384;
+  return z + g1 / n + g2 / (n * n) + g3 / (n * n * n);
 }
 
 // Golden-section search for the minimum of a unimodal f on [a, b], until the bracket

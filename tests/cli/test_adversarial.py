@@ -130,14 +130,17 @@ class Overflow(ToolTest):
             first = [float(v) for v in f.readline().split(",")[1:]]
         return dict(zip(header, first))
 
-    def test_a_far_query_is_dominated_by_its_nearest_demonstration(self):
+    def test_a_far_query_is_dominated_by_its_nearest_demonstrations(self):
+        # So far out, the v differences vanish beside the h distance in a double: under
+        # the default (diagonal, standardized) matrix the three demonstrations of the
+        # nearest h are tied and share the weight; every other weight is exactly 0.
         for query, nearest_h in (("1e200,0", "h11"), ("1e154,1e154", "h11"), ("-1e300,2", "h3")):
             with self.subTest(query=query):
                 w = self.weights_at(query)
-                best = max(w, key=w.get)
-                self.assertEqual(w[best], 1.0, w)
-                self.assertEqual(sorted(w.values())[-2], 0.0, w)
-                self.assertTrue(best.startswith(nearest_h + "-"), best)
+                near = {k: v for k, v in w.items() if k.startswith(nearest_h + "-")}
+                self.assertAlmostEqual(sum(near.values()), 1.0, places=12, msg=w)
+                self.assertTrue(all(v >= 0 for v in near.values()), w)
+                self.assertTrue(all(v == 0.0 for k, v in w.items() if k not in near), w)
 
     def test_a_cost_command_that_prints_1e308(self):
         d = fixture()

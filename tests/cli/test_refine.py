@@ -26,7 +26,8 @@ class Refine(ToolTest):
         cls.dmps = os.path.join(d, "dmps.json")
         assert run("dmp-fit", os.path.join(d, "demos", "dataset.json"), "-o", cls.dmps, "-q")[0] == 0
         cls.m3 = os.path.join(d, "m3.json")
-        assert run("metric-init", cls.dmps, "-o", cls.m3, "--times", "1,2.5,4", "-q")[0] == 0
+        # The scaling's matrices: the ones refinement refines (see test_chosen_standardized_pieces_are_kept).
+        assert run("metric-init", cls.dmps, "-o", cls.m3, "--times", "1,2.5,4", "--matrix", "mds", "-q")[0] == 0
 
     @classmethod
     def tearDownClass(cls):
@@ -36,6 +37,28 @@ class Refine(ToolTest):
         code, out, err = run("metric-refine", self.dmps, "--metric", self.m3, *args, env=env)
         self.assertEqual(code, 0, err)
         return err
+
+    def test_chosen_standardized_pieces_are_kept(self):
+        m = self.path("chosen.json")
+        code, _, err = run("metric-init", self.dmps, "-o", m, "-q")
+        self.assertEqual(code, 0, err)
+        code, _, err = run("metric-refine", self.dmps, "--metric", m, "-o", self.path("kept.json"))
+        self.assertEqual(code, 0, err)
+        self.assertIn("metric-refine: every piece kept as it was: nothing to refine", err)
+        self.assertIn("piece 0: cost 0.00128445 -> 0.00128445 (kept: metric-init chose its standardized matrix", err)
+        with open(self.path("kept.json")) as f:
+            kept = json.load(f)
+        with open(m) as f:
+            initial = json.load(f)
+        self.assertEqual(kept["pieces"], initial["pieces"])
+        self.assertEqual(kept["record"]["kept_pieces"], [0])
+        code, _, err = run("metric-refine", self.dmps, "--metric", m, "--refine-all", "-o", self.path("all.json"))
+        self.assertEqual(code, 0, err)
+        self.assertIn("converged", err)
+        with open(self.path("all.json")) as f:
+            refined = json.load(f)
+        self.assertNotIn("kept_pieces", refined["record"])
+        self.assertNotEqual(refined["pieces"][0]["M"], initial["pieces"][0]["M"])
 
     def test_loo_lbfgs_converges_and_logs(self):
         err = self.refine("-o", self.path("r.json"), "--log", self.path("curve.csv"))
@@ -102,6 +125,23 @@ class Refine(ToolTest):
                             "--cost-timeout", "0.3", *few)
         self.expect_failure(1, "exit status 127", "--cost-command", self.path("missing.sh"), *few)
         self.expect_failure(2, "needs --queries", "--cost-command", self.script("ok.sh", "echo 1\n"))
+
+    def test_the_default_pipeline_segments_the_paper_task_at_3(self):
+        # metric-init's defaults choose the standardized matrix for some of the ten
+        # pieces (they would all compare at distance 0); segment compares those by the
+        # scaling's matrix and finds the sub-task boundary of the paper's task.
+        m10, r10 = self.path("d10.json"), self.path("d10r.json")
+        self.assertEqual(run("metric-init", self.dmps, "-o", m10, "--pieces", "10", "-q")[0], 0)
+        with open(m10) as f:
+            matrices = json.load(f)["record"]["matrix"]
+        self.assertIn("standardized", matrices)
+        self.assertEqual(run("metric-refine", self.dmps, "--metric", m10, "-o", r10, "-q")[0], 0)
+        code, _, err = run("segment", self.dmps, "--metric", r10, "-o", self.path("d10s.json"), "--auto")
+        self.assertEqual(code, 0, err)
+        with open(self.path("d10s.json")) as f:
+            record = json.load(f)["record"]
+        self.assertEqual(record["boundaries"], [3.0])
+        self.assertEqual(record["segments"], [[0, 1, 2, 3, 4, 5], [6, 7, 8, 9]])
 
     def test_segment(self):
         m10 = self.path("m10.json")

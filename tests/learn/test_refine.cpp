@@ -97,6 +97,7 @@ TEST_CASE("lbfgs on the paper task's one piece: at most 60 evaluations, a log ro
   const tsm::DmpSet& set = tsm::test::paper_dmps();
   for (const bool gaussian : {true, false}) {
     tsm::MetricInitOptions init;
+    init.shape = tsm::MetricShape::mds;
     if (gaussian) init.kernel = tsm::Kernel::gaussian;
     const tsm::Metric m = tsm::init_metric(set, init);
     const tsm::LooCost cost(set, m);
@@ -257,7 +258,9 @@ TEST_CASE("refinement refuses what it cannot do", "[learn][refine]") {
 
 TEST_CASE("the nested leave-one-out judges the refinement on held-out demonstrations", "[learn][refine]") {
   const tsm::DmpSet& set = tsm::test::paper_dmps();
-  const tsm::Metric m = tsm::init_metric(set, tsm::MetricInitOptions{});
+  tsm::MetricInitOptions mds;
+  mds.shape = tsm::MetricShape::mds;
+  const tsm::Metric m = tsm::init_metric(set, mds);
   tsm::RefineOptions o;
   const tsm::NestedCheck check = tsm::nested_check(set, m, o);
   CHECK(check.folds == 15);
@@ -270,4 +273,43 @@ TEST_CASE("the nested leave-one-out judges the refinement on held-out demonstrat
   tsm::DmpSet two = set;
   two.dmps.resize(2);
   CHECK_THROWS_AS(tsm::nested_check(two, m, o), tsm::UsageError);
+}
+
+TEST_CASE("a piece whose standardized matrix metric-init chose by nested leave-one-out is kept", "[learn][refine]") {
+  // The paper task's grid: the nested choice prefers the standardized matrix with
+  // local-linear weights (held-out RMSE 0.00066 for t > 3 in scripts/generalize.mk);
+  // refining its matrix on the leave-one-out drives that cost to about 6e-7 while the
+  // held-out error rises to 0.015, so the refinement keeps it unless told otherwise.
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  const tsm::Metric m = tsm::init_metric(set, tsm::MetricInitOptions{});
+  REQUIRE(m.record["matrix_choice"] == "nested leave-one-out");
+  REQUIRE(m.record["matrix"][0] == "standardized");
+  REQUIRE(tsm::standardized_by_choice(m) == std::vector<bool>{true});
+  const tsm::LooCost cost(set, m);
+  const tsm::RefineResult kept = tsm::refine_metric(m, cost, tsm::RefineOptions{});
+  CHECK(kept.kept == std::vector<bool>{true});
+  CHECK(kept.search.evaluations == 0);
+  CHECK(kept.metric.pieces[0].M == m.pieces[0].M);
+  CHECK(kept.metric.pieces[0].alpha == m.pieces[0].alpha);
+  CHECK(kept.metric.record["kept_pieces"] == tsm::Json::array({0}));
+  tsm::RefineOptions all;
+  all.keep_chosen_standardized = false;
+  const tsm::RefineResult refined = tsm::refine_metric(m, cost, all);
+  CHECK(refined.kept.empty());
+  CHECK(refined.final_cost < 0.01 * refined.initial_cost);  // what the leave-one-out alone believes
+  // Explicit flags over a metric of three pieces (paper_metric(3): MDS, Gaussian): the kept ones come back unchanged,
+  // the others move, and the kept ones do not change the others' optimum (the loo cost
+  // is a sum over pieces).
+  const tsm::Metric& three = paper_metric(3);
+  const tsm::LooCost cost3(set, three);
+  tsm::RefineOptions some;
+  some.keep = {true, false, true};
+  const tsm::RefineResult part = tsm::refine_metric(three, cost3, some);
+  CHECK(part.metric.pieces[0].M == three.pieces[0].M);
+  CHECK(part.metric.pieces[2].alpha == three.pieces[2].alpha);
+  CHECK((part.metric.pieces[1].M - three.pieces[1].M).norm() > 1e-6);
+  const tsm::RefineResult free = tsm::refine_metric(three, cost3, tsm::RefineOptions{});
+  CHECK(part.final_piece_costs[1] == Approx(free.final_piece_costs[1]).epsilon(1e-3));
+  some.keep = {true, false};
+  CHECK_THROWS_AS(tsm::refine_metric(three, cost3, some), tsm::UsageError);
 }

@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 
 #include "tsm/metric/bandwidth.hpp"
+#include "tsm/stats.hpp"
 
 TEST_CASE("bandwidth rule names round-trip, and nothing else is a name", "[metric][bandwidth]") {
   for (tsm::BandwidthRule r :
@@ -40,4 +41,40 @@ TEST_CASE("the rules a metric was made with are read through refined and segment
   CHECK_FALSE(tsm::bandwidth_rule_of(m));
   m.record = tsm::Json::object();
   CHECK_FALSE(tsm::bandwidth_rule_of(m));
+}
+
+TEST_CASE("the matrix rule and the pieces whose standardized matrix was chosen, from the record", "[metric][bandwidth]") {
+  tsm::Metric m;
+  m.pieces.resize(2);
+  const tsm::Json init{{"made_by", "metric-init"},
+                       {"matrix", {"standardized", "mds"}},
+                       {"matrix_choice", "nested leave-one-out"}};
+  m.record = tsm::Json{{"made_by", "metric-refine"}, {"initial", init}};
+  CHECK_FALSE(tsm::matrix_rule_of(m));  // chosen: relearning chooses again
+  CHECK(tsm::standardized_by_choice(m) == std::vector<bool>{true, false});
+  // Given, not chosen: the rule is the matrix given, and nothing was chosen.
+  m.record["initial"].erase("matrix_choice");
+  CHECK(tsm::standardized_by_choice(m).empty());
+  m.record["initial"]["matrix"] = {"standardized", "standardized"};
+  CHECK(tsm::matrix_rule_of(m) == tsm::MetricShape::standardized);
+  m.record["initial"]["matrix"] = {"mds", "mds"};
+  CHECK(tsm::matrix_rule_of(m) == tsm::MetricShape::mds);
+  m.record["initial"].erase("matrix");  // a record from before the choice: mds
+  CHECK(tsm::matrix_rule_of(m) == tsm::MetricShape::mds);
+  // A record whose pieces are not these (a segmentation merged some): nothing to say.
+  m.record = tsm::Json{{"made_by", "segment"}, {"input", init}};
+  m.pieces.resize(1);
+  CHECK(tsm::standardized_by_choice(m).empty());
+  m.record = tsm::Json::object();
+  CHECK_FALSE(tsm::matrix_rule_of(m));
+}
+
+TEST_CASE("the one-sided 95 % t quantile: scipy's values, table and expansion", "[metric][bandwidth][stats]") {
+  // scipy.stats.t.ppf(0.95, df), Debian's python3-scipy.
+  const std::vector<std::pair<std::size_t, double>> scipy{
+      {1, 6.313751514800932},   {2, 2.919985580355516},  {5, 2.015048372669157},   {6, 1.9431802803927816},
+      {14, 1.7613101357748562}, {29, 1.6991270265334972}, {30, 1.6972608943617378}, {31, 1.6955187891366663},
+      {40, 1.68385101138658},   {63, 1.6694022215079607}, {1000, 1.6463788172854639}};
+  for (const auto& [df, t] : scipy) CHECK(tsm::student_t_95(df) == Approx(t).margin(1e-6));
+  CHECK_THROWS(tsm::student_t_95(0));
 }

@@ -91,6 +91,7 @@ TEST_CASE("LASA leave-one-out: MDS metric beside nearest neighbour and a tuned i
       // start point bound (bindings.hpp) and learn the metric for the bound blend.
       tsm::MetricInitOptions unbound;
       unbound.bindings.emplace();
+      unbound.shape = tsm::MetricShape::mds;  // the rows named MDS
       const tsm::Metric learned = tsm::init_metric(others, unbound);
       const double e_mds = blend_error(others, learned.pieces[0], mine, theirs, q, false) / diagonal;
       const tsm::Metric defaults = tsm::init_metric(others, {});

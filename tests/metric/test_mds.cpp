@@ -57,6 +57,7 @@ TEST_CASE("MDS recovers the metric of trajectories linear in the query", "[metri
 TEST_CASE("on the paper task, M_1.0 and M_2.5 are close and M_4.0 is far", "[metric][mds][paper]") {
   tsm::MetricInitOptions options;
   options.times = {1.0, 2.5, 4.0};
+  options.shape = tsm::MetricShape::mds;  // the scaling's matrices (the default may choose the standardized one)
   const tsm::Metric m = tsm::init_metric(tsm::test::paper_dmps(), options);
   REQUIRE(m.pieces.size() == 3);
   CHECK(m.pieces[0].t_end == Approx(1.75));

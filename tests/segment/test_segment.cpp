@@ -14,6 +14,7 @@ tsm::Metric refined_uniform(int pieces) {
   tsm::MetricInitOptions o;
   o.pieces = pieces;
   o.kernel = tsm::Kernel::gaussian;
+  o.shape = tsm::MetricShape::mds;  // the paper's scaled matrices, compared by eq. 5
   const tsm::Metric init = tsm::init_metric(tsm::test::paper_dmps(), o);
   const tsm::LooCost cost(tsm::test::paper_dmps(), init);
   tsm::RefineOptions r;
@@ -37,6 +38,7 @@ TEST_CASE("on the paper task, ten uniform pieces segment at t = 3", "[segment][p
   const tsm::Metric metric = refined_uniform(10);
   tsm::SegmentOptions o;
   o.init.kernel = tsm::Kernel::gaussian;  // relearn as the pieces were made (segment reads it from the record)
+  o.init.shape = tsm::MetricShape::mds;
   const tsm::SegmentResult r = tsm::segment(tsm::test::paper_dmps(), metric, o);
   INFO("adjacent distances " << ::Catch::Detail::stringify(r.input_distances) << ", threshold " << r.threshold << ", final " << ::Catch::Detail::stringify(r.final_distances));
   REQUIRE(r.metric.pieces.size() == 2);

@@ -64,6 +64,14 @@ RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const 
   const std::vector<Eigen::MatrixXd> n0 = params.normalized(theta0);
 
   RefineResult result;
+  result.kept = options.keep;
+  if (result.kept.empty() && options.keep_chosen_standardized && cost.name() == "loo")
+    result.kept = standardized_by_choice(initial);
+  if (!result.kept.empty() && result.kept.size() != initial.pieces.size())
+    throw UsageError("the pieces to keep are " + std::to_string(result.kept.size()) + " flags for a metric of " +
+                     std::to_string(initial.pieces.size()) + " pieces");
+  if (std::none_of(result.kept.begin(), result.kept.end(), [](bool k) { return k; })) result.kept.clear();
+  const bool all_kept = !result.kept.empty() && std::all_of(result.kept.begin(), result.kept.end(), [](bool k) { return k; });
   result.initial_cost = cost.evaluate(params.decode(theta0));
   const double anchor = options.anchor.value_or(cholesky ? 0.0 : 0.01);
   const double weight = anchor * result.initial_cost;
@@ -83,6 +91,11 @@ RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const 
   const Objective objective = [&](const Eigen::VectorXd& theta) {
     return cost.evaluate(params.decode(theta)) + penalty(params.normalized(theta));
   };
+  if (all_kept) {  // nothing to search
+    result.search.best = theta0;
+    result.search.best_cost = result.search.start_cost = result.initial_cost;
+    result.search.converged = true;
+  } else
   switch (options.algorithm) {
     case RefineAlgorithm::power: result.search = search_power(objective, theta0, options.search, logged); break;
     case RefineAlgorithm::pi2: result.search = search_pi2(objective, theta0, options.search, logged); break;
@@ -102,7 +115,9 @@ RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const 
       break;
     }
   }
-  result.metric = params.decode(result.search.best);
+  result.metric = all_kept ? initial : params.decode(result.search.best);
+  for (std::size_t k = 0; k < result.kept.size(); ++k)
+    if (result.kept[k]) result.metric.pieces[k] = initial.pieces[k];
   result.final_cost = cost.evaluate(result.metric);
   result.initial_piece_costs = cost.piece_costs(params.decode(theta0));
   result.final_piece_costs = cost.piece_costs(result.metric);
@@ -126,6 +141,12 @@ RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const 
     record["converged"] = result.search.converged;
     record["gradient_norm"] = result.search.gradient_norm;
     record["gradient_tolerance"] = result.search.gradient_tolerance;
+  }
+  if (!result.kept.empty()) {
+    Json kept = Json::array();
+    for (std::size_t k = 0; k < result.kept.size(); ++k)
+      if (result.kept[k]) kept.push_back(k);
+    record["kept_pieces"] = kept;
   }
   if (!initial.record.empty()) record["initial"] = initial.record;
   result.metric.record = record;

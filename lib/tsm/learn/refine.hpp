@@ -25,6 +25,7 @@
 #include "tsm/learn/costs.hpp"
 #include "tsm/learn/optimizers.hpp"
 #include "tsm/learn/parameters.hpp"
+#include "tsm/metric/bandwidth.hpp"
 
 namespace tsm {
 
@@ -38,6 +39,19 @@ struct RefineOptions {
   Normalization normalization = Normalization::trace;
   bool fix_alpha = false;
   std::optional<double> anchor;  // unset: 0.01, and 0 for lbfgs with the Cholesky parameterization
+  // Pieces kept as they are, one flag per piece of the initial metric. Empty (the
+  // default): with keep_chosen_standardized and the loo cost, the pieces whose matrix
+  // metric-init's nested leave-one-out chose to be the standardized one
+  // (standardized_by_choice). That choice found no learned matrix that generalizes
+  // better on data it did not see; refining the matrix on the leave-one-out alone
+  // would undo it where the leave-one-out is blind: on a grid of demonstrations
+  // (the paper task's 5 x 3) a direction of the grid can make every held-out
+  // demonstration exact while queries between the grid lines are not (the paper task,
+  // t > 3: leave-one-out 0.0013 -> 6e-7, held-out RMSE 0.00066 -> 0.015). The loo cost
+  // is a sum over pieces, so a kept piece leaves the others' optimum as it was; for the
+  // task costs the kept pieces are restored after the search.
+  std::vector<bool> keep;
+  bool keep_chosen_standardized = true;
 };
 
 struct RefineLogRow {
@@ -51,6 +65,7 @@ struct RefineResult {
   SearchResult search;
   double initial_cost = 0, final_cost = 0;     // the cost without the penalty
   std::vector<double> initial_piece_costs, final_piece_costs;
+  std::vector<bool> kept;  // the pieces kept as they were (empty: none)
 };
 
 // The learning curve as CSV: iteration, evaluations, mean_cost, best_cost (the

@@ -78,4 +78,23 @@ std::optional<Kernel> kernel_rule_of(const Metric& metric) {
   return std::nullopt;
 }
 
+std::optional<MetricShape> matrix_rule_of(const Metric& metric) {
+  const Json* record = metric_init_record(metric);
+  if (!record || record->contains("matrix_choice")) return std::nullopt;
+  if (!record->contains("matrix") || !(*record)["matrix"].is_array()) return MetricShape::mds;
+  for (const Json& m : (*record)["matrix"])
+    if (m != "standardized") return MetricShape::mds;
+  return (*record)["matrix"].empty() ? MetricShape::mds : MetricShape::standardized;
+}
+
+std::vector<bool> standardized_by_choice(const Metric& metric) {
+  const Json* record = metric_init_record(metric);
+  if (!record || !record->contains("matrix_choice") || !record->contains("matrix")) return {};
+  const Json& matrix = (*record)["matrix"];
+  if (!matrix.is_array() || matrix.size() != metric.pieces.size()) return {};
+  std::vector<bool> out;
+  for (const Json& m : matrix) out.push_back(m == "standardized");
+  return out;
+}
+
 }  // namespace tsm

@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -31,6 +32,21 @@ std::optional<BandwidthRule> bandwidth_rule_from_name(const std::string& name);
 // the squared distance (q_i - q_j)^T M (q_i - q_j) to the nearest other one farther
 // than `distinct`; 0 when no demonstration has one.
 double nearest_bandwidth(const Eigen::MatrixXd& queries, const Eigen::MatrixXd& M, double distinct);
+
+// The matrix of a piece: the one multidimensional scaling learns, or the isotropic
+// one in standardized query units (mds.hpp).
+enum class MetricShape { mds, standardized };
+
+// The matrix rule a metric was made with (from its record, as bandwidth_rule_of):
+// mds or standardized when metric-init was given it (or, for records from before the
+// choice, mds), unset when its nested leave-one-out chose it or the record does not say.
+std::optional<MetricShape> matrix_rule_of(const Metric& metric);
+
+// Per piece of `metric`: whether metric-init's nested leave-one-out chose the
+// standardized matrix for it (record.matrix_choice, and record.matrix one entry per
+// piece). Empty when the record does not say so for these pieces (a refined metric
+// keeps metric-init's record; a segmented one with merges does not match it).
+std::vector<bool> standardized_by_choice(const Metric& metric);
 
 // The bandwidth rule a metric was made with, from its record (metric-init's, or the
 // one it was refined or segmented from), with the fixed alpha where there is one.

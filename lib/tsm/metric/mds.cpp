@@ -407,25 +407,31 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
                 }
                 scored.push_back(std::move(sc));
               }
-            // The lowest cost (ties keep the earlier). Nested: the one-standard-error
-            // rule (Breiman et al. 1984; Hastie, Tibshirani, Friedman, The Elements of
-            // Statistical Learning, 7.10): the simplest candidate whose nested error is
-            // above the lowest by no more than the standard error of their paired
-            // difference across folds. With six demonstrations (LASA) the lowest of
-            // several nested errors is mostly the luckiest.
+            // The lowest cost (ties keep the earlier). Nested: the simplest candidate
+            // not significantly worse than the lowest, by a one-sided paired t-test at
+            // the 5 % level on the folds' held-out RMSE: its mean excess over the
+            // lowest is at most t_0.95(folds - 1) standard errors of the paired
+            // differences. (The one-standard-error rule of Breiman et al. 1984, which
+            // this replaces, took a learned matrix on LASA's six demonstrations a fold
+            // too often: 5.94 % held-out error against 5.76 %; and the RMSE, not its square, because
+            // squared errors are heavy-tailed, one edge demonstration's dominating the
+            // mean and its standard error.)
             std::size_t best = 0;
             for (std::size_t k = 1; k < scored.size(); ++k)
               if (scored[k].mean < scored[best].mean) best = k;
             std::size_t pick = best;
             if (nested) {
+              const double critical = student_t_95(folds.size() - 1);
               for (std::size_t k = 0; k < scored.size(); ++k) {
                 if (k == best || scored[k].simplicity >= scored[pick].simplicity) continue;
                 std::vector<double> diff(folds.size());
-                for (std::size_t j = 0; j < folds.size(); ++j) diff[j] = scored[k].errors[j] - scored[best].errors[j];
-                // (A difference in one fold alone has mean = standard error: within, up to rounding.)
-                if (mean(diff) <= standard_error(diff) + 1e-12 * scored[best].mean) pick = k;
+                for (std::size_t j = 0; j < folds.size(); ++j)
+                  diff[j] = std::sqrt(scored[k].errors[j]) - std::sqrt(scored[best].errors[j]);
+                // (Equal errors in every fold: a difference of rounding only, kept.)
+                if (mean(diff) <= critical * standard_error(diff) + 1e-12 * std::sqrt(scored[best].mean)) pick = k;
               }
             }
+            if (nested && choose_shape) piece_report.shape_chosen = true;
             MetricPiece chosen = scored[pick].piece;
             piece_report.shape = scored[pick].shape;
             piece = chosen;
@@ -452,6 +458,8 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
   for (const PieceReport& r : out.pieces) shapes.push_back(r.shape == MetricShape::mds ? "mds" : "standardized");
   record["matrix"] = shapes;
   if (nested) record["choice"] = "nested leave-one-out";
+  if (std::any_of(out.pieces.begin(), out.pieces.end(), [](const PieceReport& r) { return r.shape_chosen; }))
+    record["matrix_choice"] = "nested leave-one-out";
   record["kernel"] = options.kernel ? kernel_name(*options.kernel)
                      : options.bandwidth == BandwidthRule::loo ? "loo" : "gaussian";
   Json residuals = Json::array();

@@ -31,8 +31,6 @@
 
 namespace tsm {
 
-enum class MetricShape { mds, standardized };
-
 // Up to this many demonstrations (and in the Gram form), metric-init chooses each
 // piece's kernel, ridge and matrix by nested leave-one-out; above, by leave-one-out.
 constexpr std::size_t nested_choice_limit = 64;
@@ -48,25 +46,27 @@ struct MetricInitOptions {
   // rule, each piece takes whichever of the Gaussian and local-linear (with each
   // candidate ridge) has the lowest leave-one-out cost; with the other rules, gaussian.
   // Up to nested_choice_limit demonstrations the choice (of kernel, ridge and, when
-  // unset, matrix) is by nested leave-one-out with the one-standard-error rule: the
-  // simplest candidate (the standardized matrix before the learned one, the Gaussian
-  // before local-linear, a larger ridge before a smaller one) whose nested error is
-  // above the lowest by at most the standard error of their paired difference over
-  // the folds; each fold learns its own matrices without its held-out demonstration.
+  // unset, matrix) is by nested leave-one-out: the simplest candidate (the
+  // standardized matrix before the learned one, the Gaussian before local-linear, a
+  // larger ridge before a smaller one) that is not significantly worse than the one of
+  // lowest nested cost, by a one-sided paired t-test at the 5 % level on the folds'
+  // held-out RMSE (mean difference at most t_0.95(folds - 1) standard errors); each
+  // fold learns its own matrices without its held-out demonstration.
   std::optional<Kernel> kernel;
   // local-linear: the ridge; unset: chosen with alpha by the leave-one-out (loo rule)
   // from ridge_candidates, or the smallest candidate for the other rules.
   std::optional<double> ridge;
   std::vector<double> ridge_candidates{1e-4, 1e-2, 1, 100};
-  // The matrix of every piece: the one multidimensional scaling learns (mds, the
-  // default), or the isotropic one in standardized query units, M = diag(1 / var(q_j))
-  // (standardized). Unset: with the loo bandwidth rule and up to
-  // LeaveOneOut::gram_form_limit demonstrations, whichever has the lower leave-one-out
-  // cost (nested, up to nested_choice_limit demonstrations); otherwise mds. (On LASA's
-  // six demonstrations per fold that choice scores worse on the held-out seventh than
-  // mds alone, 5.97 % against 5.81 % of the bounding-box diagonal against the
-  // recordings (scripts/generalize.mk): it is not the default.)
-  std::optional<MetricShape> shape = MetricShape::mds;
+  // The matrix of every piece: the one multidimensional scaling learns (mds), or the
+  // isotropic one in standardized query units, M = diag(1 / var(q_j)) (standardized).
+  // Unset (the default): with the loo bandwidth rule, whichever the choice above
+  // prefers (nested, up to nested_choice_limit demonstrations; above, and for the
+  // factor form, the lower leave-one-out cost among the mds ones); otherwise mds. A
+  // piece whose matrix the nested choice made standardized is recorded so
+  // (record.matrix_choice), and metric-refine keeps it (refine.hpp): on the paper
+  // task's grid the refinement of that matrix drove the leave-one-out to 6e-7 and the
+  // held-out error from 0.00066 to 0.015 (scripts/generalize.mk).
+  std::optional<MetricShape> shape;
   // The query bindings written into the metric, and under which every leave-one-out
   // compares the demonstrations (bindings.hpp). Unset (the default): the ones the data
   // show (detect_bindings); empty: none.
@@ -79,6 +79,7 @@ struct MetricInitOptions {
 
 struct PieceReport {
   MetricShape shape = MetricShape::mds;  // the matrix the piece kept
+  bool shape_chosen = false;             // by the nested leave-one-out (options.shape unset)
   double residual = 0;                // relative, in [0, 1]
   Eigen::Index embedding_dims = 0;
   Eigen::MatrixXd raw_M;              // before normalization (units of trajectory^2 per query^2)

@@ -36,7 +36,30 @@ std::pair<double, std::string> automatic_threshold(const std::vector<double>& di
 SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptions& options) {
   if (input.query_names != set.query_names) throw UsageError("the metric's query names differ from the DMP set's");
   SegmentResult result;
-  result.input_distances = adjacent_distances(input);
+  // What the pieces are compared by (eq. 5): each piece's M, except that a piece whose
+  // standardized matrix metric-init chose is represented by the matrix the scaling
+  // learns over its time range. The standardized matrix says only that no learned one
+  // generalizes better there; the scaling's says which query variables the
+  // trajectories depend on, which is what tells sub-tasks apart. (Compared as they
+  // are, the paper task's ten default pieces, standardized up to t = 1 and after
+  // t = 2, segmented at 1, 1.5 and 2 instead of 3.)
+  std::vector<bool> isotropic = standardized_by_choice(input);
+  auto described = [&](const Metric& m) {
+    if (std::none_of(isotropic.begin(), isotropic.end(), [](bool k) { return k; })) return m;
+    std::vector<double> boundaries{0.0};
+    for (const MetricPiece& p : m.pieces) boundaries.push_back(p.t_end);
+    MetricInitOptions scaling;
+    scaling.shape = MetricShape::mds;
+    scaling.kernel = Kernel::gaussian;
+    scaling.bandwidth = BandwidthRule::fixed;
+    scaling.bindings = input.bindings;
+    const Metric scaled = init_metric_on(set, boundaries, scaling);
+    Metric out = m;
+    for (std::size_t k = 0; k < out.pieces.size() && k < isotropic.size(); ++k)
+      if (isotropic[k]) out.pieces[k].M = scaled.pieces[k].M;
+    return out;
+  };
+  result.input_distances = adjacent_distances(described(input));
   if (options.threshold) {
     if (!(*options.threshold >= 0)) throw UsageError("--threshold must be >= 0");
     result.threshold = *options.threshold;
@@ -48,9 +71,19 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
   MetricInitOptions init = options.init;
   init.bindings = input.bindings;  // relearned pieces are scored under the input's bindings
   for (std::size_t k = 0; k < input.pieces.size(); ++k) result.groups.push_back({k});
+  // The pieces the refinements keep (RefineOptions::keep): given, or those whose
+  // standardized matrix metric-init chose by nested leave-one-out, followed through the
+  // merges (a merged piece takes its relearned metric-init's choice).
+  const bool keep_chosen = options.refine.keep.empty() && options.refine.keep_chosen_standardized &&
+                           options.relearn && make_cost(options.cost, set, input)->name() == "loo";
+  std::vector<bool> keep = options.refine.keep;
+  if (keep_chosen) keep = standardized_by_choice(input);
+  if (!keep.empty() && keep.size() != input.pieces.size())
+    throw UsageError("the pieces to keep are " + std::to_string(keep.size()) + " flags for a metric of " +
+                     std::to_string(input.pieces.size()) + " pieces");
 
   while (current.pieces.size() > 1) {
-    const std::vector<double> d = adjacent_distances(current);
+    const std::vector<double> d = adjacent_distances(described(current));
     const auto closest = static_cast<std::size_t>(std::min_element(d.begin(), d.end()) - d.begin());
     if (!(d[closest] < result.threshold)) break;
     MetricPiece& left = current.pieces[closest];
@@ -63,6 +96,12 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
     normalize_piece(mean, 1.0, left);
     if (!left.rho) left.rho = right.rho;
     current.pieces.erase(current.pieces.begin() + static_cast<std::ptrdiff_t>(closest + 1));
+    if (!keep.empty()) keep.erase(keep.begin() + static_cast<std::ptrdiff_t>(closest + 1));
+    if (!isotropic.empty()) {
+      // Without relearning the merged piece is the mean of the two: isotropic if both were.
+      isotropic[closest] = isotropic[closest] && isotropic[closest + 1];
+      isotropic.erase(isotropic.begin() + static_cast<std::ptrdiff_t>(closest + 1));
+    }
     auto& group = result.groups[closest];
     group.insert(group.end(), result.groups[closest + 1].begin(), result.groups[closest + 1].end());
     result.groups.erase(result.groups.begin() + static_cast<std::ptrdiff_t>(closest + 1));
@@ -75,12 +114,23 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
       current.pieces[closest] = fresh.pieces[closest];
       current.pieces[closest].rho = rho;
       const std::unique_ptr<MetricCost> cost = make_cost(options.cost, set, current);
+      const std::vector<bool> chosen = standardized_by_choice(fresh);
+      if (isotropic.empty() && !chosen.empty() && chosen[closest]) isotropic.assign(current.pieces.size(), false);
+      if (!isotropic.empty()) isotropic[closest] = !chosen.empty() && chosen[closest];
+      if (keep_chosen) {
+        if (keep.empty()) keep.assign(current.pieces.size(), false);
+        keep[closest] = !chosen.empty() && chosen[closest];
+      }
+      RefineOptions refine = options.refine;
+      refine.keep = keep;
+      refine.keep_chosen_standardized = false;  // the record no longer matches the pieces
+      if (refine.keep.empty()) refine.keep.assign(current.pieces.size(), false);
       const Json record = current.record;
-      current = refine_metric(current, *cost, options.refine).metric;
+      current = refine_metric(current, *cost, refine).metric;
       current.record = record;
     }
   }
-  result.final_distances = adjacent_distances(current);
+  result.final_distances = adjacent_distances(described(current));
 
   Json record = Json::object();
   record["made_by"] = "segment";
