@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
-// Whole-file text input, paths and number formatting. Output files: io/output.hpp.
+// Whole-file text input, paths, trimming and number formatting. Output files: io/output.hpp.
 #include <string>
 #include <string_view>
 
@@ -14,6 +14,9 @@ std::string read_text_file(const std::string& path);
 // The folder part of a path ("" for a bare file name), and a path joined to it.
 std::string parent_folder(const std::string& path);
 std::string resolve_relative(const std::string& base_file, const std::string& relative);
+
+// `s` without its leading and trailing spaces and tabs.
+std::string_view trim(std::string_view s);
 
 // Shortest text that reads back to the same double (std::to_chars). Throws RunError
 // for NaN and infinities, which no tsm file may contain.

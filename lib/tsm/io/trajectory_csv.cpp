@@ -21,13 +21,6 @@ namespace tsm {
 
 namespace {
 
-std::string_view trim(std::string_view s) {
-  const auto b = s.find_first_not_of(" \t");
-  if (b == std::string_view::npos) return {};
-  const auto e = s.find_last_not_of(" \t");
-  return s.substr(b, e - b + 1);
-}
-
 // The lines of a CSV, from memory or streamed from a file (so that a large file is
 // never held whole): CR stripped, numbered from 1, a UTF-8 byte-order mark skipped.
 class LineSource {
