@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: BSD-3-Clause
-cmake_minimum_required(VERSION 3.25)
+cmake_minimum_required(VERSION 3.22)  # Ubuntu 22.04 (ROS 2 Humble) has 3.22
 project(tsm VERSION 0.1.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -15,6 +15,16 @@ option(TSM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer"
 option(TSM_FUZZ "Build the libFuzzer targets (clang only; implies the sanitizers)" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+# libtsm links into shared objects (ROS 2 components, ros_control plugins, Python
+# modules): position-independent code unless told otherwise; -DBUILD_SHARED_LIBS=ON
+# builds and installs libtsm.so, which the installed tools find beside them.
+if(NOT DEFINED CMAKE_POSITION_INDEPENDENT_CODE)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
+include(GNUInstallDirs)
+if(BUILD_SHARED_LIBS AND NOT DEFINED CMAKE_INSTALL_RPATH)
+  set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 # GCC 12 reports false -Wrestrict positives inside std::string (GCC bug 105329).

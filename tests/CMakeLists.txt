@@ -9,6 +9,11 @@ set(TSM_PYTHON /usr/bin/python3 CACHE FILEPATH "Python 3 with the jsonschema and
 set(TSM_LASA_DIR ${PROJECT_SOURCE_DIR}/../shared/data/lasa CACHE PATH "LASA handwriting demonstrations")
 
 add_library(tsm_test_support STATIC support/alloc_counter.cpp support/temp_dir.cpp)
+
+# The library in a shared module, as a ROS 2 component or a Python extension links it:
+# this fails to link unless libtsm's objects are position-independent.
+add_library(tsm_pic_check MODULE support/pic_check.cpp)
+target_link_libraries(tsm_pic_check PRIVATE tsm)
 target_include_directories(tsm_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tsm_test_support PUBLIC tsm Catch2::Catch2)
 

@@ -17,13 +17,23 @@ install(TARGETS ${TSM_TOOLS} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 find_program(HELP2MAN help2man)
 if(HELP2MAN)
   set(TSM_MAN_PAGES)
+  # The NAME line of each page: what the tool does.
+  set(TSM_NAME_dmp-fit "fit one DMP per demonstration of a dataset manifest")
+  set(TSM_NAME_dmp-rollout "integrate one DMP of a DMP set into a trajectory")
+  set(TSM_NAME_simulate-lwr "the simulated KUKA LWR 4+: demonstrations, ground truth, execution reports")
+  set(TSM_NAME_metric-init "a first task-specific metric by multidimensional scaling")
+  set(TSM_NAME_blend "a new trajectory for a new query, blended from the demonstrations")
+  set(TSM_NAME_metric-refine "refine a task-specific metric on the leave-one-out or a task's cost")
+  set(TSM_NAME_segment "segment a task into sub-tasks by its metric pieces")
+  set(TSM_NAME_demo-import "turn logger recordings into a dataset manifest")
   foreach(tool IN LISTS TSM_TOOLS)
     set(page ${CMAKE_BINARY_DIR}/man/${tool}.1)
     add_custom_command(OUTPUT ${page}
       COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/man
       COMMAND ${HELP2MAN} --no-info --no-discard-stderr --section 1 --source "tsm ${PROJECT_VERSION}"
-              --name "${tool} (tsm: learning from demonstration with task-specific metrics)" --output ${page} $<TARGET_FILE:${tool}>
-      DEPENDS ${tool}
+              --name "${TSM_NAME_${tool}}" --include ${CMAKE_CURRENT_SOURCE_DIR}/man/common.h2m
+              --output ${page} $<TARGET_FILE:${tool}>
+      DEPENDS ${tool} ${CMAKE_CURRENT_SOURCE_DIR}/man/common.h2m
       COMMENT "man page ${tool}.1"
       VERBATIM)
     list(APPEND TSM_MAN_PAGES ${page})

@@ -1,12 +1,14 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "tool.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <iostream>
 
 #include "tsm/io/cleanup.hpp"
+#include "tsm/io/document.hpp"
 #include "tsm/io/errors.hpp"
 
 #ifndef TSM_VERSION
@@ -22,6 +24,32 @@ void describe(CLI::App& app, const std::string& description, const std::string& 
   app.set_version_flag("--version", std::string(app.get_name()) + " (tsm) " TSM_VERSION);
 }
 
+namespace {
+// Every long option of `app` and its subcommands, with the dashes.
+void long_options(CLI::App& app, std::vector<std::string>& out) {
+  for (const CLI::Option* option : app.get_options())
+    for (const std::string& name : option->get_lnames()) out.push_back("--" + name);
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) long_options(*sub, out);
+}
+
+// " (did you mean --query?)" for the first argument that looks like a long option,
+// is none of the tool's, and is near one in spelling; "" otherwise.
+std::string option_suggestion(CLI::App& app, int argc, char** argv) {
+  std::vector<std::string> known;
+  long_options(app, known);
+  for (int i = 1; i < argc; ++i) {
+    std::string arg = argv[i];
+    if (arg == "--") break;
+    if (arg.rfind("--", 0) != 0) continue;
+    arg = arg.substr(0, arg.find('='));
+    if (std::find(known.begin(), known.end(), arg) != known.end()) continue;
+    const std::string near = nearest_name(arg, known);
+    if (!near.empty()) return " (did you mean " + near + "?)";
+  }
+  return "";
+}
+}  // namespace
+
 int run(CLI::App& app, int argc, char** argv, const std::function<void()>& body) {
   const std::string name = app.get_name();
   install_interrupt_cleanup();
@@ -29,7 +57,8 @@ int run(CLI::App& app, int argc, char** argv, const std::function<void()>& body)
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
-    std::cerr << name << ": error: " << e.what() << "\nRun with --help for more information.\n";
+    const std::string hint = dynamic_cast<const CLI::ExtrasError*>(&e) ? option_suggestion(app, argc, argv) : "";
+    std::cerr << name << ": error: " << e.what() << hint << "\nRun with --help for more information.\n";
     return 2;
   }
   try {

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: BSD-3-Clause
-add_library(tsm STATIC
+add_library(tsm  # static by default, shared with BUILD_SHARED_LIBS
   io/errors.cpp
   io/text.cpp
   io/output.cpp
@@ -47,6 +47,7 @@ target_include_directories(tsm PRIVATE ${LBFGSPP_INCLUDE_DIR})
 target_link_libraries(tsm PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads PRIVATE yaml-cpp)
 
 include(GNUInstallDirs)
-install(TARGETS tsm EXPORT tsmTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS tsm EXPORT tsmTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tsm
         FILES_MATCHING PATTERN "*.hpp")

@@ -124,6 +124,21 @@ class UsageErrors(ToolTest):
         self.assertTrue(err.startswith(f"{tool}: error: "), err)
         self.assertEqual(self.read("out.json").decode(), PREVIOUS)
 
+    def test_a_mistyped_option_gets_the_nearest_one(self):
+        for tool, args, wrong, right in (
+                ("dmp-fit", [self.manifest, "-o", self.out, "--bsais", "20"], "--bsais", "--basis"),
+                ("blend", ["d.json", "--metric", "m.json", "--qeury", "1,2"], "--qeury", "--query"),
+                ("simulate-lwr", ["queries", "t.yaml", "--cuont", "3"], "--cuont", "--count")):
+            with self.subTest(tool=tool):
+                code, _, err = run(tool, *args)
+                self.assertEqual(code, 2, err)
+                self.assertIn(wrong, err)
+                self.assertIn(f"(did you mean {right}?)", err)
+        # Nothing near: no suggestion.
+        code, _, err = run("dmp-fit", self.manifest, "-o", self.out, "--completely-else")
+        self.assertEqual(code, 2, err)
+        self.assertNotIn("did you mean", err)
+
     def test_dmp_fit(self):
         self.expect_usage("dmp-fit")
         self.expect_usage("dmp-fit", self.manifest, "-o", self.out, "--bogus")

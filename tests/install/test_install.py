@@ -21,7 +21,17 @@ class Install(unittest.TestCase):
             for tool in ("dmp-fit", "dmp-rollout", "metric-init", "metric-refine", "segment", "blend", "simulate-lwr", "demo-import"):
                 self.assertTrue(os.access(os.path.join(prefix, "bin", tool), os.X_OK), tool)
                 if subprocess.run(["which", "help2man"], capture_output=True).returncode == 0:
-                    self.assertTrue(os.path.exists(os.path.join(prefix, "share", "man", "man1", tool + ".1")), tool)
+                    page = os.path.join(prefix, "share", "man", "man1", tool + ".1")
+                    self.assertTrue(os.path.exists(page), tool)
+                    with open(page) as f:
+                        text = f.read()
+                    # A NAME line that says what the tool does, and the sections help2man
+                    # takes from tools/man/common.h2m.
+                    name = text.split(".SH NAME\n", 1)[1].split("\n", 1)[0]
+                    self.assertTrue(name.startswith(tool + " \\- "), name)
+                    self.assertNotIn("(tsm:", name)
+                    for section in ("EXIT STATUS", "FILES", "SEE ALSO"):
+                        self.assertIn(f'.SH "{section}"' if " " in section else f".SH {section}", text, tool)
             self.assertTrue(os.path.exists(os.path.join(prefix, "include", "tsm", "blend", "blender.hpp")))
             self.assertTrue(os.path.exists(os.path.join(prefix, "share", "tsm", "schemas", "metric.schema.json")))
             self.assertTrue(os.path.exists(os.path.join(prefix, "lib", "cmake", "tsm", "tsmConfig.cmake")))

@@ -313,3 +313,44 @@ TEST_CASE("a piece whose standardized matrix metric-init chose by nested leave-o
   some.keep = {true, false};
   CHECK_THROWS_AS(tsm::refine_metric(three, cost3, some), tsm::UsageError);
 }
+
+namespace {
+// A cost as a noisy command on a robot gives it: 0.9 for the initial metric, and for
+// any other one 1 plus uniform noise in [-0.5, 0.5] (a fixed seed, drawn call by call).
+class NoisyCost : public tsm::MetricCost {
+ public:
+  explicit NoisyCost(const tsm::Metric& initial) : initial_(initial) {}
+  std::string name() const override { return "noisy"; }
+  double evaluate(const tsm::Metric& m) const override {
+    // (The initial metric comes back from the search's parameters to rounding.)
+    if (m.pieces[0].M.isApprox(initial_.pieces[0].M, 1e-9) &&
+        std::fabs(m.pieces[0].alpha - initial_.pieces[0].alpha) <= 1e-9 * initial_.pieces[0].alpha)
+      return 0.9;
+    return 1.0 + std::uniform_real_distribution<double>(-0.5, 0.5)(rng_);
+  }
+
+ private:
+  tsm::Metric initial_;
+  mutable std::mt19937 rng_{7};
+};
+}  // namespace
+
+TEST_CASE("a refinement whose best scores worse when evaluated again keeps the initial metric", "[learn][refine]") {
+  const tsm::Metric& m = paper_metric(1);
+  const NoisyCost cost(m);
+  tsm::RefineOptions o;
+  o.algorithm = tsm::RefineAlgorithm::cmaes;
+  o.search.iterations = 5;
+  o.search.rollouts = 6;
+  o.search.threads = 1;
+  const tsm::RefineResult r = tsm::refine_metric(m, cost, o);
+  // The search's best is a lucky draw below 0.9; drawn again it is most likely above.
+  REQUIRE(r.search.best_cost < 0.9);
+  CHECK(r.ended_worse);
+  CHECK(r.final_cost == 0.9);
+  CHECK(r.metric.pieces[0].M == m.pieces[0].M);
+  CHECK(r.metric.pieces[0].alpha == m.pieces[0].alpha);
+  CHECK(r.metric.record["kept_initial"] == "the refined metric scored worse when evaluated again");
+  REQUIRE_FALSE(r.search.notes.empty());
+  CHECK(r.search.notes.back().find("worse than the initial 0.9") != std::string::npos);
+}

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "tsm/io/errors.hpp"
+#include "tsm/io/text.hpp"
 #include "tsm/io/trajectory_csv.hpp"
 #include "tsm/metric/bindings.hpp"
 
@@ -119,6 +120,18 @@ RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const 
   for (std::size_t k = 0; k < result.kept.size(); ++k)
     if (result.kept[k]) result.metric.pieces[k] = initial.pieces[k];
   result.final_cost = cost.evaluate(result.metric);
+  // A noisy cost (a command on a real robot) can make the best point of the search score
+  // worse than the start when it is evaluated again: then the start is the best metric
+  // seen, and it is the one returned.
+  if (result.final_cost > result.initial_cost) {
+    result.search.notes.push_back("the refined metric scored " + format_number(result.final_cost) +
+                                  " when evaluated again, worse than the initial " +
+                                  format_number(result.initial_cost) +
+                                  " (a noisy cost, or a search that failed): the initial metric is kept");
+    result.metric = initial;
+    result.final_cost = result.initial_cost;
+    result.ended_worse = true;
+  }
   result.initial_piece_costs = cost.piece_costs(params.decode(theta0));
   result.final_piece_costs = cost.piece_costs(result.metric);
   Json record = Json::object();
@@ -128,6 +141,7 @@ RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const 
   record["initial_cost"] = result.initial_cost;
   record["final_cost"] = result.final_cost;
   record["evaluations"] = result.search.evaluations;
+  if (result.ended_worse) record["kept_initial"] = "the refined metric scored worse when evaluated again";
   record["anchor"] = anchor;
   record["parameters"] = cholesky ? "cholesky" : "factor";
   record["normalization"] = options.normalization == Normalization::trace ? "unit-trace" : "m00";

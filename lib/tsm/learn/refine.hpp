@@ -66,6 +66,9 @@ struct RefineResult {
   double initial_cost = 0, final_cost = 0;     // the cost without the penalty
   std::vector<double> initial_piece_costs, final_piece_costs;
   std::vector<bool> kept;  // the pieces kept as they were (empty: none)
+  // The search's best scored worse than the initial metric when evaluated again (a
+  // noisy cost): `metric` is then the initial one, and search.notes says so.
+  bool ended_worse = false;
 };
 
 // The learning curve as CSV: iteration, evaluations, mean_cost, best_cost (the
