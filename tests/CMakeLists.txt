@@ -71,6 +71,11 @@ endforeach()
 foreach(suite cli/test_errors cli/test_tools cli/test_demo_import cli/test_blend cli/test_refine cli/test_paper cli/test_generalize cli/test_outputs cli/test_adversarial
               schemas/validate golden/pipeline
               readme/test_readme)
+  # The output-kind tests (FIFOs, links, devices, stale temporaries) check system calls'
+  # effects, which the sanitizers add nothing to; under them they took 160 s of the pass.
+  if(TSM_SANITIZE AND suite STREQUAL "cli/test_outputs")
+    continue()
+  endif()
   string(REPLACE "/" "." name ${suite})
   add_test(NAME ${name} COMMAND ${TSM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/${suite}.py)
   set_tests_properties(${name} PROPERTIES ENVIRONMENT

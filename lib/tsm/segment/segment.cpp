@@ -107,19 +107,28 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
     result.groups.erase(result.groups.begin() + static_cast<std::ptrdiff_t>(closest + 1));
 
     if (options.relearn) {
-      std::vector<double> boundaries{0.0};
-      for (const MetricPiece& p : current.pieces) boundaries.push_back(p.t_end);
-      const Metric fresh = init_metric_on(set, boundaries, init);
+      // Only the merged piece is learned again: metric-init over [0, a], [a, b], [b, end]
+      // gives [a, b] the piece it gives it in any layout (each piece is learned on its own
+      // time range), at a third of the work of the whole layout.
+      const double a = current.pieces[closest].t_begin, b = current.pieces[closest].t_end,
+                   end = current.pieces.back().t_end;
+      std::vector<double> around{0.0};
+      if (a > 0) around.push_back(a);
+      around.push_back(b);
+      if (b < end) around.push_back(end);
+      const std::size_t at = a > 0 ? 1 : 0;
+      const Metric fresh = init_metric_on(set, around, init);
       const auto rho = current.pieces[closest].rho;
-      current.pieces[closest] = fresh.pieces[closest];
+      current.pieces[closest] = fresh.pieces[at];
       current.pieces[closest].rho = rho;
       const std::unique_ptr<MetricCost> cost = make_cost(options.cost, set, current);
       const std::vector<bool> chosen = standardized_by_choice(fresh);
-      if (isotropic.empty() && !chosen.empty() && chosen[closest]) isotropic.assign(current.pieces.size(), false);
-      if (!isotropic.empty()) isotropic[closest] = !chosen.empty() && chosen[closest];
+      const bool chosen_standardized = !chosen.empty() && chosen[at];
+      if (isotropic.empty() && chosen_standardized) isotropic.assign(current.pieces.size(), false);
+      if (!isotropic.empty()) isotropic[closest] = chosen_standardized;
       if (keep_chosen) {
         if (keep.empty()) keep.assign(current.pieces.size(), false);
-        keep[closest] = !chosen.empty() && chosen[closest];
+        keep[closest] = chosen_standardized;
       }
       RefineOptions refine = options.refine;
       refine.keep = keep;
