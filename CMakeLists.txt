@@ -13,6 +13,7 @@ option(TSM_TESTS "Build the unit and command-line tests" ON)
 option(TSM_BENCH "Build the Google Benchmark suite (tests/bench)" OFF)
 option(TSM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(TSM_FUZZ "Build the libFuzzer targets (clang only; implies the sanitizers)" OFF)
+option(TSM_NATIVE "Optimize for this machine's processor (-march=native): for a controller's own build; the binaries may not run elsewhere" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 # libtsm links into shared objects (ROS 2 components, ros_control plugins, Python
@@ -27,6 +28,11 @@ if(BUILD_SHARED_LIBS AND NOT DEFINED CMAKE_INSTALL_RPATH)
 endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# Release builds stay portable (the compiler's default target, SSE2 on x86-64) unless
+# TSM_NATIVE asks for this machine's instruction set (AVX2, FMA, AVX-512 where it has them).
+if(TSM_NATIVE)
+  add_compile_options(-march=native)
+endif()
 # GCC 12 reports false -Wrestrict positives inside std::string (GCC bug 105329).
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
   add_compile_options(-Wno-restrict)

@@ -37,6 +37,7 @@ add_executable(tsm_unit_tests
   blend/test_blender.cpp
   blend/test_edge_cases.cpp
   metric/test_leave_one_out.cpp
+  learn/test_optimizers.cpp
   learn/test_refine.cpp
   segment/test_segment.cpp
   sim/test_lwr.cpp
@@ -78,8 +79,15 @@ foreach(suite cli/test_errors cli/test_tools cli/test_demo_import cli/test_blend
   endif()
   string(REPLACE "/" "." name ${suite})
   add_test(NAME ${name} COMMAND ${TSM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/${suite}.py)
+  # TSM_SANITIZED: the suites leave out, with a message, the few whole-pipeline runs
+  # whose library code the unit tests already run under the sanitizers.
+  if(TSM_SANITIZE)
+    set(sanitized 1)
+  else()
+    set(sanitized 0)
+  endif()
   set_tests_properties(${name} PROPERTIES ENVIRONMENT
-    "TSM_BIN=${CMAKE_RUNTIME_OUTPUT_DIRECTORY};TSM_SOURCE_DIR=${PROJECT_SOURCE_DIR};TSM_LASA_DIR=${TSM_LASA_DIR}")
+    "TSM_BIN=${CMAKE_RUNTIME_OUTPUT_DIRECTORY};TSM_SOURCE_DIR=${PROJECT_SOURCE_DIR};TSM_LASA_DIR=${TSM_LASA_DIR};TSM_SANITIZED=${sanitized}")
 endforeach()
 
 # Installation and a consumer project built against it (not in the sanitizer build,

@@ -135,6 +135,7 @@ int main(int argc, char** argv) {
         throw tsm::UsageError("give --query, or a --schedule whose first row is at t <= 0");
       query = schedule->queries.front();
     }
+    options.keep_weights = !weights_out.empty();
     const tsm::BlendResult result =
         tsm::blend(set, metric, *query, step, options, schedule ? &*schedule : nullptr);
     tsm::OutputFiles outputs;

@@ -161,18 +161,13 @@ int main(int argc, char** argv) {
       tsm::tool::note("  M (unit trace) = " + matrix_text(piece.M) +
                       "   M / M[0][0] = " + matrix_text(tsm::paper_form(piece)));
     }
-    // Adjacent pieces compared as segment compares them: a piece whose standardized
-    // matrix was chosen by its scaling's matrix (the raw one, to unit trace).
-    auto compared = [&](std::size_t p) -> Eigen::MatrixXd {
-      const tsm::PieceReport& r = report.pieces[p];
-      if (r.shape != tsm::MetricShape::standardized || !r.shape_chosen || !(r.raw_M.trace() > 0)) return metric.pieces[p].M;
-      return r.raw_M / r.raw_M.trace();
-    };
+    // Adjacent pieces compared as segment compares them (comparison_matrices).
+    const std::vector<Eigen::MatrixXd> compared = tsm::comparison_matrices(metric);
     for (std::size_t p = 0; p + 1 < metric.pieces.size(); ++p) {
-      const bool scaled = compared(p) != metric.pieces[p].M || compared(p + 1) != metric.pieces[p + 1].M;
+      const bool scaled = compared[p] != metric.pieces[p].M || compared[p + 1] != metric.pieces[p + 1].M;
       char line[256];
       std::snprintf(line, sizeof line, "||M_%zu - M_%zu||_F = %.6g (unit trace%s)", p, p + 1,
-                    (compared(p) - compared(p + 1)).norm(),
+                    (compared[p] - compared[p + 1]).norm(),
                     scaled ? "; the scaling's matrix for a standardized piece, as segment compares them" : "");
       tsm::tool::note(line);
     }

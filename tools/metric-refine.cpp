@@ -41,7 +41,8 @@ int main(int argc, char** argv) {
     const tsm::Metric initial = tsm::load_metric(metric_path);
     tsm::require_same_queries(initial, set.query_names, metric_path);
     const std::unique_ptr<tsm::MetricCost> cost = tsm::make_cost(refine_cli.cost(set), set, initial);
-    const tsm::RefineOptions options = refine_cli.refine(cost->differentiable());
+    tsm::RefineOptions options = refine_cli.refine(cost->differentiable());
+    options.log_piece_costs = !log_path.empty();
 
     const bool show_progress = !quiet && ::isatty(STDERR_FILENO);
     const auto started = std::chrono::steady_clock::now();

@@ -78,4 +78,65 @@ std::pair<double, double> golden_section(F&& f, double a, double b, double toler
   return f1 < f2 ? std::make_pair(x1, f1) : std::make_pair(x2, f2);
 }
 
+// Brent's method for the minimum of f on [a, b] (R. P. Brent, Algorithms for
+// Minimization without Derivatives, 1973, ch. 5): parabolic interpolation through
+// the three best points, a golden-section step where the parabola is not trusted.
+// It starts from x in (a, b) whose value fx is known (no evaluation spent on it),
+// and stops when the minimum is located within about `tolerance` or after
+// `evaluations` evaluations. On a smooth minimum it converges superlinearly: a
+// dozen evaluations where golden section takes forty. Returns (x, f(x)), the best
+// point evaluated.
+template <class F>
+std::pair<double, double> brent_minimize(F&& f, double a, double b, double x, double fx, double tolerance,
+                                         int evaluations) {
+  constexpr double golden = 0.3819660112501051;  // (3 - sqrt 5) / 2
+  double w = x, v = x, fw = fx, fv = fx;
+  double d = 0, e = 0;
+  for (int k = 0; k < evaluations; ++k) {
+    const double m = 0.5 * (a + b);
+    const double tol1 = tolerance + 1e-10 * std::fabs(x), tol2 = 2 * tol1;
+    if (std::fabs(x - m) <= tol2 - 0.5 * (b - a)) break;
+    bool parabolic = false;
+    if (std::fabs(e) > tol1) {
+      // The parabola through (x, fx), (w, fw), (v, fv): its vertex is x + p / q.
+      const double r = (x - w) * (fx - fv);
+      double q = (x - v) * (fx - fw);
+      double p = (x - v) * q - (x - w) * r;
+      q = 2 * (q - r);
+      if (q > 0) p = -p;
+      else q = -q;
+      const double previous = e;
+      e = d;
+      // Trusted when it moves less than half the step before last and stays inside.
+      if (std::fabs(p) < std::fabs(0.5 * q * previous) && p > q * (a - x) && p < q * (b - x)) {
+        d = p / q;
+        const double u = x + d;
+        if (u - a < tol2 || b - u < tol2) d = x < m ? tol1 : -tol1;
+        parabolic = true;
+      }
+    }
+    if (!parabolic) {
+      e = x < m ? b - x : a - x;
+      d = golden * e;
+    }
+    const double u = std::fabs(d) >= tol1 ? x + d : x + (d > 0 ? tol1 : -tol1);
+    const double fu = f(u);
+    if (fu <= fx) {
+      (u < x ? b : a) = x;
+      v = w, fv = fw;
+      w = x, fw = fx;
+      x = u, fx = fu;
+    } else {
+      (u < x ? a : b) = u;
+      if (fu <= fw || w == x) {
+        v = w, fv = fw;
+        w = u, fw = fu;
+      } else if (fu <= fv || v == x || v == w) {
+        v = u, fv = fu;
+      }
+    }
+  }
+  return {x, fx};
+}
+
 }  // namespace tsm

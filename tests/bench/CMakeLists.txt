@@ -5,5 +5,5 @@ target_include_directories(tsm_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(tsm_bench PRIVATE tsm benchmark::benchmark)
 if(TSM_TESTS)
   # Only that the suite builds and runs; speed is read from scripts/bench, never asserted.
-  add_test(NAME bench.smoke COMMAND tsm_bench --benchmark_min_time=0.001 "--benchmark_filter=-BM_ReadTrajectoryCsv/10000000|BM_MetricInitPaperGrid/10000")
+  add_test(NAME bench.smoke COMMAND tsm_bench --benchmark_min_time=0.001 "--benchmark_filter=-BM_ReadTrajectoryCsv/10000000|BM_MetricInitPaperGrid/10000|Scale/(1000|5000)")
 endif()

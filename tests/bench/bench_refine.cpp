@@ -7,17 +7,31 @@
 // metric-init (multidimensional scaling and the leave-one-out bandwidth) on the paper
 // task over a square grid of about N demonstrations (N = 1,000 and 10,000; target for
 // 10,000: under 30 s), with its peak memory in MiB (peak_memory.hpp).
+//
+// Growth with the number of demonstrations (scripts/bench fits the exponent), on the
+// paper task over grids of about 15, 100, 1,000 and 5,000 demonstrations (one piece,
+// the scaling's matrix, the leave-one-out bandwidth): one leave-one-out evaluation
+// with gradient, L-BFGS refinement to convergence, loading the DMP set file, and the
+// offline blend at one query (rollouts included, the set in memory).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <memory>
 
 #include "bench/peak_memory.hpp"
 #include "tsm/dmp/fit.hpp"
 #include "tsm/sim/paper_synthetic.hpp"
 
 #include "support/paper_fixture.hpp"
+#include "tsm/blend/blend.hpp"
+#include "tsm/dmp/dmp_set_io.hpp"
 #include "tsm/learn/costs.hpp"
 #include "tsm/learn/refine.hpp"
+#include "tsm/metric/bindings.hpp"
+#include "tsm/metric/leave_one_out.hpp"
 #include "tsm/metric/mds.hpp"
 
 namespace {
@@ -94,5 +108,82 @@ void BM_MetricInitPaperGrid(benchmark::State& state) {
       static_cast<double>(tsm::bench::peak_kib_of([&] { benchmark::DoNotOptimize(tsm::init_metric(set, {})); })) / 1024;
 }
 BENCHMARK(BM_MetricInitPaperGrid)->Arg(1000)->Arg(10000)->Iterations(1)->Unit(benchmark::kSecond);
+
+// The grid case for about n demonstrations, made once: the set, and its one-piece
+// metric with the bandwidth tuned by leave-one-out.
+struct GridCase {
+  tsm::DmpSet set;
+  tsm::Metric metric;
+};
+const GridCase& grid_case(long n) {
+  static std::map<long, std::unique_ptr<GridCase>> cache;
+  std::unique_ptr<GridCase>& c = cache[n];
+  if (!c) {
+    c = std::make_unique<GridCase>();
+    const auto side = static_cast<int>(std::lround(std::sqrt(static_cast<double>(n))));
+    c->set = paper_grid_dmps(side);
+    tsm::MetricInitOptions o;
+    o.shape = tsm::MetricShape::mds;
+    o.kernel = tsm::Kernel::gaussian;
+    o.bandwidth = tsm::BandwidthRule::fixed;
+    c->metric = tsm::init_metric(c->set, o);
+    const tsm::LeaveOneOut loo(c->set, tsm::loo_rollouts(c->set, tsm::loo_nodes(c->metric.duration), {}),
+                               c->metric.duration);
+    tsm::tune_bandwidth(loo, c->metric.pieces[0]);
+  }
+  return *c;
+}
+
+void BM_LooGradientScale(benchmark::State& state) {
+  const GridCase& c = grid_case(state.range(0));
+  const tsm::LooCost cost(c.set, c.metric);
+  const std::vector<Eigen::MatrixXd> a{c.metric.pieces[0].alpha * c.metric.pieces[0].M};
+  std::vector<Eigen::MatrixXd> g;
+  for (auto _ : state) benchmark::DoNotOptimize(cost.evaluate(a, &g));
+  state.counters["demos"] = static_cast<double>(c.set.dmps.size());
+}
+BENCHMARK(BM_LooGradientScale)->Arg(15)->Arg(100)->Arg(1000)->Arg(5000)->Unit(benchmark::kMillisecond);
+
+void BM_RefineScale(benchmark::State& state) {
+  // From a start away from the optimum: a thousandth of the tuned bandwidth, the
+  // matrix tilted. (From the tuned one, or a quarter of it, the search stops at once
+  // above 1,000 demonstrations: on the dense grid each held-out demonstration's weight
+  // is all on its nearest neighbour, and the gradient is exactly 0.)
+  const GridCase& c = grid_case(state.range(0));
+  tsm::Metric start = c.metric;
+  Eigen::Matrix2d tilt;
+  tilt << 0.7, 0.2, 0.2, 0.3;
+  tsm::normalize_piece(1e-3 * c.metric.pieces[0].alpha * tilt, 1.0, start.pieces[0]);
+  const tsm::LooCost cost(c.set, start);
+  tsm::RefineOptions o;
+  o.search.iterations = 500;
+  double evaluations = 0;
+  for (auto _ : state) evaluations = static_cast<double>(tsm::refine_metric(start, cost, o).search.evaluations);
+  state.counters["demos"] = static_cast<double>(c.set.dmps.size());
+  state.counters["evaluations"] = evaluations;
+}
+BENCHMARK(BM_RefineScale)->Arg(15)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RefineScale)->Arg(5000)->Iterations(1)->Unit(benchmark::kMillisecond);
+
+void BM_LoadDmpSetScale(benchmark::State& state) {
+  const GridCase& c = grid_case(state.range(0));
+  const std::string path = "/tmp/tsm-bench-dmps-" + std::to_string(state.range(0)) + ".json";
+  {
+    std::ofstream out(path);
+    out << tsm::to_json_text(tsm::dmp_set_to_json(c.set));
+  }
+  for (auto _ : state) benchmark::DoNotOptimize(tsm::load_dmp_set(path).dmps.size());
+  std::remove(path.c_str());
+  state.counters["demos"] = static_cast<double>(c.set.dmps.size());
+}
+BENCHMARK(BM_LoadDmpSetScale)->Arg(15)->Arg(100)->Arg(1000)->Arg(5000)->Unit(benchmark::kMillisecond);
+
+void BM_BlendScale(benchmark::State& state) {
+  const GridCase& c = grid_case(state.range(0));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(tsm::blend(c.set, c.metric, Eigen::Vector2d(6, 2.5), 0.01).trajectory.y.sum());
+  state.counters["demos"] = static_cast<double>(c.set.dmps.size());
+}
+BENCHMARK(BM_BlendScale)->Arg(15)->Arg(100)->Arg(1000)->Arg(5000)->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include "support/paper_fixture.hpp"
 #include "tsm/blend/blend.hpp"
 #include "tsm/dmp/rollout.hpp"
+#include "tsm/io/errors.hpp"
 #include "tsm/metric/mds.hpp"
 
 namespace {
@@ -91,6 +92,41 @@ TEST_CASE("the blend equals eq. 1 and 2 written out", "[blend]") {
     CHECK((result.trajectory.y - expected).cwiseAbs().maxCoeff() < 1e-12 * std::max(1.0, expected.cwiseAbs().maxCoeff()));
     CHECK((result.weights.rowwise().sum().array() - 1).abs().maxCoeff() < 1e-12);
   }
+}
+
+TEST_CASE("the offline blend rolls out only the demonstrations it weighs, and blends the same", "[blend]") {
+  // A sharp metric: at each of the schedule's two queries only the nearest few
+  // demonstrations have a weight that is not exactly 0 (exp underflows). With a fixed
+  // transition rate nothing else depends on the others, so the blend must be the same
+  // bits as with every demonstration rolled out (participants all true).
+  std::mt19937_64 rng(11);
+  const tsm::DmpSet set = random_set(rng, 40, 2, 2, false);
+  tsm::Metric metric = one_piece(rng, 2, 1.2);
+  metric.pieces[0].alpha = 1e5;
+  tsm::QuerySchedule schedule;
+  schedule.times = {0.0, 0.5};
+  schedule.queries = {set.dmps[3].query, set.dmps[17].query};
+  tsm::BlendOptions fixed;
+  fixed.alpha_s = 9;
+  tsm::BlendOptions all = fixed;
+  all.participants.assign(set.dmps.size(), true);
+  const tsm::BlendResult some = tsm::blend(set, metric, schedule.queries[0], 0.01, fixed, &schedule);
+  const tsm::BlendResult every = tsm::blend(set, metric, schedule.queries[0], 0.01, all, &schedule);
+  CHECK(some.trajectory.y == every.trajectory.y);
+  CHECK(some.weights == every.weights);
+  Eigen::Index weighed = 0;
+  for (Eigen::Index i = 0; i < some.weights.cols(); ++i) weighed += (some.weights.col(i).array() != 0).any() ? 1 : 0;
+  CHECK(weighed >= 2);
+  CHECK(weighed < 20);
+  // The rollouts themselves: zero for the demonstrations left out, the same for the others.
+  std::vector<bool> only(set.dmps.size(), false);
+  only[3] = true;
+  const tsm::NormalizedRollouts part = tsm::normalized_rollouts(set, 11, only), whole = tsm::normalized_rollouts(set, 11);
+  for (std::size_t j = 0; j < 11; ++j) {
+    CHECK(part.node_positions(j).col(3) == whole.node_positions(j).col(3));
+    CHECK(part.node_slopes(j).col(4).isZero(0));
+  }
+  CHECK_THROWS_AS(tsm::normalized_rollouts(set, 11, std::vector<bool>(3, true)), tsm::UsageError);
 }
 
 TEST_CASE("a query change follows eq. 3 at every step", "[blend][transition]") {

@@ -305,7 +305,7 @@ class Messages(ToolTest):
         self.assertEqual(proc.returncode, 0, seen[-2000:])
         text = seen.decode()
         for step in ("loading ", "rolling out 400 demonstrations", "piece 1/1: scaling 400 demonstrations",
-                     "piece 1/1: bandwidth search, evaluation 1 of 30", "evaluation 30 of 30", "done"):
+                     "piece 1/1: bandwidth search, evaluation 1 of at most 28", "evaluation 20 of at most 28", "done"):
             self.assertIn(step, text)
         self.assertEqual(self.read("tty.json"), self.read("plain.json"))
         code, _, err = run("metric-init", self.path("dmps.json"), "-q", "-o", self.path("quiet.json"))

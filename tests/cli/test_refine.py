@@ -15,6 +15,11 @@ from common import BIN, SOURCE, ToolTest, run  # noqa: E402
 
 TASK = os.path.join(SOURCE, "data", "tasks", "paper-synthetic.yaml")
 PREVIOUS = "previous result\n"
+# Under the sanitizers (scripts/test's second pass) the ten-piece segmentations take
+# 90 s of its 7 minutes; the unit tests run the same library code there
+# (tests/segment/test_segment.cpp: ten pieces refined and segmented at t = 3).
+SANITIZED = os.environ.get("TSM_SANITIZED") == "1"
+HEAVY = "a ten-piece segmentation: under the sanitizers the unit tests run its code (tests/segment)"
 
 
 class Refine(ToolTest):
@@ -126,6 +131,7 @@ class Refine(ToolTest):
         self.expect_failure(1, "exit status 127", "--cost-command", self.path("missing.sh"), *few)
         self.expect_failure(2, "needs --queries", "--cost-command", self.script("ok.sh", "echo 1\n"))
 
+    @unittest.skipIf(SANITIZED, HEAVY)
     def test_the_default_pipeline_segments_the_paper_task_at_3(self):
         # metric-init's defaults choose the standardized matrix for some of the ten
         # pieces (they would all compare at distance 0); segment compares those by the
@@ -143,6 +149,7 @@ class Refine(ToolTest):
         self.assertEqual(record["boundaries"], [3.0])
         self.assertEqual(record["segments"], [[0, 1, 2, 3, 4, 5], [6, 7, 8, 9]])
 
+    @unittest.skipIf(SANITIZED, HEAVY)
     def test_segment(self):
         m10 = self.path("m10.json")
         self.assertEqual(run("metric-init", self.dmps, "-o", m10, "--pieces", "10", "-q")[0], 0)
@@ -154,10 +161,12 @@ class Refine(ToolTest):
         self.assertEqual(record["made_by"], "segment")
         self.assertEqual(len(record["adjacent_distances"]), 9)
         self.assertEqual(sum(len(s) for s in record["segments"]), 10)
+
+    def test_segment_usage_errors(self):
         self.write("out.json", PREVIOUS)
         for args, text in ((["--threshold", "0.1", "--auto"], "excludes"), ([], "give --threshold X or --auto"),
                            (["--auto", "--alpha", "wide"], "--alpha")):
-            code, _, err = run("segment", self.dmps, "--metric", m10, "-o", self.path("out.json"), *args)
+            code, _, err = run("segment", self.dmps, "--metric", self.m3, "-o", self.path("out.json"), *args)
             self.assertEqual(code, 2, err)
             self.assertIn(text, err)
         self.assertEqual(self.read("out.json").decode(), PREVIOUS)

@@ -38,6 +38,24 @@ TEST_CASE("JSON values and the line each starts on", "[io][document]") {
   CHECK(doc.line_of("/c/d/missing") == 5);  // falls back to the nearest ancestor
 }
 
+TEST_CASE("a list's scalars get their lines when first asked, and an error names the element's", "[io][document]") {
+  // Parsing records containers and keyed values only; the first question about a
+  // list scalar reads the text again recording everything.
+  const std::string text = "{\"w\": [1,\n 2,\n 3,\n \"x\",\n 5],\n \"m\": [[1], [2,\n 3]]}";
+  const Document doc = tsm::parse_json_document(text, "w.json");
+  CHECK(doc.lines.count("/w") == 1);
+  CHECK(doc.lines.count("/m/1") == 1);
+  CHECK(doc.lines.count("/w/3") == 0);
+  REQUIRE(doc.source);
+  std::string message;
+  CHECK(error_line([&] { Node::root(doc).at("w").numbers(); }, &message) == 4);
+  CHECK(message.find("`w[3]`: expected a number, found a string") != std::string::npos);
+  CHECK_FALSE(doc.source);  // read again once, now complete
+  CHECK(doc.line_of("/w/4") == 5);
+  CHECK(doc.line_of("/m/1/1") == 7);
+  CHECK(Node::root(doc).at("m").at(1).numbers() == std::vector<double>{2, 3});
+}
+
 TEST_CASE("JSON surrogate pairs decode to UTF-8", "[io][document]") {
   const Document doc = tsm::parse_json_document(R"(["\ud83d\ude00"])", "f.json");
   CHECK(doc.root[0].get<std::string>() == "\xF0\x9F\x98\x80");

@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <iostream>
+#include <limits>
 #include <random>
 
 #include "support/paper_fixture.hpp"
@@ -9,6 +10,8 @@
 #include "tsm/io/errors.hpp"
 #include "tsm/learn/costs.hpp"
 #include "tsm/learn/refine.hpp"
+#include "tsm/metric/bindings.hpp"
+#include "tsm/metric/leave_one_out.hpp"
 #include "tsm/metric/mds.hpp"
 #include "tsm/sim/paper_synthetic.hpp"
 
@@ -116,6 +119,40 @@ TEST_CASE("lbfgs on the paper task's one piece: at most 60 evaluations, a log ro
     CHECK(r.metric.record["parameters"] == "cholesky");
     CHECK(r.metric.record["anchor"] == 0.0);
   }
+}
+
+TEST_CASE("the loo cost and its pieces' costs in one evaluation agree with each alone", "[learn][refine]") {
+  // The pieces' costs are per sample of each piece; the total is their mean weighted
+  // by the pieces' samples (the layout's three pieces over 0..3, 3..3.5, 3.5..end).
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  tsm::MetricInitOptions init;
+  init.shape = tsm::MetricShape::mds;
+  init.kernel = tsm::Kernel::gaussian;
+  const tsm::Metric m = tsm::init_metric_on(set, std::vector<double>{0.0, 3.0, 3.5, set.dmps.front().duration}, init);
+  const tsm::LooCost cost(set, m);
+  std::vector<double> pieces;
+  const double total = cost.evaluate(m, &pieces);
+  CHECK(total == cost.evaluate(m));
+  CHECK(pieces == cost.piece_costs(m));
+  REQUIRE(pieces.size() == 3);
+  const tsm::LeaveOneOut loo(set, tsm::loo_rollouts(set, tsm::loo_nodes(m.duration), m.bindings), m.duration);
+  const std::vector<tsm::LeaveOneOut::Piece> data = loo.prepare(m);
+  double weighted = 0, samples = 0;
+  for (std::size_t p = 0; p < 3; ++p) weighted += pieces[p] * data[p].samples, samples += data[p].samples;
+  CHECK(total == Approx(weighted / samples).epsilon(1e-12));
+  // The learning curve's per-piece columns only when asked.
+  tsm::RefineOptions o;
+  o.search.iterations = 5;
+  const tsm::RefineResult quiet = tsm::refine_metric(m, cost, o);
+  o.log_piece_costs = true;
+  const tsm::RefineResult logged = tsm::refine_metric(m, cost, o);
+  REQUIRE(!quiet.log.empty());
+  CHECK(quiet.log.back().piece_costs.empty());
+  CHECK(logged.log.back().piece_costs.size() == 3);
+  CHECK(logged.metric.pieces[1].M == quiet.metric.pieces[1].M);
+  CHECK(logged.final_piece_costs == quiet.final_piece_costs);
+  const std::string csv = tsm::format_refine_log(logged);
+  CHECK(csv.substr(0, csv.find('\n')).find("piece_2") != std::string::npos);
 }
 
 TEST_CASE("the loo gradient agrees with central finite differences", "[learn][refine][gradient]") {
@@ -353,4 +390,36 @@ TEST_CASE("a refinement whose best scores worse when evaluated again keeps the i
   CHECK(r.metric.record["kept_initial"] == "the refined metric scored worse when evaluated again");
   REQUIRE_FALSE(r.search.notes.empty());
   CHECK(r.search.notes.back().find("worse than the initial 0.9") != std::string::npos);
+}
+
+namespace {
+// A differentiable cost that fails: NaN once its alpha leaves the start's.
+class NanCost : public tsm::MetricCost {
+ public:
+  std::string name() const override { return "broken"; }
+  double evaluate(const tsm::Metric& m) const override { return m.pieces[0].alpha; }
+  bool differentiable() const override { return true; }
+  double evaluate(const std::vector<Eigen::MatrixXd>& a, std::vector<Eigen::MatrixXd>* g) const override {
+    if (g) g->assign(a.size(), Eigen::MatrixXd::Identity(a[0].rows(), a[0].cols()));
+    return calls_++ == 0 ? a[0].trace() : std::numeric_limits<double>::quiet_NaN();
+  }
+
+ private:
+  mutable int calls_ = 0;
+};
+}  // namespace
+
+TEST_CASE("a cost that is NaN at a finite metric stops the refinement with an error that says so", "[learn][refine]") {
+  const tsm::Metric& m = paper_metric(1);
+  const NanCost cost;
+  tsm::RefineOptions o;
+  o.search.iterations = 20;
+  try {
+    tsm::refine_metric(m, cost, o);
+    FAIL("no error");
+  } catch (const tsm::RunError& e) {
+    const std::string what = e.what();
+    CHECK(what.find("the broken cost is NaN at a finite metric") != std::string::npos);
+    CHECK(what.find("evaluation 2 of the L-BFGS search") != std::string::npos);
+  }
 }

@@ -1,5 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <catch2/catch.hpp>
+#include <cmath>
+#include <functional>
 
 #include "tsm/metric/bandwidth.hpp"
 #include "tsm/stats.hpp"
@@ -77,4 +79,40 @@ TEST_CASE("the one-sided 95 % t quantile: scipy's values, table and expansion", 
       {40, 1.68385101138658},   {63, 1.6694022215079607}, {1000, 1.6463788172854639}};
   for (const auto& [df, t] : scipy) CHECK(tsm::student_t_95(df) == Approx(t).margin(1e-6));
   CHECK_THROWS(tsm::student_t_95(0));
+}
+
+TEST_CASE("Brent's method: the closed-form minima, in fewer evaluations than golden section", "[metric][bandwidth][stats]") {
+  // f1 = (x - 1.3)^2 (1 + (x - 1.3)^2) has its minimum at 1.3; f2 = x - log(x) on
+  // (0.1, 5) at x = 1 (f2' = 1 - 1/x); f3 = |x - 0.7|, not smooth, at 0.7. Each starts
+  // from the bracket's middle, its value known, as the bandwidth search starts.
+  struct Case {
+    std::function<double(double)> f;
+    double a, b, minimum;
+  };
+  const std::vector<Case> cases{{[](double x) { return std::pow(x - 1.3, 2) * (1 + std::pow(x - 1.3, 2)); }, -2, 3, 1.3},
+                                {[](double x) { return x - std::log(x); }, 0.1, 5, 1.0},
+                                {[](double x) { return std::fabs(x - 0.7); }, -1, 2, 0.7}};
+  for (const Case& c : cases) {
+    int brent = 0, golden = 0;
+    auto counted = [&](int& count) {
+      return [&c, &count](double x) {
+        ++count;
+        CHECK(x >= c.a);
+        CHECK(x <= c.b);
+        return c.f(x);
+      };
+    };
+    const double start = 0.5 * (c.a + c.b);
+    const auto [x, fx] = tsm::brent_minimize(counted(brent), c.a, c.b, start, c.f(start), 1e-6, 100);
+    const auto [xg, fg] = tsm::golden_section(counted(golden), c.a, c.b, 1e-6);
+    CHECK(x == Approx(c.minimum).margin(1e-5));
+    CHECK(fx == Approx(c.f(x)));
+    CHECK(xg == Approx(c.minimum).margin(1e-5));
+    if (c.minimum != 0.7) CHECK(brent * 2 < golden);  // smooth: superlinear
+    CHECK(brent <= golden + 10);
+  }
+  // The evaluation budget is kept.
+  int count = 0;
+  tsm::brent_minimize([&](double x) { return ++count, std::cos(x); }, 0, 6, 1, std::cos(1.0), 0, 7);
+  CHECK(count == 7);
 }

@@ -118,8 +118,12 @@ TEST_CASE("the factor form of the leave-one-out agrees with the Gram form", "[le
     const tsm::LeaveOneOut factor(*set, r, 5.0, tsm::LeaveOneOut::Form::factor);
     CHECK_FALSE(gram.factored());
     CHECK(factor.factored());
-    for (const auto& [t0, t1] : {std::pair{0.0, 5.0}, std::pair{0.0, 3.0}, std::pair{3.2, 5.0}}) {
+    // The last two pieces have 2 and 3 nodes, fewer samples than half the 15
+    // demonstrations: the Gram form computes them by the direct form Y^T (Y w).
+    for (const auto& [t0, t1] : {std::pair{0.0, 5.0}, std::pair{0.0, 3.0}, std::pair{3.2, 5.0}, std::pair{3.2, 3.23},
+                                 std::pair{1.0, 1.05}}) {
       const tsm::LeaveOneOut::Piece pg = gram.prepare(t0, t1), pf = factor.prepare(t0, t1);
+      CHECK((pg.direct.size() > 0) == (t1 - t0 < 0.1));
       CHECK(pg.samples == pf.samples);
       CHECK(pg.twins == pf.twins);
       // The Gram form's rounding: (w - e)^T G (w - e) loses about eps * max|G| per
@@ -232,8 +236,10 @@ TEST_CASE("tune_bandwidth in the factor form lands where the Gram form's does", 
       evaluations = k;
       planned = total;
     });
-    CHECK(evaluations == planned);
-    CHECK(evaluations == 30);
+    // One point a decade (15), then at most 13 of Brent's steps.
+    CHECK(planned == 28);
+    CHECK(evaluations <= planned);
+    CHECK(evaluations >= 18);
     // The factor form refines to 0.01 in log alpha: its alpha within 1 %, its cost
     // no worse than the Gram form's beyond what that step allows.
     CHECK(std::fabs(std::log(pf.alpha / pg.alpha)) <= 0.01);

@@ -24,6 +24,27 @@ BlendResult blend(const DmpSet& set, const Metric& metric, const Eigen::VectorXd
   }
   BlendOptions grid = options;
   grid.grid_step = dt;
+  if (!rollouts && grid.participants.empty() && !set.dmps.empty()) {
+    // Only the demonstrations that take a weight at one of the run's queries in some
+    // piece are rolled out (the transitions of eq. 3 mix those weights, never others).
+    Eigen::MatrixXd queries(static_cast<Eigen::Index>(set.query_names.size()), static_cast<Eigen::Index>(set.dmps.size()));
+    for (Eigen::Index i = 0; i < queries.cols(); ++i) queries.col(i) = set.dmps[static_cast<std::size_t>(i)].query;
+    if (metric.query_names == set.query_names && current.size() == queries.rows()) {
+      KernelWeights kernel(queries);
+      Eigen::VectorXd w(queries.cols());
+      grid.participants.assign(set.dmps.size(), false);
+      auto mark = [&](const Eigen::VectorXd& q) {
+        for (const MetricPiece& piece : metric.pieces) {
+          kernel.compute(piece, q, w);
+          for (Eigen::Index i = 0; i < w.size(); ++i)
+            if (w(i) != 0) grid.participants[static_cast<std::size_t>(i)] = true;
+        }
+      };
+      mark(current);
+      if (schedule)
+        for (const Eigen::VectorXd& q : schedule->queries) mark(q);
+    }
+  }
   Blender blender(set, metric, current, grid, std::move(rollouts));
   const double duration = blender.duration();
   const auto intervals = static_cast<Eigen::Index>(std::max(1.0, std::round(duration / dt)));
@@ -33,7 +54,7 @@ BlendResult blend(const DmpSet& set, const Metric& metric, const Eigen::VectorXd
   result.trajectory.dof_names = set.dof_names;
   result.trajectory.t.resize(intervals + 1);
   result.trajectory.y.resize(intervals + 1, blender.dofs());
-  result.weights.resize(intervals + 1, blender.demos());
+  if (options.keep_weights) result.weights.resize(intervals + 1, blender.demos());
   Eigen::VectorXd y(blender.dofs());
   for (Eigen::Index k = 0; k <= intervals; ++k) {
     const double t = k == intervals ? duration : duration * static_cast<double>(k) / static_cast<double>(intervals);
@@ -44,7 +65,7 @@ BlendResult blend(const DmpSet& set, const Metric& metric, const Eigen::VectorXd
     if (blender.last_event().kind != TransitionKind::none) result.transitions.push_back(blender.last_event());
     result.trajectory.t(k) = t;
     result.trajectory.y.row(k) = y.transpose();
-    result.weights.row(k) = blender.weights().transpose();
+    if (options.keep_weights) result.weights.row(k) = blender.weights().transpose();
   }
   result.weight_fallbacks = blender.weight_fallbacks();
   return result;

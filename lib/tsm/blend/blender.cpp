@@ -58,7 +58,7 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
     rollouts_ = std::move(rollouts);
   } else {
     const auto nodes = static_cast<std::size_t>(std::max(1.0, intervals)) + 1;  // >= 2
-    rollouts_ = std::make_shared<const NormalizedRollouts>(normalized_rollouts(set, nodes));
+    rollouts_ = std::make_shared<const NormalizedRollouts>(normalized_rollouts(set, nodes, options.participants));
   }
   nodes_ = rollouts_->nodes;
   formulation_ = set.formulation;

@@ -9,8 +9,11 @@
 
 namespace tsm {
 
-NormalizedRollouts normalized_rollouts(const DmpSet& set, std::size_t nodes) {
+NormalizedRollouts normalized_rollouts(const DmpSet& set, std::size_t nodes, const std::vector<bool>& only) {
   if (nodes < 2) throw UsageError("normalized rollouts need at least 2 nodes");
+  if (!only.empty() && only.size() != set.dmps.size())
+    throw UsageError("the demonstrations to roll out are " + std::to_string(only.size()) + " flags for " +
+                     std::to_string(set.dmps.size()) + " demonstrations");
   NormalizedRollouts out;
   out.nodes = nodes;
   out.demos = static_cast<Eigen::Index>(set.dmps.size());
@@ -19,7 +22,12 @@ NormalizedRollouts normalized_rollouts(const DmpSet& set, std::size_t nodes) {
   out.positions.resize(dofs, out.demos * n);
   out.slopes.resize(dofs, out.demos * n);
   Eigen::VectorXd velocity(dofs);
+  if (!only.empty()) {
+    out.positions.setZero();
+    out.slopes.setZero();
+  }
   for (Eigen::Index i = 0; i < out.demos; ++i) {
+    if (!only.empty() && !only[static_cast<std::size_t>(i)]) continue;
     const Dmp& dmp = set.dmps[static_cast<std::size_t>(i)];
     DmpIntegrator integrator(set.formulation, dmp);
     const double max_step = dmp.duration * std::min(0.25 / set.formulation.alpha_z, 0.25 * set.formulation.sigma());

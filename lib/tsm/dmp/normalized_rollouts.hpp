@@ -4,6 +4,7 @@
 // s_j = j / (nodes - 1), so that demonstrations of different durations can be
 // compared and blended sample by sample: positions y_i(s_j) and slopes dy_i/ds.
 #include <cstddef>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -21,7 +22,9 @@ struct NormalizedRollouts {
   auto node_slopes(std::size_t j) const { return slopes.middleCols(static_cast<Eigen::Index>(j) * demos, demos); }
 };
 
-// nodes >= 2. RK4 with the same sub-step bound as rollout_positions.
-NormalizedRollouts normalized_rollouts(const DmpSet& set, std::size_t nodes);
+// nodes >= 2. RK4 with the same sub-step bound as rollout_positions. With `only`
+// (one flag per demonstration), the others are not rolled out: their positions and
+// slopes are zero (an offline blend that knows which demonstrations it weighs).
+NormalizedRollouts normalized_rollouts(const DmpSet& set, std::size_t nodes, const std::vector<bool>& only = {});
 
 }  // namespace tsm

@@ -43,7 +43,9 @@ std::string describe_type(const Json& v) {
 // value; nlohmann's parser does not expose positions.
 class JsonParser {
  public:
-  JsonParser(const std::string& text, Document& doc) : s_(text), doc_(doc) {}
+  // `list_scalar_lines`: record the lines of scalars inside lists too (Document::lines).
+  JsonParser(const std::string& text, Document& doc, bool list_scalar_lines)
+      : s_(text), doc_(doc), list_scalar_lines_(list_scalar_lines) {}
 
   Json parse() {
     skip_space();
@@ -86,6 +88,13 @@ class JsonParser {
     if (i_ >= s_.size()) fail("unexpected end of file");
     if (depth_ > 512) fail("nesting deeper than 512 levels");
     doc_.lines.emplace(pointer, line_);
+    return unrecorded_value(pointer);
+  }
+
+  // A value whose line is not recorded; `pointer` names it for its children.
+  Json unrecorded_value(const std::string& pointer) {
+    skip_space();
+    if (i_ >= s_.size()) fail("unexpected end of file");
     const char c = s_[i_];
     if (c == '{') return object(pointer);
     if (c == '[') return array(pointer);
@@ -126,7 +135,12 @@ class JsonParser {
     Json out = Json::array();
     if (!consume(']')) {
       do {
-        out.push_back(value(pointer + "/" + std::to_string(out.size())));
+        skip_space();
+        const bool container = i_ < s_.size() && (s_[i_] == '{' || s_[i_] == '[');
+        if (container || list_scalar_lines_)
+          out.push_back(value(pointer + "/" + std::to_string(out.size())));
+        else
+          out.push_back(unrecorded_value(pointer));  // a scalar: no pointer needed
       } while (consume(','));
       expect(']', "',' or ']' in a list");
     }
@@ -248,6 +262,7 @@ class JsonParser {
 
   const std::string& s_;
   Document& doc_;
+  bool list_scalar_lines_ = true;
   std::size_t i_ = 0;
   int line_ = 1;
   int depth_ = 0;
@@ -436,6 +451,15 @@ void append_json(std::string& out, const Json& v, int indent) {
 }  // namespace
 
 int Document::line_of(const std::string& pointer) const {
+  if (source && !lines.count(pointer)) {
+    // A scalar inside a list, perhaps: read the text again, recording every line.
+    Document full;
+    full.file = file;
+    JsonParser parser(*source, full, true);
+    parser.parse();
+    lines = std::move(full.lines);
+    source.reset();
+  }
   std::string p = pointer;
   while (true) {
     const auto it = lines.find(p);
@@ -448,8 +472,9 @@ int Document::line_of(const std::string& pointer) const {
 Document parse_json_document(const std::string& text, const std::string& file) {
   Document doc;
   doc.file = file;
-  JsonParser parser(text, doc);
+  JsonParser parser(text, doc, false);
   doc.root = parser.parse();
+  doc.source = std::make_shared<const std::string>(text);
   return doc;
 }
 
@@ -559,14 +584,28 @@ bool Node::boolean() const {
 }
 
 std::vector<double> Node::numbers() const {
+  // Element nodes (their pointers and names) only for the one that is wrong.
+  const std::size_t n = size();
   std::vector<double> out;
-  for (const Node& item : items()) out.push_back(item.number());
+  out.reserve(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Json& v = (*value_)[k];
+    const double x = v.is_number() ? v.get<double>() : 0.0;
+    if (!v.is_number() || !std::isfinite(x)) at(k).number();  // fails, naming the element
+    out.push_back(x);
+  }
   return out;
 }
 
 std::vector<std::string> Node::strings() const {
+  const std::size_t n = size();
   std::vector<std::string> out;
-  for (const Node& item : items()) out.push_back(item.string());
+  out.reserve(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Json& v = (*value_)[k];
+    if (!v.is_string()) at(k).string();  // fails, naming the element
+    out.push_back(v.get<std::string>());
+  }
   return out;
 }
 

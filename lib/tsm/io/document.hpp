@@ -4,6 +4,7 @@
 // the value tree plus the line each value starts on, so that a reader can say
 // FILE:LINE for a bad field whichever syntax the file used.
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -17,7 +18,12 @@ using Json = nlohmann::ordered_json;
 struct Document {
   std::string file;                              // the path, for messages
   Json root;
-  std::unordered_map<std::string, int> lines;    // JSON pointer -> 1-based line
+  // JSON pointer -> 1-based line. A JSON document records every value but the
+  // scalars inside lists (a DMP set's numbers: 1.1 million entries for 5,000 DMPs,
+  // most of the parse); the first question about one of those re-reads `source`
+  // recording everything, so an error still names the element's own line.
+  mutable std::unordered_map<std::string, int> lines;
+  mutable std::shared_ptr<const std::string> source;  // set while `lines` lacks list scalars
 
   // Line of the value at `pointer`, or of its nearest ancestor that has one.
   int line_of(const std::string& pointer) const;

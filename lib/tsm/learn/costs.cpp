@@ -57,11 +57,27 @@ double LooCost::evaluate(const Metric& metric) const {
 
 std::vector<double> LooCost::piece_costs(const Metric& metric) const {
   std::vector<double> out;
-  for (std::size_t p = 0; p < pieces_.size(); ++p)
-    out.push_back(loo_.squared_error(pieces_[p], metric.pieces[p].alpha * metric.pieces[p].M, nullptr, nullptr, false,
-                                     LooWeighting::of(metric.pieces[p])) /
-                  (static_cast<double>(loo_.demos()) * std::max(pieces_[p].samples, 1.0)));
+  evaluate(metric, &out);
   return out;
+}
+
+double LooCost::evaluate(const Metric& metric, std::vector<double>* pieces) const {
+  if (pieces) pieces->clear();
+  const auto n = static_cast<double>(loo_.demos());
+  double sum = 0;
+  for (std::size_t p = 0; p < pieces_.size(); ++p) {
+    const double error = loo_.squared_error(pieces_[p], metric.pieces[p].alpha * metric.pieces[p].M, nullptr, nullptr,
+                                            false, weightings_[p]);
+    sum += error;
+    if (pieces) pieces->push_back(error / (n * std::max(pieces_[p].samples, 1.0)));
+  }
+  return sum / (n * samples_);
+}
+
+double MetricCost::evaluate(const Metric& metric, std::vector<double>* pieces) const {
+  const double value = evaluate(metric);
+  if (pieces) *pieces = piece_costs(metric);
+  return value;
 }
 
 // ---------------------------------------------------------------------------------
@@ -300,7 +316,7 @@ std::unique_ptr<MetricCost> make_cost(const CostSpec& spec, const DmpSet& set, c
     if (spec.name != "loo") throw UsageError("--cost-command replaces --cost; give one of them");
     return std::make_unique<CommandCost>(set, spec.command, spec.queries, spec.timeout);
   }
-  if (spec.name == "loo") return std::make_unique<LooCost>(set, layout);
+  if (spec.leave_one_out()) return std::make_unique<LooCost>(set, layout);
   if (spec.name == "truth" || spec.name == "task") {
     if (spec.task_path.empty()) throw UsageError("the " + spec.name + " cost needs --task");
     std::shared_ptr<const SimulatedTask> task = load_task(spec.task_path);

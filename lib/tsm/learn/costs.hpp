@@ -28,6 +28,9 @@ class MetricCost {
   virtual double evaluate(const std::vector<Eigen::MatrixXd>& effective, std::vector<Eigen::MatrixXd>* gradient) const;
   // Per-piece parts, for the learning-curve log (empty when the cost has none).
   virtual std::vector<double> piece_costs(const Metric& /*metric*/) const { return {}; }
+  // The cost and, in `pieces`, its per-piece parts: by default evaluate then
+  // piece_costs; a cost that is a sum over pieces makes both in one evaluation.
+  virtual double evaluate(const Metric& metric, std::vector<double>* pieces) const;
 };
 
 class LooCost : public MetricCost {
@@ -39,6 +42,7 @@ class LooCost : public MetricCost {
   bool differentiable() const override { return true; }
   double evaluate(const std::vector<Eigen::MatrixXd>& effective, std::vector<Eigen::MatrixXd>* gradient) const override;
   std::vector<double> piece_costs(const Metric& metric) const override;
+  double evaluate(const Metric& metric, std::vector<double>* pieces) const override;
 
  private:
   LeaveOneOut loo_;
@@ -109,6 +113,7 @@ struct CostSpec {
   std::vector<Eigen::VectorXd> queries; // truth, task, command
   std::string command;                  // a cost command, if given
   double timeout = 60;
+  bool leave_one_out() const { return command.empty() && name == "loo"; }  // make_cost makes a LooCost
 };
 // The cost for `spec` over the pieces of `layout` (loo is per piece). UsageError
 // for a cost that lacks what it needs.

@@ -280,9 +280,18 @@ SearchResult search_lbfgs(const GradientObjective& f, const Eigen::VectorXd& sta
   // relative-change stop below is relative whatever the cost's units (LBFGSpp's own
   // test compares the change with max(|f|, 1)).
   const double scale = 1.0 / std::max(std::fabs(result.start_cost), 1e-300);
+  constexpr double inf = std::numeric_limits<double>::infinity();
   auto scaled = [&](const Eigen::VectorXd& at, Eigen::VectorXd& g) {
+    // A trial point that is not finite (a step that overflowed) is refused unevaluated:
+    // the cost is never asked about it.
+    if (!at.allFinite()) {
+      ++result.non_finite;
+      g.setZero(at.size());
+      return inf;
+    }
     const double fx = f(at, g);
     ++result.evaluations;
+    if (!std::isfinite(fx) || !g.allFinite()) ++result.non_finite;
     if (std::isfinite(fx) && g.allFinite() && fx < result.best_cost) {
       result.best_cost = fx;
       result.best = at;
@@ -291,7 +300,7 @@ SearchResult search_lbfgs(const GradientObjective& f, const Eigen::VectorXd& sta
     g *= scale;
     // A non-finite value ends the line search (LBFGSpp throws on it); the restart
     // below goes on from the best finite point.
-    return std::isfinite(fx) && g.allFinite() ? fx * scale : std::numeric_limits<double>::infinity();
+    return std::isfinite(fx) && g.allFinite() ? fx * scale : inf;
   };
   LBFGSpp::LBFGSParam<double> param;
   param.linesearch = LBFGSpp::LBFGS_LINESEARCH_BACKTRACKING_STRONG_WOLFE;
@@ -325,6 +334,12 @@ SearchResult search_lbfgs(const GradientObjective& f, const Eigen::VectorXd& sta
     const double before = fx;
     try {
       LBFGSpp::LineSearchNocedalWright<double>::LineSearch(scaled, fx, x, grad, step, direction, xp, param);
+    } catch (const RunError&) {
+      throw;  // the objective's own failure (a cost that cannot be computed), not the line search's
+    } catch (const UsageError&) {
+      throw;
+    } catch (const InputError&) {
+      throw;
     } catch (const std::exception& e) {
       // A failed line search (no descent along the direction, a non-finite value, no
       // step found): start again from the best point with an empty curvature memory,
@@ -366,6 +381,10 @@ SearchResult search_lbfgs(const GradientObjective& f, const Eigen::VectorXd& sta
     step = 1.0;
   }
   result.converged = result.converged || result.gradient_norm <= result.gradient_tolerance;
+  if (result.non_finite > 0)
+    result.notes.push_back(std::to_string(result.non_finite) +
+                           " line-search trials were at a point, or gave a cost or gradient, that is not finite; "
+                           "they were refused as failed steps");
   if (result.log.empty()) log_row(0);
   return result;
 }

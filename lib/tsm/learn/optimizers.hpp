@@ -68,6 +68,9 @@ struct SearchResult {
   bool converged = false;     // lbfgs: stopped by the gradient test or by a relative change below 1e-6 over 3 iterations
   double gradient_norm = -1;  // lbfgs: at the best point
   double gradient_tolerance = -1;
+  // lbfgs: line-search trials at a point that is not finite (never evaluated) or
+  // whose cost or gradient was not finite (rejected, as a failed step).
+  long non_finite = 0;
 };
 
 using SearchProgress = std::function<void(const SearchLogRow&)>;

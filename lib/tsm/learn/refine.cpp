@@ -48,6 +48,12 @@ std::string format_refine_log(const RefineResult& result) {
   return format_csv_table(names, rows);
 }
 
+void check_keep_flags(const std::vector<bool>& keep, std::size_t pieces) {
+  if (!keep.empty() && keep.size() != pieces)
+    throw UsageError("the pieces to keep are " + std::to_string(keep.size()) + " flags for a metric of " +
+                     std::to_string(pieces) + " pieces");
+}
+
 RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const RefineOptions& options,
                            const SearchProgress& progress) {
   if (options.anchor && !(*options.anchor >= 0)) throw UsageError("the anchor weight must be at least 0");
@@ -68,12 +74,13 @@ RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const 
   result.kept = options.keep;
   if (result.kept.empty() && options.keep_chosen_standardized && cost.name() == "loo")
     result.kept = standardized_by_choice(initial);
-  if (!result.kept.empty() && result.kept.size() != initial.pieces.size())
-    throw UsageError("the pieces to keep are " + std::to_string(result.kept.size()) + " flags for a metric of " +
-                     std::to_string(initial.pieces.size()) + " pieces");
+  check_keep_flags(result.kept, initial.pieces.size());
   if (std::none_of(result.kept.begin(), result.kept.end(), [](bool k) { return k; })) result.kept.clear();
   const bool all_kept = !result.kept.empty() && std::all_of(result.kept.begin(), result.kept.end(), [](bool k) { return k; });
-  result.initial_cost = cost.evaluate(params.decode(theta0));
+  // Costs outside the search: the initial metric's and the final one's, each with its
+  // pieces' in one evaluation, and the final one only when it differs from the initial.
+  const Metric start = params.decode(theta0);
+  result.initial_cost = cost.evaluate(start, &result.initial_piece_costs);
   const double anchor = options.anchor.value_or(cholesky ? 0.0 : 0.01);
   const double weight = anchor * result.initial_cost;
   auto penalty = [&](const std::vector<Eigen::MatrixXd>& n) {
@@ -84,7 +91,7 @@ RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const 
   const SearchProgress logged = [&](const SearchLogRow& row) {
     RefineLogRow entry;
     entry.search = row;
-    entry.piece_costs = cost.piece_costs(params.decode(row.best));
+    if (options.log_piece_costs) entry.piece_costs = cost.piece_costs(params.decode(row.best));
     entry.search.best.resize(0);
     result.log.push_back(std::move(entry));
     if (progress) progress(row);
@@ -103,9 +110,18 @@ RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const 
     case RefineAlgorithm::pg: result.search = search_pgpe(objective, theta0, options.search, logged); break;
     case RefineAlgorithm::cmaes: result.search = search_cmaes(objective, theta0, options.search, logged); break;
     case RefineAlgorithm::lbfgs: {
+      long evaluation = 0;
       const GradientObjective with_gradient = [&](const Eigen::VectorXd& theta, Eigen::VectorXd& grad) {
         std::vector<Eigen::MatrixXd> d_a;
-        const double c = cost.evaluate(params.effective(theta), &d_a);
+        const std::vector<Eigen::MatrixXd> effective = params.effective(theta);
+        const double c = cost.evaluate(effective, &d_a);
+        ++evaluation;
+        // A cost that is NaN at a finite metric is a fault of the cost, not a step to
+        // refuse: said, with where it happened.
+        if (std::isnan(c) && std::all_of(effective.begin(), effective.end(), [](const Eigen::MatrixXd& a) { return a.allFinite(); }))
+          throw RunError("the " + cost.name() + " cost is NaN at a finite metric (evaluation " +
+                         std::to_string(evaluation) + " of the L-BFGS search; effective metric of piece 0: " +
+                         format_number(effective.front()(0, 0)) + " ...)");
         const std::vector<Eigen::MatrixXd> n = params.normalized(theta);
         std::vector<Eigen::MatrixXd> d_n;
         for (std::size_t k = 0; k < n.size(); ++k) d_n.push_back(2 * weight * (n[k] - n0[k]));
@@ -119,7 +135,12 @@ RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const 
   result.metric = all_kept ? initial : params.decode(result.search.best);
   for (std::size_t k = 0; k < result.kept.size(); ++k)
     if (result.kept[k]) result.metric.pieces[k] = initial.pieces[k];
-  result.final_cost = cost.evaluate(result.metric);
+  if (all_kept) {
+    result.final_cost = result.initial_cost;
+    result.final_piece_costs = result.initial_piece_costs;
+  } else {
+    result.final_cost = cost.evaluate(result.metric, &result.final_piece_costs);
+  }
   // A noisy cost (a command on a real robot) can make the best point of the search score
   // worse than the start when it is evaluated again: then the start is the best metric
   // seen, and it is the one returned.
@@ -130,10 +151,9 @@ RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const 
                                   " (a noisy cost, or a search that failed): the initial metric is kept");
     result.metric = initial;
     result.final_cost = result.initial_cost;
+    result.final_piece_costs = result.initial_piece_costs;
     result.ended_worse = true;
   }
-  result.initial_piece_costs = cost.piece_costs(params.decode(theta0));
-  result.final_piece_costs = cost.piece_costs(result.metric);
   Json record = Json::object();
   record["made_by"] = "metric-refine";
   record["algorithm"] = algorithm_name(options.algorithm);

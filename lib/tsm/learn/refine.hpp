@@ -52,11 +52,17 @@ struct RefineOptions {
   // task costs the kept pieces are restored after the search.
   std::vector<bool> keep;
   bool keep_chosen_standardized = true;
+  // The learning curve's per-piece costs (RefineLogRow::piece_costs): one more cost
+  // evaluation per logged iteration, so only when asked (metric-refine --log).
+  bool log_piece_costs = false;
 };
+
+// UsageError unless `keep` is empty or one flag per piece of a metric of `pieces`.
+void check_keep_flags(const std::vector<bool>& keep, std::size_t pieces);
 
 struct RefineLogRow {
   SearchLogRow search;
-  std::vector<double> piece_costs;  // of the best metric so far (loo only)
+  std::vector<double> piece_costs;  // of the best metric so far (loo only; with log_piece_costs)
 };
 
 struct RefineResult {

@@ -94,6 +94,12 @@ LeaveOneOut::Piece LeaveOneOut::prepare_gram(std::size_t lo, std::size_t hi) con
     piece.gram.selfadjointView<Eigen::Lower>().rankUpdate(y.transpose());
   }
   piece.gram = piece.gram.selfadjointView<Eigen::Lower>();
+  const auto rows = static_cast<Eigen::Index>(std::max<std::size_t>(hi, lo) - lo) * dofs_;
+  if (2 * rows < n) {
+    piece.direct.resize(rows, n);
+    for (std::size_t j = lo; j < hi; ++j)
+      piece.direct.middleRows(static_cast<Eigen::Index>(j - lo) * dofs_, dofs_) = rollouts_.node_positions(j);
+  }
   return piece;
 }
 
@@ -252,10 +258,16 @@ double LeaveOneOut::gram_error(const std::vector<const Piece*>& parts, const Eig
   Eigen::VectorXd kernel(n), c(q + 1), beta(q + 1), p(n), m(n);
   Eigen::MatrixXd x_sum(q, q);
   double total = 0;
-  Eigen::VectorXd w(n), g(n), d(n);
+  Eigen::VectorXd w(n), g(n), d(n), yw;
+  Eigen::Index direct_rows = 0;
+  for (const Piece* part : parts) direct_rows = std::max(direct_rows, part->direct.rows());
+  yw.resize(direct_rows);
   Eigen::VectorXd diff(q);
   std::vector<char> out(static_cast<std::size_t>(n), 0);  // left out with the held-out one
   std::vector<std::size_t> first;
+  // (q_i - q_k)^T A (q_i - q_k) as (q_i - q_k) . (A q_i - A q_k): A Q once, no
+  // matrix-vector product (and no temporary) per pair.
+  const Eigen::MatrixXd aq = A * queries_;
   for (Eigen::Index i = 0; i < n; ++i) {
    group_by_twins(parts, i, first);
    if (per_demo) (*per_demo)[static_cast<std::size_t>(i)] = 0;
@@ -271,7 +283,7 @@ double LeaveOneOut::gram_error(const std::vector<const Piece*>& parts, const Eig
       if (!kept(k)) continue;
       if (nearest < 0) nearest = k;
       diff = queries_.col(i) - queries_.col(k);
-      d(k) = std::max(0.0, diff.dot(A * diff));
+      d(k) = std::max(0.0, diff.dot(aq.col(i) - aq.col(k)));
       if (d(k) < d_min) {
         d_min = d(k);
         nearest = k;
@@ -298,8 +310,16 @@ double LeaveOneOut::gram_error(const std::vector<const Piece*>& parts, const Eig
     }
     w(i) -= 1;  // w - e_i
     g.setZero();
-    for (std::size_t b = group; b < parts.size(); ++b)
-      if (first[b] == group) g.noalias() += parts[b]->gram * w;
+    for (std::size_t b = group; b < parts.size(); ++b) {
+      if (first[b] != group) continue;
+      if (parts[b]->direct.size()) {
+        auto y = yw.head(parts[b]->direct.rows());
+        y.noalias() = parts[b]->direct * w;
+        g.noalias() += parts[b]->direct.transpose() * y;
+      } else {
+        g.noalias() += parts[b]->gram * w;
+      }
+    }
     // A quadratic form of a PSD matrix: below 0 only by rounding (a demonstration
     // its neighbours reproduce exactly), which a square root downstream must not see.
     const double error = std::max(0.0, w.dot(g));
@@ -370,6 +390,7 @@ double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const E
   const Eigen::MatrixXd z =
       (split.eigenvectors() * split.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal()).transpose() * centred_;
   constexpr double inf = std::numeric_limits<double>::infinity();
+  const Eigen::MatrixXd aq = nearest_only ? Eigen::MatrixXd(A * queries_) : Eigen::MatrixXd();
   Eigen::VectorXd d(n), fv(r), column_sums, s, g(n), w(n), c(n), kbuf(n);
   Eigen::MatrixXd ubuf(queries_.rows(), n);
   Eigen::MatrixXd u;
@@ -408,7 +429,7 @@ double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const E
         Eigen::VectorXd diff(q);
         for (Eigen::Index k = 0; k < n; ++k) {
           diff = queries_.col(i) - queries_.col(k);
-          d(k) = std::max(0.0, diff.dot(A * diff));
+          d(k) = std::max(0.0, diff.dot(aq.col(i) - aq.col(k)));
         }
       } else {
         d = (z.colwise() - z.col(i)).colwise().squaredNorm().transpose();
@@ -567,6 +588,12 @@ double LeaveOneOut::median_squared_distance(const Eigen::MatrixXd& M) const {
   return d2.empty() ? 1.0 : median(d2);
 }
 
+namespace {
+// The bandwidth search's evaluations (leave_one_out.hpp).
+constexpr int bandwidth_scan_fine = 57, bandwidth_refine_fine = 20;
+constexpr int bandwidth_scan_coarse = 15, bandwidth_refine_coarse = 13;
+}  // namespace
+
 double tune_bandwidth(const LeaveOneOut& loo, MetricPiece& piece, const BandwidthProgress& evaluated) {
   return tune_bandwidth(loo, loo.prepare(piece.t_begin, piece.t_end), piece, evaluated);
 }
@@ -575,15 +602,16 @@ double tune_bandwidth(const LeaveOneOut& loo, const LeaveOneOut::Piece& data, Me
                       const BandwidthProgress& evaluated, bool coarse) {
   const double norm = static_cast<double>(loo.demos()) * data.samples;
   // Scan 14 decades of alpha around 1 / (median squared distance), then refine the
-  // best bracket by golden-section search.
+  // best bracket by Brent's method from the best scanned point.
   const bool few = data.factored || coarse;
-  const int scan = few ? 15 : 57, refine = few ? 13 : 40;
-  const double tolerance = few ? 0.01 : 0.0;
+  const int scan = few ? bandwidth_scan_coarse : bandwidth_scan_fine;
+  const int refine = few ? bandwidth_refine_coarse : bandwidth_refine_fine;
+  const double tolerance = few ? 0.01 : 1e-5;
   int evaluations = 0;
   auto cost_at = [&](double log_alpha) {
     const double c =
         loo.squared_error(data, std::exp(log_alpha) * piece.M, nullptr, nullptr, false, LooWeighting::of(piece)) / norm;
-    if (evaluated) evaluated(++evaluations, scan + refine + 2);
+    if (evaluated) evaluated(++evaluations, scan + refine);
     return c;
   };
   const double centre = -std::log(loo.median_squared_distance(piece.M));
@@ -598,7 +626,7 @@ double tune_bandwidth(const LeaveOneOut& loo, const LeaveOneOut::Piece& data, Me
     }
   }
   const double step = (hi - lo) / (scan - 1);
-  const auto [x, fx] = golden_section(cost_at, best_x - step, best_x + step, tolerance, refine);
+  const auto [x, fx] = brent_minimize(cost_at, best_x - step, best_x + step, best_x, best, tolerance, refine);
   piece.alpha = std::exp(fx <= best ? x : best_x);
   return std::min(fx, best);
 }

@@ -28,7 +28,10 @@
 // weights over the others. Two forms compute it; they agree to rounding (a test
 // checks that):
 //  - the Gram form, for up to 256 demonstrations: with G = Y^T Y the error is
-//    (w_i - e_i)^T G (w_i - e_i); an evaluation costs O(n^2 q^2 + n^3);
+//    (w_i - e_i)^T G (w_i - e_i); an evaluation costs O(n^2 q^2 + n^3), or, where a
+//    piece (or block) has S samples with 2 S < n, O(n^2 q^2 + n^2 S) by the direct
+//    form ||Y (w_i - e_i)||^2, which the same code computes as Y^T (Y w) (at 100
+//    demonstrations with 20 twin blocks: 1.2 ms -> see the benchmarks);
 //  - the factor form, above: as w_i - e_i sums to 0 the rows of Y may be centred,
 //    and the centred samples are kept as F (r x n) with F^T F = Yc^T Yc, r their
 //    numerical rank, found by pivoted Cholesky one Gram column at a time (it stops
@@ -85,6 +88,10 @@ class LeaveOneOut {
   struct Piece {
     bool factored = false;
     Eigen::MatrixXd gram;                          // n x n (Gram form)
+    // The samples themselves (rows: times x DOFs, n columns), kept in the Gram form
+    // when there are fewer than half as many rows as demonstrations: G w is then
+    // Y^T (Y w), 2 S n operations instead of n^2 (a piece's blocks of a few nodes).
+    Eigen::MatrixXd direct;
     Eigen::MatrixXd factor;                        // r x n, factor^T factor = centred Gram (factor form)
     std::vector<std::vector<Eigen::Index>> twins;  // left out with each held-out demonstration
     double samples = 1;                            // times x DOFs in the piece
@@ -155,12 +162,13 @@ class LeaveOneOut {
 };
 
 // The bandwidth of `piece` that minimizes the leave-one-out cost over its time
-// range: a scan of log alpha over 14 decades around 1 / (median squared distance)
-// then golden-section refinement of the best bracket. The Gram form scans 57 points
-// and refines for 40 steps; the factor form, whose evaluations cost more, scans one
-// point a decade (15) and refines to 0.01 in log alpha (13 steps). Returns the cost
-// at the chosen alpha. `evaluated` (if set) is called after each evaluation with
-// the count so far and the total planned.
+// range: a scan of log alpha over 14 decades around 1 / (median squared distance),
+// then Brent's method (stats.hpp) on the best point's bracket. The Gram form scans
+// four points a decade (57) and refines to 1e-5 in log alpha in at most 20
+// evaluations; the factor form, whose evaluations cost more, and the nested choices'
+// inner folds scan one point a decade (15) and refine to 0.01 in at most 13.
+// Returns the cost at the chosen alpha. `evaluated` (if set) is called after each
+// evaluation with the count so far and the most planned.
 using BandwidthProgress = std::function<void(int evaluations, int planned)>;
 double tune_bandwidth(const LeaveOneOut& loo, MetricPiece& piece, const BandwidthProgress& evaluated = {});
 // The same on a piece already prepared over the piece's time range.

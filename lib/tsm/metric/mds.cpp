@@ -321,7 +321,7 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
           break;
         case BandwidthRule::loo: {
           auto evaluated = [&](int k, int planned) {
-            say("bandwidth search, evaluation " + std::to_string(k) + " of " + std::to_string(planned));
+            say("bandwidth search, evaluation " + std::to_string(k) + " of at most " + std::to_string(planned));
           };
           const BandwidthProgress report_to = options.progress ? BandwidthProgress(evaluated) : BandwidthProgress();
           auto tune = [&] {
@@ -458,8 +458,18 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
   for (const PieceReport& r : out.pieces) shapes.push_back(r.shape == MetricShape::mds ? "mds" : "standardized");
   record["matrix"] = shapes;
   if (nested) record["choice"] = "nested leave-one-out";
-  if (std::any_of(out.pieces.begin(), out.pieces.end(), [](const PieceReport& r) { return r.shape_chosen; }))
+  if (std::any_of(out.pieces.begin(), out.pieces.end(), [](const PieceReport& r) { return r.shape_chosen; })) {
     record["matrix_choice"] = "nested leave-one-out";
+    // The scaling's matrix of each piece whose standardized one was chosen (null for
+    // the others): what segmentation compares it by (comparison_matrices).
+    Json scaling = Json::array();
+    for (const PieceReport& r : out.pieces)
+      if (r.shape == MetricShape::standardized && r.shape_chosen && r.raw_M.trace() > 0)
+        scaling.push_back(matrix_json(r.raw_M / r.raw_M.trace()));
+      else
+        scaling.push_back(nullptr);
+    record["scaling_M"] = scaling;
+  }
   record["kernel"] = options.kernel ? kernel_name(*options.kernel)
                      : options.bandwidth == BandwidthRule::loo ? "loo" : "gaussian";
   Json residuals = Json::array();

@@ -43,7 +43,6 @@ Eigen::MatrixXd paper_form(const MetricPiece& piece) {
   return m00 > 0 ? Eigen::MatrixXd(piece.M / m00) : piece.M;
 }
 
-namespace {
 Json matrix_json(const Eigen::MatrixXd& m) {
   Json rows = Json::array();
   for (Eigen::Index r = 0; r < m.rows(); ++r) {
@@ -53,7 +52,21 @@ Json matrix_json(const Eigen::MatrixXd& m) {
   }
   return rows;
 }
-}  // namespace
+
+std::optional<Eigen::MatrixXd> matrix_of_json(const Json& rows, Eigen::Index n) {
+  if (!rows.is_array() || static_cast<Eigen::Index>(rows.size()) != n) return std::nullopt;
+  Eigen::MatrixXd m(n, n);
+  for (Eigen::Index r = 0; r < n; ++r) {
+    const Json& row = rows[static_cast<std::size_t>(r)];
+    if (!row.is_array() || static_cast<Eigen::Index>(row.size()) != n) return std::nullopt;
+    for (Eigen::Index c = 0; c < n; ++c) {
+      const Json& v = row[static_cast<std::size_t>(c)];
+      if (!v.is_number()) return std::nullopt;
+      m(r, c) = v.get<double>();
+    }
+  }
+  return m;
+}
 
 std::string kernel_name(Kernel kernel) { return kernel == Kernel::local_linear ? "local-linear" : "gaussian"; }
 

@@ -79,6 +79,9 @@ Eigen::MatrixXd paper_form(const MetricPiece& piece);
 // [0, duration]. A matrix without unit trace is accepted and normalized (its trace
 // goes into alpha).
 Json metric_to_json(const Metric& metric);
+// A matrix as JSON rows, and back (unset unless n rows of n numbers).
+Json matrix_json(const Eigen::MatrixXd& m);
+std::optional<Eigen::MatrixXd> matrix_of_json(const Json& rows, Eigen::Index n);
 Metric metric_from_document(const Document& doc);
 Metric load_metric(const std::string& path);
 

@@ -36,30 +36,15 @@ std::pair<double, std::string> automatic_threshold(const std::vector<double>& di
 SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptions& options) {
   if (input.query_names != set.query_names) throw UsageError("the metric's query names differ from the DMP set's");
   SegmentResult result;
-  // What the pieces are compared by (eq. 5): each piece's M, except that a piece whose
-  // standardized matrix metric-init chose is represented by the matrix the scaling
-  // learns over its time range. The standardized matrix says only that no learned one
-  // generalizes better there; the scaling's says which query variables the
-  // trajectories depend on, which is what tells sub-tasks apart. (Compared as they
-  // are, the paper task's ten default pieces, standardized up to t = 1 and after
-  // t = 2, segmented at 1, 1.5 and 2 instead of 3.)
-  std::vector<bool> isotropic = standardized_by_choice(input);
-  auto described = [&](const Metric& m) {
-    if (std::none_of(isotropic.begin(), isotropic.end(), [](bool k) { return k; })) return m;
-    std::vector<double> boundaries{0.0};
-    for (const MetricPiece& p : m.pieces) boundaries.push_back(p.t_end);
-    MetricInitOptions scaling;
-    scaling.shape = MetricShape::mds;
-    scaling.kernel = Kernel::gaussian;
-    scaling.bandwidth = BandwidthRule::fixed;
-    scaling.bindings = input.bindings;
-    const Metric scaled = init_metric_on(set, boundaries, scaling);
-    Metric out = m;
-    for (std::size_t k = 0; k < out.pieces.size() && k < isotropic.size(); ++k)
-      if (isotropic[k]) out.pieces[k].M = scaled.pieces[k].M;
-    return out;
+  // What the pieces are compared by (eq. 5): comparison_matrices, followed through
+  // the merges.
+  std::vector<Eigen::MatrixXd> compared = comparison_matrices(input);
+  auto distances = [&] {
+    std::vector<double> d;
+    for (std::size_t k = 0; k + 1 < compared.size(); ++k) d.push_back((compared[k] - compared[k + 1]).norm());
+    return d;
   };
-  result.input_distances = adjacent_distances(described(input));
+  result.input_distances = distances();
   if (options.threshold) {
     if (!(*options.threshold >= 0)) throw UsageError("--threshold must be >= 0");
     result.threshold = *options.threshold;
@@ -75,33 +60,39 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
   // standardized matrix metric-init chose by nested leave-one-out, followed through the
   // merges (a merged piece takes its relearned metric-init's choice).
   const bool keep_chosen = options.refine.keep.empty() && options.refine.keep_chosen_standardized &&
-                           options.relearn && make_cost(options.cost, set, input)->name() == "loo";
+                           options.relearn && options.cost.leave_one_out();
   std::vector<bool> keep = options.refine.keep;
   if (keep_chosen) keep = standardized_by_choice(input);
-  if (!keep.empty() && keep.size() != input.pieces.size())
-    throw UsageError("the pieces to keep are " + std::to_string(keep.size()) + " flags for a metric of " +
-                     std::to_string(input.pieces.size()) + " pieces");
+  check_keep_flags(keep, input.pieces.size());
 
   while (current.pieces.size() > 1) {
-    const std::vector<double> d = adjacent_distances(described(current));
+    const std::vector<double> d = distances();
     const auto closest = static_cast<std::size_t>(std::min_element(d.begin(), d.end()) - d.begin());
     if (!(d[closest] < result.threshold)) break;
     MetricPiece& left = current.pieces[closest];
     const MetricPiece& right = current.pieces[closest + 1];
     result.merges.push_back({closest, d[closest], left.t_end});
     const double wl = left.t_end - left.t_begin, wr = right.t_end - right.t_begin;
+    const Eigen::MatrixXd left_M = left.M;
     // Without relearning: the duration-weighted mean of the two effective metrics.
     const Eigen::MatrixXd mean = (wl * left.alpha * left.M + wr * right.alpha * right.M) / (wl + wr);
     left.t_end = right.t_end;
     normalize_piece(mean, 1.0, left);
     if (!left.rho) left.rho = right.rho;
+    {
+      // Without relearning the merged piece is the mean of the two, and so is what it is
+      // compared by (its M when both were compared by theirs).
+      const bool own = compared[closest] == left_M && compared[closest + 1] == right.M;
+      if (own) {
+        compared[closest] = left.M;
+      } else {
+        const Eigen::MatrixXd blended = (wl * compared[closest] + wr * compared[closest + 1]) / (wl + wr);
+        compared[closest] = blended.trace() > 0 ? Eigen::MatrixXd(blended / blended.trace()) : left.M;
+      }
+      compared.erase(compared.begin() + static_cast<std::ptrdiff_t>(closest + 1));
+    }
     current.pieces.erase(current.pieces.begin() + static_cast<std::ptrdiff_t>(closest + 1));
     if (!keep.empty()) keep.erase(keep.begin() + static_cast<std::ptrdiff_t>(closest + 1));
-    if (!isotropic.empty()) {
-      // Without relearning the merged piece is the mean of the two: isotropic if both were.
-      isotropic[closest] = isotropic[closest] && isotropic[closest + 1];
-      isotropic.erase(isotropic.begin() + static_cast<std::ptrdiff_t>(closest + 1));
-    }
     auto& group = result.groups[closest];
     group.insert(group.end(), result.groups[closest + 1].begin(), result.groups[closest + 1].end());
     result.groups.erase(result.groups.begin() + static_cast<std::ptrdiff_t>(closest + 1));
@@ -124,8 +115,7 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
       const std::unique_ptr<MetricCost> cost = make_cost(options.cost, set, current);
       const std::vector<bool> chosen = standardized_by_choice(fresh);
       const bool chosen_standardized = !chosen.empty() && chosen[at];
-      if (isotropic.empty() && chosen_standardized) isotropic.assign(current.pieces.size(), false);
-      if (!isotropic.empty()) isotropic[closest] = chosen_standardized;
+      compared[closest] = comparison_matrices(fresh)[at];
       if (keep_chosen) {
         if (keep.empty()) keep.assign(current.pieces.size(), false);
         keep[closest] = chosen_standardized;
@@ -139,7 +129,7 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
       current.record = record;
     }
   }
-  result.final_distances = adjacent_distances(described(current));
+  result.final_distances = distances();
 
   Json record = Json::object();
   record["made_by"] = "segment";
