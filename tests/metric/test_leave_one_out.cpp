@@ -199,21 +199,41 @@ TEST_CASE("the leave-one-out cost of a metric does not depend on its piece layou
 }
 
 TEST_CASE("the factor form's gradient matches central differences", "[learn][loo]") {
+  // Gaussian and local-linear (analytic in both forms); symmetric perturbations of A,
+  // dC = <G, dA>: an off-diagonal slope is twice G_ab. The local-linear gradient also
+  // agrees with the Gram form's.
   const tsm::DmpSet& set = noisy_paper_dmps();
-  const tsm::LeaveOneOut loo(set, tsm::normalized_rollouts(set, 201), 5.0, tsm::LeaveOneOut::Form::factor);
-  const tsm::LeaveOneOut::Piece piece = loo.prepare(0, 5);
-  const Eigen::MatrixXd A = full_metric(0.5);
-  Eigen::MatrixXd gradient;
-  loo.squared_error(piece, A, &gradient);
-  const double h = 1e-6;
-  for (Eigen::Index a = 0; a < 2; ++a)
-    for (Eigen::Index b = 0; b < 2; ++b) {
-      Eigen::MatrixXd up = A, down = A;
-      up(a, b) += h;
-      down(a, b) -= h;
-      const double fd = (loo.squared_error(piece, up) - loo.squared_error(piece, down)) / (2 * h);
-      CHECK(gradient(a, b) == Approx(fd).epsilon(1e-5).margin(1e-9));
+  const tsm::NormalizedRollouts r = tsm::normalized_rollouts(set, 201);
+  const tsm::LeaveOneOut loo(set, r, 5.0, tsm::LeaveOneOut::Form::factor);
+  const tsm::LeaveOneOut gram(set, r, 5.0, tsm::LeaveOneOut::Form::gram);
+  const tsm::LeaveOneOut::Piece piece = loo.prepare(0, 5), gram_piece = gram.prepare(0, 5);
+  for (const tsm::Kernel kernel : {tsm::Kernel::gaussian, tsm::Kernel::local_linear}) {
+    const tsm::LooWeighting weighting{kernel, kernel == tsm::Kernel::local_linear ? 0.01 : 0.0, std::nullopt};
+    for (const double alpha : {0.5, 20.0}) {
+      const Eigen::MatrixXd A = full_metric(alpha);
+      Eigen::MatrixXd gradient, gram_gradient;
+      loo.squared_error(piece, A, &gradient, nullptr, false, weighting);
+      gram.squared_error(gram_piece, A, &gram_gradient, nullptr, false, weighting);
+      INFO("kernel " << tsm::kernel_name(kernel) << ", alpha " << alpha);
+      CHECK((gradient - gram_gradient).norm() <= 1e-7 * gram_gradient.norm());
+      const double h = 1e-6 * alpha;
+      for (Eigen::Index a = 0; a < 2; ++a)
+        for (Eigen::Index b = a; b < 2; ++b) {
+          Eigen::MatrixXd up = A, down = A;
+          up(a, b) += h;
+          down(a, b) -= h;
+          if (a != b) {
+            up(b, a) += h;
+            down(b, a) -= h;
+          }
+          const double fd = (loo.squared_error(piece, up, nullptr, nullptr, false, weighting) -
+                             loo.squared_error(piece, down, nullptr, nullptr, false, weighting)) /
+                            (2 * h);
+          INFO("entry " << a << b << ", gradient norm " << gradient.norm());
+          CHECK((a == b ? gradient(a, b) : 2 * gradient(a, b)) == Approx(fd).epsilon(1e-5).margin(1e-8 * gradient.norm()));
+        }
     }
+  }
 }
 
 TEST_CASE("tune_bandwidth in the factor form lands where the Gram form's does", "[learn][loo]") {

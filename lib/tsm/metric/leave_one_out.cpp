@@ -205,35 +205,56 @@ double LeaveOneOut::squared_error(const Piece& piece, const Eigen::MatrixXd& A, 
     parts.push_back(&piece);
   else
     for (const Piece& block : piece.blocks) parts.push_back(&block);
-  const bool local = weighting.kernel == Kernel::local_linear && !nearest_only && piece.factored;
-  auto error = [&](const Eigen::MatrixXd& a, Eigen::MatrixXd* g, std::vector<double>* each) {
-    return piece.factored ? factor_error(parts, a, g, each, nearest_only, weighting)
-                          : gram_error(parts, a, g, each, nearest_only, weighting);
-  };
-  const double value = error(A, local ? nullptr : gradient, per_demo);
-  if (gradient && local) {
-    // The factor form's local-linear gradient: dC/dA by central differences,
-    // symmetric perturbations, dC = <G, dA> (the Gram form's is analytic).
-    const double h = 1e-5 * std::max(1e-300, A.cwiseAbs().maxCoeff());
-    for (Eigen::Index a = 0; a < q; ++a)
-      for (Eigen::Index b = a; b < q; ++b) {
-        Eigen::MatrixXd up = A, down = A;
-        up(a, b) += h;
-        down(a, b) -= h;
-        if (a != b) {
-          up(b, a) += h;
-          down(b, a) -= h;
-        }
-        const double slope = (error(up, nullptr, nullptr) - error(down, nullptr, nullptr)) / (2 * h);
-        (*gradient)(a, b) = (*gradient)(b, a) = a == b ? slope : slope / 2;
-      }
-  }
-  return value;
+  return piece.factored ? factor_error(parts, A, gradient, per_demo, nearest_only, weighting)
+                        : gram_error(parts, A, gradient, per_demo, nearest_only, weighting);
 }
 
 namespace {
 // The parts of a piece grouped by the twins of held-out i (the part's index of the
 // group's first, for each part), so that weights are made once per group.
+// dE/dA of one held-out demonstration's squared error E through the local-linear fit
+// (regressors x_k = [1, A e_k], ridge lambda diag(0, A), b = S^+ e1, w_k = s_k p_k with
+// p_k = x_k^T b and s the normalized kernel values), added to `gradient`:
+//   dE/dA = -sum_k s_k (phi_k - phibar) e_k e_k^T
+//           + sym(sum_k s_k ((g_k - m_k) b_u - p_k beta_u) e_k^T) - lambda sym(beta_u b_u^T),
+// beta = S^+ c, c = sum_k g_k s_k x_k, m_k = x_k^T beta, phi_k = p_k (g_k - m_k), with
+// g_k = dE/dw_k = 2 y_k . (Y (w - e_i)). `fit` holds the fit of the m kernel values `s`
+// at query differences `e` (q x m); the Gram and the factor form share this.
+struct LocalLinearGradient {
+  Eigen::VectorXd c, beta, p, mk;
+  Eigen::MatrixXd x_sum;
+  LocalLinearGradient(Eigen::Index q, Eigen::Index n) : c(q + 1), beta(q + 1), p(n), mk(n), x_sum(q, q) {}
+
+  void add(LocalLinear& fit, const Eigen::Ref<const Eigen::VectorXd>& s, const Eigen::Ref<const Eigen::MatrixXd>& e,
+           const Eigen::Ref<const Eigen::VectorXd>& g, double ridge, Eigen::MatrixXd& gradient) {
+    const Eigen::Index m = s.size(), q = e.rows();
+    const auto ae = fit.regressors(m);
+    const Eigen::VectorXd& b = fit.b();
+    c.setZero();
+    for (Eigen::Index k = 0; k < m; ++k) {
+      if (s(k) == 0) continue;
+      c(0) += g(k) * s(k);
+      c.tail(q) += g(k) * s(k) * ae.col(k);
+    }
+    fit.solve(c, beta);
+    double phibar = 0;
+    for (Eigen::Index k = 0; k < m; ++k) {
+      p(k) = b(0) + b.tail(q).dot(ae.col(k));
+      mk(k) = beta(0) + beta.tail(q).dot(ae.col(k));
+      phibar += s(k) * p(k) * (g(k) - mk(k));
+    }
+    x_sum.setZero();
+    for (Eigen::Index k = 0; k < m; ++k) {
+      if (s(k) == 0) continue;
+      const double phi = p(k) * (g(k) - mk(k));
+      gradient.noalias() -= (s(k) * (phi - phibar)) * e.col(k) * e.col(k).transpose();
+      x_sum.noalias() += s(k) * ((g(k) - mk(k)) * b.tail(q) - p(k) * beta.tail(q)) * e.col(k).transpose();
+    }
+    x_sum.noalias() -= ridge * beta.tail(q) * b.tail(q).transpose();
+    gradient += 0.5 * (x_sum + x_sum.transpose());
+  }
+};
+
 void group_by_twins(const std::vector<const LeaveOneOut::Piece*>& parts, Eigen::Index i, std::vector<std::size_t>& first) {
   first.resize(parts.size());
   const auto at = static_cast<std::size_t>(i);
@@ -255,8 +276,8 @@ double LeaveOneOut::gram_error(const std::vector<const Piece*>& parts, const Eig
   const bool local = weighting.kernel == Kernel::local_linear && !nearest_only;
   LocalLinear fit(q, n);
   Eigen::MatrixXd e(q, n);
-  Eigen::VectorXd kernel(n), c(q + 1), beta(q + 1), p(n), m(n);
-  Eigen::MatrixXd x_sum(q, q);
+  Eigen::VectorXd kernel(n);
+  LocalLinearGradient ll(q, n);
   double total = 0;
   Eigen::VectorXd w(n), g(n), d(n), yw;
   Eigen::Index direct_rows = 0;
@@ -326,36 +347,8 @@ double LeaveOneOut::gram_error(const std::vector<const Piece*>& parts, const Eig
     total += error;
     if (per_demo) (*per_demo)[static_cast<std::size_t>(i)] += error;
     if (gradient && local) {
-      // Through the local-linear fit (regressors x_k = [1, A e_k], ridge lambda diag(0, A),
-      // b = S^+ e1, w_k = s_k p_k with p_k = x_k^T b and s the normalized kernel values):
-      //   dE/dA = -sum_k s_k (phi_k - phibar) e_k e_k^T
-      //           + sym(sum_k s_k ((g_k - m_k) b_u - p_k beta_u) e_k^T) - lambda sym(beta_u b_u^T),
-      // beta = S^+ c, c = sum_k g_k s_k x_k, m_k = x_k^T beta, phi_k = p_k (g_k - m_k).
       g *= 2;
-      const auto ae = fit.regressors(n);
-      const Eigen::VectorXd& b = fit.b();
-      c.setZero();
-      for (Eigen::Index k = 0; k < n; ++k) {
-        if (kernel(k) == 0) continue;
-        c(0) += g(k) * kernel(k);
-        c.tail(q) += g(k) * kernel(k) * ae.col(k);
-      }
-      fit.solve(c, beta);
-      double phibar = 0;
-      for (Eigen::Index k = 0; k < n; ++k) {
-        p(k) = b(0) + b.tail(q).dot(ae.col(k));
-        m(k) = beta(0) + beta.tail(q).dot(ae.col(k));
-        phibar += kernel(k) * p(k) * (g(k) - m(k));
-      }
-      x_sum.setZero();
-      for (Eigen::Index k = 0; k < n; ++k) {
-        if (kernel(k) == 0) continue;
-        const double phi = p(k) * (g(k) - m(k));
-        gradient->noalias() -= (kernel(k) * (phi - phibar)) * e.col(k) * e.col(k).transpose();
-        x_sum.noalias() += kernel(k) * ((g(k) - m(k)) * b.tail(q) - p(k) * beta.tail(q)) * e.col(k).transpose();
-      }
-      x_sum.noalias() -= weighting.ridge * beta.tail(q) * b.tail(q).transpose();
-      *gradient += 0.5 * (x_sum + x_sum.transpose());
+      ll.add(fit, kernel, e, g, weighting.ridge, *gradient);
     } else if (gradient && !nearest_only) {
       w(i) += 1;
       g *= 2;
@@ -394,6 +387,8 @@ double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const E
   Eigen::VectorXd d(n), fv(r), column_sums, s, g(n), w(n), c(n), kbuf(n);
   Eigen::MatrixXd ubuf(queries_.rows(), n);
   Eigen::MatrixXd u;
+  LocalLinearGradient ll(q, n);
+  Eigen::MatrixXd ll_gradient = Eigen::MatrixXd::Zero(q, q);  // the local-linear part, analytic
   if (gradient) {
     column_sums = Eigen::VectorXd::Zero(n);
     s = Eigen::VectorXd::Zero(n);
@@ -465,7 +460,10 @@ double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const E
           error += v.squaredNorm();
           if (gradient) g.noalias() += f.transpose() * v;
         });
-        if (gradient) {
+        if (gradient && local) {
+          g *= 2;
+          ll.add(fit, kbuf, ubuf, g, weighting.ridge, ll_gradient);
+        } else if (gradient) {
           g *= 2;
           const double gbar = w.dot(g);
           c = w.cwiseProduct(Eigen::VectorXd::Constant(n, gbar) - g);
@@ -511,7 +509,10 @@ double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const E
           if (differentiate)
             for (std::size_t m = 0; m < index.size(); ++m) g(static_cast<Eigen::Index>(m)) += 2 * f.col(index[m]).dot(v);
         });
-        if (differentiate) {
+        if (differentiate && local) {
+          const auto m = static_cast<Eigen::Index>(index.size());
+          ll.add(fit, kbuf.head(m), ubuf.leftCols(m), g.head(m), weighting.ridge, ll_gradient);
+        } else if (differentiate) {
           // g_k = 2 f_k . fv for the kept k (summed over the group's parts); c_k = w_k (gbar - g_k).
           double gbar = 0;
           for (std::size_t m = 0; m < index.size(); ++m) gbar += weight[m] * g(static_cast<Eigen::Index>(m));
@@ -532,6 +533,7 @@ double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const E
   if (gradient && !nearest_only) {
     const Eigen::MatrixXd cu = centred_ * u.transpose();  // sum_i q_i u_i^T
     gradient->noalias() = centred_ * (s + column_sums).asDiagonal() * centred_.transpose() - cu - cu.transpose();
+    if (local) *gradient += ll_gradient;
     *gradient *= scale;
   }
   return total * scale;

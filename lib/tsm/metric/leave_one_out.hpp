@@ -113,8 +113,9 @@ class LeaveOneOut {
 
   // Sum over held-out demonstrations of the squared error (not yet averaged), under
   // the effective metric A = alpha M; with `gradient`, dC/dA is written there.
-  // A local-linear weighting's gradient is analytic in the Gram form and by central
-  // differences over A's entries in the factor form.
+  // A local-linear weighting's gradient is analytic in both forms (through the fit;
+  // the factor form took central differences over A's entries before, 7 evaluations
+  // per gradient at two query variables).
   double squared_error(const Piece& piece, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient = nullptr,
                        std::vector<double>* per_demo = nullptr, bool nearest_only = false,
                        const LooWeighting& weighting = {}) const;
