@@ -162,7 +162,7 @@ int main(int argc, char** argv) {
                       "   M / M[0][0] = " + matrix_text(tsm::paper_form(piece)));
     }
     // Adjacent pieces compared as segment compares them (comparison_matrices).
-    const std::vector<Eigen::MatrixXd> compared = tsm::comparison_matrices(metric);
+    const std::vector<Eigen::MatrixXd> compared = tsm::comparison_matrices(set, metric);
     for (std::size_t p = 0; p + 1 < metric.pieces.size(); ++p) {
       const bool scaled = compared[p] != metric.pieces[p].M || compared[p + 1] != metric.pieces[p + 1].M;
       char line[256];

@@ -97,19 +97,4 @@ std::vector<bool> standardized_by_choice(const Metric& metric) {
   return out;
 }
 
-std::vector<Eigen::MatrixXd> comparison_matrices(const Metric& metric) {
-  std::vector<Eigen::MatrixXd> out;
-  for (const MetricPiece& p : metric.pieces) out.push_back(p.M);
-  const std::vector<bool> chosen = standardized_by_choice(metric);
-  const Json* record = metric_init_record(metric);
-  if (chosen.empty() || !record || !record->contains("scaling_M")) return out;
-  const Json& scaling = (*record)["scaling_M"];
-  if (!scaling.is_array() || scaling.size() != out.size()) return out;
-  for (std::size_t k = 0; k < out.size(); ++k) {
-    if (!chosen[k]) continue;
-    if (const std::optional<Eigen::MatrixXd> m = matrix_of_json(scaling[k], out[k].rows())) out[k] = *m;
-  }
-  return out;
-}
-
 }  // namespace tsm

@@ -48,16 +48,6 @@ std::optional<MetricShape> matrix_rule_of(const Metric& metric);
 // keeps metric-init's record; a segmented one with merges does not match it).
 std::vector<bool> standardized_by_choice(const Metric& metric);
 
-// What adjacent pieces are compared by (segmentation's eq. 5, and metric-init's
-// report of the distances): each piece's M, except that a piece whose standardized
-// matrix metric-init chose (standardized_by_choice) is represented by the matrix its
-// scaling learned over its time range, to unit trace (record.scaling_M). The
-// standardized matrix says only that no learned one generalizes better there; the
-// scaling's says which query variables the trajectories depend on, which is what
-// tells sub-tasks apart. (Compared as they are, the paper task's ten default pieces,
-// standardized up to t = 1 and after t = 2, segmented at 1, 1.5 and 2 instead of 3.)
-std::vector<Eigen::MatrixXd> comparison_matrices(const Metric& metric);
-
 // The bandwidth rule a metric was made with, from its record (metric-init's, or the
 // one it was refined or segmented from), with the fixed alpha where there is one.
 // Unset when the record does not say.

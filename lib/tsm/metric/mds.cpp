@@ -458,18 +458,8 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
   for (const PieceReport& r : out.pieces) shapes.push_back(r.shape == MetricShape::mds ? "mds" : "standardized");
   record["matrix"] = shapes;
   if (nested) record["choice"] = "nested leave-one-out";
-  if (std::any_of(out.pieces.begin(), out.pieces.end(), [](const PieceReport& r) { return r.shape_chosen; })) {
+  if (std::any_of(out.pieces.begin(), out.pieces.end(), [](const PieceReport& r) { return r.shape_chosen; }))
     record["matrix_choice"] = "nested leave-one-out";
-    // The scaling's matrix of each piece whose standardized one was chosen (null for
-    // the others): what segmentation compares it by (comparison_matrices).
-    Json scaling = Json::array();
-    for (const PieceReport& r : out.pieces)
-      if (r.shape == MetricShape::standardized && r.shape_chosen && r.raw_M.trace() > 0)
-        scaling.push_back(matrix_json(r.raw_M / r.raw_M.trace()));
-      else
-        scaling.push_back(nullptr);
-    record["scaling_M"] = scaling;
-  }
   record["kernel"] = options.kernel ? kernel_name(*options.kernel)
                      : options.bandwidth == BandwidthRule::loo ? "loo" : "gaussian";
   Json residuals = Json::array();
@@ -477,6 +467,33 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
   record["fit_residual"] = residuals;
   metric.record = record;
   return metric;
+}
+
+Eigen::MatrixXd scaling_matrix(const DmpSet& set, double t0, double t1, double end,
+                               const std::vector<QueryBinding>& bindings) {
+  // The piece [t0, t1] of the layout [0, t0], [t0, t1], [t1, end]: each piece is learned
+  // on its own time range, so it is the same piece in any layout.
+  std::vector<double> around{0.0};
+  if (t0 > 0) around.push_back(t0);
+  around.push_back(t1);
+  if (t1 < end) around.push_back(end);
+  MetricInitOptions scaling;
+  scaling.shape = MetricShape::mds;
+  scaling.kernel = Kernel::gaussian;
+  scaling.bandwidth = BandwidthRule::fixed;
+  scaling.bindings = bindings;
+  return init_metric_on(set, around, scaling).pieces[t0 > 0 ? 1 : 0].M;
+}
+
+std::vector<Eigen::MatrixXd> comparison_matrices(const DmpSet& set, const Metric& metric) {
+  const std::vector<bool> chosen = standardized_by_choice(metric);
+  std::vector<Eigen::MatrixXd> out;
+  for (std::size_t k = 0; k < metric.pieces.size(); ++k) {
+    const MetricPiece& p = metric.pieces[k];
+    out.push_back(k < chosen.size() && chosen[k] ? scaling_matrix(set, p.t_begin, p.t_end, metric.duration, metric.bindings)
+                                                 : p.M);
+  }
+  return out;
 }
 
 }  // namespace tsm

@@ -113,4 +113,19 @@ Metric init_metric(const DmpSet& set, const MetricInitOptions& options, MetricIn
 Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, const MetricInitOptions& options,
                       MetricInitReport* report = nullptr, const std::string& file = "");
 
+// The matrix multidimensional scaling learns over [t0, t1] of a metric time axis
+// ending at `end` (unit trace, under `bindings`).
+Eigen::MatrixXd scaling_matrix(const DmpSet& set, double t0, double t1, double end,
+                               const std::vector<QueryBinding>& bindings);
+
+// What adjacent pieces are compared by (segmentation's eq. 5, and metric-init's
+// report of the distances): each piece's M, except that a piece whose standardized
+// matrix metric-init chose (standardized_by_choice) is represented by its scaling's
+// matrix (scaling_matrix over its time range). The standardized matrix says only that
+// no learned one generalizes better there; the scaling's says which query variables
+// the trajectories depend on, which is what tells sub-tasks apart. (Compared as they
+// are, the paper task's ten default pieces, standardized up to t = 1 and after t = 2,
+// segmented at 1, 1.5 and 2 instead of 3.)
+std::vector<Eigen::MatrixXd> comparison_matrices(const DmpSet& set, const Metric& metric);
+
 }  // namespace tsm

@@ -36,12 +36,21 @@ std::pair<double, std::string> automatic_threshold(const std::vector<double>& di
 SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptions& options) {
   if (input.query_names != set.query_names) throw UsageError("the metric's query names differ from the DMP set's");
   SegmentResult result;
-  // What the pieces are compared by (eq. 5): comparison_matrices, followed through
-  // the merges.
-  std::vector<Eigen::MatrixXd> compared = comparison_matrices(input);
+  // What the pieces are compared by (eq. 5, comparison_matrices): each current
+  // piece's M (refined after every merge), or the scaling's matrix of a piece whose
+  // standardized matrix was chosen, followed through the merges.
+  std::vector<std::optional<Eigen::MatrixXd>> scaling(input.pieces.size());
+  {
+    const std::vector<bool> chosen = standardized_by_choice(input);
+    for (std::size_t k = 0; k < chosen.size() && k < scaling.size(); ++k)
+      if (chosen[k])
+        scaling[k] = scaling_matrix(set, input.pieces[k].t_begin, input.pieces[k].t_end, input.duration, input.bindings);
+  }
+  Metric current = input;
   auto distances = [&] {
     std::vector<double> d;
-    for (std::size_t k = 0; k + 1 < compared.size(); ++k) d.push_back((compared[k] - compared[k + 1]).norm());
+    auto of = [&](std::size_t k) -> const Eigen::MatrixXd& { return scaling[k] ? *scaling[k] : current.pieces[k].M; };
+    for (std::size_t k = 0; k + 1 < current.pieces.size(); ++k) d.push_back((of(k) - of(k + 1)).norm());
     return d;
   };
   result.input_distances = distances();
@@ -52,7 +61,6 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
   } else {
     std::tie(result.threshold, result.threshold_rule) = automatic_threshold(result.input_distances);
   }
-  Metric current = input;
   MetricInitOptions init = options.init;
   init.bindings = input.bindings;  // relearned pieces are scored under the input's bindings
   for (std::size_t k = 0; k < input.pieces.size(); ++k) result.groups.push_back({k});
@@ -73,23 +81,19 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
     const MetricPiece& right = current.pieces[closest + 1];
     result.merges.push_back({closest, d[closest], left.t_end});
     const double wl = left.t_end - left.t_begin, wr = right.t_end - right.t_begin;
-    const Eigen::MatrixXd left_M = left.M;
     // Without relearning: the duration-weighted mean of the two effective metrics.
     const Eigen::MatrixXd mean = (wl * left.alpha * left.M + wr * right.alpha * right.M) / (wl + wr);
     left.t_end = right.t_end;
     normalize_piece(mean, 1.0, left);
     if (!left.rho) left.rho = right.rho;
     {
-      // Without relearning the merged piece is the mean of the two, and so is what it is
-      // compared by (its M when both were compared by theirs).
-      const bool own = compared[closest] == left_M && compared[closest + 1] == right.M;
-      if (own) {
-        compared[closest] = left.M;
-      } else {
-        const Eigen::MatrixXd blended = (wl * compared[closest] + wr * compared[closest + 1]) / (wl + wr);
-        compared[closest] = blended.trace() > 0 ? Eigen::MatrixXd(blended / blended.trace()) : left.M;
-      }
-      compared.erase(compared.begin() + static_cast<std::ptrdiff_t>(closest + 1));
+      // Without relearning the merged piece is the mean of the two: compared by the
+      // scaling's matrix over its range when both were compared by theirs, else by its M.
+      if (scaling[closest] && scaling[closest + 1] && !options.relearn)
+        scaling[closest] = scaling_matrix(set, left.t_begin, left.t_end, input.duration, input.bindings);
+      else
+        scaling[closest].reset();
+      scaling.erase(scaling.begin() + static_cast<std::ptrdiff_t>(closest + 1));
     }
     current.pieces.erase(current.pieces.begin() + static_cast<std::ptrdiff_t>(closest + 1));
     if (!keep.empty()) keep.erase(keep.begin() + static_cast<std::ptrdiff_t>(closest + 1));
@@ -115,7 +119,7 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
       const std::unique_ptr<MetricCost> cost = make_cost(options.cost, set, current);
       const std::vector<bool> chosen = standardized_by_choice(fresh);
       const bool chosen_standardized = !chosen.empty() && chosen[at];
-      compared[closest] = comparison_matrices(fresh)[at];
+      if (chosen_standardized) scaling[closest] = scaling_matrix(set, a, b, end, input.bindings);
       if (keep_chosen) {
         if (keep.empty()) keep.assign(current.pieces.size(), false);
         keep[closest] = chosen_standardized;
