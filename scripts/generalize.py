@@ -307,9 +307,9 @@ def fmt(x):
 def cmd_table(a):
     lines = ["# Generalization: tsm and its peers on the same held-out queries", "",
              "Mean over the held-out queries (LASA: over 210 leave-one-out folds); lower is better.",
-             "Success: runs that met the task's tolerance. tsm - best peer: the mean paired",
-             "difference with a paired bootstrap 95 % interval (10,000 resamples); negative means",
-             "tsm is better.", ""]
+             "Success: runs that met the task's tolerance. tsm - best peer (and tsm-segmented -",
+             "best peer): the mean paired difference with a paired bootstrap 95 % interval",
+             "(10,000 resamples); negative means tsm is better.", ""]
     head = "| method | " + " | ".join(f"{t} {label}" for t, _, label in TASKS) + " | " + \
            " | ".join(f"{t} success" for t in SUCCESS_TASKS) + " |"
     lines += [head, "|" + " --- |" * (1 + len(TASKS) + len(SUCCESS_TASKS))]
@@ -327,20 +327,23 @@ def cmd_table(a):
                          if os.path.isfile(path) else "-")
         lines.append(f"| {m} | " + " | ".join(cells) + " |")
     peers = [m for m in METHODS if not m.startswith("tsm")]
-    cells, plot = [], []
-    for t, col, label in TASKS:
-        mine = values[("tsm", t, col)]
-        have = [(values[(p, t, col)].mean(), p) for p in peers if values[(p, t, col)] is not None]
-        if mine is None or not have:
-            cells.append("-")
-            continue
-        best_value, best = min(have)
-        lo, hi = bootstrap(mine - values[(best, t, col)])
-        cells.append(f"{fmt(mine.mean() - best_value)} [{fmt(lo)}, {fmt(hi)}] vs {best}")
-        for m in METHODS:
-            if values[(m, t, col)] is not None:
-                plot.append([f"{t} {label}", m, values[(m, t, col)].mean() / max(best_value, 1e-300)])
-    lines.append("| tsm - best peer | " + " | ".join(cells) + " |" + " |" * len(SUCCESS_TASKS))
+    plot = []
+    for ours in ("tsm", "tsm-segmented"):
+        cells = []
+        for t, col, label in TASKS:
+            mine = values[(ours, t, col)]
+            have = [(values[(p, t, col)].mean(), p) for p in peers if values[(p, t, col)] is not None]
+            if mine is None or not have:
+                cells.append("-")
+                continue
+            best_value, best = min(have)
+            lo, hi = bootstrap(mine - values[(best, t, col)])
+            cells.append(f"{fmt(mine.mean() - best_value)} [{fmt(lo)}, {fmt(hi)}] vs {best}")
+            if ours == "tsm":
+                for m in METHODS:
+                    if values[(m, t, col)] is not None:
+                        plot.append([f"{t} {label}", m, values[(m, t, col)].mean() / max(best_value, 1e-300)])
+        lines.append(f"| {ours} - best peer | " + " | ".join(cells) + " |" + " |" * len(SUCCESS_TASKS))
     write_whole(a.output, "\n".join(lines) + "\n")
     if a.plot_data:
         tasks = list(dict.fromkeys(p[0] for p in plot))

@@ -18,7 +18,7 @@ int main(int argc, char** argv) {
                       "segment dmps.json --metric refined8.json -o segments.json --auto");
   std::string dmps, metric_path, output = "-";
   std::optional<double> threshold;
-  bool automatic = false, no_relearn = false, quiet = false;
+  bool automatic = false, no_relearn = false, no_boundary_search = false, quiet = false;
   tsm::tool::RefineCli refine_cli;
   app.add_option("DMPS", dmps, "DMP set (from dmp-fit)")->required();
   app.add_option("--metric", metric_path, "the over-segmented metric (from metric-init or metric-refine)")->required();
@@ -27,6 +27,9 @@ int main(int argc, char** argv) {
                ->check(tsm::tool::finite_number());
   app.add_flag("--auto", automatic, "choose the threshold at the widest gap of the sorted distances")->excludes(t);
   app.add_flag("--no-relearn", no_relearn, "merge by the duration-weighted mean instead of learning again");
+  app.add_flag("--no-boundary-search", no_boundary_search,
+               "keep the merged boundaries on the input's grid (the paper's rule) instead of moving each to where "
+               "the pieces beside it explain the demonstrations best");
   std::string alpha_text;
   app.add_option("--alpha", alpha_text,
                  "bandwidth rule of relearning, as metric-init's (default: the rule the input was made with, else loo)");
@@ -41,6 +44,7 @@ int main(int argc, char** argv) {
     tsm::SegmentOptions options;
     options.threshold = threshold;
     options.relearn = !no_relearn;
+    options.boundary_search = !no_boundary_search;
     if (alpha_text.empty()) {
       if (const auto rule = tsm::bandwidth_rule_of(metric)) {
         options.init.bandwidth = rule->first;
@@ -53,6 +57,9 @@ int main(int argc, char** argv) {
     }
     options.cost = refine_cli.cost(set);
     options.refine = refine_cli.refine(tsm::make_cost(options.cost, set, metric)->differentiable());
+    // Kernels chosen by the leave-one-out are chosen again at each relearned piece's
+    // refined matrix, as metric-refine does.
+    options.refine.rechoose_kernel = options.cost.leave_one_out() && !options.init.kernel && tsm::kernels_chosen(metric);
     const tsm::SegmentResult result = tsm::segment(set, metric, options);
     tsm::write_output_file(output, tsm::to_json_text(tsm::metric_to_json(result.metric)));
     if (quiet) return;
@@ -63,6 +70,18 @@ int main(int argc, char** argv) {
     std::snprintf(text, sizeof text, "segment: threshold %.6g (%s), %zu merges, %zu segments", result.threshold,
                   result.threshold_rule.c_str(), result.merges.size(), result.metric.pieces.size());
     tsm::tool::note(text);
+    if (!result.merged_boundaries.empty()) {
+      line = "segment: boundaries searched:";
+      for (std::size_t k = 0; k < result.merged_boundaries.size(); ++k)
+        line += " " + tsm::format_number(result.merged_boundaries[k]) + " -> " +
+                tsm::format_number(result.searched_boundaries[k]);
+      if (result.search_gain) {
+        std::snprintf(text, sizeof text, "; held-out RMSE gain %.3g +- %.3g (standard error): %s", *result.search_gain,
+                      *result.search_gain_error, result.search_kept ? "kept" : "not significant, the merged ones kept");
+        line += text;
+      }
+      tsm::tool::note(line);
+    }
     for (std::size_t k = 0; k < result.metric.pieces.size(); ++k) {
       std::string members;
       for (std::size_t g : result.groups[k]) members += (members.empty() ? "" : ",") + std::to_string(g);

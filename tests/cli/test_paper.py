@@ -2,6 +2,7 @@
 """The paper experiment's Makefile end to end (without the plots): every step runs,
 a rerun does nothing, and the table reports the segmentation at t = 3."""
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -24,7 +25,11 @@ class PaperMakefile(unittest.TestCase):
                 table = f.read()
             self.assertIn("## Segmentation", table)
             row = next(l for l in table.splitlines() if l.startswith("| b-10-refined"))
-            self.assertIn("| 3 | {0,1,2,3,4,5} {6,7,8,9} |", row)
+            # Setting b segments at the grid's 3.0; the boundary search may move it,
+            # by at most 0.15 s (its 3.09 is not significantly better: 3.0 stays).
+            found = re.search(r"\| (3(?:\.\d+)?) \| \{0,1,2,3,4,5\} \{6,7,8,9\} \|", row)
+            self.assertIsNotNone(found, row)
+            self.assertLessEqual(abs(float(found.group(1)) - 3.0), 0.15, row)
             self.assertIn("Held-out: 8 queries", table)
 
 

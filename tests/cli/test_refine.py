@@ -146,7 +146,13 @@ class Refine(ToolTest):
         self.assertEqual(code, 0, err)
         with open(self.path("d10s.json")) as f:
             record = json.load(f)["record"]
-        self.assertEqual(record["boundaries"], [3.0])
+        # Merged at the grid's 3.0, then searched: where the pieces either side explain
+        # the demonstrations best (the v term grows from 0 at t = 3).
+        self.assertEqual(record["merged_boundaries"], [3.0])
+        self.assertEqual(len(record["boundaries"]), 1)
+        self.assertGreaterEqual(record["boundaries"][0], 3.0)
+        self.assertLessEqual(record["boundaries"][0], 3.15)
+        self.assertIn("boundaries searched: 3 -> ", err)
         self.assertEqual(record["segments"], [[0, 1, 2, 3, 4, 5], [6, 7, 8, 9]])
 
     @unittest.skipIf(SANITIZED, HEAVY)

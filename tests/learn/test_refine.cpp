@@ -423,3 +423,49 @@ TEST_CASE("a cost that is NaN at a finite metric stops the refinement with an er
     CHECK(what.find("evaluation 2 of the L-BFGS search") != std::string::npos);
   }
 }
+
+TEST_CASE("kernels chosen again at the refined matrix: local-linear where the data are linear in the query",
+          "[learn][refine]") {
+  // The paper task is linear in h: a Gaussian blend, a convex combination, is biased
+  // between the grid's columns and at its edges, local-linear weights are not, so at the
+  // refined Gaussian matrix the local-linear kernel must win, significantly.
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  const tsm::Metric& gaussian = paper_metric(1);
+  REQUIRE(gaussian.pieces[0].kernel == tsm::Kernel::gaussian);
+  const tsm::LooCost cost(set, gaussian);
+  tsm::RefineOptions plain;
+  const tsm::RefineResult refined = tsm::refine_metric(gaussian, cost, plain);
+  CHECK_FALSE(refined.metric.record.contains("kernel_rechoice"));
+  std::vector<tsm::KernelSwitch> switches;
+  const tsm::Metric rechosen = cost.rechoose_kernels(refined.metric, {}, tsm::default_ridge_candidates, switches);
+  REQUIRE(switches.size() == 1);
+  CHECK(switches[0].piece == 0);
+  CHECK(switches[0].from == tsm::Kernel::gaussian);
+  CHECK(switches[0].to == tsm::Kernel::local_linear);
+  CHECK(switches[0].to_cost < 0.5 * switches[0].from_cost);
+  CHECK(rechosen.pieces[0].kernel == tsm::Kernel::local_linear);
+  CHECK(rechosen.pieces[0].M == refined.metric.pieces[0].M);  // the matrix stays; alpha is tuned again
+  // The candidate's cost is the leave-one-out's own under the new kernel.
+  CHECK(switches[0].to_cost == Approx(tsm::LooCost(set, rechosen).evaluate(rechosen)).epsilon(1e-9));
+  // At the chosen kernel nothing beats it: a second choice switches nothing.
+  const tsm::LooCost again(cost, rechosen);
+  std::vector<tsm::KernelSwitch> none;
+  again.rechoose_kernels(rechosen, {}, tsm::default_ridge_candidates, none);
+  CHECK(none.empty());
+  // A kept piece is never switched.
+  cost.rechoose_kernels(refined.metric, {true}, tsm::default_ridge_candidates, none);
+  CHECK(none.empty());
+  // refine_metric with the choice: the switched piece refined again, the record says so.
+  tsm::RefineOptions choose;
+  choose.rechoose_kernel = true;
+  const tsm::RefineResult both = tsm::refine_metric(gaussian, cost, choose);
+  REQUIRE(both.metric.record["kernel_rechoice"].size() == 1);
+  CHECK(both.metric.record["kernel_rechoice"][0]["to"] == "local-linear");
+  CHECK(both.metric.pieces[0].kernel == tsm::Kernel::local_linear);
+  CHECK(both.final_cost <= switches[0].to_cost * (1 + 1e-9));
+  CHECK(both.initial_cost == refined.initial_cost);
+  CHECK(both.search.evaluations > refined.search.evaluations);
+  CHECK(both.metric.record["final_cost"] == both.final_cost);
+  std::cout << "paper task, one Gaussian piece refined: loo " << refined.final_cost
+            << "; local-linear at its matrix " << switches[0].to_cost << ", refined again " << both.final_cost << "\n";
+}

@@ -315,3 +315,45 @@ TEST_CASE("a demonstration its neighbours reproduce exactly has error 0, not a n
     CHECK(rmse[7] < 1e-6);
   }
 }
+
+TEST_CASE("per-node leave-one-out errors sum to the piece's and match a one-node piece each", "[learn][loo]") {
+  // The weights do not depend on the node, so the squared error of a piece is the sum
+  // of its nodes' errors, each node with its own twin segment's twins; the paper set's
+  // piece over [0.5, 4.5] spans several twin segments (blocks), which must not change
+  // that. Each node's error is also what a piece over that node alone scores.
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  for (const tsm::LeaveOneOut::Form form : {tsm::LeaveOneOut::Form::gram, tsm::LeaveOneOut::Form::factor}) {
+    const tsm::LeaveOneOut loo(set, tsm::normalized_rollouts(set, 201), 5.0, form);
+    for (const tsm::Kernel kernel : {tsm::Kernel::gaussian, tsm::Kernel::local_linear}) {
+      tsm::MetricPiece piece;
+      piece.t_begin = 0.5;
+      piece.t_end = 4.5;
+      piece.M = full_metric(1.0);
+      piece.alpha = 0.4;
+      piece.kernel = kernel;
+      piece.ridge = kernel == tsm::Kernel::local_linear ? 0.01 : 0.0;
+      const tsm::LeaveOneOut::Piece data = loo.prepare(piece.t_begin, piece.t_end);
+      REQUIRE(data.blocks.size() >= 2);
+      const double whole = loo.squared_error(data, piece.alpha * piece.M, nullptr, nullptr, false,
+                                             tsm::LooWeighting::of(piece));
+      const auto nodes = loo.node_errors(piece, piece.t_begin, piece.t_end);
+      REQUIRE(nodes.size() == 161);  // 0.5 to 4.5 s on the 25 ms grid of 201 nodes
+      CHECK(nodes.front().first == Approx(0.5));
+      CHECK(nodes.back().first == Approx(4.5));
+      double sum = 0;
+      for (const auto& [t, e] : nodes) {
+        CHECK(e >= 0);
+        sum += e;
+      }
+      CHECK(sum == Approx(whole).epsilon(1e-10));
+      for (std::size_t j : {std::size_t{0}, std::size_t{40}, std::size_t{100}, std::size_t{160}}) {
+        const double t = nodes[j].first;
+        const tsm::LeaveOneOut::Piece one = loo.prepare(t, t);
+        CHECK(one.nodes == 1);
+        CHECK(nodes[j].second == Approx(loo.squared_error(one, piece.alpha * piece.M, nullptr, nullptr, false,
+                                                          tsm::LooWeighting::of(piece)))
+                                     .epsilon(1e-10));
+      }
+    }
+  }
+}

@@ -134,3 +134,15 @@ TEST_CASE("degenerate inputs: errors or regularized results with warnings, never
     CHECK(report.warnings.back().find("identical") != std::string::npos);
   }
 }
+
+TEST_CASE("a kernel given is the only one, whether or not the matrix is chosen", "[metric][mds]") {
+  // --kernel gaussian with the matrix chosen by the leave-one-out took the
+  // local-linear candidates too (every piece came out local-linear).
+  for (const tsm::Kernel kernel : {tsm::Kernel::gaussian, tsm::Kernel::local_linear}) {
+    tsm::MetricInitOptions o;
+    o.times = {1.0, 2.5, 4.0};
+    o.kernel = kernel;
+    const tsm::Metric m = tsm::init_metric(tsm::test::paper_dmps(), o);
+    for (const tsm::MetricPiece& p : m.pieces) CHECK(p.kernel == kernel);
+  }
+}

@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "support/paper_fixture.hpp"
+#include "support/two_phase_fixture.hpp"
 #include "tsm/learn/refine.hpp"
 #include "tsm/segment/segment.hpp"
 
@@ -43,12 +44,17 @@ TEST_CASE("on the paper task, ten uniform pieces segment at t = 3", "[segment][p
   INFO("adjacent distances " << ::Catch::Detail::stringify(r.input_distances) << ", threshold " << r.threshold << ", final " << ::Catch::Detail::stringify(r.final_distances));
   REQUIRE(r.metric.pieces.size() == 2);
   std::cout << "paper task, 10 uniform pieces refined by lbfgs on loo, segment --auto: threshold " << r.threshold
-            << ", boundary at t = " << r.metric.pieces[0].t_end << "\n";
-  CHECK(r.metric.pieces[0].t_end == Approx(3.0));
+            << ", boundary at t = " << r.metric.pieces[0].t_end << " (merged at " << r.merged_boundaries.at(0) << ")\n";
+  // Merged at the grid's 3.0; the search moves it to where the h-only metric stops
+  // explaining the demonstrations: the v term 0.1 h v (t - 3) grows from 0 at t = 3.
+  CHECK(r.merged_boundaries == std::vector<double>{3.0});
+  CHECK(r.metric.pieces[0].t_end >= 3.0);
+  CHECK(r.metric.pieces[0].t_end <= 3.15);
   CHECK(r.groups[0] == std::vector<std::size_t>{0, 1, 2, 3, 4, 5});
   CHECK(r.groups[1] == std::vector<std::size_t>{6, 7, 8, 9});
   CHECK(r.merges.size() == 8);
-  CHECK(r.metric.record["boundaries"] == tsm::Json::array({3.0}));
+  CHECK(r.metric.record["boundaries"] == tsm::Json::array({r.metric.pieces[0].t_end}));
+  CHECK(r.metric.record["merged_boundaries"] == tsm::Json::array({3.0}));
   CHECK(r.metric.pieces.back().t_end == 5.0);
 }
 
@@ -71,4 +77,64 @@ TEST_CASE("thresholds: 0 merges nothing, a large one merges everything; merging 
   // of their effective metrics is what remains of them.
   CHECK(all.merges[0].left == 0);
   CHECK(all.merges[0].t_boundary == Approx(1.75));
+}
+
+TEST_CASE("the boundary search moves a boundary off the grid to where the sub-tasks change", "[segment]") {
+  // The sub-tasks change at t = 2 (the lift depends on a, the wave on b). Two pieces
+  // cut at 1.6, each with the metric of its sub-task (a alone, b alone): the search
+  // between the pieces' midpoints (0.8 and 2.8) must find the change, where the lift's
+  // bump and the wave's window are both small (below 2 % of their peaks within 0.1 s).
+  const tsm::DmpSet& set = tsm::test::two_phase_dmps();
+  tsm::Metric metric;
+  metric.query_names = {"a", "b"};
+  metric.duration = 4;
+  for (int k = 0; k < 2; ++k) {
+    tsm::MetricPiece p;
+    p.t_begin = k == 0 ? 0.0 : 1.6;
+    p.t_end = k == 0 ? 1.6 : 4.0;
+    p.M = Eigen::Matrix2d::Zero();
+    p.M(k, k) = 1;
+    p.alpha = 300;
+    p.kernel = tsm::Kernel::local_linear;
+    p.ridge = 0.01;
+    metric.pieces.push_back(p);
+  }
+  const std::vector<double> moved = tsm::searched_boundaries(set, metric);
+  REQUIRE(moved.size() == 1);
+  std::cout << "two-sub-task task, boundary 1.6 searched: " << moved[0] << "\n";
+  CHECK(moved[0] > 1.9);
+  CHECK(moved[0] < 2.1);
+}
+
+TEST_CASE("segment searches the boundaries and relearns the pieces, unless told not to", "[segment]") {
+  const tsm::DmpSet& set = tsm::test::two_phase_dmps();
+  tsm::MetricInitOptions init;
+  init.times = {0.9, 2.5, 3.5};  // boundaries at 1.7 (before the change at 2) and 3
+  const tsm::Metric metric = tsm::init_metric(set, init);
+  tsm::SegmentOptions o;
+  o.threshold = 0.5;  // same-variable pieces are closer than this, different ones far
+  const tsm::SegmentResult searched = tsm::segment(set, metric, o);
+  INFO("adjacent distances " << ::Catch::Detail::stringify(searched.input_distances));
+  REQUIRE(searched.metric.pieces.size() == 2);
+  REQUIRE(searched.merged_boundaries.size() == 1);
+  CHECK(searched.merged_boundaries[0] == Approx(1.7));
+  CHECK(searched.metric.pieces[0].t_end == searched.metric.pieces[1].t_begin);
+  // Near the change both sub-tasks' signals are small (the lift's bump 1 % of its peak at
+  // 2.1 s, the wave's window 2.5 %), so the errors either side differ little there.
+  CHECK(std::abs(searched.metric.pieces[0].t_end - 2.0) < 0.15);
+  CHECK(searched.metric.record["merged_boundaries"].size() == 1);
+  // Kept because significantly better: the held-out RMSE gain over its standard error.
+  REQUIRE(searched.search_gain);
+  CHECK(searched.search_kept);
+  CHECK(*searched.search_gain > 0);
+  CHECK(searched.metric.record["boundary_search"]["kept"].get<std::string>().rfind("searched", 0) == 0);
+  o.boundary_search = false;
+  const tsm::SegmentResult grid = tsm::segment(set, metric, o);
+  REQUIRE(grid.metric.pieces.size() == 2);
+  CHECK(grid.metric.pieces[0].t_end == searched.merged_boundaries[0]);
+  CHECK(grid.merged_boundaries.empty());
+  CHECK_FALSE(grid.metric.record.contains("merged_boundaries"));
+  // Both pieces learned again over their new ranges (the grid's are the merges' own).
+  CHECK(searched.metric.pieces[0].alpha != grid.metric.pieces[0].alpha);
+  CHECK(searched.metric.pieces[1].alpha != grid.metric.pieces[1].alpha);
 }

@@ -21,6 +21,7 @@
 #include "tsm/io/output.hpp"
 #include "tsm/io/text.hpp"
 #include "tsm/metric/bindings.hpp"
+#include "tsm/stats.hpp"
 
 namespace tsm {
 
@@ -35,6 +36,65 @@ LooCost::LooCost(const DmpSet& set, const Metric& layout)
       pieces_(loo_.prepare(layout)) {
   for (const auto& p : pieces_) samples_ += p.samples;
   for (const MetricPiece& p : layout.pieces) weightings_.push_back(LooWeighting::of(p));
+}
+
+LooCost::LooCost(const LooCost& base, const Metric& layout)
+    : loo_(base.loo_), pieces_(base.pieces_), samples_(base.samples_) {
+  if (layout.pieces.size() != pieces_.size()) throw UsageError("the layout's pieces differ from the cost's");
+  for (const MetricPiece& p : layout.pieces) weightings_.push_back(LooWeighting::of(p));
+}
+
+Metric LooCost::rechoose_kernels(const Metric& metric, const std::vector<bool>& kept, const std::vector<double>& ridges,
+                                 std::vector<KernelSwitch>& switches) const {
+  Metric out = metric;
+  switches.clear();
+  const Eigen::Index n = loo_.demos();
+  const double critical = student_t_95(static_cast<std::size_t>(n - 1));
+  for (std::size_t k = 0; k < pieces_.size(); ++k) {
+    if (k < kept.size() && kept[k]) continue;
+    const LeaveOneOut::Piece& data = pieces_[k];
+    const double samples = std::max(data.samples, 1.0);
+    auto rmse = [&](const MetricPiece& piece) {
+      std::vector<double> per_demo;
+      loo_.squared_error(data, piece.alpha * piece.M, nullptr, &per_demo, false, LooWeighting::of(piece));
+      for (double& e : per_demo) e = std::sqrt(e / samples);
+      return per_demo;
+    };
+    auto cost_of = [&](const std::vector<double>& r) {
+      double c = 0;
+      for (double e : r) c += e * e;
+      return c / static_cast<double>(r.size());
+    };
+    const MetricPiece& current = metric.pieces[k];
+    const std::vector<double> now = rmse(current);
+    const double now_cost = cost_of(now);
+    std::vector<std::pair<Kernel, double>> candidates{{Kernel::gaussian, 0.0}};
+    for (double r : ridges) candidates.emplace_back(Kernel::local_linear, r);
+    std::optional<MetricPiece> best;
+    std::vector<double> best_rmse;
+    double best_cost = now_cost;
+    for (const auto& [kernel, ridge] : candidates) {
+      if (kernel == current.kernel && (kernel == Kernel::gaussian || ridge == current.ridge)) continue;
+      MetricPiece candidate = current;
+      candidate.kernel = kernel;
+      candidate.ridge = kernel == Kernel::local_linear ? ridge : 0.0;
+      tune_bandwidth(loo_, data, candidate);
+      std::vector<double> r = rmse(candidate);
+      const double c = cost_of(r);
+      if (c < best_cost) {
+        best_cost = c;
+        best = candidate;
+        best_rmse = std::move(r);
+      }
+    }
+    if (!best) continue;
+    std::vector<double> gain(now.size());
+    for (std::size_t j = 0; j < now.size(); ++j) gain[j] = now[j] - best_rmse[j];
+    if (!(mean(gain) > critical * standard_error(gain))) continue;
+    switches.push_back({k, current.kernel, best->kernel, current.ridge, best->ridge, now_cost, best_cost});
+    out.pieces[k] = *best;
+  }
+  return out;
 }
 
 double LooCost::evaluate(const std::vector<Eigen::MatrixXd>& effective, std::vector<Eigen::MatrixXd>* gradient) const {

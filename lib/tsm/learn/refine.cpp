@@ -54,8 +54,9 @@ void check_keep_flags(const std::vector<bool>& keep, std::size_t pieces) {
                      std::to_string(pieces) + " pieces");
 }
 
-RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const RefineOptions& options,
-                           const SearchProgress& progress) {
+namespace {
+RefineResult refine_once(const Metric& initial, const MetricCost& cost, const RefineOptions& options,
+                         const SearchProgress& progress) {
   if (options.anchor && !(*options.anchor >= 0)) throw UsageError("the anchor weight must be at least 0");
   if (options.algorithm == RefineAlgorithm::lbfgs && !cost.differentiable())
     throw UsageError("lbfgs needs a cost with a gradient (loo); use power, pi2, pg or cmaes for the " + cost.name() +
@@ -185,6 +186,67 @@ RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const 
   if (!initial.record.empty()) record["initial"] = initial.record;
   result.metric.record = record;
   return result;
+}
+
+}  // namespace
+
+RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const RefineOptions& options,
+                           const SearchProgress& progress) {
+  RefineResult first = refine_once(initial, cost, options, progress);
+  const auto* loo = dynamic_cast<const LooCost*>(&cost);
+  if (!options.rechoose_kernel || !loo || first.ended_worse) return first;
+  std::vector<KernelSwitch> switches;
+  const Metric rechosen = loo->rechoose_kernels(first.metric, first.kept, options.ridge_candidates, switches);
+  Json record = first.metric.record;
+  Json made = Json::array();
+  for (const KernelSwitch& w : switches) {
+    Json entry{{"piece", w.piece}, {"from", kernel_name(w.from)}, {"to", kernel_name(w.to)},
+               {"from_cost", w.from_cost}, {"to_cost", w.to_cost}};
+    if (w.from == Kernel::local_linear) entry["from_ridge"] = w.from_ridge;
+    if (w.to == Kernel::local_linear) entry["to_ridge"] = w.to_ridge;
+    made.push_back(entry);
+  }
+  record["kernel_rechoice"] = made;
+  if (switches.empty()) {
+    first.metric.record = record;
+    return first;
+  }
+  // The switched pieces' search again, from the rechosen metric (the others start at
+  // their optimum and stay there: the cost is a sum over pieces).
+  const LooCost second_cost(*loo, rechosen);
+  RefineOptions again = options;
+  again.rechoose_kernel = false;
+  again.keep = first.kept.empty() ? std::vector<bool>(initial.pieces.size(), false) : first.kept;
+  RefineResult second = refine_once(rechosen, second_cost, again, progress);
+  if (second.ended_worse || !(second.final_cost <= first.final_cost)) {
+    record["kernel_rechoice_kept"] = "the refined first choice: the search after the switch scored " +
+                                     format_number(second.final_cost);
+    first.metric.record = record;
+    return first;
+  }
+  RefineResult out = std::move(second);
+  out.initial_cost = first.initial_cost;
+  out.initial_piece_costs = first.initial_piece_costs;
+  out.search.evaluations += first.search.evaluations;
+  out.search.notes.insert(out.search.notes.begin(), first.search.notes.begin(), first.search.notes.end());
+  // One learning curve: the second search's rows continue the first's counts.
+  const int iterations = first.log.empty() ? 0 : first.log.back().search.iteration + 1;
+  for (RefineLogRow& row : out.log) {
+    row.search.iteration += iterations;
+    row.search.evaluations += first.search.evaluations;
+  }
+  first.log.insert(first.log.end(), out.log.begin(), out.log.end());
+  out.log = std::move(first.log);
+  out.kept = first.kept;
+  record["final_cost"] = out.final_cost;
+  record["evaluations"] = out.search.evaluations;
+  if (options.algorithm == RefineAlgorithm::lbfgs) {
+    record["converged"] = out.search.converged;
+    record["gradient_norm"] = out.search.gradient_norm;
+    record["gradient_tolerance"] = out.search.gradient_tolerance;
+  }
+  out.metric.record = record;
+  return out;
 }
 
 NestedCheck nested_check(const DmpSet& set, const Metric& initial, const RefineOptions& options) {

@@ -55,6 +55,12 @@ struct RefineOptions {
   // The learning curve's per-piece costs (RefineLogRow::piece_costs): one more cost
   // evaluation per logged iteration, so only when asked (metric-refine --log).
   bool log_piece_costs = false;
+  // The loo cost: after the search, each piece's kernel and ridge chosen again at its
+  // refined matrix (LooCost::rechoose_kernels, from ridge_candidates), and the metric
+  // refined again from there when a piece switched. metric-refine and segment set it
+  // when metric-init chose the kernels (its --kernel loo, the default).
+  bool rechoose_kernel = false;
+  std::vector<double> ridge_candidates = default_ridge_candidates;
 };
 
 // UsageError unless `keep` is empty or one flag per piece of a metric of `pieces`.

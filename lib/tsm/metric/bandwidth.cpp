@@ -78,6 +78,12 @@ std::optional<Kernel> kernel_rule_of(const Metric& metric) {
   return std::nullopt;
 }
 
+bool kernels_chosen(const Metric& metric) {
+  const Json* record = metric_init_record(metric);
+  return record && record->contains("kernel") && (*record)["kernel"].is_string() &&
+         (*record)["kernel"].get<std::string>() == "loo";
+}
+
 std::optional<MetricShape> matrix_rule_of(const Metric& metric) {
   const Json* record = metric_init_record(metric);
   if (!record || record->contains("matrix_choice")) return std::nullopt;

@@ -57,5 +57,7 @@ std::optional<std::pair<BandwidthRule, double>> bandwidth_rule_of(const Metric& 
 // gaussian or local-linear when it was named, unset when metric-init chose it by the
 // leave-one-out or the record does not say.
 std::optional<Kernel> kernel_rule_of(const Metric& metric);
+// Whether metric-init chose the kernels by the leave-one-out (its record says "loo").
+bool kernels_chosen(const Metric& metric);
 
 }  // namespace tsm

@@ -545,6 +545,24 @@ double LeaveOneOut::piece_cost(const MetricPiece& piece) const {
          (static_cast<double>(demos()) * data.samples);
 }
 
+std::vector<std::pair<double, double>> LeaveOneOut::node_errors(const MetricPiece& piece, double t_begin,
+                                                                double t_end) const {
+  const auto [lo, hi] = node_range(t_begin, t_end);
+  const Eigen::MatrixXd A = piece.alpha * piece.M;
+  const double last = static_cast<double>(rollouts_.nodes - 1);
+  std::vector<std::pair<double, double>> out;
+  for (std::size_t j = lo; j < hi; ++j) {
+    Piece node = factored_ ? prepare_factor(j, j + 1) : prepare_gram(j, j + 1);
+    for (const TwinSegment& segment : segments_)
+      if (segment.begin <= j && j < segment.end) node.twins = segment.twins;
+    node.nodes = 1;
+    node.samples = static_cast<double>(dofs_);
+    out.emplace_back(static_cast<double>(j) * duration_ / last,
+                     squared_error(node, A, nullptr, nullptr, false, LooWeighting::of(piece)));
+  }
+  return out;
+}
+
 double LeaveOneOut::cost(const Metric& metric) const {
   const std::vector<Piece> pieces = prepare(metric);
   double sum = 0, samples = 0;

@@ -122,6 +122,13 @@ class LeaveOneOut {
 
   // Mean squared error over the piece's time range.
   double piece_cost(const MetricPiece& piece) const;
+  // Per node whose metric time lies in [t_begin, t_end]: its time and the squared error
+  // there, summed over held-out demonstrations and DOFs, under `piece`'s effective metric
+  // and weighting (whatever the piece's own range), each node with its twin segment's
+  // twins. The weights do not depend on the node, so over the nodes of a piece inside
+  // one twin segment these sum to squared_error of the piece (a test checks that).
+  // Segmentation's boundary search compares two pieces' errors node by node.
+  std::vector<std::pair<double, double>> node_errors(const MetricPiece& piece, double t_begin, double t_end) const;
   // Over the whole time axis, each node judged with the piece that covers it.
   double cost(const Metric& metric) const;
   // Per held-out demonstration: the RMSE over all nodes (for reports).

@@ -333,11 +333,14 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
             // alpha with the kernel and the ridge: the best alpha for each candidate
             // (the Gaussian first when the kernel is chosen too; ties keep the earlier).
             std::vector<std::pair<Kernel, double>> candidates;
-            if (choose) candidates.emplace_back(Kernel::gaussian, 0.0);
-            if (options.ridge) candidates.emplace_back(Kernel::local_linear, *options.ridge);
-            else
-              for (double ridge : options.ridge_candidates) candidates.emplace_back(Kernel::local_linear, ridge);
-            if (candidates.empty()) candidates.emplace_back(piece.kernel, piece.ridge);
+            // (A kernel given is the only one: --kernel gaussian with the matrix chosen
+            // took the local-linear candidates before.)
+            if (choose || piece.kernel == Kernel::gaussian) candidates.emplace_back(Kernel::gaussian, 0.0);
+            if (choose || piece.kernel == Kernel::local_linear) {
+              if (options.ridge) candidates.emplace_back(Kernel::local_linear, *options.ridge);
+              else
+                for (double ridge : options.ridge_candidates) candidates.emplace_back(Kernel::local_linear, ridge);
+            }
             std::vector<std::pair<MetricShape, Eigen::MatrixXd>> shapes;
             if (options.shape != MetricShape::standardized) shapes.emplace_back(MetricShape::mds, piece.M);
             if (choose_shape || options.shape == MetricShape::standardized)
@@ -469,20 +472,25 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
   return metric;
 }
 
-Eigen::MatrixXd scaling_matrix(const DmpSet& set, double t0, double t1, double end,
-                               const std::vector<QueryBinding>& bindings) {
-  // The piece [t0, t1] of the layout [0, t0], [t0, t1], [t1, end]: each piece is learned
-  // on its own time range, so it is the same piece in any layout.
+Metric init_metric_around(const DmpSet& set, double t0, double t1, double end, const MetricInitOptions& options,
+                          std::size_t& at) {
   std::vector<double> around{0.0};
   if (t0 > 0) around.push_back(t0);
   around.push_back(t1);
   if (t1 < end) around.push_back(end);
+  at = t0 > 0 ? 1 : 0;
+  return init_metric_on(set, around, options);
+}
+
+Eigen::MatrixXd scaling_matrix(const DmpSet& set, double t0, double t1, double end,
+                               const std::vector<QueryBinding>& bindings) {
   MetricInitOptions scaling;
   scaling.shape = MetricShape::mds;
   scaling.kernel = Kernel::gaussian;
   scaling.bandwidth = BandwidthRule::fixed;
   scaling.bindings = bindings;
-  return init_metric_on(set, around, scaling).pieces[t0 > 0 ? 1 : 0].M;
+  std::size_t at = 0;
+  return init_metric_around(set, t0, t1, end, scaling, at).pieces[at].M;
 }
 
 std::vector<Eigen::MatrixXd> comparison_matrices(const DmpSet& set, const Metric& metric) {

@@ -56,7 +56,7 @@ struct MetricInitOptions {
   // local-linear: the ridge; unset: chosen with alpha by the leave-one-out (loo rule)
   // from ridge_candidates, or the smallest candidate for the other rules.
   std::optional<double> ridge;
-  std::vector<double> ridge_candidates{1e-4, 1e-2, 1, 100};
+  std::vector<double> ridge_candidates = default_ridge_candidates;
   // The matrix of every piece: the one multidimensional scaling learns (mds), or the
   // isotropic one in standardized query units, M = diag(1 / var(q_j)) (standardized).
   // Unset (the default): with the loo bandwidth rule, whichever the choice above
@@ -112,6 +112,13 @@ Metric init_metric(const DmpSet& set, const MetricInitOptions& options, MetricIn
 // The same for explicit piece boundaries [b_0 = 0, b_1, ..., b_P = duration].
 Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, const MetricInitOptions& options,
                       MetricInitReport* report = nullptr, const std::string& file = "");
+
+// The piece [t0, t1] of a metric time axis ending at `end`, as metric-init learns it:
+// from the layout [0, t0], [t0, t1], [t1, end] (each piece is learned on its own time
+// range, so it is the same piece in any layout, at a third of the work of a long one).
+// Returns that layout's metric (with its record) and sets `at` to the piece's index.
+Metric init_metric_around(const DmpSet& set, double t0, double t1, double end, const MetricInitOptions& options,
+                          std::size_t& at);
 
 // The matrix multidimensional scaling learns over [t0, t1] of a metric time axis
 // ending at `end` (unit trace, under `bindings`).

@@ -39,6 +39,10 @@ struct MetricPiece {
   double ridge = 0;               // local-linear: lambda >= 0 on the whitened slopes (infinity: gaussian)
 };
 
+// The ridges the leave-one-out chooses a local-linear piece's from (metric-init's
+// kernel choice, metric-refine's choice again at the refined matrix).
+inline const std::vector<double> default_ridge_candidates{1e-4, 1e-2, 1, 100};
+
 // "gaussian" or "local-linear".
 std::string kernel_name(Kernel kernel);
 

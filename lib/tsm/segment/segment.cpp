@@ -3,8 +3,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "tsm/io/errors.hpp"
+#include "tsm/metric/bindings.hpp"
+#include "tsm/metric/leave_one_out.hpp"
+#include "tsm/stats.hpp"
 
 namespace tsm {
 
@@ -31,6 +35,35 @@ std::pair<double, std::string> automatic_threshold(const std::vector<double>& di
   }
   if (widest < 3) return {fallback, "fallback 0.1 (no gap of a factor 3 between the distances)"};
   return {std::sqrt(std::max(sorted[at], 1e-12) * sorted[at + 1]), "widest gap"};
+}
+
+// A boundary moves at most half of either piece beside it, so the searches do not interact.
+std::vector<double> searched_boundaries(const DmpSet& set, const Metric& metric) {
+  const LeaveOneOut loo(set, loo_rollouts(set, loo_nodes(metric.duration), metric.bindings), metric.duration);
+  std::vector<double> out;
+  for (std::size_t k = 0; k + 1 < metric.pieces.size(); ++k) {
+    const MetricPiece& left = metric.pieces[k];
+    const MetricPiece& right = metric.pieces[k + 1];
+    const double lo = 0.5 * (left.t_begin + left.t_end), hi = 0.5 * (right.t_begin + right.t_end);
+    const auto el = loo.node_errors(left, lo, hi), er = loo.node_errors(right, lo, hi);
+    // cost(s) = sum_{j <= s} el_j + sum_{j > s} er_j: the node at a boundary belongs to
+    // the piece before it, as in the leave-one-out (LeaveOneOut::prepare).
+    double right_sum = 0;
+    for (const auto& e : er) right_sum += e.second;
+    double best = std::numeric_limits<double>::infinity(), left_sum = 0, at = left.t_end;
+    for (std::size_t s = 0; s + 1 < el.size(); ++s) {
+      left_sum += el[s].second;
+      right_sum -= er[s].second;
+      // Ties (an exactly flat stretch) keep the boundary nearest where it was.
+      const double c = left_sum + right_sum;
+      if (c < best || (c == best && std::abs(el[s].first - left.t_end) < std::abs(at - left.t_end))) {
+        best = c;
+        at = el[s].first;
+      }
+    }
+    out.push_back(at);
+  }
+  return out;
 }
 
 SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptions& options) {
@@ -73,6 +106,39 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
   if (keep_chosen) keep = standardized_by_choice(input);
   check_keep_flags(keep, input.pieces.size());
 
+  // Pieces learned again over their current ranges (metric-init, the piece alone; see
+  // init_metric_around), then the chosen refinement of the whole metric, the others
+  // starting where they are.
+  auto relearn = [&](const std::vector<std::size_t>& pieces) {
+    const double end = current.pieces.back().t_end;
+    for (std::size_t k : pieces) {
+      const double a = current.pieces[k].t_begin, b = current.pieces[k].t_end;
+      std::size_t at = 0;
+      const Metric fresh = init_metric_around(set, a, b, end, init, at);
+      const auto rho = current.pieces[k].rho;
+      current.pieces[k] = fresh.pieces[at];
+      current.pieces[k].rho = rho;
+      const std::vector<bool> chosen = standardized_by_choice(fresh);
+      const bool chosen_standardized = !chosen.empty() && chosen[at];
+      if (chosen_standardized)
+        scaling[k] = scaling_matrix(set, a, b, end, input.bindings);
+      else
+        scaling[k].reset();
+      if (keep_chosen) {
+        if (keep.empty()) keep.assign(current.pieces.size(), false);
+        keep[k] = chosen_standardized;
+      }
+    }
+    const std::unique_ptr<MetricCost> cost = make_cost(options.cost, set, current);
+    RefineOptions refine = options.refine;
+    refine.keep = keep;
+    refine.keep_chosen_standardized = false;  // the record no longer matches the pieces
+    if (refine.keep.empty()) refine.keep.assign(current.pieces.size(), false);
+    const Json record = current.record;
+    current = refine_metric(current, *cost, refine).metric;
+    current.record = record;
+  };
+
   while (current.pieces.size() > 1) {
     const std::vector<double> d = distances();
     const auto closest = static_cast<std::size_t>(std::min_element(d.begin(), d.end()) - d.begin());
@@ -101,36 +167,45 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
     group.insert(group.end(), result.groups[closest + 1].begin(), result.groups[closest + 1].end());
     result.groups.erase(result.groups.begin() + static_cast<std::ptrdiff_t>(closest + 1));
 
-    if (options.relearn) {
-      // Only the merged piece is learned again: metric-init over [0, a], [a, b], [b, end]
-      // gives [a, b] the piece it gives it in any layout (each piece is learned on its own
-      // time range), at a third of the work of the whole layout.
-      const double a = current.pieces[closest].t_begin, b = current.pieces[closest].t_end,
-                   end = current.pieces.back().t_end;
-      std::vector<double> around{0.0};
-      if (a > 0) around.push_back(a);
-      around.push_back(b);
-      if (b < end) around.push_back(end);
-      const std::size_t at = a > 0 ? 1 : 0;
-      const Metric fresh = init_metric_on(set, around, init);
-      const auto rho = current.pieces[closest].rho;
-      current.pieces[closest] = fresh.pieces[at];
-      current.pieces[closest].rho = rho;
-      const std::unique_ptr<MetricCost> cost = make_cost(options.cost, set, current);
-      const std::vector<bool> chosen = standardized_by_choice(fresh);
-      const bool chosen_standardized = !chosen.empty() && chosen[at];
-      if (chosen_standardized) scaling[closest] = scaling_matrix(set, a, b, end, input.bindings);
-      if (keep_chosen) {
-        if (keep.empty()) keep.assign(current.pieces.size(), false);
-        keep[closest] = chosen_standardized;
+    if (options.relearn) relearn({closest});
+  }
+  if (options.relearn && options.boundary_search && options.cost.leave_one_out() && current.pieces.size() > 1) {
+    for (std::size_t k = 0; k + 1 < current.pieces.size(); ++k) result.merged_boundaries.push_back(current.pieces[k].t_end);
+    const std::vector<double> moved = searched_boundaries(set, current);
+    result.searched_boundaries = moved;
+    const Metric merged = current;
+    const auto merged_scaling = scaling;
+    const std::vector<bool> merged_keep = keep;
+    std::vector<std::size_t> changed;
+    for (std::size_t k = 0; k + 1 < current.pieces.size(); ++k) {
+      if (moved[k] == current.pieces[k].t_end) continue;
+      current.pieces[k].t_end = current.pieces[k + 1].t_begin = moved[k];
+      for (std::size_t c : {k, k + 1})
+        if (changed.empty() || changed.back() != c) changed.push_back(c);
+    }
+    if (!changed.empty()) {
+      // The searched layout stands only if, learned again, it explains the
+      // demonstrations significantly better than the merged one: a one-sided paired
+      // t-test at the 5 % level on the held-out demonstrations' leave-one-out RMSE (the
+      // leave-one-out means the same for every layout). Where the pieces beside a
+      // boundary do the same thing the search has nothing to find, and its pick is noise
+      // (the paper task from pieces at 1, 2.5 and 4: 3.25 searched to 4.11, leave-one-out
+      // 0.00245 -> 0.00226, RMSE gain 0.00073 +- 0.00076).
+      relearn(changed);
+      const LeaveOneOut loo(set, loo_rollouts(set, loo_nodes(merged.duration), merged.bindings), merged.duration);
+      const std::vector<double> before = loo.demo_rmse(merged), after = loo.demo_rmse(current);
+      std::vector<double> gain(before.size());
+      for (std::size_t i = 0; i < gain.size(); ++i) gain[i] = before[i] - after[i];
+      result.search_cost_merged = loo.cost(merged);
+      result.search_cost_searched = loo.cost(current);
+      result.search_gain = mean(gain);
+      result.search_gain_error = standard_error(gain);
+      result.search_kept = *result.search_gain > student_t_95(gain.size() - 1) * *result.search_gain_error;
+      if (!result.search_kept) {
+        current = merged;
+        scaling = merged_scaling;
+        keep = merged_keep;
       }
-      RefineOptions refine = options.refine;
-      refine.keep = keep;
-      refine.keep_chosen_standardized = false;  // the record no longer matches the pieces
-      if (refine.keep.empty()) refine.keep.assign(current.pieces.size(), false);
-      const Json record = current.record;
-      current = refine_metric(current, *cost, refine).metric;
-      current.record = record;
     }
   }
   result.final_distances = distances();
@@ -143,6 +218,22 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
   std::vector<double> boundaries;
   for (std::size_t k = 0; k + 1 < current.pieces.size(); ++k) boundaries.push_back(current.pieces[k].t_end);
   record["boundaries"] = boundaries;
+  if (!result.merged_boundaries.empty()) {
+    record["merged_boundaries"] = result.merged_boundaries;
+    Json search{{"rule", "each boundary where the pieces beside it explain the demonstrations best"}};
+    if (result.search_cost_merged) {
+      search["searched_boundaries"] = result.searched_boundaries;
+      search["loo_merged"] = *result.search_cost_merged;
+      search["loo_searched"] = *result.search_cost_searched;
+      search["rmse_gain"] = *result.search_gain;
+      search["rmse_gain_standard_error"] = *result.search_gain_error;
+      search["kept"] = result.search_kept ? "searched (significantly lower held-out RMSE, paired t-test at 5 %)"
+                                          : "merged (the searched layout is not significantly better)";
+    } else {
+      search["kept"] = "merged (the search moved no boundary)";
+    }
+    record["boundary_search"] = search;
+  }
   Json groups = Json::array();
   for (const auto& g : result.groups) groups.push_back(g);
   record["segments"] = groups;

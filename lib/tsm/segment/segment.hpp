@@ -11,6 +11,16 @@
 // whole metric, the others starting where they are) before the next comparison;
 // without it, the merged matrix is the duration-weighted mean of the two.
 //
+// After the merges (with relearning and the leave-one-out cost), each boundary, which
+// lies on the input's grid, is moved to where the two pieces beside it explain the
+// demonstrations best (searched_boundaries) and the two pieces are learned again; the
+// searched layout is kept when its held-out RMSE is significantly lower (a one-sided
+// paired t-test at the 5 % level over the demonstrations' leave-one-out errors):
+// on the three-sub-task task of scripts/generalize.mk the ten-piece grid's 1.8 and
+// 4.2 s became 2.11 and 3.96 (the sub-tasks change at 2 and 4) and the held-out RMSE
+// went from 0.0135 to 0.0039. Off (--no-boundary-search), boundaries stay on the
+// grid, the paper's rule.
+//
 // The automatic threshold (--auto): the adjacent distances of the input, sorted,
 // are split at their widest gap on a log scale, and the threshold is the geometric
 // mean of the two distances on either side of it; when the widest gap is less than a
@@ -30,6 +40,10 @@ namespace tsm {
 struct SegmentOptions {
   std::optional<double> threshold;   // or automatic when unset
   bool relearn = true;
+  // After the merges, with relearning and the leave-one-out cost: each boundary moved to
+  // where the two pieces beside it explain the demonstrations best, node by node, and
+  // the pieces whose range changed learned again (off: the paper's uniform grid).
+  bool boundary_search = true;
   MetricInitOptions init;            // for relearning (its pieces and times are ignored)
   RefineOptions refine;              // for relearning
   CostSpec cost;                     // for relearning
@@ -49,12 +63,26 @@ struct SegmentResult {
   std::vector<double> final_distances;
   std::vector<std::vector<std::size_t>> groups;  // the input pieces of each segment
   std::vector<Merge> merges;
+  std::vector<double> merged_boundaries;  // before the boundary search (empty without it)
+  std::vector<double> searched_boundaries;  // where the search put them (kept or not)
+  // Set when the search moved a boundary: the leave-one-out cost of the merged and of
+  // the searched layout, each learned, and the mean and standard error over the
+  // demonstrations of the RMSE the searched one gains; it is kept when significant.
+  std::optional<double> search_cost_merged, search_cost_searched, search_gain, search_gain_error;
+  bool search_kept = false;
 };
 
 // The automatic threshold for these adjacent distances, and the name of the rule used.
 std::pair<double, std::string> automatic_threshold(const std::vector<double>& distances);
 
 std::vector<double> adjacent_distances(const Metric& metric);
+
+// The boundary search (SegmentOptions::boundary_search): each boundary between two
+// pieces moved to the node time (of the leave-one-out's 10 ms grid) that minimizes the
+// left piece's per-node leave-one-out error up to it plus the right piece's after it,
+// each under its own metric, kernel and ridge (LeaveOneOut::node_errors), searched
+// between the two pieces' midpoints. Returns the boundaries (one per pair of pieces).
+std::vector<double> searched_boundaries(const DmpSet& set, const Metric& metric);
 
 SegmentResult segment(const DmpSet& set, const Metric& metric, const SegmentOptions& options);
 
