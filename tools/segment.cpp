@@ -14,7 +14,9 @@ int main(int argc, char** argv) {
   tsm::tool::describe(app,
                       "Segments a task into skills (paper section III): adjacent metric pieces whose unit-trace "
                       "matrices are closer than the threshold in Frobenius norm are merged, the closest first, and a "
-                      "merged piece is learned again (metric-init, then refinement) before the next comparison.",
+                      "merged piece is learned again (metric-init, then refinement) before the next comparison; then each "
+                      "boundary moves to where the pieces beside it explain the demonstrations best, when that is "
+                      "significantly better.",
                       "segment dmps.json --metric refined8.json -o segments.json --auto");
   std::string dmps, metric_path, output = "-";
   std::optional<double> threshold;

@@ -109,6 +109,18 @@ Eigen::MatrixXd full_metric(double alpha) {
   a << 0.7, 0.2, 0.2, 0.3;
   return alpha * a;
 }
+
+// A piece of full_metric(1) at alpha 0.4 with `kernel` (ridge 0.01 when local-linear).
+tsm::MetricPiece full_piece(tsm::Kernel kernel, double t_begin, double t_end) {
+  tsm::MetricPiece piece;
+  piece.t_begin = t_begin;
+  piece.t_end = t_end;
+  piece.M = full_metric(1.0);
+  piece.alpha = 0.4;
+  piece.kernel = kernel;
+  piece.ridge = kernel == tsm::Kernel::local_linear ? 0.01 : 0.0;
+  return piece;
+}
 }  // namespace
 
 TEST_CASE("the factor form of the leave-one-out agrees with the Gram form", "[learn][loo]") {
@@ -159,13 +171,7 @@ TEST_CASE("the leave-one-out cost of a metric does not depend on its piece layou
     for (const tsm::LeaveOneOut::Form form : {tsm::LeaveOneOut::Form::gram, tsm::LeaveOneOut::Form::factor}) {
       const tsm::LeaveOneOut loo(*set, tsm::normalized_rollouts(*set, 201), 5.0, form);
       for (const tsm::Kernel kernel : {tsm::Kernel::gaussian, tsm::Kernel::local_linear}) {
-        tsm::MetricPiece piece;
-        piece.t_begin = 0;
-        piece.t_end = 5;
-        piece.M = full_metric(1.0);
-        piece.alpha = 0.4;
-        piece.kernel = kernel;
-        piece.ridge = kernel == tsm::Kernel::local_linear ? 0.01 : 0.0;
+        const tsm::MetricPiece piece = full_piece(kernel, 0, 5);
         tsm::Metric one, three;
         one.duration = three.duration = 5;
         one.pieces = {piece};
@@ -325,13 +331,7 @@ TEST_CASE("per-node leave-one-out errors sum to the piece's and match a one-node
   for (const tsm::LeaveOneOut::Form form : {tsm::LeaveOneOut::Form::gram, tsm::LeaveOneOut::Form::factor}) {
     const tsm::LeaveOneOut loo(set, tsm::normalized_rollouts(set, 201), 5.0, form);
     for (const tsm::Kernel kernel : {tsm::Kernel::gaussian, tsm::Kernel::local_linear}) {
-      tsm::MetricPiece piece;
-      piece.t_begin = 0.5;
-      piece.t_end = 4.5;
-      piece.M = full_metric(1.0);
-      piece.alpha = 0.4;
-      piece.kernel = kernel;
-      piece.ridge = kernel == tsm::Kernel::local_linear ? 0.01 : 0.0;
+      const tsm::MetricPiece piece = full_piece(kernel, 0.5, 4.5);
       const tsm::LeaveOneOut::Piece data = loo.prepare(piece.t_begin, piece.t_end);
       REQUIRE(data.blocks.size() >= 2);
       const double whole = loo.squared_error(data, piece.alpha * piece.M, nullptr, nullptr, false,

@@ -20,7 +20,7 @@ LeaveOneOut::LeaveOneOut(const DmpSet& set, NormalizedRollouts rollouts, double 
   queries_.resize(static_cast<Eigen::Index>(set.query_names.size()), n);
   for (Eigen::Index i = 0; i < n; ++i) queries_.col(i) = set.dmps[static_cast<std::size_t>(i)].query;
   factored_ = form == Form::factor || (form == Form::automatic && n > gram_form_limit);
-  if (factored_) centred_ = queries_.colwise() - queries_.rowwise().mean();
+  centred_ = queries_.colwise() - queries_.rowwise().mean();
   // The twins, once, in fixed windows of the time axis (layout-independent; see the header).
   const std::size_t nodes = rollouts_.nodes;
   const std::size_t windows = n <= window_twin_limit ? std::min<std::size_t>(twin_windows, nodes) : 1;
@@ -255,6 +255,34 @@ struct LocalLinearGradient {
   }
 };
 
+// The Gaussian weights' gradient, dC/dA = sum_i sum_k c_ik (q_i - q_k)(q_i - q_k)^T
+// (the header's formula, c_ik = w_ik (gbar_i - g_ik)), summed as
+// C diag(s + c) C^T - C U^T - U C^T with C the centred queries, s_i = sum_k c_ik,
+// c_k = sum_i c_ik and u_i = sum_k c_ik q_k: one q x n x q product at the end instead
+// of an outer product per pair (a quarter of the Gram form's time at 15
+// demonstrations). Both forms use it.
+struct PairSums {
+  Eigen::VectorXd s, columns;
+  Eigen::MatrixXd u;
+  PairSums(Eigen::Index q, Eigen::Index n) : s(Eigen::VectorXd::Zero(n)), columns(Eigen::VectorXd::Zero(n)), u(Eigen::MatrixXd::Zero(q, n)) {}
+  void add(Eigen::Index i, const Eigen::VectorXd& c, const Eigen::MatrixXd& centred) {
+    s(i) += c.sum();
+    columns += c;
+    u.col(i).noalias() += centred * c;
+  }
+  void add(Eigen::Index i, Eigen::Index k, double c, const Eigen::MatrixXd& centred) {
+    s(i) += c;
+    columns(k) += c;
+    u.col(i).noalias() += c * centred.col(k);
+  }
+  Eigen::MatrixXd gradient(const Eigen::MatrixXd& centred) const {
+    const Eigen::MatrixXd cu = centred * u.transpose();  // sum_i q_i u_i^T
+    Eigen::MatrixXd out = centred * (s + columns).asDiagonal() * centred.transpose();
+    out -= cu + cu.transpose();
+    return out;
+  }
+};
+
 void group_by_twins(const std::vector<const LeaveOneOut::Piece*>& parts, Eigen::Index i, std::vector<std::size_t>& first) {
   first.resize(parts.size());
   const auto at = static_cast<std::size_t>(i);
@@ -279,7 +307,8 @@ double LeaveOneOut::gram_error(const std::vector<const Piece*>& parts, const Eig
   Eigen::VectorXd kernel(n);
   LocalLinearGradient ll(q, n);
   double total = 0;
-  Eigen::VectorXd w(n), g(n), d(n), yw;
+  Eigen::VectorXd w(n), g(n), d(n), c(n), yw;
+  PairSums pairs(gradient && !local && !nearest_only ? q : 0, gradient && !local && !nearest_only ? n : 0);
   Eigen::Index direct_rows = 0;
   for (const Piece* part : parts) direct_rows = std::max(direct_rows, part->direct.rows());
   yw.resize(direct_rows);
@@ -350,21 +379,17 @@ double LeaveOneOut::gram_error(const std::vector<const Piece*>& parts, const Eig
       g *= 2;
       ll.add(fit, kernel, e, g, weighting.ridge, *gradient);
     } else if (gradient && !nearest_only) {
-      w(i) += 1;
+      w(i) += 1;  // 0 again: the held-out one and its twins have no weight
       g *= 2;
-      double gbar = 0;
-      for (Eigen::Index k = 0; k < n; ++k)
-        if (kept(k)) gbar += w(k) * g(k);
-      for (Eigen::Index k = 0; k < n; ++k) {
-        if (!kept(k)) continue;
-        diff = queries_.col(i) - queries_.col(k);
-        gradient->noalias() += (w(k) * (gbar - g(k))) * diff * diff.transpose();
-      }
+      const double gbar = w.dot(g);
+      c = w.cwiseProduct(Eigen::VectorXd::Constant(n, gbar) - g);
+      pairs.add(i, c, centred_);
     }
     out[static_cast<std::size_t>(i)] = 0;
     for (Eigen::Index k : twins) out[static_cast<std::size_t>(k)] = 0;
    }
   }
+  if (gradient && !local && !nearest_only) *gradient += pairs.gradient(centred_);
   return total;
 }
 
@@ -384,16 +409,11 @@ double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const E
       (split.eigenvectors() * split.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal()).transpose() * centred_;
   constexpr double inf = std::numeric_limits<double>::infinity();
   const Eigen::MatrixXd aq = nearest_only ? Eigen::MatrixXd(A * queries_) : Eigen::MatrixXd();
-  Eigen::VectorXd d(n), fv(r), column_sums, s, g(n), w(n), c(n), kbuf(n);
+  Eigen::VectorXd d(n), fv(r), g(n), w(n), c(n), kbuf(n);
   Eigen::MatrixXd ubuf(queries_.rows(), n);
-  Eigen::MatrixXd u;
   LocalLinearGradient ll(q, n);
   Eigen::MatrixXd ll_gradient = Eigen::MatrixXd::Zero(q, q);  // the local-linear part, analytic
-  if (gradient) {
-    column_sums = Eigen::VectorXd::Zero(n);
-    s = Eigen::VectorXd::Zero(n);
-    u = Eigen::MatrixXd::Zero(q, n);
-  }
+  PairSums pairs(gradient ? q : 0, gradient ? n : 0);
   std::vector<Eigen::Index> index;
   std::vector<double> weight;
   index.reserve(static_cast<std::size_t>(n));
@@ -467,9 +487,7 @@ double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const E
           g *= 2;
           const double gbar = w.dot(g);
           c = w.cwiseProduct(Eigen::VectorXd::Constant(n, gbar) - g);
-          s(i) += c.sum();
-          column_sums += c;
-          u.col(i).noalias() += centred_ * c;
+          pairs.add(i, c, centred_);
         }
       } else {
         index.clear();
@@ -518,9 +536,7 @@ double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const E
           for (std::size_t m = 0; m < index.size(); ++m) gbar += weight[m] * g(static_cast<Eigen::Index>(m));
           for (std::size_t m = 0; m < index.size(); ++m) {
             const double cm = weight[m] * (gbar - g(static_cast<Eigen::Index>(m)));
-            s(i) += cm;
-            column_sums(index[m]) += cm;
-            u.col(i).noalias() += cm * centred_.col(index[m]);
+            pairs.add(i, index[m], cm, centred_);
           }
         }
       }
@@ -531,8 +547,7 @@ double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const E
   }
   const double scale = static_cast<double>(n) / static_cast<double>(held);
   if (gradient && !nearest_only) {
-    const Eigen::MatrixXd cu = centred_ * u.transpose();  // sum_i q_i u_i^T
-    gradient->noalias() = centred_ * (s + column_sums).asDiagonal() * centred_.transpose() - cu - cu.transpose();
+    *gradient = pairs.gradient(centred_);
     if (local) *gradient += ll_gradient;
     *gradient *= scale;
   }

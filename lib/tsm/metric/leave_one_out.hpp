@@ -157,7 +157,7 @@ class LeaveOneOut {
 
   NormalizedRollouts rollouts_;
   Eigen::MatrixXd queries_;  // q x n
-  Eigen::MatrixXd centred_;  // q x n, queries_ minus their mean (the factor form's distances)
+  Eigen::MatrixXd centred_;  // q x n, queries_ minus their mean (the factor form's distances, both forms' gradients)
   double duration_;
   bool factored_ = false;
   Eigen::Index dofs_;
