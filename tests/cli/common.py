@@ -7,6 +7,8 @@ import unittest
 
 BIN = os.environ.get("TSM_BIN", os.path.join(os.path.dirname(__file__), "..", "..", "build", "bin"))
 SOURCE = os.environ.get("TSM_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", ".."))
+# scripts/test's second pass runs the suites under the sanitizers.
+SANITIZED = os.environ.get("TSM_SANITIZED") == "1"
 LASA = os.environ.get("TSM_LASA_DIR", os.path.join(SOURCE, "..", "shared", "data", "lasa"))
 
 

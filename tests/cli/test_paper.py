@@ -9,10 +9,14 @@ import tempfile
 import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
-from common import BIN, SOURCE  # noqa: E402
+from common import BIN, SANITIZED, SOURCE  # noqa: E402
 
 
 class PaperMakefile(unittest.TestCase):
+    # Under the sanitizers: Make's behaviour is not theirs to check, and every tool and
+    # the library code it runs are exercised there by the other suites (74 s of the
+    # pass's 325 s; the three-sub-task task's segmentation by tests/segment).
+    @unittest.skipIf(SANITIZED, "the paper experiment's Makefile end to end: not under the sanitizers")
     def test_pipeline(self):
         with tempfile.TemporaryDirectory(prefix="tsm-paper-") as out:
             make = ["make", "-f", os.path.join(SOURCE, "scripts", "paper.mk"), f"BIN={BIN}", f"OUT={out}", "PLOTS=0",

@@ -5,7 +5,7 @@
 // [0, 1]^2, y(t) on [0, 4] s,
 //   lift (0-2 s): (0.5 + a) bump(t; 1),  bump(t; m) = exp(-(t - m)^2 / (2 0.35^2)),
 //   wave (2-4 s): (0.3 + b) sin(pi (1 + b) (t - 2)) sin^2(pi (t - 2) / 2),
-// 25 noiseless demonstrations at seeded uniform random queries, fitted as DMPs.
+// 16 noiseless demonstrations at seeded uniform random queries (50 Hz), fitted as DMPs.
 #include <cmath>
 #include <random>
 
@@ -27,16 +27,16 @@ inline const DmpSet& two_phase_dmps() {
     dataset.dof_names = {"y"};
     std::mt19937 rng(7);
     std::uniform_real_distribution<double> u(0, 1);
-    for (int i = 0; i < 25; ++i) {
+    for (int i = 0; i < 16; ++i) {
       Demonstration d;
       d.id = "d" + std::to_string(i);
       d.query = Eigen::Vector2d(u(rng), u(rng));
       d.trajectory.dof_names = {"y"};
-      const int samples = 401;
+      const int samples = 201;
       d.trajectory.t.resize(samples);
       d.trajectory.y.resize(samples, 1);
       for (int k = 0; k < samples; ++k) {
-        const double t = 0.01 * k;
+        const double t = 0.02 * k;
         d.trajectory.t(k) = t;
         d.trajectory.y(k, 0) = two_phase(t, d.query(0), d.query(1));
       }

@@ -78,7 +78,7 @@ Metric LooCost::rechoose_kernels(const Metric& metric, const std::vector<bool>& 
       MetricPiece candidate = current;
       candidate.kernel = kernel;
       candidate.ridge = kernel == Kernel::local_linear ? ridge : 0.0;
-      tune_bandwidth(loo_, data, candidate);
+      tune_bandwidth(loo_, data, candidate, {}, true);  // coarse: the search after a switch refines alpha
       std::vector<double> r = rmse(candidate);
       const double c = cost_of(r);
       if (c < best_cost) {
