@@ -43,7 +43,6 @@ int main(int argc, char** argv) {
     const std::unique_ptr<tsm::MetricCost> cost = tsm::make_cost(refine_cli.cost(set), set, initial);
     tsm::RefineOptions options = refine_cli.refine(cost->differentiable());
     options.log_piece_costs = !log_path.empty();
-    options.rechoose_kernel = cost->name() == "loo" && tsm::kernels_chosen(initial);
 
     const bool show_progress = !quiet && ::isatty(STDERR_FILENO);
     const auto started = std::chrono::steady_clock::now();

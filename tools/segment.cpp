@@ -59,9 +59,6 @@ int main(int argc, char** argv) {
     }
     options.cost = refine_cli.cost(set);
     options.refine = refine_cli.refine(tsm::make_cost(options.cost, set, metric)->differentiable());
-    // Kernels chosen by the leave-one-out are chosen again at each relearned piece's
-    // refined matrix, as metric-refine does.
-    options.refine.rechoose_kernel = options.cost.leave_one_out() && !options.init.kernel && tsm::kernels_chosen(metric);
     const tsm::SegmentResult result = tsm::segment(set, metric, options);
     tsm::write_output_file(output, tsm::to_json_text(tsm::metric_to_json(result.metric)));
     if (quiet) return;

@@ -6,6 +6,7 @@
 #include "support/paper_fixture.hpp"
 #include "support/two_phase_fixture.hpp"
 #include "tsm/learn/refine.hpp"
+#include "tsm/metric/bindings.hpp"
 #include "tsm/segment/segment.hpp"
 
 namespace {
@@ -99,7 +100,8 @@ TEST_CASE("the boundary search moves a boundary off the grid to where the sub-ta
     p.ridge = 0.01;
     metric.pieces.push_back(p);
   }
-  const std::vector<double> moved = tsm::searched_boundaries(set, metric);
+  const tsm::LeaveOneOut loo(set, tsm::loo_rollouts(set, tsm::loo_nodes(metric.duration), metric.bindings), metric.duration);
+  const std::vector<double> moved = tsm::searched_boundaries(loo, metric);
   REQUIRE(moved.size() == 1);
   std::cout << "two-sub-task task, boundary 1.6 searched: " << moved[0] << "\n";
   CHECK(moved[0] > 1.9);

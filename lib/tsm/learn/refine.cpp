@@ -194,7 +194,7 @@ RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const 
                            const SearchProgress& progress) {
   RefineResult first = refine_once(initial, cost, options, progress);
   const auto* loo = dynamic_cast<const LooCost*>(&cost);
-  if (!options.rechoose_kernel || !loo || first.ended_worse) return first;
+  if (!options.rechoose_kernel.value_or(kernels_chosen(initial)) || !loo || first.ended_worse) return first;
   std::vector<KernelSwitch> switches;
   const Metric rechosen = loo->rechoose_kernels(first.metric, first.kept, options.ridge_candidates, switches);
   Json record = first.metric.record;

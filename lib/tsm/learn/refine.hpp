@@ -57,9 +57,9 @@ struct RefineOptions {
   bool log_piece_costs = false;
   // The loo cost: after the search, each piece's kernel and ridge chosen again at its
   // refined matrix (LooCost::rechoose_kernels, from ridge_candidates), and the metric
-  // refined again from there when a piece switched. metric-refine and segment set it
-  // when metric-init chose the kernels (its --kernel loo, the default).
-  bool rechoose_kernel = false;
+  // refined again from there when a piece switched. Unset: when metric-init chose the
+  // initial metric's kernels (kernels_chosen: its --kernel loo, the default).
+  std::optional<bool> rechoose_kernel;
   std::vector<double> ridge_candidates = default_ridge_candidates;
 };
 

@@ -38,8 +38,7 @@ std::pair<double, std::string> automatic_threshold(const std::vector<double>& di
 }
 
 // A boundary moves at most half of either piece beside it, so the searches do not interact.
-std::vector<double> searched_boundaries(const DmpSet& set, const Metric& metric) {
-  const LeaveOneOut loo(set, loo_rollouts(set, loo_nodes(metric.duration), metric.bindings), metric.duration);
+std::vector<double> searched_boundaries(const LeaveOneOut& loo, const Metric& metric) {
   std::vector<double> out;
   for (std::size_t k = 0; k + 1 < metric.pieces.size(); ++k) {
     const MetricPiece& left = metric.pieces[k];
@@ -171,7 +170,9 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
   }
   if (options.relearn && options.boundary_search && options.cost.leave_one_out() && current.pieces.size() > 1) {
     for (std::size_t k = 0; k + 1 < current.pieces.size(); ++k) result.merged_boundaries.push_back(current.pieces[k].t_end);
-    const std::vector<double> moved = searched_boundaries(set, current);
+    // One leave-one-out for the search and the test (it does not depend on the layout).
+    const LeaveOneOut loo(set, loo_rollouts(set, loo_nodes(current.duration), current.bindings), current.duration);
+    const std::vector<double> moved = searched_boundaries(loo, current);
     result.searched_boundaries = moved;
     const Metric merged = current;
     const auto merged_scaling = scaling;
@@ -192,12 +193,18 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
       // (the paper task from pieces at 1, 2.5 and 4: 3.25 searched to 4.11, leave-one-out
       // 0.00245 -> 0.00226, RMSE gain 0.00073 +- 0.00076).
       relearn(changed);
-      const LeaveOneOut loo(set, loo_rollouts(set, loo_nodes(merged.duration), merged.bindings), merged.duration);
       const std::vector<double> before = loo.demo_rmse(merged), after = loo.demo_rmse(current);
       std::vector<double> gain(before.size());
-      for (std::size_t i = 0; i < gain.size(); ++i) gain[i] = before[i] - after[i];
-      result.search_cost_merged = loo.cost(merged);
-      result.search_cost_searched = loo.cost(current);
+      // The cost is the mean of the demonstrations' squared RMSEs (every demonstration
+      // held out once, all nodes): no evaluation beyond the RMSEs.
+      double merged_cost = 0, searched_cost = 0;
+      for (std::size_t i = 0; i < gain.size(); ++i) {
+        gain[i] = before[i] - after[i];
+        merged_cost += before[i] * before[i];
+        searched_cost += after[i] * after[i];
+      }
+      result.search_cost_merged = merged_cost / static_cast<double>(gain.size());
+      result.search_cost_searched = searched_cost / static_cast<double>(gain.size());
       result.search_gain = mean(gain);
       result.search_gain_error = standard_error(gain);
       result.search_kept = *result.search_gain > student_t_95(gain.size() - 1) * *result.search_gain_error;

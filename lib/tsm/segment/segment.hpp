@@ -82,7 +82,7 @@ std::vector<double> adjacent_distances(const Metric& metric);
 // left piece's per-node leave-one-out error up to it plus the right piece's after it,
 // each under its own metric, kernel and ridge (LeaveOneOut::node_errors), searched
 // between the two pieces' midpoints. Returns the boundaries (one per pair of pieces).
-std::vector<double> searched_boundaries(const DmpSet& set, const Metric& metric);
+std::vector<double> searched_boundaries(const LeaveOneOut& loo, const Metric& metric);
 
 SegmentResult segment(const DmpSet& set, const Metric& metric, const SegmentOptions& options);
 
