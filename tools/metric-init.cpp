@@ -70,6 +70,11 @@ int main(int argc, char** argv) {
                  "LASA: x=x0 y=y0)")
       ->delimiter(',');
   app.add_option("--bind-goal", bind_goal, "DOF=QUERY: roll the blend out to the query variable's value")->delimiter(',');
+  std::string transport;
+  app.add_option("--transport", transport,
+                 "how the start bindings carry the demonstrations: offset (the DMP's own start adaptation) or "
+                 "similarity (each demonstration rotated and scaled about the mean goal onto the bound start; needs "
+                 "every DOF's start bound; the default where it applies, else offset)");
   bool no_bind = false;
   app.add_flag("--no-bind", no_bind,
                "no query bindings (by default a query variable equal to a DOF's start or goal in every demonstration "
@@ -106,6 +111,9 @@ int main(int argc, char** argv) {
     else if (matrix == "loo") options.shape.reset();
     else throw tsm::UsageError("--matrix: expected loo, mds or standardized");
     options.rho = rho;
+    if (transport == "similarity") options.transport = tsm::QueryBinding::Transport::similarity;
+    else if (transport == "offset") options.transport = tsm::QueryBinding::Transport::offset;
+    else if (!transport.empty()) throw tsm::UsageError("--transport: expected offset or similarity");
     // Progress on stderr when it is a terminal, one line rewritten in place.
     const bool show_progress = !quiet && ::isatty(STDERR_FILENO);
     const auto started = std::chrono::steady_clock::now();
@@ -146,6 +154,7 @@ int main(int argc, char** argv) {
       for (const tsm::QueryBinding& b : metric.bindings)
         tsm::tool::note("query " + b.query + " bound to the " +
                         (b.to == tsm::QueryBinding::To::start ? "start" : "goal") + " of " + b.dof +
+                        (b.transport == tsm::QueryBinding::Transport::similarity ? ", similarity transport" : "") +
                         " (equal in every demonstration; --no-bind blends it instead)");
     for (std::size_t p = 0; p < metric.pieces.size(); ++p) {
       const tsm::MetricPiece& piece = metric.pieces[p];

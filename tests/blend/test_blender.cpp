@@ -234,6 +234,35 @@ TEST_CASE("Blender::step allocates nothing, also when the query changes every st
   CHECK(y.allFinite());
 }
 
+TEST_CASE("under the similarity transport too, step and reset allocate nothing, and the blend starts at the query",
+          "[blend][bindings]") {
+  std::mt19937_64 rng(13);
+  tsm::DmpSet set = random_set(rng, 9, 3, 3, false);
+  // Starts on one side of the goals, each query its start: every DOF's start bound.
+  for (tsm::Dmp& dmp : set.dmps) {
+    dmp.start = dmp.goal + Eigen::Vector3d(3, 1.5, -1) + 0.4 * dmp.query;
+    dmp.query = dmp.start;
+  }
+  tsm::Metric metric = one_piece(rng, 3, 1.0);
+  for (int d = 0; d < 3; ++d)
+    metric.bindings.push_back({"q" + std::to_string(d), "y" + std::to_string(d), tsm::QueryBinding::To::start,
+                               tsm::QueryBinding::Transport::similarity});
+  const Eigen::Vector3d start = set.dmps[0].start + Eigen::Vector3d(0.5, -0.3, 0.2);
+  tsm::Blender blender(set, metric, start, {});
+  Eigen::VectorXd y(3);
+  Eigen::Vector3d q = start;
+  const std::size_t allocations = tsm::test::allocations_during([&] {
+    blender.reset(start);
+    for (int k = 0; k <= 1500; ++k) {
+      q(0) = start(0) + 0.001 * k;
+      blender.step(k * 1e-3, q, y);
+      if (k == 0) CHECK((y - start).norm() < 1e-9);  // (CHECK allocates nothing when it passes)
+    }
+  });
+  CHECK(allocations == 0);
+  CHECK(y.allFinite());
+}
+
 TEST_CASE("a query far from every demonstration blends to the nearest one", "[blend]") {
   std::mt19937_64 rng(5);
   const tsm::DmpSet set = random_set(rng, 5, 2, 2, true);

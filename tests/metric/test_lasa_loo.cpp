@@ -19,6 +19,7 @@
 #include <iomanip>
 #include <iostream>
 
+#include "tsm/blend/blender.hpp"
 #include "tsm/dmp/fit.hpp"
 #include "tsm/dmp/normalized_rollouts.hpp"
 #include "tsm/io/dataset.hpp"
@@ -38,8 +39,7 @@ double quantile(std::vector<double> v, double p) {
 
 // RMSE of blending `held` from `others` under `piece`, over the normalized nodes.
 double blend_error(const tsm::DmpSet& others, const tsm::MetricPiece& piece, const tsm::NormalizedRollouts& mine,
-                   const tsm::NormalizedRollouts& theirs, const Eigen::VectorXd& query, bool nearest,
-                   bool bind_start = false) {
+                   const tsm::NormalizedRollouts& theirs, const Eigen::VectorXd& query, bool nearest) {
   Eigen::MatrixXd queries(query.size(), static_cast<Eigen::Index>(others.dmps.size()));
   for (std::size_t j = 0; j < others.dmps.size(); ++j) queries.col(static_cast<Eigen::Index>(j)) = others.dmps[j].query;
   tsm::KernelWeights kernel(queries);
@@ -51,16 +51,22 @@ double blend_error(const tsm::DmpSet& others, const tsm::MetricPiece& piece, con
     w.setZero();
     w(best) = 1;
   }
-  // With the start bound to the query (x0, y0 is the start point), the blend is rolled
-  // out from it: + (q - blended start) h(s) (metric bindings, blend/blender.hpp).
-  const Eigen::VectorXd offset = bind_start ? Eigen::VectorXd(query - theirs.node_positions(0) * w)
-                                            : Eigen::VectorXd::Zero(query.size());
+  double sum = 0;
+  for (std::size_t k = 0; k < mine.nodes; ++k)
+    sum += (theirs.node_positions(k) * w - mine.node_positions(k).col(0)).squaredNorm();
+  return std::sqrt(sum / static_cast<double>(mine.nodes * static_cast<std::size_t>(mine.positions.rows())));
+}
+
+// The same for a metric with bindings, by the Blender itself (which applies them:
+// the offset or the similarity transport), sampled at the normalized nodes.
+double bound_blend_error(const tsm::DmpSet& others, const tsm::Metric& metric, const tsm::NormalizedRollouts& mine,
+                         const Eigen::VectorXd& query) {
+  tsm::Blender blender(others, metric, query);
+  Eigen::VectorXd y(mine.positions.rows());
   double sum = 0;
   for (std::size_t k = 0; k < mine.nodes; ++k) {
-    const double s = static_cast<double>(k) / static_cast<double>(mine.nodes - 1);
-    sum += (theirs.node_positions(k) * w + offset * tsm::unit_start_response(others.formulation, s) -
-            mine.node_positions(k).col(0))
-               .squaredNorm();
+    blender.step(blender.duration() * static_cast<double>(k) / static_cast<double>(mine.nodes - 1), query, y);
+    sum += (y - mine.node_positions(k).col(0)).squaredNorm();
   }
   return std::sqrt(sum / static_cast<double>(mine.nodes * static_cast<std::size_t>(mine.positions.rows())));
 }
@@ -70,7 +76,7 @@ TEST_CASE("LASA leave-one-out: MDS metric beside nearest neighbour and a tuned i
   const std::vector<std::filesystem::path> manifests = tsm::test::lasa_manifests();
   REQUIRE(manifests.size() == 30);
   const std::size_t nodes = 201;
-  std::vector<double> mds, nn, iso, mds_ll, iso_ll, mds_g, choice, bound_mds, bound_iso;  // relative to the held-out demonstration's bounding-box diagonal
+  std::vector<double> mds, nn, iso, mds_ll, iso_ll, mds_g, choice, bound_mds, bound_iso, bound_offset;  // relative to the held-out demonstration's bounding-box diagonal
   int mds_beats_nn = 0, mds_beats_iso = 0;
   std::cout << std::fixed << std::setprecision(2)
             << "shape: median RMSE / bbox diagonal (%) of MDS metric | nearest neighbour | tuned isotropic\n";
@@ -96,7 +102,10 @@ TEST_CASE("LASA leave-one-out: MDS metric beside nearest neighbour and a tuned i
       const double e_mds = blend_error(others, learned.pieces[0], mine, theirs, q, false) / diagonal;
       const tsm::Metric defaults = tsm::init_metric(others, {});
       REQUIRE(defaults.bindings.size() == 2);
-      bound_mds.push_back(blend_error(others, defaults.pieces[0], mine, theirs, q, false, true) / diagonal);
+      bound_mds.push_back(bound_blend_error(others, defaults, mine, q) / diagonal);
+      tsm::MetricInitOptions offset_options;
+      offset_options.transport = tsm::QueryBinding::Transport::offset;
+      bound_offset.push_back(bound_blend_error(others, tsm::init_metric(others, offset_options), mine, q) / diagonal);
 
       tsm::MetricPiece isotropic;
       isotropic.M = Eigen::MatrixXd::Identity(q.size(), q.size()) / static_cast<double>(q.size());
@@ -108,7 +117,9 @@ TEST_CASE("LASA leave-one-out: MDS metric beside nearest neighbour and a tuned i
       tsm::MetricPiece isotropic_bound = isotropic;
       tsm::tune_bandwidth(tsm::LeaveOneOut(others, tsm::loo_rollouts(others, nodes, defaults.bindings), learned.duration),
                           isotropic_bound);
-      bound_iso.push_back(blend_error(others, isotropic_bound, mine, theirs, q, false, true) / diagonal);
+      tsm::Metric isotropic_metric = defaults;
+      isotropic_metric.pieces = {isotropic_bound};
+      bound_iso.push_back(bound_blend_error(others, isotropic_metric, mine, q) / diagonal);
       const double e_nn = blend_error(others, isotropic, mine, theirs, q, true) / diagonal;
       // The same two metrics with local-linear weights, alpha and ridge by the leave-one-out.
       tsm::MetricInitOptions local = unbound, gaussian = unbound;
@@ -169,6 +180,7 @@ TEST_CASE("LASA leave-one-out: MDS metric beside nearest neighbour and a tuned i
   line("MDS local-linear", mds_ll);
   line("isotropic local-linear", iso_ll);
   line("defaults, start bound", bound_mds);
+  line("the same, offset", bound_offset);
   line("isotropic, start bound", bound_iso);
   std::cout << "  MDS metric better than nearest neighbour on " << mds_beats_nn << " / 210, than tuned isotropic on "
             << mds_beats_iso << " / 210\n";

@@ -6,6 +6,7 @@
 
 #include "tsm/dmp/normalized_rollouts.hpp"
 #include "tsm/io/errors.hpp"
+#include "tsm/metric/bindings.hpp"
 
 namespace tsm {
 
@@ -85,6 +86,28 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
   for (Eigen::Index j = 0; j < nodes; ++j)
     for (Eigen::Index i = 0; i < demos_; ++i)
       node_speed_.col(j) = node_speed_.col(j).cwiseMax(rollouts_->slopes.col(j * demos_ + i).cwiseAbs() / durations_(i));
+  similarity_ = uses_similarity(set, metric.bindings);
+  if (similarity_) {
+    const SimilarityFrame frame = *similarity_frame(set);
+    frame_centre_ = frame.centre;
+    frame_reference_ = frame.reference;
+    similarity_query_.assign(static_cast<std::size_t>(dofs_), 0);
+    for (const Bound& b : bound_) similarity_query_[static_cast<std::size_t>(b.dof)] = b.query;
+    bound_.clear();  // no offsets: the frame carries the start
+    auto moved = std::make_shared<NormalizedRollouts>(*rollouts_);
+    for (Eigen::Index i = 0; i < demos_; ++i) {
+      const Eigen::MatrixXd to_frame = scaled_rotation(Eigen::VectorXd(starts_.col(i) - frame_centre_), frame_reference_);
+      for (Eigen::Index j = 0; j < nodes; ++j) {
+        const Eigen::Index col = j * demos_ + i;
+        moved->positions.col(col) = to_frame * (moved->positions.col(col) - frame_centre_);
+        moved->slopes.col(col) = to_frame * moved->slopes.col(col);
+      }
+    }
+    rollouts_ = std::move(moved);
+    frame_start_.resize(dofs_);
+    frame_out_.resize(dofs_);
+    to_query_.resize(dofs_, dofs_);
+  }
   reset(initial_query);
 }
 
@@ -108,6 +131,11 @@ void Blender::reset(const Eigen::Ref<const Eigen::VectorXd>& query) {
   // Bound starts: the offset from the blended start, fixed for the run (the movement
   // starts there). Bound goals: the value to reach, moved by eq. 3 on query changes.
   start_offset_.setZero();
+  if (similarity_) {
+    for (Eigen::Index d = 0; d < dofs_; ++d) frame_start_(d) = query_(similarity_query_[static_cast<std::size_t>(d)]);
+    frame_start_ -= frame_centre_;
+    scaled_rotation(frame_reference_, frame_start_, to_query_);
+  }
   for (const Bound& b : bound_) {
     if (b.start) start_offset_(b.dof) = query_(b.query) - starts_.row(b.dof).dot(weights_);
     else goal_value_(b.dof) = goal_target_(b.dof) = query_(b.query);
@@ -139,12 +167,23 @@ double Blender::adaptive_rate(double t) {
   const double s = t / duration_;
   const double window = options_.speed_window / duration_;
   // The gap the transition has to close, at the change and one window later.
+  // (In the similarity frame, the gaps are turned back to the DOFs' own units.)
   blend_at(s, target_, gap_a_);
   blend_at(s, weights_, gap_b_);
-  gap_ = (gap_a_ - gap_b_).cwiseAbs();
+  gap_a_ -= gap_b_;
+  if (similarity_) {
+    frame_out_.noalias() = to_query_ * gap_a_;
+    gap_a_ = frame_out_;
+  }
+  gap_ = gap_a_.cwiseAbs();
   blend_at(s + window, target_, gap_a_);
   blend_at(s + window, weights_, gap_b_);
-  gap_ = gap_.cwiseMax((gap_a_ - gap_b_).cwiseAbs());
+  gap_a_ -= gap_b_;
+  if (similarity_) {
+    frame_out_.noalias() = to_query_ * gap_a_;
+    gap_a_ = frame_out_;
+  }
+  gap_ = gap_.cwiseMax(gap_a_.cwiseAbs());
   if (!(gap_.maxCoeff() > 0)) return kInfinity;
   // The fastest demonstration within the window, in its own time.
   const auto last = static_cast<Eigen::Index>(nodes_ - 1);
@@ -189,6 +228,10 @@ void Blender::step(double t, const Eigen::Ref<const Eigen::VectorXd>& query, Eig
     event_.piece = piece_;
   }
   blend_at(t / duration_, weights_, y);
+  if (similarity_) {
+    frame_out_.noalias() = to_query_ * y;
+    y = frame_centre_ + frame_out_;
+  }
   if (!bound_.empty()) bound_offsets(t / duration_, y);
 }
 

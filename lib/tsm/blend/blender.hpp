@@ -89,7 +89,8 @@ class Blender {
   long weight_fallbacks() const { return kernel_.fallbacks(); }
   std::size_t grid_nodes() const { return nodes_; }
 
-  // sum_i w_i y_i(s) at normalized time s, for any weights w. No allocation.
+  // sum_i w_i y_i(s) at normalized time s, for any weights w (under the similarity
+  // transport, of the demonstrations in its frame). No allocation.
   void blend_at(double s, const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::Ref<Eigen::VectorXd> out) const;
 
  private:
@@ -121,6 +122,13 @@ class Blender {
     bool start;
   };
   std::vector<Bound> bound_;
+  // The similarity transport (metric/bindings.hpp): the rollouts hold each
+  // demonstration in the frame, z_i = S(u_i -> e) (y_i - c), and the output is
+  // c + S(e -> q - c) sum_i w_i z_i with q the bound start, fixed at reset.
+  bool similarity_ = false;
+  std::vector<Eigen::Index> similarity_query_;  // per DOF, the query variable bound to its start
+  Eigen::VectorXd frame_centre_, frame_reference_, frame_start_, frame_out_;
+  Eigen::MatrixXd to_query_;
   Eigen::MatrixXd starts_, goals_;             // dofs x demos
   Eigen::VectorXd start_offset_, goal_value_, goal_target_;  // per DOF (goal_*: the bound goal, moving by eq. 3)
   Formulation formulation_;

@@ -17,6 +17,11 @@ struct NormalizedRollouts {
   Eigen::Index demos = 0;
   Eigen::MatrixXd positions;   // dofs x (demos * nodes): node j is columns [j demos, (j + 1) demos)
   Eigen::MatrixXd slopes;      // dy/ds (= tau y'), same layout
+  // Per demonstration, the factor a leave-one-out multiplies its squared error by
+  // (empty: 1). The similarity transport's samples are each demonstration in a common
+  // frame, and a held-out one's error there is its real error over its scale squared
+  // (metric/bindings.hpp).
+  Eigen::VectorXd error_weights;
 
   auto node_positions(std::size_t j) const { return positions.middleCols(static_cast<Eigen::Index>(j) * demos, demos); }
   auto node_slopes(std::size_t j) const { return slopes.middleCols(static_cast<Eigen::Index>(j) * demos, demos); }

@@ -14,6 +14,8 @@
 // z_i. `remove_bound_parts` makes those samples; every leave-one-out of a metric with
 // bindings uses them, so the metric is learned for the blend that `blend` will run.
 #include <cstddef>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "tsm/dmp/dmp.hpp"
@@ -21,6 +23,48 @@
 #include "tsm/metric/metric.hpp"
 
 namespace tsm {
+
+// The similarity transport (metric.hpp). With c the mean goal and u_i = y0_i - c each
+// demonstration's start offset from it, S(a -> b) the scaled rotation taking a to b
+// (|b| / |a| times the rotation by the angle between them in their plane; a 2-D one
+// is a complex multiplication) and e a unit reference direction, the samples are
+// each demonstration in the reference frame,
+//
+//   z_i(s) = S(u_i -> e) (y_i(s) - c),
+//
+// and the blend at a query with start q is y(s) = c + S(e -> q - c) sum_i w_i z_i(s):
+// each demonstration rotated and scaled about c so that its start lands on q (as the
+// DMP's transformation system is linear and the same in every DOF, that is the
+// rollout of its forcing term and goal rotated and scaled). It starts at q because
+// z_i(0) = e for every i and the weights sum to one. A held-out demonstration j is
+// then blended as c + S(e -> u_j) sum_i w_i z_i, and its squared error is
+// |u_j|^2 ||sum_i w_i z_i - z_j||^2: a leave-one-out on the z_i with error weights
+// |u_j|^2. In 2-D, S(e -> u) S(u_i -> e) = S(u_i -> u) whatever e; in more
+// dimensions e is the mean direction of the u_i.
+struct SimilarityFrame {
+  Eigen::VectorXd centre;     // c, per DOF
+  Eigen::VectorXd reference;  // e, unit
+};
+// The scaled rotation taking `from` to `to` (both nonzero, else UsageError; in 3 or
+// more dimensions not opposite). The second form writes it into `out` (n x n) and
+// allocates nothing (the Blender's reset).
+Eigen::MatrixXd scaled_rotation(const Eigen::VectorXd& from, const Eigen::VectorXd& to);
+void scaled_rotation(const Eigen::Ref<const Eigen::VectorXd>& from, const Eigen::Ref<const Eigen::VectorXd>& to,
+                     Eigen::Ref<Eigen::MatrixXd> out);
+// The frame of `set`'s demonstrations, or unset with the reason in `why` when the
+// transport does not apply: fewer than two demonstrations, a start within 5 % of the
+// largest start offset from the mean goal (a start at the goal cannot be rotated
+// onto another), or, in 3 or more dimensions, offsets whose mean direction is shorter
+// than 0.1 (spread all around the goal) or a start opposite to it.
+std::optional<SimilarityFrame> similarity_frame(const DmpSet& set, std::string* why = nullptr);
+// Whether the similarity transport could carry `bindings`' starts: every DOF's start
+// bound, no goal, and the frame exists (the reason in `why` when not). metric-init's
+// default transport: on LASA's handwriting it took the isotropic Gaussian from 5.70 %
+// to 5.54 % and the defaults from 5.76 % to 5.58 % (scripts/generalize.mk).
+bool similarity_applies(const DmpSet& set, const std::vector<QueryBinding>& bindings, std::string* why = nullptr);
+// True when `bindings` ask for the similarity transport; then UsageError unless every
+// DOF's start is bound, none of its goals, and the frame exists.
+bool uses_similarity(const DmpSet& set, const std::vector<QueryBinding>& bindings);
 
 // Appends `binding` to `bindings`; UsageError when it names a degree of freedom or a
 // query variable the set does not have, or binds one DOF's start (or goal) twice.
@@ -40,7 +84,8 @@ std::vector<QueryBinding> detect_bindings(const DmpSet& set, const NormalizedRol
 
 // The samples a leave-one-out compares under `bindings`: for a start-bound DOF,
 // y_i(s) - y0_i h(s), for a goal-bound one y_i(s) - g_i (1 - h(s)), positions and
-// slopes. `rollouts` must be the set's (normalized_rollouts(set, nodes)).
+// slopes; under the similarity transport z_i(s) and its slopes, with the error
+// weights |u_i|^2. `rollouts` must be the set's (normalized_rollouts(set, nodes)).
 void remove_bound_parts(const DmpSet& set, const std::vector<QueryBinding>& bindings, NormalizedRollouts& rollouts);
 
 // normalized_rollouts(set, nodes) with remove_bound_parts applied.

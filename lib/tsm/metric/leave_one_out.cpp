@@ -370,6 +370,7 @@ double LeaveOneOut::gram_error(const std::vector<const Piece*>& parts, const Eig
         g.noalias() += parts[b]->gram * w;
       }
     }
+    if (rollouts_.error_weights.size()) g *= rollouts_.error_weights(i);  // the similarity transport's |u_i|^2
     // A quadratic form of a PSD matrix: below 0 only by rounding (a demonstration
     // its neighbours reproduce exactly), which a square root downstream must not see.
     const double error = std::max(0.0, w.dot(g));
@@ -480,6 +481,10 @@ double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const E
           error += v.squaredNorm();
           if (gradient) g.noalias() += f.transpose() * v;
         });
+        if (rollouts_.error_weights.size()) {  // the similarity transport's |u_i|^2
+          error *= rollouts_.error_weights(i);
+          if (gradient) g *= rollouts_.error_weights(i);
+        }
         if (gradient && local) {
           g *= 2;
           ll.add(fit, kbuf, ubuf, g, weighting.ridge, ll_gradient);
@@ -527,6 +532,10 @@ double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const E
           if (differentiate)
             for (std::size_t m = 0; m < index.size(); ++m) g(static_cast<Eigen::Index>(m)) += 2 * f.col(index[m]).dot(v);
         });
+        if (rollouts_.error_weights.size()) {
+          error *= rollouts_.error_weights(i);
+          if (differentiate) g.head(static_cast<Eigen::Index>(index.size())) *= rollouts_.error_weights(i);
+        }
         if (differentiate && local) {
           const auto m = static_cast<Eigen::Index>(index.size());
           ll.add(fit, kbuf.head(m), ubuf.leftCols(m), g.head(m), weighting.ridge, ll_gradient);

@@ -235,8 +235,16 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
   if (options.progress) options.progress("rolling out " + std::to_string(n) + " demonstrations");
   // The bindings first: every leave-one-out below compares what the weights blend under them.
   NormalizedRollouts rolled = normalized_rollouts(set, nodes);
-  const std::vector<QueryBinding> bindings = options.bindings ? *options.bindings : detect_bindings(set, rolled);
+  std::vector<QueryBinding> bindings = options.bindings ? *options.bindings : detect_bindings(set, rolled);
   out.bindings_detected = !options.bindings && !bindings.empty();
+  {
+    const QueryBinding::Transport transport =
+        options.transport ? *options.transport
+                          : (similarity_applies(set, bindings) ? QueryBinding::Transport::similarity
+                                                               : QueryBinding::Transport::offset);
+    for (QueryBinding& b : bindings)
+      if (b.to == QueryBinding::To::start) b.transport = transport;
+  }
   remove_bound_parts(set, bindings, rolled);
   const LeaveOneOut loo(set, std::move(rolled), duration, options.loo_form);
   const NormalizedRollouts& rollouts = loo.rollouts();

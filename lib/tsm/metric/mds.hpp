@@ -71,6 +71,10 @@ struct MetricInitOptions {
   // compares the demonstrations (bindings.hpp). Unset (the default): the ones the data
   // show (detect_bindings); empty: none.
   std::optional<std::vector<QueryBinding>> bindings;
+  // How the start bindings carry the demonstrations (metric.hpp). Unset (the default):
+  // similarity where it applies (similarity_applies: every DOF's start bound, as on
+  // LASA), else offset.
+  std::optional<QueryBinding::Transport> transport;
   // The leave-one-out's form (tests force one; by default it follows the set's size).
   LeaveOneOut::Form loo_form = LeaveOneOut::Form::automatic;
   // Called with a line on what is being done (piece, bandwidth evaluations); unset: silent.

@@ -95,8 +95,11 @@ Json metric_to_json(const Metric& metric) {
   doc["pieces"] = std::move(pieces);
   if (!metric.bindings.empty()) {
     Json bindings = Json::array();
-    for (const QueryBinding& b : metric.bindings)
-      bindings.push_back(Json{{"query", b.query}, {"dof", b.dof}, {"to", b.to == QueryBinding::To::start ? "start" : "goal"}});
+    for (const QueryBinding& b : metric.bindings) {
+      Json j{{"query", b.query}, {"dof", b.dof}, {"to", b.to == QueryBinding::To::start ? "start" : "goal"}};
+      if (b.transport == QueryBinding::Transport::similarity) j["transport"] = "similarity";
+      bindings.push_back(std::move(j));
+    }
     doc["bindings"] = std::move(bindings);
   }
   if (!metric.record.empty()) doc["record"] = metric.record;
@@ -203,6 +206,17 @@ Metric metric_from_document(const Document& doc) {
       const std::string to = b.at("to").string();
       if (to == "goal") binding.to = QueryBinding::To::goal;
       else if (to != "start") b.at("to").fail("expected start or goal");
+      if (b.has("transport")) {
+        const std::string transport = b.at("transport").string();
+        if (transport == "similarity") binding.transport = QueryBinding::Transport::similarity;
+        else if (transport != "offset") b.at("transport").fail("expected offset or similarity");
+        if (binding.transport == QueryBinding::Transport::similarity && binding.to == QueryBinding::To::goal)
+          b.at("transport").fail("the similarity transport is for start bindings only");
+      }
+      if (!metric.bindings.empty() && binding.to == QueryBinding::To::start)
+        for (const QueryBinding& other : metric.bindings)
+          if (other.to == QueryBinding::To::start && other.transport != binding.transport)
+            b.fail("every start binding must have the same transport");
       for (const QueryBinding& other : metric.bindings)
         if (other.dof == binding.dof && other.to == binding.to)
           b.fail("the " + to + " of \"" + excerpt(binding.dof) + "\" is bound twice");

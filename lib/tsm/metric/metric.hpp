@@ -47,13 +47,22 @@ inline const std::vector<double> default_ridge_candidates{1e-4, 1e-2, 1, 100};
 std::string kernel_name(Kernel kernel);
 
 // A query variable bound to a degree of freedom's start or goal (LASA's start point,
-// reach's target): the blended DMP is then rolled out from, or to, the bound value,
-// by the DMP's own start and goal adaptation on top of the blended forcing terms.
+// reach's target): the blended DMP is then rolled out from, or to, the bound value.
+// How each demonstration is carried to the bound value (bindings.hpp):
+//  - offset: the DMP's own start and goal adaptation on top of the blended forcing
+//    terms (the start offset fades as the transformation system's response h(s));
+//  - similarity (start bindings only, every DOF's start bound, all of them so): each
+//    demonstration rotated and scaled about the goal so that its start lands on the
+//    query's, which for a DMP is its forcing term rotated and scaled (after Koutras
+//    and Doulgeri, "A novel DMP formulation for global and frame independent spatial
+//    scaling in the task space", IEEE RO-MAN 2020).
 struct QueryBinding {
   enum class To { start, goal };
+  enum class Transport { offset, similarity };
   std::string query;  // a query name
   std::string dof;    // a degree of freedom of the DMP set (checked when blending)
   To to = To::start;
+  Transport transport = Transport::offset;
 };
 
 struct Metric {
