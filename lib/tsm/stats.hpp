@@ -53,6 +53,53 @@ inline double student_t_95(std::size_t df) {
   return z + g1 / n + g2 / (n * n) + g3 / (n * n * n);
 }
 
+// The one-sided p-value of Wilcoxon's signed-rank test that the differences d are
+// centred above 0 (H1: d tends to be positive): zeros dropped, ties given their mean
+// rank, W+ the rank sum of the positive ones, p = P(W+ >= observed) under random
+// signs. Exact (every sign pattern counted, on doubled ranks so that mean ranks stay
+// integers) up to 100 nonzero differences; above, the normal approximation with the
+// tie correction and a continuity correction of 1/2. 1 when no difference is nonzero.
+// (As scipy.stats.wilcoxon(d, alternative="greater"), exact or approximate.)
+inline double wilcoxon_greater_p(const std::vector<double>& d) {
+  std::vector<std::pair<double, bool>> v;  // |d|, positive
+  for (double x : d)
+    if (x != 0) v.emplace_back(std::fabs(x), x > 0);
+  const std::size_t n = v.size();
+  if (n == 0) return 1.0;
+  std::sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<long> rank2(n);  // twice the mean rank
+  double ties = 0;             // sum of t^3 - t over tie groups
+  for (std::size_t i = 0; i < n;) {
+    std::size_t j = i;
+    while (j < n && v[j].first == v[i].first) ++j;
+    for (std::size_t k = i; k < j; ++k) rank2[k] = static_cast<long>(i + j + 1);  // 2 x mean of i+1 .. j
+    const auto t = static_cast<double>(j - i);
+    ties += t * t * t - t;
+    i = j;
+  }
+  long observed = 0;
+  for (std::size_t k = 0; k < n; ++k)
+    if (v[k].second) observed += rank2[k];
+  const auto m = static_cast<double>(n);
+  if (n <= 100) {
+    long total = 0;
+    for (long r : rank2) total += r;
+    std::vector<double> count(static_cast<std::size_t>(total) + 1, 0.0);
+    count[0] = 1;
+    long reach = 0;
+    for (long r : rank2) {
+      for (long s = reach; s >= 0; --s) count[static_cast<std::size_t>(s + r)] += count[static_cast<std::size_t>(s)];
+      reach += r;
+    }
+    double tail = 0;
+    for (long s = observed; s <= total; ++s) tail += count[static_cast<std::size_t>(s)];
+    return std::min(1.0, tail / std::pow(2.0, m));
+  }
+  const double mu = m * (m + 1) / 4, var = m * (m + 1) * (2 * m + 1) / 24 - ties / 48;
+  const double z = (static_cast<double>(observed) / 2 - mu - 0.5) / std::sqrt(var);
+  return 0.5 * std::erfc(z / std::sqrt(2.0));
+}
+
 // Golden-section search for the minimum of a unimodal f on [a, b], until the bracket
 // is narrower than `tolerance` or after `iterations` steps. Returns (x, f(x)).
 template <class F>

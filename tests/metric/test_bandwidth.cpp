@@ -81,6 +81,24 @@ TEST_CASE("the one-sided 95 % t quantile: scipy's values, table and expansion", 
   CHECK_THROWS(tsm::student_t_95(0));
 }
 
+TEST_CASE("Wilcoxon's signed-rank test, one-sided: scipy's p-values, and ties counted exactly", "[metric][bandwidth][stats]") {
+  // scipy.stats.wilcoxon(d, alternative="greater") (Debian's python3-scipy 1.10; exact,
+  // or with mode="approx", correction=True above 100).
+  CHECK(tsm::wilcoxon_greater_p({0.3, -0.1, 0.5, 0.2, 0.7, 0.4}) == Approx(0.03125));
+  CHECK(tsm::wilcoxon_greater_p({0.3, -0.1, 0.5, -0.2, 0.7, 0.4}) == Approx(0.078125));
+  CHECK(tsm::wilcoxon_greater_p({1, 2, 3, 4, 5, 6}) == Approx(0.015625));  // 1 / 2^6: six folds can say no more
+  CHECK(tsm::wilcoxon_greater_p({-1, -2, -3, -4, -5, -6}) == Approx(1.0));
+  CHECK(tsm::wilcoxon_greater_p({0, 0}) == 1.0);
+  std::vector<double> d40, d150;
+  for (int k = 1; k <= 40; ++k) d40.push_back(std::sin(1.3 * k) + 0.2);
+  for (int k = 1; k <= 150; ++k) d150.push_back(std::sin(1.3 * k) + 0.1);
+  CHECK(tsm::wilcoxon_greater_p(d40) == Approx(0.026541326487858896).epsilon(1e-9));
+  CHECK(tsm::wilcoxon_greater_p(d150) == Approx(0.022046535797377857).epsilon(1e-6));
+  // Ties take their mean rank (2, 2, 2, 5, 5, 5, 7; W+ = 26) and are counted exactly:
+  // 4 of the 128 sign patterns reach 26 (enumerated in Python).
+  CHECK(tsm::wilcoxon_greater_p({1, 1, 2, 2, 2, -1, 3}) == Approx(4.0 / 128));
+}
+
 TEST_CASE("Brent's method: the closed-form minima, in fewer evaluations than golden section", "[metric][bandwidth][stats]") {
   // f1 = (x - 1.3)^2 (1 + (x - 1.3)^2) has its minimum at 1.3; f2 = x - log(x) on
   // (0.1, 5) at x = 1 (f2' = 1 - 1/x); f3 = |x - 0.7|, not smooth, at 0.7. Each starts

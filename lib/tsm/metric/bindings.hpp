@@ -60,7 +60,8 @@ std::optional<SimilarityFrame> similarity_frame(const DmpSet& set, std::string* 
 // Whether the similarity transport could carry `bindings`' starts: every DOF's start
 // bound, no goal, and the frame exists (the reason in `why` when not). metric-init's
 // default transport: on LASA's handwriting it took the isotropic Gaussian from 5.70 %
-// to 5.54 % and the defaults from 5.76 % to 5.58 % (scripts/generalize.mk).
+// to 5.54 % and the defaults from 5.76 % to 5.58 % (scripts/generalize.mk; 5.57 % with
+// the signed-rank choice of mds.hpp).
 bool similarity_applies(const DmpSet& set, const std::vector<QueryBinding>& bindings, std::string* why = nullptr);
 // True when `bindings` ask for the similarity transport; then UsageError unless every
 // DOF's start is bound, none of its goals, and the frame exists.

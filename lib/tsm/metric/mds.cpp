@@ -419,27 +419,27 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
                 scored.push_back(std::move(sc));
               }
             // The lowest cost (ties keep the earlier). Nested: the simplest candidate
-            // not significantly worse than the lowest, by a one-sided paired t-test at
-            // the 5 % level on the folds' held-out RMSE: its mean excess over the
-            // lowest is at most t_0.95(folds - 1) standard errors of the paired
-            // differences. (The one-standard-error rule of Breiman et al. 1984, which
-            // this replaces, took a learned matrix on LASA's six demonstrations a fold
-            // too often: 5.94 % held-out error against 5.76 %; and the RMSE, not its square, because
-            // squared errors are heavy-tailed, one edge demonstration's dominating the
-            // mean and its standard error.)
+            // not significantly worse than the lowest, by a one-sided Wilcoxon
+            // signed-rank test at the 5 % level on the folds' held-out RMSE (stats.hpp):
+            // the lowest must beat it in enough folds, by ranks, not by a mean that one
+            // fold can carry. (The paired t-test this replaces, and the one-standard-
+            // error rule of Breiman et al. 1984 before it, took a more flexible
+            // candidate on LASA's six demonstrations too often; see the README.)
             std::size_t best = 0;
             for (std::size_t k = 1; k < scored.size(); ++k)
               if (scored[k].mean < scored[best].mean) best = k;
             std::size_t pick = best;
             if (nested) {
-              const double critical = student_t_95(folds.size() - 1);
               for (std::size_t k = 0; k < scored.size(); ++k) {
                 if (k == best || scored[k].simplicity >= scored[pick].simplicity) continue;
                 std::vector<double> diff(folds.size());
-                for (std::size_t j = 0; j < folds.size(); ++j)
+                // (Differences of rounding only, below 1e-12 of the lowest RMSE, are ties: dropped.)
+                const double negligible = 1e-12 * std::sqrt(scored[best].mean);
+                for (std::size_t j = 0; j < folds.size(); ++j) {
                   diff[j] = std::sqrt(scored[k].errors[j]) - std::sqrt(scored[best].errors[j]);
-                // (Equal errors in every fold: a difference of rounding only, kept.)
-                if (mean(diff) <= critical * standard_error(diff) + 1e-12 * std::sqrt(scored[best].mean)) pick = k;
+                  if (std::fabs(diff[j]) <= negligible) diff[j] = 0;
+                }
+                if (!(wilcoxon_greater_p(diff) < 0.05)) pick = k;
               }
             }
             if (nested && choose_shape) piece_report.shape_chosen = true;

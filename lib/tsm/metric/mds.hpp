@@ -49,9 +49,9 @@ struct MetricInitOptions {
   // unset, matrix) is by nested leave-one-out: the simplest candidate (the
   // standardized matrix before the learned one, the Gaussian before local-linear, a
   // larger ridge before a smaller one) that is not significantly worse than the one of
-  // lowest nested cost, by a one-sided paired t-test at the 5 % level on the folds'
-  // held-out RMSE (mean difference at most t_0.95(folds - 1) standard errors); each
-  // fold learns its own matrices without its held-out demonstration.
+  // lowest nested cost, by a one-sided Wilcoxon signed-rank test at the 5 % level on
+  // the folds' paired held-out RMSE (wilcoxon_greater_p, stats.hpp); each fold learns
+  // its own matrices without its held-out demonstration.
   std::optional<Kernel> kernel;
   // local-linear: the ridge; unset: chosen with alpha by the leave-one-out (loo rule)
   // from ridge_candidates, or the smallest candidate for the other rules.
