@@ -35,6 +35,28 @@ tsm::DmpSet strokes(double query_noise = 0) {
   }
   return tsm::fit_dmp_set(tsm::Formulation{}, 1e-9, data);
 }
+
+// Each demonstration blended from the others at its own query by the Blender (which
+// applies the metric's bindings itself), against its own rollout at `nodes` nodes of
+// normalized time over 1 s: the mean squared error over nodes, DOFs and demonstrations.
+double blended_from_the_others(const tsm::DmpSet& set, const tsm::Metric& metric, std::size_t nodes) {
+  const tsm::NormalizedRollouts truth = tsm::normalized_rollouts(set, nodes);
+  const auto n = static_cast<Eigen::Index>(set.dmps.size());
+  const auto dofs = static_cast<Eigen::Index>(set.dof_names.size());
+  double sum = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    tsm::DmpSet others = set;
+    others.dmps.erase(others.dmps.begin() + i);
+    const Eigen::VectorXd& query = set.dmps[static_cast<std::size_t>(i)].query;
+    tsm::Blender blender(others, metric, query);
+    Eigen::VectorXd y(dofs);
+    for (std::size_t j = 0; j < nodes; ++j) {
+      blender.step(static_cast<double>(j) / static_cast<double>(nodes - 1), query, y);
+      sum += (y - truth.node_positions(j).col(i)).squaredNorm();
+    }
+  }
+  return sum / static_cast<double>(n * static_cast<Eigen::Index>(nodes) * dofs);
+}
 }  // namespace
 
 TEST_CASE("detect_bindings finds a query that is the start point, and nothing else", "[metric][bindings]") {
@@ -84,22 +106,9 @@ TEST_CASE("with bindings the leave-one-out cost is the error of the bound blend 
   const std::size_t nodes = 101;  // the blender's grid: 10 ms over 1 s
   const tsm::LeaveOneOut loo(set, tsm::loo_rollouts(set, nodes, metric.bindings), 1.0);
   const tsm::LeaveOneOut unbound(set, tsm::normalized_rollouts(set, nodes), 1.0);
-  const tsm::NormalizedRollouts truth = tsm::normalized_rollouts(set, nodes);
   // Written out: each held-out stroke blended from the others by the Blender, which
   // applies the bindings itself, against its own rollout at the grid nodes.
-  double sum = 0;
-  const auto n = static_cast<Eigen::Index>(set.dmps.size());
-  for (Eigen::Index i = 0; i < n; ++i) {
-    tsm::DmpSet others = set;
-    others.dmps.erase(others.dmps.begin() + i);
-    tsm::Blender blender(others, metric, set.dmps[static_cast<std::size_t>(i)].query);
-    Eigen::VectorXd y(2);
-    for (std::size_t j = 0; j < nodes; ++j) {
-      blender.step(static_cast<double>(j) / static_cast<double>(nodes - 1), set.dmps[static_cast<std::size_t>(i)].query, y);
-      sum += (y - truth.node_positions(j).col(i)).squaredNorm();
-    }
-  }
-  const double written_out = sum / static_cast<double>(n * static_cast<Eigen::Index>(nodes) * 2);
+  const double written_out = blended_from_the_others(set, metric, nodes);
   CHECK(loo.cost(metric) == Approx(written_out).epsilon(1e-6));
   // The bindings help here, though the DMP's start adaptation fades within the first
   // fifth of the movement and these strokes' start offsets over all of it (8.3 without, 4.6 with).
@@ -237,21 +246,8 @@ TEST_CASE("with the similarity transport the leave-one-out is the error of the t
   use_similarity(metric);
   const std::size_t nodes = 101;
   const tsm::LeaveOneOut loo(set, tsm::loo_rollouts(set, nodes, metric.bindings), 1.0);
-  const tsm::NormalizedRollouts truth = tsm::normalized_rollouts(set, nodes);
   // The goals are all (0, 0), so the frame of the others is the set's.
-  double sum = 0;
-  const auto n = static_cast<Eigen::Index>(set.dmps.size());
-  for (Eigen::Index i = 0; i < n; ++i) {
-    tsm::DmpSet others = set;
-    others.dmps.erase(others.dmps.begin() + i);
-    tsm::Blender blender(others, metric, set.dmps[static_cast<std::size_t>(i)].query);
-    Eigen::VectorXd y(2);
-    for (std::size_t j = 0; j < nodes; ++j) {
-      blender.step(static_cast<double>(j) / static_cast<double>(nodes - 1), set.dmps[static_cast<std::size_t>(i)].query, y);
-      sum += (y - truth.node_positions(j).col(i)).squaredNorm();
-    }
-  }
-  const double written_out = sum / static_cast<double>(n * static_cast<Eigen::Index>(nodes) * 2);
+  const double written_out = blended_from_the_others(set, metric, nodes);
   // The leave-one-out turns each held-out stroke's DMP start onto the frame, the
   // Blender its query, the recorded start: they differ by the fit's smoothing of the
   // first sample, which the turn scales with the whole stroke (6e-6 of the cost here;

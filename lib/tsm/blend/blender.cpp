@@ -95,14 +95,7 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
     for (const Bound& b : bound_) similarity_query_[static_cast<std::size_t>(b.dof)] = b.query;
     bound_.clear();  // no offsets: the frame carries the start
     auto moved = std::make_shared<NormalizedRollouts>(*rollouts_);
-    for (Eigen::Index i = 0; i < demos_; ++i) {
-      const Eigen::MatrixXd to_frame = scaled_rotation(Eigen::VectorXd(starts_.col(i) - frame_centre_), frame_reference_);
-      for (Eigen::Index j = 0; j < nodes; ++j) {
-        const Eigen::Index col = j * demos_ + i;
-        moved->positions.col(col) = to_frame * (moved->positions.col(col) - frame_centre_);
-        moved->slopes.col(col) = to_frame * moved->slopes.col(col);
-      }
-    }
+    turn_into_frame(set, frame, *moved);
     rollouts_ = std::move(moved);
     frame_start_.resize(dofs_);
     frame_out_.resize(dofs_);

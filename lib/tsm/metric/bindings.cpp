@@ -186,21 +186,24 @@ std::vector<QueryBinding> detect_bindings(const DmpSet& set, const NormalizedRol
   return out;
 }
 
+void turn_into_frame(const DmpSet& set, const SimilarityFrame& frame, NormalizedRollouts& rollouts) {
+  rollouts.error_weights.resize(rollouts.demos);
+  for (Eigen::Index i = 0; i < rollouts.demos; ++i) {
+    const Eigen::VectorXd u = set.dmps[static_cast<std::size_t>(i)].start - frame.centre;
+    const Eigen::MatrixXd to_frame = scaled_rotation(u, frame.reference);
+    rollouts.error_weights(i) = u.squaredNorm();
+    for (std::size_t j = 0; j < rollouts.nodes; ++j) {
+      const Eigen::Index col = static_cast<Eigen::Index>(j) * rollouts.demos + i;
+      rollouts.positions.col(col) = to_frame * (rollouts.positions.col(col) - frame.centre);
+      rollouts.slopes.col(col) = to_frame * rollouts.slopes.col(col);
+    }
+  }
+}
+
 void remove_bound_parts(const DmpSet& set, const std::vector<QueryBinding>& bindings, NormalizedRollouts& rollouts) {
   if (bindings.empty() || rollouts.nodes < 2) return;
   if (uses_similarity(set, bindings)) {
-    const SimilarityFrame frame = *similarity_frame(set);
-    rollouts.error_weights.resize(rollouts.demos);
-    for (Eigen::Index i = 0; i < rollouts.demos; ++i) {
-      const Eigen::VectorXd u = set.dmps[static_cast<std::size_t>(i)].start - frame.centre;
-      const Eigen::MatrixXd to_frame = scaled_rotation(u, frame.reference);
-      rollouts.error_weights(i) = u.squaredNorm();
-      for (std::size_t j = 0; j < rollouts.nodes; ++j) {
-        const Eigen::Index col = static_cast<Eigen::Index>(j) * rollouts.demos + i;
-        rollouts.positions.col(col) = to_frame * (rollouts.positions.col(col) - frame.centre);
-        rollouts.slopes.col(col) = to_frame * rollouts.slopes.col(col);
-      }
-    }
+    turn_into_frame(set, *similarity_frame(set), rollouts);
     return;
   }
   const double step = 1.0 / static_cast<double>(rollouts.nodes - 1);

@@ -67,6 +67,10 @@ bool similarity_applies(const DmpSet& set, const std::vector<QueryBinding>& bind
 // DOF's start is bound, none of its goals, and the frame exists.
 bool uses_similarity(const DmpSet& set, const std::vector<QueryBinding>& bindings);
 
+// The set's rollouts turned into `frame`: z_i(s) and its slopes, with the error
+// weights |u_i|^2 (remove_bound_parts under the similarity transport; the Blender).
+void turn_into_frame(const DmpSet& set, const SimilarityFrame& frame, NormalizedRollouts& rollouts);
+
 // Appends `binding` to `bindings`; UsageError when it names a degree of freedom or a
 // query variable the set does not have, or binds one DOF's start (or goal) twice.
 void add_binding(const DmpSet& set, const QueryBinding& binding, std::vector<QueryBinding>& bindings);
