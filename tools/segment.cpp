@@ -20,7 +20,7 @@ int main(int argc, char** argv) {
                       "segment dmps.json --metric refined8.json -o segments.json --auto");
   std::string dmps, metric_path, output = "-";
   std::optional<double> threshold;
-  bool automatic = false, no_relearn = false, no_boundary_search = false, quiet = false;
+  bool automatic = false, no_relearn = false, no_boundary_search = false, heldout_merge = false, quiet = false;
   tsm::tool::RefineCli refine_cli;
   app.add_option("DMPS", dmps, "DMP set (from dmp-fit)")->required();
   app.add_option("--metric", metric_path, "the over-segmented metric (from metric-init or metric-refine)")->required();
@@ -32,6 +32,9 @@ int main(int argc, char** argv) {
   app.add_flag("--no-boundary-search", no_boundary_search,
                "keep the merged boundaries on the input's grid (the paper's rule) instead of moving each to where "
                "the pieces beside it explain the demonstrations best");
+  app.add_flag("--heldout-merge", heldout_merge,
+               "after the threshold's merges, merge adjacent pieces while the merged layout's leave-one-out RMSE is "
+               "not significantly higher (one-sided signed-rank test at 5 %); needs relearning and the loo cost");
   std::string alpha_text;
   app.add_option("--alpha", alpha_text,
                  "bandwidth rule of relearning, as metric-init's (default: the rule the input was made with, else loo)");
@@ -47,6 +50,7 @@ int main(int argc, char** argv) {
     options.threshold = threshold;
     options.relearn = !no_relearn;
     options.boundary_search = !no_boundary_search;
+    options.heldout_merge = heldout_merge;
     if (alpha_text.empty()) {
       if (const auto rule = tsm::bandwidth_rule_of(metric)) {
         options.init.bandwidth = rule->first;
@@ -69,6 +73,17 @@ int main(int argc, char** argv) {
     std::snprintf(text, sizeof text, "segment: threshold %.6g (%s), %zu merges, %zu segments", result.threshold,
                   result.threshold_rule.c_str(), result.merges.size(), result.metric.pieces.size());
     tsm::tool::note(text);
+    for (const auto& round : result.heldout_rounds) {
+      line = "segment: held-out merge round:";
+      for (const tsm::HeldoutTrial& t : round) {
+        std::snprintf(text, sizeof text, " %g (RMSE %+.3g, p %.3g%s)", t.boundary, t.rmse_increase, t.p,
+                      t.merged ? ", merged" : "");
+        line += text;
+      }
+      tsm::tool::note(line);
+    }
+    if (result.metric.pieces.size() == 1 && !result.heldout_rounds.empty())
+      tsm::tool::note("segment: one segment: no boundary makes the demonstrations generalize better");
     if (!result.merged_boundaries.empty()) {
       line = "segment: boundaries searched:";
       for (std::size_t k = 0; k < result.merged_boundaries.size(); ++k)

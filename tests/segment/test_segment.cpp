@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 
@@ -139,4 +140,73 @@ TEST_CASE("segment searches the boundaries and relearns the pieces, unless told 
   // Both pieces learned again over their new ranges (the grid's are the merges' own).
   CHECK(searched.metric.pieces[0].alpha != grid.metric.pieces[0].alpha);
   CHECK(searched.metric.pieces[1].alpha != grid.metric.pieces[1].alpha);
+}
+
+namespace {
+// No sub-tasks: every demonstration is one function of time scaled by a nonlinear
+// function of its query, y_d(t) = g(a, b) f_d(t), so what the query does is the same at
+// every time (a metric on (a, b) that orders g), only its size changes.
+const tsm::DmpSet& structure_free_dmps() {
+  static const tsm::DmpSet set = [] {
+    tsm::Dataset data;
+    data.query_names = {"a", "b"};
+    data.dof_names = {"x", "y"};
+    for (int i = 0; i < 16; ++i) {
+      const double a = 0.2 * (i % 4) + 0.013 * i, b = 0.25 * (i / 4) - 0.01 * (i % 3);
+      const double g = 1 + a + 0.5 * b + 0.4 * a * b;
+      tsm::Demonstration d;
+      d.id = "d" + std::to_string(i);
+      d.query = Eigen::Vector2d(a, b);
+      d.trajectory.dof_names = data.dof_names;
+      d.trajectory.t = Eigen::VectorXd::LinSpaced(201, 0, 4);
+      d.trajectory.y.resize(201, 2);
+      for (int k = 0; k < 201; ++k) {
+        const double s = d.trajectory.t(k) / 4;
+        d.trajectory.y(k, 0) = g * std::sin(M_PI * s) * (1 + s);
+        d.trajectory.y(k, 1) = g * (1 - std::cos(2 * M_PI * s));
+      }
+      data.demos.push_back(d);
+    }
+    return tsm::fit_dmp_set(tsm::Formulation{}, 1e-9, data);
+  }();
+  return set;
+}
+}  // namespace
+
+TEST_CASE("held-out merges: one segment where nothing changes, the sub-tasks' boundary where it does", "[segment]") {
+  tsm::SegmentOptions o;
+  o.threshold = 0;  // no merges by distance: the held-out test alone decides
+  o.heldout_merge = true;
+  tsm::MetricInitOptions init;
+  init.pieces = 4;
+  {
+    const tsm::DmpSet& set = structure_free_dmps();
+    const tsm::SegmentResult r = tsm::segment(set, tsm::init_metric(set, init), o);
+    INFO("rounds " << r.metric.record["heldout_merges"].dump());
+    CHECK(r.metric.pieces.size() == 1);
+    REQUIRE(r.heldout_rounds.size() == 3);  // three merges made, one a round, then none left to try
+    for (const auto& round : r.heldout_rounds)
+      CHECK(std::count_if(round.begin(), round.end(), [](const tsm::HeldoutTrial& t) { return t.merged; }) == 1);
+  }
+  {
+    // The two sub-tasks change at t = 2 (lift on a, wave on b): the merge across it
+    // is refused in every round, significantly and materially worse; the lift's two
+    // pieces merge. (The wave's frequency grows with b, so its best bandwidth shrinks
+    // with time, and its two pieces generalize better apart: they stay.)
+    const tsm::DmpSet& set = tsm::test::two_phase_dmps();
+    const tsm::SegmentResult r = tsm::segment(set, tsm::init_metric(set, init), o);
+    INFO("rounds " << r.metric.record["heldout_merges"].dump());
+    REQUIRE(r.metric.pieces.size() >= 2);
+    CHECK(std::abs(r.metric.pieces[0].t_end - 2.0) < 0.15);
+    CHECK(r.heldout_rounds.front()[0].merged);  // the lift's boundary at 1 s
+    for (const auto& round : r.heldout_rounds)
+      for (const tsm::HeldoutTrial& t : round)
+        if (t.boundary == 2.0) {
+          CHECK(t.p < 0.05);
+          CHECK_FALSE(t.merged);
+        }
+  }
+  // Off (the default), the same threshold keeps every piece.
+  o.heldout_merge = false;
+  CHECK(tsm::segment(structure_free_dmps(), tsm::init_metric(structure_free_dmps(), init), o).metric.pieces.size() == 4);
 }

@@ -138,13 +138,12 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
     current.record = record;
   };
 
-  while (current.pieces.size() > 1) {
-    const std::vector<double> d = distances();
-    const auto closest = static_cast<std::size_t>(std::min_element(d.begin(), d.end()) - d.begin());
-    if (!(d[closest] < result.threshold)) break;
+  // Merges pieces `closest` and `closest + 1` (at eq. 5 distance `distance`), learning
+  // the merged one again with relearning on.
+  auto merge_at = [&](std::size_t closest, double distance) {
     MetricPiece& left = current.pieces[closest];
     const MetricPiece& right = current.pieces[closest + 1];
-    result.merges.push_back({closest, d[closest], left.t_end});
+    result.merges.push_back({closest, distance, left.t_end});
     const double wl = left.t_end - left.t_begin, wr = right.t_end - right.t_begin;
     // Without relearning: the duration-weighted mean of the two effective metrics.
     const Eigen::MatrixXd mean = (wl * left.alpha * left.M + wr * right.alpha * right.M) / (wl + wr);
@@ -167,6 +166,64 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
     result.groups.erase(result.groups.begin() + static_cast<std::ptrdiff_t>(closest + 1));
 
     if (options.relearn) relearn({closest});
+  };
+  while (current.pieces.size() > 1) {
+    const std::vector<double> d = distances();
+    const auto closest = static_cast<std::size_t>(std::min_element(d.begin(), d.end()) - d.begin());
+    if (!(d[closest] < result.threshold)) break;
+    merge_at(closest, d[closest]);
+  }
+  if (options.heldout_merge && options.relearn && options.cost.leave_one_out() && current.pieces.size() > 1) {
+    // Held-out merges: each adjacent pair merged and learned again, and the merge
+    // taken unless the merged layout's held-out RMSE is higher both significantly (a
+    // one-sided Wilcoxon signed-rank test at 5 % over the demonstrations' leave-one-out
+    // RMSE, as metric-init's choices) and materially (by more than 1 % of the mean
+    // RMSE: where the blend is exact to rounding, every difference is significant and
+    // none matters); of those, the one that costs least, then again.
+    const LeaveOneOut loo(set, loo_rollouts(set, loo_nodes(current.duration), current.bindings), current.duration);
+    while (current.pieces.size() > 1) {
+      const std::vector<double> now = loo.demo_rmse(current);
+      const std::vector<double> d = distances();
+      struct State {
+        Metric metric;
+        std::vector<std::optional<Eigen::MatrixXd>> scaling;
+        std::vector<bool> keep;
+        std::vector<std::vector<std::size_t>> groups;
+        std::vector<Merge> merges;
+      };
+      const State before{current, scaling, keep, result.groups, result.merges};
+      std::optional<State> best;
+      std::size_t best_trial = 0;
+      double best_increase = std::numeric_limits<double>::infinity();
+      std::vector<HeldoutTrial> trials;
+      for (std::size_t k = 0; k + 1 < before.metric.pieces.size(); ++k) {
+        merge_at(k, d[k]);
+        const std::vector<double> after = loo.demo_rmse(current);
+        std::vector<double> increase(after.size());
+        for (std::size_t i = 0; i < after.size(); ++i) increase[i] = after[i] - now[i];
+        HeldoutTrial trial{before.metric.pieces[k].t_end, mean(increase), wilcoxon_greater_p(increase), false};
+        const bool worse = trial.p < 0.05 && trial.rmse_increase > 0.01 * mean(now);
+        if (!worse && trial.rmse_increase < best_increase) {
+          best_increase = trial.rmse_increase;
+          best_trial = trials.size();
+          best = State{current, scaling, keep, result.groups, result.merges};
+        }
+        trials.push_back(trial);
+        current = before.metric;
+        scaling = before.scaling;
+        keep = before.keep;
+        result.groups = before.groups;
+        result.merges = before.merges;
+      }
+      if (best) trials[best_trial].merged = true;
+      result.heldout_rounds.push_back(trials);
+      if (!best) break;
+      current = best->metric;
+      scaling = best->scaling;
+      keep = best->keep;
+      result.groups = best->groups;
+      result.merges = best->merges;
+    }
   }
   if (options.relearn && options.boundary_search && options.cost.leave_one_out() && current.pieces.size() > 1) {
     for (std::size_t k = 0; k + 1 < current.pieces.size(); ++k) result.merged_boundaries.push_back(current.pieces[k].t_end);
@@ -249,6 +306,20 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
     merges.push_back(Json{{"left", m.left}, {"distance", m.distance}, {"boundary_removed", m.t_boundary}});
   record["merges"] = merges;
   record["final_distances"] = result.final_distances;
+  if (!result.heldout_rounds.empty()) {
+    Json rounds = Json::array();
+    for (const auto& round : result.heldout_rounds) {
+      Json r = Json::array();
+      for (const HeldoutTrial& t : round)
+        r.push_back(Json{{"boundary", t.boundary}, {"rmse_increase", t.rmse_increase}, {"p", t.p},
+                         {"merged", t.merged}});
+      rounds.push_back(std::move(r));
+    }
+    record["heldout_merges"] = Json{{"rule", "merge the pair whose merged layout's held-out RMSE is not higher both "
+                                             "significantly (one-sided Wilcoxon signed-rank, 5 %) and by over 1 % of "
+                                             "the mean RMSE, the cheapest first"},
+                                    {"rounds", std::move(rounds)}};
+  }
   record["relearn"] = options.relearn;
   if (!input.record.empty()) record["input"] = input.record;
   current.record = record;

@@ -44,6 +44,10 @@ struct SegmentOptions {
   // where the two pieces beside it explain the demonstrations best, node by node, and
   // the pieces whose range changed learned again (off: the paper's uniform grid).
   bool boundary_search = true;
+  // After the threshold's merges, with relearning and the leave-one-out cost: merge
+  // adjacent pieces while the merged layout's held-out RMSE is not significantly
+  // higher (segment.cpp); the segments then stand for what generalizes.
+  bool heldout_merge = false;
   MetricInitOptions init;            // for relearning (its pieces and times are ignored)
   RefineOptions refine;              // for relearning
   CostSpec cost;                     // for relearning
@@ -53,6 +57,14 @@ struct Merge {
   std::size_t left = 0;              // index of the left segment at the time of merging
   double distance = 0;
   double t_boundary = 0;             // the boundary that went away
+};
+
+// One candidate of a held-out merge round: the boundary it would remove, the mean
+// increase of the demonstrations' leave-one-out RMSE, the signed-rank p-value of that
+// increase, and whether it was the merge made.
+struct HeldoutTrial {
+  double boundary = 0, rmse_increase = 0, p = 1;
+  bool merged = false;
 };
 
 struct SegmentResult {
@@ -70,6 +82,7 @@ struct SegmentResult {
   // demonstrations of the RMSE the searched one gains; it is kept when significant.
   std::optional<double> search_cost_merged, search_cost_searched, search_gain, search_gain_error;
   bool search_kept = false;
+  std::vector<std::vector<HeldoutTrial>> heldout_rounds;  // one per round of held-out merges
 };
 
 // The automatic threshold for these adjacent distances, and the name of the rule used.
