@@ -62,6 +62,8 @@ int main(int argc, char** argv) {
       tsm::tool::parse_bandwidth(alpha_text, options.init);
     }
     options.cost = refine_cli.cost(set);
+    if (heldout_merge && (no_relearn || !options.cost.leave_one_out()))
+      throw tsm::UsageError("--heldout-merge needs relearning and the loo cost (it compares leave-one-out errors)");
     options.refine = refine_cli.refine(tsm::make_cost(options.cost, set, metric)->differentiable());
     const tsm::SegmentResult result = tsm::segment(set, metric, options);
     tsm::write_output_file(output, tsm::to_json_text(tsm::metric_to_json(result.metric)));

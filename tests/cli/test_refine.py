@@ -171,7 +171,8 @@ class Refine(ToolTest):
     def test_segment_usage_errors(self):
         self.write("out.json", PREVIOUS)
         for args, text in ((["--threshold", "0.1", "--auto"], "excludes"), ([], "give --threshold X or --auto"),
-                           (["--auto", "--alpha", "wide"], "--alpha")):
+                           (["--auto", "--alpha", "wide"], "--alpha"),
+                           (["--auto", "--heldout-merge", "--no-relearn"], "--heldout-merge needs")):
             code, _, err = run("segment", self.dmps, "--metric", self.m3, "-o", self.path("out.json"), *args)
             self.assertEqual(code, 2, err)
             self.assertIn(text, err)
