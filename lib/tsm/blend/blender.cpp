@@ -86,16 +86,15 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
   for (Eigen::Index j = 0; j < nodes; ++j)
     for (Eigen::Index i = 0; i < demos_; ++i)
       node_speed_.col(j) = node_speed_.col(j).cwiseMax(rollouts_->slopes.col(j * demos_ + i).cwiseAbs() / durations_(i));
-  similarity_ = uses_similarity(set, metric.bindings);
-  if (similarity_) {
-    const SimilarityFrame frame = *similarity_frame(set);
-    frame_centre_ = frame.centre;
-    frame_reference_ = frame.reference;
+  if (const auto frame = similarity_transport(set, metric.bindings)) {
+    similarity_ = true;
+    frame_centre_ = frame->centre;
+    frame_reference_ = frame->reference;
     similarity_query_.assign(static_cast<std::size_t>(dofs_), 0);
     for (const Bound& b : bound_) similarity_query_[static_cast<std::size_t>(b.dof)] = b.query;
     bound_.clear();  // no offsets: the frame carries the start
     auto moved = std::make_shared<NormalizedRollouts>(*rollouts_);
-    turn_into_frame(set, frame, *moved);
+    turn_into_frame(set, *frame, *moved);
     rollouts_ = std::move(moved);
     frame_start_.resize(dofs_);
     frame_out_.resize(dofs_);
@@ -160,23 +159,22 @@ double Blender::adaptive_rate(double t) {
   const double s = t / duration_;
   const double window = options_.speed_window / duration_;
   // The gap the transition has to close, at the change and one window later.
-  // (In the similarity frame, the gaps are turned back to the DOFs' own units.)
-  blend_at(s, target_, gap_a_);
-  blend_at(s, weights_, gap_b_);
-  gap_a_ -= gap_b_;
-  if (similarity_) {
-    frame_out_.noalias() = to_query_ * gap_a_;
-    gap_a_ = frame_out_;
-  }
-  gap_ = gap_a_.cwiseAbs();
-  blend_at(s + window, target_, gap_a_);
-  blend_at(s + window, weights_, gap_b_);
-  gap_a_ -= gap_b_;
-  if (similarity_) {
-    frame_out_.noalias() = to_query_ * gap_a_;
-    gap_a_ = frame_out_;
-  }
-  gap_ = gap_.cwiseMax(gap_a_.cwiseAbs());
+  // |blend under the new weights - under the old| at normalized time x, in the DOFs'
+  // own units (the similarity frame's gap turned back), into gap_a_.
+  auto gap_at = [&](double x) {
+    blend_at(x, target_, gap_a_);
+    blend_at(x, weights_, gap_b_);
+    gap_a_ -= gap_b_;
+    if (similarity_) {
+      frame_out_.noalias() = to_query_ * gap_a_;
+      gap_a_ = frame_out_;
+    }
+    gap_a_ = gap_a_.cwiseAbs();
+  };
+  gap_at(s);
+  gap_ = gap_a_;
+  gap_at(s + window);
+  gap_ = gap_.cwiseMax(gap_a_);
   if (!(gap_.maxCoeff() > 0)) return kInfinity;
   // The fastest demonstration within the window, in its own time.
   const auto last = static_cast<Eigen::Index>(nodes_ - 1);

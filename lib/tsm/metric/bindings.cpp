@@ -108,24 +108,18 @@ bool similarity_applies(const DmpSet& set, const std::vector<QueryBinding>& bind
   return similarity_frame(set, why).has_value();
 }
 
-bool uses_similarity(const DmpSet& set, const std::vector<QueryBinding>& bindings) {
-  bool similarity = false;
-  for (const QueryBinding& b : bindings) similarity = similarity || b.transport == QueryBinding::Transport::similarity;
-  if (!similarity) return false;
-  for (const std::string& dof : set.dof_names) {
-    bool start = false;
-    for (const QueryBinding& b : bindings) {
-      if (b.dof != dof) continue;
-      if (b.to == QueryBinding::To::goal) throw UsageError("the similarity transport needs no goal binding ("" + dof + "")");
-      if (b.transport != QueryBinding::Transport::similarity)
-        throw UsageError("the similarity transport needs it on every start binding ("" + dof + "")");
-      start = true;
+std::optional<SimilarityFrame> similarity_transport(const DmpSet& set, const std::vector<QueryBinding>& bindings) {
+  bool asked = false, all = true;
+  for (const QueryBinding& b : bindings)
+    if (b.to == QueryBinding::To::start) {
+      asked = asked || b.transport == QueryBinding::Transport::similarity;
+      all = all && b.transport == QueryBinding::Transport::similarity;
     }
-    if (!start) throw UsageError("the similarity transport needs every degree of freedom's start bound ("" + dof + "" is not)");
-  }
+  if (!asked) return std::nullopt;
+  if (!all) throw UsageError("the similarity transport needs it on every start binding");
   std::string why;
-  if (!similarity_frame(set, &why)) throw UsageError("the similarity transport does not apply: " + why);
-  return true;
+  if (!similarity_applies(set, bindings, &why)) throw UsageError("the similarity transport does not apply: " + why);
+  return similarity_frame(set);
 }
 
 void add_binding(const DmpSet& set, const QueryBinding& binding, std::vector<QueryBinding>& bindings) {
@@ -202,8 +196,8 @@ void turn_into_frame(const DmpSet& set, const SimilarityFrame& frame, Normalized
 
 void remove_bound_parts(const DmpSet& set, const std::vector<QueryBinding>& bindings, NormalizedRollouts& rollouts) {
   if (bindings.empty() || rollouts.nodes < 2) return;
-  if (uses_similarity(set, bindings)) {
-    turn_into_frame(set, *similarity_frame(set), rollouts);
+  if (const auto frame = similarity_transport(set, bindings)) {
+    turn_into_frame(set, *frame, rollouts);
     return;
   }
   const double step = 1.0 / static_cast<double>(rollouts.nodes - 1);

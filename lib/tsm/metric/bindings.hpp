@@ -63,9 +63,10 @@ std::optional<SimilarityFrame> similarity_frame(const DmpSet& set, std::string* 
 // to 5.54 % and the defaults from 5.76 % to 5.58 % (scripts/generalize.mk; 5.57 % with
 // the signed-rank choice of mds.hpp).
 bool similarity_applies(const DmpSet& set, const std::vector<QueryBinding>& bindings, std::string* why = nullptr);
-// True when `bindings` ask for the similarity transport; then UsageError unless every
-// DOF's start is bound, none of its goals, and the frame exists.
-bool uses_similarity(const DmpSet& set, const std::vector<QueryBinding>& bindings);
+// The frame when `bindings` ask for the similarity transport (unset when they do not);
+// UsageError when they ask for it on some start bindings only or where it does not
+// apply (similarity_applies, with its reason).
+std::optional<SimilarityFrame> similarity_transport(const DmpSet& set, const std::vector<QueryBinding>& bindings);
 
 // The set's rollouts turned into `frame`: z_i(s) and its slopes, with the error
 // weights |u_i|^2 (remove_bound_parts under the similarity transport; the Blender).

@@ -173,6 +173,14 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
     if (!(d[closest] < result.threshold)) break;
     merge_at(closest, d[closest]);
   }
+  // One leave-one-out for the held-out merges, the boundary search and its test (it does
+  // not depend on the layout), made when one of them runs.
+  std::optional<LeaveOneOut> loo_store;
+  auto layout_loo = [&]() -> const LeaveOneOut& {
+    if (!loo_store)
+      loo_store.emplace(set, loo_rollouts(set, loo_nodes(current.duration), current.bindings), current.duration);
+    return *loo_store;
+  };
   if (options.heldout_merge && options.relearn && options.cost.leave_one_out() && current.pieces.size() > 1) {
     // Held-out merges: each adjacent pair merged and learned again, and the merge
     // taken unless the merged layout's held-out RMSE is higher both significantly (a
@@ -180,7 +188,7 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
     // RMSE, as metric-init's choices) and materially (by more than 1 % of the mean
     // RMSE: where the blend is exact to rounding, every difference is significant and
     // none matters); of those, the one that costs least, then again.
-    const LeaveOneOut loo(set, loo_rollouts(set, loo_nodes(current.duration), current.bindings), current.duration);
+    const LeaveOneOut& loo = layout_loo();
     while (current.pieces.size() > 1) {
       const std::vector<double> now = loo.demo_rmse(current);
       const std::vector<double> d = distances();
@@ -227,8 +235,7 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
   }
   if (options.relearn && options.boundary_search && options.cost.leave_one_out() && current.pieces.size() > 1) {
     for (std::size_t k = 0; k + 1 < current.pieces.size(); ++k) result.merged_boundaries.push_back(current.pieces[k].t_end);
-    // One leave-one-out for the search and the test (it does not depend on the layout).
-    const LeaveOneOut loo(set, loo_rollouts(set, loo_nodes(current.duration), current.bindings), current.duration);
+    const LeaveOneOut& loo = layout_loo();
     const std::vector<double> moved = searched_boundaries(loo, current);
     result.searched_boundaries = moved;
     const Metric merged = current;
