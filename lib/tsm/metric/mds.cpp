@@ -41,10 +41,18 @@ std::vector<double> piece_boundaries(double duration, const MetricInitOptions& o
 std::vector<double> extrema_boundaries(const DmpSet& set, double duration) {
   const std::size_t nodes = 1001;
   const NormalizedRollouts r = normalized_rollouts(set, nodes);
-  const auto dofs = r.positions.rows();
-  Eigen::MatrixXd mean(dofs, static_cast<Eigen::Index>(nodes));
+  Eigen::MatrixXd mean(r.positions.rows(), static_cast<Eigen::Index>(nodes));
   for (std::size_t j = 0; j < nodes; ++j) mean.col(static_cast<Eigen::Index>(j)) = r.node_positions(j).rowwise().mean();
-  std::vector<double> candidates;
+  BoundaryCandidates c = boundary_candidates(mean, duration);
+  c.extrema.insert(c.extrema.end(), c.speed_minima.begin(), c.speed_minima.end());
+  return thin_boundaries(std::move(c.extrema), duration);
+}
+
+BoundaryCandidates boundary_candidates(const Eigen::MatrixXd& mean, double duration) {
+  const auto nodes = static_cast<std::size_t>(mean.cols());
+  if (nodes < 21) throw UsageError("boundary candidates need at least 21 samples");
+  const auto dofs = mean.rows();
+  BoundaryCandidates out;
   auto time_of = [&](std::size_t j) { return duration * static_cast<double>(j) / static_cast<double>(nodes - 1); };
   // Only prominent turns count, not the ripples of a nearly straight stretch: over a
   // window of 5 % of the movement either side, an extremum must move away by 1 % of
@@ -66,13 +74,18 @@ std::vector<double> extrema_boundaries(const DmpSet& set, double duration) {
                            here - left.minCoeff() > prominence && here - right.minCoeff() > prominence;
       const bool minimum = here <= left.minCoeff() && here <= right.minCoeff() &&
                            left.maxCoeff() - here > prominence && right.maxCoeff() - here > prominence;
-      if (maximum || minimum) candidates.push_back(time_of(j));
+      if (maximum || minimum) out.extrema.push_back(time_of(j));
     }
     const double s = speed(jj);
     const auto before = speed.segment(jj - w, w), after = speed.segment(jj + 1, w);
     if (s <= before.minCoeff() && s <= after.minCoeff() && before.maxCoeff() > 2 * s && after.maxCoeff() > 2 * s)
-      candidates.push_back(time_of(j));
+      out.speed_minima.push_back(time_of(j));
   }
+  std::sort(out.extrema.begin(), out.extrema.end());
+  return out;
+}
+
+std::vector<double> thin_boundaries(std::vector<double> candidates, double duration) {
   std::sort(candidates.begin(), candidates.end());
   std::vector<double> out{0.0};
   const double gap = 0.02 * duration;

@@ -104,6 +104,20 @@ struct MetricInitReport {
 // minimum is below half the fastest speed on each side. Returns [0, ..., duration].
 std::vector<double> extrema_boundaries(const DmpSet& set, double duration);
 
+// The two kinds of candidate of one trajectory: `positions` (DOFs x nodes, at least
+// 21 nodes) sampled uniformly on [0, duration], by the rules above. Each list is sorted,
+// not yet thinned; extrema_boundaries takes both from the mean trajectory, and the
+// segmentation check scores the speed minima of single human recordings with it
+// (tests/segment/test_vmci.cpp).
+struct BoundaryCandidates {
+  std::vector<double> extrema, speed_minima;
+};
+BoundaryCandidates boundary_candidates(const Eigen::MatrixXd& positions, double duration);
+
+// Candidates sorted and thinned: one closer than 2 % of the duration to the one kept
+// before it or to either end is dropped. Returns [0, ..., duration].
+std::vector<double> thin_boundaries(std::vector<double> candidates, double duration);
+
 // The piece boundaries metric-init uses: one piece, N uniform, or centred on `times`.
 std::vector<double> piece_boundaries(double duration, const MetricInitOptions& options);
 
