@@ -9,7 +9,7 @@
                against the best peer on each task, and the data of the plot
 
 Methods: tsm (the defaults: metric-init, then metric-refine), tsm-segmented
-(metric-init --pieces 10, metric-refine, segment --auto), nearest (nearest
+(metric-init --pieces 10, metric-refine, segment), nearest (nearest
 neighbour), isotropic (Gaussian kernel, isotropic in standardized units, bandwidth
 by leave-one-out), isotropic-ll (local-linear, the same), gp (scikit-learn's
 GaussianProcessRegressor, ARD RBF kernel plus white noise, marginal-likelihood
@@ -37,7 +37,7 @@ NODES = 200  # normalized-time samples the GP peers predict and LASA is scored o
 
 C_METHODS = {
     "tsm": [["metric-init"], ["metric-refine"]],
-    "tsm-segmented": [["metric-init", "--pieces", "10"], ["metric-refine"], ["segment", "--auto"]],
+    "tsm-segmented": [["metric-init", "--pieces", "10"], ["metric-refine"], ["segment"]],
     "nearest": [["metric-init", "--kernel", "gaussian", "--matrix", "standardized", "--alpha", "1e9"]],
     "isotropic": [["metric-init", "--kernel", "gaussian", "--matrix", "standardized"]],
     "isotropic-ll": [["metric-init", "--kernel", "local-linear", "--matrix", "standardized"]],

@@ -8,7 +8,9 @@
 # Three settings:
 #   a  as the paper and its authors' code ran it: bandwidth fixed at 1, M normalized
 #      to M[0][0] = 1, MDS initial metrics, PoWER with the ground-truth reward at the
-#      test query (6, 2.5);
+#      test query (6, 2.5); segmented with the widest-gap threshold (--widest-gap:
+#      the paper sets its threshold by hand; under segment's default threshold, 1,
+#      the relearned pieces either side of 3.25 are 0.80 apart and merge);
 #   b  the Gaussian kernel (paper eq. 1) on the MDS matrices with its bandwidth
 #      learned, leave-one-out cost, L-BFGS on its exact gradient;
 #   c  tsm's defaults: each piece's kernel (Gaussian or local-linear, with its ridge),
@@ -86,9 +88,9 @@ $(OUT)/b-%-refined.json: $(OUT)/b-%-init.json $(OUT)/dmps.json $(BIN)/metric-ref
 $(OUT)/c-%-refined.json: $(OUT)/c-%-init.json $(OUT)/dmps.json $(BIN)/metric-refine
 	$(BIN)/metric-refine $(OUT)/dmps.json --metric $< -o $@ $(REFINE_b)
 $(OUT)/a-%-segmented.json: $(OUT)/a-%-refined.json $(OUT)/dmps.json $(BIN)/segment
-	$(BIN)/segment $(OUT)/dmps.json --metric $< -o $@ --auto $(REFINE_a)
+	$(BIN)/segment $(OUT)/dmps.json --metric $< -o $@ --widest-gap $(REFINE_a)
 $(OUT)/b-%-segmented.json: $(OUT)/b-%-refined.json $(OUT)/dmps.json $(BIN)/segment
-	$(BIN)/segment $(OUT)/dmps.json --metric $< -o $@ --auto $(REFINE_b)
+	$(BIN)/segment $(OUT)/dmps.json --metric $< -o $@ $(REFINE_b)
 
 # Learning curves of every algorithm on the leave-one-out cost (setting b).
 $(OUT)/curves/b-%.csv: $(OUT)/dmps.json $(OUT)/b-1-init.json $(OUT)/b-3-init.json

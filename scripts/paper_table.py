@@ -73,7 +73,7 @@ def main():
         lines.append(f"| {k} | {frobenius(ms[0], ms[1]):.4f} | {frobenius(ms[1], ms[2]):.4f} | unit trace (what segment uses) |")
     lines.append("")
 
-    lines += ["## Segmentation (`segment --auto`)", "",
+    lines += ["## Segmentation (`segment`; setting a with `--widest-gap`)", "",
               "| input | pieces in | adjacent distances (unit trace) | threshold | boundaries found | segments |",
               "| --- | --- | --- | --- | --- | --- |"]
     for k in ("a-3-segmented", "b-3-segmented", "b-10-segmented", "b-ext-segmented"):

@@ -61,6 +61,19 @@ target_link_libraries(tsm_lasa_loo_tests PRIVATE tsm_test_support)
 add_test(NAME lasa.leave_one_out COMMAND tsm_lasa_loo_tests)
 set_tests_properties(lasa.leave_one_out PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "TSM_LASA_DIR=${TSM_LASA_DIR}")
 
+add_executable(tsm_lasa_segment_tests segment/test_lasa_segment.cpp)
+target_link_libraries(tsm_lasa_segment_tests PRIVATE tsm_test_support)
+add_test(NAME lasa.segment COMMAND tsm_lasa_segment_tests)
+set_tests_properties(lasa.segment PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "TSM_LASA_DIR=${TSM_LASA_DIR}")
+
+# The vMCI pick-and-place recordings with human-marked segments: the boundary proposals
+# scored against them (skipped with a message when the folder is absent).
+set(TSM_VMCI_DIR ${PROJECT_SOURCE_DIR}/../shared/data/vmci-pick-and-place CACHE PATH "vMCI pick-and-place recordings")
+add_executable(tsm_vmci_tests segment/test_vmci.cpp)
+target_link_libraries(tsm_vmci_tests PRIVATE tsm_test_support)
+add_test(NAME vmci.boundaries COMMAND tsm_vmci_tests)
+set_tests_properties(vmci.boundaries PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "TSM_VMCI_DIR=${TSM_VMCI_DIR}")
+
 # The fuzz corpora (seeds and every input a fuzzer found) replayed through the readers.
 add_executable(tsm_fuzz_replay fuzz/fuzz_readers.cpp)
 target_link_libraries(tsm_fuzz_replay PRIVATE tsm)

@@ -13,21 +13,27 @@ int main(int argc, char** argv) {
   CLI::App app("", "segment");
   tsm::tool::describe(app,
                       "Segments a task into skills (paper section III): adjacent metric pieces whose unit-trace "
-                      "matrices are closer than the threshold in Frobenius norm are merged, the closest first, and a "
+                      "matrices are closer than the threshold in Frobenius norm (1 by default: the query directions that "
+                      "matter less than 45 degrees apart) are merged, the closest first, and a "
                       "merged piece is learned again (metric-init, then refinement) before the next comparison; then each "
                       "boundary moves to where the pieces beside it explain the demonstrations best, when that is "
                       "significantly better.",
-                      "segment dmps.json --metric refined8.json -o segments.json --auto");
+                      "segment dmps.json --metric refined8.json -o segments.json");
   std::string dmps, metric_path, output = "-";
   std::optional<double> threshold;
-  bool automatic = false, no_relearn = false, no_boundary_search = false, heldout_merge = false, quiet = false;
+  bool automatic = false, widest_gap = false, no_relearn = false, no_boundary_search = false, heldout_merge = false, quiet = false;
   tsm::tool::RefineCli refine_cli;
   app.add_option("DMPS", dmps, "DMP set (from dmp-fit)")->required();
   app.add_option("--metric", metric_path, "the over-segmented metric (from metric-init or metric-refine)")->required();
   app.add_option("-o,--output", output, "segmented metric to write (JSON), - for stdout")->capture_default_str();
-  auto* t = app.add_option("--threshold", threshold, "merge while the closest adjacent distance is below this")
+  auto* t = app.add_option("--threshold", threshold,
+                           "merge while the closest adjacent distance is below this (default 1: the query directions "
+                           "that matter 45 degrees apart)")
                ->check(tsm::tool::finite_number());
-  app.add_flag("--auto", automatic, "choose the threshold at the widest gap of the sorted distances")->excludes(t);
+  auto* a = app.add_flag("--auto", automatic, "the default threshold, 1 (accepted for older scripts)")->excludes(t);
+  app.add_flag("--widest-gap", widest_gap, "choose the threshold at the widest gap of the sorted distances")
+      ->excludes(t)
+      ->excludes(a);
   app.add_flag("--no-relearn", no_relearn, "merge by the duration-weighted mean instead of learning again");
   app.add_flag("--no-boundary-search", no_boundary_search,
                "keep the merged boundaries on the input's grid (the paper's rule) instead of moving each to where "
@@ -42,12 +48,12 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", quiet, "print no report");
 
   return tsm::tool::run(app, argc, argv, [&] {
-    if (!threshold && !automatic) throw tsm::UsageError("give --threshold X or --auto");
     const tsm::DmpSet set = tsm::load_dmp_set(dmps);
     const tsm::Metric metric = tsm::load_metric(metric_path);
     tsm::require_same_queries(metric, set.query_names, metric_path);
     tsm::SegmentOptions options;
     options.threshold = threshold;
+    options.widest_gap = widest_gap;
     options.relearn = !no_relearn;
     options.boundary_search = !no_boundary_search;
     options.heldout_merge = heldout_merge;
@@ -72,9 +78,16 @@ int main(int argc, char** argv) {
     for (double d : result.input_distances) line += " " + tsm::format_number(d);
     tsm::tool::note(line);
     char text[256];
+    if (!result.meaningless.empty()) {
+      line = "segment: pieces whose metric means nothing (no preference, merged first):";
+      for (std::size_t k : result.meaningless) line += " " + std::to_string(k);
+      tsm::tool::note(line);
+    }
     std::snprintf(text, sizeof text, "segment: threshold %.6g (%s), %zu merges, %zu segments", result.threshold,
                   result.threshold_rule.c_str(), result.merges.size(), result.metric.pieces.size());
     tsm::tool::note(text);
+    if (result.metric.pieces.size() == 1 && result.heldout_rounds.empty())
+      tsm::tool::note("segment: one segment: no two pieces' metrics differ by the threshold");
     for (const auto& round : result.heldout_rounds) {
       line = "segment: held-out merge round:";
       for (const tsm::HeldoutTrial& t : round) {

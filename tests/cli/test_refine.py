@@ -142,8 +142,11 @@ class Refine(ToolTest):
             matrices = json.load(f)["record"]["matrix"]
         self.assertIn("standardized", matrices)
         self.assertEqual(run("metric-refine", self.dmps, "--metric", m10, "-o", r10, "-q")[0], 0)
-        code, _, err = run("segment", self.dmps, "--metric", r10, "-o", self.path("d10s.json"), "--auto")
+        code, _, err = run("segment", self.dmps, "--metric", r10, "-o", self.path("d10s.json"))
         self.assertEqual(code, 0, err)
+        # --auto, which older scripts pass, is the default.
+        self.assertEqual(run("segment", self.dmps, "--metric", r10, "-o", self.path("d10a.json"), "--auto", "-q")[0], 0)
+        self.assertEqual(self.read("d10a.json"), self.read("d10s.json"))
         with open(self.path("d10s.json")) as f:
             record = json.load(f)["record"]
         # Merged at the grid's 3.0, then searched: where the pieces either side explain
@@ -159,7 +162,7 @@ class Refine(ToolTest):
     def test_segment(self):
         m10 = self.path("m10.json")
         self.assertEqual(run("metric-init", self.dmps, "-o", m10, "--pieces", "10", "-q")[0], 0)
-        code, _, err = run("segment", self.dmps, "--metric", m10, "-o", self.path("s.json"), "--auto")
+        code, _, err = run("segment", self.dmps, "--metric", m10, "-o", self.path("s.json"), "--widest-gap")
         self.assertEqual(code, 0, err)
         self.assertIn("threshold", err)
         with open(self.path("s.json")) as f:
@@ -170,7 +173,8 @@ class Refine(ToolTest):
 
     def test_segment_usage_errors(self):
         self.write("out.json", PREVIOUS)
-        for args, text in ((["--threshold", "0.1", "--auto"], "excludes"), ([], "give --threshold X or --auto"),
+        for args, text in ((["--threshold", "0.1", "--auto"], "excludes"), (["--auto", "--widest-gap"], "excludes"),
+                           (["--threshold", "0.1", "--widest-gap"], "excludes"),
                            (["--auto", "--alpha", "wide"], "--alpha"),
                            (["--auto", "--heldout-merge", "--no-relearn"], "--heldout-merge needs")):
             code, _, err = run("segment", self.dmps, "--metric", self.m3, "-o", self.path("out.json"), *args)

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Golden files of the paper pipeline: demonstrations -> dmp-fit -> metric-init
-(pieces at 1, 2.5, 4) -> metric-refine (lbfgs, loo) -> segment --auto -> blend at
+(pieces at 1, 2.5, 4) -> metric-refine (lbfgs, loo) -> segment -> blend at
 (6, 2.5). Each output is compared with tests/golden/paper/: the same structure,
 strings and integers exactly, and every real number to 1e-9 relative (so that a
 sanitizer or debug build, which may round differently, passes too).
@@ -37,7 +37,7 @@ def produce(d):
     tool("dmp-fit", j("demos/dataset.json"), "-o", j("dmps.json"), "-q")
     tool("metric-init", j("dmps.json"), "-o", j("metric.json"), "--times", "1,2.5,4", "-q")
     tool("metric-refine", j("dmps.json"), "--metric", j("metric.json"), "-o", j("refined.json"), "-q")
-    tool("segment", j("dmps.json"), "--metric", j("refined.json"), "-o", j("segments.json"), "--auto", "-q")
+    tool("segment", j("dmps.json"), "--metric", j("refined.json"), "-o", j("segments.json"), "-q")
     tool("blend", j("dmps.json"), "--metric", j("segments.json"), "--query", "6,2.5", "-o", j("blend.csv"),
          "--weights-out", j("weights.csv"), "-q")
 

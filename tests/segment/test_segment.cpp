@@ -9,6 +9,7 @@
 #include "tsm/learn/refine.hpp"
 #include "tsm/metric/bindings.hpp"
 #include "tsm/segment/segment.hpp"
+#include "tsm/sim/task.hpp"
 
 namespace {
 // Gaussian pieces (paper.mk's setting b): with the default kernel choice some pieces
@@ -45,7 +46,7 @@ TEST_CASE("on the paper task, ten uniform pieces segment at t = 3", "[segment][p
   const tsm::SegmentResult r = tsm::segment(tsm::test::paper_dmps(), metric, o);
   INFO("adjacent distances " << ::Catch::Detail::stringify(r.input_distances) << ", threshold " << r.threshold << ", final " << ::Catch::Detail::stringify(r.final_distances));
   REQUIRE(r.metric.pieces.size() == 2);
-  std::cout << "paper task, 10 uniform pieces refined by lbfgs on loo, segment --auto: threshold " << r.threshold
+  std::cout << "paper task, 10 uniform pieces refined by lbfgs on loo, segment (default threshold): threshold " << r.threshold
             << ", boundary at t = " << r.metric.pieces[0].t_end << " (merged at " << r.merged_boundaries.at(0) << ")\n";
   // Merged at the grid's 3.0; the search moves it to where the h-only metric stops
   // explaining the demonstrations: the v term 0.1 h v (t - 3) grows from 0 at t = 3.
@@ -209,4 +210,78 @@ TEST_CASE("held-out merges: one segment where nothing changes, the sub-tasks' bo
   // Off (the default), the same threshold keeps every piece.
   o.heldout_merge = false;
   CHECK(tsm::segment(structure_free_dmps(), tsm::init_metric(structure_free_dmps(), init), o).metric.pieces.size() == 4);
+}
+
+TEST_CASE("a piece whose metric means nothing states no preference: it merges first, and the record says so",
+          "[segment]") {
+  tsm::MetricInitOptions init;
+  init.pieces = 4;
+  init.kernel = tsm::Kernel::gaussian;
+  init.shape = tsm::MetricShape::mds;
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  tsm::Metric metric = tsm::init_metric(set, init);
+  // The median squared distance written out (every pair of the 15 queries), under v only.
+  const Eigen::Matrix2d v_only = (Eigen::Matrix2d() << 0, 0, 0, 1).finished();
+  std::vector<double> d2;
+  for (std::size_t i = 0; i < set.dmps.size(); ++i)
+    for (std::size_t j = i + 1; j < set.dmps.size(); ++j) {
+      const Eigen::VectorXd e = set.dmps[i].query - set.dmps[j].query;
+      if (e.dot(v_only * e) > 0) d2.push_back(e.dot(v_only * e));
+    }
+  std::nth_element(d2.begin(), d2.begin() + static_cast<std::ptrdiff_t>(d2.size() / 2), d2.end());
+  const double median = d2[d2.size() / 2];  // an odd count of positive pairs: 75 (pairs in v over 15 queries)
+  REQUIRE(d2.size() % 2 == 1);
+  // Piece 0 depends on v alone, where the others depend on h: eq. 5 puts it far away.
+  metric.pieces[0].M = v_only;
+  metric.pieces[0].alpha = 0.02 / median;  // the kernel's exponent at the median pair: 0.02
+  CHECK_FALSE(tsm::meaningless_pieces(set, metric)[0]);
+  tsm::SegmentOptions o;
+  o.relearn = false;
+  o.boundary_search = false;
+  {
+    const tsm::SegmentResult r = tsm::segment(set, metric, o);
+    REQUIRE(r.input_distances[0] > o.default_threshold);
+    CHECK(r.meaningless.empty());
+    CHECK(r.metric.pieces.size() >= 2);
+    CHECK(r.metric.pieces[0].t_end == metric.pieces[0].t_end);  // its boundary stays
+  }
+  metric.pieces[0].alpha = 0.005 / median;  // 0.005: every kernel value within 0.5 % of every other
+  REQUIRE(tsm::meaningless_pieces(set, metric) == std::vector<bool>{true, false, false, false});
+  const tsm::SegmentResult r = tsm::segment(set, metric, o);
+  CHECK(r.input_distances[0] > o.default_threshold);  // eq. 5 as it is, in the record
+  CHECK(r.meaningless == std::vector<std::size_t>{0});
+  REQUIRE_FALSE(r.merges.empty());
+  CHECK(r.merges[0].left == 0);
+  CHECK(r.merges[0].meaningless);
+  CHECK(r.metric.record["meaningless_pieces"] == tsm::Json::array({0}));
+  CHECK(r.metric.record["merges"][0]["why"].get<std::string>().find("meaningless") != std::string::npos);
+}
+
+TEST_CASE("no sub-tasks in a 7-joint reach: one segment by default", "[segment]") {
+  // simulate-lwr's reach executed by the robot: its 7 joint angles, the target as the
+  // query, through the pipeline a new user runs (metric-init --pieces 10, metric-refine).
+  const auto task = tsm::load_task(TSM_SOURCE_DIR "/data/tasks/reach.yaml");
+  tsm::Dataset data;
+  data.query_names = task->query_names();
+  for (const tsm::GeneratedDemo& g : task->demonstrations(1)) {
+    tsm::Demonstration d;
+    d.id = g.entry.id;
+    d.query = g.entry.query;
+    task->run(g.trajectory, d.query, "demo.csv", &d.trajectory);
+    data.dof_names = d.trajectory.dof_names;
+    data.demos.push_back(d);
+  }
+  REQUIRE(data.dof_names.size() == 7);
+  const tsm::DmpSet set = tsm::fit_dmp_set(tsm::Formulation{}, 1e-9, data);
+  tsm::MetricInitOptions init;
+  init.pieces = 10;
+  const tsm::Metric m0 = tsm::init_metric(set, init);
+  const tsm::Metric m1 = tsm::refine_metric(m0, tsm::LooCost(set, m0), tsm::RefineOptions{}).metric;
+  tsm::SegmentOptions o;
+  const tsm::SegmentResult r = tsm::segment(set, m1, o);
+  INFO("adjacent distances " << ::Catch::Detail::stringify(r.input_distances));
+  CHECK(r.metric.pieces.size() == 1);
+  // Below the threshold from the start (the widest gap, the rule before, cut where the
+  // joints' metric turns as the arm starts: scripts/segment_eval.py --segment-args=--widest-gap).
+  CHECK(*std::max_element(r.input_distances.begin(), r.input_distances.end()) < o.default_threshold);
 }

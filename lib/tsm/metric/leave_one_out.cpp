@@ -620,16 +620,20 @@ std::vector<double> LeaveOneOut::nearest_neighbour_rmse(const MetricPiece& piece
   return out;
 }
 
-double LeaveOneOut::median_squared_distance(const Eigen::MatrixXd& M) const {
+double median_squared_distance(const Eigen::MatrixXd& queries, const Eigen::MatrixXd& M) {
   std::vector<double> d2;
-  const std::vector<Eigen::Index> subset = median_subset(queries_.cols());
+  const std::vector<Eigen::Index> subset = median_subset(queries.cols());
   for (std::size_t a = 0; a < subset.size(); ++a)
     for (std::size_t b = a + 1; b < subset.size(); ++b) {
-      const Eigen::VectorXd diff = queries_.col(subset[a]) - queries_.col(subset[b]);
+      const Eigen::VectorXd diff = queries.col(subset[a]) - queries.col(subset[b]);
       const double d = diff.dot(M * diff);
       if (d > 0) d2.push_back(d);
     }
   return d2.empty() ? 1.0 : median(d2);
+}
+
+double LeaveOneOut::median_squared_distance(const Eigen::MatrixXd& M) const {
+  return tsm::median_squared_distance(queries_, M);
 }
 
 namespace {

@@ -67,6 +67,10 @@ namespace tsm {
 // checks'): one per 10 ms of the metric's duration, at least 201.
 std::size_t loo_nodes(double duration);
 
+// The median positive squared distance (q_i - q_j)^T M (q_i - q_j) over pairs of the
+// queries (one column each; over every k-th, k = ceil(n / 2000)); 1 when none is positive.
+double median_squared_distance(const Eigen::MatrixXd& queries, const Eigen::MatrixXd& M);
+
 // How the held-out demonstration's weights are made, beyond the effective metric:
 // the piece's kernel, its ridge and its cutoff rho, as blend makes them
 // (metric/weights.hpp; the cutoff's mean is over the demonstrations it is blended from).

@@ -19,6 +19,14 @@ std::vector<double> adjacent_distances(const Metric& metric) {
   return d;
 }
 
+std::vector<bool> meaningless_pieces(const DmpSet& set, const Metric& metric) {
+  Eigen::MatrixXd queries(static_cast<Eigen::Index>(set.query_names.size()), static_cast<Eigen::Index>(set.dmps.size()));
+  for (std::size_t i = 0; i < set.dmps.size(); ++i) queries.col(static_cast<Eigen::Index>(i)) = set.dmps[i].query;
+  std::vector<bool> out;
+  for (const MetricPiece& p : metric.pieces) out.push_back(!(p.alpha * median_squared_distance(queries, p.M) >= 0.01));
+  return out;
+}
+
 std::pair<double, std::string> automatic_threshold(const std::vector<double>& distances) {
   constexpr double fallback = 0.1;
   if (distances.size() < 2) return {fallback, "fallback 0.1 (fewer than two distances)"};
@@ -79,19 +87,34 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
         scaling[k] = scaling_matrix(set, input.pieces[k].t_begin, input.pieces[k].t_end, input.duration, input.bindings);
   }
   Metric current = input;
-  auto distances = [&] {
+  // eq. 5 between the current pieces; with `flags`, 0 beside a piece whose metric
+  // means nothing (no preference).
+  auto distances = [&](bool flags) {
     std::vector<double> d;
+    const std::vector<bool> none = flags ? meaningless_pieces(set, current) : std::vector<bool>(current.pieces.size());
     auto of = [&](std::size_t k) -> const Eigen::MatrixXd& { return scaling[k] ? *scaling[k] : current.pieces[k].M; };
-    for (std::size_t k = 0; k + 1 < current.pieces.size(); ++k) d.push_back((of(k) - of(k + 1)).norm());
+    for (std::size_t k = 0; k + 1 < current.pieces.size(); ++k)
+      d.push_back(none[k] || none[k + 1] ? 0.0 : (of(k) - of(k + 1)).norm());
     return d;
   };
-  result.input_distances = distances();
+  result.input_distances = distances(false);
+  const std::vector<bool> input_none = meaningless_pieces(set, input);
+  for (std::size_t k = 0; k < input_none.size(); ++k)
+    if (input_none[k]) result.meaningless.push_back(k);
+  if (options.threshold && options.widest_gap) throw UsageError("give a threshold or the widest gap, not both");
   if (options.threshold) {
     if (!(*options.threshold >= 0)) throw UsageError("--threshold must be >= 0");
     result.threshold = *options.threshold;
     result.threshold_rule = "given";
+  } else if (options.widest_gap) {
+    // Over the pairs of meaningful pieces (a meaningless one's 0 is no distance).
+    std::vector<double> meaningful;
+    for (std::size_t k = 0; k < result.input_distances.size(); ++k)
+      if (!input_none[k] && !input_none[k + 1]) meaningful.push_back(result.input_distances[k]);
+    std::tie(result.threshold, result.threshold_rule) = automatic_threshold(meaningful);
   } else {
-    std::tie(result.threshold, result.threshold_rule) = automatic_threshold(result.input_distances);
+    result.threshold = SegmentOptions::default_threshold;
+    result.threshold_rule = "default (the directions that matter 45 degrees apart)";
   }
   MetricInitOptions init = options.init;
   init.bindings = input.bindings;  // relearned pieces are scored under the input's bindings
@@ -143,7 +166,8 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
   auto merge_at = [&](std::size_t closest, double distance) {
     MetricPiece& left = current.pieces[closest];
     const MetricPiece& right = current.pieces[closest + 1];
-    result.merges.push_back({closest, distance, left.t_end});
+    const std::vector<bool> none = meaningless_pieces(set, current);
+    result.merges.push_back({closest, distance, left.t_end, none[closest] || none[closest + 1]});
     const double wl = left.t_end - left.t_begin, wr = right.t_end - right.t_begin;
     // Without relearning: the duration-weighted mean of the two effective metrics.
     const Eigen::MatrixXd mean = (wl * left.alpha * left.M + wr * right.alpha * right.M) / (wl + wr);
@@ -168,7 +192,7 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
     if (options.relearn) relearn({closest});
   };
   while (current.pieces.size() > 1) {
-    const std::vector<double> d = distances();
+    const std::vector<double> d = distances(true);
     const auto closest = static_cast<std::size_t>(std::min_element(d.begin(), d.end()) - d.begin());
     if (!(d[closest] < result.threshold)) break;
     merge_at(closest, d[closest]);
@@ -191,7 +215,7 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
     const LeaveOneOut& loo = layout_loo();
     while (current.pieces.size() > 1) {
       const std::vector<double> now = loo.demo_rmse(current);
-      const std::vector<double> d = distances();
+      const std::vector<double> d = distances(true);
       struct State {
         Metric metric;
         std::vector<std::optional<Eigen::MatrixXd>> scaling;
@@ -206,6 +230,7 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
       std::vector<HeldoutTrial> trials;
       for (std::size_t k = 0; k + 1 < before.metric.pieces.size(); ++k) {
         merge_at(k, d[k]);
+        result.merges.back().heldout = true;
         const std::vector<double> after = loo.demo_rmse(current);
         std::vector<double> increase(after.size());
         for (std::size_t i = 0; i < after.size(); ++i) increase[i] = after[i] - now[i];
@@ -279,16 +304,27 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
       }
     }
   }
-  result.final_distances = distances();
+  result.final_distances = distances(false);
 
   Json record = Json::object();
   record["made_by"] = "segment";
+  record["comparison"] =
+      "unit-trace Frobenius distance of adjacent pieces' matrices (eq. 5); 0 beside a piece whose metric means nothing";
   record["threshold"] = result.threshold;
   record["threshold_rule"] = result.threshold_rule;
   record["adjacent_distances"] = result.input_distances;
+  record["meaningless_pieces"] = result.meaningless;
   std::vector<double> boundaries;
   for (std::size_t k = 0; k + 1 < current.pieces.size(); ++k) boundaries.push_back(current.pieces[k].t_end);
   record["boundaries"] = boundaries;
+  {
+    // Why each boundary stands: its distance at the end (the pieces relearned), which
+    // the threshold's merges left at or above the threshold.
+    Json evidence = Json::array();
+    for (std::size_t k = 0; k < boundaries.size(); ++k)
+      evidence.push_back(Json{{"boundary", boundaries[k]}, {"distance", result.final_distances[k]}});
+    record["boundary_distances"] = evidence;
+  }
   if (!result.merged_boundaries.empty()) {
     record["merged_boundaries"] = result.merged_boundaries;
     Json search{{"rule", "each boundary where the pieces beside it explain the demonstrations best"}};
@@ -310,7 +346,12 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
   record["segments"] = groups;
   Json merges = Json::array();
   for (const Merge& m : result.merges)
-    merges.push_back(Json{{"left", m.left}, {"distance", m.distance}, {"boundary_removed", m.t_boundary}});
+    merges.push_back(Json{{"left", m.left},
+                          {"distance", m.distance},
+                          {"boundary_removed", m.t_boundary},
+                          {"why", m.heldout       ? "held out: the merged layout generalizes no worse"
+                                  : m.meaningless ? "a piece beside it has a meaningless metric (no preference)"
+                                                  : "the closest pair, below the threshold"}});
   record["merges"] = merges;
   record["final_distances"] = result.final_distances;
   if (!result.heldout_rounds.empty()) {

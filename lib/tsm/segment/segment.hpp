@@ -21,13 +21,24 @@
 // went from 0.0135 to 0.0039. Off (--no-boundary-search), boundaries stay on the
 // grid, the paper's rule.
 //
-// The automatic threshold (--auto): the adjacent distances of the input, sorted,
-// are split at their widest gap on a log scale, and the threshold is the geometric
-// mean of the two distances on either side of it; when the widest gap is less than a
-// factor 3 there are no two kinds of distance, and the threshold is 0.1 (on unit-trace
-// matrices, whose distances lie in [0, sqrt 2]): every piece merges when all the
-// distances are below it, none when all are above. With a single distance the
-// 0.1 rule decides too.
+// The threshold: given (--threshold), the widest gap (--widest-gap: the adjacent
+// distances of the input, sorted, are split at their widest gap on a log scale, and the
+// threshold is the geometric mean of the two distances on either side of it; when the
+// widest gap is less than a factor 3 there are no two kinds of distance, and the
+// threshold is 0.1), or by default 1: two unit-trace matrices are at distance 1 when
+// the query directions that matter turn by 45 degrees (rank-one matrices u u^T and
+// v v^T are sqrt(2) sin(angle) apart; the maximum, sqrt 2, is a turn to a direction
+// that did not matter at all). On the tasks of scripts/segment_eval.py the sub-task
+// changes lie at 1.33 to 1.39, the largest distance within a task without sub-tasks at
+// 0.98 (LASA's Sharpc; 0.77 on a 7-joint reach); the widest gap cut the reach in
+// four and left one segment on only 8 of the 30 LASA shapes (the README's segment
+// section).
+//
+// A piece whose metric means nothing states no preference: when its kernel's exponent
+// at the median pair of demonstrations, alpha times the median squared distance under
+// M, is below 0.01, every kernel value lies within 1 % of every other and M does not
+// change the blend (meaningless_pieces). Its distance to either neighbour counts as 0,
+// so it merges first, and the record lists it.
 #include <optional>
 #include <vector>
 
@@ -38,7 +49,9 @@
 namespace tsm {
 
 struct SegmentOptions {
-  std::optional<double> threshold;   // or automatic when unset
+  std::optional<double> threshold;   // given; unset: default_threshold, or the widest gap
+  bool widest_gap = false;           // the automatic threshold of automatic_threshold
+  static constexpr double default_threshold = 1.0;
   bool relearn = true;
   // After the merges, with relearning and the leave-one-out cost: each boundary moved to
   // where the two pieces beside it explain the demonstrations best, node by node, and
@@ -57,6 +70,8 @@ struct Merge {
   std::size_t left = 0;              // index of the left segment at the time of merging
   double distance = 0;
   double t_boundary = 0;             // the boundary that went away
+  bool meaningless = false;          // a piece beside it had no preference (its distance counted as 0)
+  bool heldout = false;              // a held-out merge (SegmentOptions::heldout_merge)
 };
 
 // One candidate of a held-out merge round: the boundary it would remove, the mean
@@ -70,8 +85,9 @@ struct HeldoutTrial {
 struct SegmentResult {
   Metric metric;                     // one piece per segment, with the record
   double threshold = 0;
-  std::string threshold_rule;        // "given", "widest gap", "fallback 0.1"
-  std::vector<double> input_distances;
+  std::string threshold_rule;        // "given", "default", "widest gap", "fallback 0.1"
+  std::vector<double> input_distances;  // eq. 5 as it is, before any flag
+  std::vector<std::size_t> meaningless;  // the input pieces whose metric means nothing
   std::vector<double> final_distances;
   std::vector<std::vector<std::size_t>> groups;  // the input pieces of each segment
   std::vector<Merge> merges;
@@ -89,6 +105,10 @@ struct SegmentResult {
 std::pair<double, std::string> automatic_threshold(const std::vector<double>& distances);
 
 std::vector<double> adjacent_distances(const Metric& metric);
+
+// Per piece: whether its metric means nothing (alpha times the median squared distance
+// of the set's queries under its M below 0.01).
+std::vector<bool> meaningless_pieces(const DmpSet& set, const Metric& metric);
 
 // The boundary search (SegmentOptions::boundary_search): each boundary between two
 // pieces moved to the node time (of the leave-one-out's 10 ms grid) that minimizes the
