@@ -111,6 +111,12 @@ int main(int argc, char** argv) {
       }
       tsm::tool::note(line);
     }
+    for (std::size_t k = 0; k < result.boundary_evidence.size(); ++k) {
+      const tsm::HeldoutTrial& e = result.boundary_evidence[k];
+      std::snprintf(text, sizeof text, "segment: boundary %g: distance %.3g; merged, the held-out RMSE %+.3g (p %.3g)",
+                    e.boundary, result.final_distances[k], e.rmse_increase, e.p);
+      tsm::tool::note(text);
+    }
     for (std::size_t k = 0; k < result.metric.pieces.size(); ++k) {
       std::string members;
       for (std::size_t g : result.groups[k]) members += (members.empty() ? "" : ",") + std::to_string(g);

@@ -59,6 +59,14 @@ TEST_CASE("on the paper task, ten uniform pieces segment at t = 3", "[segment][p
   CHECK(r.metric.record["boundaries"] == tsm::Json::array({r.metric.pieces[0].t_end}));
   CHECK(r.metric.record["merged_boundaries"] == tsm::Json::array({3.0}));
   CHECK(r.metric.pieces.back().t_end == 5.0);
+  // The boundary's evidence: its distance, and what merging it would do held out.
+  REQUIRE(r.boundary_evidence.size() == 1);
+  CHECK(r.boundary_evidence[0].boundary == r.metric.pieces[0].t_end);
+  CHECK_FALSE(r.boundary_evidence[0].merged);
+  const tsm::Json& evidence = r.metric.record["boundary_evidence"][0];
+  CHECK(evidence["distance"].get<double>() == r.final_distances[0]);
+  CHECK(evidence["distance"].get<double>() >= o.default_threshold);
+  CHECK(evidence["merged_p"].get<double>() == r.boundary_evidence[0].p);
 }
 
 TEST_CASE("thresholds: 0 merges nothing, a large one merges everything; merging without relearning",

@@ -191,6 +191,32 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
 
     if (options.relearn) relearn({closest});
   };
+  // The state merges change, saved to try a merge and go back.
+  struct State {
+    Metric metric;
+    std::vector<std::optional<Eigen::MatrixXd>> scaling;
+    std::vector<bool> keep;
+    std::vector<std::vector<std::size_t>> groups;
+    std::vector<Merge> merges;
+  };
+  auto save = [&] { return State{current, scaling, keep, result.groups, result.merges}; };
+  auto restore = [&](const State& state) {
+    current = state.metric;
+    scaling = state.scaling;
+    keep = state.keep;
+    result.groups = state.groups;
+    result.merges = state.merges;
+  };
+  // Merges pieces k and k + 1 (learned again) and returns the held-out demonstrations'
+  // leave-one-out RMSE increase over `now` as a trial (its p one-sided signed-rank).
+  auto try_merge = [&](const LeaveOneOut& loo, const std::vector<double>& now, std::size_t k, double distance) {
+    const double boundary = current.pieces[k].t_end;
+    merge_at(k, distance);
+    const std::vector<double> after = loo.demo_rmse(current);
+    std::vector<double> increase(after.size());
+    for (std::size_t i = 0; i < after.size(); ++i) increase[i] = after[i] - now[i];
+    return HeldoutTrial{boundary, mean(increase), wilcoxon_greater_p(increase), false};
+  };
   while (current.pieces.size() > 1) {
     const std::vector<double> d = distances(true);
     const auto closest = static_cast<std::size_t>(std::min_element(d.begin(), d.end()) - d.begin());
@@ -216,46 +242,27 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
     while (current.pieces.size() > 1) {
       const std::vector<double> now = loo.demo_rmse(current);
       const std::vector<double> d = distances(true);
-      struct State {
-        Metric metric;
-        std::vector<std::optional<Eigen::MatrixXd>> scaling;
-        std::vector<bool> keep;
-        std::vector<std::vector<std::size_t>> groups;
-        std::vector<Merge> merges;
-      };
-      const State before{current, scaling, keep, result.groups, result.merges};
+      const State before = save();
       std::optional<State> best;
       std::size_t best_trial = 0;
       double best_increase = std::numeric_limits<double>::infinity();
       std::vector<HeldoutTrial> trials;
       for (std::size_t k = 0; k + 1 < before.metric.pieces.size(); ++k) {
-        merge_at(k, d[k]);
+        HeldoutTrial trial = try_merge(loo, now, k, d[k]);
         result.merges.back().heldout = true;
-        const std::vector<double> after = loo.demo_rmse(current);
-        std::vector<double> increase(after.size());
-        for (std::size_t i = 0; i < after.size(); ++i) increase[i] = after[i] - now[i];
-        HeldoutTrial trial{before.metric.pieces[k].t_end, mean(increase), wilcoxon_greater_p(increase), false};
         const bool worse = trial.p < 0.05 && trial.rmse_increase > 0.01 * mean(now);
         if (!worse && trial.rmse_increase < best_increase) {
           best_increase = trial.rmse_increase;
           best_trial = trials.size();
-          best = State{current, scaling, keep, result.groups, result.merges};
+          best = save();
         }
         trials.push_back(trial);
-        current = before.metric;
-        scaling = before.scaling;
-        keep = before.keep;
-        result.groups = before.groups;
-        result.merges = before.merges;
+        restore(before);
       }
       if (best) trials[best_trial].merged = true;
       result.heldout_rounds.push_back(trials);
       if (!best) break;
-      current = best->metric;
-      scaling = best->scaling;
-      keep = best->keep;
-      result.groups = best->groups;
-      result.merges = best->merges;
+      restore(*best);
     }
   }
   if (options.relearn && options.boundary_search && options.cost.leave_one_out() && current.pieces.size() > 1) {
@@ -305,6 +312,18 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
     }
   }
   result.final_distances = distances(false);
+  if (options.relearn && options.cost.leave_one_out() && current.pieces.size() > 1) {
+    // The held-out evidence of each boundary left: what merging it (learned again) does
+    // to the demonstrations' leave-one-out RMSE. Reported, not acted on.
+    const LeaveOneOut& loo = layout_loo();
+    const std::vector<double> now = loo.demo_rmse(current);
+    const std::vector<double> d = distances(true);
+    const State kept = save();
+    for (std::size_t k = 0; k + 1 < kept.metric.pieces.size(); ++k) {
+      result.boundary_evidence.push_back(try_merge(loo, now, k, d[k]));
+      restore(kept);
+    }
+  }
 
   Json record = Json::object();
   record["made_by"] = "segment";
@@ -319,11 +338,18 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
   record["boundaries"] = boundaries;
   {
     // Why each boundary stands: its distance at the end (the pieces relearned), which
-    // the threshold's merges left at or above the threshold.
+    // the threshold's merges left at or above the threshold; with relearning and the
+    // loo cost, also what merging it would do to the held-out RMSE.
     Json evidence = Json::array();
-    for (std::size_t k = 0; k < boundaries.size(); ++k)
-      evidence.push_back(Json{{"boundary", boundaries[k]}, {"distance", result.final_distances[k]}});
-    record["boundary_distances"] = evidence;
+    for (std::size_t k = 0; k < boundaries.size(); ++k) {
+      Json e{{"boundary", boundaries[k]}, {"distance", result.final_distances[k]}};
+      if (k < result.boundary_evidence.size()) {
+        e["merged_rmse_increase"] = result.boundary_evidence[k].rmse_increase;
+        e["merged_p"] = result.boundary_evidence[k].p;
+      }
+      evidence.push_back(std::move(e));
+    }
+    record["boundary_evidence"] = evidence;
   }
   if (!result.merged_boundaries.empty()) {
     record["merged_boundaries"] = result.merged_boundaries;

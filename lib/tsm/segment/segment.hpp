@@ -99,6 +99,9 @@ struct SegmentResult {
   std::optional<double> search_cost_merged, search_cost_searched, search_gain, search_gain_error;
   bool search_kept = false;
   std::vector<std::vector<HeldoutTrial>> heldout_rounds;  // one per round of held-out merges
+  // With relearning and the loo cost: per final boundary, what merging it (learned
+  // again) would do to the held-out RMSE (the evidence the record reports; never merged).
+  std::vector<HeldoutTrial> boundary_evidence;
 };
 
 // The automatic threshold for these adjacent distances, and the name of the rule used.
