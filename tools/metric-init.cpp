@@ -1,9 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // metric-init: the first estimate of the metric by multidimensional scaling.
-#include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <cstring>
 
@@ -88,6 +86,8 @@ int main(int argc, char** argv) {
                  "(isotropic in units of each query variable's standard deviation)")
       ->capture_default_str();
   app.add_flag("-q,--quiet", quiet, "print no report and no progress");
+  tsm::tool::Progress progress;
+  progress.add_to(app);
 
   return tsm::tool::run(app, argc, argv, [&] {
     tsm::MetricInitOptions options;
@@ -114,16 +114,9 @@ int main(int argc, char** argv) {
     if (transport == "similarity") options.transport = tsm::QueryBinding::Transport::similarity;
     else if (transport == "offset") options.transport = tsm::QueryBinding::Transport::offset;
     else if (!transport.empty()) throw tsm::UsageError("--transport: expected offset or similarity");
-    // Progress on stderr when it is a terminal, one line rewritten in place.
-    const bool show_progress = !quiet && ::isatty(STDERR_FILENO);
-    const auto started = std::chrono::steady_clock::now();
-    auto progress = [&](const std::string& what) {
-      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-      std::fprintf(stderr, "\rmetric-init: %.1f s: %s\033[K", seconds, what.c_str());
-      std::fflush(stderr);
-    };
-    if (show_progress) {
-      options.progress = progress;
+    progress.start("metric-init", quiet);
+    if (progress.on()) {
+      options.progress = [&](const std::string& what) { progress(what); };
       progress("loading " + dmps);
     }
     const tsm::DmpSet set = tsm::load_dmp_set(dmps);
@@ -143,10 +136,8 @@ int main(int argc, char** argv) {
     }
     tsm::MetricInitReport report;
     tsm::Metric metric = tsm::init_metric(set, options, &report, dmps);
-    if (show_progress) {
-      progress("done");
-      std::fprintf(stderr, "\n");
-    }
+    progress("done");
+    progress.done();
     tsm::write_output_file(output, tsm::to_json_text(tsm::metric_to_json(metric)));
     for (const std::string& w : report.warnings) tsm::tool::note("metric-init: warning: " + w);
     if (quiet) return;

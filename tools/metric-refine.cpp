@@ -1,6 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // metric-refine: refine a metric by policy search or by L-BFGS on the leave-one-out cost.
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -34,6 +33,8 @@ int main(int argc, char** argv) {
                "lbfgs on loo, up to 64 demonstrations: keep the refined metric even when a nested leave-one-out "
                "finds the initial one generalizes better");
   app.add_flag("-q,--quiet", quiet, "no progress and no summary on stderr");
+  tsm::tool::Progress progress;
+  progress.add_to(app);
 
   return tsm::tool::run(app, argc, argv, [&] {
     tsm::require_distinct_outputs({{"-o", output}, {"--log", log_path}});
@@ -44,15 +45,15 @@ int main(int argc, char** argv) {
     tsm::RefineOptions options = refine_cli.refine(cost->differentiable());
     options.log_piece_costs = !log_path.empty();
 
-    const bool show_progress = !quiet && ::isatty(STDERR_FILENO);
+    progress.start("metric-refine", quiet);
     const auto started = std::chrono::steady_clock::now();
     const tsm::RefineResult result = tsm::refine_metric(initial, *cost, options, [&](const tsm::SearchLogRow& row) {
-      if (!show_progress) return;
-      std::fprintf(stderr, "\rmetric-refine: iteration %d, %ld evaluations, best %.6g   ", row.iteration + 1,
-                   row.evaluations, row.best_cost);
-      std::fflush(stderr);
+      char text[128];
+      std::snprintf(text, sizeof text, "iteration %d, %ld evaluations, best %.6g", row.iteration + 1, row.evaluations,
+                    row.best_cost);
+      progress(text);
     });
-    if (show_progress) std::fprintf(stderr, "\n");
+    progress.done();
     // With few demonstrations, the refinement judged on data it did not see.
     tsm::Metric chosen = result.metric;
     std::optional<tsm::NestedCheck> nested;
@@ -60,7 +61,8 @@ int main(int argc, char** argv) {
         !result.kept.empty() && std::all_of(result.kept.begin(), result.kept.end(), [](bool k) { return k; });
     if (cost->name() == "loo" && options.algorithm == tsm::RefineAlgorithm::lbfgs && !no_nested && !all_kept &&
         set.dmps.size() <= tsm::nested_check_limit && set.dmps.size() >= 3) {
-      if (show_progress) std::fprintf(stderr, "metric-refine: nested leave-one-out, %zu folds\n", set.dmps.size());
+      progress("nested leave-one-out, " + std::to_string(set.dmps.size()) + " folds");
+      progress.done();
       nested = tsm::nested_check(set, initial, options);
       chosen.record["nested"] = tsm::Json{{"folds", nested->folds},
                                           {"initial_error", nested->initial_error},

@@ -45,7 +45,9 @@ int main(int argc, char** argv) {
   app.add_option("--alpha", alpha_text,
                  "bandwidth rule of relearning, as metric-init's (default: the rule the input was made with, else loo)");
   refine_cli.add_to(app);
-  app.add_flag("-q,--quiet", quiet, "print no report");
+  app.add_flag("-q,--quiet", quiet, "print no report and no progress");
+  tsm::tool::Progress progress;
+  progress.add_to(app);
 
   return tsm::tool::run(app, argc, argv, [&] {
     const tsm::DmpSet set = tsm::load_dmp_set(dmps);
@@ -71,7 +73,10 @@ int main(int argc, char** argv) {
     if (heldout_merge && (no_relearn || !options.cost.leave_one_out()))
       throw tsm::UsageError("--heldout-merge needs relearning and the loo cost (it compares leave-one-out errors)");
     options.refine = refine_cli.refine(tsm::make_cost(options.cost, set, metric)->differentiable());
+    progress.start("segment", quiet);
+    if (progress.on()) options.progress = [&](const std::string& what) { progress(what); };
     const tsm::SegmentResult result = tsm::segment(set, metric, options);
+    progress.done();
     tsm::write_output_file(output, tsm::to_json_text(tsm::metric_to_json(result.metric)));
     if (quiet) return;
     std::string line = "segment: adjacent distances";

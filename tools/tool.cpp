@@ -1,7 +1,11 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "tool.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <chrono>
+#include <cstdio>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -147,5 +151,50 @@ const CLI::Validator& seed_number() {
 }
 
 void note(const std::string& line) { std::cerr << line << '\n'; }
+
+namespace {
+double seconds_now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
+void Progress::add_to(CLI::App& app) {
+  auto* on = app.add_flag("--progress", forced_on_, "show progress on stderr even when it is not a terminal");
+  app.add_flag("--no-progress", forced_off_, "show no progress (by default: when stderr is a terminal)")->excludes(on);
+}
+
+void Progress::start(const std::string& tool, bool quiet) {
+  tool_ = tool;
+  terminal_ = ::isatty(STDERR_FILENO) != 0;
+  on_ = forced_on_ || (!forced_off_ && !quiet && terminal_);
+  started_ = seconds_now();
+}
+
+void Progress::operator()(const std::string& what) {
+  if (!on_) return;
+  const double now = seconds_now();
+  char head[64];
+  std::snprintf(head, sizeof head, "%s: %.1f s: ", tool_.c_str(), now - started_);
+  if (terminal_) {
+    std::fprintf(stderr, "\r%s%s\033[K", head, what.c_str());
+    open_ = true;
+  } else if (printed_ < 0 || now - printed_ >= 1.0) {
+    std::fprintf(stderr, "%s%s\n", head, what.c_str());
+    printed_ = now;
+    pending_.clear();
+  } else {
+    pending_ = head + what;
+  }
+  std::fflush(stderr);
+}
+
+void Progress::done() {
+  if (!on_) return;
+  if (open_) std::fprintf(stderr, "\n");
+  if (!pending_.empty()) std::fprintf(stderr, "%s\n", pending_.c_str());
+  open_ = false;
+  pending_.clear();
+  std::fflush(stderr);
+}
 
 }  // namespace tsm::tool

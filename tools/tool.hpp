@@ -35,4 +35,22 @@ const CLI::Validator& seed_number();
 // Prints to stderr (the library never prints).
 void note(const std::string& line);
 
+// Progress on stderr for long runs: `--progress` forces it on (a log file, `2>log`,
+// then gets it too), `--no-progress` off; by default it is on when stderr is a
+// terminal and the tool is not quiet. On a terminal it is one line rewritten in
+// place; elsewhere one line per update, at most one a second, and the last.
+class Progress {
+ public:
+  void add_to(CLI::App& app);
+  // After parsing: whether updates are shown, for `tool` (its name starts each line).
+  void start(const std::string& tool, bool quiet);
+  bool on() const { return on_; }
+  void operator()(const std::string& what);  // "TOOL: 1.2 s: what"
+  void done();                               // ends the line (terminal) or prints the last
+ private:
+  bool forced_on_ = false, forced_off_ = false, on_ = false, terminal_ = false, open_ = false;
+  std::string tool_, pending_;
+  double started_ = 0, printed_ = -1;
+};
+
 }  // namespace tsm::tool

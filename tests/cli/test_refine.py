@@ -77,6 +77,29 @@ class Refine(ToolTest):
             header = f.readline().strip()
         self.assertEqual(header, "iteration,evaluations,mean_cost,best_cost,piece_0,piece_1,piece_2")
 
+    def test_progress_into_a_log_file(self):
+        # stderr is a pipe here, not a terminal: no progress unless asked for; with
+        # --progress one line per update (at most one a second, and the last), and the
+        # same output; --no-progress and -q keep it quiet.
+        for tool, args in (("metric-init", ["--pieces", "3"]), ("metric-refine", ["--metric", self.m3]),
+                           ("segment", ["--metric", self.m3, "--no-boundary-search"])):
+            code, _, plain = run(tool, self.dmps, *args, "-o", self.path(tool + "-plain.json"), "-q")
+            self.assertEqual(code, 0, plain)
+            self.assertEqual(plain, "")
+            code, _, err = run(tool, self.dmps, *args, "-o", self.path(tool + "-progress.json"), "-q", "--progress")
+            self.assertEqual(code, 0, err)
+            lines = err.splitlines()
+            self.assertTrue(lines, tool)
+            for line in lines:
+                self.assertRegex(line, rf"^{tool}: \d+\.\d s: ")
+            self.assertNotIn("\r", err)
+            self.assertEqual(self.read(tool + "-progress.json"), self.read(tool + "-plain.json"))
+            code, _, err = run(tool, self.dmps, *args, "-o", self.path(tool + "-off.json"), "--no-progress", "-q")
+            self.assertEqual((code, err), (0, ""))
+        code, _, err = run("segment", self.dmps, "--metric", self.m3, "--progress", "--no-progress")
+        self.assertEqual(code, 2)
+        self.assertIn("excludes", err)
+
     def test_same_seed_same_bytes_for_1_and_2_threads(self):
         for algorithm in ("power", "cmaes"):
             for threads in ("1", "2"):

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "tsm/io/errors.hpp"
+#include "tsm/io/text.hpp"
 #include "tsm/metric/bindings.hpp"
 #include "tsm/metric/leave_one_out.hpp"
 #include "tsm/stats.hpp"
@@ -163,7 +164,12 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
 
   // Merges pieces `closest` and `closest + 1` (at eq. 5 distance `distance`), learning
   // the merged one again with relearning on.
+  auto say = [&](const std::string& what) {
+    if (options.progress) options.progress(what);
+  };
   auto merge_at = [&](std::size_t closest, double distance) {
+    say("merging at " + format_number(current.pieces[closest].t_end) + " s, " +
+        std::to_string(current.pieces.size() - 1) + " pieces left");
     MetricPiece& left = current.pieces[closest];
     const MetricPiece& right = current.pieces[closest + 1];
     const std::vector<bool> none = meaningless_pieces(set, current);
@@ -242,6 +248,7 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
     while (current.pieces.size() > 1) {
       const std::vector<double> now = loo.demo_rmse(current);
       const std::vector<double> d = distances(true);
+      say("held-out merge round " + std::to_string(result.heldout_rounds.size() + 1));
       const State before = save();
       std::optional<State> best;
       std::size_t best_trial = 0;
@@ -268,6 +275,7 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
   if (options.relearn && options.boundary_search && options.cost.leave_one_out() && current.pieces.size() > 1) {
     for (std::size_t k = 0; k + 1 < current.pieces.size(); ++k) result.merged_boundaries.push_back(current.pieces[k].t_end);
     const LeaveOneOut& loo = layout_loo();
+    say("searching the boundaries");
     const std::vector<double> moved = searched_boundaries(loo, current);
     result.searched_boundaries = moved;
     const Metric merged = current;
@@ -319,6 +327,7 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
     const std::vector<double> now = loo.demo_rmse(current);
     const std::vector<double> d = distances(true);
     const State kept = save();
+    say("the held-out evidence of each boundary");
     for (std::size_t k = 0; k + 1 < kept.metric.pieces.size(); ++k) {
       result.boundary_evidence.push_back(try_merge(loo, now, k, d[k]));
       restore(kept);

@@ -39,7 +39,9 @@
 // M, is below 0.01, every kernel value lies within 1 % of every other and M does not
 // change the blend (meaningless_pieces). Its distance to either neighbour counts as 0,
 // so it merges first, and the record lists it.
+#include <functional>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "tsm/learn/costs.hpp"
@@ -61,6 +63,8 @@ struct SegmentOptions {
   // adjacent pieces while the merged layout's held-out RMSE is not significantly
   // higher (segment.cpp); the segments then stand for what generalizes.
   bool heldout_merge = false;
+  // Called with what segment is doing (a merge, a held-out round, the boundary search).
+  std::function<void(const std::string&)> progress;
   MetricInitOptions init;            // for relearning (its pieces and times are ignored)
   RefineOptions refine;              // for relearning
   CostSpec cost;                     // for relearning
