@@ -47,33 +47,23 @@ int main(int argc, char** argv) {
 
     progress.start("metric-refine", quiet);
     const auto started = std::chrono::steady_clock::now();
-    const tsm::RefineResult result = tsm::refine_metric(initial, *cost, options, [&](const tsm::SearchLogRow& row) {
-      char text[128];
-      std::snprintf(text, sizeof text, "iteration %d, %ld evaluations, best %.6g", row.iteration + 1, row.evaluations,
-                    row.best_cost);
-      progress(text);
-    });
+    const tsm::CheckedRefinement checked = tsm::refine_checked(
+        set, initial, *cost, options, !no_nested,
+        [&](const tsm::SearchLogRow& row) {
+          char text[128];
+          std::snprintf(text, sizeof text, "iteration %d, %ld evaluations, best %.6g", row.iteration + 1,
+                        row.evaluations, row.best_cost);
+          progress(text);
+        },
+        [&] {
+          progress.done();
+          progress("nested leave-one-out, " + std::to_string(set.dmps.size()) + " folds");
+        });
     progress.done();
-    // With few demonstrations, the refinement judged on data it did not see.
-    tsm::Metric chosen = result.metric;
-    std::optional<tsm::NestedCheck> nested;
-    const bool all_kept =
-        !result.kept.empty() && std::all_of(result.kept.begin(), result.kept.end(), [](bool k) { return k; });
-    if (cost->name() == "loo" && options.algorithm == tsm::RefineAlgorithm::lbfgs && !no_nested && !all_kept &&
-        set.dmps.size() <= tsm::nested_check_limit && set.dmps.size() >= 3) {
-      progress("nested leave-one-out, " + std::to_string(set.dmps.size()) + " folds");
-      progress.done();
-      nested = tsm::nested_check(set, initial, options);
-      chosen.record["nested"] = tsm::Json{{"folds", nested->folds},
-                                          {"initial_error", nested->initial_error},
-                                          {"refined_error", nested->refined_error},
-                                          {"kept", nested->refined_better() ? "refined" : "initial"}};
-      if (!nested->refined_better()) {
-        tsm::Json record = chosen.record;
-        chosen = initial;
-        chosen.record = record;
-      }
-    }
+    const tsm::RefineResult& result = checked.result;
+    const tsm::Metric& chosen = checked.metric;
+    const std::optional<tsm::NestedCheck>& nested = checked.nested;
+    const bool all_kept = checked.all_kept;
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     tsm::OutputFiles outputs;
     if (!log_path.empty()) outputs.add(log_path, tsm::format_refine_log(result));

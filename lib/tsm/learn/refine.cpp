@@ -270,4 +270,29 @@ NestedCheck nested_check(const DmpSet& set, const Metric& initial, const RefineO
   return check;
 }
 
+CheckedRefinement refine_checked(const DmpSet& set, const Metric& initial, const MetricCost& cost,
+                                 const RefineOptions& options, bool nested, const SearchProgress& progress,
+                                 const std::function<void()>& checking) {
+  CheckedRefinement out;
+  out.result = refine_metric(initial, cost, options, progress);
+  out.metric = out.result.metric;
+  const std::vector<bool>& kept = out.result.kept;
+  out.all_kept = !kept.empty() && std::all_of(kept.begin(), kept.end(), [](bool k) { return k; });
+  if (nested && cost.name() == "loo" && options.algorithm == RefineAlgorithm::lbfgs && !out.all_kept &&
+      set.dmps.size() <= nested_check_limit && set.dmps.size() >= 3) {
+    if (checking) checking();
+    out.nested = nested_check(set, initial, options);
+    out.metric.record["nested"] = Json{{"folds", out.nested->folds},
+                                       {"initial_error", out.nested->initial_error},
+                                       {"refined_error", out.nested->refined_error},
+                                       {"kept", out.nested->refined_better() ? "refined" : "initial"}};
+    if (!out.nested->refined_better()) {
+      Json record = out.metric.record;
+      out.metric = initial;
+      out.metric.record = record;
+    }
+  }
+  return out;
+}
+
 }  // namespace tsm

@@ -18,6 +18,7 @@
 // the cost cannot see (with the penalty, the paper task's one piece took 93
 // evaluations instead of 35, for the same cost).
 #include <cmath>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -105,5 +106,20 @@ struct NestedCheck {
 };
 constexpr std::size_t nested_check_limit = 64;  // demonstrations; above, metric-refine does not check
 NestedCheck nested_check(const DmpSet& set, const Metric& initial, const RefineOptions& options);
+
+// metric-refine's whole step: refine_metric, then, with `nested`, on the loo cost with
+// L-BFGS, from 3 to nested_check_limit demonstrations and some piece not kept, the
+// nested check: when the refined metric does not generalize better on data it did not
+// see, the initial one is used (record.nested says which). `checking` is called
+// before the nested check starts (it refines once per demonstration).
+struct CheckedRefinement {
+  RefineResult result;                 // the refinement itself
+  Metric metric;                       // the one to use: refined, or the initial one
+  std::optional<NestedCheck> nested;
+  bool all_kept = false;               // every piece kept as it was: nothing to refine
+};
+CheckedRefinement refine_checked(const DmpSet& set, const Metric& initial, const MetricCost& cost,
+                                 const RefineOptions& options, bool nested, const SearchProgress& progress = {},
+                                 const std::function<void()>& checking = {});
 
 }  // namespace tsm
