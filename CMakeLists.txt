@@ -13,6 +13,7 @@ option(TSM_TESTS "Build the unit and command-line tests" ON)
 option(TSM_BENCH "Build the Google Benchmark suite (tests/bench)" OFF)
 option(TSM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(TSM_FUZZ "Build the libFuzzer targets (clang only; implies the sanitizers)" OFF)
+option(TSM_PYTHON_MODULE "Build the Python module (import tsm; Debian's pybind11-dev and python3-pybind11)" ON)
 option(TSM_NATIVE "Optimize for this machine's processor (-march=native): for a controller's own build; the binaries may not run elsewhere" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
@@ -61,6 +62,21 @@ find_package(yaml-cpp REQUIRED)
 
 add_subdirectory(lib/tsm)
 add_subdirectory(tools)
+# The Python module, where pybind11 is there (a sanitized module would need the
+# sanitizer runtime preloaded into the interpreter: not under TSM_SANITIZE).
+if(TSM_PYTHON_MODULE AND NOT TSM_SANITIZE)
+  # For Debian's interpreter (the one python3-pybind11 and numpy are for), not the
+  # first python3 on the PATH.
+  if(NOT PYTHON_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(PYTHON_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "the interpreter the Python module is built for")
+  endif()
+  find_package(pybind11 CONFIG QUIET)
+  if(pybind11_FOUND)
+    add_subdirectory(python)
+  else()
+    message(STATUS "pybind11 not found: no Python module (Debian: pybind11-dev python3-pybind11)")
+  endif()
+endif()
 
 # Installation: the tools, the library and its headers, the schemas, the man pages,
 # and a CMake package (find_package(tsm) gives tsm::tsm).

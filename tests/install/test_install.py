@@ -2,6 +2,7 @@
 """cmake --install puts the tools, library, headers, schemas, man pages and the CMake
 package in place; a project outside tsm builds against it with find_package(tsm)
 and calls the blender."""
+import glob
 import os
 import subprocess
 import sys
@@ -44,6 +45,14 @@ class Install(unittest.TestCase):
             r = subprocess.run([os.path.join(out, "consumer")], capture_output=True, text=True)
             self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
             self.assertAlmostEqual(float(r.stdout), 1.5, places=3)
+            # The Python module, where the build made one: importable from the prefix.
+            if glob.glob(os.path.join(BUILD, "python", "tsm*.so")):
+                site = glob.glob(os.path.join(prefix, "lib", "python3*", "*-packages"))
+                self.assertEqual(len(site), 1, site)
+                r = subprocess.run(["/usr/bin/python3", "-c", "import tsm; print(tsm.__file__, tsm.__version__)"],
+                                   capture_output=True, text=True, env=dict(os.environ, PYTHONPATH=site[0]))
+                self.assertEqual(r.returncode, 0, r.stderr)
+                self.assertTrue(r.stdout.startswith(prefix), r.stdout)
 
 
 if __name__ == "__main__":

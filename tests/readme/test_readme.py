@@ -4,6 +4,7 @@ empty folder with build/bin first on PATH (a `text` block right after one lists 
 its output must contain, in order; `...` skips), and every example file of "File
 formats" read by the tools and valid against its schema, and the benchmark table
 has a row for every benchmark. So the README cannot drift from the tools."""
+import glob
 import json
 import os
 import re
@@ -85,7 +86,10 @@ class Readme(unittest.TestCase):
         if self.lasa:
             os.makedirs(os.path.join(self._tmp.name, "shared", "data"))
             os.symlink(os.path.abspath(LASA), os.path.join(self._tmp.name, "shared", "data", "lasa"))
-        self.env = dict(os.environ, PATH=os.path.abspath(BIN) + os.pathsep + os.environ["PATH"])
+        # The Python module beside the tools (build/python), for the Python example.
+        self.python = python = os.path.abspath(os.path.join(BIN, "..", "python"))
+        self.env = dict(os.environ, PATH=os.path.abspath(BIN) + os.pathsep + os.environ["PATH"],
+                        PYTHONPATH=python + os.pathsep + os.environ.get("PYTHONPATH", ""))
 
     def tearDown(self):
         self._tmp.cleanup()
@@ -102,6 +106,11 @@ class Readme(unittest.TestCase):
             if block.info == "sh":
                 if "../shared/data/lasa" in block.text and not self.lasa:
                     print(f"{block.where()}: skipped: {LASA} is absent", file=sys.stderr)
+                    output = None
+                    continue
+                # The sanitizer build makes no Python module (CMakeLists.txt: TSM_PYTHON_MODULE).
+                if "import tsm" in block.text and not glob.glob(os.path.join(self.python, "tsm*.so")):
+                    print(f"{block.where()}: skipped: no Python module in {self.python}", file=sys.stderr)
                     output = None
                     continue
                 output = self.sh(block)

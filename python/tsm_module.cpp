@@ -1,0 +1,274 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// `import tsm`: the library from Python (pybind11). Vectors and matrices are numpy
+// arrays (pybind11/eigen.h copies them in and out); errors are tsm.InputError (bad
+// data: the message names the file and line), tsm.UsageError (a value that cannot be
+// right) and tsm.RunError (a run that could not complete). The functions do what the
+// tools of the same name do with their defaults, and take the same options as
+// keywords; records are JSON text (json.loads gives a dict).
+#include <pybind11/eigen.h>
+#include <pybind11/functional.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "tsm/blend/blend.hpp"
+#include "tsm/blend/blender.hpp"
+#include "tsm/dmp/dmp_set_io.hpp"
+#include "tsm/dmp/fit.hpp"
+#include "tsm/dmp/rollout.hpp"
+#include "tsm/io/dataset.hpp"
+#include "tsm/io/document.hpp"
+#include "tsm/io/errors.hpp"
+#include "tsm/io/output.hpp"
+#include "tsm/io/trajectory_csv.hpp"
+#include "tsm/learn/costs.hpp"
+#include "tsm/learn/refine.hpp"
+#include "tsm/metric/mds.hpp"
+#include "tsm/segment/segment.hpp"
+#include "tsm/sim/task.hpp"
+
+namespace py = pybind11;
+using namespace pybind11::literals;
+
+namespace {
+
+tsm::Kernel kernel_of(const std::string& name) {
+  if (name == "gaussian") return tsm::Kernel::gaussian;
+  if (name == "local-linear") return tsm::Kernel::local_linear;
+  throw tsm::UsageError("kernel: expected gaussian or local-linear, got \"" + name + "\"");
+}
+
+// metric-init's options from keywords (the tool's flags of the same names).
+tsm::MetricInitOptions init_options(std::optional<int> pieces, const std::vector<double>& times,
+                                    const std::string& split, const std::string& kernel, const std::string& matrix,
+                                    std::optional<double> alpha) {
+  tsm::MetricInitOptions o;
+  o.pieces = pieces;
+  o.times = times;
+  if (split == "extrema") o.split_extrema = true;
+  else if (split != "uniform") throw tsm::UsageError("split: expected uniform or extrema");
+  if (kernel != "loo") o.kernel = kernel_of(kernel);
+  if (matrix == "mds") o.shape = tsm::MetricShape::mds;
+  else if (matrix == "standardized") o.shape = tsm::MetricShape::standardized;
+  else if (matrix != "loo") throw tsm::UsageError("matrix: expected loo, mds or standardized");
+  if (alpha) {
+    if (!(*alpha >= 0)) throw tsm::UsageError("alpha: expected a bandwidth >= 0");
+    o.bandwidth = tsm::BandwidthRule::fixed;
+    o.alpha = *alpha;
+  }
+  return o;
+}
+
+// metric-refine's defaults: L-BFGS on a differentiable cost (500 iterations), else CMA-ES (50).
+tsm::RefineOptions refine_options(const tsm::MetricCost& cost, const std::string& algorithm,
+                                  std::optional<int> iterations) {
+  tsm::RefineOptions o;
+  o.algorithm = algorithm.empty() ? (cost.differentiable() ? tsm::RefineAlgorithm::lbfgs : tsm::RefineAlgorithm::cmaes)
+                                  : tsm::algorithm_from_name(algorithm);
+  o.search.iterations = iterations.value_or(o.algorithm == tsm::RefineAlgorithm::lbfgs ? 500 : 50);
+  return o;
+}
+
+void save_json(const tsm::Json& json, const std::string& path) { tsm::write_output_file(path, tsm::to_json_text(json)); }
+
+}  // namespace
+
+PYBIND11_MODULE(tsm, m) {
+  m.doc() = "tsm: learning from demonstration by learned task-specific metrics (Hangl, Ugur, Piater)";
+  m.attr("__version__") = TSM_VERSION;
+  static py::exception<tsm::InputError> input_error(m, "InputError", PyExc_ValueError);
+  static py::exception<tsm::UsageError> usage_error(m, "UsageError", PyExc_ValueError);
+  static py::exception<tsm::RunError> run_error(m, "RunError", PyExc_RuntimeError);
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const tsm::InputError& e) {
+      input_error(e.what());
+    } catch (const tsm::UsageError& e) {
+      usage_error(e.what());
+    } catch (const tsm::RunError& e) {
+      run_error(e.what());
+    }
+  });
+
+  py::class_<tsm::Trajectory>(m, "Trajectory", "samples: t (seconds), y (samples x DOFs), the DOF names")
+      .def(py::init<>())
+      .def_readwrite("dof_names", &tsm::Trajectory::dof_names)
+      .def_readwrite("t", &tsm::Trajectory::t)
+      .def_readwrite("y", &tsm::Trajectory::y)
+      .def("to_csv", &tsm::format_trajectory_csv, "the trajectory CSV text (t, then one column per DOF)");
+  m.def("read_trajectory", &tsm::read_trajectory_csv, "path"_a, "a trajectory CSV");
+  m.def(
+      "write_trajectory",
+      [](const tsm::Trajectory& t, const std::string& path) { tsm::write_output_file(path, tsm::format_trajectory_csv(t)); },
+      "trajectory"_a, "path"_a, "writes a trajectory CSV, whole or not at all");
+
+  py::class_<tsm::Demonstration>(m, "Demonstration")
+      .def(py::init<>())
+      .def_readwrite("id", &tsm::Demonstration::id)
+      .def_readwrite("query", &tsm::Demonstration::query)
+      .def_readwrite("trajectory", &tsm::Demonstration::trajectory);
+  py::class_<tsm::Dataset>(m, "Dataset", "demonstrations with their queries (a dataset manifest)")
+      .def(py::init<>())
+      .def_readwrite("query_names", &tsm::Dataset::query_names)
+      .def_readwrite("dof_names", &tsm::Dataset::dof_names)
+      .def_readwrite("demos", &tsm::Dataset::demos);
+  m.def("load_dataset", &tsm::load_dataset, "path"_a, "a dataset manifest and every trajectory it names");
+
+  py::class_<tsm::Dmp>(m, "Dmp")
+      .def_readonly("id", &tsm::Dmp::id)
+      .def_readonly("query", &tsm::Dmp::query)
+      .def_readonly("t0", &tsm::Dmp::t0)
+      .def_readonly("duration", &tsm::Dmp::duration)
+      .def_readonly("start", &tsm::Dmp::start)
+      .def_readonly("goal", &tsm::Dmp::goal)
+      .def_readonly("weights", &tsm::Dmp::weights)
+      .def_readonly("rmse", &tsm::Dmp::rmse);
+  py::class_<tsm::DmpSet>(m, "DmpSet", "one DMP per demonstration (dmp-fit's output)")
+      .def_readonly("dof_names", &tsm::DmpSet::dof_names)
+      .def_readonly("query_names", &tsm::DmpSet::query_names)
+      .def_readonly("dmps", &tsm::DmpSet::dmps)
+      .def("find", &tsm::DmpSet::find, "id"_a, py::return_value_policy::copy);
+  m.def(
+      "fit", [](const tsm::Dataset& d, double regularization) { return tsm::fit_dmp_set(tsm::Formulation{}, regularization, d); },
+      "dataset"_a, "regularization"_a = 1e-9, "dmp-fit: one DMP per demonstration, the default formulation");
+  m.def("load_dmps", &tsm::load_dmp_set, "path"_a);
+  m.def(
+      "save_dmps", [](const tsm::DmpSet& s, const std::string& path) { save_json(tsm::dmp_set_to_json(s), path); },
+      "dmps"_a, "path"_a);
+  m.def(
+      "rollout",
+      [](const tsm::DmpSet& set, const std::string& id, std::optional<double> dt, std::optional<double> duration,
+         std::optional<Eigen::VectorXd> start, std::optional<Eigen::VectorXd> goal) {
+        tsm::RolloutOptions o;
+        o.dt = dt;
+        o.duration = duration;
+        o.start = start;
+        o.goal = goal;
+        const tsm::Dmp& dmp = set.find(id);
+        tsm::Trajectory out;
+        out.dof_names = set.dof_names;
+        out.t = tsm::rollout_times(dmp, o);
+        out.y = tsm::rollout_positions(set.formulation, dmp, o, out.t);
+        return out;
+      },
+      "dmps"_a, "id"_a, py::kw_only(), "dt"_a = py::none(), "duration"_a = py::none(), "start"_a = py::none(),
+      "goal"_a = py::none(), "dmp-rollout: one DMP integrated, optionally with a new step, duration, start or goal");
+
+  py::class_<tsm::MetricPiece>(m, "MetricPiece")
+      .def_readwrite("t_begin", &tsm::MetricPiece::t_begin)
+      .def_readwrite("t_end", &tsm::MetricPiece::t_end)
+      .def_readwrite("M", &tsm::MetricPiece::M)
+      .def_readwrite("alpha", &tsm::MetricPiece::alpha)
+      .def_readwrite("ridge", &tsm::MetricPiece::ridge)
+      .def_readwrite("rho", &tsm::MetricPiece::rho)
+      .def_property(
+          "kernel", [](const tsm::MetricPiece& p) { return tsm::kernel_name(p.kernel); },
+          [](tsm::MetricPiece& p, const std::string& name) { p.kernel = kernel_of(name); });
+  py::class_<tsm::Metric>(m, "Metric", "time-dependent Mahalanobis metric pieces on query space")
+      .def_readonly("query_names", &tsm::Metric::query_names)
+      .def_readonly("duration", &tsm::Metric::duration)
+      .def_readwrite("pieces", &tsm::Metric::pieces)
+      .def_property_readonly("record", [](const tsm::Metric& x) { return x.record.dump(); },
+                             "how it was made, as JSON text");
+  m.def("load_metric", &tsm::load_metric, "path"_a);
+  m.def(
+      "save_metric", [](const tsm::Metric& x, const std::string& path) { save_json(tsm::metric_to_json(x), path); },
+      "metric"_a, "path"_a);
+
+  m.def(
+      "metric_init",
+      [](const tsm::DmpSet& set, std::optional<int> pieces, const std::vector<double>& times, const std::string& split,
+         const std::string& kernel, const std::string& matrix, std::optional<double> alpha) {
+        return tsm::init_metric(set, init_options(pieces, times, split, kernel, matrix, alpha));
+      },
+      "dmps"_a, py::kw_only(), "pieces"_a = py::none(), "times"_a = std::vector<double>{}, "split"_a = "uniform",
+      "kernel"_a = "loo", "matrix"_a = "loo", "alpha"_a = py::none(),
+      "metric-init: the metric by multidimensional scaling, bandwidth and kernel by leave-one-out");
+  m.def(
+      "metric_refine",
+      [](const tsm::DmpSet& set, const tsm::Metric& metric, const std::string& algorithm, std::optional<int> iterations,
+         bool nested) {
+        tsm::require_same_queries(metric, set.query_names, "metric");
+        const std::unique_ptr<tsm::MetricCost> cost = tsm::make_cost(tsm::CostSpec{}, set, metric);
+        return tsm::refine_checked(set, metric, *cost, refine_options(*cost, algorithm, iterations), nested).metric;
+      },
+      "dmps"_a, "metric"_a, py::kw_only(), "algorithm"_a = "", "iterations"_a = py::none(), "nested"_a = true,
+      "metric-refine on the leave-one-out cost (with its nested check unless nested=False)");
+  m.def(
+      "segment",
+      [](const tsm::DmpSet& set, const tsm::Metric& metric, std::optional<double> threshold, bool widest_gap,
+         bool heldout_merge, bool relearn, bool boundary_search) {
+        tsm::require_same_queries(metric, set.query_names, "metric");
+        tsm::SegmentOptions o;
+        o.threshold = threshold;
+        o.widest_gap = widest_gap;
+        o.heldout_merge = heldout_merge;
+        o.relearn = relearn;
+        o.boundary_search = boundary_search;
+        if (const auto rule = tsm::bandwidth_rule_of(metric)) {
+          o.init.bandwidth = rule->first;
+          o.init.alpha = rule->second;
+        }
+        o.init.kernel = tsm::kernel_rule_of(metric);
+        o.init.shape = tsm::matrix_rule_of(metric);
+        const std::unique_ptr<tsm::MetricCost> cost = tsm::make_cost(o.cost, set, metric);
+        o.refine = refine_options(*cost, "", std::nullopt);
+        return tsm::segment(set, metric, o).metric;
+      },
+      "dmps"_a, "metric"_a, py::kw_only(), "threshold"_a = py::none(), "widest_gap"_a = false,
+      "heldout_merge"_a = false, "relearn"_a = true, "boundary_search"_a = true,
+      "segment: adjacent pieces merged into skills; the record (JSON) explains every boundary and merge");
+  m.def(
+      "blend",
+      [](const tsm::DmpSet& set, const tsm::Metric& metric, const Eigen::VectorXd& query, std::optional<double> dt) {
+        tsm::require_same_queries(metric, set.query_names, "metric");
+        tsm::BlendResult r = tsm::blend(set, metric, query, dt.value_or(tsm::default_blend_step(set)));
+        return py::make_tuple(r.trajectory, r.weights);
+      },
+      "dmps"_a, "metric"_a, "query"_a, py::kw_only(), "dt"_a = py::none(),
+      "blend: the trajectory for a query and the weights over time (samples x demonstrations)");
+
+  py::class_<tsm::Blender>(m, "Blender", "the online blend of eq. 1-3, step by step (what a controller embeds)")
+      .def(py::init<const tsm::DmpSet&, const tsm::Metric&, const Eigen::VectorXd&>(), "dmps"_a, "metric"_a,
+           "query"_a)
+      .def("reset", &tsm::Blender::reset, "query"_a, "back to t = 0 with this query")
+      .def(
+          "step",
+          [](tsm::Blender& b, double t, const Eigen::VectorXd& query) {
+            Eigen::VectorXd y(b.dofs());
+            b.step(t, query, y);
+            return y;
+          },
+          "t"_a, "query"_a, "the position at time t (t grows), the query as it is now")
+      .def_property_readonly("weights", &tsm::Blender::weights)
+      .def_property_readonly("duration", &tsm::Blender::duration);
+
+  py::class_<tsm::SimulatedTask>(m, "Task", "a simulated task (simulate-lwr): demonstrations, truth, execution")
+      .def_property_readonly("type", &tsm::SimulatedTask::type)
+      .def_property_readonly("query_names", &tsm::SimulatedTask::query_names)
+      .def_property_readonly("dof_names", &tsm::SimulatedTask::dof_names)
+      .def(
+          "demonstrations",
+          [](const tsm::SimulatedTask& task, std::uint64_t seed) {
+            tsm::Dataset d;
+            d.query_names = task.query_names();
+            d.dof_names = task.dof_names();
+            for (const tsm::GeneratedDemo& g : task.demonstrations(seed)) {
+              tsm::Demonstration demo;
+              demo.id = g.entry.id;
+              demo.query = g.entry.query;
+              demo.trajectory = g.trajectory;
+              d.demos.push_back(demo);
+            }
+            return d;
+          },
+          "seed"_a = 1, "the task file's demonstrations as a dataset")
+      .def("truth", &tsm::SimulatedTask::truth, "query"_a)
+      .def(
+          "run",
+          [](const tsm::SimulatedTask& task, const tsm::Trajectory& trajectory, const Eigen::VectorXd& query) {
+            return task.run(trajectory, query, "trajectory").dump();
+          },
+          "trajectory"_a, "query"_a, "executes and scores the trajectory: the report as JSON text");
+  m.def("load_task", &tsm::load_task, "path"_a, "a task file (YAML or JSON)");
+}
