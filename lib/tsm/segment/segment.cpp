@@ -46,13 +46,16 @@ std::pair<double, std::string> automatic_threshold(const std::vector<double>& di
   return {std::sqrt(std::max(sorted[at], 1e-12) * sorted[at + 1]), "widest gap"};
 }
 
-// A boundary moves at most half of either piece beside it, so the searches do not interact.
+// A boundary moves at most a third of either piece beside it, so the searches do not
+// interact and every piece keeps a third of its length (at half, the two boundaries of
+// a piece could meet in its middle: --widest-gap on the 7-joint reach of
+// scripts/segment_eval.py left a piece of 10 ms between 1.04 and 1.05 s).
 std::vector<double> searched_boundaries(const LeaveOneOut& loo, const Metric& metric) {
   std::vector<double> out;
   for (std::size_t k = 0; k + 1 < metric.pieces.size(); ++k) {
     const MetricPiece& left = metric.pieces[k];
     const MetricPiece& right = metric.pieces[k + 1];
-    const double lo = 0.5 * (left.t_begin + left.t_end), hi = 0.5 * (right.t_begin + right.t_end);
+    const double lo = left.t_end - (left.t_end - left.t_begin) / 3, hi = right.t_begin + (right.t_end - right.t_begin) / 3;
     const auto el = loo.node_errors(left, lo, hi), er = loo.node_errors(right, lo, hi);
     // cost(s) = sum_{j <= s} el_j + sum_{j > s} er_j: the node at a boundary belongs to
     // the piece before it, as in the leave-one-out (LeaveOneOut::prepare).

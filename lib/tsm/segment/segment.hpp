@@ -121,7 +121,7 @@ std::vector<bool> meaningless_pieces(const DmpSet& set, const Metric& metric);
 // pieces moved to the node time (of the leave-one-out's 10 ms grid) that minimizes the
 // left piece's per-node leave-one-out error up to it plus the right piece's after it,
 // each under its own metric, kernel and ridge (LeaveOneOut::node_errors), searched
-// between the two pieces' midpoints. Returns the boundaries (one per pair of pieces).
+// at most a third of either piece away. Returns the boundaries (one per pair of pieces).
 std::vector<double> searched_boundaries(const LeaveOneOut& loo, const Metric& metric);
 
 SegmentResult segment(const DmpSet& set, const Metric& metric, const SegmentOptions& options);
