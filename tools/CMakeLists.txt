@@ -13,6 +13,10 @@ set(TSM_TOOLS ${TSM_TOOLS} PARENT_SCOPE)
 include(GNUInstallDirs)
 install(TARGETS ${TSM_TOOLS} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
+# The overview and the file formats, written by hand: tsm(7), tsm-formats(5).
+install(FILES man/tsm.7 DESTINATION ${CMAKE_INSTALL_MANDIR}/man7)
+install(FILES man/tsm-formats.5 DESTINATION ${CMAKE_INSTALL_MANDIR}/man5)
+
 # Man pages from --help and --version (Debian's help2man), when it is there.
 find_program(HELP2MAN help2man)
 if(HELP2MAN)

@@ -34,6 +34,11 @@ class Install(unittest.TestCase):
                     for section in ("EXIT STATUS", "FILES", "SEE ALSO"):
                         self.assertIn(f'.SH "{section}"' if " " in section else f".SH {section}", text, tool)
             self.assertTrue(os.path.exists(os.path.join(prefix, "include", "tsm", "blend", "blender.hpp")))
+            for page in ("man7/tsm.7", "man5/tsm-formats.5"):
+                path = os.path.join(prefix, "share", "man", page)
+                self.assertTrue(os.path.exists(path), path)
+                r = subprocess.run(["groff", "-man", "-Tutf8", "-ww", "-z", path], capture_output=True, text=True)
+                self.assertEqual((r.returncode, r.stderr), (0, ""), path)
             self.assertTrue(os.path.exists(os.path.join(prefix, "share", "tsm", "schemas", "metric.schema.json")))
             self.assertTrue(os.path.exists(os.path.join(prefix, "lib", "cmake", "tsm", "tsmConfig.cmake")))
             out = os.path.join(d, "consumer")
