@@ -110,6 +110,20 @@ $(OUT)/blend/%.csv: $(OUT)/%.json $(OUT)/dmps.json $(BIN)/blend
 $(OUT)/results.md: $(EVALS) $(CURVES) $(patsubst %,$(OUT)/%.json,$(METRICS)) $(ROOT)/scripts/paper_table.py
 	$(PYTHON) $(ROOT)/scripts/paper_table.py --out $(OUT) -o $@
 
+# Fig. 2 by scripts/plot (an error panel under the curves, the key beside them).
+FIG2_a = --title 'Without segmentation: one metric, query (6, 2.5)' \
+         --blend '$(OUT)/blend/a-1-init.csv=initial metric (MDS)' --blend '$(OUT)/blend/a-1-refined.csv=after refinement (PoWER)'
+FIG2_b = --title 'With segmentation: metrics at t = 1, 2.5, 4, query (6, 2.5)' \
+         --blend '$(OUT)/blend/a-3-init.csv=initial metrics (MDS)' \
+         --blend '$(OUT)/blend/a-3-segmented.csv=refined and segmented (PoWER)'
+$(OUT)/plots/fig2a.png $(OUT)/plots/fig2a.svg: $(ROOT)/scripts/plot $(OUT)/truth.csv $(OUT)/blend/a-1-init.csv \
+    $(OUT)/blend/a-1-refined.csv
+	@mkdir -p $(OUT)/plots
+	$(PYTHON) $(ROOT)/scripts/plot demos $(OUT)/demos/dataset.json --truth $(OUT)/truth.csv $(FIG2_a) -o $@
+$(OUT)/plots/fig2b.png $(OUT)/plots/fig2b.svg: $(ROOT)/scripts/plot $(OUT)/truth.csv $(OUT)/blend/a-3-init.csv \
+    $(OUT)/blend/a-3-segmented.csv
+	@mkdir -p $(OUT)/plots
+	$(PYTHON) $(ROOT)/scripts/plot demos $(OUT)/demos/dataset.json --truth $(OUT)/truth.csv $(FIG2_b) -o $@
 $(OUT)/plots/%.png $(OUT)/plots/%.svg: $(ROOT)/scripts/plots/%.gp $(OUT)/truth.csv \
     $(patsubst %,$(OUT)/blend/%.csv,a-1-init a-1-refined a-3-init a-3-segmented b-3-segmented) $(CURVES)
 	@mkdir -p $(OUT)/plots

@@ -82,6 +82,7 @@ class Readme(unittest.TestCase):
         self.dir = os.path.join(self._tmp.name, "tsm")
         os.makedirs(self.dir)
         os.symlink(os.path.join(os.path.abspath(SOURCE), "data"), os.path.join(self.dir, "data"))
+        os.symlink(os.path.join(os.path.abspath(SOURCE), "scripts"), os.path.join(self.dir, "scripts"))
         self.lasa = os.path.isdir(LASA)
         if self.lasa:
             os.makedirs(os.path.join(self._tmp.name, "shared", "data"))
