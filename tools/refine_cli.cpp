@@ -12,7 +12,7 @@ void RefineCli::add_to(CLI::App& app) {
   options_.search.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   app.add_option("--algorithm", algorithm_, "power, pi2, pg, cmaes or lbfgs (default: lbfgs for loo, else cmaes)");
   app.add_option("--cost", cost_name_, "loo, truth or task (or give --cost-command)")->capture_default_str();
-  app.add_option("--task", task_path_, "task file, for the truth and task costs");
+  app.add_option("--task", task_path_, "task file or task name (as simulate-lwr's), for the truth and task costs");
   app.add_option("--queries", queries_path_, "CSV of queries (columns: the query names) for truth, task and command");
   app.add_option("--query", query_text_, "one query, comma-separated (instead of --queries)");
   app.add_option("--cost-command", command_, "score each blend by running CMD TRAJ.csv QUERY with /bin/sh -c (as make runs recipes), in "

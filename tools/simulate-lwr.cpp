@@ -12,52 +12,60 @@
 int main(int argc, char** argv) {
   CLI::App app("", "simulate-lwr");
   tsm::tool::describe(app,
-                      "Simulated tasks (a task file in data/tasks/): generate demonstrations as a dataset manifest "
+                      "Simulated tasks (a task file, or one of the installed tasks by name: paper-synthetic, reach, "
+                      "obstacle-reach, pour, from share/tsm/tasks/): generate demonstrations as a dataset manifest "
                       "plus CSVs, the ground-truth trajectory for a query, or execute and score a trajectory.",
-                      "simulate-lwr demos data/tasks/paper-synthetic.yaml -o demos/ && "
-                      "simulate-lwr truth data/tasks/paper-synthetic.yaml --query 6,2.5 -o truth.csv");
+                      "simulate-lwr demos paper-synthetic -o demos/ && "
+                      "simulate-lwr truth paper-synthetic --query 6,2.5 -o truth.csv");
   app.require_subcommand(1);
 
+  const char* const kTask = "task file (YAML or JSON), or a task's name (paper-synthetic, reach, obstacle-reach, pour)";
   std::string task_path, folder, output = "-", query_text;
   std::uint64_t seed = 1;
   CLI::App* demos = app.add_subcommand("demos", "write the task's demonstrations: DIR/dataset.json and one CSV each");
-  demos->add_option("TASK", task_path, "task file (YAML or JSON)")->required();
+  demos->add_option("TASK", task_path, kTask)->required();
   demos->add_option("-o,--output", folder, "folder to write into (created if missing)")->required();
+  demos->footer("Example:\n  simulate-lwr demos reach -o reach-demos/");
   demos->add_option("--seed", seed, "seed of the demonstrations' teaching noise")
       ->capture_default_str()
       ->check(tsm::tool::seed_number());
 
   CLI::App* truth = app.add_subcommand("truth", "write the ground-truth trajectory for a query");
-  truth->add_option("TASK", task_path, "task file (YAML or JSON)")->required();
+  truth->add_option("TASK", task_path, kTask)->required();
   truth->add_option("--query", query_text, "the query, comma-separated (e.g. 6,2.5 for h, v)")->required();
   truth->add_option("-o,--output", output, "trajectory CSV to write, - for stdout")->capture_default_str();
+  truth->footer("Example:\n  simulate-lwr truth paper-synthetic --query 6,2.5 -o truth.csv");
 
   std::string trajectory_path;
   CLI::App* run = app.add_subcommand("run", "execute a trajectory for a query and write the JSON report (cost, success, measures)");
-  run->add_option("TASK", task_path, "task file (YAML or JSON)")->required();
+  run->add_option("TASK", task_path, kTask)->required();
   run->add_option("TRAJ", trajectory_path, "trajectory CSV to execute, - for stdin")->required();
   run->add_option("--query", query_text, "the query, comma-separated")->required();
   run->add_option("-o,--output", output, "report to write (JSON), - for stdout")->capture_default_str();
   std::string joints_out, schedule_path;
   run->add_option("--joints", joints_out, "also write the robot's joint trajectory (CSV: t, q1..q7)");
   run->add_option("--schedule", schedule_path, "CSV of situation changes during execution (columns t and the query names)");
+  run->footer("Example:\n  simulate-lwr run reach trajectory.csv --query 0.5,0.1,0.2 --joints joints.csv -o report.json");
 
   int count = 40;
   CLI::App* queries = app.add_subcommand("queries", "draw held-out test queries uniformly from the task's query range");
-  queries->add_option("TASK", task_path, "task file (YAML or JSON)")->required();
+  queries->add_option("TASK", task_path, kTask)->required();
   queries->add_option("--count", count, "how many")->capture_default_str();
   queries->add_option("--seed", seed, "seed of the draw")->capture_default_str()->check(tsm::tool::seed_number());
   queries->add_option("-o,--output", output, "CSV to write (columns: the query names), - for stdout")
       ->capture_default_str();
+  queries->footer("Example:\n  simulate-lwr queries pour --count 20 --seed 1 -o held-out.csv");
 
   std::string joints_text, position_text, rotation_text, seed_text;
   CLI::App* fk = app.add_subcommand("fk", "KUKA LWR 4+ forward kinematics: the flange pose for joint angles (rad), as JSON");
   fk->add_option("--joints", joints_text, "q1,...,q7 in radians")->required();
+  fk->footer("Example:\n  simulate-lwr fk --joints 0,0.5,0,-1.2,0,1,0");
   CLI::App* ik = app.add_subcommand("ik", "KUKA LWR 4+ inverse kinematics (damped least squares), as JSON; exit 1 "
                                           "when the pose cannot be reached");
   ik->add_option("--position", position_text, "flange position x,y,z in metres")->required();
   ik->add_option("--rotation", rotation_text, "flange orientation as a quaternion w,x,y,z (default: position only)");
   ik->add_option("--seed-joints", seed_text, "q1,...,q7 to start from (default: the home pose of the robot tasks)");
+  ik->footer("Example:\n  simulate-lwr ik --position 0.5,0.1,0.3");
 
   return tsm::tool::run(app, argc, argv, [&] {
     if (*fk || *ik) {

@@ -47,6 +47,10 @@ target_include_directories(tsm PRIVATE ${LBFGSPP_INCLUDE_DIR})
 target_link_libraries(tsm PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads PRIVATE yaml-cpp)
 
 include(GNUInstallDirs)
+# Where load_task finds a task by name (sim/task.hpp: task_file).
+set_property(SOURCE sim/task.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+  "TSM_TASKS_INSTALL_DIR=\"${CMAKE_INSTALL_FULL_DATADIR}/tsm/tasks\""
+  "TSM_TASKS_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}/data/tasks\"")
 install(TARGETS tsm EXPORT tsmTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tsm

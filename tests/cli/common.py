@@ -12,12 +12,12 @@ SANITIZED = os.environ.get("TSM_SANITIZED") == "1"
 LASA = os.environ.get("TSM_LASA_DIR", os.path.join(SOURCE, "..", "shared", "data", "lasa"))
 
 
-def run(tool, *args, stdin=None, env=None):
-    """Runs bin/TOOL with ARGS (and `env` added to the environment); returns (exit code,
-    stdout, stderr)."""
-    proc = subprocess.run([os.path.join(BIN, tool), *map(str, args)], input=stdin,
+def run(tool, *args, stdin=None, env=None, cwd=None):
+    """Runs bin/TOOL with ARGS (and `env` added to the environment, in `cwd`); returns
+    (exit code, stdout, stderr)."""
+    proc = subprocess.run([os.path.abspath(os.path.join(BIN, tool)), *map(str, args)], input=stdin,
                           capture_output=True, text=True, timeout=300,
-                          env=dict(os.environ, **env) if env else None)
+                          env=dict(os.environ, **env) if env else None, cwd=cwd)
     return proc.returncode, proc.stdout, proc.stderr
 
 

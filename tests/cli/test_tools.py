@@ -131,6 +131,32 @@ class PaperPipeline(ToolTest):
         self.assertEqual(first, second)
 
 
+class TaskNames(ToolTest):
+    def test_a_task_by_name(self):
+        # A bare name is the installed (here: the source tree's) task file of that name.
+        by_path = run("simulate-lwr", "truth", TASK, "--query", "6,2.5")
+        by_name = run("simulate-lwr", "truth", "paper-synthetic", "--query", "6,2.5")
+        self.assertEqual(by_path[0], 0, by_path[2])
+        self.assertEqual(by_name, by_path)
+        code, _, err = run("simulate-lwr", "truth", "paper-synthetc", "--query", "6,2.5")
+        self.assertEqual(code, 1)
+        self.assertIn("no task of that name", err)
+        self.assertIn("did you mean paper-synthetic?", err)
+        # $TSM_TASKS first: a lab's own task files by name.
+        with open(TASK) as f:
+            text = f.read().replace("v: [1, 2, 3]", "v: [1, 3]")
+        self.write("lab/mine.yaml", text)
+        code, _, err = run("simulate-lwr", "demos", "mine", "-o", self.path("demos"), env={"TSM_TASKS": self.path("lab")})
+        self.assertEqual(code, 0, err)
+        with open(self.path("demos/dataset.json")) as f:
+            self.assertEqual(len(json.load(f)["demos"]), 10)
+        # A file in the working folder of that name wins over a task name.
+        self.write("reach", "not a task\n")
+        code, _, err = run("simulate-lwr", "truth", "reach", "--query", "0.5,0.1,0.2", cwd=self.dir)
+        self.assertEqual(code, 1)
+        self.assertIn("reach:1", err)
+
+
 class Robot(ToolTest):
     def test_fk_and_ik(self):
         code, out, err = run("simulate-lwr", "fk", "--joints", "0,0,0,0,0,0,0")

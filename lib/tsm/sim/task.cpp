@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "tsm/sim/task.hpp"
 
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
 #include <random>
 
 #include "tsm/io/document.hpp"
@@ -38,8 +41,57 @@ std::vector<Eigen::VectorXd> draw_queries(const SimulatedTask& task, int count, 
   return out;
 }
 
+std::vector<std::string> task_folders() {
+  std::vector<std::string> out;
+  if (const char* env = std::getenv("TSM_TASKS")) {
+    std::string list = env;
+    for (std::size_t at = 0; at <= list.size();) {
+      const std::size_t end = std::min(list.find(':', at), list.size());
+      if (end > at) out.push_back(list.substr(at, end - at));
+      at = end + 1;
+    }
+  }
+  out.push_back(TSM_TASKS_INSTALL_DIR);
+  out.push_back(TSM_TASKS_SOURCE_DIR);
+  return out;
+}
+
+std::string task_file(const std::string& path) {
+  std::error_code ec;
+  if (path.empty() || path == "-" || path.find('/') != std::string::npos || std::filesystem::is_regular_file(path, ec))
+    return path;
+  for (const std::string& folder : task_folders())
+    for (const char* ext : {".yaml", ".yml", ".json"}) {
+      const std::filesystem::path candidate = std::filesystem::path(folder) / (path + ext);
+      if (std::filesystem::is_regular_file(candidate, ec)) return candidate.string();
+    }
+  return path;
+}
+
 std::unique_ptr<SimulatedTask> load_task(const std::string& path) {
-  const Document doc = load_document(path);
+  const std::string file = task_file(path);
+  std::error_code ec;
+  if (file == path && path.find('/') == std::string::npos && path != "-" && !std::filesystem::exists(path, ec)) {
+    // A bare name that is neither a file here nor a known task: say where it looked.
+    std::vector<std::string> names;
+    std::string folders;
+    for (const std::string& folder : task_folders()) {
+      folders += (folders.empty() ? "" : ", ") + folder;
+      for (const auto& entry : std::filesystem::directory_iterator(folder, ec)) {
+        const std::string ext = entry.path().extension().string();
+        if (ext == ".yaml" || ext == ".yml" || ext == ".json") names.push_back(entry.path().stem().string());
+      }
+    }
+    std::sort(names.begin(), names.end());
+    names.erase(std::unique(names.begin(), names.end()), names.end());
+    std::string known;
+    for (const std::string& n : names) known += (known.empty() ? "" : ", ") + n;
+    const std::string nearest = names.empty() ? "" : nearest_name(path, names);
+    throw InputError(path, 0, "no such file, and no task of that name in " + folders +
+                                  (known.empty() ? "" : " (tasks: " + known + ")") +
+                                  (nearest.empty() ? "" : "; did you mean " + nearest + "?"));
+  }
+  const Document doc = load_document(file);
   const Node root = Node::root(doc);
   require_format(root, "tsm-task", 1);
   const Node type = root.at("task");

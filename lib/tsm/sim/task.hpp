@@ -55,7 +55,16 @@ class SimulatedTask {
 // run of the same build).
 std::vector<Eigen::VectorXd> draw_queries(const SimulatedTask& task, int count, std::uint64_t seed);
 
-// Reads and checks a task file; an unknown `task` type is an InputError.
+// The file of a task: `path` itself when it is a file, or for a bare name (no '/',
+// such as `paper-synthetic`) NAME.yaml, NAME.yml or NAME.json in the first of: the
+// folders of $TSM_TASKS (':'-separated), the installed share/tsm/tasks, the source
+// tree's data/tasks. Otherwise `path` as it is (its reader then says it cannot open it).
+std::string task_file(const std::string& path);
+// The folders task_file searches for a bare name, in order.
+std::vector<std::string> task_folders();
+
+// Reads and checks a task file (or a task by name: task_file); an unknown `task` type
+// is an InputError.
 std::unique_ptr<SimulatedTask> load_task(const std::string& path);
 
 }  // namespace tsm
