@@ -48,7 +48,14 @@ add_executable(tsm_unit_tests
 target_link_libraries(tsm_unit_tests PRIVATE tsm_test_support ${orocos_kdl_LIBRARIES})
 target_include_directories(tsm_unit_tests PRIVATE ${orocos_kdl_INCLUDE_DIRS})
 target_compile_definitions(tsm_unit_tests PRIVATE TSM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-catch_discover_tests(tsm_unit_tests)
+# Under the sanitizers (scripts/test's second pass) the whole-pipeline cases, tagged
+# [pipeline], are left out: each runs library code the other cases run there too, and
+# together they took 6 of the pass's 11 minutes.
+if(TSM_SANITIZE)
+  catch_discover_tests(tsm_unit_tests TEST_SPEC "~[pipeline]")
+else()
+  catch_discover_tests(tsm_unit_tests)
+endif()
 
 # Real demonstrations: skipped (exit 77) with a message when the data are absent.
 add_executable(tsm_lasa_tests dmp/test_lasa.cpp)

@@ -82,7 +82,7 @@ class Refine(ToolTest):
         # --progress one line per update (at most one a second, and the last), and the
         # same output; --no-progress and -q keep it quiet.
         for tool, args in (("metric-init", ["--pieces", "3"]), ("metric-refine", ["--metric", self.m3]),
-                           ("segment", ["--metric", self.m3, "--no-boundary-search"])):
+                           ("segment", ["--metric", self.m3, "--no-relearn"])):
             code, _, plain = run(tool, self.dmps, *args, "-o", self.path(tool + "-plain.json"), "-q")
             self.assertEqual(code, 0, plain)
             self.assertEqual(plain, "")

@@ -102,20 +102,23 @@ class Readme(unittest.TestCase):
         return proc.stdout
 
     def run_examples(self):
-        ran, output = [], None
+        ran, output, skipped = [], None, False
         for block in blocks("Worked examples"):
             if block.info == "sh":
+                skipped = False
                 if "../shared/data/lasa" in block.text and not self.lasa:
                     print(f"{block.where()}: skipped: {LASA} is absent", file=sys.stderr)
-                    output = None
+                    output, skipped = None, True
                     continue
                 # The sanitizer build makes no Python module (CMakeLists.txt: TSM_PYTHON_MODULE).
                 if "import tsm" in block.text and not glob.glob(os.path.join(self.python, "tsm*.so")):
                     print(f"{block.where()}: skipped: no Python module in {self.python}", file=sys.stderr)
-                    output = None
+                    output, skipped = None, True
                     continue
                 output = self.sh(block)
                 ran.append(block)
+            elif block.info == "text" and skipped:
+                continue  # the output of an example that did not run
             elif block.info == "text" and output is not None:
                 missing = contains_in_order(output, block.text)
                 self.assertIsNone(missing, f"{block.where()}: the output of the example before it lacks\n"

@@ -182,7 +182,8 @@ const tsm::DmpSet& structure_free_dmps() {
 }
 }  // namespace
 
-TEST_CASE("held-out merges: one segment where nothing changes, the sub-tasks' boundary where it does", "[segment]") {
+TEST_CASE("held-out merges: one segment where nothing changes, the sub-tasks' boundary where it does",
+          "[segment][pipeline]") {
   tsm::SegmentOptions o;
   o.threshold = 0;  // no merges by distance: the held-out test alone decides
   o.heldout_merge = true;
@@ -265,7 +266,7 @@ TEST_CASE("a piece whose metric means nothing states no preference: it merges fi
   CHECK(r.metric.record["merges"][0]["why"].get<std::string>().find("meaningless") != std::string::npos);
 }
 
-TEST_CASE("no sub-tasks in a 7-joint reach: one segment by default", "[segment]") {
+TEST_CASE("no sub-tasks in a 7-joint reach: one segment by default", "[segment][pipeline]") {
   // simulate-lwr's reach executed by the robot: its 7 joint angles, the target as the
   // query, through the pipeline a new user runs (metric-init --pieces 10, metric-refine).
   const auto task = tsm::load_task(TSM_SOURCE_DIR "/data/tasks/reach.yaml");
