@@ -45,6 +45,9 @@ int main(int argc, char** argv) {
   app.add_option("--alpha", alpha_text,
                  "bandwidth rule of relearning, as metric-init's (default: the rule the input was made with, else loo)");
   refine_cli.add_to(app);
+  std::string log_path;
+  app.add_option("--log", log_path,
+                 "CSV of every decision (step, kind, boundary, distance, rmse_increase, p, merged), one row each");
   app.add_flag("-q,--quiet", quiet, "print no report and no progress");
   tsm::tool::Progress progress;
   progress.add_to(app);
@@ -77,7 +80,10 @@ int main(int argc, char** argv) {
     if (progress.on()) options.progress = [&](const std::string& what) { progress(what); };
     const tsm::SegmentResult result = tsm::segment(set, metric, options);
     progress.done();
-    tsm::write_output_file(output, tsm::to_json_text(tsm::metric_to_json(result.metric)));
+    tsm::OutputFiles outputs;
+    if (!log_path.empty()) outputs.add(log_path, tsm::format_segment_log(result));
+    outputs.add(output, tsm::to_json_text(tsm::metric_to_json(result.metric)));
+    outputs.commit();
     if (quiet) return;
     std::string line = "segment: adjacent distances";
     for (double d : result.input_distances) line += " " + tsm::format_number(d);

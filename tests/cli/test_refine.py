@@ -2,6 +2,7 @@
 """metric-refine on the paper's demonstrations: every cost, a shell script as the
 cost and each way it fails, the learning curve, and byte-identical outputs for 1
 and 2 threads."""
+import csv
 import json
 import os
 import stat
@@ -185,7 +186,8 @@ class Refine(ToolTest):
     def test_segment(self):
         m10 = self.path("m10.json")
         self.assertEqual(run("metric-init", self.dmps, "-o", m10, "--pieces", "10", "-q")[0], 0)
-        code, _, err = run("segment", self.dmps, "--metric", m10, "-o", self.path("s.json"), "--widest-gap")
+        code, _, err = run("segment", self.dmps, "--metric", m10, "-o", self.path("s.json"), "--widest-gap",
+                           "--log", self.path("s.csv"))
         self.assertEqual(code, 0, err)
         self.assertIn("threshold", err)
         with open(self.path("s.json")) as f:
@@ -193,6 +195,16 @@ class Refine(ToolTest):
         self.assertEqual(record["made_by"], "segment")
         self.assertEqual(len(record["adjacent_distances"]), 9)
         self.assertEqual(sum(len(s) for s in record["segments"]), 10)
+        # --log: one row per decision, as the record has them.
+        with open(self.path("s.csv")) as f:
+            rows = list(csv.DictReader(f))
+        merges = [r for r in rows if r["kind"] in ("threshold", "meaningless")]
+        self.assertEqual([float(r["boundary"]) for r in merges], [m["boundary_removed"] for m in record["merges"]])
+        self.assertEqual([float(r["distance"]) for r in merges], [m["distance"] for m in record["merges"]])
+        evidence = [r for r in rows if r["kind"] == "evidence"]
+        self.assertEqual([float(r["boundary"]) for r in evidence], record["boundaries"])
+        self.assertEqual([float(r["p"]) for r in evidence], [e["merged_p"] for e in record["boundary_evidence"]])
+        self.assertEqual(list(rows[0].keys()), ["step", "kind", "boundary", "distance", "rmse_increase", "p", "merged"])
 
     def test_segment_usage_errors(self):
         self.write("out.json", PREVIOUS)

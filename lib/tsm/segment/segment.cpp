@@ -413,4 +413,29 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
   return result;
 }
 
+std::string format_segment_log(const SegmentResult& result) {
+  std::string out = "step,kind,boundary,distance,rmse_increase,p,merged\n";
+  auto row = [&](std::size_t step, const char* kind, double boundary, std::optional<double> distance,
+                 std::optional<double> increase, std::optional<double> p, bool merged) {
+    auto cell = [](std::optional<double> v) { return v ? format_number(*v) : std::string(); };
+    out += std::to_string(step) + "," + kind + "," + format_number(boundary) + "," + cell(distance) + "," +
+           cell(increase) + "," + cell(p) + "," + (merged ? "1" : "0") + "\n";
+  };
+  std::size_t step = 0;
+  for (const Merge& m : result.merges)
+    if (!m.heldout) row(++step, m.meaningless ? "meaningless" : "threshold", m.t_boundary, m.distance, {}, {}, true);
+  for (const auto& round : result.heldout_rounds) {
+    ++step;
+    for (const HeldoutTrial& t : round) row(step, "heldout", t.boundary, {}, t.rmse_increase, t.p, t.merged);
+  }
+  ++step;
+  for (std::size_t k = 0; k < result.boundary_evidence.size(); ++k) {
+    const HeldoutTrial& e = result.boundary_evidence[k];
+    row(step, "evidence", e.boundary, k < result.final_distances.size() ? std::optional<double>(result.final_distances[k])
+                                                                         : std::nullopt,
+        e.rmse_increase, e.p, false);
+  }
+  return out;
+}
+
 }  // namespace tsm

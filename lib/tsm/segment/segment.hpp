@@ -126,4 +126,12 @@ std::vector<double> searched_boundaries(const LeaveOneOut& loo, const Metric& me
 
 SegmentResult segment(const DmpSet& set, const Metric& metric, const SegmentOptions& options);
 
+// segment --log: one CSV row per decision, in the order made. Columns: step (the merge
+// or round it belongs to, from 1), kind (threshold: merged below the threshold;
+// meaningless: merged beside a meaningless piece; heldout: a held-out merge
+// candidate; evidence: a final boundary's held-out evidence), boundary (s), distance
+// (eq. 5; empty for held-out candidates), rmse_increase and p (the held-out kinds),
+// merged (1 or 0).
+std::string format_segment_log(const SegmentResult& result);
+
 }  // namespace tsm
