@@ -12,4 +12,9 @@ execute_process(
           "import sys; v = sys.version_info; d = 'dist-packages' if any(p.endswith('dist-packages') for p in sys.path) else 'site-packages'; print(f'lib/python{v[0]}.{v[1]}/{d}')"
   OUTPUT_VARIABLE tsm_python_dir OUTPUT_STRIP_TRAILING_WHITESPACE)
 set(TSM_PYTHON_INSTALL_DIR ${tsm_python_dir} CACHE STRING "where the Python module is installed, under the prefix")
+# With a shared libtsm, the installed module finds it in the prefix's library folder.
+if(BUILD_SHARED_LIBS)
+  file(RELATIVE_PATH tsm_python_to_lib /prefix/${TSM_PYTHON_INSTALL_DIR} /prefix/${CMAKE_INSTALL_LIBDIR})
+  set_target_properties(tsm_python PROPERTIES INSTALL_RPATH "$ORIGIN/${tsm_python_to_lib}")
+endif()
 install(TARGETS tsm_python LIBRARY DESTINATION ${TSM_PYTHON_INSTALL_DIR})

@@ -13,6 +13,23 @@ BUILD = os.environ["TSM_BUILD_DIR"]
 SOURCE = os.environ["TSM_SOURCE_DIR"]
 
 
+def shared_build():
+    with open(os.path.join(BUILD, "CMakeCache.txt")) as f:
+        for line in f:
+            if line.startswith("BUILD_SHARED_LIBS:"):
+                return line.strip().split("=", 1)[1].upper() in ("ON", "1", "TRUE", "YES")
+    return False
+
+
+def loaded_libtsm(program):
+    """The file the dynamic loader takes libtsm.so from for `program` (ldd), resolved."""
+    r = subprocess.run(["ldd", program], capture_output=True, text=True)
+    for line in r.stdout.splitlines():
+        if line.strip().startswith("libtsm.so"):
+            return os.path.realpath(line.split("=>", 1)[1].split("(", 1)[0].strip())
+    return None
+
+
 class Install(unittest.TestCase):
     def test_install_and_consume(self):
         with tempfile.TemporaryDirectory(prefix="tsm-install-") as d:
@@ -50,6 +67,21 @@ class Install(unittest.TestCase):
             r = subprocess.run([os.path.join(out, "consumer")], capture_output=True, text=True)
             self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
             self.assertAlmostEqual(float(r.stdout), 1.5, places=3)
+            # A shared build (scripts/test's first pass) installs libtsm.so, and the
+            # consumer runs against that file, not a copy linked in; a static build's
+            # consumer needs no libtsm at run time.
+            needed = subprocess.run(["readelf", "-d", os.path.join(out, "consumer")], capture_output=True,
+                                    text=True).stdout
+            if shared_build():
+                self.assertIn("[libtsm.so", needed)
+                installed = os.path.realpath(os.path.join(prefix, "lib", "libtsm.so"))
+                self.assertTrue(os.path.isfile(installed))
+                for program in (os.path.join(out, "consumer"), os.path.join(prefix, "bin", "blend"),
+                                os.path.join(prefix, "bin", "metric-init")):
+                    self.assertEqual(loaded_libtsm(program), installed, program)
+            else:
+                self.assertNotIn("libtsm", needed)
+                self.assertTrue(glob.glob(os.path.join(prefix, "lib", "libtsm.a")))
             # The Python module, where the build made one: importable from the prefix.
             if glob.glob(os.path.join(BUILD, "python", "tsm*.so")):
                 site = glob.glob(os.path.join(prefix, "lib", "python3*", "*-packages"))
