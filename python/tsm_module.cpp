@@ -62,9 +62,8 @@ tsm::MetricInitOptions init_options(std::optional<int> pieces, const std::vector
 tsm::RefineOptions refine_options(const tsm::MetricCost& cost, const std::string& algorithm,
                                   std::optional<int> iterations) {
   tsm::RefineOptions o;
-  o.algorithm = algorithm.empty() ? (cost.differentiable() ? tsm::RefineAlgorithm::lbfgs : tsm::RefineAlgorithm::cmaes)
-                                  : tsm::algorithm_from_name(algorithm);
-  o.search.iterations = iterations.value_or(o.algorithm == tsm::RefineAlgorithm::lbfgs ? 500 : 50);
+  o.algorithm = algorithm.empty() ? tsm::default_algorithm(cost.differentiable()) : tsm::algorithm_from_name(algorithm);
+  o.search.iterations = iterations.value_or(tsm::default_iterations(o.algorithm));
   return o;
 }
 
@@ -205,12 +204,7 @@ PYBIND11_MODULE(tsm, m) {
         o.heldout_merge = heldout_merge;
         o.relearn = relearn;
         o.boundary_search = boundary_search;
-        if (const auto rule = tsm::bandwidth_rule_of(metric)) {
-          o.init.bandwidth = rule->first;
-          o.init.alpha = rule->second;
-        }
-        o.init.kernel = tsm::kernel_rule_of(metric);
-        o.init.shape = tsm::matrix_rule_of(metric);
+        tsm::relearn_as_made(metric, o.init);
         const std::unique_ptr<tsm::MetricCost> cost = tsm::make_cost(o.cost, set, metric);
         o.refine = refine_options(*cost, "", std::nullopt);
         return tsm::segment(set, metric, o).metric;

@@ -96,7 +96,7 @@ foreach(name IN LISTS TSM_FUZZ_TARGETS)
 endforeach()
 
 # Command-line behaviour and schemas: the built tools run on files.
-foreach(suite cli/test_errors cli/test_tools cli/test_demo_import cli/test_blend cli/test_refine cli/test_paper cli/test_generalize cli/test_outputs cli/test_adversarial cli/test_plot
+foreach(suite cli/test_errors cli/test_tools cli/test_demo_import cli/test_blend cli/test_refine cli/test_paper cli/test_generalize cli/test_outputs cli/test_adversarial cli/test_plot cli/test_reports
               schemas/validate golden/pipeline
               readme/test_readme)
   # The output-kind tests (FIFOs, links, devices, stale temporaries) check system calls'

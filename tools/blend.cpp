@@ -155,16 +155,14 @@ int main(int argc, char** argv) {
                       "its query needs (q + 1): the minimum-norm fit was used, with no slope along the missing "
                       "directions");
     if (quiet) return;
+    using tsm::tool::num;
     for (const tsm::TransitionEvent& e : result.transitions) {
-      char line[256];
-      if (std::isfinite(e.rate))
-        std::snprintf(line, sizeof line, "blend: %s at t = %.4g s (piece %zu): alpha_s = %.4g /s, 95%% settled after %.3g s",
-                      e.kind == tsm::TransitionKind::boundary ? "piece boundary" : "query change", e.time, e.piece,
-                      e.rate, tsm::settle_time(e.rate));
-      else
-        std::snprintf(line, sizeof line, "blend: %s at t = %.4g s (piece %zu): no gap, instant",
-                      e.kind == tsm::TransitionKind::boundary ? "piece boundary" : "query change", e.time, e.piece);
-      tsm::tool::note(line);
+      const std::string head = std::string("blend: ") +
+                               (e.kind == tsm::TransitionKind::boundary ? "piece boundary" : "query change") +
+                               " at t = " + num(e.time) + " s (piece " + std::to_string(e.piece) + "): ";
+      tsm::tool::note(head + (std::isfinite(e.rate) ? "alpha_s = " + num(e.rate) + " /s, 95 % settled after " +
+                                                          num(tsm::settle_time(e.rate)) + " s"
+                                                    : std::string("no gap, instant")));
     }
   });
 }

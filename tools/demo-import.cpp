@@ -49,12 +49,6 @@ char delimiter_of(const std::string& name) {
   throw tsm::UsageError("--delimiter: \"" + tsm::excerpt(name) + "\" is not tab, comma, semicolon or one character");
 }
 
-std::string fixed(const char* format, double value) {
-  char text[64];
-  std::snprintf(text, sizeof text, format, value);
-  return text;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -142,8 +136,8 @@ int main(int argc, char** argv) {
         throw tsm::InputError(path, r.header_line, "its degree-of-freedom columns differ from " +
                                                        dataset.demos.front().trajectory_path + "'s");
       const tsm::Timing timing = tsm::timing_of(r.trajectory);
-      std::string line = id + "\t" + std::to_string(r.trajectory.samples()) + "\t" + fixed("%.4g", timing.duration) +
-                         "\t" + fixed("%.4g", timing.rate) + "\t" + std::to_string(r.trajectory.dofs()) + "\t" +
+      std::string line = id + "\t" + std::to_string(r.trajectory.samples()) + "\t" + tsm::tool::num(timing.duration) +
+                         "\t" + tsm::tool::num(timing.rate) + "\t" + std::to_string(r.trajectory.dofs()) + "\t" +
                          std::to_string(r.header_line) + "\t" + std::to_string(r.interpolated);
       summary.push_back(line);
       if (dataset.demos.empty()) {

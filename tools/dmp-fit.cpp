@@ -1,6 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // dmp-fit: encode each demonstration of a dataset manifest as a discrete DMP.
-#include <cstdio>
 #include <optional>
 #include <iostream>
 
@@ -58,14 +57,11 @@ int main(int argc, char** argv) {
       const double r = diagonal > 0 ? set.dmps[k].rmse / diagonal : 0.0;
       relative.push_back(r);
       const tsm::Timing timing = tsm::timing_of(dataset.demos[k].trajectory);
-      char line[256];
-      std::snprintf(line, sizeof line, "%s\t%.4g\t%.4g\t%.6g\t%.4f%%", set.dmps[k].id.c_str(), timing.duration,
-                    timing.rate, set.dmps[k].rmse, 100 * r);
-      tsm::tool::note(line);
+      using tsm::tool::num;
+      tsm::tool::note(set.dmps[k].id + "\t" + num(timing.duration) + "\t" + num(timing.rate) + "\t" +
+                      num(set.dmps[k].rmse) + "\t" + tsm::tool::percent(r));
     }
-    char line[256];
-    std::snprintf(line, sizeof line, "rmse/bbox-diagonal: median %.4f%%, max %.4f%%", 100 * tsm::median(relative),
-                  100 * *std::max_element(relative.begin(), relative.end()));
-    tsm::tool::note(line);
+    tsm::tool::note("rmse/bbox-diagonal: median " + tsm::tool::percent(tsm::median(relative)) + ", max " +
+                    tsm::tool::percent(*std::max_element(relative.begin(), relative.end())));
   });
 }

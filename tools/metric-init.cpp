@@ -2,8 +2,6 @@
 // metric-init: the first estimate of the metric by multidimensional scaling.
 
 #include <algorithm>
-#include <cstdio>
-#include <cstring>
 
 #include "tool.hpp"
 #include "tsm/dmp/dmp_set_io.hpp"
@@ -18,9 +16,7 @@ std::string matrix_text(const Eigen::MatrixXd& m) {
   for (Eigen::Index r = 0; r < m.rows(); ++r) {
     s += r ? ", (" : "(";
     for (Eigen::Index c = 0; c < m.cols(); ++c) {
-      char buffer[32];
-      std::snprintf(buffer, sizeof buffer, "%s%.4f", c ? ", " : "", m(r, c));
-      s += buffer;
+      s += (c ? ", " : "") + tsm::tool::num(m(r, c));
     }
     s += ")";
   }
@@ -85,7 +81,16 @@ int main(int argc, char** argv) {
                  "prefers, with --alpha loo; mds without it), mds (multidimensional scaling) or standardized "
                  "(isotropic in units of each query variable's standard deviation)")
       ->capture_default_str();
+  std::string log_path;
+  app.add_option("--log", log_path,
+                 "CSV of every bandwidth evaluation (piece, candidate, kernel, ridge, matrix, evaluation, alpha, "
+                 "loo_cost, chosen), one row each");
+  bool verbose = false;
   app.add_flag("-q,--quiet", quiet, "print no report and no progress");
+  app.add_flag("-v,--verbose", verbose,
+               "also print the decisions: the bandwidth rule, bindings and transport, and per piece every candidate "
+               "kernel and matrix with its scores and why the one kept won")
+      ->excludes(app.get_option("--quiet"));
   tsm::tool::Progress progress;
   progress.add_to(app);
 
@@ -114,6 +119,7 @@ int main(int argc, char** argv) {
     if (transport == "similarity") options.transport = tsm::QueryBinding::Transport::similarity;
     else if (transport == "offset") options.transport = tsm::QueryBinding::Transport::offset;
     else if (!transport.empty()) throw tsm::UsageError("--transport: expected offset or similarity");
+    tsm::require_distinct_outputs({{"-o", output}, {"--log", log_path}});
     progress.start("metric-init", quiet);
     if (progress.on()) {
       options.progress = [&](const std::string& what) { progress(what); };
@@ -138,10 +144,16 @@ int main(int argc, char** argv) {
     tsm::Metric metric = tsm::init_metric(set, options, &report, dmps);
     progress("done");
     progress.done();
-    tsm::write_output_file(output, tsm::to_json_text(tsm::metric_to_json(metric)));
+    tsm::OutputFiles outputs;
+    if (!log_path.empty()) outputs.add(log_path, tsm::format_init_log(report));
+    outputs.add(output, tsm::to_json_text(tsm::metric_to_json(metric)));
+    outputs.commit();
     for (const std::string& w : report.warnings) tsm::tool::note("metric-init: warning: " + w);
     if (quiet) return;
-    if (report.bindings_detected)
+    using tsm::tool::num;
+    if (verbose)
+      for (const std::string& d : report.decisions) tsm::tool::note("metric-init: " + d);
+    if (report.bindings_detected && !verbose)
       for (const tsm::QueryBinding& b : metric.bindings)
         tsm::tool::note("query " + b.query + " bound to the " +
                         (b.to == tsm::QueryBinding::To::start ? "start" : "goal") + " of " + b.dof +
@@ -149,15 +161,41 @@ int main(int argc, char** argv) {
                         " (equal in every demonstration; --no-bind blends it instead)");
     for (std::size_t p = 0; p < metric.pieces.size(); ++p) {
       const tsm::MetricPiece& piece = metric.pieces[p];
-      char line[512];
-      std::snprintf(line, sizeof line, "piece %zu [%g, %g] s: fit residual %.4g, %ld embedding dims, alpha %.6g", p,
-                    piece.t_begin, piece.t_end, report.pieces[p].residual,
-                    static_cast<long>(report.pieces[p].embedding_dims), piece.alpha);
-      if (report.pieces[p].shape == tsm::MetricShape::standardized)
-        std::snprintf(line + std::strlen(line), sizeof line - std::strlen(line), ", standardized isotropic M");
-      if (piece.kernel == tsm::Kernel::local_linear)
-        std::snprintf(line + std::strlen(line), sizeof line - std::strlen(line), ", local-linear, ridge %g", piece.ridge);
+      std::string line = "piece " + std::to_string(p) + " [" + num(piece.t_begin) + ", " + num(piece.t_end) +
+                         "] s: fit residual " + num(report.pieces[p].residual) + ", " +
+                         std::to_string(report.pieces[p].embedding_dims) + " embedding dims, alpha " + num(piece.alpha);
+      if (report.pieces[p].shape == tsm::MetricShape::standardized) line += ", standardized isotropic M";
+      if (piece.kernel == tsm::Kernel::local_linear) line += ", local-linear, ridge " + num(piece.ridge);
       tsm::tool::note(line);
+      if (verbose) {
+        const tsm::PieceReport& r = report.pieces[p];
+        for (std::size_t k = 0; k < r.candidates.size(); ++k) {
+          const tsm::CandidateReport& c = r.candidates[k];
+          std::string text = std::string(c.chosen ? "  * " : "    ") + std::to_string(k + 1) + " " + tsm::kernel_name(c.kernel);
+          if (c.kernel == tsm::Kernel::local_linear) text += " ridge " + num(c.ridge);
+          text += std::string(c.shape == tsm::MetricShape::mds ? ", learned M" : ", standardized M") + ": alpha " +
+                  num(c.alpha) + ", leave-one-out cost " + num(c.loo_cost);
+          if (c.nested_error) text += ", nested error " + num(*c.nested_error);
+          if (c.p) text += ", p " + num(*c.p) + " that the lowest beats it";
+          tsm::tool::note(text);
+        }
+        std::string kept = "  kept: " + tsm::kernel_name(piece.kernel) +
+                           (piece.kernel == tsm::Kernel::local_linear ? " ridge " + num(piece.ridge) : "") +
+                           (r.shape == tsm::MetricShape::mds ? ", learned M" : ", standardized M");
+        switch (r.choice) {
+          case tsm::PieceChoice::identical: kept = "  kept: alpha 0, every trajectory is identical over the piece"; break;
+          case tsm::PieceChoice::rule: kept += ", alpha by the " + tsm::bandwidth_rule_name(options.bandwidth) + " rule"; break;
+          case tsm::PieceChoice::given: kept += " as given, alpha by the leave-one-out"; break;
+          case tsm::PieceChoice::only: kept += ": the only candidate"; break;
+          case tsm::PieceChoice::lowest_cost: kept += ": the lowest leave-one-out cost"; break;
+          case tsm::PieceChoice::lowest_nested: kept += ": the lowest nested error, no simpler candidate within it"; break;
+          case tsm::PieceChoice::simplest_within:
+            kept += ": the simplest candidate not significantly worse than the lowest (candidate " +
+                    std::to_string(r.lowest + 1) + ")";
+            break;
+        }
+        tsm::tool::note(kept);
+      }
       tsm::tool::note("  M (unit trace) = " + matrix_text(piece.M) +
                       "   M / M[0][0] = " + matrix_text(tsm::paper_form(piece)));
     }
@@ -165,11 +203,9 @@ int main(int argc, char** argv) {
     const std::vector<Eigen::MatrixXd> compared = tsm::comparison_matrices(set, metric);
     for (std::size_t p = 0; p + 1 < metric.pieces.size(); ++p) {
       const bool scaled = compared[p] != metric.pieces[p].M || compared[p + 1] != metric.pieces[p + 1].M;
-      char line[256];
-      std::snprintf(line, sizeof line, "||M_%zu - M_%zu||_F = %.6g (unit trace%s)", p, p + 1,
-                    (compared[p] - compared[p + 1]).norm(),
-                    scaled ? "; the scaling's matrix for a standardized piece, as segment compares them" : "");
-      tsm::tool::note(line);
+      tsm::tool::note("||M_" + std::to_string(p) + " - M_" + std::to_string(p + 1) +
+                      "||_F = " + num((compared[p] - compared[p + 1]).norm()) + " (unit trace" +
+                      (scaled ? "; the scaling's matrix for a standardized piece, as segment compares them" : "") + ")");
     }
   });
 }

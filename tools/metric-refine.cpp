@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <chrono>
 #include <optional>
-#include <cstdio>
 
 #include "refine_cli.hpp"
 #include "tool.hpp"
@@ -32,7 +31,10 @@ int main(int argc, char** argv) {
   app.add_flag("--no-nested", no_nested,
                "lbfgs on loo, up to 64 demonstrations: keep the refined metric even when a nested leave-one-out "
                "finds the initial one generalizes better");
+  bool verbose = false;
   app.add_flag("-q,--quiet", quiet, "no progress and no summary on stderr");
+  app.add_flag("-v,--verbose", verbose, "also print the decisions: the algorithm and why, kernel rechoice, the nested check")
+      ->excludes(app.get_option("--quiet"));
   tsm::tool::Progress progress;
   progress.add_to(app);
 
@@ -50,10 +52,8 @@ int main(int argc, char** argv) {
     const tsm::CheckedRefinement checked = tsm::refine_checked(
         set, initial, *cost, options, !no_nested,
         [&](const tsm::SearchLogRow& row) {
-          char text[128];
-          std::snprintf(text, sizeof text, "iteration %d, %ld evaluations, best %.6g", row.iteration + 1,
-                        row.evaluations, row.best_cost);
-          progress(text);
+          progress("iteration " + std::to_string(row.iteration + 1) + ", " + std::to_string(row.evaluations) +
+                   " evaluations, best " + tsm::tool::num(row.best_cost));
         },
         [&] {
           progress.done();
@@ -71,35 +71,43 @@ int main(int argc, char** argv) {
     outputs.commit();
     for (const std::string& note : result.search.notes) tsm::tool::note("metric-refine: note: " + note);
     if (quiet) return;
-    char line[512];
-    std::snprintf(line, sizeof line,
-                  "metric-refine: %s on the %s cost: %.6g -> %.6g (%.2f %%), %ld cost evaluations, %.3f s",
-                  tsm::algorithm_name(options.algorithm).c_str(), cost->name().c_str(), result.initial_cost,
-                  result.final_cost, 100 * (result.final_cost - result.initial_cost) / result.initial_cost,
-                  result.search.evaluations, seconds);
-    tsm::tool::note(line);
+    using tsm::tool::num;
+    if (verbose) {
+      tsm::tool::note("metric-refine: algorithm " + tsm::algorithm_name(options.algorithm) +
+                      (refine_cli.algorithm_given() ? " (given)"
+                       : cost->differentiable()     ? " (the default for a differentiable cost)"
+                                                    : " (the default for a cost without gradient)") +
+                      ", at most " + std::to_string(options.search.iterations) + " iterations");
+      if (options.rechoose_kernel.value_or(tsm::kernels_chosen(initial)) && cost->differentiable())
+        tsm::tool::note("metric-refine: each piece's kernel and ridge chosen again at its refined matrix "
+                        "(metric-init chose the initial ones)");
+      if (!nested && !all_kept)
+        tsm::tool::note(no_nested ? "metric-refine: no nested check (--no-nested)"
+                                  : "metric-refine: no nested check (it needs lbfgs on the loo cost and 3 to " +
+                                    std::to_string(tsm::nested_check_limit) + " demonstrations)");
+    }
+    tsm::tool::note("metric-refine: " + tsm::algorithm_name(options.algorithm) + " on the " + cost->name() +
+                    " cost: " + num(result.initial_cost) + " -> " + num(result.final_cost) + " (" +
+                    tsm::tool::percent((result.final_cost - result.initial_cost) / result.initial_cost) + "), " +
+                    std::to_string(result.search.evaluations) + " cost evaluations, " + num(seconds) + " s");
     if (all_kept) {
       tsm::tool::note("metric-refine: every piece kept as it was: nothing to refine");
     } else if (options.algorithm == tsm::RefineAlgorithm::lbfgs) {
-      std::snprintf(line, sizeof line, "metric-refine: gradient norm %.3g (tolerance %.3g): %s", result.search.gradient_norm,
-                    result.search.gradient_tolerance, result.search.converged ? "converged" : "not converged");
-      tsm::tool::note(line);
+      tsm::tool::note("metric-refine: gradient norm " + num(result.search.gradient_norm) + " (tolerance " +
+                      num(result.search.gradient_tolerance) + "): " +
+                      (result.search.converged ? "converged" : "not converged"));
     }
-    if (nested) {
-      std::snprintf(line, sizeof line,
-                    "metric-refine: nested leave-one-out over %d folds: %.6g initial, %.6g refined: kept the %s metric",
-                    nested->folds, nested->initial_error, nested->refined_error,
-                    nested->refined_better() ? "refined" : "initial");
-      tsm::tool::note(line);
-    }
+    if (nested)
+      tsm::tool::note("metric-refine: nested leave-one-out over " + std::to_string(nested->folds) + " folds: " +
+                      num(nested->initial_error) + " initial, " + num(nested->refined_error) + " refined: kept the " +
+                      (nested->refined_better() ? "refined" : "initial") + " metric");
     for (std::size_t k = 0; k < result.final_piece_costs.size(); ++k) {
       const bool kept = k < result.kept.size() && result.kept[k];
-      std::snprintf(line, sizeof line, "  piece %zu: cost %.6g -> %.6g%s", k, result.initial_piece_costs[k],
-                    result.final_piece_costs[k],
-                    kept ? " (kept: metric-init chose its standardized matrix by nested leave-one-out; "
-                           "--refine-all refines it)"
-                         : "");
-      tsm::tool::note(line);
+      tsm::tool::note("  piece " + std::to_string(k) + ": cost " + num(result.initial_piece_costs[k]) + " -> " +
+                      num(result.final_piece_costs[k]) +
+                      (kept ? " (kept: metric-init chose its standardized matrix by nested leave-one-out; "
+                              "--refine-all refines it)"
+                            : ""));
     }
   });
 }

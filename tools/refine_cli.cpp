@@ -61,9 +61,8 @@ RefineOptions RefineCli::refine(bool differentiable_cost) const {
   if (normalization_ == "trace") o.normalization = Normalization::trace;
   else if (normalization_ == "m00") o.normalization = Normalization::m00;
   else throw UsageError("--normalization: expected trace or m00");
-  o.algorithm = algorithm_.empty() ? (differentiable_cost ? RefineAlgorithm::lbfgs : RefineAlgorithm::cmaes)
-                                   : algorithm_from_name(algorithm_);
-  o.search.iterations = iterations_.value_or(o.algorithm == RefineAlgorithm::lbfgs ? 500 : 50);
+  o.algorithm = algorithm_.empty() ? default_algorithm(differentiable_cost) : algorithm_from_name(algorithm_);
+  o.search.iterations = iterations_.value_or(default_iterations(o.algorithm));
   return o;
 }
 

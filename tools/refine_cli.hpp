@@ -20,6 +20,7 @@ class RefineCli {
   CostSpec cost(const DmpSet& set) const;
   // The refine options; the default algorithm depends on whether the cost is differentiable.
   RefineOptions refine(bool differentiable_cost) const;
+  bool algorithm_given() const { return !algorithm_.empty(); }
 
  private:
   std::string algorithm_, cost_name_ = "loo", task_path_, queries_path_, query_text_, command_,

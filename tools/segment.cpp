@@ -1,6 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // segment: merge adjacent metric pieces whose matrices are alike into segments.
-#include <cstdio>
 
 #include "refine_cli.hpp"
 #include "tool.hpp"
@@ -48,7 +47,11 @@ int main(int argc, char** argv) {
   std::string log_path;
   app.add_option("--log", log_path,
                  "CSV of every decision (step, kind, boundary, distance, rmse_increase, p, merged), one row each");
+  bool verbose = false;
   app.add_flag("-q,--quiet", quiet, "print no report and no progress");
+  app.add_flag("-v,--verbose", verbose,
+               "also print the decisions: each merge and why, and each segment's kernel and bandwidth")
+      ->excludes(app.get_option("--quiet"));
   tsm::tool::Progress progress;
   progress.add_to(app);
 
@@ -63,12 +66,7 @@ int main(int argc, char** argv) {
     options.boundary_search = !no_boundary_search;
     options.heldout_merge = heldout_merge;
     if (alpha_text.empty()) {
-      if (const auto rule = tsm::bandwidth_rule_of(metric)) {
-        options.init.bandwidth = rule->first;
-        options.init.alpha = rule->second;
-      }
-      options.init.kernel = tsm::kernel_rule_of(metric);
-      options.init.shape = tsm::matrix_rule_of(metric);
+      tsm::relearn_as_made(metric, options.init);
     } else {
       tsm::tool::parse_bandwidth(alpha_text, options.init);
     }
@@ -85,27 +83,35 @@ int main(int argc, char** argv) {
     outputs.add(output, tsm::to_json_text(tsm::metric_to_json(result.metric)));
     outputs.commit();
     if (quiet) return;
+    using tsm::tool::num;
     std::string line = "segment: adjacent distances";
-    for (double d : result.input_distances) line += " " + tsm::format_number(d);
+    for (double d : result.input_distances) line += " " + num(d);
     tsm::tool::note(line);
-    char text[256];
     if (!result.meaningless.empty()) {
       line = "segment: pieces whose metric means nothing (no preference, merged first):";
       for (std::size_t k : result.meaningless) line += " " + std::to_string(k);
       tsm::tool::note(line);
     }
-    std::snprintf(text, sizeof text, "segment: threshold %.6g (%s), %zu merges, %zu segments", result.threshold,
-                  result.threshold_rule.c_str(), result.merges.size(), result.metric.pieces.size());
-    tsm::tool::note(text);
+    tsm::tool::note("segment: threshold " + num(result.threshold) + " (" + result.threshold_rule + "), " +
+                    std::to_string(result.merges.size()) + " merges, " + std::to_string(result.metric.pieces.size()) +
+                    " segments");
+    if (verbose) {
+      std::size_t step = 0;
+      for (const tsm::Merge& m : result.merges)
+        if (!m.heldout)
+          tsm::tool::note("segment: merge " + std::to_string(++step) + ": boundary " + num(m.t_boundary) +
+                          " s, distance " + num(m.distance) +
+                          (m.meaningless ? " (beside a piece whose metric means nothing: counted as 0)"
+                                         : " (the closest pair, below the threshold)") +
+                          (options.relearn ? "; the merged piece learned again" : "; matrices averaged"));
+    }
     if (result.metric.pieces.size() == 1 && result.heldout_rounds.empty())
       tsm::tool::note("segment: one segment: no two pieces' metrics differ by the threshold");
     for (const auto& round : result.heldout_rounds) {
       line = "segment: held-out merge round:";
-      for (const tsm::HeldoutTrial& t : round) {
-        std::snprintf(text, sizeof text, " %g (RMSE %+.3g, p %.3g%s)", t.boundary, t.rmse_increase, t.p,
-                      t.merged ? ", merged" : "");
-        line += text;
-      }
+      for (const tsm::HeldoutTrial& t : round)
+        line += " " + num(t.boundary) + " (RMSE " + tsm::tool::signed_num(t.rmse_increase) + ", p " + num(t.p) +
+                (t.merged ? ", merged)" : ")");
       tsm::tool::note(line);
     }
     if (result.metric.pieces.size() == 1 && !result.heldout_rounds.empty())
@@ -113,27 +119,28 @@ int main(int argc, char** argv) {
     if (!result.merged_boundaries.empty()) {
       line = "segment: boundaries searched:";
       for (std::size_t k = 0; k < result.merged_boundaries.size(); ++k)
-        line += " " + tsm::format_number(result.merged_boundaries[k]) + " -> " +
-                tsm::format_number(result.searched_boundaries[k]);
-      if (result.search_gain) {
-        std::snprintf(text, sizeof text, "; held-out RMSE gain %.3g +- %.3g (standard error): %s", *result.search_gain,
-                      *result.search_gain_error, result.search_kept ? "kept" : "not significant, the merged ones kept");
-        line += text;
-      }
+        line += " " + num(result.merged_boundaries[k]) + " -> " + num(result.searched_boundaries[k]);
+      if (result.search_gain)
+        line += "; held-out RMSE gain " + num(*result.search_gain) + " +- " + num(*result.search_gain_error) +
+                " (standard error): " + (result.search_kept ? "kept" : "not significant, the merged ones kept");
       tsm::tool::note(line);
     }
     for (std::size_t k = 0; k < result.boundary_evidence.size(); ++k) {
       const tsm::HeldoutTrial& e = result.boundary_evidence[k];
-      std::snprintf(text, sizeof text, "segment: boundary %g: distance %.3g; merged, the held-out RMSE %+.3g (p %.3g)",
-                    e.boundary, result.final_distances[k], e.rmse_increase, e.p);
-      tsm::tool::note(text);
+      tsm::tool::note("segment: boundary " + num(e.boundary) + ": distance " + num(result.final_distances[k]) +
+                      "; merged, the held-out RMSE " + tsm::tool::signed_num(e.rmse_increase) + " (p " + num(e.p) + ")");
     }
     for (std::size_t k = 0; k < result.metric.pieces.size(); ++k) {
+      const tsm::MetricPiece& piece = result.metric.pieces[k];
       std::string members;
       for (std::size_t g : result.groups[k]) members += (members.empty() ? "" : ",") + std::to_string(g);
-      std::snprintf(text, sizeof text, "  segment %zu: [%g, %g] s, input pieces %s", k, result.metric.pieces[k].t_begin,
-                    result.metric.pieces[k].t_end, members.c_str());
-      tsm::tool::note(text);
+      line = "  segment " + std::to_string(k) + ": [" + num(piece.t_begin) + ", " + num(piece.t_end) +
+             "] s, input pieces " + members;
+      if (verbose)
+        line += "; " + tsm::kernel_name(piece.kernel) +
+                (piece.kernel == tsm::Kernel::local_linear ? " ridge " + num(piece.ridge) : "") + ", alpha " +
+                num(piece.alpha);
+      tsm::tool::note(line);
     }
   });
 }

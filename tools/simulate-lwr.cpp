@@ -25,7 +25,11 @@ int main(int argc, char** argv) {
   CLI::App* demos = app.add_subcommand("demos", "write the task's demonstrations: DIR/dataset.json and one CSV each");
   demos->add_option("TASK", task_path, kTask)->required();
   demos->add_option("-o,--output", folder, "folder to write into (created if missing)")->required();
-  demos->footer("Example:\n  simulate-lwr demos reach -o reach-demos/");
+  demos->footer("Example:\n  simulate-lwr demos reach -o reach-demos/ --log reach-demos.csv");
+  std::string demos_log;
+  demos->add_option("--log", demos_log,
+                    "CSV of the demonstrations generated, one row each (demo, id, the query, samples, duration, "
+                    "path_length, displacement)");
   demos->add_option("--seed", seed, "seed of the demonstrations' teaching noise")
       ->capture_default_str()
       ->check(tsm::tool::seed_number());
@@ -118,6 +122,7 @@ int main(int argc, char** argv) {
                     tsm::format_trajectory_csv(demo.trajectory));
         entries.push_back(demo.entry);
       }
+      if (!demos_log.empty()) outputs.add(demos_log, tsm::format_demos_log(task->query_names(), generated));
       // The manifest last: it only ever names CSVs that are complete.
       outputs.add((std::filesystem::path(folder) / "dataset.json").string(),
                   tsm::to_json_text(tsm::dataset_manifest(task->query_names(), entries)));

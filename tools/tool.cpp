@@ -21,6 +21,20 @@
 
 namespace tsm::tool {
 
+std::string num(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.4g", value);
+  return text;
+}
+
+std::string signed_num(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%+.4g", value);
+  return text;
+}
+
+std::string percent(double fraction) { return num(100 * fraction) + " %"; }
+
 void describe(CLI::App& app, const std::string& description, const std::string& example) {
   app.description(description);
   app.footer("Example:\n  " + example + "\n\ntsm " TSM_VERSION " - exit status 0 on success, 1 on bad data or a "
@@ -173,8 +187,9 @@ void Progress::start(const std::string& tool, bool quiet) {
 void Progress::operator()(const std::string& what) {
   if (!on_) return;
   const double now = seconds_now();
-  char head[64];
-  std::snprintf(head, sizeof head, "%s: %.1f s: ", tool_.c_str(), now - started_);
+  // (The clock to a tenth of a second, then the rule's 4 digits: 0, 1.2, 312.5.)
+  const std::string text = tool_ + ": " + num(std::round((now - started_) * 10) / 10) + " s: ";
+  const char* head = text.c_str();
   if (terminal_) {
     std::fprintf(stderr, "\r%s%s\033[K", head, what.c_str());
     open_ = true;

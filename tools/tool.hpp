@@ -35,6 +35,15 @@ const CLI::Validator& seed_number();
 // Prints to stderr (the library never prints).
 void note(const std::string& line);
 
+// The one precision rule for what a tool prints for a person (its report on stderr,
+// --verbose, progress): every number to 4 significant digits, percentages included;
+// what it writes into a file (JSON, YAML, CSV, --log) carries every double exactly
+// (format_number: the shortest text that reads back to the same double). A test
+// (tests/cli/test_tools.py) keeps printf conversions of doubles out of the tools.
+std::string num(double value);         // 4 significant digits: 0.002253, 1.5, 1.235e+04
+std::string signed_num(double value);  // the same with its sign: +0.01, -3
+std::string percent(double fraction);  // 100 fraction to 4 significant digits, then " %"
+
 // Progress on stderr for long runs: `--progress` forces it on (a log file, `2>log`,
 // then gets it too), `--no-progress` off; by default it is on when stderr is a
 // terminal and the tool is not quiet. On a terminal it is one line rewritten in

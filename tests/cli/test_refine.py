@@ -51,7 +51,7 @@ class Refine(ToolTest):
         code, _, err = run("metric-refine", self.dmps, "--metric", m, "-o", self.path("kept.json"))
         self.assertEqual(code, 0, err)
         self.assertIn("metric-refine: every piece kept as it was: nothing to refine", err)
-        self.assertIn("piece 0: cost 0.00128445 -> 0.00128445 (kept: metric-init chose its standardized matrix", err)
+        self.assertIn("piece 0: cost 0.001284 -> 0.001284 (kept: metric-init chose its standardized matrix", err)
         with open(self.path("kept.json")) as f:
             kept = json.load(f)
         with open(m) as f:
@@ -92,7 +92,7 @@ class Refine(ToolTest):
             lines = err.splitlines()
             self.assertTrue(lines, tool)
             for line in lines:
-                self.assertRegex(line, rf"^{tool}: \d+\.\d s: ")
+                self.assertRegex(line, rf"^{tool}: \d+(\.\d)? s: ")
             self.assertNotIn("\r", err)
             self.assertEqual(self.read(tool + "-progress.json"), self.read(tool + "-plain.json"))
             code, _, err = run(tool, self.dmps, *args, "-o", self.path(tool + "-off.json"), "--no-progress", "-q")

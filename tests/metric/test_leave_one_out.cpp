@@ -258,10 +258,19 @@ TEST_CASE("tune_bandwidth in the factor form lands where the Gram form's does", 
     tsm::MetricPiece pg = isotropic(1.0, 5.0), pf = pg;
     int evaluations = 0, planned = 0;
     const double cg = tune_bandwidth(gram, pg);
-    const double cf = tune_bandwidth(factor, pf, [&](int k, int total) {
-      evaluations = k;
-      planned = total;
+    double lowest = INFINITY, lowest_alpha = 0;
+    const double cf = tune_bandwidth(factor, pf, [&](const tsm::BandwidthEvaluation& e) {
+      evaluations = e.evaluation;
+      planned = e.planned;
+      if (e.cost < lowest) {
+        lowest = e.cost;
+        lowest_alpha = e.alpha;
+      }
     });
+    // What each evaluation reports is what the search chose from: its lowest is the
+    // cost returned, at the alpha set.
+    CHECK(lowest == cf);
+    CHECK(lowest_alpha == Approx(pf.alpha).epsilon(1e-12));
     // One point a decade (15), then at most 13 of Brent's steps.
     CHECK(planned == 28);
     CHECK(evaluations <= planned);

@@ -48,6 +48,12 @@ std::string format_refine_log(const RefineResult& result) {
   return format_csv_table(names, rows);
 }
 
+RefineAlgorithm default_algorithm(bool differentiable_cost) {
+  return differentiable_cost ? RefineAlgorithm::lbfgs : RefineAlgorithm::cmaes;
+}
+
+int default_iterations(RefineAlgorithm algorithm) { return algorithm == RefineAlgorithm::lbfgs ? 500 : 50; }
+
 void check_keep_flags(const std::vector<bool>& keep, std::size_t pieces) {
   if (!keep.empty() && keep.size() != pieces)
     throw UsageError("the pieces to keep are " + std::to_string(keep.size()) + " flags for a metric of " +

@@ -64,6 +64,12 @@ struct RefineOptions {
   std::vector<double> ridge_candidates = default_ridge_candidates;
 };
 
+// The defaults of metric-refine, segment's relearning and the Python module: L-BFGS
+// on a differentiable cost (the loo), else CMA-ES; 500 iterations for L-BFGS (its
+// stopping rule usually ends it first), else 50 updates.
+RefineAlgorithm default_algorithm(bool differentiable_cost);
+int default_iterations(RefineAlgorithm algorithm);
+
 // UsageError unless `keep` is empty or one flag per piece of a metric of `pieces`.
 void check_keep_flags(const std::vector<bool>& keep, std::size_t pieces);
 

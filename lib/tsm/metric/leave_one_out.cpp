@@ -659,7 +659,8 @@ double tune_bandwidth(const LeaveOneOut& loo, const LeaveOneOut::Piece& data, Me
   auto cost_at = [&](double log_alpha) {
     const double c =
         loo.squared_error(data, std::exp(log_alpha) * piece.M, nullptr, nullptr, false, LooWeighting::of(piece)) / norm;
-    if (evaluated) evaluated(++evaluations, scan + refine);
+    ++evaluations;
+    if (evaluated) evaluated({evaluations, scan + refine, std::exp(log_alpha), c});
     return c;
   };
   const double centre = -std::log(loo.median_squared_distance(piece.M));

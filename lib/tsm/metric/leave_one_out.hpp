@@ -180,8 +180,12 @@ class LeaveOneOut {
 // evaluations; the factor form, whose evaluations cost more, and the nested choices'
 // inner folds scan one point a decade (15) and refine to 0.01 in at most 13.
 // Returns the cost at the chosen alpha. `evaluated` (if set) is called after each
-// evaluation with the count so far and the most planned.
-using BandwidthProgress = std::function<void(int evaluations, int planned)>;
+// evaluation with the count so far, the most planned, and the alpha and cost there.
+struct BandwidthEvaluation {
+  int evaluation = 0, planned = 0;
+  double alpha = 0, cost = 0;
+};
+using BandwidthProgress = std::function<void(const BandwidthEvaluation&)>;
 double tune_bandwidth(const LeaveOneOut& loo, MetricPiece& piece, const BandwidthProgress& evaluated = {});
 // The same on a piece already prepared over the piece's time range.
 // `coarse` takes the factor form's 15 + 13 evaluations in either form (the nested

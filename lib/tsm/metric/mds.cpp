@@ -257,6 +257,20 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
                                                                : QueryBinding::Transport::offset);
     for (QueryBinding& b : bindings)
       if (b.to == QueryBinding::To::start) b.transport = transport;
+    for (const QueryBinding& b : bindings)
+      out.decisions.push_back(
+          "query " + b.query + " bound to the " + (b.to == QueryBinding::To::start ? "start" : "goal") + " of " + b.dof +
+          (options.bindings ? " (given)" : " (equal to it in every demonstration)") +
+          (b.to == QueryBinding::To::start
+               ? std::string(b.transport == QueryBinding::Transport::similarity ? ", similarity transport" : ", offset transport") +
+                     (options.transport ? " (given)"
+                      : b.transport == QueryBinding::Transport::similarity ? " (every DOF's start is bound)"
+                                                                            : " (not every DOF's start is bound)")
+               : std::string()));
+    if (bindings.empty())
+      out.decisions.push_back(options.bindings ? "no query bindings (given)"
+                                               : "no query bindings: no query variable equals a DOF's start or goal in "
+                                                 "every demonstration");
   }
   remove_bound_parts(set, bindings, rolled);
   const LeaveOneOut loo(set, std::move(rolled), duration, options.loo_form);
@@ -269,6 +283,25 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
   const bool choosing = options.bandwidth == BandwidthRule::loo &&
                         (!options.kernel || !options.shape || (options.kernel == Kernel::local_linear && !options.ridge));
   const bool nested = choosing && n <= static_cast<Eigen::Index>(nested_choice_limit) && n >= 4 && !loo.factored();
+  {
+    std::string rule = "bandwidth rule " + bandwidth_rule_name(options.bandwidth);
+    if (options.bandwidth == BandwidthRule::fixed) rule += " (alpha " + format_number(options.alpha) + ")";
+    out.decisions.push_back(rule + (options.bandwidth == BandwidthRule::loo
+                                        ? ": per piece, the alpha of the lowest leave-one-out cost"
+                                        : ""));
+    if (choosing && nested)
+      out.decisions.push_back("the kernel, ridge and matrix chosen by nested leave-one-out over " + std::to_string(n) +
+                              " folds: the simplest candidate not significantly worse than the lowest (one-sided "
+                              "signed-rank test, 5 %)");
+    else if (choosing)
+      out.decisions.push_back(
+          "the kernel, ridge and matrix chosen by the lowest leave-one-out cost alone (no nested choice: " +
+          (n > static_cast<Eigen::Index>(nested_choice_limit)
+               ? std::to_string(n) + " demonstrations, more than " + std::to_string(nested_choice_limit)
+           : n < 4 ? std::to_string(n) + " demonstrations, fewer than 4"
+                   : std::string("the leave-one-out's factor form")) +
+          (!options.shape ? "; the learned matrix only" : "") + ")");
+  }
   std::vector<LeaveOneOut> folds;
   if (nested) {
     if (options.progress) options.progress("nested leave-one-out: " + std::to_string(n) + " folds");
@@ -341,10 +374,13 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
           piece.alpha = 1.0 / piece.M(0, 0);  // M / M[0][0] with alpha 1, in unit-trace form
           break;
         case BandwidthRule::loo: {
-          auto evaluated = [&](int k, int planned) {
-            say("bandwidth search, evaluation " + std::to_string(k) + " of at most " + std::to_string(planned));
+          std::size_t candidate_index = 0;
+          auto evaluated = [&](const BandwidthEvaluation& e) {
+            out.evaluations.push_back({p, candidate_index, e});
+            say("bandwidth search, evaluation " + std::to_string(e.evaluation) + " of at most " +
+                std::to_string(e.planned));
           };
-          const BandwidthProgress report_to = options.progress ? BandwidthProgress(evaluated) : BandwidthProgress();
+          const BandwidthProgress report_to = report || options.progress ? BandwidthProgress(evaluated) : BandwidthProgress();
           auto tune = [&] {
             return samples ? tune_bandwidth(loo, *samples, piece, report_to) : tune_bandwidth(loo, piece, report_to);
           };
@@ -408,13 +444,16 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
               double mean = 0;
             };
             std::vector<Scored> scored;
+            std::vector<double> tuned_cost;
             for (const auto& [shape, matrix] : shapes)
               for (std::size_t k = 0; k < candidates.size(); ++k) {
                 piece.M = matrix;
                 piece.kernel = candidates[k].first;
                 piece.ridge = candidates[k].second;
+                candidate_index = scored.size();
                 const double cost = tune();
                 Scored sc{piece, shape, 0, {}, cost};
+                tuned_cost.push_back(cost);
                 // The standardized matrix before the learned one (whose entries the
                 // scaling estimates), then the Gaussian before local-linear and a larger
                 // ridge before a smaller one (a stiffer fit).
@@ -442,6 +481,7 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
             for (std::size_t k = 1; k < scored.size(); ++k)
               if (scored[k].mean < scored[best].mean) best = k;
             std::size_t pick = best;
+            std::vector<std::optional<double>> p_value(scored.size());
             if (nested) {
               for (std::size_t k = 0; k < scored.size(); ++k) {
                 if (k == best || scored[k].simplicity >= scored[pick].simplicity) continue;
@@ -452,15 +492,37 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
                   diff[j] = std::sqrt(scored[k].errors[j]) - std::sqrt(scored[best].errors[j]);
                   if (std::fabs(diff[j]) <= negligible) diff[j] = 0;
                 }
-                if (!(wilcoxon_greater_p(diff) < 0.05)) pick = k;
+                p_value[k] = wilcoxon_greater_p(diff);
+                if (!(*p_value[k] < 0.05)) pick = k;
               }
             }
             if (nested && choose_shape) piece_report.shape_chosen = true;
+            for (std::size_t k = 0; k < scored.size(); ++k) {
+              CandidateReport c;
+              c.kernel = scored[k].piece.kernel;
+              c.ridge = scored[k].piece.ridge;
+              c.shape = scored[k].shape;
+              c.alpha = scored[k].piece.alpha;
+              c.loo_cost = tuned_cost[k];
+              if (nested) {
+                c.nested_error = scored[k].mean;
+                c.p = p_value[k];
+              }
+              c.chosen = k == pick;
+              piece_report.candidates.push_back(c);
+            }
+            piece_report.lowest = best;
+            piece_report.choice = scored.size() == 1 ? PieceChoice::only
+                                  : !nested          ? PieceChoice::lowest_cost
+                                  : pick == best     ? PieceChoice::lowest_nested
+                                                     : PieceChoice::simplest_within;
             MetricPiece chosen = scored[pick].piece;
             piece_report.shape = scored[pick].shape;
             piece = chosen;
           } else {
-            tune();
+            const double cost = tune();
+            piece_report.candidates.push_back({piece.kernel, piece.ridge, piece_report.shape, piece.alpha, cost, {}, {}, true});
+            piece_report.choice = PieceChoice::given;
           }
           break;
         }
@@ -469,6 +531,8 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
           break;
         }
       }
+    } else {
+      piece_report.choice = PieceChoice::identical;
     }
     metric.pieces.push_back(piece);
     out.pieces.push_back(piece_report);
@@ -491,6 +555,19 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
   record["fit_residual"] = residuals;
   metric.record = record;
   return metric;
+}
+
+std::string format_init_log(const MetricInitReport& report) {
+  std::string out = "piece,candidate,kernel,ridge,matrix,evaluation,alpha,loo_cost,chosen\n";
+  for (const BandwidthLogRow& row : report.evaluations) {
+    const PieceReport& piece = report.pieces.at(row.piece);
+    const CandidateReport& c = piece.candidates.at(row.candidate);
+    out += std::to_string(row.piece) + "," + std::to_string(row.candidate) + "," + kernel_name(c.kernel) + "," +
+           format_number(c.ridge) + "," + (c.shape == MetricShape::mds ? "mds" : "standardized") + "," +
+           std::to_string(row.evaluation.evaluation) + "," + format_number(row.evaluation.alpha) + "," +
+           format_number(row.evaluation.cost) + "," + (c.chosen ? "1" : "0") + "\n";
+  }
+  return out;
 }
 
 Metric init_metric_around(const DmpSet& set, double t0, double t1, double end, const MetricInitOptions& options,

@@ -81,7 +81,42 @@ struct MetricInitOptions {
   std::function<void(const std::string&)> progress;
 };
 
+// One candidate of a piece's choice among kernels, ridges and matrices (the loo rule
+// with something left to choose): its bandwidth, its leave-one-out cost there and,
+// with the nested choice, its mean held-out squared error over the folds and the
+// signed-rank p-value that the lowest of them beats it (simpler candidates only).
+struct CandidateReport {
+  Kernel kernel = Kernel::gaussian;
+  double ridge = 0;
+  MetricShape shape = MetricShape::mds;
+  double alpha = 0, loo_cost = 0;
+  std::optional<double> nested_error, p;
+  bool chosen = false;
+};
+
+// One evaluation of a bandwidth search on the whole set (metric-init --log): the
+// piece, the candidate (an index into PieceReport::candidates; 0 when there is no
+// choice), and the evaluation. The nested choice's inner folds are not logged.
+struct BandwidthLogRow {
+  std::size_t piece = 0, candidate = 0;
+  BandwidthEvaluation evaluation;
+};
+
+// Why a piece has its kernel, matrix and alpha (metric-init --verbose says it in words).
+enum class PieceChoice {
+  identical,        // alpha 0: every trajectory is identical over the piece
+  rule,             // alpha by the fixed, paper or nearest rule; kernel and matrix as given
+  given,            // the loo rule's alpha; nothing else left to choose
+  only,             // one candidate
+  lowest_cost,      // the lowest leave-one-out cost (no nested choice)
+  lowest_nested,    // the lowest nested error, no simpler candidate within it
+  simplest_within,  // the simplest candidate not significantly worse than the lowest (`lowest`)
+};
+
 struct PieceReport {
+  std::vector<CandidateReport> candidates;  // the loo rule's (one when nothing was left to choose)
+  PieceChoice choice = PieceChoice::rule;
+  std::size_t lowest = 0;                   // the candidate of the lowest score
   MetricShape shape = MetricShape::mds;  // the matrix the piece kept
   bool shape_chosen = false;             // by the nested leave-one-out (options.shape unset)
   double residual = 0;                // relative, in [0, 1]
@@ -91,9 +126,19 @@ struct PieceReport {
 
 struct MetricInitReport {
   std::vector<PieceReport> pieces;
+  // The decisions made for the whole set, in words (metric-init --verbose): the
+  // bandwidth rule, whether the choice is nested and why not, bindings and transport.
+  std::vector<std::string> decisions;
+  std::vector<BandwidthLogRow> evaluations;
   bool bindings_detected = false;     // the metric's bindings are detect_bindings' (none were given)
   std::vector<std::string> warnings;
 };
+
+// metric-init --log: one CSV row per bandwidth evaluation on the whole set, in the
+// order made. Columns: piece, candidate (its index in the piece's choice), kernel,
+// ridge, matrix (mds or standardized), evaluation (from 1 within the search), alpha,
+// loo_cost (the leave-one-out cost there), chosen (1 for the candidate the piece kept).
+std::string format_init_log(const MetricInitReport& report);
 
 // Candidate boundaries of an over-segmentation from the geometry of the motion (the
 // paper's suggestion for future work): the times of the extrema of each degree of

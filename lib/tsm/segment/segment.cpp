@@ -413,6 +413,15 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
   return result;
 }
 
+void relearn_as_made(const Metric& metric, MetricInitOptions& init) {
+  if (const auto rule = bandwidth_rule_of(metric)) {
+    init.bandwidth = rule->first;
+    init.alpha = rule->second;
+  }
+  init.kernel = kernel_rule_of(metric);
+  init.shape = matrix_rule_of(metric);
+}
+
 std::string format_segment_log(const SegmentResult& result) {
   std::string out = "step,kind,boundary,distance,rmse_increase,p,merged\n";
   auto row = [&](std::size_t step, const char* kind, double boundary, std::optional<double> distance,

@@ -70,6 +70,11 @@ struct SegmentOptions {
   CostSpec cost;                     // for relearning
 };
 
+// segment's relearning follows the rules the input metric was made with (its record:
+// bandwidth_rule_of, kernel_rule_of, matrix_rule_of) into `init`; a rule the record
+// does not name stays as `init` has it.
+void relearn_as_made(const Metric& metric, MetricInitOptions& init);
+
 struct Merge {
   std::size_t left = 0;              // index of the left segment at the time of merging
   double distance = 0;

@@ -27,6 +27,35 @@ GeneratedDemo SimulatedTask::demonstration_at(const Eigen::VectorXd& query) cons
   return demo;
 }
 
+namespace {
+// A CSV cell: quoted (RFC 4180) when it holds a comma, a quote or a line break.
+std::string csv_cell(const std::string& text) {
+  if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
+  std::string out = "\"";
+  for (char c : text) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+}  // namespace
+
+std::string format_demos_log(const std::vector<std::string>& query_names, const std::vector<GeneratedDemo>& demos) {
+  std::string out = "demo,id";
+  for (const std::string& q : query_names) out += "," + q;
+  out += ",samples,duration,path_length,displacement\n";
+  for (std::size_t k = 0; k < demos.size(); ++k) {
+    const GeneratedDemo& d = demos[k];
+    const Trajectory& tr = d.trajectory;
+    double path = 0;
+    for (Eigen::Index i = 1; i < tr.samples(); ++i) path += (tr.y.row(i) - tr.y.row(i - 1)).norm();
+    const double duration = tr.samples() ? tr.t(tr.samples() - 1) - tr.t(0) : 0.0;
+    const double displacement = tr.samples() ? (tr.y.row(tr.samples() - 1) - tr.y.row(0)).norm() : 0.0;
+    out += std::to_string(k + 1) + "," + csv_cell(d.entry.id);
+    for (Eigen::Index j = 0; j < d.entry.query.size(); ++j) out += "," + format_number(d.entry.query(j));
+    out += "," + std::to_string(tr.samples()) + "," + format_number(duration) + "," + format_number(path) + "," +
+           format_number(displacement) + "\n";
+  }
+  return out;
+}
+
 std::vector<Eigen::VectorXd> draw_queries(const SimulatedTask& task, int count, std::uint64_t seed) {
   if (count < 1) throw UsageError("--count must be at least 1");
   const auto range = task.query_range();

@@ -55,6 +55,12 @@ class SimulatedTask {
 // run of the same build).
 std::vector<Eigen::VectorXd> draw_queries(const SimulatedTask& task, int count, std::uint64_t seed);
 
+// simulate-lwr demos --log: one CSV row per demonstration generated, in order. Columns:
+// demo (from 1), id, the query variables, samples, duration (s), path_length (the
+// summed length of the trajectory's steps over its degrees of freedom, in their units)
+// and displacement (|y(T) - y(0)|, the same units).
+std::string format_demos_log(const std::vector<std::string>& query_names, const std::vector<GeneratedDemo>& demos);
+
 // The file of a task: `path` itself when it is a file, or for a bare name (no '/',
 // such as `paper-synthetic`) NAME.yaml, NAME.yml or NAME.json in the first of: the
 // folders of $TSM_TASKS (':'-separated), the installed share/tsm/tasks, the source
