@@ -170,9 +170,12 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
   auto say = [&](const std::string& what) {
     if (options.progress) options.progress(what);
   };
+  // (A trial, undone after it is scored, says so: it leaves no fewer pieces.)
+  bool trying = false;
   auto merge_at = [&](std::size_t closest, double distance) {
-    say("merging at " + format_number(current.pieces[closest].t_end) + " s, " +
-        std::to_string(current.pieces.size() - 1) + " pieces left");
+    say(trying ? "trying a merge at " + format_number(current.pieces[closest].t_end) + " s"
+              : "merging at " + format_number(current.pieces[closest].t_end) + " s, " +
+                    std::to_string(current.pieces.size() - 1) + " pieces left");
     MetricPiece& left = current.pieces[closest];
     const MetricPiece& right = current.pieces[closest + 1];
     const std::vector<bool> none = meaningless_pieces(set, current);
@@ -220,7 +223,9 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
   // leave-one-out RMSE increase over `now` as a trial (its p one-sided signed-rank).
   auto try_merge = [&](const LeaveOneOut& loo, const std::vector<double>& now, std::size_t k, double distance) {
     const double boundary = current.pieces[k].t_end;
+    trying = true;
     merge_at(k, distance);
+    trying = false;
     const std::vector<double> after = loo.demo_rmse(current);
     std::vector<double> increase(after.size());
     for (std::size_t i = 0; i < after.size(); ++i) increase[i] = after[i] - now[i];
