@@ -81,9 +81,11 @@ target_link_libraries(tsm_vmci_tests PRIVATE tsm_test_support)
 add_test(NAME vmci.boundaries COMMAND tsm_vmci_tests)
 set_tests_properties(vmci.boundaries PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "TSM_VMCI_DIR=${TSM_VMCI_DIR}")
 
-# The Python module (python/), where it is built: its pipeline against the tools' bytes.
+# The Python module (python/), where it is built: its pipeline against the tools' bytes,
+# under pytest (Debian's python3-pytest; no cache written into the source tree).
 if(TARGET tsm_python)
-  add_test(NAME python.module COMMAND ${TSM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_module.py)
+  add_test(NAME python.module COMMAND ${TSM_PYTHON} -m pytest -q -p no:cacheprovider -rA
+           ${CMAKE_CURRENT_SOURCE_DIR}/python/test_module.py)
   set_tests_properties(python.module PROPERTIES ENVIRONMENT
     "TSM_BIN=${CMAKE_RUNTIME_OUTPUT_DIRECTORY};TSM_SOURCE_DIR=${PROJECT_SOURCE_DIR};TSM_PYTHON_DIR=${CMAKE_BINARY_DIR}/python")
 endif()
