@@ -37,8 +37,8 @@ add_executable(tsm_unit_tests
   blend/test_blender.cpp
   blend/test_edge_cases.cpp
   metric/test_leave_one_out.cpp
-  learn/test_optimizers.cpp
-  learn/test_refine.cpp
+  refine/test_optimizers.cpp
+  refine/test_refine.cpp
   segment/test_segment.cpp
   sim/test_lwr.cpp
   sim/test_reach.cpp
@@ -80,6 +80,11 @@ add_executable(tsm_vmci_tests segment/test_vmci.cpp)
 target_link_libraries(tsm_vmci_tests PRIVATE tsm_test_support)
 add_test(NAME vmci.boundaries COMMAND tsm_vmci_tests)
 set_tests_properties(vmci.boundaries PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "TSM_VMCI_DIR=${TSM_VMCI_DIR}")
+
+# The library's layering (lib/tsm/CMakeLists.txt), checked in words beside the build's
+# own enforcement.
+add_test(NAME layering.includes COMMAND ${TSM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_includes.py)
+set_tests_properties(layering.includes PROPERTIES ENVIRONMENT "TSM_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 
 # The Python module (python/), where it is built: its pipeline against the tools' bytes,
 # under pytest (Debian's python3-pytest; no cache written into the source tree).

@@ -7,7 +7,7 @@
 #include "tool.hpp"
 #include "tsm/blend/blend.hpp"
 #include "tsm/dmp/dmp_set_io.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/io/stream_input.hpp"
 #include "tsm/io/text.hpp"
 

@@ -10,7 +10,7 @@
 #include "tool.hpp"
 #include "tsm/io/dataset.hpp"
 #include "tsm/io/document.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/io/recording_import.hpp"
 
 namespace fs = std::filesystem;

@@ -8,7 +8,7 @@
 #include "tsm/dmp/fit.hpp"
 #include "tsm/io/dataset.hpp"
 #include "tsm/io/text.hpp"
-#include "tsm/stats.hpp"
+#include "tsm/base/stats.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app("", "dmp-fit");

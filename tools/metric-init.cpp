@@ -5,7 +5,7 @@
 
 #include "tool.hpp"
 #include "tsm/dmp/dmp_set_io.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/io/text.hpp"
 #include "tsm/metric/bindings.hpp"
 #include "tsm/metric/mds.hpp"

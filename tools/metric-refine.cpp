@@ -8,9 +8,9 @@
 #include "refine_cli.hpp"
 #include "tool.hpp"
 #include "tsm/dmp/dmp_set_io.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/io/text.hpp"
-#include "tsm/learn/refine.hpp"
+#include "tsm/refine/refine.hpp"
 #include "tsm/sim/task.hpp"
 
 int main(int argc, char** argv) {

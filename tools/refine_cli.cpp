@@ -4,7 +4,7 @@
 #include <thread>
 
 #include "tool.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 
 namespace tsm::tool {
 

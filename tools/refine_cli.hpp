@@ -8,8 +8,8 @@
 #include <CLI/CLI.hpp>
 
 #include "tsm/dmp/dmp.hpp"
-#include "tsm/learn/costs.hpp"
-#include "tsm/learn/refine.hpp"
+#include "tsm/refine/costs.hpp"
+#include "tsm/refine/refine.hpp"
 
 namespace tsm::tool {
 

@@ -4,7 +4,7 @@
 #include "refine_cli.hpp"
 #include "tool.hpp"
 #include "tsm/dmp/dmp_set_io.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/io/text.hpp"
 #include "tsm/segment/segment.hpp"
 

@@ -4,7 +4,7 @@
 
 #include "tool.hpp"
 #include "tsm/io/dataset.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/io/text.hpp"
 #include "tsm/sim/lwr.hpp"
 #include "tsm/sim/task.hpp"

@@ -13,7 +13,7 @@
 
 #include "tsm/io/cleanup.hpp"
 #include "tsm/io/document.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 
 #ifndef TSM_VERSION
 #define TSM_VERSION "unknown"

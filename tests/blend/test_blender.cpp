@@ -8,7 +8,7 @@
 #include "support/paper_fixture.hpp"
 #include "tsm/blend/blend.hpp"
 #include "tsm/dmp/rollout.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/metric/mds.hpp"
 
 namespace {

@@ -4,7 +4,7 @@
 
 #include "tsm/dmp/dmp_set_io.hpp"
 #include "tsm/dmp/fit.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 
 namespace {
 tsm::DmpSet small_set(bool uniform_grid) {

@@ -6,7 +6,7 @@
 
 #include "tsm/dmp/fit.hpp"
 #include "tsm/dmp/rollout.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 
 namespace {
 tsm::Trajectory sampled(const Eigen::VectorXd& t, const std::function<double(double)>& f) {

@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "tsm/dmp/formulation.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 
 TEST_CASE("the basis recurrence equals the Gaussians written out", "[dmp][basis]") {
   for (const auto kind : {tsm::FormulationKind::linear_phase, tsm::FormulationKind::ijspeert2013}) {

@@ -14,7 +14,7 @@
 
 #include "tsm/dmp/fit.hpp"
 #include "tsm/io/dataset.hpp"
-#include "tsm/stats.hpp"
+#include "tsm/base/stats.hpp"
 
 namespace {
 using tsm::test::lasa_dir;

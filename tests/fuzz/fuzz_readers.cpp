@@ -18,7 +18,7 @@
 #include "tsm/dmp/dmp_set_io.hpp"
 #include "tsm/io/dataset.hpp"
 #include "tsm/io/document.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/io/query_schedule.hpp"
 #include "tsm/io/stream_input.hpp"
 #include "tsm/io/trajectory_csv.hpp"

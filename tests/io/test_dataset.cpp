@@ -6,7 +6,7 @@
 #include "support/temp_dir.hpp"
 #include "tsm/io/dataset.hpp"
 #include "tsm/io/document.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 
 namespace {
 struct Fixture {

@@ -4,7 +4,7 @@
 
 #include "support/temp_dir.hpp"
 #include "tsm/io/document.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 
 using tsm::Document;
 using tsm::InputError;

@@ -4,7 +4,7 @@
 #include <functional>
 
 #include "tsm/metric/bandwidth.hpp"
-#include "tsm/stats.hpp"
+#include "tsm/base/stats.hpp"
 
 TEST_CASE("bandwidth rule names round-trip, and nothing else is a name", "[metric][bandwidth]") {
   for (tsm::BandwidthRule r :

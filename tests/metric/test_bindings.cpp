@@ -6,7 +6,7 @@
 #include "tsm/blend/blender.hpp"
 #include "tsm/dmp/fit.hpp"
 #include "tsm/io/document.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/metric/bindings.hpp"
 #include "tsm/metric/leave_one_out.hpp"
 #include "tsm/metric/mds.hpp"

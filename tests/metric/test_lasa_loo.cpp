@@ -27,7 +27,7 @@
 #include "tsm/metric/leave_one_out.hpp"
 #include "tsm/metric/mds.hpp"
 #include "tsm/metric/weights.hpp"
-#include "tsm/stats.hpp"
+#include "tsm/base/stats.hpp"
 
 namespace {
 using tsm::test::lasa_dir;

@@ -6,7 +6,7 @@
 
 #include "support/paper_fixture.hpp"
 #include "tsm/dmp/fit.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/metric/mds.hpp"
 
 namespace {

@@ -12,8 +12,8 @@
 
 #include "tsm/dmp/fit.hpp"
 #include "tsm/io/dataset.hpp"
-#include "tsm/learn/costs.hpp"
-#include "tsm/learn/refine.hpp"
+#include "tsm/refine/costs.hpp"
+#include "tsm/refine/refine.hpp"
 #include "tsm/segment/segment.hpp"
 
 TEST_CASE("one LASA shape, no sub-tasks: one segment by default", "[lasa][segment]") {

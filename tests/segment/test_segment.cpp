@@ -6,7 +6,7 @@
 
 #include "support/paper_fixture.hpp"
 #include "support/two_phase_fixture.hpp"
-#include "tsm/learn/refine.hpp"
+#include "tsm/refine/refine.hpp"
 #include "tsm/metric/bindings.hpp"
 #include "tsm/segment/segment.hpp"
 #include "tsm/sim/task.hpp"

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <random>
 
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/sim/obstacle_reach.hpp"
 #include "tsm/sim/task.hpp"
 

@@ -6,8 +6,8 @@
 // linker pulls their objects from the static archive.
 #include "tsm/blend/blender.hpp"
 #include "tsm/dmp/dmp_set_io.hpp"
-#include "tsm/learn/costs.hpp"
-#include "tsm/learn/refine.hpp"
+#include "tsm/refine/costs.hpp"
+#include "tsm/refine/refine.hpp"
 #include "tsm/metric/mds.hpp"
 #include "tsm/segment/segment.hpp"
 #include "tsm/sim/task.hpp"

@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "tsm/dmp/normalized_rollouts.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/metric/bindings.hpp"
 
 namespace tsm {

@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 
 namespace tsm {
 

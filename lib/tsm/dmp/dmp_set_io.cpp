@@ -3,7 +3,7 @@
 
 #include <set>
 
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/io/text.hpp"
 
 namespace tsm {

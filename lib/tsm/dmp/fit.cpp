@@ -9,7 +9,7 @@
 
 #include "tsm/dmp/finite_difference.hpp"
 #include "tsm/dmp/rollout.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/io/text.hpp"
 
 namespace tsm {

@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "tsm/dmp/rollout.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 
 namespace tsm {
 

@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/io/text.hpp"
 
 namespace tsm {

@@ -6,9 +6,9 @@
 #include <filesystem>
 #include <set>
 
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/io/text.hpp"
-#include "tsm/stats.hpp"
+#include "tsm/base/stats.hpp"
 
 namespace tsm {
 

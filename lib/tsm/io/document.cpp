@@ -12,7 +12,7 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/io/text.hpp"
 
 namespace tsm {

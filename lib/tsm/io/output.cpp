@@ -23,7 +23,7 @@
 #include <unordered_map>
 
 #include "tsm/io/cleanup.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 
 namespace tsm {
 

@@ -3,7 +3,7 @@
 
 #include <algorithm>
 
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/io/text.hpp"
 #include "tsm/io/trajectory_csv.hpp"
 

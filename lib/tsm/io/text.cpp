@@ -15,7 +15,7 @@
 #include <iterator>
 #include <sstream>
 
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 
 namespace tsm {
 

@@ -14,7 +14,7 @@
 #include <set>
 #include <string_view>
 
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/io/text.hpp"
 
 namespace tsm {

@@ -4,7 +4,7 @@
 #include <array>
 #include <vector>
 
-#include "tsm/stats.hpp"
+#include "tsm/base/stats.hpp"
 
 namespace tsm {
 

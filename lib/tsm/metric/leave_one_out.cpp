@@ -7,9 +7,9 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/metric/weights.hpp"
-#include "tsm/stats.hpp"
+#include "tsm/base/stats.hpp"
 
 namespace tsm {
 

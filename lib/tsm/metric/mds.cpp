@@ -9,11 +9,11 @@
 #include <Eigen/Eigenvalues>
 
 #include "tsm/dmp/normalized_rollouts.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/io/text.hpp"
 #include "tsm/metric/bindings.hpp"
 #include "tsm/metric/leave_one_out.hpp"
-#include "tsm/stats.hpp"
+#include "tsm/base/stats.hpp"
 
 namespace tsm {
 

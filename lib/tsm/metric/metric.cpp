@@ -7,7 +7,7 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/io/text.hpp"
 
 namespace tsm {

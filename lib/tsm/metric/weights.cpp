@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 
 namespace tsm {
 

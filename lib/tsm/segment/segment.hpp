@@ -44,8 +44,8 @@
 #include <string>
 #include <vector>
 
-#include "tsm/learn/costs.hpp"
-#include "tsm/learn/refine.hpp"
+#include "tsm/refine/costs.hpp"
+#include "tsm/refine/refine.hpp"
 #include "tsm/metric/mds.hpp"
 
 namespace tsm {

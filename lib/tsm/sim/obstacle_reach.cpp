@@ -6,10 +6,10 @@
 #include <random>
 #include <set>
 
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/sim/task_fields.hpp"
 #include "tsm/sim/robot.hpp"
-#include "tsm/stats.hpp"
+#include "tsm/base/stats.hpp"
 
 namespace tsm {
 

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <set>
 
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/sim/task_fields.hpp"
 #include "tsm/sim/robot.hpp"
 

@@ -7,7 +7,7 @@
 #include <random>
 
 #include "tsm/io/document.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/io/text.hpp"
 #include "tsm/sim/paper_synthetic.hpp"
 #include "tsm/sim/obstacle_reach.hpp"

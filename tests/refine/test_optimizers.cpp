@@ -3,8 +3,8 @@
 #include <cmath>
 #include <limits>
 
-#include "tsm/io/errors.hpp"
-#include "tsm/learn/optimizers.hpp"
+#include "tsm/base/errors.hpp"
+#include "tsm/refine/optimizers.hpp"
 
 namespace {
 // Rosenbrock's function, 100 (y - x^2)^2 + (1 - x)^2: its minimum 0 at (1, 1).

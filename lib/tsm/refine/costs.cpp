@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-#include "tsm/learn/costs.hpp"
+#include "tsm/refine/costs.hpp"
 
 #include <fcntl.h>
 #include <poll.h>
@@ -17,11 +17,11 @@
 #include <sstream>
 
 #include "tsm/io/cleanup.hpp"
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/io/output.hpp"
 #include "tsm/io/text.hpp"
 #include "tsm/metric/bindings.hpp"
-#include "tsm/stats.hpp"
+#include "tsm/base/stats.hpp"
 
 namespace tsm {
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 
 #include <string_view>
 

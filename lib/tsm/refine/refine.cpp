@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: BSD-3-Clause
-#include "tsm/learn/refine.hpp"
+#include "tsm/refine/refine.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-#include "tsm/io/errors.hpp"
+#include "tsm/base/errors.hpp"
 #include "tsm/io/text.hpp"
 #include "tsm/io/trajectory_csv.hpp"
 #include "tsm/metric/bindings.hpp"

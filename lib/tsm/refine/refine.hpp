@@ -23,9 +23,9 @@
 #include <string>
 #include <vector>
 
-#include "tsm/learn/costs.hpp"
-#include "tsm/learn/optimizers.hpp"
-#include "tsm/learn/parameters.hpp"
+#include "tsm/refine/costs.hpp"
+#include "tsm/refine/optimizers.hpp"
+#include "tsm/refine/parameters.hpp"
 #include "tsm/metric/bandwidth.hpp"
 
 namespace tsm {

@@ -7,9 +7,9 @@
 
 #include "support/paper_fixture.hpp"
 #include "tsm/blend/blend.hpp"
-#include "tsm/io/errors.hpp"
-#include "tsm/learn/costs.hpp"
-#include "tsm/learn/refine.hpp"
+#include "tsm/base/errors.hpp"
+#include "tsm/refine/costs.hpp"
+#include "tsm/refine/refine.hpp"
 #include "tsm/metric/bindings.hpp"
 #include "tsm/metric/leave_one_out.hpp"
 #include "tsm/metric/mds.hpp"
