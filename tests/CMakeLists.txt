@@ -51,8 +51,11 @@ target_compile_definitions(tsm_unit_tests PRIVATE TSM_SOURCE_DIR="${PROJECT_SOUR
 # Under the sanitizers (scripts/test's second pass) the whole-pipeline cases, tagged
 # [pipeline], are left out: each runs library code the other cases run there too, and
 # together they took 6 of the pass's 11 minutes.
+# The allocation tests, [alloc], count nothing under AddressSanitizer
+# (support/alloc_counter.hpp): there they say so and end, and ctest reports them skipped.
 if(TSM_SANITIZE)
-  catch_discover_tests(tsm_unit_tests TEST_SPEC "~[pipeline]")
+  catch_discover_tests(tsm_unit_tests TEST_SPEC "~[pipeline]~[alloc]")
+  catch_discover_tests(tsm_unit_tests TEST_SPEC "[alloc]" PROPERTIES SKIP_REGULAR_EXPRESSION "tsm: skipped: allocations")
 else()
   catch_discover_tests(tsm_unit_tests)
 endif()

@@ -212,7 +212,8 @@ TEST_CASE("a sharp switch uses exactly each piece's weights", "[blend][transitio
   }
 }
 
-TEST_CASE("Blender::step allocates nothing, also when the query changes every step", "[blend]") {
+TEST_CASE("Blender::step allocates nothing, also when the query changes every step", "[blend][alloc]") {
+  TSM_REQUIRE_ALLOCATION_COUNTING();
   std::mt19937_64 rng(12);
   const tsm::DmpSet set = random_set(rng, 15, 7, 2, false);
   tsm::Metric metric = one_piece(rng, 2, 1.0);
@@ -235,7 +236,8 @@ TEST_CASE("Blender::step allocates nothing, also when the query changes every st
 }
 
 TEST_CASE("under the similarity transport too, step and reset allocate nothing, and the blend starts at the query",
-          "[blend][bindings]") {
+          "[blend][bindings][alloc]") {
+  TSM_REQUIRE_ALLOCATION_COUNTING();
   std::mt19937_64 rng(13);
   tsm::DmpSet set = random_set(rng, 9, 3, 3, false);
   // Starts on one side of the goals, each query its start: every DOF's start bound.

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// Numerical edge cases of fitting and blending: a metric with a zero eigenvalue, a
-// single demonstration, two demonstrations with the same query, demonstrations one
-// sample longer or shorter than the others, a trajectory of constant value.
+// Numerical edge cases of blending: a metric with a zero eigenvalue, a single
+// demonstration, two demonstrations with the same query, demonstrations one sample
+// longer or shorter than the others. (A constant trajectory's fit: dmp/test_fit.cpp.)
 #include <catch2/catch.hpp>
 #include <cmath>
 
@@ -78,10 +78,3 @@ TEST_CASE("demonstrations one sample longer or shorter blend in normalized time"
     REQUIRE(r.trajectory.y(k, 0) == Approx(std::sin(1.5 * r.trajectory.t(k))).margin(2e-3));
 }
 
-TEST_CASE("a trajectory of constant value is fitted and reproduced exactly", "[dmp][edge]") {
-  tsm::Demonstration c = demo("c", 0, 101, 0);
-  c.trajectory.y.setConstant(0.7);
-  const tsm::DmpSet set = fit({c});
-  CHECK(set.dmps[0].rmse < 1e-12);
-  CHECK(set.dmps[0].weights.cwiseAbs().maxCoeff() < 1e-9);
-}

@@ -4,6 +4,8 @@
 #include <iostream>
 #include <random>
 
+#include "support/paper_fixture.hpp"
+#include "tsm/dmp/dmp_set_io.hpp"
 #include "tsm/dmp/fit.hpp"
 #include "tsm/dmp/rollout.hpp"
 #include "tsm/base/errors.hpp"
@@ -36,7 +38,16 @@ TEST_CASE("the bump h exp(-(t-1)^2/1.2) is reproduced to 1e-3 h by the default f
     const tsm::Dmp dmp = tsm::fit_dmp(tsm::Formulation{}, 1e-9, bump);
     INFO("h = " << h << ", rmse = " << dmp.rmse);
     CHECK(dmp.rmse <= 1e-3 * h);
-    CHECK(dmp.rmse == Approx(dmp.rmse_per_dof(0)));
+    // The reported RMSE is the reproduction's: a rollout on the demonstration's own
+    // grid against the closed form, summed here.
+    tsm::DmpSet set;
+    set.formulation = tsm::Formulation{};
+    set.dof_names = bump.dof_names;
+    const tsm::Trajectory again = tsm::rollout(set, dmp);
+    REQUIRE(again.samples() == bump.samples());
+    double sum = 0;
+    for (Eigen::Index k = 0; k < bump.samples(); ++k) sum += std::pow(again.y(k, 0) - bump.y(k, 0), 2);
+    CHECK(dmp.rmse == Approx(std::sqrt(sum / static_cast<double>(bump.samples()))).epsilon(1e-6));
   }
 }
 
@@ -126,12 +137,20 @@ TEST_CASE("fitting needs at least as many samples as basis functions", "[dmp][fi
   CHECK_NOTHROW(tsm::fit_dmp(f, 1e-9, short_demo));
 }
 
-TEST_CASE("the same demonstration fits to bit-identical weights", "[dmp][fit]") {
-  const tsm::Trajectory bump = sampled(uniform(5, 0.01), [](double t) { return std::exp(-(t - 1) * (t - 1) / 1.2); });
-  const tsm::Dmp a = tsm::fit_dmp(tsm::Formulation{}, 1e-9, bump);
-  const tsm::Dmp b = tsm::fit_dmp(tsm::Formulation{}, 1e-9, bump);
-  CHECK(a.weights == b.weights);
-  CHECK(a.rmse == b.rmse);
+TEST_CASE("a demonstration fits to the bit-identical weights another process stored", "[dmp][fit]") {
+  // tests/golden/paper/dmps.json is dmp-fit's output for the paper's demonstrations
+  // (tests/golden/pipeline.py writes and checks it); this process's fit of the same
+  // demonstrations must give the same doubles, not merely close ones.
+  const tsm::DmpSet stored = tsm::load_dmp_set(TSM_SOURCE_DIR "/tests/golden/paper/dmps.json");
+  const tsm::DmpSet& here = tsm::test::paper_dmps();
+  REQUIRE(stored.dmps.size() == here.dmps.size());
+  for (std::size_t k = 0; k < here.dmps.size(); ++k) {
+    INFO(here.dmps[k].id);
+    CHECK(here.dmps[k].id == stored.dmps[k].id);
+    CHECK(here.dmps[k].weights == stored.dmps[k].weights);
+    CHECK(here.dmps[k].goal == stored.dmps[k].goal);
+    CHECK(here.dmps[k].rmse == stored.dmps[k].rmse);
+  }
 }
 
 TEST_CASE("the ends are fitted by a quadratic: exact where the movement is quadratic, noise averaged", "[dmp][fit]") {
@@ -177,4 +196,17 @@ TEST_CASE("default_basis_count: 100, fewer for short demonstrations, never below
   CHECK(tsm::default_basis_count(dataset_of({1000, 300})) == 100);
   CHECK(tsm::default_basis_count(dataset_of({1000, 60})) == 60);
   CHECK(tsm::default_basis_count(dataset_of({1000, 3})) == 50);
+}
+
+TEST_CASE("a trajectory of constant value is fitted and reproduced exactly", "[dmp][fit][edge]") {
+  tsm::Trajectory c;
+  c.dof_names = {"y"};
+  c.t = Eigen::VectorXd::LinSpaced(101, 0, 2);
+  c.y = Eigen::MatrixXd::Constant(101, 1, 0.7);
+  tsm::Formulation f;
+  f.basis_count = 30;
+  const tsm::Dmp dmp = tsm::fit_dmp(f, 1e-9, c);
+  CHECK(dmp.rmse < 1e-12);
+  CHECK(dmp.weights.cwiseAbs().maxCoeff() < 1e-9);
+  CHECK(dmp.goal(0) == Approx(0.7).epsilon(1e-12));
 }

@@ -98,7 +98,8 @@ TEST_CASE("ijspeert2013 with a new goal scales the movement about its start", "[
   }
 }
 
-TEST_CASE("an RK4 step allocates nothing", "[dmp][rollout]") {
+TEST_CASE("an RK4 step allocates nothing", "[dmp][rollout][alloc]") {
+  TSM_REQUIRE_ALLOCATION_COUNTING();
   tsm::Formulation f;
   f.basis_count = 25;
   const tsm::Dmp dmp = random_dmp(f, 7, 4);

@@ -77,7 +77,8 @@ TEST_CASE("the cutoff zeroes distant demonstrations but never the nearest", "[me
   CHECK((w.array() == 0.25).all());
 }
 
-TEST_CASE("computing weights allocates nothing, Gaussian or local-linear", "[metric][weights]") {
+TEST_CASE("computing weights allocates nothing, Gaussian or local-linear", "[metric][weights][alloc]") {
+  TSM_REQUIRE_ALLOCATION_COUNTING();
   std::mt19937_64 rng(3);
   tsm::MetricPiece piece = random_piece(rng, 3);
   const Eigen::MatrixXd queries = Eigen::MatrixXd::Random(3, 100);

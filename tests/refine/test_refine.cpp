@@ -161,7 +161,9 @@ TEST_CASE("the loo gradient agrees with central finite differences", "[learn][re
     const tsm::Metric& m = paper_metric(pieces);
     const tsm::LooCost cost(set, m);
     for (auto normalization : {tsm::Normalization::trace, tsm::Normalization::m00}) {
-      if (normalization == tsm::Normalization::m00 && pieces == 3) continue;  // M[0][0] ~ 0 in piece 2? keep it simple
+      // m00 on three pieces too: it divides by M[0][0], which every piece here has well above 0.
+      if (normalization == tsm::Normalization::m00)
+        for (const tsm::MetricPiece& p : m.pieces) REQUIRE(p.M(0, 0) > 1e-3);
       const tsm::MetricParameters params(m, normalization, false);
       std::mt19937_64 rng(9);
       std::normal_distribution<double> n(0, 0.05);
@@ -261,7 +263,13 @@ TEST_CASE("with the truth cost at (6, 2.5) the segmented metric fits the reach a
   const double before = rmse_after_3(m), after = rmse_after_3(r.metric);
   std::cout << "truth cost at (6, 2.5), pieces at 1, 2.5, 4: RMSE t > 3 MDS " << before << ", refined " << after << "\n";
   CHECK(after < before);
-  CHECK(r.final_cost == Approx(cost.evaluate(r.metric)));
+  // The cost reported is the truth cost of the metric returned: the blend's mean
+  // squared error against the closed form, summed here over the whole movement.
+  const tsm::Trajectory b = tsm::blend(tsm::test::paper_dmps(), r.metric, Eigen::Vector2d(6, 2.5), 0.01).trajectory;
+  double sum = 0;
+  for (Eigen::Index k = 0; k < b.samples(); ++k)
+    sum += std::pow(b.y(k, 0) - tsm::PaperSyntheticTask::value(b.t(k), 6, 2.5), 2);
+  CHECK(r.final_cost == Approx(sum / static_cast<double>(b.samples())).epsilon(1e-6));
 }
 
 TEST_CASE("cost commands: the last number printed, and each way they fail", "[learn][refine][command]") {

@@ -123,7 +123,8 @@ TEST_CASE("an unreachable position is an IK failure with its residual", "[sim][l
   CHECK(r.q.allFinite());
 }
 
-TEST_CASE("kinematics allocate nothing", "[sim][lwr]") {
+TEST_CASE("kinematics allocate nothing", "[sim][lwr][alloc]") {
+  TSM_REQUIRE_ALLOCATION_COUNTING();
   const Joints q = Joints::Constant(0.3);
   const Eigen::Vector3d target = tsm::lwr::forward(Joints::Constant(0.35)).position;
   const std::size_t allocations = tsm::test::allocations_during([&] {

@@ -9,16 +9,21 @@ namespace {
 std::atomic<std::size_t> g_allocations{0};
 }
 
-namespace tsm::test {
-std::size_t allocation_count() { return g_allocations.load(); }
-}  // namespace tsm::test
-
 // Under AddressSanitizer the replacement would mix ASan's allocator with malloc/free
 // (ASan reports alloc-dealloc-mismatch): the sanitizer build checks memory errors,
 // the normal build checks allocations.
 #if !defined(__SANITIZE_ADDRESS__)
 #define TSM_COUNT_ALLOCATIONS 1
 #endif
+
+namespace tsm::test {
+std::size_t allocation_count() { return g_allocations.load(); }
+#ifdef TSM_COUNT_ALLOCATIONS
+bool counting_allocations() { return true; }
+#else
+bool counting_allocations() { return false; }
+#endif
+}  // namespace tsm::test
 #ifdef TSM_COUNT_ALLOCATIONS
 
 void* operator new(std::size_t size) {
