@@ -140,16 +140,26 @@ TEST_CASE("fitting needs at least as many samples as basis functions", "[dmp][fi
 TEST_CASE("a demonstration fits to the bit-identical weights another process stored", "[dmp][fit]") {
   // tests/golden/paper/dmps.json is dmp-fit's output for the paper's demonstrations
   // (tests/golden/pipeline.py writes and checks it); this process's fit of the same
-  // demonstrations must give the same doubles, not merely close ones.
+  // demonstrations must give the same doubles, not merely close ones. (The sanitizer
+  // build, at -O1, may round differently: there, to 1e-12 relative, as the golden
+  // test allows it 1e-9.)
+#if defined(__SANITIZE_ADDRESS__)
+  const double tolerance = 1e-12;
+#else
+  const double tolerance = 0;
+#endif
+  auto same = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+    return a.size() == b.size() && (a - b).cwiseAbs().maxCoeff() <= tolerance * b.cwiseAbs().maxCoeff();
+  };
   const tsm::DmpSet stored = tsm::load_dmp_set(TSM_SOURCE_DIR "/tests/golden/paper/dmps.json");
   const tsm::DmpSet& here = tsm::test::paper_dmps();
   REQUIRE(stored.dmps.size() == here.dmps.size());
   for (std::size_t k = 0; k < here.dmps.size(); ++k) {
     INFO(here.dmps[k].id);
     CHECK(here.dmps[k].id == stored.dmps[k].id);
-    CHECK(here.dmps[k].weights == stored.dmps[k].weights);
-    CHECK(here.dmps[k].goal == stored.dmps[k].goal);
-    CHECK(here.dmps[k].rmse == stored.dmps[k].rmse);
+    CHECK(same(here.dmps[k].weights, stored.dmps[k].weights));
+    CHECK(same(here.dmps[k].goal, stored.dmps[k].goal));
+    CHECK(std::fabs(here.dmps[k].rmse - stored.dmps[k].rmse) <= tolerance * stored.dmps[k].rmse);
   }
 }
 
