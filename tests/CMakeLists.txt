@@ -23,11 +23,15 @@ add_executable(tsm_unit_tests
   io/test_trajectory_csv.cpp
   io/test_dataset.cpp
   io/test_recording_import.cpp
+  io/test_text.cpp
+  io/test_stream_input.cpp
+  io/test_query_schedule.cpp
   dmp/test_finite_difference.cpp
   dmp/test_formulation.cpp
   dmp/test_fit.cpp
   dmp/test_rollout.cpp
   dmp/test_dmp_set_io.cpp
+  dmp/test_normalized_rollouts.cpp
   sim/test_paper_synthetic.cpp
   metric/test_metric.cpp
   metric/test_weights.cpp
@@ -44,6 +48,7 @@ add_executable(tsm_unit_tests
   sim/test_reach.cpp
   sim/test_obstacle_reach.cpp
   sim/test_pour.cpp
+  sim/test_robot.cpp
 )
 target_link_libraries(tsm_unit_tests PRIVATE tsm_test_support ${orocos_kdl_LIBRARIES})
 target_include_directories(tsm_unit_tests PRIVATE ${orocos_kdl_INCLUDE_DIRS})

@@ -1,0 +1,62 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// dmp/normalized_rollouts: every demonstration on one grid of normalized time,
+// against the plain rollout at the same times and against differences of itself.
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "support/paper_fixture.hpp"
+#include "tsm/dmp/normalized_rollouts.hpp"
+#include "tsm/dmp/rollout.hpp"
+
+TEST_CASE("node j of demonstration i is its rollout at t0 + tau j / (nodes - 1)", "[dmp][normalized]") {
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  const std::size_t nodes = 101;
+  const tsm::NormalizedRollouts r = tsm::normalized_rollouts(set, nodes);
+  REQUIRE(r.nodes == nodes);
+  REQUIRE(r.demos == static_cast<Eigen::Index>(set.dmps.size()));
+  REQUIRE(r.positions.cols() == r.demos * static_cast<Eigen::Index>(nodes));
+  for (std::size_t i = 0; i < set.dmps.size(); ++i) {
+    const tsm::Dmp& dmp = set.dmps[i];
+    const Eigen::VectorXd times =
+        Eigen::VectorXd::LinSpaced(static_cast<Eigen::Index>(nodes), dmp.t0, dmp.t0 + dmp.duration);
+    const Eigen::MatrixXd plain = tsm::rollout_positions(set.formulation, dmp, {}, times);
+    const double scale = plain.cwiseAbs().maxCoeff();
+    for (std::size_t j = 0; j < nodes; ++j) {
+      INFO(dmp.id << ", node " << j);
+      // Both RK4 with the same sub-step bound over the same intervals.
+      CHECK(std::fabs(r.node_positions(j)(0, static_cast<Eigen::Index>(i)) - plain(static_cast<Eigen::Index>(j), 0)) <=
+            1e-9 * scale);
+    }
+    // The slopes dy/ds against fourth-order central differences of the positions on a
+    // finer grid (error h^4 y^(5) / 30 with h = 1/2000).
+    const std::size_t fine = 2001;
+    const tsm::NormalizedRollouts f = tsm::normalized_rollouts(set, fine);
+    const double h = 1.0 / static_cast<double>(fine - 1);
+    const auto c = static_cast<Eigen::Index>(i);
+    for (std::size_t j = 100; j + 100 < fine; j += 100) {
+      const double numeric = (-f.node_positions(j + 2)(0, c) + 8 * f.node_positions(j + 1)(0, c) -
+                              8 * f.node_positions(j - 1)(0, c) + f.node_positions(j - 2)(0, c)) / (12 * h);
+      INFO(dmp.id << ", fine node " << j);
+      CHECK(f.node_slopes(j)(0, c) == Approx(numeric).margin(1e-6 * scale));
+    }
+  }
+}
+
+TEST_CASE("only the flagged demonstrations are rolled out; the others stay zero", "[dmp][normalized]") {
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  std::vector<bool> only(set.dmps.size(), false);
+  only[2] = only[7] = true;
+  const tsm::NormalizedRollouts all = tsm::normalized_rollouts(set, 51), some = tsm::normalized_rollouts(set, 51, only);
+  for (std::size_t j = 0; j < 51; ++j)
+    for (std::size_t i = 0; i < set.dmps.size(); ++i) {
+      const auto c = static_cast<Eigen::Index>(i);
+      if (only[i]) {
+        CHECK(some.node_positions(j)(0, c) == all.node_positions(j)(0, c));
+        CHECK(some.node_slopes(j)(0, c) == all.node_slopes(j)(0, c));
+      } else {
+        CHECK(some.node_positions(j)(0, c) == 0);
+        CHECK(some.node_slopes(j)(0, c) == 0);
+      }
+    }
+  CHECK(all.error_weights.size() == 0);  // no transport: every error counts as it is
+}
