@@ -32,9 +32,9 @@ using namespace pybind11::literals;
 namespace {
 
 tsm::Kernel kernel_of(const std::string& name) {
-  if (name == "gaussian") return tsm::Kernel::gaussian;
-  if (name == "local-linear") return tsm::Kernel::local_linear;
-  throw tsm::UsageError("kernel: expected gaussian or local-linear, got \"" + name + "\"");
+  const std::optional<tsm::Kernel> kernel = name == "loo" ? std::nullopt : tsm::kernel_rule_from_name(name, "kernel");
+  if (!kernel) throw tsm::UsageError("kernel: a piece has gaussian or local-linear, not loo");
+  return *kernel;
 }
 
 // metric-init's options from keywords (the tool's flags of the same names).
@@ -46,10 +46,8 @@ tsm::MetricInitOptions init_options(std::optional<int> pieces, const std::vector
   o.times = times;
   if (split == "extrema") o.split_extrema = true;
   else if (split != "uniform") throw tsm::UsageError("split: expected uniform or extrema");
-  if (kernel != "loo") o.kernel = kernel_of(kernel);
-  if (matrix == "mds") o.shape = tsm::MetricShape::mds;
-  else if (matrix == "standardized") o.shape = tsm::MetricShape::standardized;
-  else if (matrix != "loo") throw tsm::UsageError("matrix: expected loo, mds or standardized");
+  o.kernel = tsm::kernel_rule_from_name(kernel, "kernel");
+  o.shape = tsm::matrix_rule_from_name(matrix, "matrix");
   if (alpha) {
     if (!(*alpha >= 0)) throw tsm::UsageError("alpha: expected a bandwidth >= 0");
     o.bandwidth = tsm::BandwidthRule::fixed;
@@ -59,10 +57,10 @@ tsm::MetricInitOptions init_options(std::optional<int> pieces, const std::vector
 }
 
 // metric-refine's defaults: L-BFGS on a differentiable cost (500 iterations), else CMA-ES (50).
-tsm::RefineOptions refine_options(const tsm::MetricCost& cost, const std::string& algorithm,
+tsm::RefineOptions refine_options(bool differentiable, const std::string& algorithm,
                                   std::optional<int> iterations) {
   tsm::RefineOptions o;
-  o.algorithm = algorithm.empty() ? tsm::default_algorithm(cost.differentiable()) : tsm::algorithm_from_name(algorithm);
+  o.algorithm = algorithm.empty() ? tsm::default_algorithm(differentiable) : tsm::algorithm_from_name(algorithm);
   o.search.iterations = iterations.value_or(tsm::default_iterations(o.algorithm));
   return o;
 }
@@ -189,7 +187,7 @@ PYBIND11_MODULE(tsm, m) {
          bool nested) {
         tsm::require_same_queries(metric, set.query_names, "metric");
         const std::unique_ptr<tsm::MetricCost> cost = tsm::make_cost(tsm::CostSpec{}, set, metric);
-        return tsm::refine_checked(set, metric, *cost, refine_options(*cost, algorithm, iterations), nested).metric;
+        return tsm::refine_checked(set, metric, *cost, refine_options(cost->differentiable(), algorithm, iterations), nested).metric;
       },
       "dmps"_a, "metric"_a, py::kw_only(), "algorithm"_a = "", "iterations"_a = py::none(), "nested"_a = true,
       "metric-refine on the leave-one-out cost (with its nested check unless nested=False)");
@@ -205,8 +203,7 @@ PYBIND11_MODULE(tsm, m) {
         o.relearn = relearn;
         o.boundary_search = boundary_search;
         tsm::relearn_as_made(metric, o.init);
-        const std::unique_ptr<tsm::MetricCost> cost = tsm::make_cost(o.cost, set, metric);
-        o.refine = refine_options(*cost, "", std::nullopt);
+        o.refine = refine_options(o.cost.differentiable(), "", std::nullopt);
         return tsm::segment(set, metric, o).metric;
       },
       "dmps"_a, "metric"_a, py::kw_only(), "threshold"_a = py::none(), "widest_gap"_a = false,

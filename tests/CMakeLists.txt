@@ -26,6 +26,7 @@ add_executable(tsm_unit_tests
   io/test_text.cpp
   io/test_stream_input.cpp
   io/test_query_schedule.cpp
+  io/test_process.cpp
   dmp/test_finite_difference.cpp
   dmp/test_formulation.cpp
   dmp/test_fit.cpp

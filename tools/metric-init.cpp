@@ -105,16 +105,11 @@ int main(int argc, char** argv) {
     }
     tsm::tool::parse_bandwidth(alpha_text, options);
     if (rho && !(*rho > 0)) throw tsm::UsageError("--rho must be positive");
-    if (kernel == "local-linear") options.kernel = tsm::Kernel::local_linear;
-    else if (kernel == "gaussian") options.kernel = tsm::Kernel::gaussian;
-    else if (kernel != "loo") throw tsm::UsageError("--kernel: expected loo, gaussian or local-linear");
+    options.kernel = tsm::kernel_rule_from_name(kernel, "--kernel");
     if (ridge && !(*ridge >= 0)) throw tsm::UsageError("--ridge must be >= 0");
     if (ridge && options.kernel == tsm::Kernel::gaussian) throw tsm::UsageError("--ridge needs a local-linear kernel");
     options.ridge = ridge;
-    if (matrix == "mds") options.shape = tsm::MetricShape::mds;
-    else if (matrix == "standardized") options.shape = tsm::MetricShape::standardized;
-    else if (matrix == "loo") options.shape.reset();
-    else throw tsm::UsageError("--matrix: expected loo, mds or standardized");
+    options.shape = tsm::matrix_rule_from_name(matrix, "--matrix");
     options.rho = rho;
     if (transport == "similarity") options.transport = tsm::QueryBinding::Transport::similarity;
     else if (transport == "offset") options.transport = tsm::QueryBinding::Transport::offset;

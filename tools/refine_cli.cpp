@@ -5,6 +5,7 @@
 
 #include "tool.hpp"
 #include "tsm/base/errors.hpp"
+#include "tsm/io/query_schedule.hpp"
 
 namespace tsm::tool {
 

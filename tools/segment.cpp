@@ -73,7 +73,7 @@ int main(int argc, char** argv) {
     options.cost = refine_cli.cost(set);
     if (heldout_merge && (no_relearn || !options.cost.leave_one_out()))
       throw tsm::UsageError("--heldout-merge needs relearning and the loo cost (it compares leave-one-out errors)");
-    options.refine = refine_cli.refine(tsm::make_cost(options.cost, set, metric)->differentiable());
+    options.refine = refine_cli.refine(options.cost.differentiable());
     progress.start("segment", quiet);
     if (progress.on()) options.progress = [&](const std::string& what) { progress(what); };
     const tsm::SegmentResult result = tsm::segment(set, metric, options);

@@ -25,7 +25,7 @@ set(TSM_LAYER_segment base io dmp metric blend sim refine)
 set(TSM_SOURCES_base base/errors.cpp)
 set(TSM_SOURCES_io
   io/text.cpp io/output.cpp io/cleanup.cpp io/document.cpp io/trajectory_csv.cpp io/dataset.cpp
-  io/recording_import.cpp io/stream_input.cpp io/query_schedule.cpp)
+  io/recording_import.cpp io/stream_input.cpp io/query_schedule.cpp io/process.cpp)
 set(TSM_SOURCES_dmp
   dmp/finite_difference.cpp dmp/formulation.cpp dmp/dmp.cpp dmp/fit.cpp dmp/rollout.cpp dmp/dmp_set_io.cpp
   dmp/normalized_rollouts.cpp)

@@ -20,4 +20,9 @@ struct QuerySchedule {
 
 QuerySchedule read_query_schedule(const std::string& path, const std::vector<std::string>& query_names);
 
+// A list of situations (metric-refine's queries): a CSV whose columns are exactly the
+// query names, in any order, one query per row (no `t`: these are situations, not a
+// schedule).
+std::vector<Eigen::VectorXd> read_queries(const std::string& path, const std::vector<std::string>& query_names);
+
 }  // namespace tsm

@@ -4,6 +4,7 @@
 #include <array>
 #include <vector>
 
+#include "tsm/base/errors.hpp"
 #include "tsm/base/stats.hpp"
 
 namespace tsm {
@@ -32,6 +33,22 @@ std::string bandwidth_rule_name(BandwidthRule rule) {
   for (const auto& [r, name] : names)
     if (r == rule) return name;
   return "fixed";
+}
+
+std::string matrix_name(MetricShape shape) { return shape == MetricShape::standardized ? "standardized" : "mds"; }
+
+std::optional<Kernel> kernel_rule_from_name(const std::string& name, const std::string& what) {
+  if (name == "loo") return std::nullopt;
+  if (name == kernel_name(Kernel::gaussian)) return Kernel::gaussian;
+  if (name == kernel_name(Kernel::local_linear)) return Kernel::local_linear;
+  throw UsageError(what + ": expected loo, gaussian or local-linear, got \"" + name + "\"");
+}
+
+std::optional<MetricShape> matrix_rule_from_name(const std::string& name, const std::string& what) {
+  if (name == "loo") return std::nullopt;
+  if (name == matrix_name(MetricShape::mds)) return MetricShape::mds;
+  if (name == matrix_name(MetricShape::standardized)) return MetricShape::standardized;
+  throw UsageError(what + ": expected loo, mds or standardized, got \"" + name + "\"");
 }
 
 std::optional<BandwidthRule> bandwidth_rule_from_name(const std::string& name) {

@@ -36,6 +36,14 @@ double nearest_bandwidth(const Eigen::MatrixXd& queries, const Eigen::MatrixXd& 
 // The matrix of a piece: the one multidimensional scaling learns, or the isotropic
 // one in standardized query units (mds.hpp).
 enum class MetricShape { mds, standardized };
+std::string matrix_name(MetricShape shape);  // "mds" or "standardized"
+
+// The rule names metric-init, segment and the Python module take, in one place: a
+// kernel rule is "loo" (chosen per piece: nullopt), "gaussian" or "local-linear"; a
+// matrix rule "loo" (nullopt), "mds" or "standardized". Anything else is a
+// UsageError naming `what` (the option or keyword it came from) and the names.
+std::optional<Kernel> kernel_rule_from_name(const std::string& name, const std::string& what);
+std::optional<MetricShape> matrix_rule_from_name(const std::string& name, const std::string& what);
 
 // The matrix rule a metric was made with (from its record, as bandwidth_rule_of):
 // mds or standardized when metric-init was given it (or, for records from before the

@@ -543,7 +543,7 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
   record["bandwidth"] = bandwidth_rule_name(options.bandwidth);
   if (options.bandwidth == BandwidthRule::fixed) record["alpha"] = options.alpha;
   Json shapes = Json::array();
-  for (const PieceReport& r : out.pieces) shapes.push_back(r.shape == MetricShape::mds ? "mds" : "standardized");
+  for (const PieceReport& r : out.pieces) shapes.push_back(matrix_name(r.shape));
   record["matrix"] = shapes;
   if (nested) record["choice"] = "nested leave-one-out";
   if (std::any_of(out.pieces.begin(), out.pieces.end(), [](const PieceReport& r) { return r.shape_chosen; }))
@@ -563,7 +563,7 @@ std::string format_init_log(const MetricInitReport& report) {
     const PieceReport& piece = report.pieces.at(row.piece);
     const CandidateReport& c = piece.candidates.at(row.candidate);
     out += std::to_string(row.piece) + "," + std::to_string(row.candidate) + "," + kernel_name(c.kernel) + "," +
-           format_number(c.ridge) + "," + (c.shape == MetricShape::mds ? "mds" : "standardized") + "," +
+           format_number(c.ridge) + "," + matrix_name(c.shape) + "," +
            std::to_string(row.evaluation.evaluation) + "," + format_number(row.evaluation.alpha) + "," +
            format_number(row.evaluation.cost) + "," + (c.chosen ? "1" : "0") + "\n";
   }

@@ -135,13 +135,11 @@ struct CostSpec {
   std::string command;                  // a cost command, if given
   double timeout = 60;
   bool leave_one_out() const { return command.empty() && name == "loo"; }  // make_cost makes a LooCost
+  // Whether its cost has a gradient (the LooCost alone), without making the cost.
+  bool differentiable() const { return leave_one_out(); }
 };
 // The cost for `spec` over the pieces of `layout` (loo is per piece). UsageError
 // for a cost that lacks what it needs.
 std::unique_ptr<MetricCost> make_cost(const CostSpec& spec, const DmpSet& set, const Metric& layout);
-
-// The query list of --queries: a CSV whose columns are the query names (any order;
-// an optional leading `t` column is not allowed: these are situations, not a schedule).
-std::vector<Eigen::VectorXd> read_queries(const std::string& path, const std::vector<std::string>& query_names);
 
 }  // namespace tsm
