@@ -23,6 +23,7 @@
 #include "tsm/refine/costs.hpp"
 #include "tsm/refine/refine.hpp"
 #include "tsm/metric/mds.hpp"
+#include "tsm/segment/boundaries.hpp"
 #include "tsm/segment/segment.hpp"
 #include "tsm/sim/task.hpp"
 
@@ -44,8 +45,8 @@ tsm::MetricInitOptions init_options(std::optional<int> pieces, const std::vector
   tsm::MetricInitOptions o;
   o.pieces = pieces;
   o.times = times;
-  if (split == "extrema") o.split_extrema = true;
-  else if (split != "uniform") throw tsm::UsageError("split: expected uniform or extrema");
+  if (split != "uniform" && split != "extrema") throw tsm::UsageError("split: expected uniform or extrema");
+  if (split == "extrema" && (pieces || !times.empty())) throw tsm::UsageError("split extrema takes no pieces or times");
   o.kernel = tsm::kernel_rule_from_name(kernel, "kernel");
   o.shape = tsm::matrix_rule_from_name(matrix, "matrix");
   if (alpha) {
@@ -176,7 +177,9 @@ PYBIND11_MODULE(tsm, m) {
       "metric_init",
       [](const tsm::DmpSet& set, std::optional<int> pieces, const std::vector<double>& times, const std::string& split,
          const std::string& kernel, const std::string& matrix, std::optional<double> alpha) {
-        return tsm::init_metric(set, init_options(pieces, times, split, kernel, matrix, alpha));
+        const tsm::MetricInitOptions o = init_options(pieces, times, split, kernel, matrix, alpha);
+        return split == "extrema" ? tsm::init_metric_on(set, tsm::extrema_boundaries(set, tsm::mean_duration(set)), o)
+                                  : tsm::init_metric(set, o);
       },
       "dmps"_a, py::kw_only(), "pieces"_a = py::none(), "times"_a = std::vector<double>{}, "split"_a = "uniform",
       "kernel"_a = "loo", "matrix"_a = "loo", "alpha"_a = py::none(),

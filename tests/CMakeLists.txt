@@ -45,6 +45,7 @@ add_executable(tsm_unit_tests
   refine/test_optimizers.cpp
   refine/test_refine.cpp
   segment/test_segment.cpp
+  segment/test_boundaries.cpp
   sim/test_lwr.cpp
   sim/test_reach.cpp
   sim/test_obstacle_reach.cpp

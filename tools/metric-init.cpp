@@ -9,6 +9,7 @@
 #include "tsm/io/text.hpp"
 #include "tsm/metric/bindings.hpp"
 #include "tsm/metric/mds.hpp"
+#include "tsm/segment/boundaries.hpp"
 
 namespace {
 std::string matrix_text(const Eigen::MatrixXd& m) {
@@ -97,8 +98,9 @@ int main(int argc, char** argv) {
   return tsm::tool::run(app, argc, argv, [&] {
     tsm::MetricInitOptions options;
     options.pieces = pieces;
-    if (split == "extrema") options.split_extrema = true;
-    else if (split != "uniform") throw tsm::UsageError("--split: expected uniform or extrema");
+    if (split != "uniform" && split != "extrema") throw tsm::UsageError("--split: expected uniform or extrema");
+    if (split == "extrema" && (pieces || !times_text.empty()))
+      throw tsm::UsageError("--split extrema takes no --pieces or --times");
     if (!times_text.empty()) {
       const Eigen::VectorXd t = tsm::tool::parse_numbers(times_text, "--times");
       options.times.assign(t.data(), t.data() + t.size());
@@ -136,7 +138,10 @@ int main(int argc, char** argv) {
       options.bindings.emplace();  // the paper's setting: no bindings unless asked for
     }
     tsm::MetricInitReport report;
-    tsm::Metric metric = tsm::init_metric(set, options, &report, dmps);
+    tsm::Metric metric =
+        split == "extrema"
+            ? tsm::init_metric_on(set, tsm::extrema_boundaries(set, tsm::mean_duration(set)), options, &report, dmps)
+            : tsm::init_metric(set, options, &report, dmps);
     progress("done");
     progress.done();
     tsm::OutputFiles outputs;

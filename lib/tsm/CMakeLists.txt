@@ -37,7 +37,7 @@ set(TSM_SOURCES_sim
   sim/task.cpp sim/paper_synthetic.cpp sim/task_fields.cpp sim/lwr.cpp sim/robot.cpp sim/reach.cpp
   sim/obstacle_reach.cpp sim/pour.cpp)
 set(TSM_SOURCES_refine refine/parameters.cpp refine/costs.cpp refine/optimizers.cpp refine/refine.cpp)
-set(TSM_SOURCES_segment segment/segment.cpp)
+set(TSM_SOURCES_segment segment/segment.cpp segment/boundaries.cpp)
 
 find_path(LBFGSPP_INCLUDE_DIR LBFGS.h PATH_SUFFIXES include REQUIRED)  # Debian liblbfgspp-dev, header-only
 find_package(Threads REQUIRED)

@@ -35,6 +35,7 @@
 #include "tsm/io/document.hpp"
 #include "tsm/io/recording_import.hpp"
 #include "tsm/metric/mds.hpp"
+#include "tsm/segment/boundaries.hpp"
 
 namespace {
 namespace fs = std::filesystem;
