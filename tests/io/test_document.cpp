@@ -74,6 +74,25 @@ TEST_CASE("JSON syntax errors name the line", "[io][document]") {
   CHECK(error_line([] { tsm::parse_json_document(std::string(600, '['), "f.json"); }) == 1);
 }
 
+TEST_CASE("JSON text must be UTF-8; an error quotes what it read safely", "[io][document]") {
+  std::string message;
+  // A byte that is no UTF-8 inside a string: refused, not read and written back out.
+  CHECK(error_line([] { tsm::parse_json_document("{\"id\":\"a\xff\"}", "f.json"); }, &message) == 1);
+  CHECK(message.find("ill-formed UTF-8") != std::string::npos);
+  CHECK(message.find("\\xFF") != std::string::npos);  // shown escaped
+  CHECK(message.find('\xff') == std::string::npos);     // never the raw byte
+  // Overlong and truncated sequences, and a lone continuation byte, too.
+  for (const char* bad : {"[\"\xc0\xaf\"]", "[\"\xe2\x82\"]", "[\"\x80\"]"})
+    CHECK(error_line([&] { tsm::parse_json_document(bad, "f.json"); }) == 1);
+  // Well-formed multi-byte text is kept as it is.
+  CHECK(tsm::parse_json_document("[\"h\xc3\xa9 \xe2\x82\xac\"]", "f.json").root[0] == "h\xc3\xa9 \xe2\x82\xac");
+  // The line of an error on a later line, and integers beyond int64 as doubles.
+  CHECK(error_line([] { tsm::parse_json_document("[1,\n2,\n\"\xff\"]", "f.json"); }) == 3);
+  CHECK(tsm::parse_json_document("[18446744073709551615]", "f.json").root[0].is_number_float());
+  CHECK(tsm::parse_json_document("[9223372036854775807]", "f.json").root[0].get<std::int64_t>() ==
+        9223372036854775807LL);
+}
+
 TEST_CASE("YAML scalars follow the core schema, with lines", "[io][document]") {
   const std::string text = "a: 1\nb: 2.5\nc: '3'\nd: true\ne: ~\nf: hello\ng:\n  - 1e3\n  - -4\nh: .inf\n";
   const Document doc = tsm::parse_yaml_document(text, "f.yaml");

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <map>
 #include <filesystem>
+#include <iterator>
 #include <regex>
 
 #include <yaml-cpp/yaml.h>
@@ -39,8 +40,46 @@ std::string describe_type(const Json& v) {
 }
 
 // ---------------------------------------------------------------------------------
-// JSON: a small recursive-descent parser (RFC 8259) that records the line of every
-// value; nlohmann's parser does not expose positions.
+// JSON: nlohmann's parser (RFC 8259, UTF-8 validated, iterative), driven through its
+// SAX interface over an input that counts lines, so every value gets the line it
+// starts on; nlohmann's DOM parser does not keep positions.
+
+// Reading position: the line, and the line of the last character that is not
+// whitespace. A token's last character is on the token's line, and the one character
+// the lexer reads past a number is either whitespace or on the same line, so at each
+// SAX event `token_line` is the line of the token just read.
+struct LineCount {
+  int line = 1, token_line = 1;
+};
+
+class CountingIterator {
+ public:
+  using iterator_category = std::forward_iterator_tag;
+  using value_type = char;
+  using difference_type = std::ptrdiff_t;
+  using pointer = const char*;
+  using reference = const char&;
+  CountingIterator(const char* at, LineCount* count) : at_(at), count_(count) {}
+  reference operator*() const { return *at_; }
+  CountingIterator& operator++() {
+    if (*at_ == '\n') ++count_->line;
+    else if (*at_ != ' ' && *at_ != '\t' && *at_ != '\r') count_->token_line = count_->line;
+    ++at_;
+    return *this;
+  }
+  CountingIterator operator++(int) {
+    CountingIterator before = *this;
+    ++*this;
+    return before;
+  }
+  bool operator==(const CountingIterator& o) const { return at_ == o.at_; }
+  bool operator!=(const CountingIterator& o) const { return at_ != o.at_; }
+
+ private:
+  const char* at_;
+  LineCount* count_;
+};
+
 class JsonParser {
  public:
   // `list_scalar_lines`: record the lines of scalars inside lists too (Document::lines).
@@ -48,225 +87,114 @@ class JsonParser {
       : s_(text), doc_(doc), list_scalar_lines_(list_scalar_lines) {}
 
   Json parse() {
-    skip_space();
-    if (i_ >= s_.size()) fail("empty document, expected a JSON value");
-    Json v = value("");
-    skip_space();
-    if (i_ < s_.size()) fail("unexpected text after the JSON value");
-    return v;
+    CountingIterator first(s_.data(), &count_), last(s_.data() + s_.size(), &count_);
+    Json::sax_parse(first, last, this);
+    return std::move(root_);
+  }
+
+  // The SAX interface (nlohmann::json_sax).
+  bool null() { return value(Json(nullptr)); }
+  bool boolean(bool v) { return value(Json(v)); }
+  bool number_integer(std::int64_t v) { return value(Json(v)); }
+  bool number_unsigned(std::uint64_t v) {
+    if (v <= static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
+      return value(Json(static_cast<std::int64_t>(v)));
+    return value(Json(static_cast<double>(v)));  // beyond int64: a double, as any other number
+  }
+  bool number_float(double v, const std::string& text) {
+    if (!std::isfinite(v)) fail(count_.token_line, "number out of range: " + text);
+    return value(Json(v));
+  }
+  bool string(std::string& v) { return value(Json(std::move(v))); }
+  bool binary(Json::binary_t&) { return value(Json()); }  // not produced by the JSON format
+  bool start_object(std::size_t) { return open(Json::object()); }
+  bool start_array(std::size_t) { return open(Json::array()); }
+  bool end_object() { return close(); }
+  bool end_array() { return close(); }
+  bool key(std::string& k) {
+    Json& object = *stack_.back().value;
+    if (object.contains(k)) fail(count_.token_line, "duplicate key \"" + excerpt(k) + "\"");
+    stack_.back().key = std::move(k);
+    return true;
+  }
+  bool parse_error(std::size_t position, const std::string&, const nlohmann::detail::exception& e) {
+    // "[json.exception.parse_error.101] parse error at line 3, column 7: syntax error
+    // while parsing value - unexpected ']'; ...": what follows the position.
+    std::string what = e.what();
+    const std::size_t colon = what.find(": ");
+    if (colon != std::string::npos) what.erase(0, colon + 2);
+    else if (what.rfind("[json.exception.", 0) == 0 && what.find("] ") != std::string::npos)
+      what.erase(0, what.find("] ") + 2);  // "[json.exception.out_of_range.406] number overflow ..."
+    if (what.rfind("syntax error ", 0) == 0) what.erase(0, 13);  // "JSON syntax error while parsing ..."
+    // What nlohmann quotes of the input ("last read: '...'") may hold any bytes: as excerpt shows them.
+    const std::size_t quoted = what.find("last read: '");
+    if (quoted != std::string::npos) {
+      const std::size_t begin = quoted + 12, end = what.rfind('\'');
+      if (end != std::string::npos && end >= begin)
+        what = what.substr(0, quoted) + "last read: " + excerpt(what.substr(begin, end - begin)) + what.substr(end + 1);
+    }
+    // The line of the character the error was found at (the last one read).
+    const std::size_t at = std::min(position, s_.size());
+    const int line = 1 + static_cast<int>(std::count(s_.begin(), s_.begin() + static_cast<std::ptrdiff_t>(at ? at - 1 : 0), '\n'));
+    if (s_.find_first_not_of(" \t\r\n") == std::string::npos) fail(line, "empty document, expected a JSON value");
+    throw InputError(doc_.file, line, "JSON syntax error" + (what.rfind("while parsing", 0) == 0 ? " " + what : ": " + what));
   }
 
  private:
-  [[noreturn]] void fail(const std::string& message) {
-    throw InputError(doc_.file, line_, "JSON syntax error: " + message);
+  struct Frame {
+    Json* value;
+    std::string pointer, key;
+    std::size_t index = 0;
+  };
+
+  [[noreturn]] void fail(int line, const std::string& message) {
+    throw InputError(doc_.file, line, "JSON syntax error: " + message);
   }
 
-  void skip_space() {
-    while (i_ < s_.size()) {
-      const char c = s_[i_];
-      if (c == '\n') ++line_;
-      else if (c != ' ' && c != '\t' && c != '\r') break;
-      ++i_;
+  // Where the next value goes, its pointer, and its line recorded.
+  Json* place(Json&& v) {
+    const bool container = v.is_object() || v.is_array();
+    if (stack_.empty()) {
+      doc_.lines.emplace("", count_.token_line);
+      root_ = std::move(v);
+      return &root_;
     }
-  }
-
-  bool consume(char c) {
-    skip_space();
-    if (i_ < s_.size() && s_[i_] == c) {
-      ++i_;
-      return true;
+    Frame& top = stack_.back();
+    if (top.value->is_object()) {
+      pointer_ = top.pointer + "/" + pointer_token(top.key);
+      doc_.lines.emplace(pointer_, count_.token_line);
+      return &((*top.value)[top.key] = std::move(v));
     }
-    return false;
+    pointer_ = top.pointer + "/" + std::to_string(top.index++);
+    if (container || list_scalar_lines_) doc_.lines.emplace(pointer_, count_.token_line);
+    top.value->push_back(std::move(v));
+    return &top.value->back();
   }
-
-  void expect(char c, const char* what) {
-    if (!consume(c)) fail(std::string("expected ") + what);
+  bool value(Json&& v) {
+    place(std::move(v));
+    return true;
   }
-
-  Json value(const std::string& pointer) {
-    skip_space();
-    if (i_ >= s_.size()) fail("unexpected end of file");
-    if (depth_ > 512) fail("nesting deeper than 512 levels");
-    doc_.lines.emplace(pointer, line_);
-    return unrecorded_value(pointer);
+  bool open(Json&& v) {
+    if (stack_.size() >= 512) fail(count_.token_line, "nesting deeper than 512 levels");
+    const bool root = stack_.empty();
+    Json* at = place(std::move(v));
+    stack_.push_back({at, root ? std::string() : pointer_, {}, 0});
+    return true;
   }
-
-  // A value whose line is not recorded; `pointer` names it for its children.
-  Json unrecorded_value(const std::string& pointer) {
-    skip_space();
-    if (i_ >= s_.size()) fail("unexpected end of file");
-    const char c = s_[i_];
-    if (c == '{') return object(pointer);
-    if (c == '[') return array(pointer);
-    if (c == '"') return Json(string());
-    if (c == '-' || (c >= '0' && c <= '9')) return number();
-    if (s_.compare(i_, 4, "true") == 0) { i_ += 4; return Json(true); }
-    if (s_.compare(i_, 5, "false") == 0) { i_ += 5; return Json(false); }
-    if (s_.compare(i_, 4, "null") == 0) { i_ += 4; return Json(nullptr); }
-    fail(std::string("unexpected character '") + c + "', expected a value");
-  }
-
-  Json object(const std::string& pointer) {
-    ++i_;
-    ++depth_;
-    Json out = Json::object();
-    if (!consume('}')) {
-      do {
-        skip_space();
-        if (i_ >= s_.size() || s_[i_] != '"') fail("expected a quoted key");
-        const int key_line = line_;
-        std::string key = string();
-        if (out.contains(key)) {
-          line_ = key_line;
-          fail("duplicate key \"" + excerpt(key) + "\"");
-        }
-        expect(':', "':' after a key");
-        out[key] = value(pointer + "/" + pointer_token(key));
-      } while (consume(','));
-      expect('}', "',' or '}' in an object");
-    }
-    --depth_;
-    return out;
-  }
-
-  Json array(const std::string& pointer) {
-    ++i_;
-    ++depth_;
-    Json out = Json::array();
-    if (!consume(']')) {
-      do {
-        skip_space();
-        const bool container = i_ < s_.size() && (s_[i_] == '{' || s_[i_] == '[');
-        if (container || list_scalar_lines_)
-          out.push_back(value(pointer + "/" + std::to_string(out.size())));
-        else
-          out.push_back(unrecorded_value(pointer));  // a scalar: no pointer needed
-      } while (consume(','));
-      expect(']', "',' or ']' in a list");
-    }
-    --depth_;
-    return out;
-  }
-
-  unsigned hex4() {
-    if (i_ + 4 > s_.size()) fail("truncated \\u escape");
-    unsigned v = 0;
-    for (int k = 0; k < 4; ++k) {
-      const char c = s_[i_++];
-      v <<= 4;
-      if (c >= '0' && c <= '9') v |= static_cast<unsigned>(c - '0');
-      else if (c >= 'a' && c <= 'f') v |= static_cast<unsigned>(c - 'a' + 10);
-      else if (c >= 'A' && c <= 'F') v |= static_cast<unsigned>(c - 'A' + 10);
-      else fail("bad hex digit in \\u escape");
-    }
-    return v;
-  }
-
-  static void append_utf8(std::string& out, unsigned cp) {
-    if (cp < 0x80) {
-      out += static_cast<char>(cp);
-    } else if (cp < 0x800) {
-      out += static_cast<char>(0xC0 | (cp >> 6));
-      out += static_cast<char>(0x80 | (cp & 0x3F));
-    } else if (cp < 0x10000) {
-      out += static_cast<char>(0xE0 | (cp >> 12));
-      out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
-      out += static_cast<char>(0x80 | (cp & 0x3F));
-    } else {
-      out += static_cast<char>(0xF0 | (cp >> 18));
-      out += static_cast<char>(0x80 | ((cp >> 12) & 0x3F));
-      out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
-      out += static_cast<char>(0x80 | (cp & 0x3F));
-    }
-  }
-
-  std::string string() {
-    ++i_;  // opening quote
-    std::string out;
-    while (true) {
-      if (i_ >= s_.size()) fail("unterminated string");
-      const char c = s_[i_++];
-      if (c == '"') return out;
-      if (static_cast<unsigned char>(c) < 0x20) fail("control character inside a string");
-      if (c != '\\') {
-        out += c;
-        continue;
-      }
-      if (i_ >= s_.size()) fail("unterminated string");
-      const char e = s_[i_++];
-      switch (e) {
-        case '"': out += '"'; break;
-        case '\\': out += '\\'; break;
-        case '/': out += '/'; break;
-        case 'b': out += '\b'; break;
-        case 'f': out += '\f'; break;
-        case 'n': out += '\n'; break;
-        case 'r': out += '\r'; break;
-        case 't': out += '\t'; break;
-        case 'u': {
-          unsigned cp = hex4();
-          if (cp >= 0xD800 && cp <= 0xDBFF) {
-            if (i_ + 2 > s_.size() || s_[i_] != '\\' || s_[i_ + 1] != 'u')
-              fail("unpaired surrogate in \\u escape");
-            i_ += 2;
-            const unsigned low = hex4();
-            if (low < 0xDC00 || low > 0xDFFF) fail("unpaired surrogate in \\u escape");
-            cp = 0x10000 + ((cp - 0xD800) << 10) + (low - 0xDC00);
-          } else if (cp >= 0xDC00 && cp <= 0xDFFF) {
-            fail("unpaired surrogate in \\u escape");
-          }
-          append_utf8(out, cp);
-          break;
-        }
-        default: fail(std::string("unknown escape \\") + e);
-      }
-    }
-  }
-
-  Json number() {
-    const std::size_t begin = i_;
-    bool integral = true;
-    if (s_[i_] == '-') ++i_;
-    if (i_ >= s_.size() || !std::isdigit(static_cast<unsigned char>(s_[i_])))
-      fail("expected a digit");
-    if (s_[i_] == '0') ++i_;
-    else while (i_ < s_.size() && std::isdigit(static_cast<unsigned char>(s_[i_]))) ++i_;
-    if (i_ < s_.size() && s_[i_] == '.') {
-      integral = false;
-      ++i_;
-      if (i_ >= s_.size() || !std::isdigit(static_cast<unsigned char>(s_[i_])))
-        fail("expected a digit after the decimal point");
-      while (i_ < s_.size() && std::isdigit(static_cast<unsigned char>(s_[i_]))) ++i_;
-    }
-    if (i_ < s_.size() && (s_[i_] == 'e' || s_[i_] == 'E')) {
-      integral = false;
-      ++i_;
-      if (i_ < s_.size() && (s_[i_] == '+' || s_[i_] == '-')) ++i_;
-      if (i_ >= s_.size() || !std::isdigit(static_cast<unsigned char>(s_[i_])))
-        fail("expected a digit in the exponent");
-      while (i_ < s_.size() && std::isdigit(static_cast<unsigned char>(s_[i_]))) ++i_;
-    }
-    const char* first = s_.data() + begin;
-    const char* last = s_.data() + i_;
-    if (integral) {
-      std::int64_t v = 0;
-      const auto r = std::from_chars(first, last, v);
-      if (r.ec == std::errc() && r.ptr == last) return Json(v);
-    }
-    double d = 0;
-    const auto r = std::from_chars(first, last, d);
-    if (r.ec != std::errc() || r.ptr != last || !std::isfinite(d))
-      fail("number out of range: " + std::string(first, last));
-    return Json(d);
+  bool close() {
+    stack_.pop_back();
+    return true;
   }
 
   const std::string& s_;
   Document& doc_;
   bool list_scalar_lines_ = true;
-  std::size_t i_ = 0;
-  int line_ = 1;
-  int depth_ = 0;
+  LineCount count_;
+  Json root_;
+  std::vector<Frame> stack_;
+  std::string pointer_;
 };
+
 
 // ---------------------------------------------------------------------------------
 // YAML: yaml-cpp parses; plain scalars are resolved by the YAML 1.2 core schema.
