@@ -1,6 +1,10 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <catch2/catch.hpp>
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
+#include <random>
+#include <regex>
 
 #include "support/temp_dir.hpp"
 #include "tsm/io/document.hpp"
@@ -107,6 +111,60 @@ TEST_CASE("YAML scalars follow the core schema, with lines", "[io][document]") {
   CHECK(std::isinf(doc.root["h"].get<double>()));
   CHECK(doc.line_of("/g/1") == 9);
   CHECK(doc.line_of("/f") == 6);
+}
+
+namespace {
+// Whether strtod reads `text` without overflow or underflow (ERANGE).
+bool in_range(const std::string& text) {
+  errno = 0;
+  std::strtod(text.c_str(), nullptr);
+  return errno != ERANGE;
+}
+}  // namespace
+
+TEST_CASE("YAML scalars resolve as the core schema's regular expressions say", "[io][document]") {
+  // The schema's own definitions (YAML 1.2, 10.3.2) as std::regex, the reference for
+  // the plain scanner the reader uses, over random texts of the characters that matter.
+  const std::regex int_re("[-+]?[0-9]+");
+  const std::regex float_re("[-+]?(\\.[0-9]+|[0-9]+(\\.[0-9]*)?)([eE][-+]?[0-9]+)?");
+  std::mt19937_64 rng(21);
+  const std::string alphabet = "0123456789..eE+-";
+  std::uniform_int_distribution<std::size_t> pick(0, alphabet.size() - 1), length(1, 7);
+  int numbers = 0;
+  for (int k = 0; k < 3000; ++k) {
+    std::string text;
+    for (std::size_t n = length(rng); n > 0; --n) text += alphabet[pick(rng)];
+    if (text[0] == '-' && text.size() == 1) continue;  // a block sequence, not a scalar
+    tsm::Document doc;
+    try {
+      doc = tsm::parse_yaml_document("a: " + text + "\n", "f.yaml");
+    } catch (const InputError&) {
+      continue;  // not a YAML scalar at all
+    }
+    INFO("'" << text << "'");
+    const tsm::Json& v = doc.root["a"];
+    if (std::regex_match(text, int_re) && (text.size() < 19)) {
+      CHECK(v.is_number_integer());
+      CHECK(v.get<std::int64_t>() == std::stoll(text));
+      ++numbers;
+    } else if (std::regex_match(text, float_re) && in_range(text)) {
+      REQUIRE(v.is_number_float());
+      CHECK(v.get<double>() == std::strtod(text.c_str(), nullptr));
+      ++numbers;
+    } else {
+      CHECK(v.is_string());  // (a float beyond a double's range, either way, stays text, as it always has)
+      CHECK(v.get<std::string>() == text);
+    }
+  }
+  CHECK(numbers > 300);  // the draw reaches both kinds
+  // The special values and their spellings.
+  const Document doc = tsm::parse_yaml_document("a: -.Inf\nb: +.inf\nc: .NaN\nd: Null\ne: FALSE\nf: .inf.\n", "f.yaml");
+  CHECK(doc.root["a"].get<double>() == -HUGE_VAL);
+  CHECK(doc.root["b"].get<double>() == HUGE_VAL);
+  CHECK(std::isnan(doc.root["c"].get<double>()));
+  CHECK(doc.root["d"].is_null());
+  CHECK(doc.root["e"] == false);
+  CHECK(doc.root["f"] == ".inf.");
 }
 
 TEST_CASE("YAML syntax errors and duplicate keys name the line", "[io][document]") {

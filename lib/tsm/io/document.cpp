@@ -9,7 +9,6 @@
 #include <map>
 #include <filesystem>
 #include <iterator>
-#include <regex>
 
 #include <yaml-cpp/yaml.h>
 
@@ -198,35 +197,67 @@ class JsonParser {
 
 // ---------------------------------------------------------------------------------
 // YAML: yaml-cpp parses; plain scalars are resolved by the YAML 1.2 core schema.
+// The YAML 1.2 core schema's scalar forms, by plain scanning (no regex):
+// [-+]?[0-9]+ (int), [-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)? (float).
+bool one_of(const std::string& text, std::initializer_list<const char*> words) {
+  for (const char* w : words)
+    if (text == w) return true;
+  return false;
+}
+std::size_t digits_from(const std::string& text, std::size_t i) {
+  while (i < text.size() && text[i] >= '0' && text[i] <= '9') ++i;
+  return i;
+}
+bool core_int(const std::string& text) {
+  const std::size_t start = !text.empty() && (text[0] == '-' || text[0] == '+') ? 1 : 0;
+  const std::size_t end = digits_from(text, start);
+  return end > start && end == text.size();
+}
+bool core_float(const std::string& text) {
+  std::size_t i = !text.empty() && (text[0] == '-' || text[0] == '+') ? 1 : 0;
+  const std::size_t integer_end = digits_from(text, i);
+  const bool integer = integer_end > i;
+  i = integer_end;
+  if (i < text.size() && text[i] == '.') {
+    const std::size_t fraction_end = digits_from(text, i + 1);
+    if (!integer && fraction_end == i + 1) return false;  // "." alone, or "-."
+    i = fraction_end;
+  } else if (!integer) {
+    return false;
+  }
+  if (i < text.size() && (text[i] == 'e' || text[i] == 'E')) {
+    ++i;
+    if (i < text.size() && (text[i] == '-' || text[i] == '+')) ++i;
+    const std::size_t exponent_end = digits_from(text, i);
+    if (exponent_end == i) return false;
+    i = exponent_end;
+  }
+  return i == text.size();
+}
+
 Json yaml_scalar(const YAML::Node& node) {
   const std::string& text = node.Scalar();
   if (node.Tag() == "!") return Json(text);  // quoted: always a string
-  static const std::regex null_re("~|null|Null|NULL|");
-  static const std::regex true_re("true|True|TRUE");
-  static const std::regex false_re("false|False|FALSE");
-  static const std::regex int_re("[-+]?[0-9]+");
-  static const std::regex float_re(
-      "[-+]?(\\.[0-9]+|[0-9]+(\\.[0-9]*)?)([eE][-+]?[0-9]+)?");
-  static const std::regex inf_re("[-+]?\\.(inf|Inf|INF)");
-  static const std::regex nan_re("\\.(nan|NaN|NAN)");
-  if (std::regex_match(text, null_re)) return Json(nullptr);
-  if (std::regex_match(text, true_re)) return Json(true);
-  if (std::regex_match(text, false_re)) return Json(false);
+  if (one_of(text, {"~", "null", "Null", "NULL", ""})) return Json(nullptr);
+  if (one_of(text, {"true", "True", "TRUE"})) return Json(true);
+  if (one_of(text, {"false", "False", "FALSE"})) return Json(false);
   const char* first = text.data() + (text[0] == '+' ? 1 : 0);
   const char* last = text.data() + text.size();
-  if (std::regex_match(text, int_re)) {
+  const bool integer = core_int(text);
+  if (integer) {
     std::int64_t v = 0;
     const auto r = std::from_chars(first, last, v);
     if (r.ec == std::errc() && r.ptr == last) return Json(v);
   }
-  if (std::regex_match(text, float_re) || std::regex_match(text, int_re)) {
+  if (integer || core_float(text)) {
+    // (from_chars reads "1." and ".5" as strtod does; a value beyond a double stays text.)
     double d = 0;
     const auto r = std::from_chars(first, last, d);
     if (r.ec == std::errc() && r.ptr == last) return Json(d);
   }
-  if (std::regex_match(text, inf_re))
-    return Json(text[0] == '-' ? -HUGE_VAL : HUGE_VAL);
-  if (std::regex_match(text, nan_re)) return Json(std::nan(""));
+  if (one_of(text, {".inf", ".Inf", ".INF", "+.inf", "+.Inf", "+.INF"})) return Json(HUGE_VAL);
+  if (one_of(text, {"-.inf", "-.Inf", "-.INF"})) return Json(-HUGE_VAL);
+  if (one_of(text, {".nan", ".NaN", ".NAN"})) return Json(std::nan(""));
   return Json(text);
 }
 
