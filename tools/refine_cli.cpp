@@ -53,6 +53,14 @@ CostSpec RefineCli::cost(const DmpSet& set) const {
   if (!queries_path_.empty()) spec.queries = read_queries(queries_path_, set.query_names);
   if (!query_text_.empty())
     spec.queries.push_back(parse_numbers(query_text_, "--query", static_cast<Eigen::Index>(set.query_names.size())));
+  // What the library would refuse, said in the tool's options.
+  if (command_.empty() && cost_name_ != "loo" && cost_name_ != "truth" && cost_name_ != "task")
+    throw UsageError("--cost: expected loo, truth or task");
+  if (!command_.empty() && cost_name_ != "loo") throw UsageError("--cost-command replaces --cost; give one of them");
+  if (!spec.leave_one_out() && spec.queries.empty())
+    throw UsageError("this cost needs --queries (or --query): the situations to blend and score");
+  if (command_.empty() && (cost_name_ == "truth" || cost_name_ == "task") && task_path_.empty())
+    throw UsageError("the " + cost_name_ + " cost needs --task");
   return spec;
 }
 

@@ -13,7 +13,7 @@ namespace tsm {
 BlendResult blend(const DmpSet& set, const Metric& metric, const Eigen::VectorXd& query, double dt,
                   const BlendOptions& options, const QuerySchedule* schedule,
                   std::shared_ptr<const NormalizedRollouts> rollouts) {
-  if (!(dt > 0) || !std::isfinite(dt)) throw UsageError("--dt must be a positive number of seconds");
+  if (!(dt > 0) || !std::isfinite(dt)) throw UsageError("the blend's time step must be a positive number of seconds");
   Eigen::VectorXd current = query;
   std::size_t next_change = 0;
   if (schedule) {
@@ -48,7 +48,7 @@ BlendResult blend(const DmpSet& set, const Metric& metric, const Eigen::VectorXd
   Blender blender(set, metric, current, grid, std::move(rollouts));
   const double duration = blender.duration();
   const auto intervals = static_cast<Eigen::Index>(std::max(1.0, std::round(duration / dt)));
-  if (intervals > 100000000) throw UsageError("--dt is so small that the blend would have over 1e8 samples");
+  if (intervals > 100000000) throw UsageError("the blend's time step is so small that it would have over 1e8 samples");
 
   BlendResult result;
   result.trajectory.dof_names = set.dof_names;

@@ -34,7 +34,7 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
     throw UsageError("the query has " + std::to_string(initial_query.size()) + " values, expected " +
                      std::to_string(queries_.rows()));
   if (!(options.grid_step > 0)) throw UsageError("the blend grid step must be positive");
-  if (options.alpha_s && !(*options.alpha_s > 0)) throw UsageError("--alpha-s must be positive");
+  if (options.alpha_s && !(*options.alpha_s > 0)) throw UsageError("the transition rate alpha_s must be positive");
   for (Eigen::Index i = 0; i < demos_; ++i) {
     queries_.col(i) = set.dmps[static_cast<std::size_t>(i)].query;
     durations_(i) = set.dmps[static_cast<std::size_t>(i)].duration;

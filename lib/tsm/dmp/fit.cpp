@@ -98,7 +98,7 @@ Dmp fit_dmp(const Formulation& formulation, double regularization, const Traject
                      "has " + std::to_string(n) + " samples; fitting " + std::to_string(formulation.basis_count) +
                          " basis functions needs at least " +
                          std::to_string(std::max<Eigen::Index>(3, formulation.basis_count)) +
-                         " (use fewer with --basis)");
+                         " (use fewer basis functions)");
   FitWorkspace local;
   FitWorkspace& ws = workspace ? *workspace : local;
   Dmp dmp;

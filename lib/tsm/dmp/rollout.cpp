@@ -106,12 +106,12 @@ void require_finite_rollout(const Dmp& dmp, const Eigen::Ref<const Eigen::Matrix
 
 Eigen::VectorXd rollout_times(const Dmp& dmp, const RolloutOptions& options) {
   const double tau = options.duration.value_or(dmp.duration);
-  if (!(tau > 0) || !std::isfinite(tau)) throw UsageError("--duration must be a positive number of seconds");
+  if (!(tau > 0) || !std::isfinite(tau)) throw UsageError("the rollout's duration must be a positive number of seconds");
   if (!options.dt) return dmp.t0 + (dmp.grid.t.array() - dmp.t0) * (tau / dmp.duration);
   const double dt = *options.dt;
-  if (!(dt > 0) || !std::isfinite(dt)) throw UsageError("--dt must be a positive number of seconds");
+  if (!(dt > 0) || !std::isfinite(dt)) throw UsageError("the rollout's time step must be a positive number of seconds");
   const double steps = tau / dt;
-  if (steps > 1e8) throw UsageError("--dt is so small that the rollout would have over 1e8 samples");
+  if (steps > 1e8) throw UsageError("the rollout's time step is so small that it would have over 1e8 samples");
   const auto whole = static_cast<Eigen::Index>(std::floor(steps + 1e-9));
   const bool exact = std::fabs(steps - static_cast<double>(whole)) <= 1e-9 * std::max(1.0, steps);
   Eigen::VectorXd times(whole + (exact ? 1 : 2));

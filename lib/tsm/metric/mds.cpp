@@ -20,18 +20,18 @@ namespace tsm {
 std::vector<double> piece_boundaries(double duration, const MetricInitOptions& options) {
   std::vector<double> b{0.0};
   if (!options.times.empty()) {
-    if (options.pieces) throw UsageError("give --pieces or --times, not both");
+    if (options.pieces) throw UsageError("give a number of pieces or their centre times, not both");
     for (std::size_t k = 0; k < options.times.size(); ++k) {
       const double t = options.times[k];
       if (!(t > 0 && t < duration))
-        throw UsageError("--times: " + format_number(t) + " is outside (0, " + format_number(duration) +
+        throw UsageError("a piece centre time " + format_number(t) + " is outside (0, " + format_number(duration) +
                          "), the demonstrations' mean duration");
-      if (k > 0 && !(t > options.times[k - 1])) throw UsageError("--times must be strictly increasing");
+      if (k > 0 && !(t > options.times[k - 1])) throw UsageError("the piece centre times must be strictly increasing");
       if (k > 0) b.push_back(0.5 * (options.times[k - 1] + t));
     }
   } else {
     const int n = options.pieces.value_or(1);
-    if (n < 1 || n > 10000) throw UsageError("--pieces must be from 1 to 10000");
+    if (n < 1 || n > 10000) throw UsageError("the number of pieces must be from 1 to 10000");
     for (int k = 1; k < n; ++k) b.push_back(duration * k / n);
   }
   b.push_back(duration);
@@ -312,7 +312,7 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
         case BandwidthRule::paper:
           if (!(piece.M(0, 0) > 1e-12))
             throw InputError(file, 0, "piece " + std::to_string(p) + ": M[0][0] is 0, the paper's M[0][0] = 1 "
-                                      "normalization is undefined; use another --alpha");
+                                      "normalization is undefined; use another bandwidth rule");
           piece.alpha = 1.0 / piece.M(0, 0);  // M / M[0][0] with alpha 1, in unit-trace form
           break;
         case BandwidthRule::loo: {

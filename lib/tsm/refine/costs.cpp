@@ -137,10 +137,10 @@ double MetricCost::evaluate(const Metric& metric, std::vector<double>* pieces) c
 
 // ---------------------------------------------------------------------------------
 BlendContext::BlendContext(const DmpSet& s, std::vector<Eigen::VectorXd> q) : set(&s), queries(std::move(q)) {
-  if (queries.empty()) throw UsageError("this cost needs --queries: the situations to blend and score");
+  if (queries.empty()) throw UsageError("this cost needs queries: the situations to blend and score");
   for (const auto& query : queries)
     if (query.size() != static_cast<Eigen::Index>(s.query_names.size()))
-      throw UsageError("a query in --queries has the wrong number of values");
+      throw UsageError("a query to score has the wrong number of values");
   dt = default_blend_step(s);
   double longest = 0;
   for (const Dmp& d : s.dmps) longest = std::max(longest, d.duration);
@@ -268,17 +268,17 @@ double CommandCost::evaluate(const Metric& metric) const {
 
 std::unique_ptr<MetricCost> make_cost(const CostSpec& spec, const DmpSet& set, const Metric& layout) {
   if (!spec.command.empty()) {
-    if (spec.name != "loo") throw UsageError("--cost-command replaces --cost; give one of them");
+    if (spec.name != "loo") throw UsageError("a cost command replaces the named cost; give one of them");
     return std::make_unique<CommandCost>(set, spec.command, spec.queries, spec.timeout);
   }
   if (spec.leave_one_out()) return std::make_unique<LooCost>(set, layout);
   if (spec.name == "truth" || spec.name == "task") {
-    if (spec.task_path.empty()) throw UsageError("the " + spec.name + " cost needs --task");
+    if (spec.task_path.empty()) throw UsageError("the " + spec.name + " cost needs a task");
     std::shared_ptr<const SimulatedTask> task = load_task(spec.task_path);
     if (spec.name == "truth") return std::make_unique<TruthCost>(set, task, spec.queries);
     return std::make_unique<TaskCost>(set, task, spec.queries);
   }
-  throw UsageError("--cost: expected loo, truth or task");
+  throw UsageError("the cost: expected loo, truth or task, got \"" + spec.name + "\"");
 }
 
 }  // namespace tsm

@@ -97,9 +97,9 @@ struct Tracker {
 };
 
 void check(const SearchOptions& o) {
-  if (o.iterations < 1) throw UsageError("--iterations must be at least 1");
-  if (o.rollouts < 2) throw UsageError("--rollouts must be at least 2");
-  if (!(o.sigma > 0)) throw UsageError("--sigma must be positive");
+  if (o.iterations < 1) throw UsageError("the number of iterations must be at least 1");
+  if (o.rollouts < 2) throw UsageError("the rollouts per update must be at least 2");
+  if (!(o.sigma > 0)) throw UsageError("the initial exploration sigma must be positive");
 }
 
 }  // namespace
@@ -253,7 +253,7 @@ SearchResult search_cmaes(const Objective& f, const Eigen::VectorXd& start, cons
 
 SearchResult search_lbfgs(const GradientObjective& f, const Eigen::VectorXd& start, const SearchOptions& o,
                           const SearchProgress& progress) {
-  if (o.iterations < 1) throw UsageError("--iterations must be at least 1");
+  if (o.iterations < 1) throw UsageError("the number of iterations must be at least 1");
   SearchResult result;
   const Eigen::Index n = start.size();
   Eigen::VectorXd x = start, grad(n);

@@ -107,7 +107,7 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
     if (input_none[k]) result.meaningless.push_back(k);
   if (options.threshold && options.widest_gap) throw UsageError("give a threshold or the widest gap, not both");
   if (options.threshold) {
-    if (!(*options.threshold >= 0)) throw UsageError("--threshold must be >= 0");
+    if (!(*options.threshold >= 0)) throw UsageError("the merge threshold must be >= 0");
     result.threshold = *options.threshold;
     result.threshold_rule = "given";
   } else if (options.widest_gap) {

@@ -96,7 +96,7 @@ std::vector<GeneratedDemo> ObstacleReachTask::demonstrations(std::uint64_t seed)
 
 Json ObstacleReachTask::run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
                             Trajectory* joints, const QuerySchedule* schedule) const {
-  if (schedule) throw UsageError("the obstacle-reach task takes no --schedule: its situation does not change during execution");
+  if (schedule) throw UsageError("the obstacle-reach task takes no query schedule: its situation does not change during execution");
   if (query.size() != 2)
     throw UsageError("the obstacle-reach query is (h, v): expected 2 values, got " + std::to_string(query.size()));
   const Execution e = execute_flange(trajectory, file, lwr::home());

@@ -67,7 +67,7 @@ std::vector<GeneratedDemo> PaperSyntheticTask::demonstrations(std::uint64_t /*se
 
 Json PaperSyntheticTask::run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
                              Trajectory* joints, const QuerySchedule* schedule) const {
-  if (schedule) throw UsageError("the paper-synthetic task takes no --schedule: its situation does not change during execution");
+  if (schedule) throw UsageError("the paper-synthetic task takes no query schedule: its situation does not change during execution");
   if (joints) throw UsageError("the paper-synthetic task has no robot: it has no joint trajectory");
   if (query.size() != 2)
     throw UsageError("the paper-synthetic query is (h, v): expected 2 values, got " + std::to_string(query.size()));

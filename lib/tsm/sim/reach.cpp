@@ -60,7 +60,7 @@ std::vector<GeneratedDemo> ReachTask::demonstrations(std::uint64_t /*seed: noise
 
 Json ReachTask::run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
                     Trajectory* joints, const QuerySchedule* schedule) const {
-  if (schedule) throw UsageError("the reach task takes no --schedule: its situation does not change during execution");
+  if (schedule) throw UsageError("the reach task takes no query schedule: its situation does not change during execution");
   if (query.size() != 3) throw UsageError("the reach query is (x, y, z): expected 3 values, got " + std::to_string(query.size()));
   const Execution e = execute_flange(trajectory, file, lwr::home());
   const double error = (e.final_position - query.head<3>()).norm();

@@ -57,7 +57,7 @@ std::string format_demos_log(const std::vector<std::string>& query_names, const 
 }
 
 std::vector<Eigen::VectorXd> draw_queries(const SimulatedTask& task, int count, std::uint64_t seed) {
-  if (count < 1) throw UsageError("--count must be at least 1");
+  if (count < 1) throw UsageError("the number of queries to draw must be at least 1");
   const auto range = task.query_range();
   std::mt19937_64 rng(seed);
   std::vector<Eigen::VectorXd> out;
