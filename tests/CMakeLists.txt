@@ -24,7 +24,7 @@ add_executable(tsm_unit_tests
   io/test_dataset.cpp
   io/test_recording_import.cpp
   io/test_text.cpp
-  io/test_stream_input.cpp
+  blend/test_stream.cpp
   io/test_query_schedule.cpp
   io/test_process.cpp
   dmp/test_finite_difference.cpp

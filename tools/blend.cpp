@@ -1,87 +1,15 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // blend: a new trajectory for a new query, from the demonstrations' DMPs and a
 // metric (paper eq. 1-3), offline to a CSV or online as a streaming controller.
-#include <cstdio>
 #include <iostream>
 
 #include "tool.hpp"
 #include "tsm/blend/blend.hpp"
 #include "tsm/dmp/dmp_set_io.hpp"
 #include "tsm/base/errors.hpp"
-#include "tsm/io/stream_input.hpp"
+#include "tsm/blend/stream.hpp"
 #include "tsm/io/text.hpp"
 
-namespace {
-
-void write_setpoint(double t, const Eigen::VectorXd& y) {
-  std::string line;
-  tsm::append_number(line, t);
-  for (Eigen::Index d = 0; d < y.size(); ++d) {
-    line += ' ';
-    tsm::append_number(line, y(d));
-  }
-  line += '\n';
-  std::fwrite(line.data(), 1, line.size(), stdout);
-  std::fflush(stdout);
-}
-
-// Query updates from stdin: an update `t q` means the query is q from time t on.
-// Each one emits the setpoints on the control grid k dt up to t (those before t
-// with the previous query); at the end of input, the rest up to the end of the
-// movement.
-void stream(const tsm::DmpSet& set, const tsm::Metric& metric, std::optional<Eigen::VectorXd> query, double dt,
-            const tsm::BlendOptions& options) {
-  const auto q = static_cast<Eigen::Index>(set.query_names.size());
-  Eigen::VectorXd update(q);
-  double t_in = 0;
-  std::string text;
-  int line = 0;
-  bool pending = false;  // an update read before the blender existed
-  while (!query && std::getline(std::cin, text)) {
-    if (tsm::parse_stream_line(text, ++line, t_in, update)) {
-      query = update;
-      pending = true;
-    }
-  }
-  if (!query) throw tsm::InputError("stdin", line, "no query update and no --query: nothing to blend");
-  tsm::BlendOptions grid = options;
-  grid.grid_step = dt;
-  tsm::Blender blender(set, metric, *query, grid);
-  Eigen::VectorXd current = *query, y(blender.dofs());
-  long long k = 0;
-  double last_time = -1e300;
-  // Setpoints at the control times k dt up to `until` (inclusive or not).
-  auto emit_until = [&](double until, bool inclusive) {
-    const double slack = 1e-12 * std::max(1.0, until);
-    while (inclusive ? static_cast<double>(k) * dt <= until + slack : static_cast<double>(k) * dt < until - slack) {
-      const double t = static_cast<double>(k) * dt;
-      blender.step(t, current, y);
-      write_setpoint(t, y);
-      ++k;
-    }
-  };
-  auto apply = [&] {
-    if (t_in < last_time) throw tsm::InputError("stdin", line, "time went backwards");
-    last_time = t_in;
-    if (t_in > blender.duration()) {
-      // Past the movement's end: its rest with the query in force, then the last
-      // setpoint held, one line for this input line (never every dt up to t_in).
-      emit_until(blender.duration(), true);
-      current = update;
-      write_setpoint(t_in, y);
-      return;
-    }
-    emit_until(t_in, false);  // before the update: the query in force until now
-    current = update;
-    emit_until(t_in, true);
-  };
-  if (pending) apply();
-  while (std::getline(std::cin, text))
-    if (tsm::parse_stream_line(text, ++line, t_in, update)) apply();
-  emit_until(blender.duration(), true);
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app("", "blend");
@@ -125,7 +53,7 @@ int main(int argc, char** argv) {
     if (streaming) {
       if (!schedule_path.empty() || !weights_out.empty() || output != "-")
         throw tsm::UsageError("--stream writes setpoints to stdout; it takes no --schedule, --weights-out or -o");
-      stream(set, metric, query, step, options);
+      tsm::stream_blend(set, metric, query, step, options, std::cin, std::cout);
       return;
     }
     std::optional<tsm::QuerySchedule> schedule;

@@ -20,7 +20,7 @@
 #include "tsm/io/document.hpp"
 #include "tsm/base/errors.hpp"
 #include "tsm/io/query_schedule.hpp"
-#include "tsm/io/stream_input.hpp"
+#include "tsm/blend/stream.hpp"
 #include "tsm/io/trajectory_csv.hpp"
 #include "tsm/metric/metric.hpp"
 #include "tsm/sim/task.hpp"
