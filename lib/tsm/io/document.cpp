@@ -164,8 +164,11 @@ class JsonParser {
       doc_.lines.emplace(pointer_, count_.token_line);
       return &((*top.value)[top.key] = std::move(v));
     }
-    pointer_ = top.pointer + "/" + std::to_string(top.index++);
-    if (container || list_scalar_lines_) doc_.lines.emplace(pointer_, count_.token_line);
+    const std::size_t index = top.index++;
+    if (container || list_scalar_lines_) {  // (a list's scalars need no pointer unless asked for their lines)
+      pointer_ = top.pointer + "/" + std::to_string(index);
+      doc_.lines.emplace(pointer_, count_.token_line);
+    }
     top.value->push_back(std::move(v));
     return &top.value->back();
   }
