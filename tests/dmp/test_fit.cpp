@@ -148,8 +148,9 @@ TEST_CASE("a demonstration fits to the bit-identical weights another process sto
 #else
   const double tolerance = 0;
 #endif
-  auto same = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
-    return a.size() == b.size() && (a - b).cwiseAbs().maxCoeff() <= tolerance * b.cwiseAbs().maxCoeff();
+  auto same = [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+    return a.rows() == b.rows() && a.cols() == b.cols() && a.size() > 0 &&
+           (a - b).cwiseAbs().maxCoeff() <= tolerance * b.cwiseAbs().maxCoeff();
   };
   const tsm::DmpSet stored = tsm::load_dmp_set(TSM_SOURCE_DIR "/tests/golden/paper/dmps.json");
   const tsm::DmpSet& here = tsm::test::paper_dmps();
