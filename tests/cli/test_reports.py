@@ -10,6 +10,7 @@ import math
 import os
 import re
 import sys
+import tempfile
 import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
@@ -119,7 +120,7 @@ class PrecisionRule(unittest.TestCase):
                     self.assertIsNone(conversion.search(line), f"{path}:{number}: {line.strip()}")
 
     def test_reports_have_four_significant_digits(self):
-        with __import__("tempfile").TemporaryDirectory() as d:
+        with tempfile.TemporaryDirectory() as d:
             code, _, err = run("simulate-lwr", "demos", TASK, "-o", os.path.join(d, "demos"))
             self.assertEqual(code, 0, err)
             code, _, err = run("dmp-fit", os.path.join(d, "demos", "dataset.json"), "-o", os.path.join(d, "dmps.json"))

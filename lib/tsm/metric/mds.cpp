@@ -384,9 +384,9 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
               int simplicity;              // lower: fewer effective parameters
               std::vector<double> errors;  // nested: per fold
               double mean = 0;
+              double loo_cost = 0;         // at its tuned alpha, on the whole set
             };
             std::vector<Scored> scored;
-            std::vector<double> tuned_cost;
             for (const auto& [shape, matrix] : shapes)
               for (std::size_t k = 0; k < candidates.size(); ++k) {
                 piece.M = matrix;
@@ -394,8 +394,7 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
                 piece.ridge = candidates[k].second;
                 candidate_index = scored.size();
                 const double cost = tune();
-                Scored sc{piece, shape, 0, {}, cost};
-                tuned_cost.push_back(cost);
+                Scored sc{piece, shape, 0, {}, cost, cost};
                 // The standardized matrix before the learned one (whose entries the
                 // scaling estimates), then the Gaussian before local-linear and a larger
                 // ridge before a smaller one (a stiffer fit).
@@ -445,7 +444,7 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
               c.ridge = scored[k].piece.ridge;
               c.shape = scored[k].shape;
               c.alpha = scored[k].piece.alpha;
-              c.loo_cost = tuned_cost[k];
+              c.loo_cost = scored[k].loo_cost;
               if (nested) {
                 c.nested_error = scored[k].mean;
                 c.p = p_value[k];
