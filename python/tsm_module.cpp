@@ -25,6 +25,7 @@
 #include "tsm/metric/mds.hpp"
 #include "tsm/segment/boundaries.hpp"
 #include "tsm/segment/segment.hpp"
+#include "tsm/sim/report_io.hpp"
 #include "tsm/sim/task.hpp"
 
 namespace py = pybind11;
@@ -162,15 +163,16 @@ PYBIND11_MODULE(tsm, m) {
       .def_property(
           "kernel", [](const tsm::MetricPiece& p) { return tsm::kernel_name(p.kernel); },
           [](tsm::MetricPiece& p, const std::string& name) { p.kernel = kernel_of(name); });
-  py::class_<tsm::Metric>(m, "Metric", "time-dependent Mahalanobis metric pieces on query space")
+  // Python's Metric is the metric with its record (metric_io.hpp), as the files hold it.
+  py::class_<tsm::RecordedMetric>(m, "Metric", "time-dependent Mahalanobis metric pieces on query space")
       .def_readonly("query_names", &tsm::Metric::query_names)
       .def_readonly("duration", &tsm::Metric::duration)
       .def_readwrite("pieces", &tsm::Metric::pieces)
-      .def_property_readonly("record", [](const tsm::Metric& x) { return x.record.dump(); },
+      .def_property_readonly("record", [](const tsm::RecordedMetric& x) { return x.record.dump(); },
                              "how it was made, as JSON text");
   m.def("load_metric", &tsm::load_metric, "path"_a);
   m.def(
-      "save_metric", [](const tsm::Metric& x, const std::string& path) { save_json(tsm::metric_to_json(x), path); },
+      "save_metric", [](const tsm::RecordedMetric& x, const std::string& path) { save_json(tsm::metric_to_json(x), path); },
       "metric"_a, "path"_a);
 
   m.def(
@@ -186,7 +188,7 @@ PYBIND11_MODULE(tsm, m) {
       "metric-init: the metric by multidimensional scaling, bandwidth and kernel by leave-one-out");
   m.def(
       "metric_refine",
-      [](const tsm::DmpSet& set, const tsm::Metric& metric, const std::string& algorithm, std::optional<int> iterations,
+      [](const tsm::DmpSet& set, const tsm::RecordedMetric& metric, const std::string& algorithm, std::optional<int> iterations,
          bool nested) {
         tsm::require_same_queries(metric, set.query_names, "metric");
         const std::unique_ptr<tsm::MetricCost> cost = tsm::make_cost(tsm::CostSpec{}, set, metric);
@@ -196,7 +198,7 @@ PYBIND11_MODULE(tsm, m) {
       "metric-refine on the leave-one-out cost (with its nested check unless nested=False)");
   m.def(
       "segment",
-      [](const tsm::DmpSet& set, const tsm::Metric& metric, std::optional<double> threshold, bool widest_gap,
+      [](const tsm::DmpSet& set, const tsm::RecordedMetric& metric, std::optional<double> threshold, bool widest_gap,
          bool heldout_merge, bool relearn, bool boundary_search) {
         tsm::require_same_queries(metric, set.query_names, "metric");
         tsm::SegmentOptions o;
@@ -214,7 +216,7 @@ PYBIND11_MODULE(tsm, m) {
       "segment: adjacent pieces merged into skills; the record (JSON) explains every boundary and merge");
   m.def(
       "blend",
-      [](const tsm::DmpSet& set, const tsm::Metric& metric, const Eigen::VectorXd& query, std::optional<double> dt) {
+      [](const tsm::DmpSet& set, const tsm::RecordedMetric& metric, const Eigen::VectorXd& query, std::optional<double> dt) {
         tsm::require_same_queries(metric, set.query_names, "metric");
         tsm::BlendResult r = tsm::blend(set, metric, query, dt.value_or(tsm::default_blend_step(set)));
         return py::make_tuple(r.trajectory, r.weights);
@@ -223,7 +225,10 @@ PYBIND11_MODULE(tsm, m) {
       "blend: the trajectory for a query and the weights over time (samples x demonstrations)");
 
   py::class_<tsm::Blender>(m, "Blender", "the online blend of eq. 1-3, step by step (what a controller embeds)")
-      .def(py::init<const tsm::DmpSet&, const tsm::Metric&, const Eigen::VectorXd&>(), "dmps"_a, "metric"_a,
+      .def(py::init([](const tsm::DmpSet& set, const tsm::RecordedMetric& metric, const Eigen::VectorXd& query) {
+             return std::make_unique<tsm::Blender>(set, metric, query);
+           }),
+           "dmps"_a, "metric"_a,
            "query"_a)
       .def("reset", &tsm::Blender::reset, "query"_a, "back to t = 0 with this query")
       .def(
@@ -261,7 +266,7 @@ PYBIND11_MODULE(tsm, m) {
       .def(
           "run",
           [](const tsm::SimulatedTask& task, const tsm::Trajectory& trajectory, const Eigen::VectorXd& query) {
-            return task.run(trajectory, query, "trajectory").dump();
+            return tsm::report_to_json(task.run(trajectory, query, "trajectory")).dump();
           },
           "trajectory"_a, "query"_a, "executes and scores the trajectory: the report as JSON text");
   m.def("load_task", &tsm::load_task, "path"_a, "a task file (YAML or JSON)");

@@ -25,7 +25,7 @@ add_executable(tsm_unit_tests
   io/test_recording_import.cpp
   io/test_text.cpp
   blend/test_stream.cpp
-  io/test_query_schedule.cpp
+  io/test_query_csv.cpp
   io/test_process.cpp
   dmp/test_finite_difference.cpp
   dmp/test_formulation.cpp
@@ -95,6 +95,13 @@ set_tests_properties(vmci.boundaries PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT 
 # own enforcement.
 add_test(NAME layering.includes COMMAND ${TSM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_includes.py)
 set_tests_properties(layering.includes PROPERTIES ENVIRONMENT "TSM_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+# The core types free of file formats: which headers may bring in nlohmann or yaml-cpp
+# (tests/layering/check_formats.py), by the compiler's own dependency list.
+get_target_property(tsm_eigen_includes Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+string(REPLACE ";" "\\;" tsm_eigen_includes "${tsm_eigen_includes}")
+add_test(NAME layering.formats COMMAND ${TSM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_formats.py)
+set_tests_properties(layering.formats PROPERTIES ENVIRONMENT
+  "TSM_SOURCE_DIR=${PROJECT_SOURCE_DIR};TSM_CXX=${CMAKE_CXX_COMPILER};TSM_INCLUDES=${tsm_eigen_includes}")
 
 # The Python module (python/), where it is built: its pipeline against the tools' bytes,
 # under pytest (Debian's python3-pytest; no cache written into the source tree).

@@ -8,7 +8,10 @@
 #include "tsm/dmp/dmp_set_io.hpp"
 #include "tsm/base/errors.hpp"
 #include "tsm/blend/stream.hpp"
+#include "tsm/io/query_csv.hpp"
 #include "tsm/io/text.hpp"
+#include "tsm/metric/metric_io.hpp"
+#include "tsm/io/trajectory_csv.hpp"
 
 
 int main(int argc, char** argv) {
@@ -40,7 +43,7 @@ int main(int argc, char** argv) {
   return tsm::tool::run(app, argc, argv, [&] {
     tsm::require_distinct_outputs({{"-o", output}, {"--weights-out", weights_out}});
     const tsm::DmpSet set = tsm::load_dmp_set(dmps);
-    const tsm::Metric metric = tsm::load_metric(metric_path);
+    const tsm::Metric metric = tsm::load_metric(metric_path);  // blending needs no record
     tsm::require_same_queries(metric, set.query_names, metric_path);
     const auto q = static_cast<Eigen::Index>(set.query_names.size());
     tsm::BlendOptions options;

@@ -4,6 +4,7 @@
 #include "tsm/dmp/dmp_set_io.hpp"
 #include "tsm/dmp/rollout.hpp"
 #include "tsm/io/text.hpp"
+#include "tsm/io/trajectory_csv.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app("", "dmp-rollout");

@@ -7,6 +7,7 @@
 #include "tsm/dmp/dmp_set_io.hpp"
 #include "tsm/base/errors.hpp"
 #include "tsm/io/text.hpp"
+#include "tsm/metric/metric_io.hpp"
 #include "tsm/metric/bindings.hpp"
 #include "tsm/metric/mds.hpp"
 #include "tsm/segment/boundaries.hpp"
@@ -138,7 +139,7 @@ int main(int argc, char** argv) {
       options.bindings.emplace();  // the paper's setting: no bindings unless asked for
     }
     tsm::MetricInitReport report;
-    tsm::Metric metric =
+    tsm::RecordedMetric metric =
         split == "extrema"
             ? tsm::init_metric_on(set, tsm::extrema_boundaries(set, tsm::mean_duration(set)), options, &report, dmps)
             : tsm::init_metric(set, options, &report, dmps);

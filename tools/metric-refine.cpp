@@ -10,6 +10,7 @@
 #include "tsm/dmp/dmp_set_io.hpp"
 #include "tsm/base/errors.hpp"
 #include "tsm/io/text.hpp"
+#include "tsm/metric/metric_io.hpp"
 #include "tsm/refine/refine.hpp"
 #include "tsm/sim/task.hpp"
 
@@ -41,7 +42,7 @@ int main(int argc, char** argv) {
   return tsm::tool::run(app, argc, argv, [&] {
     tsm::require_distinct_outputs({{"-o", output}, {"--log", log_path}});
     const tsm::DmpSet set = tsm::load_dmp_set(dmps);
-    const tsm::Metric initial = tsm::load_metric(metric_path);
+    const tsm::RecordedMetric initial = tsm::load_metric(metric_path);
     tsm::require_same_queries(initial, set.query_names, metric_path);
     const std::unique_ptr<tsm::MetricCost> cost = tsm::make_cost(refine_cli.cost(set), set, initial);
     tsm::RefineOptions options = refine_cli.refine(cost->differentiable());
@@ -61,7 +62,7 @@ int main(int argc, char** argv) {
         });
     progress.done();
     const tsm::RefineResult& result = checked.result;
-    const tsm::Metric& chosen = checked.metric;
+    const tsm::RecordedMetric& chosen = checked.metric;
     const std::optional<tsm::NestedCheck>& nested = checked.nested;
     const bool all_kept = checked.all_kept;
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();

@@ -5,7 +5,7 @@
 
 #include "tool.hpp"
 #include "tsm/base/errors.hpp"
-#include "tsm/io/query_schedule.hpp"
+#include "tsm/io/query_csv.hpp"
 
 namespace tsm::tool {
 

@@ -6,6 +6,7 @@
 #include "tsm/dmp/dmp_set_io.hpp"
 #include "tsm/base/errors.hpp"
 #include "tsm/io/text.hpp"
+#include "tsm/metric/metric_io.hpp"
 #include "tsm/segment/segment.hpp"
 
 int main(int argc, char** argv) {
@@ -57,7 +58,7 @@ int main(int argc, char** argv) {
 
   return tsm::tool::run(app, argc, argv, [&] {
     const tsm::DmpSet set = tsm::load_dmp_set(dmps);
-    const tsm::Metric metric = tsm::load_metric(metric_path);
+    const tsm::RecordedMetric metric = tsm::load_metric(metric_path);
     tsm::require_same_queries(metric, set.query_names, metric_path);
     tsm::SegmentOptions options;
     options.threshold = threshold;

@@ -4,9 +4,11 @@
 
 #include "tool.hpp"
 #include "tsm/io/dataset.hpp"
+#include "tsm/io/query_csv.hpp"
 #include "tsm/base/errors.hpp"
 #include "tsm/io/text.hpp"
 #include "tsm/sim/lwr.hpp"
+#include "tsm/sim/report_io.hpp"
 #include "tsm/sim/task.hpp"
 
 int main(int argc, char** argv) {
@@ -140,11 +142,11 @@ int main(int argc, char** argv) {
       tsm::Trajectory joints;
       std::optional<tsm::QuerySchedule> schedule;
       if (!schedule_path.empty()) schedule = tsm::read_query_schedule(schedule_path, names);
-      const tsm::Json report = task->run(trajectory, query, trajectory_path, joints_out.empty() ? nullptr : &joints,
-                                         schedule ? &*schedule : nullptr);
+      const tsm::TaskReport report = task->run(trajectory, query, trajectory_path, joints_out.empty() ? nullptr : &joints,
+                                               schedule ? &*schedule : nullptr);
       tsm::OutputFiles outputs;
       if (!joints_out.empty()) outputs.add(joints_out, tsm::format_trajectory_csv(joints));
-      outputs.add(output, tsm::to_json_text(report));
+      outputs.add(output, tsm::to_json_text(tsm::report_to_json(report)));
       outputs.commit();
     } else {
       const auto names = task->query_names();

@@ -25,17 +25,18 @@ set(TSM_LAYER_segment base io dmp metric blend sim refine)
 set(TSM_SOURCES_base base/errors.cpp)
 set(TSM_SOURCES_io
   io/text.cpp io/output.cpp io/cleanup.cpp io/document.cpp io/trajectory_csv.cpp io/dataset.cpp
-  io/recording_import.cpp io/query_schedule.cpp io/process.cpp)
+  io/recording_import.cpp io/query_csv.cpp io/process.cpp)
 set(TSM_SOURCES_dmp
   dmp/finite_difference.cpp dmp/formulation.cpp dmp/dmp.cpp dmp/fit.cpp dmp/rollout.cpp dmp/dmp_set_io.cpp
   dmp/normalized_rollouts.cpp)
 set(TSM_SOURCES_metric
-  metric/metric.cpp metric/weights.cpp metric/bindings.cpp metric/bandwidth.cpp metric/leave_one_out.cpp
+  metric/metric.cpp metric/metric_io.cpp metric/weights.cpp metric/bindings.cpp metric/bandwidth.cpp metric/leave_one_out.cpp
   metric/mds.cpp)
 set(TSM_SOURCES_blend blend/blender.cpp blend/blend.cpp blend/stream.cpp)
 set(TSM_SOURCES_sim
   sim/task.cpp sim/paper_synthetic.cpp sim/task_fields.cpp sim/lwr.cpp sim/robot.cpp sim/reach.cpp
-  sim/obstacle_reach.cpp sim/pour.cpp)
+  sim/obstacle_reach.cpp sim/pour.cpp sim/report.cpp
+  sim/report_io.cpp)
 set(TSM_SOURCES_refine refine/parameters.cpp refine/costs.cpp refine/optimizers.cpp refine/refine.cpp)
 set(TSM_SOURCES_segment segment/segment.cpp segment/boundaries.cpp)
 

@@ -88,7 +88,7 @@ void BM_BlendPaperTaskEndToEnd(benchmark::State& state) {
   const tsm::DmpSet& set = tsm::test::paper_dmps();
   tsm::MetricInitOptions options;
   options.times = {1.0, 2.5, 4.0};
-  const tsm::Metric metric = tsm::init_metric(set, options);
+  const tsm::RecordedMetric metric = tsm::init_metric(set, options);
   for (auto _ : state) {
     const tsm::BlendResult r = tsm::blend(set, metric, Eigen::Vector2d(6, 2.5), 0.01);
     benchmark::DoNotOptimize(r.trajectory.y.data());

@@ -37,14 +37,14 @@
 namespace {
 
 void BM_LooCostEvaluation(benchmark::State& state) {
-  const tsm::Metric& m = tsm::test::paper_metric(static_cast<int>(state.range(0)));
+  const tsm::RecordedMetric& m = tsm::test::paper_metric(static_cast<int>(state.range(0)));
   const tsm::LooCost cost(tsm::test::paper_dmps(), m);
   for (auto _ : state) benchmark::DoNotOptimize(cost.evaluate(m));
 }
 BENCHMARK(BM_LooCostEvaluation)->Arg(1)->Arg(3)->Unit(benchmark::kMicrosecond);
 
 void BM_LooCostWithGradient(benchmark::State& state) {
-  const tsm::Metric& m = tsm::test::paper_metric(static_cast<int>(state.range(0)));
+  const tsm::RecordedMetric& m = tsm::test::paper_metric(static_cast<int>(state.range(0)));
   const tsm::LooCost cost(tsm::test::paper_dmps(), m);
   std::vector<Eigen::MatrixXd> a, g;
   for (const auto& p : m.pieces) a.push_back(p.alpha * p.M);
@@ -53,7 +53,7 @@ void BM_LooCostWithGradient(benchmark::State& state) {
 BENCHMARK(BM_LooCostWithGradient)->Arg(1)->Arg(3)->Unit(benchmark::kMicrosecond);
 
 void refine(benchmark::State& state, tsm::RefineAlgorithm algorithm) {
-  const tsm::Metric& m = tsm::test::paper_metric(static_cast<int>(state.range(0)));
+  const tsm::RecordedMetric& m = tsm::test::paper_metric(static_cast<int>(state.range(0)));
   const tsm::LooCost cost(tsm::test::paper_dmps(), m);
   tsm::RefineOptions o;
   o.algorithm = algorithm;
@@ -113,7 +113,7 @@ BENCHMARK(BM_MetricInitPaperGrid)->Arg(1000)->Arg(10000)->Iterations(1)->Unit(be
 // metric with the bandwidth tuned by leave-one-out.
 struct GridCase {
   tsm::DmpSet set;
-  tsm::Metric metric;
+  tsm::RecordedMetric metric;
 };
 const GridCase& grid_case(long n) {
   static std::map<long, std::unique_ptr<GridCase>> cache;
@@ -150,7 +150,7 @@ void BM_RefineScale(benchmark::State& state) {
   // above 1,000 demonstrations: on the dense grid each held-out demonstration's weight
   // is all on its nearest neighbour, and the gradient is exactly 0.)
   const GridCase& c = grid_case(state.range(0));
-  tsm::Metric start = c.metric;
+  tsm::RecordedMetric start = c.metric;
   Eigen::Matrix2d tilt;
   tilt << 0.7, 0.2, 0.2, 0.3;
   tsm::normalize_piece(1e-3 * c.metric.pieces[0].alpha * tilt, 1.0, start.pieces[0]);

@@ -168,7 +168,7 @@ TEST_CASE("piece boundaries on the paper task: never faster than the demonstrati
   const tsm::DmpSet& set = tsm::test::paper_dmps();
   tsm::MetricInitOptions options;
   options.times = {1.0, 2.5, 4.0};
-  const tsm::Metric metric = tsm::init_metric(set, options);
+  const tsm::RecordedMetric metric = tsm::init_metric(set, options);
   const tsm::Dataset demos = tsm::test::paper_dataset();
   for (const Eigen::Vector2d& query : {Eigen::Vector2d(6, 2.5), Eigen::Vector2d(4.2, 1.3), Eigen::Vector2d(10, 2.9)}) {
     const tsm::BlendResult smooth = tsm::blend(set, metric, query, 0.01);
@@ -194,7 +194,7 @@ TEST_CASE("a sharp switch uses exactly each piece's weights", "[blend][transitio
   const tsm::DmpSet& set = tsm::test::paper_dmps();
   tsm::MetricInitOptions options;
   options.pieces = 2;
-  const tsm::Metric metric = tsm::init_metric(set, options);
+  const tsm::RecordedMetric metric = tsm::init_metric(set, options);
   tsm::BlendOptions sharp;
   sharp.alpha_s = 1e12;
   const Eigen::Vector2d query(7.3, 1.8);

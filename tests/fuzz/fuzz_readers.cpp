@@ -19,10 +19,10 @@
 #include "tsm/io/dataset.hpp"
 #include "tsm/io/document.hpp"
 #include "tsm/base/errors.hpp"
-#include "tsm/io/query_schedule.hpp"
+#include "tsm/io/query_csv.hpp"
 #include "tsm/blend/stream.hpp"
 #include "tsm/io/trajectory_csv.hpp"
-#include "tsm/metric/metric.hpp"
+#include "tsm/metric/metric_io.hpp"
 #include "tsm/sim/task.hpp"
 
 namespace {

@@ -27,7 +27,7 @@ TEST_CASE("the nearest rule is 1 / the median nearest squared distance, by hand"
 }
 
 TEST_CASE("the rules a metric was made with are read through refined and segmented records", "[metric][bandwidth]") {
-  tsm::Metric m;
+  tsm::RecordedMetric m;
   m.record = tsm::Json{{"made_by", "segment"},
                        {"input", {{"made_by", "metric-refine"},
                                   {"initial", {{"made_by", "metric-init"}, {"bandwidth", "fixed"}, {"alpha", 0.25},
@@ -46,7 +46,7 @@ TEST_CASE("the rules a metric was made with are read through refined and segment
 }
 
 TEST_CASE("the matrix rule and the pieces whose standardized matrix was chosen, from the record", "[metric][bandwidth]") {
-  tsm::Metric m;
+  tsm::RecordedMetric m;
   m.pieces.resize(2);
   const tsm::Json init{{"made_by", "metric-init"},
                        {"matrix", {"standardized", "mds"}},

@@ -122,11 +122,11 @@ TEST_CASE("metric-init writes the detected bindings, and none when told so", "[m
   tsm::MetricInitOptions o;
   o.kernel = tsm::Kernel::gaussian;
   tsm::MetricInitReport report;
-  const tsm::Metric m = tsm::init_metric(set, o, &report);
+  const tsm::RecordedMetric m = tsm::init_metric(set, o, &report);
   CHECK(m.bindings.size() == 2);
   CHECK(report.bindings_detected);
   o.bindings.emplace();
-  const tsm::Metric none = tsm::init_metric(set, o, &report);
+  const tsm::RecordedMetric none = tsm::init_metric(set, o, &report);
   CHECK(none.bindings.empty());
   CHECK_FALSE(report.bindings_detected);
 }
@@ -281,11 +281,11 @@ TEST_CASE("metric-init takes the similarity transport where every start is bound
           "[metric][bindings]") {
   tsm::MetricInitOptions o;
   o.kernel = tsm::Kernel::gaussian;
-  const tsm::Metric turned = tsm::init_metric(turned_strokes(), o);
+  const tsm::RecordedMetric turned = tsm::init_metric(turned_strokes(), o);
   REQUIRE(turned.bindings.size() == 2);
   for (const tsm::QueryBinding& b : turned.bindings) CHECK(b.transport == tsm::QueryBinding::Transport::similarity);
   // The metric file keeps it, and refuses it on a goal or on some starts only.
-  const tsm::Metric again = tsm::metric_from_document(tsm::parse_json_document(tsm::to_json_text(tsm::metric_to_json(turned)), "m.json"));
+  const tsm::RecordedMetric again = tsm::metric_from_document(tsm::parse_json_document(tsm::to_json_text(tsm::metric_to_json(turned)), "m.json"));
   CHECK(again.bindings[1].transport == tsm::QueryBinding::Transport::similarity);
   tsm::Json goal = tsm::metric_to_json(turned);
   goal["bindings"][1]["to"] = "goal";

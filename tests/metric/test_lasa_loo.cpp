@@ -98,9 +98,9 @@ TEST_CASE("LASA leave-one-out: MDS metric beside nearest neighbour and a tuned i
       tsm::MetricInitOptions unbound;
       unbound.bindings.emplace();
       unbound.shape = tsm::MetricShape::mds;  // the rows named MDS
-      const tsm::Metric learned = tsm::init_metric(others, unbound);
+      const tsm::RecordedMetric learned = tsm::init_metric(others, unbound);
       const double e_mds = blend_error(others, learned.pieces[0], mine, theirs, q, false) / diagonal;
-      const tsm::Metric defaults = tsm::init_metric(others, {});
+      const tsm::RecordedMetric defaults = tsm::init_metric(others, {});
       REQUIRE(defaults.bindings.size() == 2);
       bound_mds.push_back(bound_blend_error(others, defaults, mine, q) / diagonal);
       tsm::MetricInitOptions offset_options;
@@ -125,9 +125,9 @@ TEST_CASE("LASA leave-one-out: MDS metric beside nearest neighbour and a tuned i
       tsm::MetricInitOptions local = unbound, gaussian = unbound;
       local.kernel = tsm::Kernel::local_linear;
       gaussian.kernel = tsm::Kernel::gaussian;
-      const tsm::Metric learned_ll = tsm::init_metric(others, local);
+      const tsm::RecordedMetric learned_ll = tsm::init_metric(others, local);
       const double e_mds_ll = blend_error(others, learned_ll.pieces[0], mine, theirs, q, false) / diagonal;
-      const tsm::Metric learned_g = tsm::init_metric(others, gaussian);
+      const tsm::RecordedMetric learned_g = tsm::init_metric(others, gaussian);
       tsm::MetricInitOptions either = unbound;
       either.shape.reset();  // mds or standardized, chosen by the six's leave-one-out
       shape_choice.push_back(blend_error(others, tsm::init_metric(others, either).pieces[0], mine, theirs, q, false) /

@@ -43,7 +43,7 @@ TEST_CASE("MDS recovers the metric of trajectories linear in the query", "[metri
   tsm::MetricInitOptions options;
   options.bandwidth = tsm::BandwidthRule::fixed;
   tsm::MetricInitReport report;
-  const tsm::Metric m = tsm::init_metric(set, options, &report);
+  const tsm::RecordedMetric m = tsm::init_metric(set, options, &report);
   REQUIRE(m.pieces.size() == 1);
   // mean over s of sin^2(pi s) = 1/2, of sin^2(2 pi s) = 1/2, cross terms 0: M ∝ diag(1, 9).
   Eigen::Matrix2d expected;
@@ -58,7 +58,7 @@ TEST_CASE("on the paper task, M_1.0 and M_2.5 are close and M_4.0 is far", "[met
   tsm::MetricInitOptions options;
   options.times = {1.0, 2.5, 4.0};
   options.shape = tsm::MetricShape::mds;  // the scaling's matrices (the default may choose the standardized one)
-  const tsm::Metric m = tsm::init_metric(tsm::test::paper_dmps(), options);
+  const tsm::RecordedMetric m = tsm::init_metric(tsm::test::paper_dmps(), options);
   REQUIRE(m.pieces.size() == 3);
   CHECK(m.pieces[0].t_end == Approx(1.75));
   CHECK(m.pieces[1].t_end == Approx(3.25));
@@ -104,7 +104,7 @@ TEST_CASE("degenerate inputs: errors or regularized results with warnings, never
   {  // collinear queries: b = 2 a
     Eigen::MatrixXd q(2, 5);
     q << 0, 1, 2, 3, 4, 0, 2, 4, 6, 8;
-    const tsm::Metric m = tsm::init_metric(linear_set(q, 1), options, &report);
+    const tsm::RecordedMetric m = tsm::init_metric(linear_set(q, 1), options, &report);
     CHECK(!report.warnings.empty());
     CHECK(report.warnings[0].find("collinear") != std::string::npos);
     CHECK(m.pieces[0].M.allFinite());
@@ -128,7 +128,7 @@ TEST_CASE("degenerate inputs: errors or regularized results with warnings, never
       d = first;
       d.query = query;
     }
-    const tsm::Metric u = tsm::init_metric(same, options, &report);
+    const tsm::RecordedMetric u = tsm::init_metric(same, options, &report);
     CHECK(u.pieces[0].alpha == 0);
     CHECK(u.pieces[0].M.isApprox(Eigen::Matrix2d::Identity() / 2));
     CHECK(report.warnings.back().find("identical") != std::string::npos);
@@ -142,7 +142,7 @@ TEST_CASE("a kernel given is the only one, whether or not the matrix is chosen",
     tsm::MetricInitOptions o;
     o.times = {1.0, 2.5, 4.0};
     o.kernel = kernel;
-    const tsm::Metric m = tsm::init_metric(tsm::test::paper_dmps(), o);
+    const tsm::RecordedMetric m = tsm::init_metric(tsm::test::paper_dmps(), o);
     for (const tsm::MetricPiece& p : m.pieces) CHECK(p.kernel == kernel);
   }
 }

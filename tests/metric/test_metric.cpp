@@ -3,6 +3,7 @@
 
 #include "tsm/base/errors.hpp"
 #include "tsm/metric/metric.hpp"
+#include "tsm/metric/metric_io.hpp"
 #include "tsm/metric/weights.hpp"
 
 namespace {
@@ -37,7 +38,7 @@ TEST_CASE("normalize_piece moves the scale of M into alpha", "[metric]") {
 }
 
 TEST_CASE("a metric file reads, normalizes a hand-written M, and round-trips", "[metric]") {
-  const tsm::Metric m = tsm::metric_from_document(tsm::parse_yaml_document(
+  const tsm::RecordedMetric m = tsm::metric_from_document(tsm::parse_yaml_document(
       metric_text("  - {t_begin: 0, t_end: 2, M: [[2, 0], [0, 2]], alpha: 0.5}\n"
                   "  - {t_begin: 2, t_end: 5, M: [[1, 0.2], [0.2, 0.5]], rho: 3}\n"),
       "m.yaml"));
@@ -50,7 +51,7 @@ TEST_CASE("a metric file reads, normalizes a hand-written M, and round-trips", "
   CHECK(m.piece_at(2.0) == 1);
   CHECK(m.piece_at(99) == 1);
   const std::string text = tsm::to_json_text(tsm::metric_to_json(m));
-  const tsm::Metric back = tsm::metric_from_document(tsm::parse_json_document(text, "b.json"));
+  const tsm::RecordedMetric back = tsm::metric_from_document(tsm::parse_json_document(text, "b.json"));
   CHECK(tsm::to_json_text(tsm::metric_to_json(back)) == text);
   CHECK(back.pieces[1].M == m.pieces[1].M);
 }
@@ -88,7 +89,7 @@ TEST_CASE("query names must match the DMP set's", "[metric]") {
 }
 
 TEST_CASE("a piece's kernel and ridge read, round-trip, and are checked", "[metric]") {
-  const tsm::Metric m = tsm::metric_from_document(tsm::parse_yaml_document(
+  const tsm::RecordedMetric m = tsm::metric_from_document(tsm::parse_yaml_document(
       metric_text("  - {t_begin: 0, t_end: 2, M: [[1, 0], [0, 1]]}\n"
                   "  - {t_begin: 2, t_end: 5, M: [[1, 0], [0, 1]], kernel: local-linear, ridge: 0.01}\n"),
       "m.yaml"));
@@ -96,7 +97,7 @@ TEST_CASE("a piece's kernel and ridge read, round-trip, and are checked", "[metr
   CHECK(m.pieces[0].kernel == tsm::Kernel::gaussian);
   CHECK(m.pieces[1].kernel == tsm::Kernel::local_linear);
   CHECK(m.pieces[1].ridge == 0.01);
-  const tsm::Metric back =
+  const tsm::RecordedMetric back =
       tsm::metric_from_document(tsm::parse_json_document(tsm::to_json_text(tsm::metric_to_json(m)), "b.json"));
   CHECK(back.pieces[1].kernel == tsm::Kernel::local_linear);
   CHECK(back.pieces[1].ridge == 0.01);

@@ -33,7 +33,7 @@ double rmse_after_3(const tsm::Metric& metric) {
 
 TEST_CASE("the parameters encode a metric and decode it back", "[learn][refine]") {
   for (auto normalization : {tsm::Normalization::trace, tsm::Normalization::m00}) {
-    const tsm::Metric& m = paper_metric(1);
+    const tsm::RecordedMetric& m = paper_metric(1);
     const tsm::MetricParameters params(m, normalization, false);
     const tsm::Metric back = params.decode(params.initial());
     CHECK((back.pieces[0].M - m.pieces[0].M).cwiseAbs().maxCoeff() < 1e-12);
@@ -43,7 +43,7 @@ TEST_CASE("the parameters encode a metric and decode it back", "[learn][refine]"
 
 TEST_CASE("the Cholesky parameters encode a metric and decode it back", "[learn][refine]") {
   for (int pieces : {1, 3}) {
-    const tsm::Metric& m = paper_metric(pieces);
+    const tsm::RecordedMetric& m = paper_metric(pieces);
     const tsm::MetricParameters params(m, tsm::Normalization::trace, false, tsm::Parameterization::cholesky);
     CHECK(params.size() == 3 * pieces);  // q (q + 1) / 2 per piece, no separate alpha
     const tsm::Metric back = params.decode(params.initial());
@@ -60,7 +60,7 @@ TEST_CASE("the Cholesky parameters' gradient, penalty included, agrees with cent
           "[learn][refine][gradient]") {
   const tsm::DmpSet& set = tsm::test::paper_dmps();
   for (int pieces : {1, 3}) {
-    const tsm::Metric& m = paper_metric(pieces);
+    const tsm::RecordedMetric& m = paper_metric(pieces);
     const tsm::LooCost cost(set, m);
     const tsm::MetricParameters params(m, tsm::Normalization::trace, false, tsm::Parameterization::cholesky);
     const std::vector<Eigen::MatrixXd> n0 = params.normalized(params.initial());
@@ -102,7 +102,7 @@ TEST_CASE("lbfgs on the paper task's one piece: at most 60 evaluations, a log ro
     tsm::MetricInitOptions init;
     init.shape = tsm::MetricShape::mds;
     if (gaussian) init.kernel = tsm::Kernel::gaussian;
-    const tsm::Metric m = tsm::init_metric(set, init);
+    const tsm::RecordedMetric m = tsm::init_metric(set, init);
     const tsm::LooCost cost(set, m);
     tsm::RefineOptions o;
     o.search.iterations = 500;
@@ -128,7 +128,7 @@ TEST_CASE("the loo cost and its pieces' costs in one evaluation agree with each 
   tsm::MetricInitOptions init;
   init.shape = tsm::MetricShape::mds;
   init.kernel = tsm::Kernel::gaussian;
-  const tsm::Metric m = tsm::init_metric_on(set, std::vector<double>{0.0, 3.0, 3.5, set.dmps.front().duration}, init);
+  const tsm::RecordedMetric m = tsm::init_metric_on(set, std::vector<double>{0.0, 3.0, 3.5, set.dmps.front().duration}, init);
   const tsm::LooCost cost(set, m);
   std::vector<double> pieces;
   const double total = cost.evaluate(m, &pieces);
@@ -158,7 +158,7 @@ TEST_CASE("the loo cost and its pieces' costs in one evaluation agree with each 
 TEST_CASE("the loo gradient agrees with central finite differences", "[learn][refine][gradient]") {
   const tsm::DmpSet& set = tsm::test::paper_dmps();
   for (int pieces : {1, 3}) {
-    const tsm::Metric& m = paper_metric(pieces);
+    const tsm::RecordedMetric& m = paper_metric(pieces);
     const tsm::LooCost cost(set, m);
     for (auto normalization : {tsm::Normalization::trace, tsm::Normalization::m00}) {
       // m00 on three pieces too: it divides by M[0][0], which every piece here has well above 0.
@@ -188,7 +188,7 @@ TEST_CASE("the loo gradient agrees with central finite differences", "[learn][re
 TEST_CASE("every algorithm lowers the loo cost; cmaes ends within 1 % of lbfgs", "[learn][refine]") {
   const tsm::DmpSet& set = tsm::test::paper_dmps();
   for (int pieces : {1, 3}) {
-    const tsm::Metric& m = paper_metric(pieces);
+    const tsm::RecordedMetric& m = paper_metric(pieces);
     const tsm::LooCost cost(set, m);
     tsm::RefineOptions o;
     o.search.iterations = 500;
@@ -216,7 +216,7 @@ TEST_CASE("every algorithm lowers the loo cost; cmaes ends within 1 % of lbfgs",
 
 TEST_CASE("where a variable does not matter, refinement leaves its entries near metric-init's", "[learn][refine]") {
   // Piece 0 of the paper task (t < 1.75): y does not depend on v.
-  const tsm::Metric& m = paper_metric(3);
+  const tsm::RecordedMetric& m = paper_metric(3);
   const tsm::LooCost cost(tsm::test::paper_dmps(), m);
   tsm::RefineOptions o;
   o.algorithm = tsm::RefineAlgorithm::cmaes;
@@ -237,7 +237,7 @@ TEST_CASE("where a variable does not matter, refinement leaves its entries near 
 }
 
 TEST_CASE("the same seed gives the same metric for 1 and 2 threads", "[learn][refine]") {
-  const tsm::Metric& m = paper_metric(3);
+  const tsm::RecordedMetric& m = paper_metric(3);
   const tsm::LooCost cost(tsm::test::paper_dmps(), m);
   for (auto a : {tsm::RefineAlgorithm::power, tsm::RefineAlgorithm::pi2, tsm::RefineAlgorithm::pg,
                  tsm::RefineAlgorithm::cmaes}) {
@@ -254,7 +254,7 @@ TEST_CASE("the same seed gives the same metric for 1 and 2 threads", "[learn][re
 }
 
 TEST_CASE("with the truth cost at (6, 2.5) the segmented metric fits the reach after t = 3", "[learn][refine][paper]") {
-  const tsm::Metric& m = paper_metric(3);
+  const tsm::RecordedMetric& m = paper_metric(3);
   auto task = std::make_shared<const tsm::PaperSyntheticTask>();
   const tsm::TruthCost cost(tsm::test::paper_dmps(), task, {Eigen::Vector2d(6, 2.5)});
   tsm::RefineOptions o;
@@ -291,7 +291,7 @@ TEST_CASE("cost commands: the last number printed, and each way they fail", "[le
 }
 
 TEST_CASE("refinement refuses what it cannot do", "[learn][refine]") {
-  const tsm::Metric& m = paper_metric(1);
+  const tsm::RecordedMetric& m = paper_metric(1);
   auto task = std::make_shared<const tsm::PaperSyntheticTask>();
   const tsm::TruthCost truth(tsm::test::paper_dmps(), task, {Eigen::Vector2d(6, 2.5)});
   tsm::RefineOptions o;
@@ -305,7 +305,7 @@ TEST_CASE("the nested leave-one-out judges the refinement on held-out demonstrat
   const tsm::DmpSet& set = tsm::test::paper_dmps();
   tsm::MetricInitOptions mds;
   mds.shape = tsm::MetricShape::mds;
-  const tsm::Metric m = tsm::init_metric(set, mds);
+  const tsm::RecordedMetric m = tsm::init_metric(set, mds);
   tsm::RefineOptions o;
   const tsm::NestedCheck check = tsm::nested_check(set, m, o);
   CHECK(check.folds == 15);
@@ -326,7 +326,7 @@ TEST_CASE("a piece whose standardized matrix metric-init chose by nested leave-o
   // refining its matrix on the leave-one-out drives that cost to about 6e-7 while the
   // held-out error rises to 0.015, so the refinement keeps it unless told otherwise.
   const tsm::DmpSet& set = tsm::test::paper_dmps();
-  const tsm::Metric m = tsm::init_metric(set, tsm::MetricInitOptions{});
+  const tsm::RecordedMetric m = tsm::init_metric(set, tsm::MetricInitOptions{});
   REQUIRE(m.record["matrix_choice"] == "nested leave-one-out");
   REQUIRE(m.record["matrix"][0] == "standardized");
   REQUIRE(tsm::standardized_by_choice(m) == std::vector<bool>{true});
@@ -345,7 +345,7 @@ TEST_CASE("a piece whose standardized matrix metric-init chose by nested leave-o
   // Explicit flags over a metric of three pieces (paper_metric(3): MDS, Gaussian): the kept ones come back unchanged,
   // the others move, and the kept ones do not change the others' optimum (the loo cost
   // is a sum over pieces).
-  const tsm::Metric& three = paper_metric(3);
+  const tsm::RecordedMetric& three = paper_metric(3);
   const tsm::LooCost cost3(set, three);
   tsm::RefineOptions some;
   some.keep = {true, false, true};
@@ -381,7 +381,7 @@ class NoisyCost : public tsm::MetricCost {
 }  // namespace
 
 TEST_CASE("a refinement whose best scores worse when evaluated again keeps the initial metric", "[learn][refine]") {
-  const tsm::Metric& m = paper_metric(1);
+  const tsm::RecordedMetric& m = paper_metric(1);
   const NoisyCost cost(m);
   tsm::RefineOptions o;
   o.algorithm = tsm::RefineAlgorithm::cmaes;
@@ -418,7 +418,7 @@ class NanCost : public tsm::MetricCost {
 }  // namespace
 
 TEST_CASE("a cost that is NaN at a finite metric stops the refinement with an error that says so", "[learn][refine]") {
-  const tsm::Metric& m = paper_metric(1);
+  const tsm::RecordedMetric& m = paper_metric(1);
   const NanCost cost;
   tsm::RefineOptions o;
   o.search.iterations = 20;
@@ -438,7 +438,7 @@ TEST_CASE("kernels chosen again at the refined matrix: local-linear where the da
   // between the grid's columns and at its edges, local-linear weights are not, so at the
   // refined Gaussian matrix the local-linear kernel must win, significantly.
   const tsm::DmpSet& set = tsm::test::paper_dmps();
-  const tsm::Metric& gaussian = paper_metric(1);
+  const tsm::RecordedMetric& gaussian = paper_metric(1);
   REQUIRE(gaussian.pieces[0].kernel == tsm::Kernel::gaussian);
   const tsm::LooCost cost(set, gaussian);
   tsm::RefineOptions plain;

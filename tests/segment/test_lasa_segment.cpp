@@ -22,8 +22,8 @@ TEST_CASE("one LASA shape, no sub-tasks: one segment by default", "[lasa][segmen
   const tsm::DmpSet set = tsm::fit_dmp_set(tsm::Formulation{}, 1e-9, data);
   tsm::MetricInitOptions init;
   init.pieces = 10;
-  const tsm::Metric m0 = tsm::init_metric(set, init);
-  const tsm::Metric m1 = tsm::refine_metric(m0, tsm::LooCost(set, m0), tsm::RefineOptions{}).metric;
+  const tsm::RecordedMetric m0 = tsm::init_metric(set, init);
+  const tsm::RecordedMetric m1 = tsm::refine_metric(m0, tsm::LooCost(set, m0), tsm::RefineOptions{}).metric;
   const tsm::SegmentResult r = tsm::segment(set, m1, tsm::SegmentOptions{});
   INFO("adjacent distances " << ::Catch::Detail::stringify(r.input_distances));
   CHECK(r.meaningless.empty());

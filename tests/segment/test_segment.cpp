@@ -14,12 +14,12 @@
 namespace {
 // Gaussian pieces (paper.mk's setting b): with the default kernel choice some pieces
 // are local-linear, and comparing their M alone says little (the segmentation issue).
-tsm::Metric refined_uniform(int pieces) {
+tsm::RecordedMetric refined_uniform(int pieces) {
   tsm::MetricInitOptions o;
   o.pieces = pieces;
   o.kernel = tsm::Kernel::gaussian;
   o.shape = tsm::MetricShape::mds;  // the paper's scaled matrices, compared by eq. 5
-  const tsm::Metric init = tsm::init_metric(tsm::test::paper_dmps(), o);
+  const tsm::RecordedMetric init = tsm::init_metric(tsm::test::paper_dmps(), o);
   const tsm::LooCost cost(tsm::test::paper_dmps(), init);
   tsm::RefineOptions r;
   r.search.iterations = 500;
@@ -39,7 +39,7 @@ TEST_CASE("the automatic threshold splits the distances at their widest gap", "[
 }
 
 TEST_CASE("on the paper task, ten uniform pieces segment at t = 3", "[segment][paper]") {
-  const tsm::Metric metric = refined_uniform(10);
+  const tsm::RecordedMetric metric = refined_uniform(10);
   tsm::SegmentOptions o;
   o.init.kernel = tsm::Kernel::gaussian;  // relearn as the pieces were made (segment reads it from the record)
   o.init.shape = tsm::MetricShape::mds;
@@ -73,7 +73,7 @@ TEST_CASE("thresholds: 0 merges nothing, a large one merges everything; merging 
           "[segment]") {
   tsm::MetricInitOptions init;
   init.times = {1.0, 2.5, 4.0};
-  const tsm::Metric metric = tsm::init_metric(tsm::test::paper_dmps(), init);
+  const tsm::RecordedMetric metric = tsm::init_metric(tsm::test::paper_dmps(), init);
   tsm::SegmentOptions o;
   o.threshold = 0;
   CHECK(tsm::segment(tsm::test::paper_dmps(), metric, o).metric.pieces.size() == 3);
@@ -96,7 +96,7 @@ TEST_CASE("the boundary search moves a boundary off the grid to where the sub-ta
   // between the pieces' midpoints (0.8 and 2.8) must find the change, where the lift's
   // bump and the wave's window are both small (below 2 % of their peaks within 0.1 s).
   const tsm::DmpSet& set = tsm::test::two_phase_dmps();
-  tsm::Metric metric;
+  tsm::RecordedMetric metric;
   metric.query_names = {"a", "b"};
   metric.duration = 4;
   for (int k = 0; k < 2; ++k) {
@@ -122,7 +122,7 @@ TEST_CASE("segment searches the boundaries and relearns the pieces, unless told 
   const tsm::DmpSet& set = tsm::test::two_phase_dmps();
   tsm::MetricInitOptions init;
   init.times = {0.9, 2.5, 3.5};  // boundaries at 1.7 (before the change at 2) and 3
-  const tsm::Metric metric = tsm::init_metric(set, init);
+  const tsm::RecordedMetric metric = tsm::init_metric(set, init);
   tsm::SegmentOptions o;
   o.threshold = 0.5;  // same-variable pieces are closer than this, different ones far
   const tsm::SegmentResult searched = tsm::segment(set, metric, o);
@@ -228,7 +228,7 @@ TEST_CASE("a piece whose metric means nothing states no preference: it merges fi
   init.kernel = tsm::Kernel::gaussian;
   init.shape = tsm::MetricShape::mds;
   const tsm::DmpSet& set = tsm::test::paper_dmps();
-  tsm::Metric metric = tsm::init_metric(set, init);
+  tsm::RecordedMetric metric = tsm::init_metric(set, init);
   // The median squared distance written out (every pair of the 15 queries), under v only.
   const Eigen::Matrix2d v_only = (Eigen::Matrix2d() << 0, 0, 0, 1).finished();
   std::vector<double> d2;
@@ -284,8 +284,8 @@ TEST_CASE("no sub-tasks in a 7-joint reach: one segment by default", "[segment][
   const tsm::DmpSet set = tsm::fit_dmp_set(tsm::Formulation{}, 1e-9, data);
   tsm::MetricInitOptions init;
   init.pieces = 10;
-  const tsm::Metric m0 = tsm::init_metric(set, init);
-  const tsm::Metric m1 = tsm::refine_metric(m0, tsm::LooCost(set, m0), tsm::RefineOptions{}).metric;
+  const tsm::RecordedMetric m0 = tsm::init_metric(set, init);
+  const tsm::RecordedMetric m1 = tsm::refine_metric(m0, tsm::LooCost(set, m0), tsm::RefineOptions{}).metric;
   tsm::SegmentOptions o;
   const tsm::SegmentResult r = tsm::segment(set, m1, o);
   INFO("adjacent distances " << ::Catch::Detail::stringify(r.input_distances));

@@ -5,6 +5,7 @@
 
 #include "tsm/base/errors.hpp"
 #include "tsm/sim/obstacle_reach.hpp"
+#include "tsm/sim/report_io.hpp"
 #include "tsm/sim/task.hpp"
 
 TEST_CASE("segment to box distance equals a dense search", "[sim][obstacle]") {
@@ -29,12 +30,12 @@ TEST_CASE("the oracle clears the box and reaches at speed v on the whole query r
   for (double h : {0.05, 0.12, 0.25})
     for (double v : {0.05, 0.09, 0.15}) {
       const Eigen::Vector2d q(h, v);
-      const tsm::Json r = task->run(task->truth(q), q, "truth");
-      INFO("h " << h << " v " << v << ": " << r.dump());
-      CHECK(r["success"].get<bool>());
-      CHECK(r["measures"]["min_clearance"].get<double>() > 0.02);
-      CHECK(r["measures"]["speed_error"].get<double>() < 1e-6);
-      CHECK(r["measures"]["reach_error"].get<double>() < 1e-5);
+      const tsm::TaskReport r = task->run(task->truth(q), q, "truth");
+      INFO("h " << h << " v " << v << ": " << tsm::report_to_json(r).dump());
+      CHECK(r.success);
+      CHECK(r.number("min_clearance") > 0.02);
+      CHECK(r.number("speed_error") < 1e-6);
+      CHECK(r.number("reach_error") < 1e-5);
     }
   const auto demos = task->demonstrations(7);
   CHECK(demos.size() == 15);
@@ -51,9 +52,9 @@ TEST_CASE("a path through the box is a collision and a failure", "[sim][obstacle
   const tsm::Trajectory low_path = task.truth(Eigen::Vector2d(0.0001, 0.1));  // skims the table, not the box top
   tsm::Trajectory through = task.truth(high);
   for (Eigen::Index k = 0; k < through.samples(); ++k) through.y(k, 2) = low_path.y(k, 2) - 0.25;
-  const tsm::Json r = task.run(through, high, "through.csv");
-  CHECK(r["measures"]["collision"].get<bool>());
-  CHECK(!r["success"].get<bool>());
-  CHECK(r["cost"].get<double>() >= 1.0);
+  const tsm::TaskReport r = task.run(through, high, "through.csv");
+  CHECK(std::get<bool>(r.measure("collision")));
+  CHECK(!r.success);
+  CHECK(r.cost >= 1.0);
   CHECK_THROWS_AS(task.run(through, Eigen::Vector3d(1, 2, 3), "x"), tsm::UsageError);
 }

@@ -4,6 +4,7 @@
 
 #include "tsm/base/errors.hpp"
 #include "tsm/sim/pour.hpp"
+#include "tsm/sim/report_io.hpp"
 #include "tsm/sim/task.hpp"
 
 TEST_CASE("the pour model: rim angle, weir outflow, parabolic stream", "[sim][pour]") {
@@ -32,11 +33,11 @@ TEST_CASE("the pour model: rim angle, weir outflow, parabolic stream", "[sim][po
 TEST_CASE("the oracle pours everything it can without spilling, anywhere on the grid", "[sim][pour]") {
   const auto task = tsm::load_task(TSM_SOURCE_DIR "/data/tasks/pour.yaml");
   for (const Eigen::Vector2d& q : {Eigen::Vector2d(0.45, -0.15), Eigen::Vector2d(0.6, 0.1), Eigen::Vector2d(0.65, 0.15)}) {
-    const tsm::Json r = task->run(task->truth(q), q, "truth");
-    INFO(r.dump());
-    CHECK(r["success"].get<bool>());
-    CHECK(r["measures"]["spilled_fraction"].get<double>() < 1e-9);
-    CHECK(r["measures"]["poured_fraction"].get<double>() > 0.95);
+    const tsm::TaskReport r = task->run(task->truth(q), q, "truth");
+    INFO(tsm::report_to_json(r).dump());
+    CHECK(r.success);
+    CHECK(r.number("spilled_fraction") < 1e-9);
+    CHECK(r.number("poured_fraction") > 0.95);
   }
 }
 
@@ -46,16 +47,16 @@ TEST_CASE("a cup moved mid-pour: the trajectory that does not follow it spills",
   tsm::QuerySchedule moved;
   moved.times = {3.2};
   moved.queries = {after};
-  const tsm::Json still = task.run(task.truth(before), before, "t", nullptr, &moved);
-  CHECK(still["measures"]["spilled_fraction"].get<double>() > 0.5);
+  const tsm::TaskReport still = task.run(task.truth(before), before, "t", nullptr, &moved);
+  CHECK(still.number("spilled_fraction") > 0.5);
   // Stitched oracle: the original pour until 3.2 s, the new cup's afterwards, shows
   // the schedule is applied where the cup is at each time.
   tsm::Trajectory follow = task.truth(before);
   const tsm::Trajectory other = task.truth(after);
   for (Eigen::Index k = 0; k < follow.samples(); ++k)
     if (follow.t(k) >= 3.2) follow.y.row(k) = other.y.row(k);
-  const tsm::Json followed = task.run(follow, before, "f", nullptr, &moved);
-  CHECK(followed["measures"]["spilled_fraction"].get<double>() < still["measures"]["spilled_fraction"].get<double>());
+  const tsm::TaskReport followed = task.run(follow, before, "f", nullptr, &moved);
+  CHECK(followed.number("spilled_fraction") < still.number("spilled_fraction"));
 }
 
 TEST_CASE("pour input errors", "[sim][pour]") {

@@ -28,22 +28,22 @@ TEST_CASE("executing the truth reaches the target; a wrong trajectory is scored 
   tsm::ReachTask task;
   const Eigen::Vector3d target(0.5, 0.1, 0.15);
   tsm::Trajectory joints;
-  const tsm::Json ok = task.run(task.truth(target), target, "truth.csv", &joints);
-  CHECK(ok["success"].get<bool>());
-  CHECK(ok["measures"]["final_error"].get<double>() < 1e-5);
-  CHECK(ok["measures"]["ik_failures"].get<int>() == 0);
-  CHECK(ok["cost"].get<double>() < 1e-5);
+  const tsm::TaskReport ok = task.run(task.truth(target), target, "truth.csv", &joints);
+  CHECK(ok.success);
+  CHECK(ok.number("final_error") < 1e-5);
+  CHECK(ok.number("ik_failures") == 0);
+  CHECK(ok.cost < 1e-5);
   REQUIRE(joints.samples() == 301);
   CHECK((tsm::lwr::forward(tsm::lwr::Joints(joints.y.row(300).transpose())).position - target).norm() < 1e-5);
-  const tsm::Json off = task.run(task.truth(Eigen::Vector3d(0.5, 0.1, 0.2)), target, "off.csv");
-  CHECK(!off["success"].get<bool>());
-  CHECK(off["measures"]["final_error"].get<double>() == Approx(0.05).epsilon(1e-3));
-  CHECK(off["cost"].get<double>() == Approx(1.05).epsilon(1e-3));
+  const tsm::TaskReport off = task.run(task.truth(Eigen::Vector3d(0.5, 0.1, 0.2)), target, "off.csv");
+  CHECK(!off.success);
+  CHECK(off.number("final_error") == Approx(0.05).epsilon(1e-3));
+  CHECK(off.cost == Approx(1.05).epsilon(1e-3));
   // Out of reach: IK failures, reported, not thrown.
   tsm::Trajectory far = task.truth(Eigen::Vector3d(1.6, 0, 0.2));
-  const tsm::Json unreachable = task.run(far, Eigen::Vector3d(1.6, 0, 0.2), "far.csv");
-  CHECK(unreachable["measures"]["ik_failures"].get<int>() > 0);
-  CHECK(!unreachable["success"].get<bool>());
+  const tsm::TaskReport unreachable = task.run(far, Eigen::Vector3d(1.6, 0, 0.2), "far.csv");
+  CHECK(unreachable.number("ik_failures") > 0);
+  CHECK(!unreachable.success);
 }
 
 TEST_CASE("reach input errors", "[sim][reach]") {

@@ -63,9 +63,10 @@ TEST_CASE("the same path ten times faster breaks the joint velocity limits, and 
   const tsm::Execution e = tsm::execute_flange(fast, "fast.csv", tsm::lwr::home());
   CHECK(e.velocity_violations > 0);
   CHECK(e.max_speed_ratio > 1);
-  tsm::Json measures = tsm::Json::object();
-  tsm::add_execution_measures(e, measures);
-  CHECK(measures.dump().find("velocity") != std::string::npos);
+  tsm::TaskReport report("reach", Eigen::Vector3d::Zero());
+  tsm::add_execution_measures(e, report);
+  CHECK(report.number("velocity_violations") == e.velocity_violations);
+  CHECK(report.number("max_joint_speed_ratio") > 1);
 }
 
 TEST_CASE("a flange trajectory without x, y and z columns names its file", "[sim][robot]") {

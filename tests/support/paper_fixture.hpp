@@ -30,14 +30,14 @@ inline const DmpSet& paper_dmps() {
 
 // metric-init's metrics of the paper set with the Gaussian kernel (paper eq. 1, whose
 // cost has the analytic gradient) and the MDS matrix (the one refinement refines): one piece (pieces = 1) or pieces at 1, 2.5, 4 (3).
-inline const Metric& paper_metric(int pieces) {
-  static const Metric one = [] {
+inline const RecordedMetric& paper_metric(int pieces) {
+  static const RecordedMetric one = [] {
     MetricInitOptions o;
     o.kernel = Kernel::gaussian;
     o.shape = MetricShape::mds;
     return init_metric(paper_dmps(), o);
   }();
-  static const Metric three = [] {
+  static const RecordedMetric three = [] {
     MetricInitOptions o;
     o.times = {1.0, 2.5, 4.0};
     o.kernel = Kernel::gaussian;

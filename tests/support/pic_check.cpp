@@ -14,12 +14,12 @@
 
 extern "C" double tsm_pic_check(const char* dmps, const char* task) {
   const tsm::DmpSet set = tsm::load_dmp_set(dmps);
-  const tsm::Metric metric = tsm::init_metric(set, {});
+  const tsm::RecordedMetric metric = tsm::init_metric(set, {});
   const tsm::LooCost cost(set, metric);
-  const tsm::Metric refined = tsm::refine_metric(metric, cost, {}).metric;
+  const tsm::RecordedMetric refined = tsm::refine_metric(metric, cost, {}).metric;
   tsm::SegmentOptions options;
   options.threshold = 0.1;
-  const tsm::Metric segmented = tsm::segment(set, refined, options).metric;
+  const tsm::RecordedMetric segmented = tsm::segment(set, refined, options).metric;
   tsm::Blender blender(set, segmented, set.dmps.front().query);
   Eigen::VectorXd y(static_cast<Eigen::Index>(set.dof_names.size()));
   blender.step(0.01, set.dmps.front().query, y);

@@ -6,8 +6,8 @@
 #include <vector>
 
 #include "tsm/blend/blender.hpp"
-#include "tsm/io/query_schedule.hpp"
-#include "tsm/io/trajectory_csv.hpp"
+#include "tsm/base/query_schedule.hpp"
+#include "tsm/base/trajectory.hpp"
 
 namespace tsm {
 

@@ -24,8 +24,8 @@
 // w = v / a_d. lambda = regularization * trace(Phi^T Phi) / N, so that the
 // regularization is relative and does not depend on units or sample count.
 #include "tsm/dmp/dmp.hpp"
-#include "tsm/io/dataset.hpp"
-#include "tsm/io/trajectory_csv.hpp"
+#include "tsm/base/dataset.hpp"
+#include "tsm/base/trajectory.hpp"
 
 namespace tsm {
 

@@ -7,7 +7,7 @@
 #include <Eigen/Core>
 
 #include "tsm/dmp/dmp.hpp"
-#include "tsm/io/trajectory_csv.hpp"
+#include "tsm/base/trajectory.hpp"
 
 namespace tsm {
 

@@ -8,23 +8,11 @@
 
 #include <Eigen/Core>
 
+#include "tsm/base/dataset.hpp"
 #include "tsm/io/document.hpp"
 #include "tsm/io/trajectory_csv.hpp"
 
 namespace tsm {
-
-struct Demonstration {
-  std::string id;
-  Eigen::VectorXd query;
-  std::string trajectory_path;  // as resolved against the manifest's folder
-  Trajectory trajectory;
-};
-
-struct Dataset {
-  std::vector<std::string> query_names;
-  std::vector<std::string> dof_names;  // the same for every demonstration
-  std::vector<Demonstration> demos;
-};
 
 // Reads the manifest and every trajectory it names. Checks: format and version,
 // unique non-empty ids, each query as long as `query_names`, each trajectory file

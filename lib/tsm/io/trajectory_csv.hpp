@@ -9,16 +9,9 @@
 
 #include <Eigen/Core>
 
+#include "tsm/base/trajectory.hpp"
+
 namespace tsm {
-
-struct Trajectory {
-  std::vector<std::string> dof_names;
-  Eigen::VectorXd t;   // samples
-  Eigen::MatrixXd y;   // samples x degrees of freedom
-
-  Eigen::Index samples() const { return t.size(); }
-  Eigen::Index dofs() const { return y.cols(); }
-};
 
 Trajectory read_trajectory_csv(const std::string& path);  // "-" reads stdin
 Trajectory parse_trajectory_csv(const std::string& text, const std::string& file);

@@ -17,7 +17,7 @@ constexpr std::array<std::pair<BandwidthRule, const char*>, 4> names{{{Bandwidth
 
 // metric-init's record inside a metric's (refined or segmented ones keep it under
 // "initial" or "input"), or null.
-const Json* metric_init_record(const Metric& metric) {
+const Json* metric_init_record(const RecordedMetric& metric) {
   const Json* record = &metric.record;
   for (int depth = 0; depth < 64 && record->is_object(); ++depth) {
     if (record->value("made_by", "") == "metric-init") return record;
@@ -73,7 +73,7 @@ double nearest_bandwidth(const Eigen::MatrixXd& queries, const Eigen::MatrixXd& 
   return nearest.empty() ? 0.0 : 1.0 / median(nearest);
 }
 
-std::optional<std::pair<BandwidthRule, double>> bandwidth_rule_of(const Metric& metric) {
+std::optional<std::pair<BandwidthRule, double>> bandwidth_rule_of(const RecordedMetric& metric) {
   const Json* record = metric_init_record(metric);
   if (!record || !record->contains("bandwidth") || !(*record)["bandwidth"].is_string()) return std::nullopt;
   const std::optional<BandwidthRule> rule = bandwidth_rule_from_name((*record)["bandwidth"].get<std::string>());
@@ -84,7 +84,7 @@ std::optional<std::pair<BandwidthRule, double>> bandwidth_rule_of(const Metric& 
   return std::nullopt;
 }
 
-std::optional<Kernel> kernel_rule_of(const Metric& metric) {
+std::optional<Kernel> kernel_rule_of(const RecordedMetric& metric) {
   const Json* record = metric_init_record(metric);
   if (!record) return std::nullopt;
   // Records from before the kernel choice name none: they were Gaussian.
@@ -95,13 +95,13 @@ std::optional<Kernel> kernel_rule_of(const Metric& metric) {
   return std::nullopt;
 }
 
-bool kernels_chosen(const Metric& metric) {
+bool kernels_chosen(const RecordedMetric& metric) {
   const Json* record = metric_init_record(metric);
   return record && record->contains("kernel") && (*record)["kernel"].is_string() &&
          (*record)["kernel"].get<std::string>() == "loo";
 }
 
-std::optional<MetricShape> matrix_rule_of(const Metric& metric) {
+std::optional<MetricShape> matrix_rule_of(const RecordedMetric& metric) {
   const Json* record = metric_init_record(metric);
   if (!record || record->contains("matrix_choice")) return std::nullopt;
   if (!record->contains("matrix") || !(*record)["matrix"].is_array()) return MetricShape::mds;
@@ -110,7 +110,7 @@ std::optional<MetricShape> matrix_rule_of(const Metric& metric) {
   return (*record)["matrix"].empty() ? MetricShape::mds : MetricShape::standardized;
 }
 
-std::vector<bool> standardized_by_choice(const Metric& metric) {
+std::vector<bool> standardized_by_choice(const RecordedMetric& metric) {
   const Json* record = metric_init_record(metric);
   if (!record || !record->contains("matrix_choice") || !record->contains("matrix")) return {};
   const Json& matrix = (*record)["matrix"];

@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 
 #include "tsm/metric/metric.hpp"
+#include "tsm/metric/metric_io.hpp"
 
 namespace tsm {
 
@@ -48,24 +49,24 @@ std::optional<MetricShape> matrix_rule_from_name(const std::string& name, const 
 // The matrix rule a metric was made with (from its record, as bandwidth_rule_of):
 // mds or standardized when metric-init was given it (or, for records from before the
 // choice, mds), unset when its nested leave-one-out chose it or the record does not say.
-std::optional<MetricShape> matrix_rule_of(const Metric& metric);
+std::optional<MetricShape> matrix_rule_of(const RecordedMetric& metric);
 
 // Per piece of `metric`: whether metric-init's nested leave-one-out chose the
 // standardized matrix for it (record.matrix_choice, and record.matrix one entry per
 // piece). Empty when the record does not say so for these pieces (a refined metric
 // keeps metric-init's record; a segmented one with merges does not match it).
-std::vector<bool> standardized_by_choice(const Metric& metric);
+std::vector<bool> standardized_by_choice(const RecordedMetric& metric);
 
 // The bandwidth rule a metric was made with, from its record (metric-init's, or the
 // one it was refined or segmented from), with the fixed alpha where there is one.
 // Unset when the record does not say.
-std::optional<std::pair<BandwidthRule, double>> bandwidth_rule_of(const Metric& metric);
+std::optional<std::pair<BandwidthRule, double>> bandwidth_rule_of(const RecordedMetric& metric);
 
 // The kernel rule a metric was made with (from its record, as bandwidth_rule_of):
 // gaussian or local-linear when it was named, unset when metric-init chose it by the
 // leave-one-out or the record does not say.
-std::optional<Kernel> kernel_rule_of(const Metric& metric);
+std::optional<Kernel> kernel_rule_of(const RecordedMetric& metric);
 // Whether metric-init chose the kernels by the leave-one-out (its record says "loo").
-bool kernels_chosen(const Metric& metric);
+bool kernels_chosen(const RecordedMetric& metric);
 
 }  // namespace tsm

@@ -120,13 +120,13 @@ double mean_duration(const DmpSet& set) {
   return set.dmps.empty() ? 0.0 : duration / static_cast<double>(set.dmps.size());
 }
 
-Metric init_metric(const DmpSet& set, const MetricInitOptions& options, MetricInitReport* report,
-                   const std::string& file) {
+RecordedMetric init_metric(const DmpSet& set, const MetricInitOptions& options, MetricInitReport* report,
+                           const std::string& file) {
   return init_metric_on(set, piece_boundaries(mean_duration(set), options), options, report, file);
 }
 
-Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, const MetricInitOptions& options,
-                      MetricInitReport* report, const std::string& file) {
+RecordedMetric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, const MetricInitOptions& options,
+                              MetricInitReport* report, const std::string& file) {
   MetricInitReport local;
   MetricInitReport& out = report ? *report : local;
   out = MetricInitReport{};
@@ -494,8 +494,7 @@ Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, 
   Json residuals = Json::array();
   for (const PieceReport& r : out.pieces) residuals.push_back(r.residual);
   record["fit_residual"] = residuals;
-  metric.record = record;
-  return metric;
+  return RecordedMetric(std::move(metric), std::move(record));
 }
 
 std::string format_init_log(const MetricInitReport& report) {
@@ -511,8 +510,8 @@ std::string format_init_log(const MetricInitReport& report) {
   return out;
 }
 
-Metric init_metric_around(const DmpSet& set, double t0, double t1, double end, const MetricInitOptions& options,
-                          std::size_t& at) {
+RecordedMetric init_metric_around(const DmpSet& set, double t0, double t1, double end,
+                                  const MetricInitOptions& options, std::size_t& at) {
   std::vector<double> around{0.0};
   if (t0 > 0) around.push_back(t0);
   around.push_back(t1);
@@ -532,7 +531,7 @@ Eigen::MatrixXd scaling_matrix(const DmpSet& set, double t0, double t1, double e
   return init_metric_around(set, t0, t1, end, scaling, at).pieces[at].M;
 }
 
-std::vector<Eigen::MatrixXd> comparison_matrices(const DmpSet& set, const Metric& metric) {
+std::vector<Eigen::MatrixXd> comparison_matrices(const DmpSet& set, const RecordedMetric& metric) {
   const std::vector<bool> chosen = standardized_by_choice(metric);
   std::vector<Eigen::MatrixXd> out;
   for (std::size_t k = 0; k < metric.pieces.size(); ++k) {

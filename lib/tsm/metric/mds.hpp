@@ -28,6 +28,7 @@
 #include "tsm/metric/bandwidth.hpp"
 #include "tsm/metric/leave_one_out.hpp"
 #include "tsm/metric/metric.hpp"
+#include "tsm/metric/metric_io.hpp"
 
 namespace tsm {
 
@@ -148,19 +149,19 @@ std::vector<double> piece_boundaries(double duration, const MetricInitOptions& o
 // Throws InputError (naming `file`) for fewer demonstrations than query dimensions + 1
 // or queries that are all identical; degenerate but usable input (duplicate or
 // collinear queries, identical trajectories) gives a regularized result and a warning.
-Metric init_metric(const DmpSet& set, const MetricInitOptions& options, MetricInitReport* report = nullptr,
-                   const std::string& file = "");
+RecordedMetric init_metric(const DmpSet& set, const MetricInitOptions& options, MetricInitReport* report = nullptr,
+                           const std::string& file = "");
 
 // The same for explicit piece boundaries [b_0 = 0, b_1, ..., b_P = duration].
-Metric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, const MetricInitOptions& options,
-                      MetricInitReport* report = nullptr, const std::string& file = "");
+RecordedMetric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, const MetricInitOptions& options,
+                              MetricInitReport* report = nullptr, const std::string& file = "");
 
 // The piece [t0, t1] of a metric time axis ending at `end`, as metric-init learns it:
 // from the layout [0, t0], [t0, t1], [t1, end] (each piece is learned on its own time
 // range, so it is the same piece in any layout, at a third of the work of a long one).
 // Returns that layout's metric (with its record) and sets `at` to the piece's index.
-Metric init_metric_around(const DmpSet& set, double t0, double t1, double end, const MetricInitOptions& options,
-                          std::size_t& at);
+RecordedMetric init_metric_around(const DmpSet& set, double t0, double t1, double end, const MetricInitOptions& options,
+                                  std::size_t& at);
 
 // The matrix multidimensional scaling learns over [t0, t1] of a metric time axis
 // ending at `end` (unit trace, under `bindings`).
@@ -175,6 +176,6 @@ Eigen::MatrixXd scaling_matrix(const DmpSet& set, double t0, double t1, double e
 // the trajectories depend on, which is what tells sub-tasks apart. (Compared as they
 // are, the paper task's ten default pieces, standardized up to t = 1 and after t = 2,
 // segmented at 1, 1.5 and 2 instead of 3.)
-std::vector<Eigen::MatrixXd> comparison_matrices(const DmpSet& set, const Metric& metric);
+std::vector<Eigen::MatrixXd> comparison_matrices(const DmpSet& set, const RecordedMetric& metric);
 
 }  // namespace tsm

@@ -20,8 +20,6 @@
 
 #include <Eigen/Core>
 
-#include "tsm/io/document.hpp"
-
 namespace tsm {
 
 // How a piece turns kernel values into blend weights (metric/weights.hpp).
@@ -65,12 +63,14 @@ struct QueryBinding {
   Transport transport = Transport::offset;
 };
 
+// The metric alone: what blending needs. How it was made (its record) travels beside
+// it, as metric_io.hpp's RecordedMetric, so that this header and the blender's know
+// no file format.
 struct Metric {
   std::vector<std::string> query_names;
   double duration = 1;
   std::vector<MetricPiece> pieces;
   std::vector<QueryBinding> bindings;
-  Json record = Json::object();   // provenance: how the metric was made (metric-init, segment)
 
   // The piece that covers metric time t (the first for t < 0, the last past the end).
   std::size_t piece_at(double t) const;
@@ -83,20 +83,6 @@ void normalize_piece(const Eigen::MatrixXd& raw, double alpha, MetricPiece& piec
 // The paper's form of a stored piece: M / M[0][0] (for comparison with the paper);
 // NaN-free: when M[0][0] is 0 the matrix is returned as is.
 Eigen::MatrixXd paper_form(const MetricPiece& piece);
-
-// The metric file (`format: tsm-metric`, `version: 1`; schemas/metric.schema.json).
-// A piece may name its own `kernel` ("local-linear" with its `ridge`); without one it
-// takes the file's (gaussian).
-// The reader refuses: M not square or of the wrong size, M not symmetric, a negative
-// eigenvalue beyond rounding, pieces that overlap or leave gaps or do not cover
-// [0, duration]. A matrix without unit trace is accepted and normalized (its trace
-// goes into alpha).
-Json metric_to_json(const Metric& metric);
-// A matrix as JSON rows, and back (unset unless n rows of n numbers).
-Json matrix_json(const Eigen::MatrixXd& m);
-std::optional<Eigen::MatrixXd> matrix_of_json(const Json& rows, Eigen::Index n);
-Metric metric_from_document(const Document& doc);
-Metric load_metric(const std::string& path);
 
 // UsageError unless the metric's query names equal the DMP set's.
 void require_same_queries(const Metric& metric, const std::vector<std::string>& query_names,

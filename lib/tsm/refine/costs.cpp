@@ -12,6 +12,8 @@
 
 #include "tsm/io/cleanup.hpp"
 #include "tsm/base/errors.hpp"
+#include "tsm/io/trajectory_csv.hpp"
+#include "tsm/sim/task.hpp"
 #include "tsm/io/output.hpp"
 #include "tsm/io/process.hpp"
 #include "tsm/io/text.hpp"
@@ -29,6 +31,11 @@ double MetricCost::evaluate(const std::vector<Eigen::MatrixXd>& /*effective*/,
 LooCost::LooCost(const DmpSet& set, const Metric& layout)
     : loo_(set, loo_rollouts(set, loo_nodes(layout.duration), layout.bindings), layout.duration),
       pieces_(loo_.prepare(layout)) {
+  for (const auto& p : pieces_) samples_ += p.samples;
+  for (const MetricPiece& p : layout.pieces) weightings_.push_back(LooWeighting::of(p));
+}
+
+LooCost::LooCost(const LeaveOneOut& loo, const Metric& layout) : loo_(loo), pieces_(loo_.prepare(layout)) {
   for (const auto& p : pieces_) samples_ += p.samples;
   for (const MetricPiece& p : layout.pieces) weightings_.push_back(LooWeighting::of(p));
 }
@@ -153,7 +160,8 @@ Trajectory BlendContext::blend_at(const Metric& metric, const Eigen::VectorXd& q
 }
 
 namespace {
-// Linear interpolation of a trajectory's first DOFs at time t (held at the ends).
+// The mean squared error of `blended` against `truth` over every sample and DOF of the
+// truth: the blend interpolated linearly at each of the truth's times (held at its ends).
 double mean_squared_error(const Trajectory& blended, const Trajectory& truth) {
   double sum = 0;
   Eigen::Index k = 0;
@@ -195,7 +203,7 @@ TaskCost::TaskCost(const DmpSet& set, std::shared_ptr<const SimulatedTask> task,
 double TaskCost::evaluate(const Metric& metric) const {
   double sum = 0;
   for (const auto& q : context_.queries)
-    sum += task_->run(context_.blend_at(metric, q), q, "blend", nullptr).at("cost").get<double>();
+    sum += task_->run(context_.blend_at(metric, q), q, "blend", nullptr).cost;
   return sum / static_cast<double>(context_.queries.size());
 }
 

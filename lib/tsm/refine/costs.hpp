@@ -14,9 +14,10 @@
 #include "tsm/blend/blend.hpp"
 #include "tsm/dmp/normalized_rollouts.hpp"
 #include "tsm/metric/leave_one_out.hpp"
-#include "tsm/sim/task.hpp"
 
 namespace tsm {
+
+class SimulatedTask;  // sim/task.hpp: the task costs hold one
 
 class MetricCost {
  public:
@@ -45,6 +46,9 @@ class LooCost : public MetricCost {
  public:
   // Pieces as in `layout` (the times of the metric being refined).
   LooCost(const DmpSet& set, const Metric& layout);
+  // On `loo`'s data (its rollouts), with the pieces of `layout`: a cost for a layout
+  // of another metric without rolling the demonstrations out again (segment's merges).
+  LooCost(const LeaveOneOut& loo, const Metric& layout);
   // The same data and pieces, with `layout`'s kernels, ridges and cutoffs.
   LooCost(const LooCost& base, const Metric& layout);
   // Each piece not kept, at its matrix in `metric`: the Gaussian and the local-linear

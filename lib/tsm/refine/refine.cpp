@@ -61,7 +61,7 @@ void check_keep_flags(const std::vector<bool>& keep, std::size_t pieces) {
 }
 
 namespace {
-RefineResult refine_once(const Metric& initial, const MetricCost& cost, const RefineOptions& options,
+RefineResult refine_once(const RecordedMetric& initial, const MetricCost& cost, const RefineOptions& options,
                          const SearchProgress& progress) {
   if (options.anchor && !(*options.anchor >= 0)) throw UsageError("the anchor weight must be at least 0");
   if (options.algorithm == RefineAlgorithm::lbfgs && !cost.differentiable())
@@ -139,7 +139,7 @@ RefineResult refine_once(const Metric& initial, const MetricCost& cost, const Re
       break;
     }
   }
-  result.metric = all_kept ? initial : params.decode(result.search.best);
+  result.metric = RecordedMetric(all_kept ? Metric(initial) : params.decode(result.search.best));
   for (std::size_t k = 0; k < result.kept.size(); ++k)
     if (result.kept[k]) result.metric.pieces[k] = initial.pieces[k];
   if (all_kept) {
@@ -196,7 +196,7 @@ RefineResult refine_once(const Metric& initial, const MetricCost& cost, const Re
 
 }  // namespace
 
-RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const RefineOptions& options,
+RefineResult refine_metric(const RecordedMetric& initial, const MetricCost& cost, const RefineOptions& options,
                            const SearchProgress& progress) {
   RefineResult first = refine_once(initial, cost, options, progress);
   const auto* loo = dynamic_cast<const LooCost*>(&cost);
@@ -223,7 +223,7 @@ RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const 
   RefineOptions again = options;
   again.rechoose_kernel = false;
   again.keep = first.kept.empty() ? std::vector<bool>(initial.pieces.size(), false) : first.kept;
-  RefineResult second = refine_once(rechosen, second_cost, again, progress);
+  RefineResult second = refine_once(RecordedMetric(rechosen), second_cost, again, progress);
   if (second.ended_worse || !(second.final_cost <= first.final_cost)) {
     record["kernel_rechoice_kept"] = "the refined first choice: the search after the switch scored " +
                                      format_number(second.final_cost);
@@ -255,7 +255,7 @@ RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const 
   return out;
 }
 
-NestedCheck nested_check(const DmpSet& set, const Metric& initial, const RefineOptions& options) {
+NestedCheck nested_check(const DmpSet& set, const RecordedMetric& initial, const RefineOptions& options) {
   const std::size_t n = set.dmps.size();
   if (n < 3) throw UsageError("the nested leave-one-out needs at least three demonstrations");
   const LeaveOneOut outer(set, loo_rollouts(set, loo_nodes(initial.duration), initial.bindings), initial.duration);
@@ -276,7 +276,7 @@ NestedCheck nested_check(const DmpSet& set, const Metric& initial, const RefineO
   return check;
 }
 
-CheckedRefinement refine_checked(const DmpSet& set, const Metric& initial, const MetricCost& cost,
+CheckedRefinement refine_checked(const DmpSet& set, const RecordedMetric& initial, const MetricCost& cost,
                                  const RefineOptions& options, bool nested, const SearchProgress& progress,
                                  const std::function<void()>& checking) {
   CheckedRefinement out;

@@ -79,7 +79,7 @@ struct RefineLogRow {
 };
 
 struct RefineResult {
-  Metric metric;
+  RecordedMetric metric;  // with its record: the search, and the initial record inside
   std::vector<RefineLogRow> log;
   SearchResult search;
   double initial_cost = 0, final_cost = 0;     // the cost without the penalty
@@ -94,7 +94,10 @@ struct RefineResult {
 // objective, penalty included), then the cost of each piece of the best metric.
 std::string format_refine_log(const RefineResult& result);
 
-RefineResult refine_metric(const Metric& initial, const MetricCost& cost, const RefineOptions& options,
+// The initial metric's record says which pieces keep_chosen_standardized keeps and
+// whether the kernels are chosen again (rechoose_kernel unset); a metric without one
+// (RecordedMetric(metric)) has neither.
+RefineResult refine_metric(const RecordedMetric& initial, const MetricCost& cost, const RefineOptions& options,
                            const SearchProgress& progress = {});
 
 // The leave-one-out refinement judged on data it did not see (nested leave-one-out):
@@ -111,7 +114,7 @@ struct NestedCheck {
   bool refined_better() const { return std::isfinite(refined_error) && refined_error < initial_error; }
 };
 constexpr std::size_t nested_check_limit = 64;  // demonstrations; above, metric-refine does not check
-NestedCheck nested_check(const DmpSet& set, const Metric& initial, const RefineOptions& options);
+NestedCheck nested_check(const DmpSet& set, const RecordedMetric& initial, const RefineOptions& options);
 
 // metric-refine's whole step: refine_metric, then, with `nested`, on the loo cost with
 // L-BFGS, from 3 to nested_check_limit demonstrations and some piece not kept, the
@@ -120,11 +123,11 @@ NestedCheck nested_check(const DmpSet& set, const Metric& initial, const RefineO
 // before the nested check starts (it refines once per demonstration).
 struct CheckedRefinement {
   RefineResult result;                 // the refinement itself
-  Metric metric;                       // the one to use: refined, or the initial one
+  RecordedMetric metric;               // the one to use: refined, or the initial one
   std::optional<NestedCheck> nested;
   bool all_kept = false;               // every piece kept as it was: nothing to refine
 };
-CheckedRefinement refine_checked(const DmpSet& set, const Metric& initial, const MetricCost& cost,
+CheckedRefinement refine_checked(const DmpSet& set, const RecordedMetric& initial, const MetricCost& cost,
                                  const RefineOptions& options, bool nested, const SearchProgress& progress = {},
                                  const std::function<void()>& checking = {});
 

@@ -77,7 +77,7 @@ std::vector<double> searched_boundaries(const LeaveOneOut& loo, const Metric& me
   return out;
 }
 
-SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptions& options) {
+SegmentResult segment(const DmpSet& set, const RecordedMetric& input, const SegmentOptions& options) {
   if (input.query_names != set.query_names) throw UsageError("the metric's query names differ from the DMP set's");
   SegmentResult result;
   // What the pieces are compared by (eq. 5, comparison_matrices): each current
@@ -90,7 +90,7 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
       if (chosen[k])
         scaling[k] = scaling_matrix(set, input.pieces[k].t_begin, input.pieces[k].t_end, input.duration, input.bindings);
   }
-  Metric current = input;
+  Metric current = input;  // the record is written at the end
   // eq. 5 between the current pieces; with `flags`, 0 beside a piece whose metric
   // means nothing (no preference).
   auto distances = [&](bool flags) {
@@ -132,6 +132,18 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
   if (keep_chosen) keep = standardized_by_choice(input);
   check_keep_flags(keep, input.pieces.size());
 
+  // One leave-one-out for the relearning's costs, the held-out merges, the boundary
+  // search and its test (its rollouts do not depend on the layout), made when one of
+  // them runs; and one cost of any other kind (a task, a command: they score whole
+  // metrics, whatever their pieces), made at the first relearning.
+  std::optional<LeaveOneOut> loo_store;
+  auto layout_loo = [&]() -> const LeaveOneOut& {
+    if (!loo_store)
+      loo_store.emplace(set, loo_rollouts(set, loo_nodes(current.duration), current.bindings), current.duration);
+    return *loo_store;
+  };
+  std::unique_ptr<MetricCost> layout_free_cost;
+
   // Pieces learned again over their current ranges (metric-init, the piece alone; see
   // init_metric_around), then the chosen refinement of the whole metric, the others
   // starting where they are.
@@ -140,7 +152,7 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
     for (std::size_t k : pieces) {
       const double a = current.pieces[k].t_begin, b = current.pieces[k].t_end;
       std::size_t at = 0;
-      const Metric fresh = init_metric_around(set, a, b, end, init, at);
+      const RecordedMetric fresh = init_metric_around(set, a, b, end, init, at);
       const auto rho = current.pieces[k].rho;
       current.pieces[k] = fresh.pieces[at];
       current.pieces[k].rho = rho;
@@ -155,14 +167,19 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
         keep[k] = chosen_standardized;
       }
     }
-    const std::unique_ptr<MetricCost> cost = make_cost(options.cost, set, current);
+    // The leave-one-out cost is per piece: prepared again for the current layout, on
+    // the one leave-one-out.
+    std::optional<LooCost> loo_cost;
+    if (options.cost.leave_one_out())
+      loo_cost.emplace(layout_loo(), current);
+    else if (!layout_free_cost)
+      layout_free_cost = make_cost(options.cost, set, current);
+    const MetricCost* cost = loo_cost ? static_cast<const MetricCost*>(&*loo_cost) : layout_free_cost.get();
     RefineOptions refine = options.refine;
     refine.keep = keep;
     refine.keep_chosen_standardized = false;  // the record no longer matches the pieces
     if (refine.keep.empty()) refine.keep.assign(current.pieces.size(), false);
-    const Json record = current.record;
-    current = refine_metric(current, *cost, refine).metric;
-    current.record = record;
+    current = refine_metric(RecordedMetric(current), *cost, refine).metric;
   };
 
   // Merges pieces `closest` and `closest + 1` (at eq. 5 distance `distance`), learning
@@ -237,14 +254,6 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
     if (!(d[closest] < result.threshold)) break;
     merge_at(closest, d[closest]);
   }
-  // One leave-one-out for the held-out merges, the boundary search and its test (it does
-  // not depend on the layout), made when one of them runs.
-  std::optional<LeaveOneOut> loo_store;
-  auto layout_loo = [&]() -> const LeaveOneOut& {
-    if (!loo_store)
-      loo_store.emplace(set, loo_rollouts(set, loo_nodes(current.duration), current.bindings), current.duration);
-    return *loo_store;
-  };
   if (options.heldout_merge && options.relearn && options.cost.leave_one_out() && current.pieces.size() > 1) {
     // Held-out merges: each adjacent pair merged and learned again, and the merge
     // taken unless the merged layout's held-out RMSE is higher both significantly (a
@@ -413,12 +422,11 @@ SegmentResult segment(const DmpSet& set, const Metric& input, const SegmentOptio
   }
   record["relearn"] = options.relearn;
   if (!input.record.empty()) record["input"] = input.record;
-  current.record = record;
-  result.metric = current;
+  result.metric = RecordedMetric(current, record);
   return result;
 }
 
-void relearn_as_made(const Metric& metric, MetricInitOptions& init) {
+void relearn_as_made(const RecordedMetric& metric, MetricInitOptions& init) {
   if (const auto rule = bandwidth_rule_of(metric)) {
     init.bandwidth = rule->first;
     init.alpha = rule->second;

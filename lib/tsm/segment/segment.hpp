@@ -73,7 +73,7 @@ struct SegmentOptions {
 // segment's relearning follows the rules the input metric was made with (its record:
 // bandwidth_rule_of, kernel_rule_of, matrix_rule_of) into `init`; a rule the record
 // does not name stays as `init` has it.
-void relearn_as_made(const Metric& metric, MetricInitOptions& init);
+void relearn_as_made(const RecordedMetric& metric, MetricInitOptions& init);
 
 struct Merge {
   std::size_t left = 0;              // index of the left segment at the time of merging
@@ -92,7 +92,7 @@ struct HeldoutTrial {
 };
 
 struct SegmentResult {
-  Metric metric;                     // one piece per segment, with the record
+  RecordedMetric metric;             // one piece per segment, with the record (the input's inside)
   double threshold = 0;
   std::string threshold_rule;        // "given", "default", "widest gap", "fallback 0.1"
   std::vector<double> input_distances;  // eq. 5 as it is, before any flag
@@ -129,7 +129,7 @@ std::vector<bool> meaningless_pieces(const DmpSet& set, const Metric& metric);
 // at most a third of either piece away. Returns the boundaries (one per pair of pieces).
 std::vector<double> searched_boundaries(const LeaveOneOut& loo, const Metric& metric);
 
-SegmentResult segment(const DmpSet& set, const Metric& metric, const SegmentOptions& options);
+SegmentResult segment(const DmpSet& set, const RecordedMetric& metric, const SegmentOptions& options);
 
 // segment --log: one CSV row per decision, in the order made. Columns: step (the merge
 // or round it belongs to, from 1), kind (threshold: merged below the threshold;

@@ -94,8 +94,8 @@ std::vector<GeneratedDemo> ObstacleReachTask::demonstrations(std::uint64_t seed)
   return out;
 }
 
-Json ObstacleReachTask::run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
-                            Trajectory* joints, const QuerySchedule* schedule) const {
+TaskReport ObstacleReachTask::run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
+                                  Trajectory* joints, const QuerySchedule* schedule) const {
   if (schedule) throw UsageError("the obstacle-reach task takes no query schedule: its situation does not change during execution");
   if (query.size() != 2)
     throw UsageError("the obstacle-reach query is (h, v): expected 2 values, got " + std::to_string(query.size()));
@@ -130,17 +130,15 @@ Json ObstacleReachTask::run(const Trajectory& trajectory, const Eigen::VectorXd&
   const double speed_error = std::fabs(speed - query(1));
   const bool collision = clearance <= 0;
   const bool success = !collision && e.ik_failures == 0 && e.velocity_violations == 0;
-  Json report = report_header(type(), query);
-  report["cost"] = reach_error + speed_error + (success ? 0.0 : 1.0);
-  report["success"] = success;
-  Json measures = Json::object();
-  measures["min_clearance"] = clearance;
-  measures["collision"] = collision;
-  measures["reach_error"] = reach_error;
-  measures["speed"] = speed;
-  measures["speed_error"] = speed_error;
-  add_execution_measures(e, measures);
-  report["measures"] = measures;
+  TaskReport report(type(), query);
+  report.cost = reach_error + speed_error + (success ? 0.0 : 1.0);
+  report.success = success;
+  report.add("min_clearance", clearance);
+  report.add("collision", collision);
+  report.add("reach_error", reach_error);
+  report.add("speed", speed);
+  report.add("speed_error", speed_error);
+  add_execution_measures(e, report);
   if (joints) *joints = e.joints;
   return report;
 }

@@ -48,8 +48,8 @@ class ObstacleReachTask : public SimulatedTask {
   std::vector<GeneratedDemo> demonstrations(std::uint64_t seed) const override;
   std::vector<std::pair<double, double>> query_range() const override;
   Trajectory truth(const Eigen::VectorXd& query) const override;
-  Json run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
-           Trajectory* joints = nullptr, const QuerySchedule* schedule = nullptr) const override;
+  TaskReport run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
+                 Trajectory* joints = nullptr, const QuerySchedule* schedule = nullptr) const override;
 };
 
 }  // namespace tsm

@@ -65,8 +65,8 @@ std::vector<GeneratedDemo> PaperSyntheticTask::demonstrations(std::uint64_t /*se
   return out;
 }
 
-Json PaperSyntheticTask::run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
-                             Trajectory* joints, const QuerySchedule* schedule) const {
+TaskReport PaperSyntheticTask::run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
+                                   Trajectory* joints, const QuerySchedule* schedule) const {
   if (schedule) throw UsageError("the paper-synthetic task takes no query schedule: its situation does not change during execution");
   if (joints) throw UsageError("the paper-synthetic task has no robot: it has no joint trajectory");
   if (query.size() != 2)
@@ -87,11 +87,15 @@ Json PaperSyntheticTask::run(const Trajectory& trajectory, const Eigen::VectorXd
       ++n_late;
     }
   }
-  auto rms = [](double sum, Eigen::Index n) { return n > 0 ? Json(std::sqrt(sum / static_cast<double>(n))) : Json(nullptr); };
-  Json report = report_header(type(), query);
-  report["cost"] = std::sqrt(all / static_cast<double>(trajectory.samples()));
-  report["success"] = true;
-  report["measures"] = Json{{"rmse", report["cost"]}, {"rmse_t_le_3", rms(early, n_early)}, {"rmse_t_gt_3", rms(late, n_late)}};
+  auto rms = [](double sum, Eigen::Index n) {
+    return n > 0 ? TaskReport::Value(std::sqrt(sum / static_cast<double>(n))) : TaskReport::Value();
+  };
+  TaskReport report(type(), query);
+  report.cost = std::sqrt(all / static_cast<double>(trajectory.samples()));
+  report.success = true;
+  report.add("rmse", report.cost);
+  report.add("rmse_t_le_3", rms(early, n_early));
+  report.add("rmse_t_gt_3", rms(late, n_late));
   return report;
 }
 

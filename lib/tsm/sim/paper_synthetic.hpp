@@ -32,8 +32,8 @@ class PaperSyntheticTask : public SimulatedTask {
   // Scores a trajectory against the formula at its own sample times: cost = RMSE,
   // with the RMSE before and after the reach starts (t <= 3 and t > 3). There is
   // nothing to collide with here, so success is always true.
-  Json run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
-           Trajectory* joints = nullptr, const QuerySchedule* schedule = nullptr) const override;
+  TaskReport run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
+                 Trajectory* joints = nullptr, const QuerySchedule* schedule = nullptr) const override;
 
   static double value(double t, double h, double v);
   Eigen::VectorXd times() const;  // 0, dt, 2 dt, ..., duration

@@ -133,8 +133,8 @@ std::vector<GeneratedDemo> PourTask::demonstrations(std::uint64_t /*seed: noise-
   return out;
 }
 
-Json PourTask::run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
-                   Trajectory* joints, const QuerySchedule* schedule) const {
+TaskReport PourTask::run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
+                         Trajectory* joints, const QuerySchedule* schedule) const {
   if (query.size() != 2) throw UsageError("the pour query is (x, y): expected 2 values, got " + std::to_string(query.size()));
   const auto tilt_it = std::find(trajectory.dof_names.begin(), trajectory.dof_names.end(), "tilt");
   if (tilt_it == trajectory.dof_names.end())
@@ -159,16 +159,14 @@ Json PourTask::run(const Trajectory& trajectory, const Eigen::VectorXd& query, c
   const double poured_error = std::fabs(poured - amount);
   const bool robot_ok = e.ik_failures == 0 && e.velocity_violations == 0;
   const bool success = robot_ok && spilled < 0.1 && poured_error < 0.1;
-  Json report = report_header(type(), query);
-  report["cost"] = spilled + poured_error + (robot_ok ? 0.0 : 1.0);
-  report["success"] = success;
-  Json measures = Json::object();
-  measures["spilled_fraction"] = spilled;
-  measures["poured_fraction"] = poured;
-  measures["left_in_cup_fraction"] = state.volume / v0;
-  measures["poured_error"] = poured_error;
-  add_execution_measures(e, measures);
-  report["measures"] = measures;
+  TaskReport report(type(), query);
+  report.cost = spilled + poured_error + (robot_ok ? 0.0 : 1.0);
+  report.success = success;
+  report.add("spilled_fraction", spilled);
+  report.add("poured_fraction", poured);
+  report.add("left_in_cup_fraction", state.volume / v0);
+  report.add("poured_error", poured_error);
+  add_execution_measures(e, report);
   if (joints) *joints = e.joints;
   return report;
 }

@@ -44,8 +44,8 @@ class PourTask : public SimulatedTask {
   std::vector<GeneratedDemo> demonstrations(std::uint64_t seed) const override;
   std::vector<std::pair<double, double>> query_range() const override;
   Trajectory truth(const Eigen::VectorXd& query) const override;
-  Json run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
-           Trajectory* joints = nullptr, const QuerySchedule* schedule = nullptr) const override;
+  TaskReport run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
+                 Trajectory* joints = nullptr, const QuerySchedule* schedule = nullptr) const override;
 
   struct PourState {
     double volume = 0, poured = 0, spilled = 0;

@@ -58,20 +58,18 @@ std::vector<GeneratedDemo> ReachTask::demonstrations(std::uint64_t /*seed: noise
   return out;
 }
 
-Json ReachTask::run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
-                    Trajectory* joints, const QuerySchedule* schedule) const {
+TaskReport ReachTask::run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
+                          Trajectory* joints, const QuerySchedule* schedule) const {
   if (schedule) throw UsageError("the reach task takes no query schedule: its situation does not change during execution");
   if (query.size() != 3) throw UsageError("the reach query is (x, y, z): expected 3 values, got " + std::to_string(query.size()));
   const Execution e = execute_flange(trajectory, file, lwr::home());
   const double error = (e.final_position - query.head<3>()).norm();
   const bool success = e.ik_failures == 0 && e.velocity_violations == 0 && error <= tolerance;
-  Json report = report_header(type(), query);
-  report["cost"] = error + (success ? 0.0 : 1.0);
-  report["success"] = success;
-  Json measures = Json::object();
-  measures["final_error"] = error;
-  add_execution_measures(e, measures);
-  report["measures"] = measures;
+  TaskReport report(type(), query);
+  report.cost = error + (success ? 0.0 : 1.0);
+  report.success = success;
+  report.add("final_error", error);
+  add_execution_measures(e, report);
   if (joints) *joints = e.joints;
   return report;
 }

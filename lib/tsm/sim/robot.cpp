@@ -43,11 +43,11 @@ Execution execute_flange(const Trajectory& trajectory, const std::string& file, 
   return out;
 }
 
-void add_execution_measures(const Execution& e, Json& measures) {
-  measures["ik_failures"] = e.ik_failures;
-  measures["max_ik_residual"] = e.max_ik_residual;
-  measures["velocity_violations"] = e.velocity_violations;
-  measures["max_joint_speed_ratio"] = e.max_speed_ratio;
+void add_execution_measures(const Execution& e, TaskReport& report) {
+  report.add("ik_failures", e.ik_failures);
+  report.add("max_ik_residual", e.max_ik_residual);
+  report.add("velocity_violations", e.velocity_violations);
+  report.add("max_joint_speed_ratio", e.max_speed_ratio);
 }
 
 double minimum_jerk(double a, double b, double s) {

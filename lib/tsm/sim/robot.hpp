@@ -5,9 +5,9 @@
 // the home pose) so the arm stays on one branch, then the checks every robot task
 // shares: IK failures, joint velocity limits (finite differences between samples).
 // Position limits hold by construction (the IK clamps to them).
-#include "tsm/io/document.hpp"
-#include "tsm/io/trajectory_csv.hpp"
+#include "tsm/base/trajectory.hpp"
 #include "tsm/sim/lwr.hpp"
+#include "tsm/sim/report.hpp"
 
 namespace tsm {
 
@@ -25,7 +25,7 @@ struct Execution {
 Execution execute_flange(const Trajectory& trajectory, const std::string& file, const lwr::Joints& start);
 
 // The measures every robot report carries.
-void add_execution_measures(const Execution& execution, Json& measures);
+void add_execution_measures(const Execution& execution, TaskReport& report);
 
 // Minimum-jerk interpolation from a to b over s in [0, 1]: a + (b - a)(10 s^3 - 15 s^4 + 6 s^5).
 double minimum_jerk(double a, double b, double s);

@@ -12,10 +12,11 @@
 
 #include <Eigen/Core>
 
+#include "tsm/base/query_schedule.hpp"
+#include "tsm/base/trajectory.hpp"
 #include "tsm/io/dataset.hpp"
 #include "tsm/io/document.hpp"
-#include "tsm/io/query_schedule.hpp"
-#include "tsm/io/trajectory_csv.hpp"
+#include "tsm/sim/report.hpp"
 
 namespace tsm {
 
@@ -36,14 +37,13 @@ class SimulatedTask {
   virtual std::vector<std::pair<double, double>> query_range() const = 0;
   // The oracle's trajectory for `query` (UsageError for a query of the wrong length).
   virtual Trajectory truth(const Eigen::VectorXd& query) const = 0;
-  // Executes `trajectory` in the situation `query` and scores it: a report with a
-  // scalar `cost` (lower is better), `success`, and the task's own measures; with
+  // Executes `trajectory` in the situation `query` and scores it: its report; with
   // `joints`, the robot's joint trajectory too (UsageError for a task without a
   // robot). With `schedule`, the situation changes during execution (the tasks that
   // allow it; UsageError otherwise). InputError naming `file` for a trajectory that
   // does not fit the task.
-  virtual Json run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
-                   Trajectory* joints = nullptr, const QuerySchedule* schedule = nullptr) const = 0;
+  virtual TaskReport run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
+                         Trajectory* joints = nullptr, const QuerySchedule* schedule = nullptr) const = 0;
 
   // The oracle's demonstration at `query`: id from the query names and values
   // ("h3-v1"), CSV file "ID.csv", trajectory truth(query).

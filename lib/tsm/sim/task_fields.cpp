@@ -37,13 +37,4 @@ Eigen::VectorXd sample_times(double duration, double step) {
   return t;
 }
 
-Json report_header(const std::string& task, const Eigen::VectorXd& query) {
-  Json report = Json::object();
-  report["format"] = "tsm-report";
-  report["version"] = 1;
-  report["task"] = task;
-  report["query"] = std::vector<double>(query.data(), query.data() + query.size());
-  return report;
-}
-
 }  // namespace tsm

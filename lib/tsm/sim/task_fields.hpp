@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
-// What the task readers and reports share: checked fields of a task file and the
-// report's header.
+// What the task readers share: checked fields of a task file.
 #include <string>
 #include <utility>
 #include <vector>
@@ -21,7 +20,5 @@ std::pair<double, double> span(const std::vector<double>& values);
 // shorter final step when duration is not a whole number of steps).
 Eigen::VectorXd sample_times(double duration, double step);
 
-// The report's format, version, task and query; the task adds cost, success, measures.
-Json report_header(const std::string& task, const Eigen::VectorXd& query);
 
 }  // namespace tsm

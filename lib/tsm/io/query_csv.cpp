@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-#include "tsm/io/query_schedule.hpp"
+#include "tsm/io/query_csv.hpp"
 
 #include <algorithm>
 
@@ -8,12 +8,6 @@
 #include "tsm/io/trajectory_csv.hpp"
 
 namespace tsm {
-
-const Eigen::VectorXd& QuerySchedule::at(double t, const Eigen::VectorXd& initial) const {
-  const Eigen::VectorXd* current = &initial;
-  for (std::size_t k = 0; k < times.size() && times[k] <= t; ++k) current = &queries[k];
-  return *current;
-}
 
 namespace {
 // The column of each query name in `table` (any order), its rows as queries; `first`

@@ -4,7 +4,7 @@
 
 #include "support/temp_dir.hpp"
 #include "tsm/base/errors.hpp"
-#include "tsm/io/query_schedule.hpp"
+#include "tsm/io/query_csv.hpp"
 
 namespace {
 const std::vector<std::string> kNames{"x", "y"};

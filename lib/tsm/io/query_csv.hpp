@@ -1,22 +1,15 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
-// A query schedule: step changes of the query during execution (the target cup is
-// moved while pouring). From times[k] on, the query is queries[k]; times strictly
-// increasing. The CSV has the columns `t` and the query names (in any order).
+// The query CSVs: a query schedule (base/query_schedule.hpp) has the columns `t` and
+// the query names (in any order); a list of situations has the query names only.
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "tsm/base/query_schedule.hpp"
+
 namespace tsm {
-
-struct QuerySchedule {
-  std::vector<double> times;
-  std::vector<Eigen::VectorXd> queries;
-
-  // The query in force at time t: the last row at or before t, else `initial`.
-  const Eigen::VectorXd& at(double t, const Eigen::VectorXd& initial) const;
-};
 
 QuerySchedule read_query_schedule(const std::string& path, const std::vector<std::string>& query_names);
 

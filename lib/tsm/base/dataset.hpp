@@ -1,0 +1,28 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+// A set of demonstrations: each a trajectory and the query that describes its
+// situation. The manifest that names them on disk is io/dataset.hpp's; this type
+// knows no file format.
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "tsm/base/trajectory.hpp"
+
+namespace tsm {
+
+struct Demonstration {
+  std::string id;
+  Eigen::VectorXd query;
+  std::string trajectory_path;  // where it was read from (the manifest's, resolved against its folder)
+  Trajectory trajectory;
+};
+
+struct Dataset {
+  std::vector<std::string> query_names;
+  std::vector<std::string> dof_names;  // the same for every demonstration
+  std::vector<Demonstration> demos;
+};
+
+}  // namespace tsm
