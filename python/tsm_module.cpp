@@ -22,7 +22,7 @@
 #include "tsm/io/trajectory_csv.hpp"
 #include "tsm/refine/costs.hpp"
 #include "tsm/refine/refine.hpp"
-#include "tsm/metric/mds.hpp"
+#include "tsm/metric/metric_init.hpp"
 #include "tsm/segment/boundaries.hpp"
 #include "tsm/segment/segment.hpp"
 #include "tsm/sim/report_io.hpp"

@@ -38,7 +38,7 @@ add_executable(tsm_unit_tests
   metric/test_weights.cpp
   metric/test_bindings.cpp
   metric/test_bandwidth.cpp
-  metric/test_mds.cpp
+  metric/test_metric_init.cpp
   blend/test_blender.cpp
   blend/test_edge_cases.cpp
   metric/test_leave_one_out.cpp

@@ -9,7 +9,7 @@
 #include "tsm/io/text.hpp"
 #include "tsm/metric/metric_io.hpp"
 #include "tsm/metric/bindings.hpp"
-#include "tsm/metric/mds.hpp"
+#include "tsm/metric/metric_init.hpp"
 #include "tsm/segment/boundaries.hpp"
 
 namespace {

@@ -10,7 +10,7 @@
 #include <Eigen/Core>
 
 #include "tsm/io/output.hpp"
-#include "tsm/metric/mds.hpp"
+#include "tsm/metric/metric_init.hpp"
 
 namespace tsm::tool {
 

@@ -31,7 +31,7 @@ set(TSM_SOURCES_dmp
   dmp/normalized_rollouts.cpp)
 set(TSM_SOURCES_metric
   metric/metric.cpp metric/metric_io.cpp metric/weights.cpp metric/bindings.cpp metric/bandwidth.cpp metric/leave_one_out.cpp
-  metric/mds.cpp)
+  metric/metric_init.cpp)
 set(TSM_SOURCES_blend blend/blender.cpp blend/blend.cpp blend/stream.cpp)
 set(TSM_SOURCES_sim
   sim/task.cpp sim/paper_synthetic.cpp sim/task_fields.cpp sim/lwr.cpp sim/robot.cpp sim/reach.cpp

@@ -10,7 +10,7 @@
 #include "support/alloc_counter.hpp"
 #include "support/paper_fixture.hpp"
 #include "tsm/blend/blend.hpp"
-#include "tsm/metric/mds.hpp"
+#include "tsm/metric/metric_init.hpp"
 
 namespace {
 

@@ -9,7 +9,7 @@
 #include "tsm/blend/blend.hpp"
 #include "tsm/dmp/rollout.hpp"
 #include "tsm/base/errors.hpp"
-#include "tsm/metric/mds.hpp"
+#include "tsm/metric/metric_init.hpp"
 
 namespace {
 tsm::DmpSet random_set(std::mt19937_64& rng, int demos, int dofs, int queries, bool same_duration) {

@@ -25,7 +25,7 @@ FORMAT_AWARE = {
     "tsm/dmp/dmp_set_io.hpp": "the DMP set file",
     "tsm/metric/metric_io.hpp": "the metric file, and the metric with its record",
     "tsm/metric/bandwidth.hpp": "reads the rules a metric was made with from its record",
-    "tsm/metric/mds.hpp": "metric-init: returns the metric with its record",
+    "tsm/metric/metric_init.hpp": "metric-init: returns the metric with its record",
     "tsm/refine/refine.hpp": "metric-refine: writes the record",
     "tsm/segment/segment.hpp": "segment: writes the record",
     "tsm/sim/report_io.hpp": "the task report file",

@@ -9,7 +9,7 @@
 #include "tsm/base/errors.hpp"
 #include "tsm/metric/bindings.hpp"
 #include "tsm/metric/leave_one_out.hpp"
-#include "tsm/metric/mds.hpp"
+#include "tsm/metric/metric_init.hpp"
 
 namespace {
 // A LASA-like set: planar strokes of 1 s from a start point (the query, x0 y0) to

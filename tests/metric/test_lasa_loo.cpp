@@ -25,7 +25,7 @@
 #include "tsm/io/dataset.hpp"
 #include "tsm/metric/bindings.hpp"
 #include "tsm/metric/leave_one_out.hpp"
-#include "tsm/metric/mds.hpp"
+#include "tsm/metric/metric_init.hpp"
 #include "tsm/metric/weights.hpp"
 #include "tsm/base/stats.hpp"
 

@@ -12,7 +12,7 @@
 #include "tsm/refine/refine.hpp"
 #include "tsm/metric/bindings.hpp"
 #include "tsm/metric/leave_one_out.hpp"
-#include "tsm/metric/mds.hpp"
+#include "tsm/metric/metric_init.hpp"
 #include "tsm/sim/paper_synthetic.hpp"
 
 namespace {

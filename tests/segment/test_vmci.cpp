@@ -34,7 +34,7 @@
 #include "tsm/dmp/fit.hpp"
 #include "tsm/io/document.hpp"
 #include "tsm/io/recording_import.hpp"
-#include "tsm/metric/mds.hpp"
+#include "tsm/metric/metric_init.hpp"
 #include "tsm/segment/boundaries.hpp"
 
 namespace {

@@ -3,7 +3,7 @@
 // The paper's simulated demonstrations fitted with the default DMP formulation:
 // the common input of metric, blend and learning tests.
 #include "tsm/dmp/fit.hpp"
-#include "tsm/metric/mds.hpp"
+#include "tsm/metric/metric_init.hpp"
 #include "tsm/sim/paper_synthetic.hpp"
 
 namespace tsm::test {

@@ -8,7 +8,7 @@
 #include "tsm/dmp/dmp_set_io.hpp"
 #include "tsm/refine/costs.hpp"
 #include "tsm/refine/refine.hpp"
-#include "tsm/metric/mds.hpp"
+#include "tsm/metric/metric_init.hpp"
 #include "tsm/segment/segment.hpp"
 #include "tsm/sim/task.hpp"
 

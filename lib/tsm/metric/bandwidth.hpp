@@ -35,7 +35,7 @@ std::optional<BandwidthRule> bandwidth_rule_from_name(const std::string& name);
 double nearest_bandwidth(const Eigen::MatrixXd& queries, const Eigen::MatrixXd& M, double distinct);
 
 // The matrix of a piece: the one multidimensional scaling learns, or the isotropic
-// one in standardized query units (mds.hpp).
+// one in standardized query units (metric_init.hpp).
 enum class MetricShape { mds, standardized };
 std::string matrix_name(MetricShape shape);  // "mds" or "standardized"
 

@@ -46,7 +46,7 @@
 
 #include "tsm/refine/costs.hpp"
 #include "tsm/refine/refine.hpp"
-#include "tsm/metric/mds.hpp"
+#include "tsm/metric/metric_init.hpp"
 
 namespace tsm {
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-#include "tsm/metric/mds.hpp"
+#include "tsm/metric/metric_init.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -7,7 +7,7 @@
 #include "support/paper_fixture.hpp"
 #include "tsm/dmp/fit.hpp"
 #include "tsm/base/errors.hpp"
-#include "tsm/metric/mds.hpp"
+#include "tsm/metric/metric_init.hpp"
 
 namespace {
 // Demonstrations whose trajectories are linear in the query, y_i(t) = b(t) + sum_a A_da q_ia g_a(t)
