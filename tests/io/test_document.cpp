@@ -36,10 +36,26 @@ TEST_CASE("JSON values and the line each starts on", "[io][document]") {
   CHECK(doc.root["b"][2].get<bool>());
   CHECK(doc.root["c"]["d"].get<std::string>() == "x\xc3\xa9\n");
   CHECK(doc.root["e"].is_null());
-  CHECK(doc.line_of("/a") == 2);
-  CHECK(doc.line_of("/b/2") == 4);
-  CHECK(doc.line_of("/c/d") == 5);
-  CHECK(doc.line_of("/c/d/missing") == 5);  // falls back to the nearest ancestor
+  CHECK(doc.line_of(doc.root) == 1);
+  CHECK(doc.line_of(doc.root.at("a")) == 2);
+  CHECK(doc.line_of(doc.root.at("b").at(2)) == 4);
+  CHECK(doc.line_of(doc.root.at("c").at("d")) == 5);
+  // Names, for messages, found by their address in the tree.
+  CHECK(doc.name_of(doc.root).empty());
+  CHECK(doc.name_of(doc.root.at("b").at(2)) == "b[2]");
+  CHECK(doc.name_of(doc.root.at("c").at("d")) == "c.d");
+  const tsm::Json elsewhere = 1;
+  CHECK(doc.line_of(elsewhere) == 0);  // not a value of this document
+  CHECK(doc.name_of(elsewhere).empty());
+}
+
+TEST_CASE("a document moved keeps its lines: they hang on the values, not on where the document is", "[io][document]") {
+  Document doc = tsm::parse_yaml_document("a:\n  - 1\n  - {b: 2}\n", "m.yaml");
+  const Document moved = std::move(doc);
+  CHECK(moved.line_of(moved.root) == 1);
+  CHECK(moved.line_of(moved.root.at("a").at(1).at("b")) == 3);
+  CHECK(moved.name_of(moved.root.at("a").at(1).at("b")) == "a[1].b");
+  CHECK(moved.line_of(moved.root.at("a").at(0)) == 2);
 }
 
 TEST_CASE("a list's scalars get their lines when first asked, and an error names the element's", "[io][document]") {
@@ -47,16 +63,16 @@ TEST_CASE("a list's scalars get their lines when first asked, and an error names
   // list scalar reads the text again recording everything.
   const std::string text = "{\"w\": [1,\n 2,\n 3,\n \"x\",\n 5],\n \"m\": [[1], [2,\n 3]]}";
   const Document doc = tsm::parse_json_document(text, "w.json");
-  CHECK(doc.lines.count("/w") == 1);
-  CHECK(doc.lines.count("/m/1") == 1);
-  CHECK(doc.lines.count("/w/3") == 0);
+  CHECK(doc.lines.count(&doc.root.at("w")) == 1);
+  CHECK(doc.lines.count(&doc.root.at("m").at(1)) == 1);
+  CHECK(doc.lines.count(&doc.root.at("w").at(3)) == 0);
   REQUIRE(doc.source);
   std::string message;
   CHECK(error_line([&] { Node::root(doc).at("w").numbers(); }, &message) == 4);
   CHECK(message.find("`w[3]`: expected a number, found a string") != std::string::npos);
   CHECK_FALSE(doc.source);  // read again once, now complete
-  CHECK(doc.line_of("/w/4") == 5);
-  CHECK(doc.line_of("/m/1/1") == 7);
+  CHECK(doc.line_of(doc.root.at("w").at(4)) == 5);
+  CHECK(doc.line_of(doc.root.at("m").at(1).at(1)) == 7);
   CHECK(Node::root(doc).at("m").at(1).numbers() == std::vector<double>{2, 3});
 }
 
@@ -109,8 +125,8 @@ TEST_CASE("YAML scalars follow the core schema, with lines", "[io][document]") {
   CHECK(doc.root["g"][0].get<double>() == 1000.0);
   CHECK(doc.root["g"][1].get<int>() == -4);
   CHECK(std::isinf(doc.root["h"].get<double>()));
-  CHECK(doc.line_of("/g/1") == 9);
-  CHECK(doc.line_of("/f") == 6);
+  CHECK(doc.line_of(doc.root.at("g").at(1)) == 9);
+  CHECK(doc.line_of(doc.root.at("f")) == 6);
 }
 
 namespace {

@@ -19,14 +19,80 @@ namespace tsm {
 
 namespace {
 
-std::string pointer_token(const std::string& key) {
-  std::string out;
-  for (char c : key) {
-    if (c == '~') out += "~0";
-    else if (c == '/') out += "~1";
-    else out += c;
+// The lines of a document's values in the order a parser meets them: preorder, the
+// order of the finished tree (ordered_json keeps insertion order, and duplicate keys
+// are refused). 0: no line known. With `list_scalars` false, the scalars inside lists
+// are not in it.
+struct LineOrder {
+  std::vector<int> lines;
+  bool list_scalars = true;
+};
+
+// Gives each value of `root` its line from `order` (the same tree, walked in preorder).
+void assign_lines(const Json& root, const LineOrder& order, Document& doc) {
+  std::size_t next = 0;
+  auto take = [&]() { return next < order.lines.size() ? order.lines[next++] : 0; };
+  doc.root_line = take();
+  // Iterative, as the parsers are: (container, index of the next child).
+  std::vector<std::pair<const Json*, std::size_t>> stack;
+  if (root.is_structured()) stack.emplace_back(&root, 0);
+  while (!stack.empty()) {
+    auto& [parent, index] = stack.back();
+    if (index >= parent->size()) {
+      stack.pop_back();
+      continue;
+    }
+    const Json* child;
+    if (parent->is_array()) {
+      child = &(*parent)[index];
+    } else {
+      auto it = parent->begin();
+      std::advance(it, static_cast<std::ptrdiff_t>(index));  // ordered_map: a vector underneath
+      child = &it.value();
+    }
+    ++index;
+    const bool structured = child->is_structured();
+    if (structured || order.list_scalars || !parent->is_array()) {
+      const int line = take();
+      if (line > 0) doc.lines[child] = line;
+    }
+    if (structured) stack.emplace_back(child, 0);
   }
-  return out;
+}
+
+// The chain of values from `root` down to `target` (both included), or empty when
+// `target` is not in the tree.
+std::vector<const Json*> path_to(const Json& root, const Json* target) {
+  std::vector<const Json*> path{&root};
+  if (&root == target) return path;
+  std::vector<std::pair<const Json*, std::size_t>> stack;
+  if (root.is_structured()) stack.emplace_back(&root, 0);
+  while (!stack.empty()) {
+    auto& [parent, index] = stack.back();
+    if (index >= parent->size()) {
+      stack.pop_back();
+      path.pop_back();
+      continue;
+    }
+    const Json* child;
+    if (parent->is_array()) {
+      child = &(*parent)[index];
+    } else {
+      auto it = parent->begin();
+      std::advance(it, static_cast<std::ptrdiff_t>(index));
+      child = &it.value();
+    }
+    ++index;
+    if (child == target) {
+      path.push_back(child);
+      return path;
+    }
+    if (child->is_structured()) {
+      path.push_back(child);
+      stack.emplace_back(child, 0);
+    }
+  }
+  return {};
 }
 
 std::string describe_type(const Json& v) {
@@ -83,7 +149,11 @@ class JsonParser {
  public:
   // `list_scalar_lines`: record the lines of scalars inside lists too (Document::lines).
   JsonParser(const std::string& text, Document& doc, bool list_scalar_lines)
-      : s_(text), doc_(doc), list_scalar_lines_(list_scalar_lines) {}
+      : s_(text), doc_(doc) {
+    order_.list_scalars = list_scalar_lines;
+  }
+
+  const LineOrder& order() const { return order_; }
 
   Json parse() {
     CountingIterator first(s_.data(), &count_), last(s_.data() + s_.size(), &count_);
@@ -107,9 +177,22 @@ class JsonParser {
   bool string(std::string& v) { return value(Json(std::move(v))); }
   bool binary(Json::binary_t&) { return value(Json()); }  // not produced by the JSON format
   bool start_object(std::size_t) { return open(Json::object()); }
-  bool start_array(std::size_t) { return open(Json::array()); }
+  bool start_array(std::size_t) {
+    open(Json::array());
+    if (buffers_.size() < stack_.size()) buffers_.resize(stack_.size());
+    return true;
+  }
   bool end_object() { return close(); }
-  bool end_array() { return close(); }
+  bool end_array() {
+    // The elements gathered in this depth's buffer (reused, so lists of any length
+    // cost no regrowth) move into the list at its exact size.
+    std::vector<Json>& buffer = buffers_[stack_.size() - 1];
+    Json::array_t& array = stack_.back().value->get_ref<Json::array_t&>();
+    array.reserve(buffer.size());
+    std::move(buffer.begin(), buffer.end(), std::back_inserter(array));
+    buffer.clear();
+    return close();
+  }
   bool key(std::string& k) {
     Json& object = *stack_.back().value;
     if (object.contains(k)) fail(count_.token_line, "duplicate key \"" + excerpt(k) + "\"");
@@ -142,35 +225,31 @@ class JsonParser {
  private:
   struct Frame {
     Json* value;
-    std::string pointer, key;
-    std::size_t index = 0;
+    std::string key;
   };
 
   [[noreturn]] void fail(int line, const std::string& message) {
     throw InputError(doc_.file, line, "JSON syntax error: " + message);
   }
 
-  // Where the next value goes, its pointer, and its line recorded.
+  // Where the next value goes, with its line recorded in order.
   Json* place(Json&& v) {
-    const bool container = v.is_object() || v.is_array();
     if (stack_.empty()) {
-      doc_.lines.emplace("", count_.token_line);
+      order_.lines.push_back(count_.token_line);
       root_ = std::move(v);
       return &root_;
     }
     Frame& top = stack_.back();
     if (top.value->is_object()) {
-      pointer_ = top.pointer + "/" + pointer_token(top.key);
-      doc_.lines.emplace(pointer_, count_.token_line);
-      return &((*top.value)[top.key] = std::move(v));
+      order_.lines.push_back(count_.token_line);
+      return &((*top.value)[std::move(top.key)] = std::move(v));
     }
-    const std::size_t index = top.index++;
-    if (container || list_scalar_lines_) {  // (a list's scalars need no pointer unless asked for their lines)
-      pointer_ = top.pointer + "/" + std::to_string(index);
-      doc_.lines.emplace(pointer_, count_.token_line);
-    }
-    top.value->push_back(std::move(v));
-    return &top.value->back();
+    if (order_.list_scalars || v.is_structured()) order_.lines.push_back(count_.token_line);
+    // (Into this depth's buffer, whose end the list gets: a container open here keeps
+    // its place, since nothing joins this buffer until it closes.)
+    std::vector<Json>& buffer = buffers_[stack_.size() - 1];
+    buffer.push_back(std::move(v));
+    return &buffer.back();
   }
   bool value(Json&& v) {
     place(std::move(v));
@@ -178,9 +257,8 @@ class JsonParser {
   }
   bool open(Json&& v) {
     if (stack_.size() >= 512) fail(count_.token_line, "nesting deeper than 512 levels");
-    const bool root = stack_.empty();
     Json* at = place(std::move(v));
-    stack_.push_back({at, root ? std::string() : pointer_, {}, 0});
+    stack_.push_back({at, {}});
     return true;
   }
   bool close() {
@@ -190,11 +268,11 @@ class JsonParser {
 
   const std::string& s_;
   Document& doc_;
-  bool list_scalar_lines_ = true;
+  LineOrder order_;
   LineCount count_;
   Json root_;
   std::vector<Frame> stack_;
-  std::string pointer_;
+  std::vector<std::vector<Json>> buffers_;  // per depth: the elements of the list open there
 };
 
 
@@ -291,9 +369,9 @@ std::size_t expanded_size(const YAML::Node& node, std::map<int, std::size_t>& si
   return total;
 }
 
-Json from_yaml(const YAML::Node& node, const std::string& pointer, Document& doc, int depth) {
+Json from_yaml(const YAML::Node& node, LineOrder& order, Document& doc, int depth) {
   if (depth > 512) throw InputError(doc.file, node.Mark().line + 1, "nesting deeper than 512 levels");
-  if (node.Mark().line >= 0) doc.lines.emplace(pointer, node.Mark().line + 1);
+  order.lines.push_back(node.Mark().line >= 0 ? node.Mark().line + 1 : 0);
   switch (node.Type()) {
     case YAML::NodeType::Null:
     case YAML::NodeType::Undefined:
@@ -303,7 +381,7 @@ Json from_yaml(const YAML::Node& node, const std::string& pointer, Document& doc
     case YAML::NodeType::Sequence: {
       Json out = Json::array();
       for (std::size_t k = 0; k < node.size(); ++k)
-        out.push_back(from_yaml(node[k], pointer + "/" + std::to_string(k), doc, depth + 1));
+        out.push_back(from_yaml(node[k], order, doc, depth + 1));
       return out;
     }
     case YAML::NodeType::Map: {
@@ -314,7 +392,7 @@ Json from_yaml(const YAML::Node& node, const std::string& pointer, Document& doc
         const std::string key = kv.first.Scalar();
         if (out.contains(key))
           throw InputError(doc.file, kv.first.Mark().line + 1, "duplicate key \"" + excerpt(key) + "\"");
-        out[key] = from_yaml(kv.second, pointer + "/" + pointer_token(key), doc, depth + 1);
+        out[key] = from_yaml(kv.second, order, doc, depth + 1);
       }
       return out;
     }
@@ -412,32 +490,63 @@ void append_json(std::string& out, const Json& v, int indent) {
 
 }  // namespace
 
-int Document::line_of(const std::string& pointer) const {
-  if (source && !lines.count(pointer)) {
-    // A scalar inside a list, perhaps: read the text again, recording every line.
+int Document::line_of(const Json& value) const {
+  if (&value == &root) return root_line;
+  if (const auto it = lines.find(&value); it != lines.end()) return it->second;
+  if (source) {
+    // A scalar inside a list, perhaps: read the text again for every value's line.
     Document full;
     full.file = file;
     JsonParser parser(*source, full, true);
     parser.parse();
-    lines = std::move(full.lines);
+    Document& self = const_cast<Document&>(*this);  // only the mutable lines change
+    self.lines.clear();
+    assign_lines(root, parser.order(), self);
     source.reset();
+    if (const auto it = lines.find(&value); it != lines.end()) return it->second;
   }
-  std::string p = pointer;
-  while (true) {
-    const auto it = lines.find(p);
-    if (it != lines.end()) return it->second;
-    if (p.empty()) return 0;
-    p.erase(p.rfind('/'));
+  // No line of its own (a YAML value without a mark): its nearest ancestor's.
+  const std::vector<const Json*> path = path_to(root, &value);
+  for (auto it = path.rbegin(); it != path.rend(); ++it) {
+    if (*it == &root) return root_line;
+    if (const auto found = lines.find(*it); found != lines.end()) return found->second;
   }
+  return 0;
 }
 
-Document parse_json_document(const std::string& text, const std::string& file) {
+std::string Document::name_of(const Json& value) const {
+  const std::vector<const Json*> path = path_to(root, &value);
+  std::string name;
+  for (std::size_t k = 1; k < path.size(); ++k) {
+    const Json& parent = *path[k - 1];
+    if (parent.is_array()) {
+      name += "[" + std::to_string(path[k] - &parent[0]) + "]";
+    } else {
+      for (auto it = parent.begin(); it != parent.end(); ++it)
+        if (&it.value() == path[k]) {
+          name += (name.empty() ? "" : ".") + it.key();
+          break;
+        }
+    }
+  }
+  return name;
+}
+
+namespace {
+// The text is kept (moved, not copied) for the list scalars' lines, should one be asked.
+Document parse_json_text(std::shared_ptr<const std::string> text, const std::string& file) {
   Document doc;
   doc.file = file;
-  JsonParser parser(text, doc, false);
+  JsonParser parser(*text, doc, false);
   doc.root = parser.parse();
-  doc.source = std::make_shared<const std::string>(text);
+  assign_lines(doc.root, parser.order(), doc);
+  doc.source = std::move(text);
   return doc;
+}
+}  // namespace
+
+Document parse_json_document(const std::string& text, const std::string& file) {
+  return parse_json_text(std::make_shared<const std::string>(text), file);
 }
 
 Document parse_yaml_document(const std::string& text, const std::string& file) {
@@ -455,31 +564,32 @@ Document parse_yaml_document(const std::string& text, const std::string& file) {
     throw InputError(file, line,
                      "the document expands to more than " + std::to_string(kMaxYamlValues) +
                          " values (nested YAML aliases?); expected a data file of ordinary size");
-  doc.root = from_yaml(node, "", doc, 0);
+  LineOrder order;
+  doc.root = from_yaml(node, order, doc, 0);
+  assign_lines(doc.root, order, doc);
   return doc;
 }
 
 Document load_document(const std::string& path) {
-  const std::string text = read_text_file(path);
+  std::string text = read_text_file(path);
   bool json = ends_with(path, ".json");
   if (!json && !ends_with(path, ".yaml") && !ends_with(path, ".yml")) {
     const auto first = text.find_first_not_of(" \t\r\n");
     json = first != std::string::npos && (text[first] == '{' || text[first] == '[');
   }
-  Document doc = json ? parse_json_document(text, path) : parse_yaml_document(text, path);
+  Document doc = json ? parse_json_text(std::make_shared<const std::string>(std::move(text)), path)
+                      : parse_yaml_document(text, path);
   if (doc.root.is_null())
     throw InputError(path, 0, "empty document, expected a mapping with `format` and `version`");
   return doc;
 }
 
 // ---------------------------------------------------------------------------------
-Node::Node(const Document& doc, const Json& value, std::string pointer, std::string name)
-    : doc_(&doc), value_(&value), pointer_(std::move(pointer)), name_(std::move(name)) {}
-
-Node Node::root(const Document& doc) { return Node(doc, doc.root, "", ""); }
+Node Node::root(const Document& doc) { return Node(doc, doc.root); }
 
 void Node::fail(const std::string& message) const {
-  throw InputError(doc_->file, line(), name_.empty() ? message : "`" + excerpt(name_) + "`: " + message);
+  const std::string here = name();
+  throw InputError(doc_->file, line(), here.empty() ? message : "`" + excerpt(here) + "`: " + message);
 }
 
 bool Node::has(const std::string& key) const {
@@ -489,19 +599,17 @@ bool Node::has(const std::string& key) const {
 Node Node::at(const std::string& key) const {
   if (!value_->is_object()) fail("expected a mapping, found " + describe_type(*value_));
   const auto it = value_->find(key);
-  const std::string child = name_.empty() ? key : name_ + "." + key;
   if (it == value_->end()) {
-    throw InputError(doc_->file, line(),
-                     "missing field `" + child + "`");
+    const std::string here = name();
+    throw InputError(doc_->file, line(), "missing field `" + (here.empty() ? key : here + "." + key) + "`");
   }
-  return Node(*doc_, *it, pointer_ + "/" + pointer_token(key), child);
+  return Node(*doc_, *it);
 }
 
 Node Node::at(std::size_t index) const {
   if (!value_->is_array()) fail("expected a list, found " + describe_type(*value_));
   if (index >= value_->size()) fail("has no element " + std::to_string(index));
-  return Node(*doc_, (*value_)[index], pointer_ + "/" + std::to_string(index),
-              name_ + "[" + std::to_string(index) + "]");
+  return Node(*doc_, (*value_)[index]);
 }
 
 std::size_t Node::size() const {
@@ -546,7 +654,7 @@ bool Node::boolean() const {
 }
 
 std::vector<double> Node::numbers() const {
-  // Element nodes (their pointers and names) only for the one that is wrong.
+  // An element's node only for the one that is wrong.
   const std::size_t n = size();
   std::vector<double> out;
   out.reserve(n);

@@ -18,15 +18,28 @@ using Json = nlohmann::ordered_json;
 struct Document {
   std::string file;                              // the path, for messages
   Json root;
-  // JSON pointer -> 1-based line. A JSON document records every value but the
-  // scalars inside lists (a DMP set's numbers: 1.1 million entries for 5,000 DMPs,
-  // most of the parse); the first question about one of those re-reads `source`
-  // recording everything, so an error still names the element's own line.
-  mutable std::unordered_map<std::string, int> lines;
+  // The 1-based line each value starts on, by the value's address in `root` (the tree
+  // is not changed after parsing, and moving a Json moves its children by pointer, so
+  // the addresses below the root hold; the root's own line is root_line). A JSON
+  // document records every value but the scalars inside lists (a DMP set's numbers:
+  // 1.1 million values for 5,000 DMPs, most of the parse); the first question about
+  // one of those re-reads `source` recording everything, so an error still names the
+  // element's own line. Nothing here builds a string per value.
+  mutable std::unordered_map<const Json*, int> lines;
   mutable std::shared_ptr<const std::string> source;  // set while `lines` lacks list scalars
+  int root_line = 0;
 
-  // Line of the value at `pointer`, or of its nearest ancestor that has one.
-  int line_of(const std::string& pointer) const;
+  Document() = default;
+  Document(Document&&) = default;
+  Document& operator=(Document&&) = default;
+  Document(const Document&) = delete;  // a copy's values would have other addresses
+  Document& operator=(const Document&) = delete;
+
+  // Line of `value` (root or a value inside it), or of its nearest ancestor that has one.
+  int line_of(const Json& value) const;
+  // The field path of `value` for messages: demos[3].query ("" for the root). Found by
+  // a search of the tree, so only for messages.
+  std::string name_of(const Json& value) const;
 };
 
 // Loads a JSON or YAML file ("-" is stdin). `.json` files are parsed as JSON, `.yaml`
@@ -37,10 +50,11 @@ Document parse_json_document(const std::string& text, const std::string& file);
 Document parse_yaml_document(const std::string& text, const std::string& file);
 
 // Read access to a document value with errors that name the file, the line and
-// the field. Cheap to copy; refers into the Document, which must outlive it.
+// the field. Two pointers, cheap to copy; refers into the Document, which must outlive
+// it. Its name and line are looked up only when a message needs them.
 class Node {
  public:
-  Node(const Document& doc, const Json& value, std::string pointer, std::string name);
+  Node(const Document& doc, const Json& value) : doc_(&doc), value_(&value) {}
   static Node root(const Document& doc);
 
   bool has(const std::string& key) const;
@@ -59,8 +73,8 @@ class Node {
   bool is_object() const { return value_->is_object(); }
   bool is_array() const { return value_->is_array(); }
   const Json& json() const { return *value_; }
-  const std::string& name() const { return name_; }
-  int line() const { return doc_->line_of(pointer_); }
+  std::string name() const { return doc_->name_of(*value_); }  // e.g. demos[3].query
+  int line() const { return doc_->line_of(*value_); }
   const std::string& file() const { return doc_->file; }
 
   [[noreturn]] void fail(const std::string& message) const;
@@ -68,8 +82,6 @@ class Node {
  private:
   const Document* doc_;
   const Json* value_;
-  std::string pointer_;
-  std::string name_;  // e.g. demos[3].query, for messages
 };
 
 // Checks `format` and `version` of a document: an unknown format or a newer version

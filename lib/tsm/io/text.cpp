@@ -11,6 +11,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <vector>
 #include <iostream>
 #include <iterator>
 #include <sstream>
@@ -43,7 +44,12 @@ std::string read_text_file(const std::string& path) {
     throw InputError(path, 0, "is a folder, expected a file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, 0, std::string("cannot open: ") + std::strerror(errno));
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // In blocks (a DMP set of 5,000 demonstrations is 12 MB), not a character at a time;
+  // the same for a pipe or a device, whose size is not known ahead.
+  std::string text;
+  std::vector<char> block(1 << 16);
+  while (in.read(block.data(), static_cast<std::streamsize>(block.size())) || in.gcount() > 0)
+    text.append(block.data(), static_cast<std::size_t>(in.gcount()));
   if (in.bad()) throw InputError(path, 0, "read failed");
   return checked_encoding(std::move(text), path);
 }
