@@ -125,7 +125,9 @@ foreach(suite cli/test_errors cli/test_tools cli/test_demo_import cli/test_blend
               readme/test_readme)
   # The output-kind tests (FIFOs, links, devices, stale temporaries) check system calls'
   # effects, which the sanitizers add nothing to; under them they took 160 s of the pass.
-  if(TSM_SANITIZE AND suite STREQUAL "cli/test_outputs")
+  # The report tests check the text of reports and logs the unit tests' code already
+  # made under the sanitizers (46 s of the pass).
+  if(TSM_SANITIZE AND (suite STREQUAL "cli/test_outputs" OR suite STREQUAL "cli/test_reports"))
     continue()
   endif()
   string(REPLACE "/" "." name ${suite})
