@@ -2,6 +2,7 @@
 #include "tsm/metric/leave_one_out.hpp"
 
 #include <algorithm>
+#include <optional>
 #include <cmath>
 #include <limits>
 
@@ -302,17 +303,24 @@ double LeaveOneOut::gram_error(const std::vector<const Piece*>& parts, const Eig
                                const LooWeighting& weighting) const {
   const Eigen::Index n = demos(), q = queries_.rows();
   const bool local = weighting.kernel == Kernel::local_linear && !nearest_only;
-  LocalLinear fit(q, n);
-  Eigen::MatrixXd e(q, n);
-  Eigen::VectorXd kernel(n);
-  LocalLinearGradient ll(q, n);
+  // The local-linear fit's workspace only for that kernel (at n = 15 the allocations
+  // are a sizeable part of an evaluation).
+  std::optional<LocalLinear> fit;
+  std::optional<LocalLinearGradient> ll;
+  Eigen::MatrixXd e;
+  Eigen::VectorXd kernel;
+  if (local) {
+    fit.emplace(q, n);
+    if (gradient) ll.emplace(q, n);
+    e.resize(q, n);
+    kernel.resize(n);
+  }
   double total = 0;
-  Eigen::VectorXd w(n), g(n), d(n), c(n), yw;
+  Eigen::VectorXd w(n), g(n), d(n), c(gradient ? n : 0), yw;
   PairSums pairs(gradient && !local && !nearest_only ? q : 0, gradient && !local && !nearest_only ? n : 0);
   Eigen::Index direct_rows = 0;
   for (const Piece* part : parts) direct_rows = std::max(direct_rows, part->direct.rows());
   yw.resize(direct_rows);
-  Eigen::VectorXd diff(q);
   std::vector<char> out(static_cast<std::size_t>(n), 0);  // left out with the held-out one
   std::vector<std::size_t> first;
   // (q_i - q_k)^T A (q_i - q_k) as (q_i - q_k) . (A q_i - A q_k): A Q once, no
@@ -332,8 +340,7 @@ double LeaveOneOut::gram_error(const std::vector<const Piece*>& parts, const Eig
     for (Eigen::Index k = 0; k < n; ++k) {
       if (!kept(k)) continue;
       if (nearest < 0) nearest = k;
-      diff = queries_.col(i) - queries_.col(k);
-      d(k) = std::max(0.0, diff.dot(aq.col(i) - aq.col(k)));
+      d(k) = std::max(0.0, (queries_.col(i) - queries_.col(k)).dot(aq.col(i) - aq.col(k)));
       if (d(k) < d_min) {
         d_min = d(k);
         nearest = k;
@@ -356,7 +363,7 @@ double LeaveOneOut::gram_error(const std::vector<const Piece*>& parts, const Eig
     if (local) {
       kernel = w;
       e = queries_.colwise() - queries_.col(i);  // e_k = q_k - q_i
-      fit.weights(kernel, e, A, weighting.ridge, w);
+      fit->weights(kernel, e, A, weighting.ridge, w);
     }
     w(i) -= 1;  // w - e_i
     g.setZero();
@@ -378,7 +385,7 @@ double LeaveOneOut::gram_error(const std::vector<const Piece*>& parts, const Eig
     if (per_demo) (*per_demo)[static_cast<std::size_t>(i)] += error;
     if (gradient && local) {
       g *= 2;
-      ll.add(fit, kernel, e, g, weighting.ridge, *gradient);
+      ll->add(*fit, kernel, e, g, weighting.ridge, *gradient);
     } else if (gradient && !nearest_only) {
       w(i) += 1;  // 0 again: the held-out one and its twins have no weight
       g *= 2;
