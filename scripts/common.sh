@@ -9,7 +9,10 @@ TSM_JOBS=${TSM_JOBS:-2}
 # Debian 12 packages the build and the tests need.
 TSM_PACKAGES=(cmake make g++ libeigen3-dev libcli11-dev nlohmann-json3-dev libyaml-cpp-dev catch2
               libbenchmark-dev liblbfgspp-dev liborocos-kdl-dev help2man python3 python3-jsonschema python3-yaml
-              python3-sklearn python3-numpy pybind11-dev python3-pybind11 python3-pytest groff-base gnuplot-nox)
+              python3-sklearn python3-numpy pybind11-dev python3-pybind11 python3-pytest groff-base gnuplot-nox
+              slurmctld slurmd slurm-client munge)
+# (slurm and munge: tests/slurm runs the batch experiments as a Slurm job array on a
+# one-node cluster it starts itself; no daemon is started by installing them here.)
 
 # The main job needs nothing more (the plots' gnuplot is tested, so it is above).
 TSM_DEMO_PACKAGES=()

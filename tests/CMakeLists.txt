@@ -143,6 +143,17 @@ foreach(suite cli/test_errors cli/test_tools cli/test_demo_import cli/test_blend
     "TSM_BIN=${CMAKE_RUNTIME_OUTPUT_DIRECTORY};TSM_SOURCE_DIR=${PROJECT_SOURCE_DIR};TSM_LASA_DIR=${TSM_LASA_DIR};TSM_SANITIZED=${sanitized}")
 endforeach()
 
+# The batch experiments as a Slurm job array on a one-node cluster the test starts and
+# stops (skipped, exit 77, where Slurm is not installed or cannot start).
+add_test(NAME slurm.array COMMAND ${TSM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_array.py)
+if(TSM_SANITIZE)
+  set(sanitized 1)
+else()
+  set(sanitized 0)
+endif()
+set_tests_properties(slurm.array PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT
+  "TSM_BIN=${CMAKE_RUNTIME_OUTPUT_DIRECTORY};TSM_SOURCE_DIR=${PROJECT_SOURCE_DIR};TSM_SANITIZED=${sanitized}")
+
 # Installation and a consumer project built against it (not in the sanitizer build,
 # whose library a plain consumer cannot link).
 if(NOT TSM_SANITIZE)
