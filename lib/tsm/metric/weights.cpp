@@ -10,7 +10,7 @@ namespace tsm {
 
 LocalLinear::LocalLinear(Eigen::Index q, Eigen::Index n)
     : eigen_(q + 1), metric_eigen_(q), system_(q + 1, q + 1), ae_(q, n), b_(q + 1), rhs_(q + 1), projected_(q + 1),
-      scale_(q + 1) {}
+      scale_(q + 1), rank_of_(q, q) {}
 
 void LocalLinear::solve(const Eigen::Ref<const Eigen::VectorXd>& c, Eigen::Ref<Eigen::VectorXd> out) {
   // S^+ c as D S'^+ D c, S' = D S D with unit diagonal (D = diag(S)^-1/2), so that the
@@ -29,13 +29,21 @@ bool LocalLinear::weights(const Eigen::Ref<const Eigen::VectorXd>& k, const Eige
   const double total = k.sum();
   ae_.leftCols(n).noalias() = A * e;
   // The normal equations of the weighted fit, with the kernel values scaled to sum 1.
+  // (Element by element, in the order and with the operations of the vector form
+  // ki * a_i a_i^T, so the same bits at a fraction of the cost for small q.)
   system_.setZero();
+  double* sys = system_.data();
+  const Eigen::Index stride = q + 1;  // column-major
   for (Eigen::Index i = 0; i < n; ++i) {
     const double ki = k(i) / total;
     if (ki == 0) continue;
-    system_(0, 0) += ki;
-    system_.block(1, 0, q, 1).noalias() += ki * ae_.col(i);
-    system_.bottomRightCorner(q, q).noalias() += ki * ae_.col(i) * ae_.col(i).transpose();
+    const double* a = ae_.col(i).data();
+    sys[0] += ki;
+    for (Eigen::Index r = 0; r < q; ++r) sys[1 + r] += ki * a[r];
+    for (Eigen::Index c = 0; c < q; ++c) {
+      double* column = sys + (c + 1) * stride + 1;
+      for (Eigen::Index r = 0; r < q; ++r) column[r] += (ki * a[r]) * a[c];
+    }
   }
   system_.block(0, 1, 1, q) = system_.block(1, 0, q, 1).transpose();
   system_.bottomRightCorner(q, q).noalias() += ridge * A;
@@ -50,9 +58,13 @@ bool LocalLinear::weights(const Eigen::Ref<const Eigen::VectorXd>& k, const Eige
   // Rank of S against 1 + rank(A): fewer means the fit is underdetermined.
   const double s_tolerance = 1e-12 * eigen_.eigenvalues().cwiseAbs().maxCoeff();
   const Eigen::Index s_rank = (eigen_.eigenvalues().array() > s_tolerance).count();
-  metric_eigen_.compute(A, Eigen::EigenvaluesOnly);
-  const double a_tolerance = 1e-12 * metric_eigen_.eigenvalues().cwiseAbs().maxCoeff();
-  const Eigen::Index a_rank = (metric_eigen_.eigenvalues().array() > a_tolerance).count();
+  if (a_rank_ < 0 || rank_of_.rows() != A.rows() || rank_of_.cols() != A.cols() || rank_of_ != A) {
+    metric_eigen_.compute(A, Eigen::EigenvaluesOnly);
+    const double a_tolerance = 1e-12 * metric_eigen_.eigenvalues().cwiseAbs().maxCoeff();
+    a_rank_ = (metric_eigen_.eigenvalues().array() > a_tolerance).count();
+    rank_of_ = A;
+  }
+  const Eigen::Index a_rank = a_rank_;
   if (!(std::fabs(sum) > 1e-12) || !std::isfinite(sum) || !out.allFinite()) {
     out = k / total;  // nothing sensible (a query so far that the fit overflows): the Gaussian weights
     return false;

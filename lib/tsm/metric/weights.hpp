@@ -58,6 +58,10 @@ class LocalLinear {
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen_, metric_eigen_;
   Eigen::MatrixXd system_, ae_;
   Eigen::VectorXd b_, rhs_, projected_, scale_;
+  // rank(A) for the A it was last found for: a leave-one-out asks for the weights of
+  // every held-out demonstration under one A.
+  Eigen::MatrixXd rank_of_;
+  Eigen::Index a_rank_ = -1;
 };
 
 class KernelWeights {
