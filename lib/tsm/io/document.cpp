@@ -28,36 +28,47 @@ struct LineOrder {
   bool list_scalars = true;
 };
 
-// Gives each value of `root` its line from `order` (the same tree, walked in preorder).
-void assign_lines(const Json& root, const LineOrder& order, Document& doc) {
-  std::size_t next = 0;
-  auto take = [&]() { return next < order.lines.size() ? order.lines[next++] : 0; };
-  doc.root_line = take();
-  // Iterative, as the parsers are: (container, index of the next child).
-  std::vector<std::pair<const Json*, std::size_t>> stack;
+// The index-th value of a list or a mapping (ordered_map is a vector underneath).
+const Json& child_at(const Json& parent, std::size_t index) {
+  if (parent.is_array()) return parent.get_ref<const Json::array_t&>()[index];
+  return (parent.get_ref<const Json::object_t&>().begin() + static_cast<std::ptrdiff_t>(index))->second;
+}
+
+// The values below `root` in preorder, iteratively (as the parsers are): enter(parent,
+// child) for each, which returns false to end the walk; leave() as each list or
+// mapping below the root is done.
+template <class Enter, class Leave>
+void preorder(const Json& root, Enter enter, Leave leave) {
+  std::vector<std::pair<const Json*, std::size_t>> stack;  // container, its next child
   if (root.is_structured()) stack.emplace_back(&root, 0);
   while (!stack.empty()) {
     auto& [parent, index] = stack.back();
     if (index >= parent->size()) {
       stack.pop_back();
+      if (!stack.empty()) leave();
       continue;
     }
-    const Json* child;
-    if (parent->is_array()) {
-      child = &(*parent)[index];
-    } else {
-      auto it = parent->begin();
-      std::advance(it, static_cast<std::ptrdiff_t>(index));  // ordered_map: a vector underneath
-      child = &it.value();
-    }
-    ++index;
-    const bool structured = child->is_structured();
-    if (structured || order.list_scalars || !parent->is_array()) {
-      const int line = take();
-      if (line > 0) doc.lines[child] = line;
-    }
-    if (structured) stack.emplace_back(child, 0);
+    const Json& child = child_at(*parent, index++);
+    if (!enter(*parent, child)) return;
+    if (child.is_structured()) stack.emplace_back(&child, 0);
   }
+}
+
+// Gives each value of `root` its line from `order` (the same tree, walked in preorder).
+void assign_lines(const Json& root, const LineOrder& order, Document& doc) {
+  std::size_t next = 0;
+  auto take = [&]() { return next < order.lines.size() ? order.lines[next++] : 0; };
+  doc.root_line = take();
+  preorder(
+      root,
+      [&](const Json& parent, const Json& child) {
+        if (child.is_structured() || order.list_scalars || !parent.is_array()) {
+          const int line = take();
+          if (line > 0) doc.lines[&child] = line;
+        }
+        return true;
+      },
+      [] {});
 }
 
 // The chain of values from `root` down to `target` (both included), or empty when
@@ -65,34 +76,21 @@ void assign_lines(const Json& root, const LineOrder& order, Document& doc) {
 std::vector<const Json*> path_to(const Json& root, const Json* target) {
   std::vector<const Json*> path{&root};
   if (&root == target) return path;
-  std::vector<std::pair<const Json*, std::size_t>> stack;
-  if (root.is_structured()) stack.emplace_back(&root, 0);
-  while (!stack.empty()) {
-    auto& [parent, index] = stack.back();
-    if (index >= parent->size()) {
-      stack.pop_back();
-      path.pop_back();
-      continue;
-    }
-    const Json* child;
-    if (parent->is_array()) {
-      child = &(*parent)[index];
-    } else {
-      auto it = parent->begin();
-      std::advance(it, static_cast<std::ptrdiff_t>(index));
-      child = &it.value();
-    }
-    ++index;
-    if (child == target) {
-      path.push_back(child);
-      return path;
-    }
-    if (child->is_structured()) {
-      path.push_back(child);
-      stack.emplace_back(child, 0);
-    }
-  }
-  return {};
+  bool found = false;
+  preorder(
+      root,
+      [&](const Json&, const Json& child) {
+        if (&child == target) {
+          path.push_back(&child);
+          found = true;
+          return false;
+        }
+        if (child.is_structured()) path.push_back(&child);
+        return true;
+      },
+      [&] { path.pop_back(); });
+  if (!found) return {};
+  return path;
 }
 
 std::string describe_type(const Json& v) {
