@@ -47,6 +47,10 @@ std::string read_text_file(const std::string& path) {
   // In blocks (a DMP set of 5,000 demonstrations is 12 MB), not a character at a time;
   // the same for a pipe or a device, whose size is not known ahead.
   std::string text;
+  if (std::filesystem::is_regular_file(path, ec)) {
+    const auto size = std::filesystem::file_size(path, ec);
+    if (!ec) text.reserve(static_cast<std::size_t>(size));  // the whole file, no regrowth and no slack
+  }
   std::vector<char> block(1 << 16);
   while (in.read(block.data(), static_cast<std::streamsize>(block.size())) || in.gcount() > 0)
     text.append(block.data(), static_cast<std::size_t>(in.gcount()));
