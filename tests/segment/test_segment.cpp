@@ -294,3 +294,26 @@ TEST_CASE("no sub-tasks in a 7-joint reach: one segment by default", "[segment][
   // joints' metric turns as the arm starts: scripts/segment_eval.py --segment-args=--widest-gap).
   CHECK(*std::max_element(r.input_distances.begin(), r.input_distances.end()) < o.default_threshold);
 }
+
+TEST_CASE("segment's relearning chooses the kernels again as the input metric's record says metric-init chose them",
+          "[segment]") {
+  // metric-init's defaults choose each piece's kernel (record: kernel loo), so the
+  // refinements after each merge choose again at the refined matrix, as metric-refine
+  // does; the relearning takes that from the input metric's record.
+  const tsm::DmpSet& set = tsm::test::two_phase_dmps();
+  tsm::MetricInitOptions o;
+  o.pieces = 6;
+  const tsm::RecordedMetric init = tsm::init_metric(set, o);
+  REQUIRE(tsm::kernels_chosen(init));
+  tsm::SegmentOptions s;
+  tsm::relearn_as_made(init, s.init);
+  s.refine.search.iterations = tsm::default_iterations(tsm::RefineAlgorithm::lbfgs);
+  auto segmented = [&](std::optional<bool> rechoose) {
+    tsm::SegmentOptions with = s;
+    with.refine.rechoose_kernel = rechoose;
+    return tsm::to_json_text(tsm::metric_to_json(tsm::segment(set, init, with).metric));
+  };
+  const std::string as_made = segmented(std::nullopt), told = segmented(true), never = segmented(false);
+  CHECK(as_made == told);
+  CHECK(told != never);  // the choice matters here, so the first check can fail
+}

@@ -179,7 +179,8 @@ SegmentResult segment(const DmpSet& set, const RecordedMetric& input, const Segm
     refine.keep = keep;
     refine.keep_chosen_standardized = false;  // the record no longer matches the pieces
     if (refine.keep.empty()) refine.keep.assign(current.pieces.size(), false);
-    current = refine_metric(RecordedMetric(current), *cost, refine).metric;
+    // (With the input's record: it says whether the kernels are chosen again after the search.)
+    current = refine_metric(RecordedMetric(current, input.record), *cost, refine).metric;
   };
 
   // Merges pieces `closest` and `closest + 1` (at eq. 5 distance `distance`), learning
