@@ -54,21 +54,23 @@ void preorder(const Json& root, Enter enter, Leave leave) {
   }
 }
 
-// Gives each value of `root` its line from `order` (the same tree, walked in preorder).
-void assign_lines(const Json& root, const LineOrder& order, Document& doc) {
+// Gives each value of `root` its line from `order` (the same tree, walked in preorder)
+// in `lines`; returns the root's.
+int assign_lines(const Json& root, const LineOrder& order, std::unordered_map<const Json*, int>& lines) {
   std::size_t next = 0;
   auto take = [&]() { return next < order.lines.size() ? order.lines[next++] : 0; };
-  doc.root_line = take();
+  const int root_line = take();
   preorder(
       root,
       [&](const Json& parent, const Json& child) {
         if (child.is_structured() || order.list_scalars || !parent.is_array()) {
           const int line = take();
-          if (line > 0) doc.lines[&child] = line;
+          if (line > 0) lines[&child] = line;
         }
         return true;
       },
       [] {});
+  return root_line;
 }
 
 // The chain of values from `root` down to `target` (both included), or empty when
@@ -497,9 +499,8 @@ int Document::line_of(const Json& value) const {
     full.file = file;
     JsonParser parser(*source, full, true);
     parser.parse();
-    Document& self = const_cast<Document&>(*this);  // only the mutable lines change
-    self.lines.clear();
-    assign_lines(root, parser.order(), self);
+    lines.clear();
+    assign_lines(root, parser.order(), lines);
     source.reset();
     if (const auto it = lines.find(&value); it != lines.end()) return it->second;
   }
@@ -537,7 +538,7 @@ Document parse_json_text(std::shared_ptr<const std::string> text, const std::str
   doc.file = file;
   JsonParser parser(*text, doc, false);
   doc.root = parser.parse();
-  assign_lines(doc.root, parser.order(), doc);
+  doc.root_line = assign_lines(doc.root, parser.order(), doc.lines);
   doc.source = std::move(text);
   return doc;
 }
@@ -564,7 +565,7 @@ Document parse_yaml_document(const std::string& text, const std::string& file) {
                          " values (nested YAML aliases?); expected a data file of ordinary size");
   LineOrder order;
   doc.root = from_yaml(node, order, doc, 0);
-  assign_lines(doc.root, order, doc);
+  doc.root_line = assign_lines(doc.root, order, doc.lines);
   return doc;
 }
 

@@ -29,13 +29,15 @@ double MetricCost::evaluate(const std::vector<Eigen::MatrixXd>& /*effective*/,
 
 // ---------------------------------------------------------------------------------
 LooCost::LooCost(const DmpSet& set, const Metric& layout)
-    : loo_(set, loo_rollouts(set, loo_nodes(layout.duration), layout.bindings), layout.duration),
-      pieces_(loo_.prepare(layout)) {
+    : loo_(std::make_shared<const LeaveOneOut>(set, loo_rollouts(set, loo_nodes(layout.duration), layout.bindings),
+                                               layout.duration)),
+      pieces_(loo_->prepare(layout)) {
   for (const auto& p : pieces_) samples_ += p.samples;
   for (const MetricPiece& p : layout.pieces) weightings_.push_back(LooWeighting::of(p));
 }
 
-LooCost::LooCost(const LeaveOneOut& loo, const Metric& layout) : loo_(loo), pieces_(loo_.prepare(layout)) {
+LooCost::LooCost(std::shared_ptr<const LeaveOneOut> loo, const Metric& layout)
+    : loo_(std::move(loo)), pieces_(loo_->prepare(layout)) {
   for (const auto& p : pieces_) samples_ += p.samples;
   for (const MetricPiece& p : layout.pieces) weightings_.push_back(LooWeighting::of(p));
 }
@@ -50,7 +52,7 @@ Metric LooCost::rechoose_kernels(const Metric& metric, const std::vector<bool>& 
                                  std::vector<KernelSwitch>& switches) const {
   Metric out = metric;
   switches.clear();
-  const Eigen::Index n = loo_.demos();
+  const Eigen::Index n = loo_->demos();
   const double critical = student_t_95(static_cast<std::size_t>(n - 1));
   for (std::size_t k = 0; k < pieces_.size(); ++k) {
     if (k < kept.size() && kept[k]) continue;
@@ -58,7 +60,7 @@ Metric LooCost::rechoose_kernels(const Metric& metric, const std::vector<bool>& 
     const double samples = std::max(data.samples, 1.0);
     auto rmse = [&](const MetricPiece& piece) {
       std::vector<double> per_demo;
-      loo_.squared_error(data, piece.alpha * piece.M, nullptr, &per_demo, false, LooWeighting::of(piece));
+      loo_->squared_error(data, piece.alpha * piece.M, nullptr, &per_demo, false, LooWeighting::of(piece));
       for (double& e : per_demo) e = std::sqrt(e / samples);
       return per_demo;
     };
@@ -80,7 +82,7 @@ Metric LooCost::rechoose_kernels(const Metric& metric, const std::vector<bool>& 
       MetricPiece candidate = current;
       candidate.kernel = kernel;
       candidate.ridge = kernel == Kernel::local_linear ? ridge : 0.0;
-      tune_bandwidth(loo_, data, candidate, {}, true);  // coarse: the search after a switch refines alpha
+      tune_bandwidth(*loo_, data, candidate, {}, true);  // coarse: the search after a switch refines alpha
       std::vector<double> r = rmse(candidate);
       const double c = cost_of(r);
       if (c < best_cost) {
@@ -100,11 +102,11 @@ Metric LooCost::rechoose_kernels(const Metric& metric, const std::vector<bool>& 
 }
 
 double LooCost::evaluate(const std::vector<Eigen::MatrixXd>& effective, std::vector<Eigen::MatrixXd>* gradient) const {
-  const double norm = static_cast<double>(loo_.demos()) * samples_;
+  const double norm = static_cast<double>(loo_->demos()) * samples_;
   double sum = 0;
   if (gradient) gradient->resize(pieces_.size());
   for (std::size_t p = 0; p < pieces_.size(); ++p) {
-    sum += loo_.squared_error(pieces_[p], effective[p], gradient ? &(*gradient)[p] : nullptr, nullptr, false,
+    sum += loo_->squared_error(pieces_[p], effective[p], gradient ? &(*gradient)[p] : nullptr, nullptr, false,
                               weightings_[p]);
     if (gradient) (*gradient)[p] /= norm;
   }
@@ -125,10 +127,10 @@ std::vector<double> LooCost::piece_costs(const Metric& metric) const {
 
 double LooCost::evaluate(const Metric& metric, std::vector<double>* pieces) const {
   if (pieces) pieces->clear();
-  const auto n = static_cast<double>(loo_.demos());
+  const auto n = static_cast<double>(loo_->demos());
   double sum = 0;
   for (std::size_t p = 0; p < pieces_.size(); ++p) {
-    const double error = loo_.squared_error(pieces_[p], metric.pieces[p].alpha * metric.pieces[p].M, nullptr, nullptr,
+    const double error = loo_->squared_error(pieces_[p], metric.pieces[p].alpha * metric.pieces[p].M, nullptr, nullptr,
                                             false, weightings_[p]);
     sum += error;
     if (pieces) pieces->push_back(error / (n * std::max(pieces_[p].samples, 1.0)));

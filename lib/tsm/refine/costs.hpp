@@ -46,9 +46,10 @@ class LooCost : public MetricCost {
  public:
   // Pieces as in `layout` (the times of the metric being refined).
   LooCost(const DmpSet& set, const Metric& layout);
-  // On `loo`'s data (its rollouts), with the pieces of `layout`: a cost for a layout
-  // of another metric without rolling the demonstrations out again (segment's merges).
-  LooCost(const LeaveOneOut& loo, const Metric& layout);
+  // On `loo`'s data (its rollouts, shared, not copied), with the pieces of `layout`:
+  // a cost for a layout of another metric without rolling the demonstrations out again
+  // (segment's merges).
+  LooCost(std::shared_ptr<const LeaveOneOut> loo, const Metric& layout);
   // The same data and pieces, with `layout`'s kernels, ridges and cutoffs.
   LooCost(const LooCost& base, const Metric& layout);
   // Each piece not kept, at its matrix in `metric`: the Gaussian and the local-linear
@@ -70,7 +71,7 @@ class LooCost : public MetricCost {
   double evaluate(const Metric& metric, std::vector<double>* pieces) const override;
 
  private:
-  LeaveOneOut loo_;
+  std::shared_ptr<const LeaveOneOut> loo_;  // shared by the costs made from one another
   std::vector<LeaveOneOut::Piece> pieces_;
   std::vector<LooWeighting> weightings_;  // the layout's kernels, ridges and cutoffs
   double samples_ = 0;

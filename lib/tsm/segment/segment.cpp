@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <optional>
 
 #include "tsm/base/errors.hpp"
 #include "tsm/io/text.hpp"
@@ -136,12 +138,14 @@ SegmentResult segment(const DmpSet& set, const RecordedMetric& input, const Segm
   // search and its test (its rollouts do not depend on the layout), made when one of
   // them runs; and one cost of any other kind (a task, a command: they score whole
   // metrics, whatever their pieces), made at the first relearning.
-  std::optional<LeaveOneOut> loo_store;
-  auto layout_loo = [&]() -> const LeaveOneOut& {
+  std::shared_ptr<const LeaveOneOut> loo_store;
+  auto shared_loo = [&]() -> const std::shared_ptr<const LeaveOneOut>& {
     if (!loo_store)
-      loo_store.emplace(set, loo_rollouts(set, loo_nodes(current.duration), current.bindings), current.duration);
-    return *loo_store;
+      loo_store = std::make_shared<const LeaveOneOut>(
+          set, loo_rollouts(set, loo_nodes(current.duration), current.bindings), current.duration);
+    return loo_store;
   };
+  auto layout_loo = [&]() -> const LeaveOneOut& { return *shared_loo(); };
   std::unique_ptr<MetricCost> layout_free_cost;
 
   // Pieces learned again over their current ranges (metric-init, the piece alone; see
@@ -171,7 +175,7 @@ SegmentResult segment(const DmpSet& set, const RecordedMetric& input, const Segm
     // the one leave-one-out.
     std::optional<LooCost> loo_cost;
     if (options.cost.leave_one_out())
-      loo_cost.emplace(layout_loo(), current);
+      loo_cost.emplace(shared_loo(), current);
     else if (!layout_free_cost)
       layout_free_cost = make_cost(options.cost, set, current);
     const MetricCost* cost = loo_cost ? static_cast<const MetricCost*>(&*loo_cost) : layout_free_cost.get();
