@@ -4,6 +4,8 @@
 #include <iostream>
 #include <random>
 
+#include <Eigen/Cholesky>
+
 #include "support/paper_fixture.hpp"
 #include "tsm/dmp/dmp_set_io.hpp"
 #include "tsm/dmp/fit.hpp"
@@ -119,6 +121,39 @@ TEST_CASE("fitting a DMP's own rollout reproduces it and recovers its forcing te
       }
     }
     CHECK(error <= 2e-2 * size);  // measured 1.2 %
+  }
+}
+
+TEST_CASE("the fit solves the ridge problem of the header with Phi written out", "[dmp][fit]") {
+  // A second, plain implementation: Phi as a matrix, the normal equations by Eigen's
+  // product and an LDLT, the targets from the fit's own ends and differences (what
+  // the workspace keeps). The normal equations' condition number is about 1e9 (lambda
+  // = 1e-9 of the mean diagonal), so the weights may differ by up to about 1e9
+  // epsilon; measured 1.4e-12 and 3.1e-13 relative, and the forcing Phi w 5e-14 and
+  // 7e-14 of its largest value.
+  for (const auto kind : {tsm::FormulationKind::linear_phase, tsm::FormulationKind::ijspeert2013}) {
+    tsm::Formulation f = formulation(kind);
+    f.basis_count = 25;
+    const tsm::Trajectory demo = sampled(uniform(2.0, 0.002), [](double t) { return std::sin(3 * t) + t * t; });
+    tsm::FitWorkspace ws;
+    tsm::Dmp dmp;
+    tsm::fit_weights(f, 1e-9, demo, dmp, ws);
+    const Eigen::Index n = demo.samples();
+    Eigen::MatrixXd phi(n, f.basis_count);
+    Eigen::VectorXd psi(f.basis_count);
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const double s = (demo.t(k) - demo.t(0)) / dmp.duration;
+      f.basis(s, psi);
+      phi.row(k) = f.gate(s) * psi.transpose();
+    }
+    Eigen::MatrixXd gram = phi.transpose() * phi;
+    gram.diagonal().array() += 1e-9 * gram.trace() / f.basis_count;
+    const Eigen::VectorXd v = gram.ldlt().solve(phi.transpose() * ws.targets.col(0));
+    const Eigen::VectorXd w = v / f.amplitude(dmp.start(0), dmp.goal(0));
+    INFO(f.name());
+    CHECK((dmp.weights.row(0).transpose() - w).norm() <= 1e-9 * w.norm());
+    const Eigen::VectorXd forcing = phi * dmp.weights.row(0).transpose(), plain = phi * w;
+    CHECK((forcing - plain).cwiseAbs().maxCoeff() <= 1e-11 * plain.cwiseAbs().maxCoeff());
   }
 }
 

@@ -63,6 +63,51 @@ TEST_CASE("RK4 converges at fourth order", "[dmp][rollout]") {
   CHECK(e1 / e2 < 19.0);
 }
 
+TEST_CASE("the integrator equals a textbook RK4 with the Gaussians written out", "[dmp][rollout]") {
+  // A second, plain implementation: the forcing from exp() per basis function (no
+  // recurrence), the transformation system as one vector equation, the classical
+  // RK4 stages. Same method, different arithmetic: they agree to rounding.
+  for (const auto kind : {tsm::FormulationKind::linear_phase, tsm::FormulationKind::ijspeert2013}) {
+    tsm::Formulation f;
+    f.kind = kind;
+    f.basis_count = 25;
+    const tsm::Dmp dmp = random_dmp(f, 3, 8);
+    const double tau = dmp.duration, az = f.alpha_z, bz = f.beta_z, sigma = f.sigma();
+    auto forcing = [&](double t) {
+      const double s = t / tau;
+      Eigen::VectorXd psi(f.basis_count);
+      for (int i = 0; i < f.basis_count; ++i) psi(i) = std::exp(-std::pow(s - f.center(i), 2) / (2 * sigma * sigma));
+      if (kind == tsm::FormulationKind::ijspeert2013) psi /= psi.sum();
+      Eigen::VectorXd out = dmp.weights * psi * f.gate(s);
+      for (Eigen::Index d = 0; d < out.size(); ++d) out(d) *= f.amplitude(dmp.start(d), dmp.goal(d));
+      return out;
+    };
+    auto derivative = [&](double t, const Eigen::VectorXd& x) {  // x = (y, z)
+      const Eigen::Index n = dmp.dofs();
+      Eigen::VectorXd dx(2 * n);
+      dx.head(n) = x.tail(n) / tau;
+      dx.tail(n) = (az * (bz * (dmp.goal - x.head(n)) - x.tail(n)) + forcing(t)) / tau;
+      return dx;
+    };
+    Eigen::VectorXd x(2 * dmp.dofs());
+    x << dmp.start, tau * dmp.start_velocity;
+    tsm::DmpIntegrator integrator(f, dmp);
+    const double h = 2e-3;
+    double worst = 0;
+    for (int k = 0; k < 1000; ++k) {
+      const double t = k * h;
+      const Eigen::VectorXd k1 = derivative(t, x), k2 = derivative(t + h / 2, x + h / 2 * k1),
+                            k3 = derivative(t + h / 2, x + h / 2 * k2), k4 = derivative(t + h, x + h * k3);
+      x += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+      integrator.step(h);
+      worst = std::max(worst, (integrator.position() - x.head(dmp.dofs())).cwiseAbs().maxCoeff() /
+                                  x.head(dmp.dofs()).cwiseAbs().maxCoeff());
+    }
+    INFO(f.name() << ": largest relative difference " << worst);
+    CHECK(worst <= 1e-13);  // measured 1.6e-15 and 2.2e-16
+  }
+}
+
 TEST_CASE("a new duration replays the same path in scaled time", "[dmp][rollout]") {
   for (const auto kind : {tsm::FormulationKind::linear_phase, tsm::FormulationKind::ijspeert2013}) {
     tsm::Formulation f;

@@ -63,19 +63,34 @@ void fit_weights(const Formulation& formulation, double regularization, const Tr
   ws.targets.resize(n, d);
   ws.targets = tau * tau * ws.ddy - az * (bz * (dmp.goal.transpose().replicate(n, 1) - y) - tau * ws.dy);
 
-  ws.phi.resize(n, nb);
+  // The normal equations accumulated sample by sample, without Phi: its row phi_k
+  // goes into Phi^T f and into the two bands of Phi^T Phi the rest follows from
+  // (BasisFunctions::gram_from_bands).
+  const BasisFunctions basis(formulation);
   ws.psi.resize(nb);
+  ws.diagonal.setZero(nb);
+  ws.sub.setZero(std::max(nb - 1, 0));
+  ws.rhs.setZero(nb, d);
+  double* phi = ws.psi.data();
+  double* diagonal = ws.diagonal.data();
+  double* sub = ws.sub.data();
   for (Eigen::Index k = 0; k < n; ++k) {
     const double s = t(k) / tau;
-    formulation.basis(s, ws.psi);
-    ws.phi.row(k) = formulation.gate(s) * ws.psi.transpose();
+    basis.evaluate(s, phi);
+    const double gate = formulation.gate(s);
+    if (gate != 1.0)
+      for (int i = 0; i < nb; ++i) phi[i] *= gate;
+    for (int i = 0; i < nb; ++i) diagonal[i] += phi[i] * phi[i];
+    for (int i = 0; i + 1 < nb; ++i) sub[i] += phi[i + 1] * phi[i];
+    for (Eigen::Index j = 0; j < d; ++j) {
+      const double target = ws.targets(k, j);
+      double* rhs = ws.rhs.col(j).data();
+      for (int i = 0; i < nb; ++i) rhs[i] += phi[i] * target;
+    }
   }
-  ws.gram.resize(nb, nb);
-  ws.gram.setZero();
-  ws.gram.selfadjointView<Eigen::Lower>().rankUpdate(ws.phi.transpose());
-  const double lambda = regularization * ws.gram.diagonal().sum() / nb;
+  basis.gram_from_bands(ws.diagonal, ws.sub, ws.gram);
+  const double lambda = regularization * ws.diagonal.sum() / nb;
   ws.gram.diagonal().array() += lambda;
-  ws.rhs.noalias() = ws.phi.transpose() * ws.targets;
   Eigen::LDLT<Eigen::MatrixXd, Eigen::Lower> ldlt(ws.gram);
   if (ldlt.info() != Eigen::Success) throw RunError("the DMP normal equations could not be factorized");
   const Eigen::MatrixXd v = ldlt.solve(ws.rhs);  // nb x d

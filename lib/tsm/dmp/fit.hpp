@@ -21,6 +21,7 @@
 //
 // Phi_ki = gate(s_k) psi_i(s_k) and a_d the formulation's amplitude (1, or g - y0),
 // by an LDLT factorization of the normal equations (Phi^T Phi + lambda I) v = Phi^T f,
+// Phi^T Phi built from its two central bands (BasisFunctions::gram_from_bands),
 // w = v / a_d. lambda = regularization * trace(Phi^T Phi) / N, so that the
 // regularization is relative and does not depend on units or sample count.
 #include "tsm/dmp/dmp.hpp"
@@ -31,8 +32,8 @@ namespace tsm {
 
 // Reusable buffers for fitting many demonstrations without reallocation.
 struct FitWorkspace {
-  Eigen::MatrixXd phi, gram, targets, dy, ddy, rhs, y;
-  Eigen::VectorXd psi;
+  Eigen::MatrixXd gram, targets, dy, ddy, rhs, y;
+  Eigen::VectorXd psi, diagonal, sub;
 };
 
 // Fits the DMP and fills in its reproduction RMSE. The trajectory needs at least

@@ -44,10 +44,8 @@ struct Formulation {
   double center(int i) const;
   double sigma() const;
 
-  // The basis activations psi_i(s) (normalized to sum 1 for ijspeert2013), computed
-  // with three exp() calls by the recurrence psi_{i+1} = psi_i exp(u_i d - d^2/2),
-  // u_i = (s - c_i)/sigma, d = spacing/sigma, walking out from the nearest centre.
-  // No allocation; `out` has basis_count entries.
+  // The basis activations psi_i(s) (normalized to sum 1 for ijspeert2013); see
+  // BasisFunctions. No allocation; `out` has basis_count entries.
   void basis(double s, Eigen::Ref<Eigen::VectorXd> out) const;
 
   // The per-DOF factor the weighted basis sum is multiplied by at phase s:
@@ -55,6 +53,38 @@ struct Formulation {
   // the (g - y0) factor, which `amplitude` returns.
   double gate(double s) const;
   double amplitude(double start, double goal) const;
+};
+
+// The basis of a formulation with its constants computed once (what the fit and the
+// integrator evaluate thousands of times). evaluate() needs two or three exp() calls:
+// walking out from the nearest centre, psi_{i+1} = psi_i r_i with
+// r_i = exp(u d - d^2/2) q^i, u = (s - c_near)/sigma, d = spacing/sigma and
+// q = exp(-d^2). Two interleaved chains each take two steps at once,
+// psi_{i+2} = psi_i r_i r_{i+1}, with r_{i+2} r_{i+3} = r_i r_{i+1} q^4, so the
+// dependent multiplications are half as many. The factor walking away from s never
+// exceeds 1, so nothing overflows; normalized activations are computed relative to
+// the nearest one, which keeps them finite however far s lies outside [0, 1].
+class BasisFunctions {
+ public:
+  explicit BasisFunctions(const Formulation& formulation);
+  int size() const { return n_; }
+  // `out` has size() entries.
+  void evaluate(double s, double* out) const;
+  void evaluate(double s, Eigen::Ref<Eigen::VectorXd> out) const { evaluate(s, out.data()); }
+
+  // The Gram matrix of the basis over samples needs only its diagonal and first
+  // sub-diagonal: the product of two Gaussians of equal width is a Gaussian centred
+  // halfway between them, psi_i psi_j = exp(-(i - j)^2 d^2 / 4) exp(-(s - (c_i + c_j)/2)^2 / sigma^2),
+  // so with a per-sample factor w_k (the gate, the normalization) and i - j = 2k or 2k + 1,
+  //   sum_k w_k^2 psi_i psi_j = q^(k^2) G_mm (m = (i + j)/2)  or  q^(k(k+1)) G_(j+k+1, j+k).
+  // Fills `gram` (size() x size(), symmetric) from the diagonal `diagonal`
+  // and the sub-diagonal `sub` (size() - 1 entries, G_(i+1, i)).
+  void gram_from_bands(const Eigen::VectorXd& diagonal, const Eigen::VectorXd& sub, Eigen::MatrixXd& gram) const;
+
+ private:
+  int n_;
+  bool normalized_;
+  double origin_, spacing_, inv_spacing_, inv_sigma_, d_, half_d2_, q_, q2_, q3_, q4_;
 };
 
 // The transformation system's response to a unit start offset with no forcing, in

@@ -10,17 +10,12 @@
 namespace tsm {
 
 DmpIntegrator::DmpIntegrator(const Formulation& formulation, const Dmp& dmp)
-    : formulation_(formulation), dmp_(dmp) {
+    : formulation_(formulation), basis_(formulation), dmp_(dmp) {
   const Eigen::Index d = dmp.dofs();
   psi_.resize(formulation.basis_count);
-  weighted_.resize(d);
   forcing_start_.resize(d);
   forcing_mid_.resize(d);
   forcing_end_.resize(d);
-  for (auto& k : ky_) k.resize(d);
-  for (auto& k : kz_) k.resize(d);
-  ytmp_.resize(d);
-  ztmp_.resize(d);
   amplitude_.resize(d);
   reset();
 }
@@ -60,35 +55,49 @@ void DmpIntegrator::set_duration(double tau) {
 
 void DmpIntegrator::forcing_at(double t, Eigen::VectorXd& out) {
   const double s = t / tau_;
-  formulation_.basis(s, psi_);
-  weighted_.noalias() = dmp_.weights * psi_;
-  out = formulation_.gate(s) * amplitude_.cwiseProduct(weighted_);
-}
-
-void DmpIntegrator::derivative(const Eigen::VectorXd& y, const Eigen::VectorXd& z, const Eigen::VectorXd& forcing,
-                               Eigen::VectorXd& dy, Eigen::VectorXd& dz) const {
-  const double inv_tau = 1.0 / tau_;
-  const double az = formulation_.alpha_z, bz = formulation_.beta_z;
-  dy = z * inv_tau;
-  dz = (az * (bz * (goal_ - y) - z) + forcing) * inv_tau;
+  basis_.evaluate(s, psi_.data());
+  // weights * psi, a dot product per DOF in four partial sums (Eigen's general
+  // product costs more than the work at a few DOFs).
+  const Eigen::Index d = dmp_.weights.rows(), nb = psi_.size();
+  const double* p = psi_.data();
+  const double gate = formulation_.gate(s);
+  for (Eigen::Index j = 0; j < d; ++j) {
+    const double* w = dmp_.weights.data() + j;
+    double a0 = 0, a1 = 0, a2 = 0, a3 = 0;
+    Eigen::Index i = 0;
+    for (; i + 4 <= nb; i += 4) {
+      a0 += w[i * d] * p[i];
+      a1 += w[(i + 1) * d] * p[i + 1];
+      a2 += w[(i + 2) * d] * p[i + 2];
+      a3 += w[(i + 3) * d] * p[i + 3];
+    }
+    for (; i < nb; ++i) a0 += w[i * d] * p[i];
+    out[j] = gate * (amplitude_[j] * ((a0 + a1) + (a2 + a3)));
+  }
 }
 
 void DmpIntegrator::step(double h) {
   if (!forcing_start_valid_ || forcing_start_time_ != t_) forcing_at(t_, forcing_start_);
   forcing_at(t_ + 0.5 * h, forcing_mid_);
   forcing_at(t_ + h, forcing_end_);
-  derivative(y_, z_, forcing_start_, ky_[0], kz_[0]);
-  ytmp_ = y_ + 0.5 * h * ky_[0];
-  ztmp_ = z_ + 0.5 * h * kz_[0];
-  derivative(ytmp_, ztmp_, forcing_mid_, ky_[1], kz_[1]);
-  ytmp_ = y_ + 0.5 * h * ky_[1];
-  ztmp_ = z_ + 0.5 * h * kz_[1];
-  derivative(ytmp_, ztmp_, forcing_mid_, ky_[2], kz_[2]);
-  ytmp_ = y_ + h * ky_[2];
-  ztmp_ = z_ + h * kz_[2];
-  derivative(ytmp_, ztmp_, forcing_end_, ky_[3], kz_[3]);
-  y_ += (h / 6.0) * (ky_[0] + 2.0 * ky_[1] + 2.0 * ky_[2] + ky_[3]);
-  z_ += (h / 6.0) * (kz_[0] + 2.0 * kz_[1] + 2.0 * kz_[2] + kz_[3]);
+  // The DOFs are uncoupled once the forcing is known: the four stages per DOF in
+  // registers, y' = z / tau, z' = (alpha_z (beta_z (g - y) - z) + f) / tau.
+  const double inv_tau = 1.0 / tau_;
+  const double az = formulation_.alpha_z, bz = formulation_.beta_z;
+  const double half = 0.5 * h, sixth = h / 6.0;
+  for (Eigen::Index j = 0; j < y_.size(); ++j) {
+    const double y = y_[j], z = z_[j], g = goal_[j];
+    auto dz = [&](double yy, double zz, double f) { return (az * (bz * (g - yy) - zz) + f) * inv_tau; };
+    const double ky0 = z * inv_tau, kz0 = dz(y, z, forcing_start_[j]);
+    const double y1 = y + half * ky0, z1 = z + half * kz0;
+    const double ky1 = z1 * inv_tau, kz1 = dz(y1, z1, forcing_mid_[j]);
+    const double y2 = y + half * ky1, z2 = z + half * kz1;
+    const double ky2 = z2 * inv_tau, kz2 = dz(y2, z2, forcing_mid_[j]);
+    const double y3 = y + h * ky2, z3 = z + h * kz2;
+    const double ky3 = z3 * inv_tau, kz3 = dz(y3, z3, forcing_end_[j]);
+    y_[j] = y + sixth * (ky0 + 2.0 * ky1 + 2.0 * ky2 + ky3);
+    z_[j] = z + sixth * (kz0 + 2.0 * kz1 + 2.0 * kz2 + kz3);
+  }
   t_ += h;
   forcing_start_.swap(forcing_end_);
   forcing_start_time_ = t_;

@@ -37,19 +37,17 @@ class DmpIntegrator {
   // The forcing term depends on time only, so a step evaluates it at t, t + h/2 and
   // t + h, and the value at t + h is kept for the next step's start.
   void forcing_at(double t, Eigen::VectorXd& out);
-  void derivative(const Eigen::VectorXd& y, const Eigen::VectorXd& z, const Eigen::VectorXd& forcing,
-                  Eigen::VectorXd& dy, Eigen::VectorXd& dz) const;
 
   Formulation formulation_;
+  BasisFunctions basis_;
   Dmp dmp_;
   double t_ = 0, tau_ = 1;  // t_: time since t0 (a logger's t0 of 1e15 would swallow the steps)
   Eigen::VectorXd y0_, goal_, amplitude_;
   Eigen::VectorXd y_, z_;
-  Eigen::VectorXd psi_, weighted_;
+  Eigen::VectorXd psi_;
   Eigen::VectorXd forcing_start_, forcing_mid_, forcing_end_;
   double forcing_start_time_ = 0;
   bool forcing_start_valid_ = false;
-  Eigen::VectorXd ky_[4], kz_[4], ytmp_, ztmp_;
 };
 
 struct RolloutOptions {
