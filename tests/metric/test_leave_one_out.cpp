@@ -136,6 +136,13 @@ TEST_CASE("the factor form of the leave-one-out agrees with the Gram form", "[le
                                  std::pair{1.0, 1.05}}) {
       const tsm::LeaveOneOut::Piece pg = gram.prepare(t0, t1), pf = factor.prepare(t0, t1);
       CHECK((pg.direct.size() > 0) == (t1 - t0 < 0.1));
+      // The whole axis spans several twin blocks, some sharing a held-out one's twins:
+      // the Gram form sums those blocks' matrices (group_grams); the factor form does not.
+      if (t0 == 0.0 && t1 == 5.0) {
+        CHECK(pg.blocks.size() > 1);
+        CHECK_FALSE(pg.group_grams.empty());
+        CHECK(pf.group_grams.empty());
+      }
       CHECK(pg.samples == pf.samples);
       CHECK(pg.twins == pf.twins);
       // The Gram form's rounding: (w - e)^T G (w - e) loses about eps * max|G| per

@@ -5,6 +5,7 @@
 #include <optional>
 #include <cmath>
 #include <limits>
+#include <map>
 
 #include <Eigen/Eigenvalues>
 
@@ -13,6 +14,23 @@
 #include "tsm/base/stats.hpp"
 
 namespace tsm {
+
+namespace {
+// The parts of a piece grouped by the twins of held-out i (the part's index of the
+// group's first, for each part), so that weights are made once per group.
+void group_by_twins(const std::vector<const LeaveOneOut::Piece*>& parts, Eigen::Index i, std::vector<std::size_t>& first) {
+  first.resize(parts.size());
+  const auto at = static_cast<std::size_t>(i);
+  for (std::size_t b = 0; b < parts.size(); ++b) {
+    first[b] = b;
+    for (std::size_t a = 0; a < b; ++a)
+      if (first[a] == a && parts[a]->twins[at] == parts[b]->twins[at]) {
+        first[b] = a;
+        break;
+      }
+  }
+}
+}  // namespace
 
 LeaveOneOut::LeaveOneOut(const DmpSet& set, NormalizedRollouts rollouts, double duration, Form form)
     : rollouts_(std::move(rollouts)), duration_(duration), dofs_(static_cast<Eigen::Index>(set.dof_names.size())) {
@@ -83,7 +101,47 @@ LeaveOneOut::Piece LeaveOneOut::prepare(double t_begin, double t_end, std::ptrdi
   }
   piece.nodes = static_cast<double>(std::max<std::size_t>(hi, lo) - lo);
   piece.samples = piece.nodes * static_cast<double>(dofs_);
+  if (piece.blocks.size() > 1) group_blocks(piece);
   return piece;
+}
+
+void LeaveOneOut::group_blocks(Piece& piece) const {
+  std::vector<const Piece*> parts;
+  bool direct = false;
+  for (const Piece& block : piece.blocks) {
+    direct = direct || block.direct.size();
+    parts.push_back(&block);
+  }
+  const Eigen::Index n = demos();
+  piece.group_first.resize(static_cast<std::size_t>(n));
+  for (Eigen::Index i = 0; i < n; ++i) group_by_twins(parts, i, piece.group_first[static_cast<std::size_t>(i)]);
+  if (factored_ || direct) return;  // the factor and the direct forms keep their own products
+  const std::size_t limit = (std::size_t{64} << 20) / (sizeof(double) * static_cast<std::size_t>(n * n));
+  std::map<std::vector<std::size_t>, int> index;
+  std::vector<std::size_t> members;
+  piece.group_of.assign(static_cast<std::size_t>(n), std::vector<int>(parts.size(), -1));
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const std::vector<std::size_t>& first = piece.group_first[static_cast<std::size_t>(i)];
+    for (std::size_t b = 0; b < parts.size(); ++b) {
+      if (first[b] != b) continue;
+      members.clear();
+      for (std::size_t c = b; c < parts.size(); ++c)
+        if (first[c] == b) members.push_back(c);
+      if (members.size() < 2) continue;
+      auto [at, added] = index.try_emplace(members, static_cast<int>(piece.group_grams.size()));
+      if (added) {
+        if (piece.group_grams.size() >= limit) {
+          piece.group_grams.clear();
+          piece.group_of.clear();
+          return;
+        }
+        Eigen::MatrixXd sum = parts[members[0]]->gram;
+        for (std::size_t m = 1; m < members.size(); ++m) sum += parts[members[m]]->gram;
+        piece.group_grams.push_back(std::move(sum));
+      }
+      piece.group_of[static_cast<std::size_t>(i)][b] = at->second;
+    }
+  }
 }
 
 LeaveOneOut::Piece LeaveOneOut::prepare_gram(std::size_t lo, std::size_t hi) const {
@@ -207,12 +265,10 @@ double LeaveOneOut::squared_error(const Piece& piece, const Eigen::MatrixXd& A, 
   else
     for (const Piece& block : piece.blocks) parts.push_back(&block);
   return piece.factored ? factor_error(parts, A, gradient, per_demo, nearest_only, weighting)
-                        : gram_error(parts, A, gradient, per_demo, nearest_only, weighting);
+                        : gram_error(piece, parts, A, gradient, per_demo, nearest_only, weighting);
 }
 
 namespace {
-// The parts of a piece grouped by the twins of held-out i (the part's index of the
-// group's first, for each part), so that weights are made once per group.
 // dE/dA of one held-out demonstration's squared error E through the local-linear fit
 // (regressors x_k = [1, A e_k], ridge lambda diag(0, A), b = S^+ e1, w_k = s_k p_k with
 // p_k = x_k^T b and s the normalized kernel values), added to `gradient`:
@@ -271,35 +327,58 @@ struct PairSums {
     columns += c;
     u.col(i).noalias() += centred * c;
   }
+  // Every pair at once: column i of `pairs` holds c_ik over k (the Gram form sums
+  // them there, one vector operation per group, and makes U in one product).
+  void add_all(const Eigen::MatrixXd& pairs, const Eigen::MatrixXd& centred) {
+    s += pairs.colwise().sum().transpose();
+    columns += pairs.rowwise().sum();
+    u.noalias() += centred.lazyProduct(pairs);  // q x n x n: small, no packing
+  }
   void add(Eigen::Index i, Eigen::Index k, double c, const Eigen::MatrixXd& centred) {
     s(i) += c;
     columns(k) += c;
     u.col(i).noalias() += c * centred.col(k);
   }
   Eigen::MatrixXd gradient(const Eigen::MatrixXd& centred) const {
-    const Eigen::MatrixXd cu = centred * u.transpose();  // sum_i q_i u_i^T
-    Eigen::MatrixXd out = centred * (s + columns).asDiagonal() * centred.transpose();
+    // q x n x q products: coefficient by coefficient (no packing for a few rows).
+    const Eigen::MatrixXd cu = centred.lazyProduct(u.transpose());  // sum_i q_i u_i^T
+    const Eigen::MatrixXd scaled = centred * (s + columns).asDiagonal();
+    Eigen::MatrixXd out = scaled.lazyProduct(centred.transpose());
     out -= cu + cu.transpose();
     return out;
   }
 };
 
-void group_by_twins(const std::vector<const LeaveOneOut::Piece*>& parts, Eigen::Index i, std::vector<std::size_t>& first) {
-  first.resize(parts.size());
-  const auto at = static_cast<std::size_t>(i);
-  for (std::size_t b = 0; b < parts.size(); ++b) {
-    first[b] = b;
-    for (std::size_t a = 0; a < b; ++a)
-      if (first[a] == a && parts[a]->twins[at] == parts[b]->twins[at]) {
-        first[b] = a;
-        break;
-      }
+// g += G w, four columns at a time up to 32 demonstrations (Eigen's general product
+// costs more than the work there; four columns per pass over g halve the loads and
+// stores of g against two).
+void add_product(const Eigen::MatrixXd& G, const Eigen::VectorXd& w, Eigen::VectorXd& g) {
+  const Eigen::Index rows = G.rows(), cols = G.cols();
+  if (rows > 32) {  // Eigen's blocked product wins from a few dozen on (BM_LooGradientScale/100: 0.61 against 0.76 ms)
+    g.noalias() += G * w;
+    return;
+  }
+  double* out = g.data();
+  Eigen::Index j = 0;
+  for (; j + 4 <= cols; j += 4) {
+    const double w0 = w(j), w1 = w(j + 1), w2 = w(j + 2), w3 = w(j + 3);
+    const double* a = G.col(j).data();
+    const double* b = G.col(j + 1).data();
+    const double* c = G.col(j + 2).data();
+    const double* e = G.col(j + 3).data();
+    for (Eigen::Index k = 0; k < rows; ++k) out[k] += (a[k] * w0 + b[k] * w1) + (c[k] * w2 + e[k] * w3);
+  }
+  for (; j < cols; ++j) {
+    const double w0 = w(j);
+    const double* a = G.col(j).data();
+    for (Eigen::Index k = 0; k < rows; ++k) out[k] += a[k] * w0;
   }
 }
+
 }  // namespace
 
-double LeaveOneOut::gram_error(const std::vector<const Piece*>& parts, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
-                               std::vector<double>* per_demo, bool nearest_only,
+double LeaveOneOut::gram_error(const Piece& whole, const std::vector<const Piece*>& parts, const Eigen::MatrixXd& A,
+                               Eigen::MatrixXd* gradient, std::vector<double>* per_demo, bool nearest_only,
                                const LooWeighting& weighting) const {
   const Eigen::Index n = demos(), q = queries_.rows();
   const bool local = weighting.kernel == Kernel::local_linear && !nearest_only;
@@ -316,8 +395,10 @@ double LeaveOneOut::gram_error(const std::vector<const Piece*>& parts, const Eig
     kernel.resize(n);
   }
   double total = 0;
-  Eigen::VectorXd w(n), g(n), d(n), c(gradient ? n : 0), yw;
-  PairSums pairs(gradient && !local && !nearest_only ? q : 0, gradient && !local && !nearest_only ? n : 0);
+  Eigen::VectorXd w(n), g(n), d(n), yw;
+  const bool pair_gradient = gradient && !local && !nearest_only;
+  PairSums pairs(pair_gradient ? q : 0, pair_gradient ? n : 0);
+  Eigen::MatrixXd pair_weights = Eigen::MatrixXd::Zero(pair_gradient ? n : 0, pair_gradient ? n : 0);
   Eigen::Index direct_rows = 0;
   for (const Piece* part : parts) direct_rows = std::max(direct_rows, part->direct.rows());
   yw.resize(direct_rows);
@@ -326,11 +407,32 @@ double LeaveOneOut::gram_error(const std::vector<const Piece*>& parts, const Eig
   // (q_i - q_k)^T A (q_i - q_k) as (q_i - q_k) . (A q_i - A q_k): A Q once, no
   // matrix-vector product (and no temporary) per pair.
   const Eigen::MatrixXd aq = A * queries_;
+  Eigen::VectorXd spread(n);  // exp(-(d_k - d_nearest)) over all k != i
   for (Eigen::Index i = 0; i < n; ++i) {
-   group_by_twins(parts, i, first);
+   if (whole.group_first.empty()) group_by_twins(parts, i, first);
+   const std::vector<std::size_t>& firsts = whole.group_first.empty() ? first : whole.group_first[static_cast<std::size_t>(i)];
    if (per_demo) (*per_demo)[static_cast<std::size_t>(i)] = 0;
+   // The distances and their exponentials once per held-out demonstration, whatever
+   // its groups of twins: a group's weights are these over its kept ones, rescaled.
+   double d_all = 1e300;
+   {
+     const Eigen::Index rows = queries_.rows();
+     const double* qi = queries_.col(i).data();
+     const double* ai = aq.col(i).data();
+     for (Eigen::Index k = 0; k < n; ++k) {
+       if (k == i) continue;
+       const double* qk = queries_.col(k).data();
+       const double* ak = aq.col(k).data();
+       double dk = 0;
+       for (Eigen::Index r = 0; r < rows; ++r) dk += (qi[r] - qk[r]) * (ai[r] - ak[r]);
+       d(k) = dk = dk > 0 ? dk : 0.0;
+       if (dk < d_all) d_all = dk;
+     }
+   }
+   if (!nearest_only)
+     for (Eigen::Index k = 0; k < n; ++k) spread(k) = k == i ? 0.0 : std::exp(-(d(k) - d_all));
    for (std::size_t group = 0; group < parts.size(); ++group) {
-    if (first[group] != group) continue;
+    if (firsts[group] != group) continue;
     const auto& twins = parts[group]->twins[static_cast<std::size_t>(i)];
     out[static_cast<std::size_t>(i)] = 1;
     for (Eigen::Index k : twins) out[static_cast<std::size_t>(k)] = 1;
@@ -340,14 +442,11 @@ double LeaveOneOut::gram_error(const std::vector<const Piece*>& parts, const Eig
     for (Eigen::Index k = 0; k < n; ++k) {
       if (!kept(k)) continue;
       if (nearest < 0) nearest = k;
-      d(k) = std::max(0.0, (queries_.col(i) - queries_.col(k)).dot(aq.col(i) - aq.col(k)));
       if (d(k) < d_min) {
         d_min = d(k);
         nearest = k;
       }
     }
-    w.setZero();
-    double sum = 0;
     double limit = 1e300;
     if (weighting.rho && !nearest_only) {
       double mean = 0;
@@ -356,48 +455,75 @@ double LeaveOneOut::gram_error(const std::vector<const Piece*>& parts, const Eig
         if (kept(k)) mean += d(k), ++count;
       limit = *weighting.rho * mean / std::max(1, count);
     }
-    for (Eigen::Index k = 0; k < n; ++k)
+    // With the group's nearest within e^-300 of the overall nearest, the shared
+    // exponentials keep every weight that matters (one below e^-408 of the nearest
+    // may underflow); farther, they are taken again from the group's nearest.
+    // (Plain loops here and below: at a few dozen demonstrations the fixed cost of
+    // each small Eigen operation outweighs its work.)
+    const bool shared = d_min - d_all <= 300;
+    double* wp = w.data();
+    double sum = 0;
+    for (Eigen::Index k = 0; k < n; ++k) {
+      double v = 0;
       if (kept(k) && (k == nearest || !(d(k) > limit)))
-        sum += (w(k) = nearest_only ? (k == nearest ? 1.0 : 0.0) : std::exp(-(d(k) - d_min)));
-    w /= sum;
+        v = nearest_only ? (k == nearest ? 1.0 : 0.0) : (shared ? spread(k) : std::exp(-(d(k) - d_min)));
+      wp[k] = v;
+      sum += v;
+    }
+    const double inverse = 1.0 / sum;
+    for (Eigen::Index k = 0; k < n; ++k) wp[k] *= inverse;
     if (local) {
       kernel = w;
       e = queries_.colwise() - queries_.col(i);  // e_k = q_k - q_i
       fit->weights(kernel, e, A, weighting.ridge, w);
     }
     w(i) -= 1;  // w - e_i
-    g.setZero();
-    for (std::size_t b = group; b < parts.size(); ++b) {
-      if (first[b] != group) continue;
+    double* gp = g.data();
+    for (Eigen::Index k = 0; k < n; ++k) gp[k] = 0;
+    const int summed = whole.group_of.empty() ? -1 : whole.group_of[static_cast<std::size_t>(i)][group];
+    if (summed >= 0) add_product(whole.group_grams[static_cast<std::size_t>(summed)], w, g);
+    for (std::size_t b = group; summed < 0 && b < parts.size(); ++b) {
+      if (firsts[b] != group) continue;
       if (parts[b]->direct.size()) {
         auto y = yw.head(parts[b]->direct.rows());
         y.noalias() = parts[b]->direct * w;
         g.noalias() += parts[b]->direct.transpose() * y;
       } else {
-        g.noalias() += parts[b]->gram * w;
+        add_product(parts[b]->gram, w, g);
       }
     }
     if (rollouts_.error_weights.size()) g *= rollouts_.error_weights(i);  // the similarity transport's |u_i|^2
     // A quadratic form of a PSD matrix: below 0 only by rounding (a demonstration
     // its neighbours reproduce exactly), which a square root downstream must not see.
-    const double error = std::max(0.0, w.dot(g));
+    double form0 = 0, form1 = 0;
+    Eigen::Index k2 = 0;
+    for (; k2 + 2 <= n; k2 += 2) {
+      form0 += wp[k2] * gp[k2];
+      form1 += wp[k2 + 1] * gp[k2 + 1];
+    }
+    if (k2 < n) form0 += wp[k2] * gp[k2];
+    const double form = form0 + form1;
+    const double error = std::max(0.0, form);
     total += error;
     if (per_demo) (*per_demo)[static_cast<std::size_t>(i)] += error;
     if (gradient && local) {
       g *= 2;
       ll->add(*fit, kernel, e, g, weighting.ridge, *gradient);
-    } else if (gradient && !nearest_only) {
-      w(i) += 1;  // 0 again: the held-out one and its twins have no weight
-      g *= 2;
-      const double gbar = w.dot(g);
-      c = w.cwiseProduct(Eigen::VectorXd::Constant(n, gbar) - g);
-      pairs.add(i, c, centred_);
+    } else if (pair_gradient) {
+      // gbar = 2 w^T g over the weights without the -1 at i; c_ik = w_k (gbar - 2 g_k).
+      wp[i] = 0;
+      const double gbar = 2 * (form + gp[i]);
+      double* cp = pair_weights.col(i).data();
+      for (Eigen::Index k = 0; k < n; ++k) cp[k] += wp[k] * (gbar - 2 * gp[k]);
     }
     out[static_cast<std::size_t>(i)] = 0;
     for (Eigen::Index k : twins) out[static_cast<std::size_t>(k)] = 0;
    }
   }
-  if (gradient && !local && !nearest_only) *gradient += pairs.gradient(centred_);
+  if (pair_gradient) {
+    pairs.add_all(pair_weights, centred_);
+    *gradient += pairs.gradient(centred_);
+  }
   return total;
 }
 
@@ -472,8 +598,11 @@ double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const E
       const Eigen::Index kept = nearest_only ? 1 : (d.array() <= limit).count();
       double error = 0;
       if (kept * 4 > n) {
-        // Most weights count: dense and vectorized (exp(-inf) = 0 for the left-out ones).
+        // Most weights count: dense and vectorized. Eigen's vectorized exp(-inf) is
+        // about 5.6e-309, not 0, so the left-out ones are zeroed after it.
         w = (d_min - d.array()).exp().matrix();
+        for (Eigen::Index k = 0; k < n; ++k)
+          if (d(k) == inf) w(k) = 0;
         w /= w.sum();
         if (local) {
           ubuf = queries_.colwise() - queries_.col(i);

@@ -104,6 +104,15 @@ class LeaveOneOut {
     // its own samples and twins (then `twins` is empty); the piece's error is theirs
     // summed. gram / factor still hold the whole piece's samples (the scaling uses them).
     std::vector<Piece> blocks;
+    // Gram form with blocks: where several blocks give a held-out demonstration the
+    // same twins, one weight vector serves them all, so their Gram matrices are summed
+    // once here and G w made once per group, not once per block. group_of[i][b]
+    // indexes group_grams for the group that block b starts for held-out i (-1: none,
+    // a group of one block, or not kept: over 64 MiB of matrices). group_first is
+    // kept whenever the piece has blocks.
+    std::vector<Eigen::MatrixXd> group_grams;
+    std::vector<std::vector<int>> group_of;
+    std::vector<std::vector<std::size_t>> group_first;  // [i][b]: the first block of b's group
   };
 
   // `duration` is the metric time axis length (the metric's duration). `form`
@@ -152,8 +161,10 @@ class LeaveOneOut {
   Piece prepare_gram(std::size_t lo, std::size_t hi) const;
   std::vector<std::vector<Eigen::Index>> find_twins(const Piece& piece) const;
   Piece prepare_factor(std::size_t lo, std::size_t hi) const;
-  double gram_error(const std::vector<const Piece*>& parts, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
-                    std::vector<double>* per_demo, bool nearest_only, const LooWeighting& weighting) const;
+  double gram_error(const Piece& whole, const std::vector<const Piece*>& parts, const Eigen::MatrixXd& A,
+                    Eigen::MatrixXd* gradient, std::vector<double>* per_demo, bool nearest_only,
+                    const LooWeighting& weighting) const;
+  void group_blocks(Piece& piece) const;
   double factor_error(const std::vector<const Piece*>& parts, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
                       std::vector<double>* per_demo, bool nearest_only, const LooWeighting& weighting) const;
 
