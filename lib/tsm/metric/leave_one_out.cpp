@@ -456,8 +456,9 @@ double LeaveOneOut::gram_error(const Piece& whole, const std::vector<const Piece
       limit = *weighting.rho * mean / std::max(1, count);
     }
     // With the group's nearest within e^-300 of the overall nearest, the shared
-    // exponentials keep every weight that matters (one below e^-408 of the nearest
-    // may underflow); farther, they are taken again from the group's nearest.
+    // exponentials keep every weight that matters (only one below e^-408 of the
+    // group's nearest can fall into the subnormal range or underflow); farther, they
+    // are taken again from the group's nearest.
     // (Plain loops here and below: at a few dozen demonstrations the fixed cost of
     // each small Eigen operation outweighs its work.)
     const bool shared = d_min - d_all <= 300;
