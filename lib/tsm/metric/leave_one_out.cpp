@@ -101,7 +101,7 @@ LeaveOneOut::Piece LeaveOneOut::prepare(double t_begin, double t_end, std::ptrdi
   }
   piece.nodes = static_cast<double>(std::max<std::size_t>(hi, lo) - lo);
   piece.samples = piece.nodes * static_cast<double>(dofs_);
-  if (piece.blocks.size() > 1) group_blocks(piece);
+  if (!factored_ && piece.blocks.size() > 1) group_blocks(piece);
   return piece;
 }
 
@@ -115,7 +115,7 @@ void LeaveOneOut::group_blocks(Piece& piece) const {
   const Eigen::Index n = demos();
   piece.group_first.resize(static_cast<std::size_t>(n));
   for (Eigen::Index i = 0; i < n; ++i) group_by_twins(parts, i, piece.group_first[static_cast<std::size_t>(i)]);
-  if (factored_ || direct) return;  // the factor and the direct forms keep their own products
+  if (direct) return;  // the direct form keeps its own products
   const std::size_t limit = (std::size_t{64} << 20) / (sizeof(double) * static_cast<std::size_t>(n * n));
   std::map<std::vector<std::size_t>, int> index;
   std::vector<std::size_t> members;
@@ -409,6 +409,7 @@ double LeaveOneOut::gram_error(const Piece& whole, const std::vector<const Piece
   const Eigen::MatrixXd aq = A * queries_;
   Eigen::VectorXd spread(n);  // exp(-(d_k - d_nearest)) over all k != i
   for (Eigen::Index i = 0; i < n; ++i) {
+   // The grouping prepare() kept for a piece with blocks, else made here.
    if (whole.group_first.empty()) group_by_twins(parts, i, first);
    const std::vector<std::size_t>& firsts = whole.group_first.empty() ? first : whole.group_first[static_cast<std::size_t>(i)];
    if (per_demo) (*per_demo)[static_cast<std::size_t>(i)] = 0;

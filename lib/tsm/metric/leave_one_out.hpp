@@ -108,8 +108,9 @@ class LeaveOneOut {
     // same twins, one weight vector serves them all, so their Gram matrices are summed
     // once here and G w made once per group, not once per block. group_of[i][b]
     // indexes group_grams for the group that block b starts for held-out i (-1: none,
-    // a group of one block, or not kept: over 64 MiB of matrices). group_first is
-    // kept whenever the piece has blocks.
+    // a group of one block, or not kept: over 64 MiB of matrices). group_first, the
+    // grouping itself, is kept for every Gram-form piece with blocks (the factor form
+    // groups as it goes).
     std::vector<Eigen::MatrixXd> group_grams;
     std::vector<std::vector<int>> group_of;
     std::vector<std::vector<std::size_t>> group_first;  // [i][b]: the first block of b's group
