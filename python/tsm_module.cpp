@@ -12,20 +12,22 @@
 
 #include "tsm/blend/blend.hpp"
 #include "tsm/blend/blender.hpp"
-#include "tsm/dmp/dmp_set_io.hpp"
+#include "tsm/formats/dmp_set_io.hpp"
 #include "tsm/dmp/fit.hpp"
 #include "tsm/dmp/rollout.hpp"
-#include "tsm/io/dataset.hpp"
-#include "tsm/io/document.hpp"
+#include "tsm/formats/dataset.hpp"
+#include "tsm/formats/document.hpp"
 #include "tsm/base/errors.hpp"
-#include "tsm/io/output.hpp"
-#include "tsm/io/trajectory_csv.hpp"
+#include "tsm/os/output.hpp"
+#include "tsm/formats/trajectory_csv.hpp"
 #include "tsm/refine/costs.hpp"
 #include "tsm/refine/refine.hpp"
 #include "tsm/metric/metric_init.hpp"
 #include "tsm/segment/boundaries.hpp"
 #include "tsm/segment/segment.hpp"
-#include "tsm/sim/report_io.hpp"
+#include "tsm/formats/metric_io.hpp"
+#include "tsm/formats/report_io.hpp"
+#include "tsm/formats/task_io.hpp"
 #include "tsm/sim/task.hpp"
 
 namespace py = pybind11;
@@ -163,12 +165,12 @@ PYBIND11_MODULE(tsm, m) {
       .def_property(
           "kernel", [](const tsm::MetricPiece& p) { return tsm::kernel_name(p.kernel); },
           [](tsm::MetricPiece& p, const std::string& name) { p.kernel = kernel_of(name); });
-  // Python's Metric is the metric with its record (metric_io.hpp), as the files hold it.
+  // Python's Metric is the metric with its provenance (the record, formats/metric_io.hpp), as the files hold it.
   py::class_<tsm::RecordedMetric>(m, "Metric", "time-dependent Mahalanobis metric pieces on query space")
       .def_readonly("query_names", &tsm::Metric::query_names)
       .def_readonly("duration", &tsm::Metric::duration)
       .def_readwrite("pieces", &tsm::Metric::pieces)
-      .def_property_readonly("record", [](const tsm::RecordedMetric& x) { return x.record.dump(); },
+      .def_property_readonly("record", [](const tsm::RecordedMetric& x) { return tsm::record_json(x.provenance).dump(); },
                              "how it was made, as JSON text");
   m.def("load_metric", &tsm::load_metric, "path"_a);
   m.def(

@@ -19,19 +19,21 @@ target_link_libraries(tsm_test_support PUBLIC tsm Catch2::Catch2)
 
 add_executable(tsm_unit_tests
   main.cpp
-  io/test_document.cpp
-  io/test_trajectory_csv.cpp
-  io/test_dataset.cpp
-  io/test_recording_import.cpp
-  io/test_text.cpp
+  formats/test_document.cpp
+  formats/test_trajectory_csv.cpp
+  formats/test_dataset.cpp
+  formats/test_recording_import.cpp
+  base/test_text.cpp
   blend/test_stream.cpp
-  io/test_query_csv.cpp
-  io/test_process.cpp
+  formats/test_query_csv.cpp
+  os/test_process.cpp
+  os/test_command_cost.cpp
   dmp/test_finite_difference.cpp
   dmp/test_formulation.cpp
   dmp/test_fit.cpp
   dmp/test_rollout.cpp
-  dmp/test_dmp_set_io.cpp
+  formats/test_dmp_set_io.cpp
+  formats/test_metric_io.cpp
   dmp/test_normalized_rollouts.cpp
   sim/test_paper_synthetic.cpp
   metric/test_metric.cpp

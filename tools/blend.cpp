@@ -5,13 +5,13 @@
 
 #include "tool.hpp"
 #include "tsm/blend/blend.hpp"
-#include "tsm/dmp/dmp_set_io.hpp"
+#include "tsm/formats/dmp_set_io.hpp"
 #include "tsm/base/errors.hpp"
 #include "tsm/blend/stream.hpp"
-#include "tsm/io/query_csv.hpp"
-#include "tsm/io/text.hpp"
-#include "tsm/metric/metric_io.hpp"
-#include "tsm/io/trajectory_csv.hpp"
+#include "tsm/formats/query_csv.hpp"
+#include "tsm/base/text.hpp"
+#include "tsm/formats/metric_io.hpp"
+#include "tsm/formats/trajectory_csv.hpp"
 
 
 int main(int argc, char** argv) {

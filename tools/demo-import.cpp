@@ -8,10 +8,10 @@
 #include <set>
 
 #include "tool.hpp"
-#include "tsm/io/dataset.hpp"
-#include "tsm/io/document.hpp"
+#include "tsm/formats/dataset.hpp"
+#include "tsm/formats/document.hpp"
 #include "tsm/base/errors.hpp"
-#include "tsm/io/recording_import.hpp"
+#include "tsm/formats/recording_import.hpp"
 
 namespace fs = std::filesystem;
 

@@ -4,10 +4,10 @@
 #include <iostream>
 
 #include "tool.hpp"
-#include "tsm/dmp/dmp_set_io.hpp"
+#include "tsm/formats/dmp_set_io.hpp"
 #include "tsm/dmp/fit.hpp"
-#include "tsm/io/dataset.hpp"
-#include "tsm/io/text.hpp"
+#include "tsm/formats/dataset.hpp"
+#include "tsm/base/text.hpp"
 #include "tsm/base/stats.hpp"
 
 int main(int argc, char** argv) {

@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // dmp-rollout: integrate one DMP of a DMP set and write the trajectory CSV.
 #include "tool.hpp"
-#include "tsm/dmp/dmp_set_io.hpp"
+#include "tsm/formats/dmp_set_io.hpp"
 #include "tsm/dmp/rollout.hpp"
-#include "tsm/io/text.hpp"
-#include "tsm/io/trajectory_csv.hpp"
+#include "tsm/base/text.hpp"
+#include "tsm/formats/trajectory_csv.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app("", "dmp-rollout");

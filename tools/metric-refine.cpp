@@ -7,10 +7,11 @@
 
 #include "refine_cli.hpp"
 #include "tool.hpp"
-#include "tsm/dmp/dmp_set_io.hpp"
+#include "tsm/formats/logs.hpp"
+#include "tsm/formats/dmp_set_io.hpp"
 #include "tsm/base/errors.hpp"
-#include "tsm/io/text.hpp"
-#include "tsm/metric/metric_io.hpp"
+#include "tsm/base/text.hpp"
+#include "tsm/formats/metric_io.hpp"
 #include "tsm/refine/refine.hpp"
 #include "tsm/sim/task.hpp"
 

@@ -5,7 +5,9 @@
 
 #include "tool.hpp"
 #include "tsm/base/errors.hpp"
-#include "tsm/io/query_csv.hpp"
+#include "tsm/formats/query_csv.hpp"
+#include "tsm/formats/task_io.hpp"
+#include "tsm/os/command_cost.hpp"
 
 namespace tsm::tool {
 
@@ -46,9 +48,6 @@ void RefineCli::add_to(CLI::App& app) {
 CostSpec RefineCli::cost(const DmpSet& set) const {
   CostSpec spec;
   spec.name = cost_name_;
-  spec.task_path = task_path_;
-  spec.command = command_;
-  spec.timeout = timeout_;
   if (!queries_path_.empty() && !query_text_.empty()) throw UsageError("give --queries or --query, not both");
   if (!queries_path_.empty()) spec.queries = read_queries(queries_path_, set.query_names);
   if (!query_text_.empty())
@@ -57,10 +56,12 @@ CostSpec RefineCli::cost(const DmpSet& set) const {
   if (command_.empty() && cost_name_ != "loo" && cost_name_ != "truth" && cost_name_ != "task")
     throw UsageError("--cost: expected loo, truth or task");
   if (!command_.empty() && cost_name_ != "loo") throw UsageError("--cost-command replaces --cost; give one of them");
-  if (!spec.leave_one_out() && spec.queries.empty())
+  if (!(command_.empty() && cost_name_ == "loo") && spec.queries.empty())
     throw UsageError("this cost needs --queries (or --query): the situations to blend and score");
   if (command_.empty() && (cost_name_ == "truth" || cost_name_ == "task") && task_path_.empty())
     throw UsageError("the " + cost_name_ + " cost needs --task");
+  if (!command_.empty()) spec.external = command_cost_factory(command_, spec.queries, timeout_);
+  else if (!task_path_.empty() && (cost_name_ == "truth" || cost_name_ == "task")) spec.task = load_task(task_path_);
   return spec;
 }
 

@@ -3,12 +3,14 @@
 #include <filesystem>
 
 #include "tool.hpp"
-#include "tsm/io/dataset.hpp"
-#include "tsm/io/query_csv.hpp"
+#include "tsm/formats/task_io.hpp"
+#include "tsm/formats/logs.hpp"
+#include "tsm/formats/dataset.hpp"
+#include "tsm/formats/query_csv.hpp"
 #include "tsm/base/errors.hpp"
-#include "tsm/io/text.hpp"
+#include "tsm/base/text.hpp"
 #include "tsm/sim/lwr.hpp"
-#include "tsm/sim/report_io.hpp"
+#include "tsm/formats/report_io.hpp"
 #include "tsm/sim/task.hpp"
 
 int main(int argc, char** argv) {

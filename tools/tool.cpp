@@ -11,8 +11,8 @@
 #include <cstdint>
 #include <iostream>
 
-#include "tsm/io/cleanup.hpp"
-#include "tsm/io/document.hpp"
+#include "tsm/os/cleanup.hpp"
+#include "tsm/formats/document.hpp"
 #include "tsm/base/errors.hpp"
 
 #ifndef TSM_VERSION

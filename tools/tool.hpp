@@ -9,7 +9,7 @@
 #include <CLI/CLI.hpp>
 #include <Eigen/Core>
 
-#include "tsm/io/output.hpp"
+#include "tsm/os/output.hpp"
 #include "tsm/metric/metric_init.hpp"
 
 namespace tsm::tool {

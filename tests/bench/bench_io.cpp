@@ -12,7 +12,7 @@
 #include <string>
 
 #include "bench/peak_memory.hpp"
-#include "tsm/io/trajectory_csv.hpp"
+#include "tsm/formats/trajectory_csv.hpp"
 
 namespace {
 

@@ -27,7 +27,7 @@
 
 #include "support/paper_fixture.hpp"
 #include "tsm/blend/blend.hpp"
-#include "tsm/dmp/dmp_set_io.hpp"
+#include "tsm/formats/dmp_set_io.hpp"
 #include "tsm/refine/costs.hpp"
 #include "tsm/refine/refine.hpp"
 #include "tsm/metric/bindings.hpp"

@@ -21,6 +21,15 @@ def run(tool, *args, stdin=None, env=None, cwd=None):
     return proc.returncode, proc.stdout, proc.stderr
 
 
+def ok(tool, *args, **kwargs):
+    """run(), for a run that must succeed: its stdout, or an AssertionError with the
+    exit code and stderr (so that two failed runs never compare equal as "" == "")."""
+    code, out, err = run(tool, *args, **kwargs)
+    if code != 0:
+        raise AssertionError(f"{tool} {' '.join(map(str, args))}: exit {code}\n{err}")
+    return out
+
+
 class ToolTest(unittest.TestCase):
     def setUp(self):
         self._tmp = tempfile.TemporaryDirectory(prefix="tsm-cli-")

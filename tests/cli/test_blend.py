@@ -13,7 +13,7 @@ import sys
 import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
-from common import BIN, SOURCE, ToolTest, run  # noqa: E402
+from common import BIN, SOURCE, ToolTest, ok, run  # noqa: E402
 
 TASK = os.path.join(SOURCE, "data", "tasks", "paper-synthetic.yaml")
 PREVIOUS = "previous result\n"
@@ -147,11 +147,11 @@ class Paper(ToolTest):
         self.assertIn("stdin:2: time went backwards", err)
 
     def test_same_inputs_same_bytes(self):
-        run("metric-init", self.dmps, "-o", self.path("a.json"), "--times", "1,2.5,4", "-q")
+        ok("metric-init", self.dmps, "-o", self.path("a.json"), "--times", "1,2.5,4", "-q")
         with open(self.m3, "rb") as f:
             self.assertEqual(self.read("a.json"), f.read())
-        a = run("blend", self.dmps, "--metric", self.m3, "--query", "7.7,1.1", "-q")[1]
-        b = run("blend", self.dmps, "--metric", self.m3, "--query", "7.7,1.1", "-q")[1]
+        a = ok("blend", self.dmps, "--metric", self.m3, "--query", "7.7,1.1", "-q")
+        b = ok("blend", self.dmps, "--metric", self.m3, "--query", "7.7,1.1", "-q")
         self.assertEqual(a, b)
 
     def expect(self, code, *args, text=None):

@@ -10,7 +10,7 @@ import sys
 import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
-from common import LASA, SOURCE, ToolTest, run  # noqa: E402
+from common import LASA, SOURCE, ToolTest, ok, run  # noqa: E402
 
 TASK = os.path.join(SOURCE, "data", "tasks", "paper-synthetic.yaml")
 
@@ -118,16 +118,16 @@ class PaperPipeline(ToolTest):
         self.assertEqual(out2, out)
 
     def test_same_inputs_same_bytes(self):
-        run("simulate-lwr", "demos", TASK, "-o", self.path("again"))
+        ok("simulate-lwr", "demos", TASK, "-o", self.path("again"))
         for name in os.listdir(self.path("demos")):
             self.assertEqual(self.read("demos/" + name), self.read("again/" + name), name)
         for formulation in ("linear-phase", "ijspeert2013"):
-            run("dmp-fit", self.manifest, "-o", self.path("a.json"), "-q", "--formulation", formulation)
-            run("dmp-fit", self.path("again/dataset.json"), "-o", self.path("b.json"), "-q",
+            ok("dmp-fit", self.manifest, "-o", self.path("a.json"), "-q", "--formulation", formulation)
+            ok("dmp-fit", self.path("again/dataset.json"), "-o", self.path("b.json"), "-q",
                 "--formulation", formulation)
             self.assertEqual(self.read("a.json"), self.read("b.json"))
-        first = run("dmp-rollout", self.path("a.json"), "--demo", "h7-v3", "--dt", "0.007")[1]
-        second = run("dmp-rollout", self.path("b.json"), "--demo", "h7-v3", "--dt", "0.007")[1]
+        first = ok("dmp-rollout", self.path("a.json"), "--demo", "h7-v3", "--dt", "0.007")
+        second = ok("dmp-rollout", self.path("b.json"), "--demo", "h7-v3", "--dt", "0.007")
         self.assertEqual(first, second)
 
 

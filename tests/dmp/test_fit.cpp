@@ -7,7 +7,7 @@
 #include <Eigen/Cholesky>
 
 #include "support/paper_fixture.hpp"
-#include "tsm/dmp/dmp_set_io.hpp"
+#include "tsm/formats/dmp_set_io.hpp"
 #include "tsm/dmp/fit.hpp"
 #include "tsm/dmp/rollout.hpp"
 #include "tsm/base/errors.hpp"

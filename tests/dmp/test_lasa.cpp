@@ -13,7 +13,7 @@
 #include <iostream>
 
 #include "tsm/dmp/fit.hpp"
-#include "tsm/io/dataset.hpp"
+#include "tsm/formats/dataset.hpp"
 #include "tsm/base/stats.hpp"
 
 namespace {

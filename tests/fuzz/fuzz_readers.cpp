@@ -15,14 +15,15 @@
 #include <unistd.h>
 #include <vector>
 
-#include "tsm/dmp/dmp_set_io.hpp"
-#include "tsm/io/dataset.hpp"
-#include "tsm/io/document.hpp"
+#include "tsm/formats/task_io.hpp"
+#include "tsm/formats/dmp_set_io.hpp"
+#include "tsm/formats/dataset.hpp"
+#include "tsm/formats/document.hpp"
 #include "tsm/base/errors.hpp"
-#include "tsm/io/query_csv.hpp"
+#include "tsm/formats/query_csv.hpp"
 #include "tsm/blend/stream.hpp"
-#include "tsm/io/trajectory_csv.hpp"
-#include "tsm/metric/metric_io.hpp"
+#include "tsm/formats/trajectory_csv.hpp"
+#include "tsm/formats/metric_io.hpp"
 #include "tsm/sim/task.hpp"
 
 namespace {

@@ -58,20 +58,20 @@ class Layering(unittest.TestCase):
                 self.assertTrue(set(below[dep]) <= set(below[layer]), (layer, dep))
 
     def test_a_violation_is_found(self):
-        # The check itself, on a made-up tree: metric including refine is reported with
-        # its line, dmp including io is not.
+        # The check itself, on a made-up tree: metric including formats is reported with
+        # its line, dmp including base is not.
         import tempfile
         order, below = declared_layers()
         with tempfile.TemporaryDirectory() as lib:
             for layer in order:
                 os.makedirs(os.path.join(lib, layer))
             with open(os.path.join(lib, "metric", "up.cpp"), "w") as f:
-                f.write('#include "tsm/metric/metric.hpp"\n#include "tsm/refine/costs.hpp"\n')
+                f.write('#include "tsm/metric/metric.hpp"\n#include "tsm/formats/document.hpp"\n')
             with open(os.path.join(lib, "dmp", "down.cpp"), "w") as f:
-                f.write('#include "tsm/io/text.hpp"\n')
+                f.write('#include "tsm/base/text.hpp"\n')
             found = violations(order, below, lib)
         self.assertEqual(len(found), 1, found)
-        self.assertTrue(found[0].startswith("lib/tsm/metric/up.cpp:2: metric includes refine"), found[0])
+        self.assertTrue(found[0].startswith("lib/tsm/metric/up.cpp:2: metric includes formats"), found[0])
 
 
 if __name__ == "__main__":

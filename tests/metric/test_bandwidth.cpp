@@ -26,51 +26,6 @@ TEST_CASE("the nearest rule is 1 / the median nearest squared distance, by hand"
   CHECK(tsm::nearest_bandwidth(Eigen::MatrixXd::Zero(3, 1), M, 1e-9) == 0.0);
 }
 
-TEST_CASE("the rules a metric was made with are read through refined and segmented records", "[metric][bandwidth]") {
-  tsm::RecordedMetric m;
-  m.record = tsm::Json{{"made_by", "segment"},
-                       {"input", {{"made_by", "metric-refine"},
-                                  {"initial", {{"made_by", "metric-init"}, {"bandwidth", "fixed"}, {"alpha", 0.25},
-                                               {"kernel", "local-linear"}}}}}};
-  const auto rule = tsm::bandwidth_rule_of(m);
-  REQUIRE(rule);
-  CHECK(rule->first == tsm::BandwidthRule::fixed);
-  CHECK(rule->second == 0.25);
-  CHECK(tsm::kernel_rule_of(m) == tsm::Kernel::local_linear);
-  m.record["input"]["initial"]["kernel"] = "loo";
-  CHECK_FALSE(tsm::kernel_rule_of(m));
-  m.record["input"]["initial"].erase("alpha");
-  CHECK_FALSE(tsm::bandwidth_rule_of(m));
-  m.record = tsm::Json::object();
-  CHECK_FALSE(tsm::bandwidth_rule_of(m));
-}
-
-TEST_CASE("the matrix rule and the pieces whose standardized matrix was chosen, from the record", "[metric][bandwidth]") {
-  tsm::RecordedMetric m;
-  m.pieces.resize(2);
-  const tsm::Json init{{"made_by", "metric-init"},
-                       {"matrix", {"standardized", "mds"}},
-                       {"matrix_choice", "nested leave-one-out"}};
-  m.record = tsm::Json{{"made_by", "metric-refine"}, {"initial", init}};
-  CHECK_FALSE(tsm::matrix_rule_of(m));  // chosen: relearning chooses again
-  CHECK(tsm::standardized_by_choice(m) == std::vector<bool>{true, false});
-  // Given, not chosen: the rule is the matrix given, and nothing was chosen.
-  m.record["initial"].erase("matrix_choice");
-  CHECK(tsm::standardized_by_choice(m).empty());
-  m.record["initial"]["matrix"] = {"standardized", "standardized"};
-  CHECK(tsm::matrix_rule_of(m) == tsm::MetricShape::standardized);
-  m.record["initial"]["matrix"] = {"mds", "mds"};
-  CHECK(tsm::matrix_rule_of(m) == tsm::MetricShape::mds);
-  m.record["initial"].erase("matrix");  // a record from before the choice: mds
-  CHECK(tsm::matrix_rule_of(m) == tsm::MetricShape::mds);
-  // A record whose pieces are not these (a segmentation merged some): nothing to say.
-  m.record = tsm::Json{{"made_by", "segment"}, {"input", init}};
-  m.pieces.resize(1);
-  CHECK(tsm::standardized_by_choice(m).empty());
-  m.record = tsm::Json::object();
-  CHECK_FALSE(tsm::matrix_rule_of(m));
-}
-
 TEST_CASE("the one-sided 95 % t quantile: scipy's values, table and expansion", "[metric][bandwidth][stats]") {
   // scipy.stats.t.ppf(0.95, df), Debian's python3-scipy.
   const std::vector<std::pair<std::size_t, double>> scipy{

@@ -3,9 +3,10 @@
 #include <cmath>
 #include <complex>
 
+#include "tsm/formats/metric_io.hpp"
 #include "tsm/blend/blender.hpp"
 #include "tsm/dmp/fit.hpp"
-#include "tsm/io/document.hpp"
+#include "tsm/formats/document.hpp"
 #include "tsm/base/errors.hpp"
 #include "tsm/metric/bindings.hpp"
 #include "tsm/metric/leave_one_out.hpp"

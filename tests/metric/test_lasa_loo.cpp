@@ -22,7 +22,7 @@
 #include "tsm/blend/blender.hpp"
 #include "tsm/dmp/fit.hpp"
 #include "tsm/dmp/normalized_rollouts.hpp"
-#include "tsm/io/dataset.hpp"
+#include "tsm/formats/dataset.hpp"
 #include "tsm/metric/bindings.hpp"
 #include "tsm/metric/leave_one_out.hpp"
 #include "tsm/metric/metric_init.hpp"

@@ -3,7 +3,7 @@
 
 #include "tsm/base/errors.hpp"
 #include "tsm/metric/metric.hpp"
-#include "tsm/metric/metric_io.hpp"
+#include "tsm/formats/metric_io.hpp"
 #include "tsm/metric/weights.hpp"
 
 namespace {

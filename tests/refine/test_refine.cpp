@@ -1,11 +1,14 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <catch2/catch.hpp>
+#include <atomic>
 #include <cmath>
 #include <iostream>
 #include <limits>
 #include <random>
 
 #include "support/paper_fixture.hpp"
+#include "tsm/formats/metric_io.hpp"
+#include "tsm/formats/logs.hpp"
 #include "tsm/blend/blend.hpp"
 #include "tsm/base/errors.hpp"
 #include "tsm/refine/costs.hpp"
@@ -29,6 +32,20 @@ double rmse_after_3(const tsm::Metric& metric) {
     }
   return std::sqrt(sum / n);
 }
+// Counts the evaluations a search makes of the cost it wraps (from any thread).
+class CountingCost : public tsm::MetricCost {
+ public:
+  explicit CountingCost(const tsm::MetricCost& inner) : inner_(inner) {}
+  std::string name() const override { return inner_.name(); }
+  double evaluate(const tsm::Metric& metric) const override {
+    ++count;
+    return inner_.evaluate(metric);
+  }
+  mutable std::atomic<long> count{0};
+
+ private:
+  const tsm::MetricCost& inner_;
+};
 }  // namespace
 
 TEST_CASE("the parameters encode a metric and decode it back", "[learn][refine]") {
@@ -116,8 +133,8 @@ TEST_CASE("lbfgs on the paper task's one piece: at most 60 evaluations, a log ro
       CHECK(r.log[i].search.iteration == r.log[i - 1].search.iteration + 1);
       CHECK(r.log[i].search.best_cost <= r.log[i - 1].search.best_cost);
     }
-    CHECK(r.metric.record["parameters"] == "cholesky");
-    CHECK(r.metric.record["anchor"] == 0.0);
+    CHECK(tsm::record_json(r.metric.provenance)["parameters"] == "cholesky");
+    CHECK(tsm::record_json(r.metric.provenance)["anchor"] == 0.0);
   }
 }
 
@@ -204,11 +221,16 @@ TEST_CASE("every algorithm lowers the loo cost; cmaes ends within 1 % of lbfgs",
     for (auto a : {tsm::RefineAlgorithm::power, tsm::RefineAlgorithm::pi2, tsm::RefineAlgorithm::pg,
                    tsm::RefineAlgorithm::cmaes}) {
       o.algorithm = a;
-      const tsm::RefineResult r = tsm::refine_metric(m, cost, o);
+      const CountingCost counted(cost);
+      const tsm::RefineResult r = tsm::refine_metric(m, counted, o);
       std::cout << pieces << " piece(s), " << tsm::algorithm_name(a) << ": " << r.initial_cost << " -> "
                 << r.final_cost << " (lbfgs " << lbfgs.final_cost << "), " << r.search.evaluations << " evaluations\n";
       CHECK(r.final_cost < r.initial_cost);
-      CHECK(r.search.evaluations == 802);
+      // The count the search reports is the evaluations it made: every rollout of every
+      // update at least, and with refine_metric's two outside the search (the initial
+      // and the final metric's cost) every evaluation of the cost.
+      CHECK(r.search.evaluations >= static_cast<long>(o.search.iterations) * o.search.rollouts);
+      CHECK(r.search.evaluations + 2 == counted.count);
       if (a == tsm::RefineAlgorithm::cmaes) CHECK(r.final_cost <= 1.01 * lbfgs.final_cost);
     }
   }
@@ -272,24 +294,6 @@ TEST_CASE("with the truth cost at (6, 2.5) the segmented metric fits the reach a
   CHECK(r.final_cost == Approx(sum / static_cast<double>(b.samples())).epsilon(1e-6));
 }
 
-TEST_CASE("cost commands: the last number printed, and each way they fail", "[learn][refine][command]") {
-  CHECK(tsm::run_cost_command("echo starting; echo 1 2.5", {}, 10) == 2.5);
-  CHECK(tsm::run_cost_command("f() { echo \"$2\"; }; f", {"a", "7e-3"}, 10) == 7e-3);
-  auto message = [](const std::string& cmd, double timeout) {
-    try {
-      tsm::run_cost_command(cmd, {}, timeout);
-    } catch (const tsm::RunError& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
-  CHECK(message("exit 3", 10).find("`exit 3` failed with exit status 3") != std::string::npos);
-  CHECK(message("echo no numbers here", 10).find("printed no number") != std::string::npos);
-  CHECK(message("sleep 5", 0.2).find("timed out after 0.2 s") != std::string::npos);
-  CHECK(message("kill -9 $$", 10).find("killed by signal 9") != std::string::npos);
-  CHECK(message("/nonexistent/cost-script", 10).find("exit status 127") != std::string::npos);
-}
-
 TEST_CASE("refinement refuses what it cannot do", "[learn][refine]") {
   const tsm::RecordedMetric& m = paper_metric(1);
   auto task = std::make_shared<const tsm::PaperSyntheticTask>();
@@ -327,8 +331,8 @@ TEST_CASE("a piece whose standardized matrix metric-init chose by nested leave-o
   // held-out error rises to 0.015, so the refinement keeps it unless told otherwise.
   const tsm::DmpSet& set = tsm::test::paper_dmps();
   const tsm::RecordedMetric m = tsm::init_metric(set, tsm::MetricInitOptions{});
-  REQUIRE(m.record["matrix_choice"] == "nested leave-one-out");
-  REQUIRE(m.record["matrix"][0] == "standardized");
+  REQUIRE(tsm::record_json(m.provenance)["matrix_choice"] == "nested leave-one-out");
+  REQUIRE(tsm::record_json(m.provenance)["matrix"][0] == "standardized");
   REQUIRE(tsm::standardized_by_choice(m) == std::vector<bool>{true});
   const tsm::LooCost cost(set, m);
   const tsm::RefineResult kept = tsm::refine_metric(m, cost, tsm::RefineOptions{});
@@ -336,7 +340,7 @@ TEST_CASE("a piece whose standardized matrix metric-init chose by nested leave-o
   CHECK(kept.search.evaluations == 0);
   CHECK(kept.metric.pieces[0].M == m.pieces[0].M);
   CHECK(kept.metric.pieces[0].alpha == m.pieces[0].alpha);
-  CHECK(kept.metric.record["kept_pieces"] == tsm::Json::array({0}));
+  CHECK(tsm::record_json(kept.metric.provenance)["kept_pieces"] == tsm::Json::array({0}));
   tsm::RefineOptions all;
   all.keep_chosen_standardized = false;
   const tsm::RefineResult refined = tsm::refine_metric(m, cost, all);
@@ -395,7 +399,7 @@ TEST_CASE("a refinement whose best scores worse when evaluated again keeps the i
   CHECK(r.final_cost == 0.9);
   CHECK(r.metric.pieces[0].M == m.pieces[0].M);
   CHECK(r.metric.pieces[0].alpha == m.pieces[0].alpha);
-  CHECK(r.metric.record["kept_initial"] == "the refined metric scored worse when evaluated again");
+  CHECK(tsm::record_json(r.metric.provenance)["kept_initial"] == "the refined metric scored worse when evaluated again");
   REQUIRE_FALSE(r.search.notes.empty());
   CHECK(r.search.notes.back().find("worse than the initial 0.9") != std::string::npos);
 }
@@ -443,7 +447,7 @@ TEST_CASE("kernels chosen again at the refined matrix: local-linear where the da
   const tsm::LooCost cost(set, gaussian);
   tsm::RefineOptions plain;
   const tsm::RefineResult refined = tsm::refine_metric(gaussian, cost, plain);
-  CHECK_FALSE(refined.metric.record.contains("kernel_rechoice"));
+  CHECK_FALSE(tsm::record_json(refined.metric.provenance).contains("kernel_rechoice"));
   std::vector<tsm::KernelSwitch> switches;
   const tsm::Metric rechosen = cost.rechoose_kernels(refined.metric, {}, tsm::default_ridge_candidates, switches);
   REQUIRE(switches.size() == 1);
@@ -467,13 +471,13 @@ TEST_CASE("kernels chosen again at the refined matrix: local-linear where the da
   tsm::RefineOptions choose;
   choose.rechoose_kernel = true;
   const tsm::RefineResult both = tsm::refine_metric(gaussian, cost, choose);
-  REQUIRE(both.metric.record["kernel_rechoice"].size() == 1);
-  CHECK(both.metric.record["kernel_rechoice"][0]["to"] == "local-linear");
+  REQUIRE(tsm::record_json(both.metric.provenance)["kernel_rechoice"].size() == 1);
+  CHECK(tsm::record_json(both.metric.provenance)["kernel_rechoice"][0]["to"] == "local-linear");
   CHECK(both.metric.pieces[0].kernel == tsm::Kernel::local_linear);
   CHECK(both.final_cost <= switches[0].to_cost * (1 + 1e-9));
   CHECK(both.initial_cost == refined.initial_cost);
   CHECK(both.search.evaluations > refined.search.evaluations);
-  CHECK(both.metric.record["final_cost"] == both.final_cost);
+  CHECK(tsm::record_json(both.metric.provenance)["final_cost"] == both.final_cost);
   std::cout << "paper task, one Gaussian piece refined: loo " << refined.final_cost
             << "; local-linear at its matrix " << switches[0].to_cost << ", refined again " << both.final_cost << "\n";
 }

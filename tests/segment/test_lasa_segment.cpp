@@ -11,7 +11,7 @@
 #include <algorithm>
 
 #include "tsm/dmp/fit.hpp"
-#include "tsm/io/dataset.hpp"
+#include "tsm/formats/dataset.hpp"
 #include "tsm/refine/costs.hpp"
 #include "tsm/refine/refine.hpp"
 #include "tsm/segment/segment.hpp"

@@ -6,6 +6,8 @@
 
 #include "support/paper_fixture.hpp"
 #include "support/two_phase_fixture.hpp"
+#include "tsm/formats/metric_io.hpp"
+#include "tsm/formats/task_io.hpp"
 #include "tsm/refine/refine.hpp"
 #include "tsm/metric/bindings.hpp"
 #include "tsm/segment/segment.hpp"
@@ -56,14 +58,14 @@ TEST_CASE("on the paper task, ten uniform pieces segment at t = 3", "[segment][p
   CHECK(r.groups[0] == std::vector<std::size_t>{0, 1, 2, 3, 4, 5});
   CHECK(r.groups[1] == std::vector<std::size_t>{6, 7, 8, 9});
   CHECK(r.merges.size() == 8);
-  CHECK(r.metric.record["boundaries"] == tsm::Json::array({r.metric.pieces[0].t_end}));
-  CHECK(r.metric.record["merged_boundaries"] == tsm::Json::array({3.0}));
+  CHECK(tsm::record_json(r.metric.provenance)["boundaries"] == tsm::Json::array({r.metric.pieces[0].t_end}));
+  CHECK(tsm::record_json(r.metric.provenance)["merged_boundaries"] == tsm::Json::array({3.0}));
   CHECK(r.metric.pieces.back().t_end == 5.0);
   // The boundary's evidence: its distance, and what merging it would do held out.
   REQUIRE(r.boundary_evidence.size() == 1);
   CHECK(r.boundary_evidence[0].boundary == r.metric.pieces[0].t_end);
   CHECK_FALSE(r.boundary_evidence[0].merged);
-  const tsm::Json& evidence = r.metric.record["boundary_evidence"][0];
+  const tsm::Json evidence = tsm::record_json(r.metric.provenance)["boundary_evidence"][0];
   CHECK(evidence["distance"].get<double>() == r.final_distances[0]);
   CHECK(evidence["distance"].get<double>() >= o.default_threshold);
   CHECK(evidence["merged_p"].get<double>() == r.boundary_evidence[0].p);
@@ -134,18 +136,18 @@ TEST_CASE("segment searches the boundaries and relearns the pieces, unless told 
   // Near the change both sub-tasks' signals are small (the lift's bump 1 % of its peak at
   // 2.1 s, the wave's window 2.5 %), so the errors either side differ little there.
   CHECK(std::abs(searched.metric.pieces[0].t_end - 2.0) < 0.15);
-  CHECK(searched.metric.record["merged_boundaries"].size() == 1);
+  CHECK(tsm::record_json(searched.metric.provenance)["merged_boundaries"].size() == 1);
   // Kept because significantly better: the held-out RMSE gain over its standard error.
   REQUIRE(searched.search_gain);
   CHECK(searched.search_kept);
   CHECK(*searched.search_gain > 0);
-  CHECK(searched.metric.record["boundary_search"]["kept"].get<std::string>().rfind("searched", 0) == 0);
+  CHECK(tsm::record_json(searched.metric.provenance)["boundary_search"]["kept"].get<std::string>().rfind("searched", 0) == 0);
   o.boundary_search = false;
   const tsm::SegmentResult grid = tsm::segment(set, metric, o);
   REQUIRE(grid.metric.pieces.size() == 2);
   CHECK(grid.metric.pieces[0].t_end == searched.merged_boundaries[0]);
   CHECK(grid.merged_boundaries.empty());
-  CHECK_FALSE(grid.metric.record.contains("merged_boundaries"));
+  CHECK_FALSE(tsm::record_json(grid.metric.provenance).contains("merged_boundaries"));
   // Both pieces learned again over their new ranges (the grid's are the merges' own).
   CHECK(searched.metric.pieces[0].alpha != grid.metric.pieces[0].alpha);
   CHECK(searched.metric.pieces[1].alpha != grid.metric.pieces[1].alpha);
@@ -192,7 +194,7 @@ TEST_CASE("held-out merges: one segment where nothing changes, the sub-tasks' bo
   {
     const tsm::DmpSet& set = structure_free_dmps();
     const tsm::SegmentResult r = tsm::segment(set, tsm::init_metric(set, init), o);
-    INFO("rounds " << r.metric.record["heldout_merges"].dump());
+    INFO("rounds " << tsm::record_json(r.metric.provenance)["heldout_merges"].dump());
     CHECK(r.metric.pieces.size() == 1);
     REQUIRE(r.heldout_rounds.size() == 3);  // three merges made, one a round, then none left to try
     for (const auto& round : r.heldout_rounds)
@@ -205,7 +207,7 @@ TEST_CASE("held-out merges: one segment where nothing changes, the sub-tasks' bo
     // with time, and its two pieces generalize better apart: they stay.)
     const tsm::DmpSet& set = tsm::test::two_phase_dmps();
     const tsm::SegmentResult r = tsm::segment(set, tsm::init_metric(set, init), o);
-    INFO("rounds " << r.metric.record["heldout_merges"].dump());
+    INFO("rounds " << tsm::record_json(r.metric.provenance)["heldout_merges"].dump());
     REQUIRE(r.metric.pieces.size() >= 2);
     CHECK(std::abs(r.metric.pieces[0].t_end - 2.0) < 0.15);
     CHECK(r.heldout_rounds.front()[0].merged);  // the lift's boundary at 1 s
@@ -262,8 +264,8 @@ TEST_CASE("a piece whose metric means nothing states no preference: it merges fi
   REQUIRE_FALSE(r.merges.empty());
   CHECK(r.merges[0].left == 0);
   CHECK(r.merges[0].meaningless);
-  CHECK(r.metric.record["meaningless_pieces"] == tsm::Json::array({0}));
-  CHECK(r.metric.record["merges"][0]["why"].get<std::string>().find("meaningless") != std::string::npos);
+  CHECK(tsm::record_json(r.metric.provenance)["meaningless_pieces"] == tsm::Json::array({0}));
+  CHECK(tsm::record_json(r.metric.provenance)["merges"][0]["why"].get<std::string>().find("meaningless") != std::string::npos);
 }
 
 TEST_CASE("no sub-tasks in a 7-joint reach: one segment by default", "[segment][pipeline]") {

@@ -32,8 +32,8 @@
 #include <sstream>
 
 #include "tsm/dmp/fit.hpp"
-#include "tsm/io/document.hpp"
-#include "tsm/io/recording_import.hpp"
+#include "tsm/formats/document.hpp"
+#include "tsm/formats/recording_import.hpp"
 #include "tsm/metric/metric_init.hpp"
 #include "tsm/segment/boundaries.hpp"
 

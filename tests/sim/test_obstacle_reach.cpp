@@ -3,9 +3,10 @@
 #include <cmath>
 #include <random>
 
+#include "tsm/formats/task_io.hpp"
 #include "tsm/base/errors.hpp"
 #include "tsm/sim/obstacle_reach.hpp"
-#include "tsm/sim/report_io.hpp"
+#include "tsm/formats/report_io.hpp"
 #include "tsm/sim/task.hpp"
 
 TEST_CASE("segment to box distance equals a dense search", "[sim][obstacle]") {

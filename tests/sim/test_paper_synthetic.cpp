@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "support/temp_dir.hpp"
+#include "tsm/formats/task_io.hpp"
 #include "tsm/base/errors.hpp"
 #include "tsm/sim/paper_synthetic.hpp"
 #include "tsm/sim/task.hpp"

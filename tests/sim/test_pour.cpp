@@ -2,9 +2,10 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
+#include "tsm/formats/task_io.hpp"
 #include "tsm/base/errors.hpp"
 #include "tsm/sim/pour.hpp"
-#include "tsm/sim/report_io.hpp"
+#include "tsm/formats/report_io.hpp"
 #include "tsm/sim/task.hpp"
 
 TEST_CASE("the pour model: rim angle, weir outflow, parabolic stream", "[sim][pour]") {

@@ -4,8 +4,9 @@
 // with "relocation ... can not be used when making a shared object" unless the
 // library's objects are position-independent. It calls into every layer so that the
 // linker pulls their objects from the static archive.
+#include "tsm/formats/task_io.hpp"
 #include "tsm/blend/blender.hpp"
-#include "tsm/dmp/dmp_set_io.hpp"
+#include "tsm/formats/dmp_set_io.hpp"
 #include "tsm/refine/costs.hpp"
 #include "tsm/refine/refine.hpp"
 #include "tsm/metric/metric_init.hpp"

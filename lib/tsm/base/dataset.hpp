@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // A set of demonstrations: each a trajectory and the query that describes its
-// situation. The manifest that names them on disk is io/dataset.hpp's; this type
+// situation. The manifest that names them on disk is formats/dataset.hpp's; this type
 // knows no file format.
 #include <string>
 #include <vector>
@@ -23,6 +23,14 @@ struct Dataset {
   std::vector<std::string> query_names;
   std::vector<std::string> dof_names;  // the same for every demonstration
   std::vector<Demonstration> demos;
+};
+
+// A demonstration as a manifest lists it: its id, its query and its trajectory's
+// path relative to the manifest.
+struct ManifestEntry {
+  std::string id;
+  Eigen::VectorXd query;
+  std::string trajectory;
 };
 
 }  // namespace tsm

@@ -2,7 +2,7 @@
 #pragma once
 // A query schedule: step changes of the query during execution (the target cup is
 // moved while pouring). From times[k] on, the query is queries[k]; times strictly
-// increasing. Its CSV form is io/query_csv.hpp's; this type knows no file.
+// increasing. Its CSV form is formats/query_csv.hpp's; this type knows no file.
 #include <cstddef>
 #include <vector>
 

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // A trajectory: sample times and one column per degree of freedom. The CSV form is
-// io/trajectory_csv.hpp's; this type knows no file.
+// formats/trajectory_csv.hpp's; this type knows no file.
 #include <string>
 #include <vector>
 

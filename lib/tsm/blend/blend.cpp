@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "tsm/base/errors.hpp"
-#include "tsm/io/text.hpp"
+#include "tsm/base/text.hpp"
 #include "tsm/base/stats.hpp"
 
 namespace tsm {

@@ -7,7 +7,7 @@
 
 #include "tsm/base/errors.hpp"
 #include "tsm/blend/blender.hpp"
-#include "tsm/io/text.hpp"
+#include "tsm/base/text.hpp"
 
 namespace tsm {
 

@@ -10,7 +10,7 @@
 #include "tsm/dmp/finite_difference.hpp"
 #include "tsm/dmp/rollout.hpp"
 #include "tsm/base/errors.hpp"
-#include "tsm/io/text.hpp"
+#include "tsm/base/text.hpp"
 
 namespace tsm {
 

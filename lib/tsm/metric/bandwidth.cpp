@@ -15,18 +15,6 @@ constexpr std::array<std::pair<BandwidthRule, const char*>, 4> names{{{Bandwidth
                                                                        {BandwidthRule::paper, "paper"},
                                                                        {BandwidthRule::fixed, "fixed"}}};
 
-// metric-init's record inside a metric's (refined or segmented ones keep it under
-// "initial" or "input"), or null.
-const Json* metric_init_record(const RecordedMetric& metric) {
-  const Json* record = &metric.record;
-  for (int depth = 0; depth < 64 && record->is_object(); ++depth) {
-    if (record->value("made_by", "") == "metric-init") return record;
-    const char* inner = record->contains("initial") ? "initial" : record->contains("input") ? "input" : nullptr;
-    if (!inner) break;
-    record = &(*record)[inner];
-  }
-  return nullptr;
-}
 }  // namespace
 
 std::string bandwidth_rule_name(BandwidthRule rule) {
@@ -71,53 +59,6 @@ double nearest_bandwidth(const Eigen::MatrixXd& queries, const Eigen::MatrixXd& 
     if (best < 1e300) nearest.push_back(best);
   }
   return nearest.empty() ? 0.0 : 1.0 / median(nearest);
-}
-
-std::optional<std::pair<BandwidthRule, double>> bandwidth_rule_of(const RecordedMetric& metric) {
-  const Json* record = metric_init_record(metric);
-  if (!record || !record->contains("bandwidth") || !(*record)["bandwidth"].is_string()) return std::nullopt;
-  const std::optional<BandwidthRule> rule = bandwidth_rule_from_name((*record)["bandwidth"].get<std::string>());
-  if (!rule) return std::nullopt;
-  if (*rule != BandwidthRule::fixed) return std::make_pair(*rule, 1.0);
-  if (record->contains("alpha") && (*record)["alpha"].is_number())
-    return std::make_pair(BandwidthRule::fixed, (*record)["alpha"].get<double>());
-  return std::nullopt;
-}
-
-std::optional<Kernel> kernel_rule_of(const RecordedMetric& metric) {
-  const Json* record = metric_init_record(metric);
-  if (!record) return std::nullopt;
-  // Records from before the kernel choice name none: they were Gaussian.
-  const std::string kernel =
-      record->contains("kernel") && (*record)["kernel"].is_string() ? (*record)["kernel"].get<std::string>() : "gaussian";
-  if (kernel == "local-linear") return Kernel::local_linear;
-  if (kernel == "gaussian") return Kernel::gaussian;
-  return std::nullopt;
-}
-
-bool kernels_chosen(const RecordedMetric& metric) {
-  const Json* record = metric_init_record(metric);
-  return record && record->contains("kernel") && (*record)["kernel"].is_string() &&
-         (*record)["kernel"].get<std::string>() == "loo";
-}
-
-std::optional<MetricShape> matrix_rule_of(const RecordedMetric& metric) {
-  const Json* record = metric_init_record(metric);
-  if (!record || record->contains("matrix_choice")) return std::nullopt;
-  if (!record->contains("matrix") || !(*record)["matrix"].is_array()) return MetricShape::mds;
-  for (const Json& m : (*record)["matrix"])
-    if (m != "standardized") return MetricShape::mds;
-  return (*record)["matrix"].empty() ? MetricShape::mds : MetricShape::standardized;
-}
-
-std::vector<bool> standardized_by_choice(const RecordedMetric& metric) {
-  const Json* record = metric_init_record(metric);
-  if (!record || !record->contains("matrix_choice") || !record->contains("matrix")) return {};
-  const Json& matrix = (*record)["matrix"];
-  if (!matrix.is_array() || matrix.size() != metric.pieces.size()) return {};
-  std::vector<bool> out;
-  for (const Json& m : matrix) out.push_back(m == "standardized");
-  return out;
 }
 
 }  // namespace tsm

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <optional>
 
 #include <Eigen/Cholesky>
@@ -10,7 +11,7 @@
 
 #include "tsm/dmp/normalized_rollouts.hpp"
 #include "tsm/base/errors.hpp"
-#include "tsm/io/text.hpp"
+#include "tsm/base/text.hpp"
 #include "tsm/metric/bindings.hpp"
 #include "tsm/metric/leave_one_out.hpp"
 #include "tsm/base/stats.hpp"
@@ -478,36 +479,22 @@ RecordedMetric init_metric_on(const DmpSet& set, const std::vector<double>& boun
     metric.pieces.push_back(piece);
     out.pieces.push_back(piece_report);
   }
-  Json record = Json::object();
-  record["made_by"] = "metric-init";
-  record["method"] = "classical multidimensional scaling of mean squared trajectory distances";
-  record["bandwidth"] = bandwidth_rule_name(options.bandwidth);
-  if (options.bandwidth == BandwidthRule::fixed) record["alpha"] = options.alpha;
-  Json shapes = Json::array();
-  for (const PieceReport& r : out.pieces) shapes.push_back(matrix_name(r.shape));
-  record["matrix"] = shapes;
-  if (nested) record["choice"] = "nested leave-one-out";
-  if (std::any_of(out.pieces.begin(), out.pieces.end(), [](const PieceReport& r) { return r.shape_chosen; }))
-    record["matrix_choice"] = "nested leave-one-out";
-  record["kernel"] = options.kernel ? kernel_name(*options.kernel)
-                     : options.bandwidth == BandwidthRule::loo ? "loo" : "gaussian";
-  Json residuals = Json::array();
-  for (const PieceReport& r : out.pieces) residuals.push_back(r.residual);
-  record["fit_residual"] = residuals;
-  return RecordedMetric(std::move(metric), std::move(record));
-}
-
-std::string format_init_log(const MetricInitReport& report) {
-  std::string out = "piece,candidate,kernel,ridge,matrix,evaluation,alpha,loo_cost,chosen\n";
-  for (const BandwidthLogRow& row : report.evaluations) {
-    const PieceReport& piece = report.pieces.at(row.piece);
-    const CandidateReport& c = piece.candidates.at(row.candidate);
-    out += std::to_string(row.piece) + "," + std::to_string(row.candidate) + "," + kernel_name(c.kernel) + "," +
-           format_number(c.ridge) + "," + matrix_name(c.shape) + "," +
-           std::to_string(row.evaluation.evaluation) + "," + format_number(row.evaluation.alpha) + "," +
-           format_number(row.evaluation.cost) + "," + (c.chosen ? "1" : "0") + "\n";
+  auto step = std::make_shared<InitStep>();
+  step->rules.bandwidth = options.bandwidth;
+  step->rules.alpha = options.alpha;
+  step->rules.kernels_chosen = !options.kernel && options.bandwidth == BandwidthRule::loo;
+  step->rules.kernel = step->rules.kernels_chosen ? std::nullopt : std::optional<Kernel>(options.kernel.value_or(Kernel::gaussian));
+  for (const PieceReport& r : out.pieces) {
+    step->rules.matrix.push_back(r.shape);
+    step->fit_residual.push_back(r.residual);
   }
-  return out;
+  step->rules.matrix_chosen =
+      std::any_of(out.pieces.begin(), out.pieces.end(), [](const PieceReport& r) { return r.shape_chosen; });
+  step->nested = nested;
+  MetricProvenance provenance;
+  provenance.init = step->rules;
+  provenance.made = std::move(step);
+  return RecordedMetric(std::move(metric), std::move(provenance));
 }
 
 RecordedMetric init_metric_around(const DmpSet& set, double t0, double t1, double end,

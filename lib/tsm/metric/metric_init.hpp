@@ -28,7 +28,7 @@
 #include "tsm/metric/bandwidth.hpp"
 #include "tsm/metric/leave_one_out.hpp"
 #include "tsm/metric/metric.hpp"
-#include "tsm/metric/metric_io.hpp"
+#include "tsm/metric/provenance.hpp"
 
 namespace tsm {
 
@@ -133,12 +133,6 @@ struct MetricInitReport {
   bool bindings_detected = false;     // the metric's bindings are detect_bindings' (none were given)
   std::vector<std::string> warnings;
 };
-
-// metric-init --log: one CSV row per bandwidth evaluation on the whole set, in the
-// order made. Columns: piece, candidate (its index in the piece's choice), kernel,
-// ridge, matrix (mds or standardized), evaluation (from 1 within the search), alpha,
-// loo_cost (the leave-one-out cost there), chosen (1 for the candidate the piece kept).
-std::string format_init_log(const MetricInitReport& report);
 
 // The demonstrations' mean duration: the time axis of metric-init's pieces.
 double mean_duration(const DmpSet& set);

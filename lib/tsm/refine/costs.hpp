@@ -6,7 +6,10 @@
 //   truth    mean squared error of the blend against the task's ground truth at the
 //            given queries (the reward of the paper's simulated experiment);
 //   task     the blend executed by the simulated task at each query: mean report cost;
-//   command  an external command scores each blend (a real robot, another simulator).
+// An external cost (CostSpec::external) is any other MetricCost, made by an adapter
+// above the core: os/command_cost.hpp's command scores each blend (a real robot,
+// another simulator).
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -111,35 +114,15 @@ class TaskCost : public MetricCost {
   std::shared_ptr<const SimulatedTask> task_;
 };
 
-// For each query: the blend goes to a temporary CSV, `/bin/sh -c 'COMMAND "$@"'` runs
-// with that path and the query (comma-separated) as arguments, and the last number it
-// prints on stdout is the cost; the mean over queries is returned. A command that
-// exits non-zero, outlives `timeout` seconds or prints no number is a RunError that
-// names the command and says which.
-class CommandCost : public MetricCost {
- public:
-  CommandCost(const DmpSet& set, std::string command, std::vector<Eigen::VectorXd> queries, double timeout);
-  std::string name() const override { return "command"; }
-  double evaluate(const Metric& metric) const override;
-
- private:
-  BlendContext context_;
-  std::string command_;
-  double timeout_;
-};
-
-// Runs `/bin/sh -c 'COMMAND "$@"' sh ARGS...` and returns the last number on its
-// stdout (the machinery of CommandCost, exposed for tests).
-double run_cost_command(const std::string& command, const std::vector<std::string>& args, double timeout);
-
 // What a tool asks for: a cost by name, with what it needs.
 struct CostSpec {
-  std::string name = "loo";             // loo, truth, task (ignored with a command)
-  std::string task_path;                // truth, task
-  std::vector<Eigen::VectorXd> queries; // truth, task, command
-  std::string command;                  // a cost command, if given
-  double timeout = 60;
-  bool leave_one_out() const { return command.empty() && name == "loo"; }  // make_cost makes a LooCost
+  std::string name = "loo";                   // loo, truth, task (none with an external cost)
+  std::shared_ptr<const SimulatedTask> task;  // truth, task (formats/task_io.hpp reads one)
+  std::vector<Eigen::VectorXd> queries;       // truth, task
+  // A cost made outside the core for a DMP set and the pieces of a layout (an adapter:
+  // os/command_cost.hpp's command that scores each blend). Set, it replaces `name`.
+  std::function<std::unique_ptr<MetricCost>(const DmpSet& set, const Metric& layout)> external;
+  bool leave_one_out() const { return !external && name == "loo"; }  // make_cost makes a LooCost
   // Whether its cost has a gradient (the LooCost alone), without making the cost.
   bool differentiable() const { return leave_one_out(); }
 };

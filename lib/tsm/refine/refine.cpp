@@ -3,10 +3,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include "tsm/base/errors.hpp"
-#include "tsm/io/text.hpp"
-#include "tsm/io/trajectory_csv.hpp"
+#include "tsm/base/text.hpp"
 #include "tsm/metric/bindings.hpp"
 
 namespace tsm {
@@ -31,23 +31,6 @@ std::string algorithm_name(RefineAlgorithm algorithm) {
   return "?";
 }
 
-std::string format_refine_log(const RefineResult& result) {
-  std::vector<std::string> names{"iteration", "evaluations", "mean_cost", "best_cost"};
-  const std::size_t pieces = result.log.empty() ? 0 : result.log.front().piece_costs.size();
-  for (std::size_t k = 0; k < pieces; ++k) names.push_back("piece_" + std::to_string(k));
-  Eigen::MatrixXd rows(static_cast<Eigen::Index>(result.log.size()), static_cast<Eigen::Index>(names.size()));
-  for (std::size_t r = 0; r < result.log.size(); ++r) {
-    const auto& row = result.log[r];
-    const auto i = static_cast<Eigen::Index>(r);
-    rows(i, 0) = row.search.iteration;
-    rows(i, 1) = static_cast<double>(row.search.evaluations);
-    rows(i, 2) = row.search.mean_cost;
-    rows(i, 3) = row.search.best_cost;
-    for (std::size_t k = 0; k < pieces; ++k) rows(i, static_cast<Eigen::Index>(4 + k)) = row.piece_costs[k];
-  }
-  return format_csv_table(names, rows);
-}
-
 RefineAlgorithm default_algorithm(bool differentiable_cost) {
   return differentiable_cost ? RefineAlgorithm::lbfgs : RefineAlgorithm::cmaes;
 }
@@ -61,6 +44,12 @@ void check_keep_flags(const std::vector<bool>& keep, std::size_t pieces) {
 }
 
 namespace {
+// `metric` made by `step`: the initial metric's rules carried on.
+void recorded(RecordedMetric& metric, const RefineStep& step) {
+  metric.provenance.init = step.initial.init;
+  metric.provenance.made = std::make_shared<RefineStep>(step);
+}
+
 RefineResult refine_once(const RecordedMetric& initial, const MetricCost& cost, const RefineOptions& options,
                          const SearchProgress& progress) {
   if (options.anchor && !(*options.anchor >= 0)) throw UsageError("the anchor weight must be at least 0");
@@ -161,36 +150,24 @@ RefineResult refine_once(const RecordedMetric& initial, const MetricCost& cost, 
     result.final_piece_costs = result.initial_piece_costs;
     result.ended_worse = true;
   }
-  Json record = Json::object();
-  record["made_by"] = "metric-refine";
-  record["algorithm"] = algorithm_name(options.algorithm);
-  record["cost"] = cost.name();
-  record["initial_cost"] = result.initial_cost;
-  record["final_cost"] = result.final_cost;
-  record["evaluations"] = result.search.evaluations;
-  if (result.ended_worse) record["kept_initial"] = "the refined metric scored worse when evaluated again";
-  record["anchor"] = anchor;
-  record["parameters"] = cholesky ? "cholesky" : "factor";
-  record["normalization"] = options.normalization == Normalization::trace ? "unit-trace" : "m00";
-  record["alpha"] = options.fix_alpha ? "fixed" : "learned";
-  if (options.algorithm != RefineAlgorithm::lbfgs) {
-    record["seed"] = options.search.seed;
-    record["iterations"] = options.search.iterations;
-    record["rollouts"] = options.search.rollouts;
-    record["sigma"] = options.search.sigma;
-  } else {
-    record["converged"] = result.search.converged;
-    record["gradient_norm"] = result.search.gradient_norm;
-    record["gradient_tolerance"] = result.search.gradient_tolerance;
-  }
-  if (!result.kept.empty()) {
-    Json kept = Json::array();
-    for (std::size_t k = 0; k < result.kept.size(); ++k)
-      if (result.kept[k]) kept.push_back(k);
-    record["kept_pieces"] = kept;
-  }
-  if (!initial.record.empty()) record["initial"] = initial.record;
-  result.metric.record = record;
+  RefineStep& step = result.step;
+  step.algorithm = options.algorithm;
+  step.cost = cost.name();
+  step.initial_cost = result.initial_cost;
+  step.final_cost = result.final_cost;
+  step.evaluations = result.search.evaluations;
+  step.kept_initial = result.ended_worse;
+  step.anchor = anchor;
+  step.cholesky = cholesky;
+  step.normalization = options.normalization;
+  step.fix_alpha = options.fix_alpha;
+  step.search = options.search;
+  step.converged = result.search.converged;
+  step.gradient_norm = result.search.gradient_norm;
+  step.gradient_tolerance = result.search.gradient_tolerance;
+  step.kept = result.kept;
+  step.initial = initial.provenance;
+  recorded(result.metric, step);
   return result;
 }
 
@@ -203,18 +180,9 @@ RefineResult refine_metric(const RecordedMetric& initial, const MetricCost& cost
   if (!options.rechoose_kernel.value_or(kernels_chosen(initial)) || !loo || first.ended_worse) return first;
   std::vector<KernelSwitch> switches;
   const Metric rechosen = loo->rechoose_kernels(first.metric, first.kept, options.ridge_candidates, switches);
-  Json record = first.metric.record;
-  Json made = Json::array();
-  for (const KernelSwitch& w : switches) {
-    Json entry{{"piece", w.piece}, {"from", kernel_name(w.from)}, {"to", kernel_name(w.to)},
-               {"from_cost", w.from_cost}, {"to_cost", w.to_cost}};
-    if (w.from == Kernel::local_linear) entry["from_ridge"] = w.from_ridge;
-    if (w.to == Kernel::local_linear) entry["to_ridge"] = w.to_ridge;
-    made.push_back(entry);
-  }
-  record["kernel_rechoice"] = made;
+  first.step.kernel_rechoice = switches;
   if (switches.empty()) {
-    first.metric.record = record;
+    recorded(first.metric, first.step);
     return first;
   }
   // The switched pieces' search again, from the rechosen metric (the others start at
@@ -225,9 +193,8 @@ RefineResult refine_metric(const RecordedMetric& initial, const MetricCost& cost
   again.keep = first.kept.empty() ? std::vector<bool>(initial.pieces.size(), false) : first.kept;
   RefineResult second = refine_once(RecordedMetric(rechosen), second_cost, again, progress);
   if (second.ended_worse || !(second.final_cost <= first.final_cost)) {
-    record["kernel_rechoice_kept"] = "the refined first choice: the search after the switch scored " +
-                                     format_number(second.final_cost);
-    first.metric.record = record;
+    first.step.kernel_rechoice_kept = second.final_cost;
+    recorded(first.metric, first.step);
     return first;
   }
   RefineResult out = std::move(second);
@@ -244,14 +211,13 @@ RefineResult refine_metric(const RecordedMetric& initial, const MetricCost& cost
   first.log.insert(first.log.end(), out.log.begin(), out.log.end());
   out.log = std::move(first.log);
   out.kept = first.kept;
-  record["final_cost"] = out.final_cost;
-  record["evaluations"] = out.search.evaluations;
-  if (options.algorithm == RefineAlgorithm::lbfgs) {
-    record["converged"] = out.search.converged;
-    record["gradient_norm"] = out.search.gradient_norm;
-    record["gradient_tolerance"] = out.search.gradient_tolerance;
-  }
-  out.metric.record = record;
+  out.step = std::move(first.step);
+  out.step.final_cost = out.final_cost;
+  out.step.evaluations = out.search.evaluations;
+  out.step.converged = out.search.converged;
+  out.step.gradient_norm = out.search.gradient_norm;
+  out.step.gradient_tolerance = out.search.gradient_tolerance;
+  recorded(out.metric, out.step);
   return out;
 }
 
@@ -288,15 +254,10 @@ CheckedRefinement refine_checked(const DmpSet& set, const RecordedMetric& initia
       set.dmps.size() <= nested_check_limit && set.dmps.size() >= 3) {
     if (checking) checking();
     out.nested = nested_check(set, initial, options);
-    out.metric.record["nested"] = Json{{"folds", out.nested->folds},
-                                       {"initial_error", out.nested->initial_error},
-                                       {"refined_error", out.nested->refined_error},
-                                       {"kept", out.nested->refined_better() ? "refined" : "initial"}};
-    if (!out.nested->refined_better()) {
-      Json record = out.metric.record;
-      out.metric = initial;
-      out.metric.record = record;
-    }
+    RefineStep step = out.result.step;
+    step.nested = out.nested;
+    if (!out.nested->refined_better()) out.metric = initial;
+    recorded(out.metric, step);
   }
   return out;
 }

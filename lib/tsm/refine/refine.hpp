@@ -27,6 +27,7 @@
 #include "tsm/refine/optimizers.hpp"
 #include "tsm/refine/parameters.hpp"
 #include "tsm/metric/bandwidth.hpp"
+#include "tsm/metric/provenance.hpp"
 
 namespace tsm {
 
@@ -73,33 +74,6 @@ int default_iterations(RefineAlgorithm algorithm);
 // UsageError unless `keep` is empty or one flag per piece of a metric of `pieces`.
 void check_keep_flags(const std::vector<bool>& keep, std::size_t pieces);
 
-struct RefineLogRow {
-  SearchLogRow search;
-  std::vector<double> piece_costs;  // of the best metric so far (loo only; with log_piece_costs)
-};
-
-struct RefineResult {
-  RecordedMetric metric;  // with its record: the search, and the initial record inside
-  std::vector<RefineLogRow> log;
-  SearchResult search;
-  double initial_cost = 0, final_cost = 0;     // the cost without the penalty
-  std::vector<double> initial_piece_costs, final_piece_costs;
-  std::vector<bool> kept;  // the pieces kept as they were (empty: none)
-  // The search's best scored worse than the initial metric when evaluated again (a
-  // noisy cost): `metric` is then the initial one, and search.notes says so.
-  bool ended_worse = false;
-};
-
-// The learning curve as CSV: iteration, evaluations, mean_cost, best_cost (the
-// objective, penalty included), then the cost of each piece of the best metric.
-std::string format_refine_log(const RefineResult& result);
-
-// The initial metric's record says which pieces keep_chosen_standardized keeps and
-// whether the kernels are chosen again (rechoose_kernel unset); a metric without one
-// (RecordedMetric(metric)) has neither.
-RefineResult refine_metric(const RecordedMetric& initial, const MetricCost& cost, const RefineOptions& options,
-                           const SearchProgress& progress = {});
-
 // The leave-one-out refinement judged on data it did not see (nested leave-one-out):
 // for each demonstration j, `initial` is refined on the leave-one-out cost of the
 // others, and j is blended from the others under the result; the mean over j of its
@@ -114,12 +88,60 @@ struct NestedCheck {
   bool refined_better() const { return std::isfinite(refined_error) && refined_error < initial_error; }
 };
 constexpr std::size_t nested_check_limit = 64;  // demonstrations; above, metric-refine does not check
+// metric-refine's account of a refinement (the metric file's record: made_by
+// metric-refine): what was searched, how, and what came of it.
+struct RefineStep : ProvenanceStep {
+  RefineAlgorithm algorithm = RefineAlgorithm::lbfgs;
+  std::string cost;                    // the cost's name
+  double initial_cost = 0, final_cost = 0;
+  long evaluations = 0;
+  bool kept_initial = false;           // the refined metric scored worse when evaluated again
+  double anchor = 0;                   // the anchoring weight used
+  bool cholesky = false;               // the parameterization: Cholesky factors, else Z and log alpha
+  Normalization normalization = Normalization::trace;
+  bool fix_alpha = false;
+  SearchOptions search;                // the policy searches' settings (seed, iterations, rollouts, sigma)
+  bool converged = false;              // lbfgs: its stopping test, with the gradient's norm and tolerance
+  double gradient_norm = -1, gradient_tolerance = -1;
+  std::vector<bool> kept;              // the pieces kept as they were (empty: none)
+  MetricProvenance initial;            // how the initial metric was made
+  // The loo cost's second choice of kernels at the refined matrix (rechoose_kernel):
+  // the switches made, and when the search after them did not do better, its cost.
+  std::optional<std::vector<KernelSwitch>> kernel_rechoice;
+  std::optional<double> kernel_rechoice_kept;
+  std::optional<NestedCheck> nested;   // refine_checked's nested leave-one-out
+};
+
+struct RefineLogRow {
+  SearchLogRow search;
+  std::vector<double> piece_costs;  // of the best metric so far (loo only; with log_piece_costs)
+};
+
+struct RefineResult {
+  RecordedMetric metric;  // with its provenance: `step`, the initial one inside
+  RefineStep step;
+  std::vector<RefineLogRow> log;
+  SearchResult search;
+  double initial_cost = 0, final_cost = 0;     // the cost without the penalty
+  std::vector<double> initial_piece_costs, final_piece_costs;
+  std::vector<bool> kept;  // the pieces kept as they were (empty: none)
+  // The search's best scored worse than the initial metric when evaluated again (a
+  // noisy cost): `metric` is then the initial one, and search.notes says so.
+  bool ended_worse = false;
+};
+
+// The initial metric's provenance says which pieces keep_chosen_standardized keeps and
+// whether the kernels are chosen again (rechoose_kernel unset); a metric without one
+// (RecordedMetric(metric)) has neither.
+RefineResult refine_metric(const RecordedMetric& initial, const MetricCost& cost, const RefineOptions& options,
+                           const SearchProgress& progress = {});
+
 NestedCheck nested_check(const DmpSet& set, const RecordedMetric& initial, const RefineOptions& options);
 
 // metric-refine's whole step: refine_metric, then, with `nested`, on the loo cost with
 // L-BFGS, from 3 to nested_check_limit demonstrations and some piece not kept, the
 // nested check: when the refined metric does not generalize better on data it did not
-// see, the initial one is used (record.nested says which). `checking` is called
+// see, the initial one is used (its step's `nested` says which). `checking` is called
 // before the nested check starts (it refines once per demonstration).
 struct CheckedRefinement {
   RefineResult result;                 // the refinement itself

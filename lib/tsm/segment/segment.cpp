@@ -8,7 +8,7 @@
 #include <optional>
 
 #include "tsm/base/errors.hpp"
-#include "tsm/io/text.hpp"
+#include "tsm/base/text.hpp"
 #include "tsm/metric/bindings.hpp"
 #include "tsm/metric/leave_one_out.hpp"
 #include "tsm/base/stats.hpp"
@@ -184,7 +184,7 @@ SegmentResult segment(const DmpSet& set, const RecordedMetric& input, const Segm
     refine.keep_chosen_standardized = false;  // the record no longer matches the pieces
     if (refine.keep.empty()) refine.keep.assign(current.pieces.size(), false);
     // (With the input's record: it says whether the kernels are chosen again after the search.)
-    current = refine_metric(RecordedMetric(current, input.record), *cost, refine).metric;
+    current = refine_metric(RecordedMetric(current, input.provenance), *cost, refine).metric;
   };
 
   // Merges pieces `closest` and `closest + 1` (at eq. 5 distance `distance`), learning
@@ -356,78 +356,15 @@ SegmentResult segment(const DmpSet& set, const RecordedMetric& input, const Segm
     }
   }
 
-  Json record = Json::object();
-  record["made_by"] = "segment";
-  record["comparison"] =
-      "unit-trace Frobenius distance of adjacent pieces' matrices (eq. 5); 0 beside a piece whose metric means nothing";
-  record["threshold"] = result.threshold;
-  record["threshold_rule"] = result.threshold_rule;
-  record["adjacent_distances"] = result.input_distances;
-  record["meaningless_pieces"] = result.meaningless;
-  std::vector<double> boundaries;
-  for (std::size_t k = 0; k + 1 < current.pieces.size(); ++k) boundaries.push_back(current.pieces[k].t_end);
-  record["boundaries"] = boundaries;
-  {
-    // Why each boundary stands: its distance at the end (the pieces relearned), which
-    // the threshold's merges left at or above the threshold; with relearning and the
-    // loo cost, also what merging it would do to the held-out RMSE.
-    Json evidence = Json::array();
-    for (std::size_t k = 0; k < boundaries.size(); ++k) {
-      Json e{{"boundary", boundaries[k]}, {"distance", result.final_distances[k]}};
-      if (k < result.boundary_evidence.size()) {
-        e["merged_rmse_increase"] = result.boundary_evidence[k].rmse_increase;
-        e["merged_p"] = result.boundary_evidence[k].p;
-      }
-      evidence.push_back(std::move(e));
-    }
-    record["boundary_evidence"] = evidence;
-  }
-  if (!result.merged_boundaries.empty()) {
-    record["merged_boundaries"] = result.merged_boundaries;
-    Json search{{"rule", "each boundary where the pieces beside it explain the demonstrations best"}};
-    if (result.search_cost_merged) {
-      search["searched_boundaries"] = result.searched_boundaries;
-      search["loo_merged"] = *result.search_cost_merged;
-      search["loo_searched"] = *result.search_cost_searched;
-      search["rmse_gain"] = *result.search_gain;
-      search["rmse_gain_standard_error"] = *result.search_gain_error;
-      search["kept"] = result.search_kept ? "searched (significantly lower held-out RMSE, paired t-test at 5 %)"
-                                          : "merged (the searched layout is not significantly better)";
-    } else {
-      search["kept"] = "merged (the search moved no boundary)";
-    }
-    record["boundary_search"] = search;
-  }
-  Json groups = Json::array();
-  for (const auto& g : result.groups) groups.push_back(g);
-  record["segments"] = groups;
-  Json merges = Json::array();
-  for (const Merge& m : result.merges)
-    merges.push_back(Json{{"left", m.left},
-                          {"distance", m.distance},
-                          {"boundary_removed", m.t_boundary},
-                          {"why", m.heldout       ? "held out: the merged layout generalizes no worse"
-                                  : m.meaningless ? "a piece beside it has a meaningless metric (no preference)"
-                                                  : "the closest pair, below the threshold"}});
-  record["merges"] = merges;
-  record["final_distances"] = result.final_distances;
-  if (!result.heldout_rounds.empty()) {
-    Json rounds = Json::array();
-    for (const auto& round : result.heldout_rounds) {
-      Json r = Json::array();
-      for (const HeldoutTrial& t : round)
-        r.push_back(Json{{"boundary", t.boundary}, {"rmse_increase", t.rmse_increase}, {"p", t.p},
-                         {"merged", t.merged}});
-      rounds.push_back(std::move(r));
-    }
-    record["heldout_merges"] = Json{{"rule", "merge the pair whose merged layout's held-out RMSE is not higher both "
-                                             "significantly (one-sided Wilcoxon signed-rank, 5 %) and by over 1 % of "
-                                             "the mean RMSE, the cheapest first"},
-                                    {"rounds", std::move(rounds)}};
-  }
-  record["relearn"] = options.relearn;
-  if (!input.record.empty()) record["input"] = input.record;
-  result.metric = RecordedMetric(current, record);
+  auto step = std::make_shared<SegmentStep>();
+  static_cast<SegmentAccount&>(*step) = result;
+  for (std::size_t k = 0; k + 1 < current.pieces.size(); ++k) step->boundaries.push_back(current.pieces[k].t_end);
+  step->relearn = options.relearn;
+  step->input = input.provenance;
+  MetricProvenance provenance;
+  provenance.init = input.provenance.init;
+  provenance.made = std::move(step);
+  result.metric = RecordedMetric(current, std::move(provenance));
   return result;
 }
 
@@ -438,31 +375,6 @@ void relearn_as_made(const RecordedMetric& metric, MetricInitOptions& init) {
   }
   init.kernel = kernel_rule_of(metric);
   init.shape = matrix_rule_of(metric);
-}
-
-std::string format_segment_log(const SegmentResult& result) {
-  std::string out = "step,kind,boundary,distance,rmse_increase,p,merged\n";
-  auto row = [&](std::size_t step, const char* kind, double boundary, std::optional<double> distance,
-                 std::optional<double> increase, std::optional<double> p, bool merged) {
-    auto cell = [](std::optional<double> v) { return v ? format_number(*v) : std::string(); };
-    out += std::to_string(step) + "," + kind + "," + format_number(boundary) + "," + cell(distance) + "," +
-           cell(increase) + "," + cell(p) + "," + (merged ? "1" : "0") + "\n";
-  };
-  std::size_t step = 0;
-  for (const Merge& m : result.merges)
-    if (!m.heldout) row(++step, m.meaningless ? "meaningless" : "threshold", m.t_boundary, m.distance, {}, {}, true);
-  for (const auto& round : result.heldout_rounds) {
-    ++step;
-    for (const HeldoutTrial& t : round) row(step, "heldout", t.boundary, {}, t.rmse_increase, t.p, t.merged);
-  }
-  ++step;
-  for (std::size_t k = 0; k < result.boundary_evidence.size(); ++k) {
-    const HeldoutTrial& e = result.boundary_evidence[k];
-    row(step, "evidence", e.boundary, k < result.final_distances.size() ? std::optional<double>(result.final_distances[k])
-                                                                         : std::nullopt,
-        e.rmse_increase, e.p, false);
-  }
-  return out;
 }
 
 }  // namespace tsm

@@ -70,9 +70,9 @@ struct SegmentOptions {
   CostSpec cost;                     // for relearning
 };
 
-// segment's relearning follows the rules the input metric was made with (its record:
-// bandwidth_rule_of, kernel_rule_of, matrix_rule_of) into `init`; a rule the record
-// does not name stays as `init` has it.
+// segment's relearning follows the rules the input metric was made with (its
+// provenance: bandwidth_rule_of, kernel_rule_of, matrix_rule_of) into `init`; a rule
+// it does not name stays as `init` has it.
 void relearn_as_made(const RecordedMetric& metric, MetricInitOptions& init);
 
 struct Merge {
@@ -91,8 +91,8 @@ struct HeldoutTrial {
   bool merged = false;
 };
 
-struct SegmentResult {
-  RecordedMetric metric;             // one piece per segment, with the record (the input's inside)
+// What segment found and did (SegmentResult's, and its step's for the record).
+struct SegmentAccount {
   double threshold = 0;
   std::string threshold_rule;        // "given", "default", "widest gap", "fallback 0.1"
   std::vector<double> input_distances;  // eq. 5 as it is, before any flag
@@ -113,6 +113,17 @@ struct SegmentResult {
   std::vector<HeldoutTrial> boundary_evidence;
 };
 
+// segment's account of a segmentation (the metric file's record: made_by segment).
+struct SegmentStep : ProvenanceStep, SegmentAccount {
+  std::vector<double> boundaries;    // the result's interior boundaries (metric time, s)
+  bool relearn = false;
+  MetricProvenance input;            // how the input metric was made
+};
+
+struct SegmentResult : SegmentAccount {
+  RecordedMetric metric;             // one piece per segment, with its provenance (a SegmentStep)
+};
+
 // The automatic threshold for these adjacent distances, and the name of the rule used.
 std::pair<double, std::string> automatic_threshold(const std::vector<double>& distances);
 
@@ -130,13 +141,5 @@ std::vector<bool> meaningless_pieces(const DmpSet& set, const Metric& metric);
 std::vector<double> searched_boundaries(const LeaveOneOut& loo, const Metric& metric);
 
 SegmentResult segment(const DmpSet& set, const RecordedMetric& metric, const SegmentOptions& options);
-
-// segment --log: one CSV row per decision, in the order made. Columns: step (the merge
-// or round it belongs to, from 1), kind (threshold: merged below the threshold;
-// meaningless: merged beside a meaningless piece; heldout: a held-out merge
-// candidate; evidence: a final boundary's held-out evidence), boundary (s), distance
-// (eq. 5; empty for held-out candidates), rmse_increase and p (the held-out kinds),
-// merged (1 or 0).
-std::string format_segment_log(const SegmentResult& result);
 
 }  // namespace tsm

@@ -7,7 +7,6 @@
 #include <set>
 
 #include "tsm/base/errors.hpp"
-#include "tsm/sim/task_fields.hpp"
 #include "tsm/sim/robot.hpp"
 #include "tsm/base/stats.hpp"
 
@@ -22,28 +21,6 @@ double point_box_distance(const Eigen::Vector3d& p, const Box& box) {
 double segment_box_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Box& box) {
   auto f = [&](double s) { return point_box_distance(a + s * (b - a), box); };
   return std::min({f(0), f(1), golden_section(f, 0, 1, 1e-10).second});
-}
-
-ObstacleReachTask ObstacleReachTask::from_node(const Node& root) {
-  ObstacleReachTask task;
-  require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "noise", "grid"}, "task obstacle-reach");
-  if (root.has("duration")) {
-    task.duration = positive_number(root.at("duration"));
-    if (task.duration <= 3.5) root.at("duration").fail("expected more than 3.5 s: the reach starts at t = 3");
-  }
-  if (root.has("sampling_step")) task.sampling_step = positive_number(root.at("sampling_step"));
-  if (task.duration / task.sampling_step > 1e7) root.at("sampling_step").fail("expected at most 1e7 steps");
-  if (root.has("noise")) {
-    task.noise = root.at("noise").number();
-    if (task.noise < 0) root.at("noise").fail("expected a standard deviation >= 0 (m)");
-  }
-  if (root.has("grid")) {
-    const Node grid = root.at("grid");
-    require_known_fields(grid, {"h", "v"}, "task obstacle-reach's grid");
-    task.h_grid = grid_values(grid.at("h"), true);
-    task.v_grid = grid_values(grid.at("v"), true);
-  }
-  return task;
 }
 
 Box ObstacleReachTask::box(double h) const {

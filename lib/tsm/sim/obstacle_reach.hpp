@@ -17,7 +17,6 @@
 // the speed error (mean y speed over t in [3.5, 5] against v); joint velocity limit
 // violations and IK failures. cost = reaching error + speed error + 1 for a failed
 // run; a collision (clearance <= 0), a violated limit or an IK failure fails it.
-#include "tsm/io/document.hpp"
 #include "tsm/sim/task.hpp"
 
 namespace tsm {
@@ -39,7 +38,6 @@ class ObstacleReachTask : public SimulatedTask {
   double box_x = 0.55, box_depth = 0.06, box_width = 0.30;
   std::vector<double> h_grid{0.05, 0.10, 0.15, 0.20, 0.25}, v_grid{0.05, 0.10, 0.15};
 
-  static ObstacleReachTask from_node(const Node& root);
   Box box(double h) const;
 
   std::string type() const override { return "obstacle-reach"; }

@@ -6,32 +6,8 @@
 #include <set>
 
 #include "tsm/base/errors.hpp"
-#include "tsm/sim/task_fields.hpp"
 
 namespace tsm {
-
-PaperSyntheticTask PaperSyntheticTask::from_node(const Node& root) {
-  PaperSyntheticTask task;
-  require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "grid"}, "task paper-synthetic");
-  if (root.has("duration")) {
-    const Node n = root.at("duration");
-    task.duration = n.number();
-    if (!(task.duration > 0)) n.fail("expected a positive duration in seconds");
-  }
-  if (root.has("sampling_step")) {
-    const Node n = root.at("sampling_step");
-    task.sampling_step = n.number();
-    if (!(task.sampling_step > 0) || task.duration / task.sampling_step > 1e7)
-      n.fail("expected a positive step in seconds, at most 1e7 steps per duration");
-  }
-  if (root.has("grid")) {
-    const Node grid = root.at("grid");
-    require_known_fields(grid, {"h", "v"}, "task paper-synthetic's grid");
-    task.h_grid = grid_values(grid.at("h"));
-    task.v_grid = grid_values(grid.at("v"));
-  }
-  return task;
-}
 
 std::vector<std::pair<double, double>> PaperSyntheticTask::query_range() const {
   return {span(h_grid), span(v_grid)};

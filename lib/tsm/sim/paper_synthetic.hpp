@@ -8,7 +8,6 @@
 //
 // an obstacle of height h passed first, then a reach at speed v. Demonstrations on
 // the grid h in {3, 5, 7, 9, 11} x v in {1, 2, 3} by default.
-#include "tsm/io/document.hpp"
 #include "tsm/sim/task.hpp"
 
 namespace tsm {
@@ -20,7 +19,6 @@ class PaperSyntheticTask : public SimulatedTask {
   std::vector<double> h_grid{3, 5, 7, 9, 11};
   std::vector<double> v_grid{1, 2, 3};
 
-  static PaperSyntheticTask from_node(const Node& root);
 
   std::string type() const override { return "paper-synthetic"; }
   std::vector<std::string> query_names() const override { return {"h", "v"}; }

@@ -6,7 +6,6 @@
 #include <set>
 
 #include "tsm/base/errors.hpp"
-#include "tsm/sim/task_fields.hpp"
 #include "tsm/sim/robot.hpp"
 
 namespace tsm {
@@ -16,33 +15,6 @@ constexpr double kGravity = 9.81;
 constexpr double kPi = 3.14159265358979323846;
 
 }  // namespace
-
-PourTask PourTask::from_node(const Node& root) {
-  PourTask task;
-  require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "cup_radius", "cup_height", "fill",
-                              "target_radius", "target_height", "amount", "grid"}, "task pour");
-  if (root.has("duration")) task.duration = positive_number(root.at("duration"));
-  if (task.duration <= 3) root.at("duration").fail("expected more than 3 s (approach 2 s, then the pour)");
-  if (root.has("sampling_step")) task.sampling_step = positive_number(root.at("sampling_step"));
-  if (task.duration / task.sampling_step > 1e7) root.at("sampling_step").fail("expected at most 1e7 steps");
-  if (root.has("cup_radius")) task.cup_radius = positive_number(root.at("cup_radius"));
-  if (root.has("cup_height")) task.cup_height = positive_number(root.at("cup_height"));
-  if (root.has("fill")) task.fill = positive_number(root.at("fill"));
-  if (task.fill >= task.cup_height) root.at("fill").fail("expected less than cup_height");
-  if (root.has("target_radius")) task.target_radius = positive_number(root.at("target_radius"));
-  if (root.has("target_height")) task.target_height = positive_number(root.at("target_height"));
-  if (root.has("amount")) {
-    task.amount = positive_number(root.at("amount"));
-    if (task.amount > 1) root.at("amount").fail("expected a fraction of the contents in (0, 1]");
-  }
-  if (root.has("grid")) {
-    const Node grid = root.at("grid");
-    require_known_fields(grid, {"x", "y"}, "task pour's grid");
-    task.x_grid = grid_values(grid.at("x"));
-    task.y_grid = grid_values(grid.at("y"));
-  }
-  return task;
-}
 
 std::vector<std::pair<double, double>> PourTask::query_range() const {
   return {span(x_grid), span(y_grid)};

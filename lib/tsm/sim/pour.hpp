@@ -20,7 +20,6 @@
 //    spilled.
 // cost = spilled fraction + |poured - amount| / V0 (+ 1 for a failed robot run);
 // success: no IK failure or velocity violation, spilled and poured errors below 10 %.
-#include "tsm/io/document.hpp"
 #include "tsm/sim/task.hpp"
 
 namespace tsm {
@@ -36,7 +35,6 @@ class PourTask : public SimulatedTask {
   double max_tilt = 2.0;                                      // rad
   std::vector<double> x_grid{0.45, 0.55, 0.65}, y_grid{-0.15, 0.0, 0.15};
 
-  static PourTask from_node(const Node& root);
 
   std::string type() const override { return "pour"; }
   std::vector<std::string> query_names() const override { return {"x", "y"}; }

@@ -6,29 +6,9 @@
 #include <set>
 
 #include "tsm/base/errors.hpp"
-#include "tsm/sim/task_fields.hpp"
 #include "tsm/sim/robot.hpp"
 
 namespace tsm {
-
-ReachTask ReachTask::from_node(const Node& root) {
-  ReachTask task;
-  require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "tolerance", "grid"}, "task reach");
-  if (root.has("duration")) task.duration = positive_number(root.at("duration"));
-  if (root.has("sampling_step")) {
-    task.sampling_step = positive_number(root.at("sampling_step"));
-    if (task.duration / task.sampling_step > 1e7) root.at("sampling_step").fail("expected at most 1e7 steps");
-  }
-  if (root.has("tolerance")) task.tolerance = positive_number(root.at("tolerance"));
-  if (root.has("grid")) {
-    const Node grid = root.at("grid");
-    require_known_fields(grid, {"x", "y", "z"}, "task reach's grid");
-    task.x_grid = grid_values(grid.at("x"));
-    task.y_grid = grid_values(grid.at("y"));
-    task.z_grid = grid_values(grid.at("z"));
-  }
-  return task;
-}
 
 std::vector<std::pair<double, double>> ReachTask::query_range() const {
   return {span(x_grid), span(y_grid), span(z_grid)};

@@ -7,7 +7,6 @@
 //
 // cost = final error (m) + 1 for a failed run; success = no IK failure, no joint
 // velocity beyond its limit, final error below `tolerance`.
-#include "tsm/io/document.hpp"
 #include "tsm/sim/task.hpp"
 
 namespace tsm {
@@ -19,7 +18,6 @@ class ReachTask : public SimulatedTask {
   double tolerance = 0.01;  // m
   std::vector<double> x_grid{0.45, 0.55, 0.65}, y_grid{-0.2, 0.0, 0.2}, z_grid{0.1, 0.25};
 
-  static ReachTask from_node(const Node& root);
 
   std::string type() const override { return "reach"; }
   std::vector<std::string> query_names() const override { return {"x", "y", "z"}; }

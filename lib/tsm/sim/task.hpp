@@ -1,10 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Simulated tasks that simulate-lwr serves: each generates demonstrations on a grid
-// of queries and the ground-truth trajectory for any query. Task files are YAML or
-// JSON (`format: tsm-task`, `version: 1`, `task: TYPE`, then the type's fields;
-// schema: schemas/task.schema.json). The robot tasks (KUKA LWR 4+) add execution
-// and scoring through this same interface.
+// of queries and the ground-truth trajectory for any query. The robot tasks (KUKA
+// LWR 4+) add execution and scoring through this same interface. A task's file and the
+// table of task types are formats/task_io.hpp's.
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -14,8 +13,7 @@
 
 #include "tsm/base/query_schedule.hpp"
 #include "tsm/base/trajectory.hpp"
-#include "tsm/io/dataset.hpp"
-#include "tsm/io/document.hpp"
+#include "tsm/base/dataset.hpp"
 #include "tsm/sim/report.hpp"
 
 namespace tsm {
@@ -55,22 +53,11 @@ class SimulatedTask {
 // run of the same build).
 std::vector<Eigen::VectorXd> draw_queries(const SimulatedTask& task, int count, std::uint64_t seed);
 
-// simulate-lwr demos --log: one CSV row per demonstration generated, in order. Columns:
-// demo (from 1), id, the query variables, samples, duration (s), path_length (the
-// summed length of the trajectory's steps over its degrees of freedom, in their units)
-// and displacement (|y(T) - y(0)|, the same units).
-std::string format_demos_log(const std::vector<std::string>& query_names, const std::vector<GeneratedDemo>& demos);
+// The smallest and largest of `values` (a grid's span: query_range).
+std::pair<double, double> span(const std::vector<double>& values);
 
-// The file of a task: `path` itself when it is a file, or for a bare name (no '/',
-// such as `paper-synthetic`) NAME.yaml, NAME.yml or NAME.json in the first of: the
-// folders of $TSM_TASKS (':'-separated), the installed share/tsm/tasks, the source
-// tree's data/tasks. Otherwise `path` as it is (its reader then says it cannot open it).
-std::string task_file(const std::string& path);
-// The folders task_file searches for a bare name, in order.
-std::vector<std::string> task_folders();
-
-// Reads and checks a task file (or a task by name: task_file); an unknown `task` type
-// is an InputError.
-std::unique_ptr<SimulatedTask> load_task(const std::string& path);
+// The sample times of a task: 0, step, 2 step, ... and always `duration` last (a
+// shorter final step when duration is not a whole number of steps).
+Eigen::VectorXd sample_times(double duration, double step);
 
 }  // namespace tsm

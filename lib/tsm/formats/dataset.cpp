@@ -1,0 +1,137 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "tsm/formats/dataset.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <set>
+
+#include "tsm/base/errors.hpp"
+#include "tsm/base/text.hpp"
+#include "tsm/base/stats.hpp"
+
+namespace tsm {
+
+namespace {
+std::string join(const std::vector<std::string>& names) {
+  std::string out = "[";
+  for (std::size_t k = 0; k < names.size(); ++k) out += (k ? ", " : "") + names[k];
+  return out + "]";
+}
+
+std::string rounded(double value) {  // four significant digits, for messages
+  char text[32];
+  std::snprintf(text, sizeof text, "%.4g", value);
+  return text;
+}
+}  // namespace
+
+Dataset load_dataset(const std::string& manifest_path) {
+  const Document doc = load_document(manifest_path);
+  const Node root = Node::root(doc);
+  require_format(root, "tsm-dataset", 1);
+  require_known_fields(root, {"format", "version", "query_names", "demos"}, "a dataset manifest");
+
+  Dataset out;
+  const Node names = root.at("query_names");
+  out.query_names = names.strings();
+  if (out.query_names.empty()) names.fail("expected at least one query name");
+  std::set<std::string> unique_names(out.query_names.begin(), out.query_names.end());
+  if (unique_names.size() != out.query_names.size()) names.fail("query names must differ from each other");
+
+  const Node demos = root.at("demos");
+  if (demos.size() == 0) demos.fail("expected at least one demonstration");
+  std::set<std::string> ids;
+  for (const Node& entry : demos.items()) {
+    Demonstration demo;
+    require_known_fields(entry, {"id", "query", "trajectory"}, "a demonstration");
+    const Node id = entry.at("id");
+    demo.id = id.string();
+    if (demo.id.empty()) id.fail("expected a non-empty id");
+    if (!ids.insert(demo.id).second) id.fail("duplicate demonstration id \"" + excerpt(demo.id) + "\"");
+
+    const Node query = entry.at("query");
+    const std::vector<double> q = query.numbers();
+    if (q.size() != out.query_names.size())
+      query.fail("has " + std::to_string(q.size()) + " values, expected " +
+                 std::to_string(out.query_names.size()) + " as `query_names` " + join(out.query_names));
+    demo.query = Eigen::Map<const Eigen::VectorXd>(q.data(), static_cast<Eigen::Index>(q.size()));
+
+    const Node trajectory = entry.at("trajectory");
+    demo.trajectory_path = resolve_relative(manifest_path, trajectory.string());
+    std::error_code ec;
+    if (!std::filesystem::exists(demo.trajectory_path, ec))
+      trajectory.fail("trajectory file " + demo.trajectory_path + " does not exist");
+    demo.trajectory = read_trajectory_csv(demo.trajectory_path);
+
+    if (out.demos.empty()) {
+      out.dof_names = demo.trajectory.dof_names;
+    } else if (demo.trajectory.dof_names != out.dof_names) {
+      trajectory.fail("trajectory " + demo.trajectory_path + " has degrees of freedom " +
+                      join(demo.trajectory.dof_names) + ", expected " + join(out.dof_names) + " as in " +
+                      out.demos.front().trajectory_path);
+    }
+    out.demos.push_back(std::move(demo));
+  }
+  return out;
+}
+
+Timing timing_of(const Trajectory& trajectory) {
+  Timing out;
+  const Eigen::Index n = trajectory.samples();
+  if (n == 0) return out;
+  out.t0 = trajectory.t(0);
+  out.duration = trajectory.t(n - 1) - trajectory.t(0);
+  if (n > 1) {
+    std::vector<double> steps(static_cast<std::size_t>(n - 1));
+    for (Eigen::Index k = 0; k + 1 < n; ++k) steps[static_cast<std::size_t>(k)] = trajectory.t(k + 1) - trajectory.t(k);
+    const double step = median(steps);
+    out.rate = step > 0 ? 1 / step : 0;
+  }
+  return out;
+}
+
+std::vector<std::string> timing_warnings(const Dataset& dataset) {
+  std::vector<std::string> out;
+  const Demonstration* slowest = nullptr;
+  const Demonstration* fastest = nullptr;
+  double slow = INFINITY, fast = 0;
+  for (const Demonstration& demo : dataset.demos) {
+    const Timing t = timing_of(demo.trajectory);
+    const std::string who = "demonstration \"" + excerpt(demo.id) + "\" (" + demo.trajectory_path + ")";
+    if (t.duration > 3600)
+      out.push_back(who + " lasts " + rounded(t.duration) + " s, over an hour: is its time column in seconds?");
+    if (std::fabs(t.t0) > 60 && std::fabs(t.t0) > 10 * t.duration)
+      out.push_back(who + " starts at t = " + rounded(t.t0) +
+                    " s, far from 0: an absolute timestamp? (the fit uses t - t0, but check the unit)");
+    if (t.rate > 0 && t.rate <= 1)
+      out.push_back(who + " is sampled every " + rounded(1 / t.rate) +
+                    " s (median step): is its time column in milliseconds?");
+    if (t.rate > 0 && t.rate < slow) slow = t.rate, slowest = &demo;
+    if (t.rate > fast) fast = t.rate, fastest = &demo;
+  }
+  if (slowest && fastest && fast > 1.5 * slow)
+    out.push_back("sampling rates differ between demonstrations: " + rounded(slow) + " Hz (\"" +
+                  excerpt(slowest->id) + "\") to " + rounded(fast) + " Hz (\"" + excerpt(fastest->id) +
+                  "\"): recorded with different loggers or units?");
+  return out;
+}
+
+Json dataset_manifest(const std::vector<std::string>& query_names, const std::vector<ManifestEntry>& entries) {
+  Json doc = Json::object();
+  doc["format"] = "tsm-dataset";
+  doc["version"] = 1;
+  doc["query_names"] = query_names;
+  Json demos = Json::array();
+  for (const ManifestEntry& e : entries) {
+    Json d = Json::object();
+    d["id"] = e.id;
+    d["query"] = std::vector<double>(e.query.data(), e.query.data() + e.query.size());
+    d["trajectory"] = e.trajectory;
+    demos.push_back(std::move(d));
+  }
+  doc["demos"] = std::move(demos);
+  return doc;
+}
+
+}  // namespace tsm

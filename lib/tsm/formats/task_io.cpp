@@ -1,0 +1,193 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "tsm/formats/task_io.hpp"
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+
+#include "tsm/base/errors.hpp"
+#include "tsm/formats/task_fields.hpp"
+#include "tsm/sim/obstacle_reach.hpp"
+#include "tsm/sim/paper_synthetic.hpp"
+#include "tsm/sim/pour.hpp"
+#include "tsm/sim/reach.hpp"
+
+namespace tsm {
+
+namespace {
+
+std::unique_ptr<SimulatedTask> read_paper_synthetic(const Node& root) {
+  auto made = std::make_unique<PaperSyntheticTask>();
+  PaperSyntheticTask& task = *made;
+  require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "grid"}, "task paper-synthetic");
+  if (root.has("duration")) {
+    const Node n = root.at("duration");
+    task.duration = n.number();
+    if (!(task.duration > 0)) n.fail("expected a positive duration in seconds");
+  }
+  if (root.has("sampling_step")) {
+    const Node n = root.at("sampling_step");
+    task.sampling_step = n.number();
+    if (!(task.sampling_step > 0) || task.duration / task.sampling_step > 1e7)
+      n.fail("expected a positive step in seconds, at most 1e7 steps per duration");
+  }
+  if (root.has("grid")) {
+    const Node grid = root.at("grid");
+    require_known_fields(grid, {"h", "v"}, "task paper-synthetic's grid");
+    task.h_grid = grid_values(grid.at("h"));
+    task.v_grid = grid_values(grid.at("v"));
+  }
+  return made;
+}
+
+std::unique_ptr<SimulatedTask> read_reach(const Node& root) {
+  auto made = std::make_unique<ReachTask>();
+  ReachTask& task = *made;
+  require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "tolerance", "grid"}, "task reach");
+  if (root.has("duration")) task.duration = positive_number(root.at("duration"));
+  if (root.has("sampling_step")) {
+    task.sampling_step = positive_number(root.at("sampling_step"));
+    if (task.duration / task.sampling_step > 1e7) root.at("sampling_step").fail("expected at most 1e7 steps");
+  }
+  if (root.has("tolerance")) task.tolerance = positive_number(root.at("tolerance"));
+  if (root.has("grid")) {
+    const Node grid = root.at("grid");
+    require_known_fields(grid, {"x", "y", "z"}, "task reach's grid");
+    task.x_grid = grid_values(grid.at("x"));
+    task.y_grid = grid_values(grid.at("y"));
+    task.z_grid = grid_values(grid.at("z"));
+  }
+  return made;
+}
+
+std::unique_ptr<SimulatedTask> read_obstacle_reach(const Node& root) {
+  auto made = std::make_unique<ObstacleReachTask>();
+  ObstacleReachTask& task = *made;
+  require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "noise", "grid"}, "task obstacle-reach");
+  if (root.has("duration")) {
+    task.duration = positive_number(root.at("duration"));
+    if (task.duration <= 3.5) root.at("duration").fail("expected more than 3.5 s: the reach starts at t = 3");
+  }
+  if (root.has("sampling_step")) task.sampling_step = positive_number(root.at("sampling_step"));
+  if (task.duration / task.sampling_step > 1e7) root.at("sampling_step").fail("expected at most 1e7 steps");
+  if (root.has("noise")) {
+    task.noise = root.at("noise").number();
+    if (task.noise < 0) root.at("noise").fail("expected a standard deviation >= 0 (m)");
+  }
+  if (root.has("grid")) {
+    const Node grid = root.at("grid");
+    require_known_fields(grid, {"h", "v"}, "task obstacle-reach's grid");
+    task.h_grid = grid_values(grid.at("h"), true);
+    task.v_grid = grid_values(grid.at("v"), true);
+  }
+  return made;
+}
+
+std::unique_ptr<SimulatedTask> read_pour(const Node& root) {
+  auto made = std::make_unique<PourTask>();
+  PourTask& task = *made;
+  require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "cup_radius", "cup_height", "fill",
+                              "target_radius", "target_height", "amount", "grid"}, "task pour");
+  if (root.has("duration")) task.duration = positive_number(root.at("duration"));
+  if (task.duration <= 3) root.at("duration").fail("expected more than 3 s (approach 2 s, then the pour)");
+  if (root.has("sampling_step")) task.sampling_step = positive_number(root.at("sampling_step"));
+  if (task.duration / task.sampling_step > 1e7) root.at("sampling_step").fail("expected at most 1e7 steps");
+  if (root.has("cup_radius")) task.cup_radius = positive_number(root.at("cup_radius"));
+  if (root.has("cup_height")) task.cup_height = positive_number(root.at("cup_height"));
+  if (root.has("fill")) task.fill = positive_number(root.at("fill"));
+  if (task.fill >= task.cup_height) root.at("fill").fail("expected less than cup_height");
+  if (root.has("target_radius")) task.target_radius = positive_number(root.at("target_radius"));
+  if (root.has("target_height")) task.target_height = positive_number(root.at("target_height"));
+  if (root.has("amount")) {
+    task.amount = positive_number(root.at("amount"));
+    if (task.amount > 1) root.at("amount").fail("expected a fraction of the contents in (0, 1]");
+  }
+  if (root.has("grid")) {
+    const Node grid = root.at("grid");
+    require_known_fields(grid, {"x", "y"}, "task pour's grid");
+    task.x_grid = grid_values(grid.at("x"));
+    task.y_grid = grid_values(grid.at("y"));
+  }
+  return made;
+}
+
+}  // namespace
+
+const std::vector<TaskType>& task_types() {
+  static const std::vector<TaskType> types{
+      {"paper-synthetic", read_paper_synthetic},
+      {"reach", read_reach},
+      {"obstacle-reach", read_obstacle_reach},
+      {"pour", read_pour},
+  };
+  return types;
+}
+
+std::unique_ptr<SimulatedTask> task_from_document(const Document& doc) {
+  const Node root = Node::root(doc);
+  require_format(root, "tsm-task", 1);
+  const Node type = root.at("task");
+  const std::string name = type.string();
+  std::string known;
+  const std::vector<TaskType>& types = task_types();
+  for (std::size_t k = 0; k < types.size(); ++k) {
+    if (name == types[k].name) return types[k].read(root);
+    known += std::string(k == 0 ? "" : k + 1 == types.size() ? " or " : ", ") + types[k].name;
+  }
+  type.fail("unknown task type \"" + excerpt(name) + "\", expected " + known);
+}
+
+std::vector<std::string> task_folders() {
+  std::vector<std::string> out;
+  if (const char* env = std::getenv("TSM_TASKS")) {
+    std::string list = env;
+    for (std::size_t at = 0; at <= list.size();) {
+      const std::size_t end = std::min(list.find(':', at), list.size());
+      if (end > at) out.push_back(list.substr(at, end - at));
+      at = end + 1;
+    }
+  }
+  out.push_back(TSM_TASKS_INSTALL_DIR);
+  out.push_back(TSM_TASKS_SOURCE_DIR);
+  return out;
+}
+
+std::string task_file(const std::string& path) {
+  std::error_code ec;
+  if (path.empty() || path == "-" || path.find('/') != std::string::npos || std::filesystem::is_regular_file(path, ec))
+    return path;
+  for (const std::string& folder : task_folders())
+    for (const char* ext : {".yaml", ".yml", ".json"}) {
+      const std::filesystem::path candidate = std::filesystem::path(folder) / (path + ext);
+      if (std::filesystem::is_regular_file(candidate, ec)) return candidate.string();
+    }
+  return path;
+}
+
+std::unique_ptr<SimulatedTask> load_task(const std::string& path) {
+  const std::string file = task_file(path);
+  std::error_code ec;
+  if (file == path && path.find('/') == std::string::npos && path != "-" && !std::filesystem::exists(path, ec)) {
+    // A bare name that is neither a file here nor a known task: say where it looked.
+    std::vector<std::string> names;
+    std::string folders;
+    for (const std::string& folder : task_folders()) {
+      folders += (folders.empty() ? "" : ", ") + folder;
+      for (const auto& entry : std::filesystem::directory_iterator(folder, ec)) {
+        const std::string ext = entry.path().extension().string();
+        if (ext == ".yaml" || ext == ".yml" || ext == ".json") names.push_back(entry.path().stem().string());
+      }
+    }
+    std::sort(names.begin(), names.end());
+    names.erase(std::unique(names.begin(), names.end()), names.end());
+    std::string known;
+    for (const std::string& n : names) known += (known.empty() ? "" : ", ") + n;
+    const std::string nearest = names.empty() ? "" : nearest_name(path, names);
+    throw InputError(path, 0, "no such file, and no task of that name in " + folders +
+                                  (known.empty() ? "" : " (tasks: " + known + ")") +
+                                  (nearest.empty() ? "" : "; did you mean " + nearest + "?"));
+  }
+  return task_from_document(load_document(file));
+}
+
+}  // namespace tsm

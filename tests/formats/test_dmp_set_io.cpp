@@ -1,0 +1,86 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "tsm/formats/dmp_set_io.hpp"
+#include "tsm/dmp/fit.hpp"
+#include "tsm/base/errors.hpp"
+
+namespace {
+tsm::DmpSet small_set(bool uniform_grid) {
+  tsm::Dataset dataset;
+  dataset.query_names = {"h"};
+  dataset.dof_names = {"x", "y"};
+  for (int i = 0; i < 2; ++i) {
+    tsm::Demonstration demo;
+    demo.id = "d" + std::to_string(i);
+    demo.query = Eigen::VectorXd::Constant(1, i + 0.5);
+    demo.trajectory.dof_names = dataset.dof_names;
+    const int n = 60;
+    demo.trajectory.t.resize(n);
+    demo.trajectory.y.resize(n, 2);
+    for (int k = 0; k < n; ++k) {
+      const double t = uniform_grid ? 0.05 * k : 0.05 * k + 0.01 * std::sin(k);
+      demo.trajectory.t(k) = t;
+      demo.trajectory.y(k, 0) = std::sin(t + i);
+      demo.trajectory.y(k, 1) = t * t;
+    }
+    dataset.demos.push_back(demo);
+  }
+  tsm::Formulation f;
+  f.basis_count = 20;
+  return tsm::fit_dmp_set(f, 1e-9, dataset);
+}
+
+int error_line(const std::string& text, std::string* message) {
+  try {
+    tsm::dmp_set_from_document(tsm::parse_json_document(text, "s.json"));
+  } catch (const tsm::InputError& e) {
+    *message = e.what();
+    return e.line();
+  }
+  return -1;
+}
+}  // namespace
+
+TEST_CASE("a DMP set survives writing and reading bit for bit", "[dmp][io]") {
+  for (bool uniform : {true, false}) {
+    const tsm::DmpSet set = small_set(uniform);
+    const std::string text = tsm::to_json_text(tsm::dmp_set_to_json(set));
+    CHECK((text.find("\"samples\"") != std::string::npos) == uniform);
+    const tsm::DmpSet back = tsm::dmp_set_from_document(tsm::parse_json_document(text, "s.json"));
+    REQUIRE(back.dmps.size() == 2);
+    CHECK(back.formulation.name() == set.formulation.name());
+    CHECK(back.formulation.basis_count == 20);
+    CHECK(back.dof_names == set.dof_names);
+    for (std::size_t i = 0; i < 2; ++i) {
+      CHECK(back.dmps[i].weights == set.dmps[i].weights);
+      CHECK(back.dmps[i].start == set.dmps[i].start);
+      CHECK(back.dmps[i].start_velocity == set.dmps[i].start_velocity);
+      CHECK(back.dmps[i].goal == set.dmps[i].goal);
+      CHECK(back.dmps[i].query == set.dmps[i].query);
+      CHECK((back.dmps[i].grid.t - set.dmps[i].grid.t).cwiseAbs().maxCoeff() < 1e-12);
+    }
+    CHECK(tsm::to_json_text(tsm::dmp_set_to_json(back)) == text);
+  }
+}
+
+TEST_CASE("a DMP set with inconsistent sizes or names is refused with the line", "[dmp][io]") {
+  const std::string text = tsm::to_json_text(tsm::dmp_set_to_json(small_set(true)));
+  std::string m;
+  std::string bad = text;
+  bad.replace(bad.find("\"linear-phase\""), 14, "\"spline\"");
+  CHECK(error_line(bad, &m) == 5);
+  CHECK(m.find("unknown DMP formulation") != std::string::npos);
+  bad = text;
+  bad.replace(bad.find("\"count\": 20"), 11, "\"count\": 21");
+  CHECK(error_line(bad, &m) > 0);
+  CHECK(m.find("expected 21 (one per basis function)") != std::string::npos);
+  bad = text;
+  bad.replace(bad.find("\"query\": [0.5]"), 14, "\"query\": [0.5, 1]");
+  CHECK(error_line(bad, &m) > 0);
+  CHECK(m.find("`demos[0].query`: has 2 values, expected 1") != std::string::npos);
+  bad = text;
+  bad.replace(bad.find("\"version\": 1"), 12, "\"version\": 9");
+  CHECK(error_line(bad, &m) == 3);
+}
