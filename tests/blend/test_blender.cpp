@@ -321,32 +321,37 @@ TEST_CASE("a binding to a degree of freedom the set lacks is a usage error", "[b
 }
 
 TEST_CASE("a Blender made from temporaries owns what it needs (no dangling reference)", "[blend]") {
-  // The misuse of issue 14: the metric (and the DMP set) as temporaries. The Blender
-  // keeps its own copy of the metric, so stepping reads nothing freed (the ASan pass
-  // of scripts/test would report it) and gives what a Blender over kept objects gives.
+  // The metric (and the DMP set) as temporaries: the Blender keeps its own copy of the
+  // metric, so stepping reads nothing freed (the ASan pass of scripts/test would report
+  // it), and it gives the offline blend (eq. 1 at each time; blend.hpp) of the same set.
   const tsm::DmpSet& set = tsm::test::paper_dmps();
   const tsm::Metric& metric = tsm::test::paper_metric(3);
   const Eigen::Vector2d q(6, 2.5);
-  tsm::Blender kept(set, metric, q);
+  const tsm::BlendResult offline = tsm::blend(set, metric, q, 0.01);
   tsm::Blender temporary(tsm::DmpSet(set), tsm::Metric(metric), q);
-  Eigen::VectorXd a(1), b(1);
-  for (int k = 0; k <= 500; ++k) {
-    const double t = 0.01 * k;
-    kept.step(t, q, a);
+  Eigen::VectorXd b(1);
+  REQUIRE(offline.trajectory.samples() == 501);
+  for (Eigen::Index k = 0; k < offline.trajectory.samples(); ++k) {
+    const double t = offline.trajectory.t(k);
     temporary.step(t, q, b);
-    REQUIRE(b(0) == a(0));
+    INFO("t = " << t);
+    REQUIRE(b(0) == Approx(offline.trajectory.y(k, 0)).epsilon(1e-12).margin(1e-12));
   }
 }
 
 TEST_CASE("a DmpIntegrator made from temporaries owns what it needs", "[dmp][rollout]") {
+  // Stepped from temporaries, it gives the offline rollout (rollout_positions) of the
+  // same demonstration at the same times.
   const tsm::Dmp& dmp = tsm::test::paper_dmps().dmps[4];
-  tsm::DmpIntegrator kept(tsm::test::paper_dmps().formulation, dmp);
-  tsm::DmpIntegrator temporary(tsm::Formulation(tsm::test::paper_dmps().formulation), tsm::Dmp(dmp));
-  kept.reset();
+  const tsm::Formulation& formulation = tsm::test::paper_dmps().formulation;
+  tsm::DmpIntegrator temporary{tsm::Formulation(formulation), tsm::Dmp(dmp)};
   temporary.reset();
-  for (int k = 0; k < 500; ++k) {
-    kept.step(0.01);
+  Eigen::VectorXd times(501);
+  for (Eigen::Index k = 0; k < times.size(); ++k) times(k) = dmp.t0 + 0.01 * static_cast<double>(k);
+  const Eigen::MatrixXd offline = tsm::rollout_positions(formulation, dmp, {}, times);
+  for (Eigen::Index k = 1; k < times.size(); ++k) {
     temporary.step(0.01);
-    REQUIRE(temporary.position()(0) == kept.position()(0));
+    INFO("step " << k);
+    REQUIRE(temporary.position()(0) == Approx(offline(k, 0)).epsilon(1e-9).margin(1e-12));
   }
 }
