@@ -1,9 +1,11 @@
 # SPDX-License-Identifier: BSD-3-Clause
-"""The README's examples, run: every `sh` block of "Worked examples", in order, in an
-empty folder with build/bin first on PATH (a `text` block right after one lists lines
-its output must contain, in order; `...` skips), and every example file of "File
-formats" read by the tools and valid against its schema, and the benchmark table
-has a row for every benchmark. So the README cannot drift from the tools."""
+"""The documentation's examples, run: every `sh` block of the README's "A five-minute
+tour" and of docs/tutorial.md's "Worked examples", each file's in order, in an empty
+folder with build/bin first on PATH (a `text` block right after one lists lines its
+output must contain, in order; `...` skips); every example file of docs/formats.md
+read by the tools and valid against its schema; the benchmark table of
+docs/benchmarks.md has a row for every benchmark; and every document the README links
+to exists. So the documentation cannot drift from the tools."""
 import glob
 import json
 import os
@@ -21,27 +23,32 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "cli"))
 from common import BIN, LASA, SOURCE  # noqa: E402
 
 README = os.path.join(SOURCE, "README.md")
+TUTORIAL = os.path.join(SOURCE, "docs", "tutorial.md")
+FORMATS = os.path.join(SOURCE, "docs", "formats.md")
+BENCHMARKS = os.path.join(SOURCE, "docs", "benchmarks.md")
 TOOLS = ["simulate-lwr", "dmp-fit", "dmp-rollout", "metric-init", "blend", "metric-refine", "segment", "demo-import"]
 SCHEMAS = {"tsm-dataset": "dataset", "tsm-metric": "metric", "tsm-dmps": "dmps", "tsm-task": "task"}
 
 
 class Block:
-    def __init__(self, section, info, line, text):
-        self.section, self.info, self.line, self.text = section, info, line, text
+    def __init__(self, section, info, line, text, file="README.md"):
+        self.section, self.info, self.line, self.text, self.file = section, info, line, text, file
 
     def where(self):
-        return f"README.md:{self.line} ({self.section})"
+        return f"{self.file}:{self.line} ({self.section})"
 
 
-def blocks(part):
-    """The fenced blocks under the '## PART' heading, with their '###' section."""
-    with open(README) as f:
+def blocks(path, part):
+    """The fenced blocks of the file at `path` under its '## PART' heading, with their
+    '###' section."""
+    with open(path) as f:
         lines = f.read().split("\n")
     out, inside, section, fence = [], False, "", None
     for number, line in enumerate(lines, 1):
         if fence is not None:
             if line.startswith("```"):
-                out.append(Block(section, fence[0], fence[1], "\n".join(fence[2])))
+                out.append(Block(section, fence[0], fence[1], "\n".join(fence[2]),
+                                 os.path.relpath(path, SOURCE)))
                 fence = None
             else:
                 fence[2].append(line)
@@ -101,9 +108,9 @@ class Readme(unittest.TestCase):
         self.assertEqual(proc.returncode, 0, f"{block.where()}: the example failed:\n{block.text}\n{proc.stdout}")
         return proc.stdout
 
-    def run_examples(self):
+    def run_examples(self, path, part):
         ran, output, skipped = [], None, False
-        for block in blocks("Worked examples"):
+        for block in blocks(path, part):
             if block.info == "sh":
                 skipped = False
                 if "../shared/data/lasa" in block.text and not self.lasa:
@@ -127,13 +134,17 @@ class Readme(unittest.TestCase):
                 self.fail(f"{block.where()}: a fenced block is `sh` or `text` (after an `sh`), not `{block.info}`")
         return ran
 
+    def test_the_tour_runs(self):
+        ran = self.run_examples(README, "A five-minute tour")
+        self.assertTrue(ran, "README.md: the tour has no `sh` example")
+
     def test_examples_run_and_every_tool_has_its_section(self):
-        ran = self.run_examples()
+        ran = self.run_examples(TUTORIAL, "Worked examples")
         for tool in TOOLS:
             own = [b for b in ran if b.section.startswith(tool + ":")]
-            self.assertTrue(own, f"README.md: no section '### {tool}: ...' with an `sh` example")
+            self.assertTrue(own, f"docs/tutorial.md: no section '### {tool}: ...' with an `sh` example")
             calls = [b for b in own if re.search(rf"(^|\|)\s*{re.escape(tool)}\s", b.text, re.M)]
-            self.assertTrue(calls, f"README.md: the section of {tool} has no example that runs it")
+            self.assertTrue(calls, f"docs/tutorial.md: the section of {tool} has no example that runs it")
         # The examples wrote what they say, and it is valid.
         for name, schema in [("dmps.json", "dmps"), ("metric3.json", "metric"), ("refined3.json", "metric"),
                              ("segments.json", "metric"), ("robot-report.json", "report"),
@@ -149,7 +160,7 @@ class Readme(unittest.TestCase):
         self.sh(Block("setup", "sh", 0, "simulate-lwr demos data/tasks/paper-synthetic.yaml -o demos/\n"
                       "dmp-fit demos/dataset.json -o dmps.json -q"))
         seen = set()
-        for block in blocks("File formats"):
+        for block in blocks(FORMATS, "File formats"):
             if block.info == "csv":
                 with open(os.path.join(self.dir, "demos", "example.csv"), "w") as f:
                     f.write(block.text + "\n")
@@ -174,7 +185,7 @@ class Readme(unittest.TestCase):
                        "metric": f"blend dmps.json --metric {path} --query 6,2.5 -o example-check.csv 2>/dev/null"}[kind]
             self.sh(Block(block.section, "sh", block.line, command))
             seen.add(kind)
-        self.assertEqual(seen, {"csv", "dataset", "metric"}, "README.md: File formats has its three examples")
+        self.assertEqual(seen, {"csv", "dataset", "metric"}, "docs/formats.md: File formats has its three examples")
 
     def test_the_benchmark_table_lists_every_benchmark(self):
         bench = os.path.join(BIN, "tsm_bench")
@@ -182,10 +193,21 @@ class Readme(unittest.TestCase):
             self.skipTest("tsm_bench is not built (-DTSM_BENCH=ON)")
         names = subprocess.run([bench, "--benchmark_list_tests"], capture_output=True, text=True,
                                check=True).stdout.split()
-        with open(README) as f:
+        with open(BENCHMARKS) as f:
             rows = [line.split("|")[1].strip() for line in f if line.startswith("| BM_")]
         self.assertEqual(sorted(rows), sorted(names),
-                         "README.md: the benchmark table is scripts/bench's (out/bench.md), one row per benchmark")
+                         "docs/benchmarks.md: the benchmark table is scripts/bench's (out/bench.md), one row per benchmark")
+
+    def test_the_readme_is_a_front_door_whose_links_resolve(self):
+        with open(README) as f:
+            text = f.read()
+        self.assertLessEqual(text.count("\n"), 300, "README.md: the front door stays short; long material goes to docs/")
+        for doc in ("docs/tutorial.md", "docs/method.md", "docs/formats.md", "docs/benchmarks.md", "docs/building.md"):
+            self.assertIn(f"]({doc})", text, f"README.md links to {doc}")
+        for target in re.findall(r"\]\(([^)#]+)(?:#[^)]*)?\)", text):
+            self.assertTrue(os.path.exists(os.path.join(SOURCE, target)), f"README.md links to {target}, which is missing")
+        for name in ("scripts/demo", "scripts/test"):
+            self.assertIn(name, text)
 
 
 class Licence(unittest.TestCase):
