@@ -35,11 +35,7 @@ using namespace pybind11::literals;
 
 namespace {
 
-tsm::Kernel kernel_of(const std::string& name) {
-  const std::optional<tsm::Kernel> kernel = name == "loo" ? std::nullopt : tsm::kernel_rule_from_name(name, "kernel");
-  if (!kernel) throw tsm::UsageError("kernel: a piece has gaussian or local-linear, not loo");
-  return *kernel;
-}
+tsm::Kernel kernel_of(const std::string& name) { return tsm::kernel_names.parse(name, "kernel"); }
 
 // metric-init's options from keywords (the tool's flags of the same names).
 tsm::MetricInitOptions init_options(std::optional<int> pieces, const std::vector<double>& times,

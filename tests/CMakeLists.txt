@@ -25,6 +25,7 @@ add_executable(tsm_unit_tests
   formats/test_recording_import.cpp
   base/test_text.cpp
   base/test_stats.cpp
+  base/test_names.cpp
   blend/test_stream.cpp
   formats/test_query_csv.cpp
   os/test_process.cpp

@@ -115,9 +115,7 @@ int main(int argc, char** argv) {
     options.ridge = ridge;
     options.shape = tsm::matrix_rule_from_name(matrix, "--matrix");
     options.rho = rho;
-    if (transport == "similarity") options.transport = tsm::QueryBinding::Transport::similarity;
-    else if (transport == "offset") options.transport = tsm::QueryBinding::Transport::offset;
-    else if (!transport.empty()) throw tsm::UsageError("--transport: expected offset or similarity");
+    if (!transport.empty()) options.transport = tsm::QueryBinding::transport_names.parse(transport, "--transport");
     tsm::require_distinct_outputs({{"-o", output}, {"--log", log_path}});
     progress.start("metric-init", quiet);
     if (progress.on()) {
@@ -158,7 +156,7 @@ int main(int argc, char** argv) {
     if (report.bindings_detected && !verbose)
       for (const tsm::QueryBinding& b : metric.bindings)
         tsm::tool::note("query " + b.query + " bound to the " +
-                        (b.to == tsm::QueryBinding::To::start ? "start" : "goal") + " of " + b.dof +
+                        tsm::QueryBinding::to_names.name(b.to) + " of " + b.dof +
                         (b.transport == tsm::QueryBinding::Transport::similarity ? ", similarity transport" : "") +
                         " (equal in every demonstration; --no-bind blends it instead)");
     for (std::size_t p = 0; p < metric.pieces.size(); ++p) {

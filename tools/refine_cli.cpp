@@ -68,9 +68,7 @@ CostSpec RefineCli::cost(const DmpSet& set) const {
 RefineOptions RefineCli::refine(bool differentiable_cost) const {
   RefineOptions o = options_;
   o.keep_chosen_standardized = !refine_all_;
-  if (normalization_ == "trace") o.normalization = Normalization::trace;
-  else if (normalization_ == "m00") o.normalization = Normalization::m00;
-  else throw UsageError("--normalization: expected trace or m00");
+  o.normalization = normalization_names.parse(normalization_, "--normalization");
   o.algorithm = algorithm_.empty() ? default_algorithm(differentiable_cost) : algorithm_from_name(algorithm_);
   o.search.iterations = iterations_.value_or(default_iterations(o.algorithm));
   return o;

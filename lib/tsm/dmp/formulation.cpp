@@ -8,14 +8,11 @@
 
 namespace tsm {
 
-std::string Formulation::name() const {
-  return kind == FormulationKind::linear_phase ? "linear-phase" : "ijspeert2013";
-}
+std::string Formulation::name() const { return formulation_names.name(kind); }
 
 FormulationKind Formulation::kind_from_name(const std::string& name) {
-  if (name == "linear-phase") return FormulationKind::linear_phase;
-  if (name == "ijspeert2013") return FormulationKind::ijspeert2013;
-  throw UsageError("unknown DMP formulation \"" + excerpt(name) + "\", expected linear-phase or ijspeert2013");
+  if (const std::optional<FormulationKind> kind = formulation_names.find(name)) return *kind;
+  throw UsageError("unknown DMP formulation \"" + excerpt(name) + "\", expected " + formulation_names.list());
 }
 
 double Formulation::center(int i) const {

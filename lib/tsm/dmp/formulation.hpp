@@ -25,9 +25,13 @@
 
 #include <Eigen/Core>
 
+#include "tsm/base/names.hpp"
+
 namespace tsm {
 
 enum class FormulationKind { linear_phase, ijspeert2013 };
+inline constexpr NameTable<FormulationKind, 2> formulation_names{
+    {{{FormulationKind::linear_phase, "linear-phase"}, {FormulationKind::ijspeert2013, "ijspeert2013"}}}};
 
 struct Formulation {
   FormulationKind kind = FormulationKind::linear_phase;

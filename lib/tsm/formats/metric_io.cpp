@@ -200,14 +200,13 @@ InitRules init_rules(const Json& record) {
   const std::string kernel =
       record.contains("kernel") && record["kernel"].is_string() ? record["kernel"].get<std::string>() : "gaussian";
   rules.kernels_chosen = kernel == "loo";
-  rules.kernel = kernel == "local-linear" ? std::optional<Kernel>(Kernel::local_linear)
-                 : kernel == "gaussian"   ? std::optional<Kernel>(Kernel::gaussian)
-                                          : std::nullopt;
+  rules.kernel = kernel_names.find(kernel);
   rules.matrix_chosen = record.contains("matrix_choice");
   rules.matrix_listed = record.contains("matrix") && record["matrix"].is_array();
   if (rules.matrix_listed)
     for (const Json& m : record["matrix"])
-      rules.matrix.push_back(m == "standardized" ? MetricShape::standardized : MetricShape::mds);
+      rules.matrix.push_back(m.is_string() ? matrix_names.find(m.get<std::string>()).value_or(MetricShape::mds)
+                                           : MetricShape::mds);
   return rules;
 }
 }  // namespace
@@ -266,8 +265,8 @@ Json metric_to_json(const RecordedMetric& metric) {
   if (!metric.bindings.empty()) {
     Json bindings = Json::array();
     for (const QueryBinding& b : metric.bindings) {
-      Json j{{"query", b.query}, {"dof", b.dof}, {"to", b.to == QueryBinding::To::start ? "start" : "goal"}};
-      if (b.transport == QueryBinding::Transport::similarity) j["transport"] = "similarity";
+      Json j{{"query", b.query}, {"dof", b.dof}, {"to", QueryBinding::to_names.name(b.to)}};
+      if (b.transport != QueryBinding::Transport::offset) j["transport"] = QueryBinding::transport_names.name(b.transport);
       bindings.push_back(std::move(j));
     }
     doc["bindings"] = std::move(bindings);
@@ -348,9 +347,9 @@ RecordedMetric metric_from_document(const Document& doc) {
     if (node.has("kernel")) {
       const Node kernel = node.at("kernel");
       const std::string name = kernel.string();
-      if (name == "local-linear") p.kernel = Kernel::local_linear;
-      else if (name != "gaussian")
-        kernel.fail("unknown kernel \"" + excerpt(name) + "\", expected gaussian or local-linear");
+      const std::optional<Kernel> known = kernel_names.find(name);
+      if (!known) kernel.fail("unknown kernel \"" + excerpt(name) + "\", expected " + kernel_names.list());
+      p.kernel = *known;
     }
     if (node.has("ridge")) {
       const Node ridge = node.at("ridge");
@@ -375,12 +374,13 @@ RecordedMetric metric_from_document(const Document& doc) {
         b.at("query").fail("\"" + excerpt(binding.query) + "\" is not one of the query names");
       binding.dof = b.at("dof").string();
       const std::string to = b.at("to").string();
-      if (to == "goal") binding.to = QueryBinding::To::goal;
-      else if (to != "start") b.at("to").fail("expected start or goal");
+      const auto bound_to = QueryBinding::to_names.find(to);
+      if (!bound_to) b.at("to").fail("expected " + QueryBinding::to_names.list());
+      binding.to = *bound_to;
       if (b.has("transport")) {
-        const std::string transport = b.at("transport").string();
-        if (transport == "similarity") binding.transport = QueryBinding::Transport::similarity;
-        else if (transport != "offset") b.at("transport").fail("expected offset or similarity");
+        const auto transport = QueryBinding::transport_names.find(b.at("transport").string());
+        if (!transport) b.at("transport").fail("expected " + QueryBinding::transport_names.list());
+        binding.transport = *transport;
         if (binding.transport == QueryBinding::Transport::similarity && binding.to == QueryBinding::To::goal)
           b.at("transport").fail("the similarity transport is for start bindings only");
       }

@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "tsm/metric/bandwidth.hpp"
 
-#include <array>
 #include <vector>
 
 #include "tsm/base/errors.hpp"
@@ -9,40 +8,25 @@
 
 namespace tsm {
 
-namespace {
-constexpr std::array<std::pair<BandwidthRule, const char*>, 4> names{{{BandwidthRule::loo, "loo"},
-                                                                       {BandwidthRule::nearest, "nearest"},
-                                                                       {BandwidthRule::paper, "paper"},
-                                                                       {BandwidthRule::fixed, "fixed"}}};
 
-}  // namespace
+std::string bandwidth_rule_name(BandwidthRule rule) { return bandwidth_rule_names.name(rule); }
 
-std::string bandwidth_rule_name(BandwidthRule rule) {
-  for (const auto& [r, name] : names)
-    if (r == rule) return name;
-  return "fixed";
-}
-
-std::string matrix_name(MetricShape shape) { return shape == MetricShape::standardized ? "standardized" : "mds"; }
+std::string matrix_name(MetricShape shape) { return matrix_names.name(shape); }
 
 std::optional<Kernel> kernel_rule_from_name(const std::string& name, const std::string& what) {
   if (name == "loo") return std::nullopt;
-  if (name == kernel_name(Kernel::gaussian)) return Kernel::gaussian;
-  if (name == kernel_name(Kernel::local_linear)) return Kernel::local_linear;
-  throw UsageError(what + ": expected loo, gaussian or local-linear, got \"" + name + "\"");
+  if (const std::optional<Kernel> kernel = kernel_names.find(name)) return kernel;
+  throw UsageError(what + ": expected " + kernel_names.list("loo") + ", got \"" + excerpt(name) + "\"");
 }
 
 std::optional<MetricShape> matrix_rule_from_name(const std::string& name, const std::string& what) {
   if (name == "loo") return std::nullopt;
-  if (name == matrix_name(MetricShape::mds)) return MetricShape::mds;
-  if (name == matrix_name(MetricShape::standardized)) return MetricShape::standardized;
-  throw UsageError(what + ": expected loo, mds or standardized, got \"" + name + "\"");
+  if (const std::optional<MetricShape> shape = matrix_names.find(name)) return shape;
+  throw UsageError(what + ": expected " + matrix_names.list("loo") + ", got \"" + excerpt(name) + "\"");
 }
 
 std::optional<BandwidthRule> bandwidth_rule_from_name(const std::string& name) {
-  for (const auto& [r, n] : names)
-    if (name == n) return r;
-  return std::nullopt;
+  return bandwidth_rule_names.find(name);
 }
 
 double nearest_bandwidth(const Eigen::MatrixXd& queries, const Eigen::MatrixXd& M, double distinct) {

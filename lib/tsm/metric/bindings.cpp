@@ -129,7 +129,7 @@ void add_binding(const DmpSet& set, const QueryBinding& binding, std::vector<Que
     throw UsageError("\"" + binding.query + "\" is not a query variable of the DMP set");
   for (const QueryBinding& other : bindings)
     if (other.dof == binding.dof && other.to == binding.to)
-      throw UsageError("the " + std::string(binding.to == QueryBinding::To::start ? "start" : "goal") + " of \"" +
+      throw UsageError("the " + std::string(QueryBinding::to_names.name(binding.to)) + " of \"" +
                        binding.dof + "\" is bound twice");
   bindings.push_back(binding);
 }

@@ -42,7 +42,7 @@ Eigen::MatrixXd paper_form(const MetricPiece& piece) {
   return m00 > 0 ? Eigen::MatrixXd(piece.M / m00) : piece.M;
 }
 
-std::string kernel_name(Kernel kernel) { return kernel == Kernel::local_linear ? "local-linear" : "gaussian"; }
+std::string kernel_name(Kernel kernel) { return kernel_names.name(kernel); }
 
 void require_same_queries(const Metric& metric, const std::vector<std::string>& query_names,
                           const std::string& metric_file) {

@@ -20,6 +20,8 @@
 
 #include <Eigen/Core>
 
+#include "tsm/base/names.hpp"
+
 namespace tsm {
 
 // How a piece turns kernel values into blend weights (metric/weights.hpp).
@@ -41,7 +43,8 @@ struct MetricPiece {
 // kernel choice, metric-refine's choice again at the refined matrix).
 inline const std::vector<double> default_ridge_candidates{1e-4, 1e-2, 1, 100};
 
-// "gaussian" or "local-linear".
+inline constexpr NameTable<Kernel, 2> kernel_names{{{{Kernel::gaussian, "gaussian"}, {Kernel::local_linear, "local-linear"}}}};
+// kernel_names.name(kernel): "gaussian" or "local-linear".
 std::string kernel_name(Kernel kernel);
 
 // A query variable bound to a degree of freedom's start or goal (LASA's start point,
@@ -57,6 +60,9 @@ std::string kernel_name(Kernel kernel);
 struct QueryBinding {
   enum class To { start, goal };
   enum class Transport { offset, similarity };
+  static constexpr NameTable<To, 2> to_names{{{{To::start, "start"}, {To::goal, "goal"}}}};
+  static constexpr NameTable<Transport, 2> transport_names{
+      {{{Transport::offset, "offset"}, {Transport::similarity, "similarity"}}}};
   std::string query;  // a query name
   std::string dof;    // a degree of freedom of the DMP set (checked when blending)
   To to = To::start;

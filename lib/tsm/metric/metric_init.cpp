@@ -202,7 +202,7 @@ RecordedMetric init_metric_on(const DmpSet& set, const std::vector<double>& boun
       if (b.to == QueryBinding::To::start) b.transport = transport;
     for (const QueryBinding& b : bindings)
       out.decisions.push_back(
-          "query " + b.query + " bound to the " + (b.to == QueryBinding::To::start ? "start" : "goal") + " of " + b.dof +
+          "query " + b.query + " bound to the " + QueryBinding::to_names.name(b.to) + " of " + b.dof +
           (options.bindings ? " (given)" : " (equal to it in every demonstration)") +
           (b.to == QueryBinding::To::start
                ? std::string(b.transport == QueryBinding::Transport::similarity ? ", similarity transport" : ", offset transport") +

@@ -22,9 +22,16 @@ enum class BandwidthRule {
   fixed     // alpha given
 };
 
+inline constexpr NameTable<BandwidthRule, 4> bandwidth_rule_names{{{{BandwidthRule::loo, "loo"},
+                                                                    {BandwidthRule::nearest, "nearest"},
+                                                                    {BandwidthRule::paper, "paper"},
+                                                                    {BandwidthRule::fixed, "fixed"}}}};
+
 // The matrix of a piece: the one multidimensional scaling learns, or the isotropic
 // one in standardized query units (metric_init.hpp).
 enum class MetricShape { mds, standardized };
+inline constexpr NameTable<MetricShape, 2> matrix_names{
+    {{{MetricShape::mds, "mds"}, {MetricShape::standardized, "standardized"}}}};
 
 // The rules metric-init made a metric with. A metric read from a file has them when its
 // record holds metric-init's (at any depth: a refined or segmented metric keeps it).

@@ -17,9 +17,13 @@
 
 #include "tsm/metric/metric.hpp"
 
+#include "tsm/base/names.hpp"
+
 namespace tsm {
 
 enum class Normalization { trace, m00 };
+inline constexpr NameTable<Normalization, 2> normalization_names{
+    {{{Normalization::trace, "trace"}, {Normalization::m00, "m00"}}}};
 enum class Parameterization { factor, cholesky };
 
 class MetricParameters {

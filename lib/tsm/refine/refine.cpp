@@ -12,24 +12,11 @@
 namespace tsm {
 
 RefineAlgorithm algorithm_from_name(const std::string& name) {
-  if (name == "power") return RefineAlgorithm::power;
-  if (name == "pi2") return RefineAlgorithm::pi2;
-  if (name == "pg") return RefineAlgorithm::pg;
-  if (name == "cmaes") return RefineAlgorithm::cmaes;
-  if (name == "lbfgs") return RefineAlgorithm::lbfgs;
-  throw UsageError("unknown algorithm \"" + excerpt(name) + "\", expected power, pi2, pg, cmaes or lbfgs");
+  if (const std::optional<RefineAlgorithm> a = algorithm_names.find(name)) return *a;
+  throw UsageError("unknown algorithm \"" + excerpt(name) + "\", expected " + algorithm_names.list());
 }
 
-std::string algorithm_name(RefineAlgorithm algorithm) {
-  switch (algorithm) {
-    case RefineAlgorithm::power: return "power";
-    case RefineAlgorithm::pi2: return "pi2";
-    case RefineAlgorithm::pg: return "pg";
-    case RefineAlgorithm::cmaes: return "cmaes";
-    case RefineAlgorithm::lbfgs: return "lbfgs";
-  }
-  return "?";
-}
+std::string algorithm_name(RefineAlgorithm algorithm) { return algorithm_names.name(algorithm); }
 
 RefineAlgorithm default_algorithm(bool differentiable_cost) {
   return differentiable_cost ? RefineAlgorithm::lbfgs : RefineAlgorithm::cmaes;

@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "tsm/base/names.hpp"
 #include "tsm/refine/costs.hpp"
 #include "tsm/refine/optimizers.hpp"
 #include "tsm/refine/parameters.hpp"
@@ -32,6 +33,11 @@
 namespace tsm {
 
 enum class RefineAlgorithm { power, pi2, pg, cmaes, lbfgs };
+inline constexpr NameTable<RefineAlgorithm, 5> algorithm_names{{{{RefineAlgorithm::power, "power"},
+                                                                 {RefineAlgorithm::pi2, "pi2"},
+                                                                 {RefineAlgorithm::pg, "pg"},
+                                                                 {RefineAlgorithm::cmaes, "cmaes"},
+                                                                 {RefineAlgorithm::lbfgs, "lbfgs"}}}};
 RefineAlgorithm algorithm_from_name(const std::string& name);  // UsageError otherwise
 std::string algorithm_name(RefineAlgorithm algorithm);
 
