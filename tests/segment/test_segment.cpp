@@ -123,7 +123,7 @@ TEST_CASE("the boundary search moves a boundary off the grid to where the sub-ta
 TEST_CASE("segment searches the boundaries and relearns the pieces, unless told not to", "[segment]") {
   const tsm::DmpSet& set = tsm::test::two_phase_dmps();
   tsm::MetricInitOptions init;
-  init.times = {0.9, 2.5, 3.5};  // boundaries at 1.7 (before the change at 2) and 3
+  init.times = {0.3, 2.3, 3.5};  // boundaries at 1.3 (well before the change at 2) and 2.9
   const tsm::RecordedMetric metric = tsm::init_metric(set, init);
   tsm::SegmentOptions o;
   o.threshold = 0.5;  // same-variable pieces are closer than this, different ones far
@@ -131,16 +131,17 @@ TEST_CASE("segment searches the boundaries and relearns the pieces, unless told 
   INFO("adjacent distances " << ::Catch::Detail::stringify(searched.input_distances));
   REQUIRE(searched.metric.pieces.size() == 2);
   REQUIRE(searched.merged_boundaries.size() == 1);
-  CHECK(searched.merged_boundaries[0] == Approx(1.7));
+  CHECK(searched.merged_boundaries[0] == Approx(1.3));
   CHECK(searched.metric.pieces[0].t_end == searched.metric.pieces[1].t_begin);
-  // Near the change both sub-tasks' signals are small (the lift's bump 1 % of its peak at
-  // 2.1 s, the wave's window 2.5 %), so the errors either side differ little there.
+  // The search finds the change at 2 s (near it both sub-tasks' signals are small: the
+  // lift's bump 1 % of its peak at 2.1 s, the wave's window 2.5 %).
   CHECK(std::abs(searched.metric.pieces[0].t_end - 2.0) < 0.15);
   CHECK(tsm::record_json(searched.metric.provenance)["merged_boundaries"].size() == 1);
-  // Kept because significantly better: the held-out RMSE gain over its standard error.
+  // Kept because significantly and materially better (ModelSelector: a signed-rank test
+  // on the demonstrations' held-out RMSE, and a gain above 1 % of it).
   REQUIRE(searched.search_gain);
   CHECK(searched.search_kept);
-  CHECK(*searched.search_gain > 0);
+  CHECK(*searched.search_gain > 0.01 * std::sqrt(*searched.search_cost_merged));
   CHECK(tsm::record_json(searched.metric.provenance)["boundary_search"]["kept"].get<std::string>().rfind("searched", 0) == 0);
   o.boundary_search = false;
   const tsm::SegmentResult grid = tsm::segment(set, metric, o);
@@ -151,6 +152,27 @@ TEST_CASE("segment searches the boundaries and relearns the pieces, unless told 
   // Both pieces learned again over their new ranges (the grid's are the merges' own).
   CHECK(searched.metric.pieces[0].alpha != grid.metric.pieces[0].alpha);
   CHECK(searched.metric.pieces[1].alpha != grid.metric.pieces[1].alpha);
+}
+
+TEST_CASE("a searched boundary that gains what does not matter is not taken", "[segment]") {
+  // The grid's boundary at 1.7, close to the change at 2: the search moves it to about
+  // 2, and the held-out RMSE falls, but by about 0.1 % of it, short of the 1 % a change
+  // of layout must gain: the merged layout stands.
+  const tsm::DmpSet& set = tsm::test::two_phase_dmps();
+  tsm::MetricInitOptions init;
+  init.times = {0.9, 2.5, 3.5};
+  tsm::SegmentOptions o;
+  o.threshold = 0.5;
+  const tsm::SegmentResult r = tsm::segment(set, tsm::init_metric(set, init), o);
+  REQUIRE(r.metric.pieces.size() == 2);
+  REQUIRE(r.searched_boundaries.size() == 1);
+  CHECK(std::abs(r.searched_boundaries[0] - 2.0) < 0.15);
+  REQUIRE(r.search_gain);
+  CHECK(*r.search_gain > 0);
+  CHECK(*r.search_gain < 0.01 * std::sqrt(*r.search_cost_merged));
+  CHECK_FALSE(r.search_kept);
+  CHECK(r.metric.pieces[0].t_end == Approx(1.7));
+  CHECK(tsm::record_json(r.metric.provenance)["boundary_search"]["kept"].get<std::string>().rfind("merged", 0) == 0);
 }
 
 namespace {
@@ -202,15 +224,19 @@ TEST_CASE("held-out merges: one segment where nothing changes, the sub-tasks' bo
   }
   {
     // The two sub-tasks change at t = 2 (lift on a, wave on b): the merge across it
-    // is refused in every round, significantly and materially worse; the lift's two
-    // pieces merge. (The wave's frequency grows with b, so its best bandwidth shrinks
-    // with time, and its two pieces generalize better apart: they stay.)
+    // is refused in every round, significantly and materially worse; the pieces within
+    // each sub-task merge (at 1 s and at 3 s), so the two sub-tasks are what is left.
     const tsm::DmpSet& set = tsm::test::two_phase_dmps();
     const tsm::SegmentResult r = tsm::segment(set, tsm::init_metric(set, init), o);
     INFO("rounds " << tsm::record_json(r.metric.provenance)["heldout_merges"].dump());
-    REQUIRE(r.metric.pieces.size() >= 2);
-    CHECK(std::abs(r.metric.pieces[0].t_end - 2.0) < 0.15);
-    CHECK(r.heldout_rounds.front()[0].merged);  // the lift's boundary at 1 s
+    REQUIRE(r.metric.pieces.size() == 2);
+    CHECK(r.metric.pieces[0].t_end == 2.0);
+    std::vector<double> merged;
+    for (const auto& round : r.heldout_rounds)
+      for (const tsm::HeldoutTrial& t : round)
+        if (t.merged) merged.push_back(t.boundary);
+    std::sort(merged.begin(), merged.end());
+    CHECK(merged == std::vector<double>{1.0, 3.0});
     for (const auto& round : r.heldout_rounds)
       for (const tsm::HeldoutTrial& t : round)
         if (t.boundary == 2.0) {

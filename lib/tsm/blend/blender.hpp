@@ -43,8 +43,7 @@ struct BlendOptions {
   // The demonstrations that can take a weight (one flag each; empty: all). The others
   // are not rolled out, and the transition rate's fastest speed v_d is over these:
   // the offline blend, which knows its queries, passes the demonstrations with a
-  // weight other than 0 in some piece at one of them (46 of 5,041 on a dense grid of
-  // the paper task, the rollouts 98 % of the blend's time before).
+  // weight other than 0 in some piece at one of them.
   std::vector<bool> participants;
   // The offline blend only: keep the weights over time (BlendResult::weights, samples x
   // demonstrations: 20 MB for 5,000 demonstrations over 500 samples); false leaves it empty.

@@ -6,9 +6,7 @@
 // 40 samples, none below 16), the samples are replaced by a least-squares quadratic in t. It is exact
 // where the trajectory is quadratic there (a movement from or to rest), and it
 // averages a logger's noise out of the start, the start velocity and the goal, which
-// the rollout takes from single samples: white noise of 0.01 on a 6 s demonstration
-// sampled at 100 Hz put a transient of about 1 unit/s into the start velocity, and
-// held-out RMSE of the three-sub-task benchmark from 0.0037 to 0.023.
+// the rollout takes from single samples.
 //
 // With tau = t_end - t0, g = y(t_end), y0 = y(t0) and y', y'' from non-uniform
 // finite differences, the target forcing term at each sample is

@@ -146,8 +146,8 @@ Json segment_record(const SegmentStep& result) {
       search["loo_searched"] = *result.search_cost_searched;
       search["rmse_gain"] = *result.search_gain;
       search["rmse_gain_standard_error"] = *result.search_gain_error;
-      search["kept"] = result.search_kept ? "searched (significantly lower held-out RMSE, paired t-test at 5 %)"
-                                          : "merged (the searched layout is not significantly better)";
+      search["kept"] = result.search_kept ? "searched (held-out RMSE lower significantly, by a one-sided signed-rank test at 5 %, and by over 1 % of the mean)"
+                                          : "merged (the searched layout is not significantly and materially better)";
     } else {
       search["kept"] = "merged (the search moved no boundary)";
     }

@@ -58,10 +58,8 @@ void scaled_rotation(const Eigen::Ref<const Eigen::VectorXd>& from, const Eigen:
 // than 0.1 (spread all around the goal) or a start opposite to it.
 std::optional<SimilarityFrame> similarity_frame(const DmpSet& set, std::string* why = nullptr);
 // Whether the similarity transport could carry `bindings`' starts: every DOF's start
-// bound, no goal, and the frame exists (the reason in `why` when not). metric-init's
-// default transport: on LASA's handwriting it took the isotropic Gaussian from 5.70 %
-// to 5.54 % and the defaults from 5.76 % to 5.58 % (scripts/generalize.mk; 5.57 % with
-// the signed-rank choice of metric_init.hpp).
+// bound, no goal, and the frame exists (the reason in `why` when not); metric-init's
+// default transport where it applies.
 bool similarity_applies(const DmpSet& set, const std::vector<QueryBinding>& bindings, std::string* why = nullptr);
 // The frame when `bindings` ask for the similarity transport (unset when they do not);
 // UsageError when they ask for it on some start bindings only or where it does not

@@ -13,15 +13,13 @@
 // the paper task before t = 3) keeping it would make a nearest-neighbour bandwidth
 // along the other directions look perfect. The windows are fixed, 20 equal ones of
 // the time axis whatever the metric's pieces (one, the whole axis, above 256
-// demonstrations: there every block multiplies the weights' O(n^2) work per
-// evaluation, and metric-init on a 32 x 32 grid took 8.1 s instead of 0.5 s); runs
-// of windows with the same twins form twin segments, and a piece over several is
-// scored as blocks, each with its own twins. So the cost of a metric does not depend
-// on how its time axis is cut: one piece and the same piece written three times
-// cost the same (a test checks that). (Twins taken per piece made the paper task's
-// three-piece cost incomparable with one piece's: 0.416 against 0.115.) The rule
-// depends on the trajectories only, so the cost stays a smooth function of the
-// metric. When every other demonstration is a twin, all are kept.
+// demonstrations, where every block would multiply the weights' O(n^2) work per
+// evaluation); runs of windows with the same twins form twin segments, and a piece
+// over several is scored as blocks, each with its own twins. So the cost of a metric
+// does not depend on how its time axis is cut: one piece and the same piece written
+// three times cost the same (a test checks that). The rule depends on the
+// trajectories only, so the cost stays a smooth function of the metric. When every
+// other demonstration is a twin, all are kept.
 //
 // Per piece, with Y the stacked samples (rows: times x DOFs, columns:
 // demonstrations), the squared error of held-out i is ||Y (w_i - e_i)||^2, w_i its
@@ -30,8 +28,7 @@
 //  - the Gram form, for up to 256 demonstrations: with G = Y^T Y the error is
 //    (w_i - e_i)^T G (w_i - e_i); an evaluation costs O(n^2 q^2 + n^3), or, where a
 //    piece (or block) has S samples with 2 S < n, O(n^2 q^2 + n^2 S) by the direct
-//    form ||Y (w_i - e_i)||^2, which the same code computes as Y^T (Y w) (at 100
-//    demonstrations with 20 twin blocks: 1.2 ms -> see the benchmarks);
+//    form ||Y (w_i - e_i)||^2, which the same code computes as Y^T (Y w);
 //  - the factor form, above: as w_i - e_i sums to 0 the rows of Y may be centred,
 //    and the centred samples are kept as F (r x n) with F^T F = Yc^T Yc, r their
 //    numerical rank, found by pivoted Cholesky one Gram column at a time (it stops
@@ -127,9 +124,7 @@ class LeaveOneOut {
 
   // Sum over held-out demonstrations of the squared error (not yet averaged), under
   // the effective metric A = alpha M; with `gradient`, dC/dA is written there.
-  // A local-linear weighting's gradient is analytic in both forms (through the fit;
-  // the factor form took central differences over A's entries before, 7 evaluations
-  // per gradient at two query variables).
+  // A local-linear weighting's gradient is analytic in both forms (through the fit).
   double squared_error(const Piece& piece, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient = nullptr,
                        std::vector<double>* per_demo = nullptr, bool nearest_only = false,
                        const LooWeighting& weighting = {}) const;

@@ -11,6 +11,7 @@
 
 #include "tsm/dmp/normalized_rollouts.hpp"
 #include "tsm/base/errors.hpp"
+#include "tsm/base/model_selector.hpp"
 #include "tsm/base/text.hpp"
 #include "tsm/metric/bindings.hpp"
 #include "tsm/metric/leave_one_out.hpp"
@@ -413,31 +414,27 @@ RecordedMetric init_metric_on(const DmpSet& set, const std::vector<double>& boun
                 scored.push_back(std::move(sc));
               }
             // The lowest cost (ties keep the earlier). Nested: the simplest candidate
-            // not significantly worse than the lowest, by a one-sided Wilcoxon
-            // signed-rank test at the 5 % level on the folds' held-out RMSE (stats.hpp):
-            // the lowest must beat it in enough folds, by ranks, not by a mean that one
-            // fold can carry. (The paired t-test this replaces, and the one-standard-
-            // error rule of Breiman et al. 1984 before it, took a more flexible
-            // candidate on LASA's six demonstrations too often; see the README.)
-            std::size_t best = 0;
-            for (std::size_t k = 1; k < scored.size(); ++k)
-              if (scored[k].mean < scored[best].mean) best = k;
-            std::size_t pick = best;
-            std::vector<std::optional<double>> p_value(scored.size());
+            // not significantly worse than the lowest on the folds' held-out RMSE
+            // (ModelSelector; differences of rounding only, below 1e-12 of the lowest
+            // RMSE, are ties).
+            std::vector<double> means;
+            for (const Scored& sc : scored) means.push_back(sc.mean);
+            ModelSelector::Choice choice;
+            choice.lowest = static_cast<std::size_t>(std::min_element(means.begin(), means.end()) - means.begin());
+            choice.pick = choice.lowest;
+            choice.p.resize(scored.size());
             if (nested) {
-              for (std::size_t k = 0; k < scored.size(); ++k) {
-                if (k == best || scored[k].simplicity >= scored[pick].simplicity) continue;
-                std::vector<double> diff(folds.size());
-                // (Differences of rounding only, below 1e-12 of the lowest RMSE, are ties: dropped.)
-                const double negligible = 1e-12 * std::sqrt(scored[best].mean);
-                for (std::size_t j = 0; j < folds.size(); ++j) {
-                  diff[j] = std::sqrt(scored[k].errors[j]) - std::sqrt(scored[best].errors[j]);
-                  if (std::fabs(diff[j]) <= negligible) diff[j] = 0;
-                }
-                p_value[k] = wilcoxon_greater_p(diff);
-                if (!(*p_value[k] < 0.05)) pick = k;
+              std::vector<std::vector<double>> rmse;
+              std::vector<int> simplicity;
+              for (const Scored& sc : scored) {
+                rmse.emplace_back(sc.errors.size());
+                for (std::size_t j = 0; j < sc.errors.size(); ++j) rmse.back()[j] = std::sqrt(sc.errors[j]);
+                simplicity.push_back(sc.simplicity);
               }
+              choice = ModelSelector::simplest_within(rmse, means, simplicity, 1e-12 * std::sqrt(means[choice.lowest]));
             }
+            const std::size_t best = choice.lowest, pick = choice.pick;
+            const std::vector<std::optional<double>>& p_value = choice.p;
             if (nested && choose_shape) piece_report.shape_chosen = true;
             for (std::size_t k = 0; k < scored.size(); ++k) {
               CandidateReport c;

@@ -63,9 +63,7 @@ struct MetricInitOptions {
   // prefers (nested, up to nested_choice_limit demonstrations; above, and for the
   // factor form, the lower leave-one-out cost among the mds ones); otherwise mds. A
   // piece whose matrix the nested choice made standardized is recorded so
-  // (record.matrix_choice), and metric-refine keeps it (refine.hpp): on the paper
-  // task's grid the refinement of that matrix drove the leave-one-out to 6e-7 and the
-  // held-out error from 0.00066 to 0.015 (scripts/generalize.mk).
+  // (its provenance's InitRules::matrix), and metric-refine keeps it (refine.hpp).
   std::optional<MetricShape> shape;
   // The query bindings written into the metric, and under which every leave-one-out
   // compares the demonstrations (bindings.hpp). Unset (the default): the ones the data
@@ -167,9 +165,7 @@ Eigen::MatrixXd scaling_matrix(const DmpSet& set, double t0, double t1, double e
 // matrix metric-init chose (standardized_by_choice) is represented by its scaling's
 // matrix (scaling_matrix over its time range). The standardized matrix says only that
 // no learned one generalizes better there; the scaling's says which query variables
-// the trajectories depend on, which is what tells sub-tasks apart. (Compared as they
-// are, the paper task's ten default pieces, standardized up to t = 1 and after t = 2,
-// segmented at 1, 1.5 and 2 instead of 3.)
+// the trajectories depend on, which is what tells sub-tasks apart.
 std::vector<Eigen::MatrixXd> comparison_matrices(const DmpSet& set, const RecordedMetric& metric);
 
 }  // namespace tsm

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "tsm/base/errors.hpp"
+#include "tsm/base/model_selector.hpp"
 #include "tsm/sim/task.hpp"
 #include "tsm/base/text.hpp"
 #include "tsm/metric/bindings.hpp"
@@ -42,8 +43,6 @@ Metric LooCost::rechoose_kernels(const Metric& metric, const std::vector<bool>& 
                                  std::vector<KernelSwitch>& switches) const {
   Metric out = metric;
   switches.clear();
-  const Eigen::Index n = loo_->demos();
-  const double critical = student_t_95(static_cast<std::size_t>(n - 1));
   for (std::size_t k = 0; k < pieces_.size(); ++k) {
     if (k < kept.size() && kept[k]) continue;
     const LeaveOneOut::Piece& data = pieces_[k];
@@ -82,9 +81,7 @@ Metric LooCost::rechoose_kernels(const Metric& metric, const std::vector<bool>& 
       }
     }
     if (!best) continue;
-    std::vector<double> gain(now.size());
-    for (std::size_t j = 0; j < now.size(); ++j) gain[j] = now[j] - best_rmse[j];
-    if (!(mean(gain) > critical * standard_error(gain))) continue;
+    if (!ModelSelector::higher(now, best_rmse, ModelSelector::material(now))) continue;
     switches.push_back({k, current.kernel, best->kernel, current.ridge, best->ridge, now_cost, best_cost});
     out.pieces[k] = *best;
   }

@@ -57,13 +57,11 @@ class LooCost : public MetricCost {
   LooCost(const LooCost& base, const Metric& layout);
   // Each piece not kept, at its matrix in `metric`: the Gaussian and the local-linear
   // kernel at each of `ridges`, each with its bandwidth tuned (tune_bandwidth), against
-  // the piece as it is. A candidate of lower cost replaces it only when significantly
-  // lower: a one-sided paired t-test at the 5 % level on the held-out demonstrations'
-  // RMSE over the piece (mean improvement above t_0.95(n - 1) standard errors).
-  // metric-init chooses the kernel at the scaling's matrix, before refinement; a
-  // refined matrix can favour the other (the three-sub-task task's last piece,
-  // Gaussian chosen: leave-one-out 1.8e-4 after refinement, local-linear 3.8e-5 at the
-  // same matrix). Returns the metric with the switches made, listed in `switches`.
+  // the piece as it is. The candidate of lowest cost replaces it only when its
+  // held-out demonstrations' RMSE over the piece is significantly lower
+  // (ModelSelector). metric-init chooses the kernel at the scaling's matrix, before
+  // refinement; a refined matrix can favour another. Returns the metric with the
+  // switches made, listed in `switches`.
   Metric rechoose_kernels(const Metric& metric, const std::vector<bool>& kept, const std::vector<double>& ridges,
                           std::vector<KernelSwitch>& switches) const;
   std::string name() const override { return "loo"; }

@@ -15,8 +15,7 @@
 // where the parameters have flat directions of their own and the search is random:
 // the default is 0.01 for the policy searches and 0 for lbfgs on the Cholesky
 // parameterization, which has none, and whose gradient steps do not move along what
-// the cost cannot see (with the penalty, the paper task's one piece took 93
-// evaluations instead of 35, for the same cost).
+// the cost cannot see.
 #include <cmath>
 #include <functional>
 #include <optional>
@@ -84,8 +83,7 @@ void check_keep_flags(const std::vector<bool>& keep, std::size_t pieces);
 // for each demonstration j, `initial` is refined on the leave-one-out cost of the
 // others, and j is blended from the others under the result; the mean over j of its
 // squared error (over all nodes, per sample) is compared with the same under
-// `initial`. With few demonstrations a refinement fits the cost it minimizes (on LASA,
-// 6 demonstrations a shape, it raised the held-out error from 6.13 % to 6.41 %);
+// `initial`. With few demonstrations a refinement fits the cost it minimizes;
 // metric-refine (lbfgs on loo) keeps the initial metric when the refined one does not
 // do better here.
 struct NestedCheck {

@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "tsm/base/errors.hpp"
+#include "tsm/base/model_selector.hpp"
 #include "tsm/base/text.hpp"
 #include "tsm/metric/bindings.hpp"
 #include "tsm/metric/leave_one_out.hpp"
@@ -251,7 +252,7 @@ SegmentResult segment(const DmpSet& set, const RecordedMetric& input, const Segm
     const std::vector<double> after = loo.demo_rmse(current);
     std::vector<double> increase(after.size());
     for (std::size_t i = 0; i < after.size(); ++i) increase[i] = after[i] - now[i];
-    return HeldoutTrial{boundary, mean(increase), wilcoxon_greater_p(increase), false};
+    return HeldoutTrial{boundary, mean(increase), ModelSelector::p_higher(after, now), false};
   };
   while (current.pieces.size() > 1) {
     const std::vector<double> d = distances(true);
@@ -279,7 +280,7 @@ SegmentResult segment(const DmpSet& set, const RecordedMetric& input, const Segm
       for (std::size_t k = 0; k + 1 < before.metric.pieces.size(); ++k) {
         HeldoutTrial trial = try_merge(loo, now, k, d[k]);
         result.merges.back().heldout = true;
-        const bool worse = trial.p < 0.05 && trial.rmse_increase > 0.01 * mean(now);
+        const bool worse = trial.p < ModelSelector::level && trial.rmse_increase > ModelSelector::material(now);
         if (!worse && trial.rmse_increase < best_increase) {
           best_increase = trial.rmse_increase;
           best_trial = trials.size();
@@ -312,9 +313,9 @@ SegmentResult segment(const DmpSet& set, const RecordedMetric& input, const Segm
     }
     if (!changed.empty()) {
       // The searched layout stands only if, learned again, it explains the
-      // demonstrations significantly better than the merged one: a one-sided paired
-      // t-test at the 5 % level on the held-out demonstrations' leave-one-out RMSE (the
-      // leave-one-out means the same for every layout). Where the pieces beside a
+      // demonstrations significantly better than the merged one (ModelSelector, on the
+      // held-out demonstrations' leave-one-out RMSE: the leave-one-out means the same
+      // for every layout). Where the pieces beside a
       // boundary do the same thing the search has nothing to find, and its pick is noise
       // (the paper task from pieces at 1, 2.5 and 4: 3.25 searched to 4.11, leave-one-out
       // 0.00245 -> 0.00226, RMSE gain 0.00073 +- 0.00076).
@@ -333,7 +334,7 @@ SegmentResult segment(const DmpSet& set, const RecordedMetric& input, const Segm
       result.search_cost_searched = searched_cost / static_cast<double>(gain.size());
       result.search_gain = mean(gain);
       result.search_gain_error = standard_error(gain);
-      result.search_kept = *result.search_gain > student_t_95(gain.size() - 1) * *result.search_gain_error;
+      result.search_kept = ModelSelector::higher(before, after, ModelSelector::material(before));
       if (!result.search_kept) {
         current = merged;
         scaling = merged_scaling;

@@ -14,12 +14,9 @@
 // After the merges (with relearning and the leave-one-out cost), each boundary, which
 // lies on the input's grid, is moved to where the two pieces beside it explain the
 // demonstrations best (searched_boundaries) and the two pieces are learned again; the
-// searched layout is kept when its held-out RMSE is significantly lower (a one-sided
-// paired t-test at the 5 % level over the demonstrations' leave-one-out errors):
-// on the three-sub-task task of scripts/generalize.mk the ten-piece grid's 1.8 and
-// 4.2 s became 2.11 and 3.96 (the sub-tasks change at 2 and 4) and the held-out RMSE
-// went from 0.0135 to 0.0039. Off (--no-boundary-search), boundaries stay on the
-// grid, the paper's rule.
+// searched layout is kept when its held-out RMSE is significantly lower (ModelSelector,
+// over the demonstrations' leave-one-out RMSE). Off (--no-boundary-search), boundaries
+// stay on the grid, the paper's rule.
 //
 // The threshold: given (--threshold), the widest gap (--widest-gap: the adjacent
 // distances of the input, sorted, are split at their widest gap on a log scale, and the
@@ -28,11 +25,7 @@
 // threshold is 0.1), or by default 1: two unit-trace matrices are at distance 1 when
 // the query directions that matter turn by 45 degrees (rank-one matrices u u^T and
 // v v^T are sqrt(2) sin(angle) apart; the maximum, sqrt 2, is a turn to a direction
-// that did not matter at all). On the tasks of scripts/segment_eval.py the sub-task
-// changes lie at 1.33 to 1.39, the largest distance within a task without sub-tasks at
-// 0.98 (LASA's Sharpc; 0.77 on a 7-joint reach); the widest gap cut the reach in
-// four and left one segment on only 8 of the 30 LASA shapes (the README's segment
-// section).
+// that did not matter at all).
 //
 // A piece whose metric means nothing states no preference: when its kernel's exponent
 // at the median pair of demonstrations, alpha times the median squared distance under
