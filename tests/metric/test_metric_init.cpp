@@ -147,3 +147,133 @@ TEST_CASE("a kernel given is the only one, whether or not the matrix is chosen",
   }
 }
 
+
+// ---------------------------------------------------------------------------------
+// metric-init's stages, each on its own.
+
+TEST_CASE("stage validate: the queries centred, the standardized metric by hand, refusals and warnings",
+          "[metric][metric_init][stages]") {
+  const tsm::DmpSet& set = tsm::test::paper_dmps();  // h in {3, ..., 11} x v in {1, 2, 3}
+  tsm::MetricInitReport report;
+  const tsm::init_stages::Queries q = tsm::init_stages::validate_queries(set, "dmps.json", report);
+  REQUIRE(q.rows.rows() == 15);
+  CHECK(q.centred.colwise().sum().cwiseAbs().maxCoeff() < 1e-12);
+  // var(h) over the grid = 8 (h - 7 in {-4, -2, 0, 2, 4}), var(v) = 2/3: diag(1/8, 3/2),
+  // unit trace.
+  const double th = 1.0 / 8, tv = 1.5;
+  CHECK(q.standardized(0, 0) == Approx(th / (th + tv)));
+  CHECK(q.standardized(1, 1) == Approx(tv / (th + tv)));
+  CHECK(q.standardized(0, 1) == 0.0);
+  CHECK(report.warnings.empty());
+  // Two demonstrations at one query: said once, by name.
+  tsm::DmpSet twice = set;
+  twice.dmps[1].query = twice.dmps[0].query;
+  tsm::MetricInitReport warned;
+  tsm::init_stages::validate_queries(twice, "dmps.json", warned);
+  REQUIRE(warned.warnings.size() == 1);
+  CHECK(warned.warnings[0].find("have the same query") != std::string::npos);
+  // Fewer demonstrations than query dimensions + 1; every query the same.
+  tsm::DmpSet two = set;
+  two.dmps.resize(2);
+  CHECK_THROWS_WITH(tsm::init_stages::validate_queries(two, "dmps.json", warned),
+                    Catch::Contains("needs at least 3 demonstrations for 2 query variables, found 2"));
+  tsm::DmpSet same = set;
+  for (tsm::Dmp& d : same.dmps) d.query = set.dmps[0].query;
+  CHECK_THROWS_WITH(tsm::init_stages::validate_queries(same, "dmps.json", warned),
+                    Catch::Contains("every demonstration has the same query"));
+}
+
+TEST_CASE("stage bind and plan: no binding on the paper task, the nested choice over 15 folds",
+          "[metric][metric_init][stages]") {
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  tsm::MetricInitOptions options;
+  tsm::MetricInitReport report;
+  const tsm::init_stages::Bound bound = tsm::init_stages::bind_queries(set, 5.0, options, report);
+  CHECK(bound.bindings.empty());  // h and v are neither the start nor the goal
+  CHECK(bound.loo.demos() == 15);
+  CHECK(bound.loo.rollouts().nodes == tsm::loo_nodes(5.0));
+  const tsm::init_stages::Plan nested = tsm::init_stages::plan_choice(set, bound.loo, {}, 5.0, options, report);
+  CHECK(nested.choosing);
+  CHECK(nested.nested);
+  REQUIRE(nested.folds.size() == 15);
+  CHECK(nested.folds[0].demos() == 14);
+  // Everything given: nothing to choose, no folds.
+  options.kernel = tsm::Kernel::gaussian;
+  options.shape = tsm::MetricShape::mds;
+  const tsm::init_stages::Plan given = tsm::init_stages::plan_choice(set, bound.loo, {}, 5.0, options, report);
+  CHECK_FALSE(given.choosing);
+  CHECK_FALSE(given.nested);
+  CHECK(given.folds.empty());
+}
+
+TEST_CASE("stage embed: before t = 3 the trajectories depend on h alone, after it on v too",
+          "[metric][metric_init][stages]") {
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  tsm::MetricInitReport report;
+  const tsm::init_stages::Queries q = tsm::init_stages::validate_queries(set, "", report);
+  const tsm::init_stages::Bound bound = tsm::init_stages::bind_queries(set, 5.0, {}, report);
+  const tsm::init_stages::Embedding before = tsm::init_stages::embed_piece(bound.loo, q, 0.0, 2.5);
+  const tsm::init_stages::Embedding after = tsm::init_stages::embed_piece(bound.loo, q, 4.0, 5.0);
+  // y = h exp(-(t - 1)^2 / 1.2) before 3: linear in h, and v enters only through the
+  // DMP fit's error (each fit spans the whole [0, 5] s), so M_vv is below 1e-6 of M_hh.
+  CHECK(before.x.cols() >= 1);
+  CHECK(before.residual < 1e-6);
+  CHECK(std::abs(before.raw(1, 1)) < 1e-6 * before.raw(0, 0));
+  // After 3, the term 0.1 h v (t - 3) makes v matter, and is not linear in the query.
+  CHECK(after.raw(1, 1) > 0.01 * after.raw(0, 0));
+  CHECK(after.residual > 0);
+  CHECK(after.residual < 1);
+}
+
+TEST_CASE("stage select: the lowest, or nested the simplest not significantly worse", "[metric][metric_init][stages]") {
+  auto candidate = [](int simplicity, std::vector<double> errors) {
+    tsm::init_stages::Candidate c;
+    c.simplicity = simplicity;
+    c.errors = std::move(errors);
+    double sum = 0;
+    for (double e : c.errors) sum += e;
+    c.mean = sum / static_cast<double>(c.errors.size());
+    return c;
+  };
+  // Candidate 1 is lowest in every one of 8 folds (p = 1/256 that the simpler 0 is not
+  // worse): it stays. Candidate 2, simpler, is lower in half the folds: within.
+  const std::vector<double> low{1, 1, 1, 1, 1, 1, 1, 1};
+  std::vector<tsm::init_stages::Candidate> scored{candidate(1, {4, 4, 4, 4, 4, 4, 4, 4}), candidate(5, low)};
+  tsm::ModelSelector::Choice c = tsm::init_stages::select_candidate(scored, true);
+  CHECK(c.lowest == 1);
+  CHECK(c.pick == 1);
+  REQUIRE(c.p[0]);
+  CHECK(*c.p[0] == Approx(1.0 / 256));
+  scored.push_back(candidate(0, {0.5, 1.5, 0.5, 1.5, 0.5, 1.5, 0.5, 1.5}));
+  c = tsm::init_stages::select_candidate(scored, true);
+  CHECK(c.lowest == 1);
+  CHECK(c.pick == 2);
+  // Without the nested errors: the lowest mean alone.
+  for (auto& s : scored) s.errors.clear();
+  CHECK(tsm::init_stages::select_candidate(scored, false).pick == 1);
+}
+
+TEST_CASE("stage record: the rules metric-init made the metric with", "[metric][metric_init][stages]") {
+  tsm::MetricInitOptions options;
+  tsm::MetricInitReport report;
+  report.pieces.resize(2);
+  report.pieces[0].shape = tsm::MetricShape::standardized;
+  report.pieces[0].shape_chosen = true;
+  report.pieces[1].residual = 0.25;
+  const tsm::MetricProvenance p = tsm::init_stages::record_provenance(options, report, true);
+  REQUIRE(p.init);
+  CHECK(p.init->bandwidth == tsm::BandwidthRule::loo);
+  CHECK(p.init->kernels_chosen);
+  CHECK_FALSE(p.init->kernel);
+  CHECK(p.init->matrix == std::vector<tsm::MetricShape>{tsm::MetricShape::standardized, tsm::MetricShape::mds});
+  CHECK(p.init->matrix_chosen);
+  const auto* step = dynamic_cast<const tsm::InitStep*>(p.made.get());
+  REQUIRE(step);
+  CHECK(step->nested);
+  CHECK(step->fit_residual == std::vector<double>{0.0, 0.25});
+  options.kernel = tsm::Kernel::local_linear;
+  options.bandwidth = tsm::BandwidthRule::fixed;
+  const tsm::MetricProvenance q = tsm::init_stages::record_provenance(options, report, false);
+  CHECK(q.init->kernel == tsm::Kernel::local_linear);
+  CHECK_FALSE(q.init->kernels_chosen);
+}

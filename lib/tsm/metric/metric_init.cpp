@@ -127,23 +127,21 @@ RecordedMetric init_metric(const DmpSet& set, const MetricInitOptions& options, 
   return init_metric_on(set, piece_boundaries(mean_duration(set), options), options, report, file);
 }
 
-RecordedMetric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, const MetricInitOptions& options,
-                              MetricInitReport* report, const std::string& file) {
-  MetricInitReport local;
-  MetricInitReport& out = report ? *report : local;
-  out = MetricInitReport{};
+namespace init_stages {
+
+Queries validate_queries(const DmpSet& set, const std::string& file, MetricInitReport& out) {
   const auto n = static_cast<Eigen::Index>(set.dmps.size());
   const auto q = static_cast<Eigen::Index>(set.query_names.size());
   if (n < q + 1)
     throw InputError(file, 0,
                      "metric-init needs at least " + std::to_string(q + 1) + " demonstrations for " +
                          std::to_string(q) + " query variables, found " + std::to_string(n));
-  if (boundaries.size() < 2) throw UsageError("a metric needs at least one piece");
-  const double duration = boundaries.back();
-
-  Eigen::MatrixXd queries(n, q);
+  Queries out_q;
+  Eigen::MatrixXd& queries = out_q.rows;
+  queries.resize(n, q);
   for (Eigen::Index i = 0; i < n; ++i) queries.row(i) = set.dmps[static_cast<std::size_t>(i)].query.transpose();
-  const Eigen::MatrixXd centred = queries.rowwise() - queries.colwise().mean();
+  out_q.centred = queries.rowwise() - queries.colwise().mean();
+  const Eigen::MatrixXd& centred = out_q.centred;
   const Eigen::MatrixXd gram = centred.transpose() * centred;
   if (!(gram.trace() > 0)) throw InputError(file, 0, "every demonstration has the same query: no metric can be learned");
   {
@@ -186,11 +184,15 @@ RecordedMetric init_metric_on(const DmpSet& set, const std::vector<double>& boun
                              "): their trajectory distances cannot be explained by a metric");
   }
   // The isotropic alternative in standardized units.
-  const Eigen::MatrixXd standardized = standardized_metric(centred);
+  out_q.standardized = standardized_metric(centred);
+  return out_q;
 
-  const std::size_t nodes = loo_nodes(duration);
-  if (options.progress) options.progress("rolling out " + std::to_string(n) + " demonstrations");
+}
+
+Bound bind_queries(const DmpSet& set, double duration, const MetricInitOptions& options, MetricInitReport& out) {
   // The bindings first: every leave-one-out below compares what the weights blend under them.
+  const std::size_t nodes = loo_nodes(duration);
+  if (options.progress) options.progress("rolling out " + std::to_string(set.dmps.size()) + " demonstrations");
   NormalizedRollouts rolled = normalized_rollouts(set, nodes);
   std::vector<QueryBinding> bindings = options.bindings ? *options.bindings : detect_bindings(set, rolled);
   out.bindings_detected = !options.bindings && !bindings.empty();
@@ -217,13 +219,17 @@ RecordedMetric init_metric_on(const DmpSet& set, const std::vector<double>& boun
                                                  "every demonstration");
   }
   remove_bound_parts(set, bindings, rolled);
-  const LeaveOneOut loo(set, std::move(rolled), duration, options.loo_form);
-  const NormalizedRollouts& rollouts = loo.rollouts();
+  return Bound{bindings, LeaveOneOut(set, std::move(rolled), duration, options.loo_form)};
+}
 
+Plan plan_choice(const DmpSet& set, const LeaveOneOut& loo, const std::vector<QueryBinding>& bindings, double duration,
+                 const MetricInitOptions& options, MetricInitReport& out) {
   // Up to nested_choice_limit demonstrations a choice among candidate kernels, ridges
   // and matrices is made by nested leave-one-out: each candidate's bandwidth is tuned
   // without demonstration j and j is scored under it, for every j. The inner folds'
   // leave-one-outs, built once.
+  const Eigen::Index n = loo.demos();
+  Plan plan;
   const bool choosing = options.bandwidth == BandwidthRule::loo &&
                         (!options.kernel || !options.shape || (options.kernel == Kernel::local_linear && !options.ridge));
   const bool nested = choosing && n <= static_cast<Eigen::Index>(nested_choice_limit) && n >= 4 && !loo.factored();
@@ -246,252 +252,296 @@ RecordedMetric init_metric_on(const DmpSet& set, const std::vector<double>& boun
                    : std::string("the leave-one-out's factor form")) +
           (!options.shape ? "; the learned matrix only" : "") + ")");
   }
-  std::vector<LeaveOneOut> folds;
+  plan.choosing = choosing;
+  plan.nested = nested;
   if (nested) {
+    const std::size_t nodes = loo_nodes(duration);
     if (options.progress) options.progress("nested leave-one-out: " + std::to_string(n) + " folds");
     for (Eigen::Index j = 0; j < n; ++j) {
       DmpSet others = set;
       others.dmps.erase(others.dmps.begin() + j);
-      folds.emplace_back(others, loo_rollouts(others, nodes, bindings), duration, options.loo_form);
+      plan.folds.emplace_back(others, loo_rollouts(others, nodes, bindings), duration, options.loo_form);
     }
   }
+  return plan;
+}
 
-  Metric metric;
-  metric.query_names = set.query_names;
-  metric.bindings = bindings;
-  metric.duration = duration;
-  for (std::size_t p = 0; p + 1 < boundaries.size(); ++p) {
-    const double a = boundaries[p], b = boundaries[p + 1];
-    auto say = [&](const std::string& what) {
-      if (options.progress)
-        options.progress("piece " + std::to_string(p + 1) + "/" + std::to_string(boundaries.size() - 1) + ": " + what);
-    };
-    say("scaling " + std::to_string(n) + " demonstrations");
-    Eigen::MatrixXd x;
-    std::optional<LeaveOneOut::Piece> samples;
-    if (loo.factored()) {
-      // Classical MDS of the mean squared trajectory distances over the piece: the
-      // double-centred distance matrix is B = Yc^T Yc / nodes, so the embedding is the
-      // piece's centred samples in their principal axes, which the leave-one-out factor
-      // already is (F^T F = Yc^T Yc): x = F^T / sqrt(nodes), no n x n matrix.
-      samples = loo.prepare(a, b);
-      const double nodes_in_piece = std::max(1.0, samples->nodes);
-      const Eigen::VectorXd lambda = samples->factor.rowwise().squaredNorm() / nodes_in_piece;
-      const double top = lambda.size() ? lambda.maxCoeff() : 0.0;
-      Eigen::Index k = 0;
-      while (k < lambda.size() && top > 0 && lambda(k) > 1e-10 * top) ++k;
-      x = samples->factor.topRows(k).transpose() / std::sqrt(nodes_in_piece);
-    } else {
-      x = gram_embedding(rollouts, duration, a, b);
-    }
+Embedding embed_piece(const LeaveOneOut& loo, const Queries& queries, double a, double b) {
+  Embedding out;
+  Eigen::MatrixXd& x = out.x;
+  std::optional<LeaveOneOut::Piece>& samples = out.samples;
+  if (loo.factored()) {
+    // Classical MDS of the mean squared trajectory distances over the piece: the
+    // double-centred distance matrix is B = Yc^T Yc / nodes, so the embedding is the
+    // piece's centred samples in their principal axes, which the leave-one-out factor
+    // already is (F^T F = Yc^T Yc): x = F^T / sqrt(nodes), no n x n matrix.
+    samples = loo.prepare(a, b);
+    const double nodes_in_piece = std::max(1.0, samples->nodes);
+    const Eigen::VectorXd lambda = samples->factor.rowwise().squaredNorm() / nodes_in_piece;
+    const double top = lambda.size() ? lambda.maxCoeff() : 0.0;
+    Eigen::Index k = 0;
+    while (k < lambda.size() && top > 0 && lambda(k) > 1e-10 * top) ++k;
+    x = samples->factor.topRows(k).transpose() / std::sqrt(nodes_in_piece);
+  } else {
+    x = gram_embedding(loo.rollouts(), loo.duration(), a, b);
+  }
+  out.raw = embedding_metric(queries.centred, x, &out.residual);
+  return out;
+}
 
-    PieceReport piece_report;
-    piece_report.embedding_dims = x.cols();
-    const Eigen::MatrixXd raw = embedding_metric(centred, x, &piece_report.residual);
-    if (x.cols() == 0) {
-      out.warnings.push_back("piece " + std::to_string(p) + " [" + format_number(a) + ", " + format_number(b) +
-                             "]: every trajectory is identical there: all demonstrations weigh the same (alpha 0)");
+std::vector<Candidate> score_candidates(const PieceTask& task, MetricPiece piece) {
+  const LeaveOneOut& loo = task.loo;
+  const MetricInitOptions& options = task.options;
+  const std::vector<LeaveOneOut>& folds = task.plan.folds;
+  const bool nested = task.plan.nested;
+  const double a = piece.t_begin, b = piece.t_end, duration = loo.duration();
+  const Eigen::Index n = loo.demos(), q = task.queries.rows.cols();
+  const Eigen::MatrixXd& queries = task.queries.rows;
+  const bool choose = !options.kernel;
+  const bool choose_shape = !options.shape && !loo.factored();
+  // alpha with the kernel and the ridge: the best alpha for each candidate (the
+  // Gaussian first when the kernel is chosen too; ties keep the earlier). A kernel
+  // given is the only one.
+  std::vector<std::pair<Kernel, double>> kernels;
+  if (choose || piece.kernel == Kernel::gaussian) kernels.emplace_back(Kernel::gaussian, 0.0);
+  if (choose || piece.kernel == Kernel::local_linear) {
+    if (options.ridge) kernels.emplace_back(Kernel::local_linear, *options.ridge);
+    else
+      for (double ridge : options.ridge_candidates) kernels.emplace_back(Kernel::local_linear, ridge);
+  }
+  std::vector<std::pair<MetricShape, Eigen::MatrixXd>> shapes;
+  if (options.shape != MetricShape::standardized) shapes.emplace_back(MetricShape::mds, piece.M);
+  if (choose_shape || options.shape == MetricShape::standardized)
+    shapes.emplace_back(MetricShape::standardized, task.queries.standardized);
+  // The nested score of the candidate in `piece`: its bandwidth tuned on
+  // every fold, the fold's held-out demonstration scored on the whole set.
+  std::optional<LeaveOneOut::Piece> whole;
+  std::vector<LeaveOneOut::Piece> fold_data;
+  if (nested) {
+    whole = loo.prepare(a, b);
+    for (const LeaveOneOut& fold : folds) fold_data.push_back(fold.prepare(a, b));
+  }
+  // Each fold's own matrices, learned without its held-out demonstration: a
+  // scaling that has seen it would score the learned matrix too well.
+  std::vector<Eigen::MatrixXd> fold_mds, fold_standardized;
+  if (nested)
+    for (std::size_t j = 0; j < folds.size(); ++j) {
+      Eigen::MatrixXd others(n - 1, q);
+      for (Eigen::Index i = 0, r = 0; i < n; ++i)
+        if (i != static_cast<Eigen::Index>(j)) others.row(r++) = queries.row(i);
+      const Eigen::MatrixXd fold_centred = others.rowwise() - others.colwise().mean();
+      fold_standardized.push_back(standardized_metric(fold_centred));
+      const Eigen::MatrixXd raw_j =
+          embedding_metric(fold_centred, gram_embedding(folds[j].rollouts(), duration, a, b));
+      fold_mds.push_back(raw_j.trace() > 0 ? Eigen::MatrixXd(raw_j / raw_j.trace()) : fold_standardized.back());
     }
-    piece_report.raw_M = raw;
-
-    MetricPiece piece;
-    piece.t_begin = a;
-    piece.t_end = b;
-    piece.rho = options.rho;
-    piece.kernel = options.kernel.value_or(Kernel::gaussian);
-    if (piece.kernel == Kernel::local_linear)
-      piece.ridge = options.ridge.value_or(options.ridge_candidates.empty() ? 0.0 : options.ridge_candidates.front());
-    normalize_piece(raw, 1.0, piece);
-    if (options.shape == MetricShape::standardized && piece.alpha > 0) {
-      piece.M = standardized;
-      piece_report.shape = MetricShape::standardized;
+  // Per fold: the held-out demonstration's squared error per sample.
+  auto nested_errors = [&](const MetricPiece& candidate, MetricShape shape) {
+    std::vector<double> errors(folds.size()), per_demo;
+    for (std::size_t j = 0; j < folds.size(); ++j) {
+      MetricPiece inner = candidate;
+      inner.M = shape == MetricShape::mds ? fold_mds[j] : fold_standardized[j];
+      tune_bandwidth(folds[j], fold_data[j], inner, {}, true);
+      loo.squared_error(*whole, inner.alpha * inner.M, nullptr, &per_demo, false, LooWeighting::of(inner));
+      errors[j] = per_demo[j] / std::max(whole->samples, 1.0);
     }
-    if (piece.alpha > 0) {
-      switch (options.bandwidth) {
-        case BandwidthRule::fixed:
-          piece.alpha = options.alpha;
-          break;
-        case BandwidthRule::paper:
-          if (!(piece.M(0, 0) > 1e-12))
-            throw InputError(file, 0, "piece " + std::to_string(p) + ": M[0][0] is 0, the paper's M[0][0] = 1 "
-                                      "normalization is undefined; use another bandwidth rule");
-          piece.alpha = 1.0 / piece.M(0, 0);  // M / M[0][0] with alpha 1, in unit-trace form
-          break;
-        case BandwidthRule::loo: {
-          std::size_t candidate_index = 0;
-          auto evaluated = [&](const BandwidthEvaluation& e) {
-            out.evaluations.push_back({p, candidate_index, e});
-            say("bandwidth search, evaluation " + std::to_string(e.evaluation) + " of at most " +
-                std::to_string(e.planned));
-          };
-          const BandwidthProgress report_to = report || options.progress ? BandwidthProgress(evaluated) : BandwidthProgress();
-          auto tune = [&] {
-            return samples ? tune_bandwidth(loo, *samples, piece, report_to) : tune_bandwidth(loo, piece, report_to);
-          };
-          const bool choose = !options.kernel;
-          const bool choose_shape = !options.shape && !loo.factored();
-          if (choose || choose_shape || (piece.kernel == Kernel::local_linear && !options.ridge)) {
-            // alpha with the kernel and the ridge: the best alpha for each candidate
-            // (the Gaussian first when the kernel is chosen too; ties keep the earlier).
-            std::vector<std::pair<Kernel, double>> candidates;
-            // (A kernel given is the only one: --kernel gaussian with the matrix chosen
-            // took the local-linear candidates before.)
-            if (choose || piece.kernel == Kernel::gaussian) candidates.emplace_back(Kernel::gaussian, 0.0);
-            if (choose || piece.kernel == Kernel::local_linear) {
-              if (options.ridge) candidates.emplace_back(Kernel::local_linear, *options.ridge);
-              else
-                for (double ridge : options.ridge_candidates) candidates.emplace_back(Kernel::local_linear, ridge);
-            }
-            std::vector<std::pair<MetricShape, Eigen::MatrixXd>> shapes;
-            if (options.shape != MetricShape::standardized) shapes.emplace_back(MetricShape::mds, piece.M);
-            if (choose_shape || options.shape == MetricShape::standardized)
-              shapes.emplace_back(MetricShape::standardized, standardized);
-            // The nested score of the candidate in `piece`: its bandwidth tuned on
-            // every fold, the fold's held-out demonstration scored on the whole set.
-            std::optional<LeaveOneOut::Piece> whole;
-            std::vector<LeaveOneOut::Piece> fold_data;
-            if (nested) {
-              whole = loo.prepare(a, b);
-              for (const LeaveOneOut& fold : folds) fold_data.push_back(fold.prepare(a, b));
-            }
-            // Each fold's own matrices, learned without its held-out demonstration: a
-            // scaling that has seen it would score the learned matrix too well.
-            std::vector<Eigen::MatrixXd> fold_mds, fold_standardized;
-            if (nested)
-              for (std::size_t j = 0; j < folds.size(); ++j) {
-                Eigen::MatrixXd others(n - 1, q);
-                for (Eigen::Index i = 0, r = 0; i < n; ++i)
-                  if (i != static_cast<Eigen::Index>(j)) others.row(r++) = queries.row(i);
-                const Eigen::MatrixXd fold_centred = others.rowwise() - others.colwise().mean();
-                fold_standardized.push_back(standardized_metric(fold_centred));
-                const Eigen::MatrixXd raw_j =
-                    embedding_metric(fold_centred, gram_embedding(folds[j].rollouts(), duration, a, b));
-                fold_mds.push_back(raw_j.trace() > 0 ? Eigen::MatrixXd(raw_j / raw_j.trace()) : fold_standardized.back());
-              }
-            // Per fold: the held-out demonstration's squared error per sample.
-            auto nested_errors = [&](const MetricPiece& candidate, MetricShape shape) {
-              std::vector<double> errors(folds.size()), per_demo;
-              for (std::size_t j = 0; j < folds.size(); ++j) {
-                MetricPiece inner = candidate;
-                inner.M = shape == MetricShape::mds ? fold_mds[j] : fold_standardized[j];
-                tune_bandwidth(folds[j], fold_data[j], inner, {}, true);
-                loo.squared_error(*whole, inner.alpha * inner.M, nullptr, &per_demo, false, LooWeighting::of(inner));
-                errors[j] = per_demo[j] / std::max(whole->samples, 1.0);
-              }
-              return errors;
-            };
-            struct Scored {
-              MetricPiece piece;
-              MetricShape shape;
-              int simplicity;              // lower: fewer effective parameters
-              std::vector<double> errors;  // nested: per fold
-              double mean = 0;
-              double loo_cost = 0;         // at its tuned alpha, on the whole set
-            };
-            std::vector<Scored> scored;
-            for (const auto& [shape, matrix] : shapes)
-              for (std::size_t k = 0; k < candidates.size(); ++k) {
-                piece.M = matrix;
-                piece.kernel = candidates[k].first;
-                piece.ridge = candidates[k].second;
-                candidate_index = scored.size();
-                const double cost = tune();
-                Scored sc{piece, shape, 0, {}, cost, cost};
-                // The standardized matrix before the learned one (whose entries the
-                // scaling estimates), then the Gaussian before local-linear and a larger
-                // ridge before a smaller one (a stiffer fit).
-                const int kernel_rank =
-                    sc.piece.kernel == Kernel::gaussian
-                        ? 0
-                        : 1 + static_cast<int>(std::count_if(candidates.begin(), candidates.end(), [&](const auto& c) {
-                            return c.first == Kernel::local_linear && c.second > sc.piece.ridge;
-                          }));
-                sc.simplicity = kernel_rank + (shape == MetricShape::mds ? 100 : 0);
-                if (nested) {
-                  sc.errors = nested_errors(piece, shape);
-                  sc.mean = mean(sc.errors);
-                }
-                scored.push_back(std::move(sc));
-              }
-            // The lowest cost (ties keep the earlier). Nested: the simplest candidate
-            // not significantly worse than the lowest on the folds' held-out RMSE
-            // (ModelSelector; differences of rounding only, below 1e-12 of the lowest
-            // RMSE, are ties).
-            std::vector<double> means;
-            for (const Scored& sc : scored) means.push_back(sc.mean);
-            ModelSelector::Choice choice;
-            choice.lowest = static_cast<std::size_t>(std::min_element(means.begin(), means.end()) - means.begin());
-            choice.pick = choice.lowest;
-            choice.p.resize(scored.size());
-            if (nested) {
-              std::vector<std::vector<double>> rmse;
-              std::vector<int> simplicity;
-              for (const Scored& sc : scored) {
-                rmse.emplace_back(sc.errors.size());
-                for (std::size_t j = 0; j < sc.errors.size(); ++j) rmse.back()[j] = std::sqrt(sc.errors[j]);
-                simplicity.push_back(sc.simplicity);
-              }
-              choice = ModelSelector::simplest_within(rmse, means, simplicity, 1e-12 * std::sqrt(means[choice.lowest]));
-            }
-            const std::size_t best = choice.lowest, pick = choice.pick;
-            const std::vector<std::optional<double>>& p_value = choice.p;
-            if (nested && choose_shape) piece_report.shape_chosen = true;
-            for (std::size_t k = 0; k < scored.size(); ++k) {
-              CandidateReport c;
-              c.kernel = scored[k].piece.kernel;
-              c.ridge = scored[k].piece.ridge;
-              c.shape = scored[k].shape;
-              c.alpha = scored[k].piece.alpha;
-              c.loo_cost = scored[k].loo_cost;
-              if (nested) {
-                c.nested_error = scored[k].mean;
-                c.p = p_value[k];
-              }
-              c.chosen = k == pick;
-              piece_report.candidates.push_back(c);
-            }
-            piece_report.lowest = best;
-            piece_report.choice = scored.size() == 1 ? PieceChoice::only
-                                  : !nested          ? PieceChoice::lowest_cost
-                                  : pick == best     ? PieceChoice::lowest_nested
-                                                     : PieceChoice::simplest_within;
-            MetricPiece chosen = scored[pick].piece;
-            piece_report.shape = scored[pick].shape;
-            piece = chosen;
-          } else {
-            const double cost = tune();
-            piece_report.candidates.push_back({piece.kernel, piece.ridge, piece_report.shape, piece.alpha, cost, {}, {}, true});
-            piece_report.choice = PieceChoice::given;
-          }
-          break;
-        }
-        case BandwidthRule::nearest: {
-          piece.alpha = nearest_bandwidth(queries, piece.M, 1e-6 * loo.median_squared_distance(piece.M));
-          break;
-        }
+    return errors;
+  };
+  std::vector<Candidate> scored;
+  for (const auto& [shape, matrix] : shapes)
+    for (std::size_t k = 0; k < kernels.size(); ++k) {
+      piece.M = matrix;
+      piece.kernel = kernels[k].first;
+      piece.ridge = kernels[k].second;
+      const double cost = task.tune(piece, scored.size());
+      Candidate c{piece, shape, 0, {}, cost, cost};
+      // The standardized matrix before the learned one (whose entries the scaling
+      // estimates), then the Gaussian before local-linear and a larger ridge before a
+      // smaller one (a stiffer fit).
+      const int kernel_rank =
+          c.piece.kernel == Kernel::gaussian
+              ? 0
+              : 1 + static_cast<int>(std::count_if(kernels.begin(), kernels.end(), [&](const auto& other) {
+                  return other.first == Kernel::local_linear && other.second > c.piece.ridge;
+                }));
+      c.simplicity = kernel_rank + (shape == MetricShape::mds ? 100 : 0);
+      if (nested) {
+        c.errors = nested_errors(piece, shape);
+        c.mean = mean(c.errors);
       }
-    } else {
-      piece_report.choice = PieceChoice::identical;
+      scored.push_back(std::move(c));
     }
-    metric.pieces.push_back(piece);
-    out.pieces.push_back(piece_report);
+  return scored;
+}
+
+ModelSelector::Choice select_candidate(const std::vector<Candidate>& scored, bool nested) {
+  // The lowest cost (ties keep the earlier). Nested: the simplest candidate not
+  // significantly worse than the lowest on the folds' held-out RMSE (ModelSelector;
+  // differences of rounding only, below 1e-12 of the lowest RMSE, are ties).
+  std::vector<double> means;
+  for (const Candidate& c : scored) means.push_back(c.mean);
+  ModelSelector::Choice choice;
+  choice.lowest = static_cast<std::size_t>(std::min_element(means.begin(), means.end()) - means.begin());
+  choice.pick = choice.lowest;
+  choice.p.resize(scored.size());
+  if (!nested) return choice;
+  std::vector<std::vector<double>> rmse;
+  std::vector<int> simplicity;
+  for (const Candidate& c : scored) {
+    rmse.emplace_back(c.errors.size());
+    for (std::size_t j = 0; j < c.errors.size(); ++j) rmse.back()[j] = std::sqrt(c.errors[j]);
+    simplicity.push_back(c.simplicity);
   }
+  return ModelSelector::simplest_within(rmse, means, simplicity, 1e-12 * std::sqrt(means[choice.lowest]));
+}
+
+MetricProvenance record_provenance(const MetricInitOptions& options, const MetricInitReport& report, bool nested) {
   auto step = std::make_shared<InitStep>();
   step->rules.bandwidth = options.bandwidth;
   step->rules.alpha = options.alpha;
   step->rules.kernels_chosen = !options.kernel && options.bandwidth == BandwidthRule::loo;
-  step->rules.kernel = step->rules.kernels_chosen ? std::nullopt : std::optional<Kernel>(options.kernel.value_or(Kernel::gaussian));
-  for (const PieceReport& r : out.pieces) {
+  step->rules.kernel =
+      step->rules.kernels_chosen ? std::nullopt : std::optional<Kernel>(options.kernel.value_or(Kernel::gaussian));
+  for (const PieceReport& r : report.pieces) {
     step->rules.matrix.push_back(r.shape);
     step->fit_residual.push_back(r.residual);
   }
   step->rules.matrix_chosen =
-      std::any_of(out.pieces.begin(), out.pieces.end(), [](const PieceReport& r) { return r.shape_chosen; });
+      std::any_of(report.pieces.begin(), report.pieces.end(), [](const PieceReport& r) { return r.shape_chosen; });
   step->nested = nested;
   MetricProvenance provenance;
   provenance.init = step->rules;
   provenance.made = std::move(step);
-  return RecordedMetric(std::move(metric), std::move(provenance));
+  return provenance;
+}
+
+}  // namespace init_stages
+
+namespace {
+// One piece of metric-init: its scaling (embed), then its bandwidth by the rule, and
+// with the loo rule its kernel, ridge and matrix (candidates, select).
+std::pair<MetricPiece, PieceReport> learn_piece(init_stages::PieceTask& task, std::size_t p, double a, double b,
+                                                const std::string& file) {
+  using namespace init_stages;
+  const MetricInitOptions& options = task.options;
+  const LeaveOneOut& loo = task.loo;
+  task.say("scaling " + std::to_string(loo.demos()) + " demonstrations");
+  const Embedding embedding = embed_piece(loo, task.queries, a, b);
+  task.samples = &embedding.samples;
+  PieceReport piece_report;
+  piece_report.embedding_dims = embedding.x.cols();
+  piece_report.residual = embedding.residual;
+  if (embedding.x.cols() == 0)
+    task.out.warnings.push_back("piece " + std::to_string(p) + " [" + format_number(a) + ", " + format_number(b) +
+                                "]: every trajectory is identical there: all demonstrations weigh the same (alpha 0)");
+  piece_report.raw_M = embedding.raw;
+
+  MetricPiece piece;
+  piece.t_begin = a;
+  piece.t_end = b;
+  piece.rho = options.rho;
+  piece.kernel = options.kernel.value_or(Kernel::gaussian);
+  if (piece.kernel == Kernel::local_linear)
+    piece.ridge = options.ridge.value_or(options.ridge_candidates.empty() ? 0.0 : options.ridge_candidates.front());
+  normalize_piece(embedding.raw, 1.0, piece);
+  if (options.shape == MetricShape::standardized && piece.alpha > 0) {
+    piece.M = task.queries.standardized;
+    piece_report.shape = MetricShape::standardized;
+  }
+  if (!(piece.alpha > 0)) {
+    piece_report.choice = PieceChoice::identical;
+    return {piece, piece_report};
+  }
+  switch (options.bandwidth) {
+    case BandwidthRule::fixed:
+      piece.alpha = options.alpha;
+      break;
+    case BandwidthRule::paper:
+      if (!(piece.M(0, 0) > 1e-12))
+        throw InputError(file, 0, "piece " + std::to_string(p) + ": M[0][0] is 0, the paper's M[0][0] = 1 "
+                                  "normalization is undefined; use another bandwidth rule");
+      piece.alpha = 1.0 / piece.M(0, 0);  // M / M[0][0] with alpha 1, in unit-trace form
+      break;
+    case BandwidthRule::nearest:
+      piece.alpha = nearest_bandwidth(task.queries.rows, piece.M, 1e-6 * loo.median_squared_distance(piece.M));
+      break;
+    case BandwidthRule::loo: {
+      const bool choose_shape = !options.shape && !loo.factored();
+      if (!options.kernel || choose_shape || (piece.kernel == Kernel::local_linear && !options.ridge)) {
+        const std::vector<Candidate> scored = score_candidates(task, piece);
+        const ModelSelector::Choice choice = select_candidate(scored, task.plan.nested);
+        if (task.plan.nested && choose_shape) piece_report.shape_chosen = true;
+        for (std::size_t k = 0; k < scored.size(); ++k) {
+          CandidateReport c;
+          c.kernel = scored[k].piece.kernel;
+          c.ridge = scored[k].piece.ridge;
+          c.shape = scored[k].shape;
+          c.alpha = scored[k].piece.alpha;
+          c.loo_cost = scored[k].loo_cost;
+          if (task.plan.nested) {
+            c.nested_error = scored[k].mean;
+            c.p = choice.p[k];
+          }
+          c.chosen = k == choice.pick;
+          piece_report.candidates.push_back(c);
+        }
+        piece_report.lowest = choice.lowest;
+        piece_report.choice = scored.size() == 1            ? PieceChoice::only
+                              : !task.plan.nested           ? PieceChoice::lowest_cost
+                              : choice.pick == choice.lowest ? PieceChoice::lowest_nested
+                                                             : PieceChoice::simplest_within;
+        piece_report.shape = scored[choice.pick].shape;
+        piece = scored[choice.pick].piece;
+      } else {
+        const double cost = task.tune(piece, 0);
+        piece_report.candidates.push_back({piece.kernel, piece.ridge, piece_report.shape, piece.alpha, cost, {}, {}, true});
+        piece_report.choice = PieceChoice::given;
+      }
+      break;
+    }
+  }
+  return {piece, piece_report};
+}
+}  // namespace
+
+RecordedMetric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, const MetricInitOptions& options,
+                              MetricInitReport* report, const std::string& file) {
+  using namespace init_stages;
+  MetricInitReport local;
+  MetricInitReport& out = report ? *report : local;
+  out = MetricInitReport{};
+  if (boundaries.size() < 2) throw UsageError("a metric needs at least one piece");
+  const double duration = boundaries.back();
+  const Queries queries = validate_queries(set, file, out);
+  const Bound bound = bind_queries(set, duration, options, out);
+  const Plan chosen = plan_choice(set, bound.loo, bound.bindings, duration, options, out);
+
+  Metric metric;
+  metric.query_names = set.query_names;
+  metric.bindings = bound.bindings;
+  metric.duration = duration;
+  for (std::size_t p = 0; p + 1 < boundaries.size(); ++p) {
+    PieceTask task{bound.loo, chosen, queries, options, out, {}, {}, nullptr};
+    task.say = [&](const std::string& what) {
+      if (options.progress)
+        options.progress("piece " + std::to_string(p + 1) + "/" + std::to_string(boundaries.size() - 1) + ": " + what);
+    };
+    // The loo rule's bandwidth search on the whole set, logged per candidate.
+    task.tune = [&](MetricPiece& piece, std::size_t candidate) {
+      auto evaluated = [&](const BandwidthEvaluation& e) {
+        out.evaluations.push_back({p, candidate, e});
+        task.say("bandwidth search, evaluation " + std::to_string(e.evaluation) + " of at most " +
+                 std::to_string(e.planned));
+      };
+      const BandwidthProgress report_to = report || options.progress ? BandwidthProgress(evaluated) : BandwidthProgress();
+      return task.samples && *task.samples ? tune_bandwidth(bound.loo, **task.samples, piece, report_to)
+                                           : tune_bandwidth(bound.loo, piece, report_to);
+    };
+    auto [piece, piece_report] = learn_piece(task, p, boundaries[p], boundaries[p + 1], file);
+    metric.pieces.push_back(piece);
+    out.pieces.push_back(piece_report);
+  }
+  return RecordedMetric(std::move(metric), record_provenance(options, out, chosen.nested));
 }
 
 RecordedMetric init_metric_around(const DmpSet& set, double t0, double t1, double end,

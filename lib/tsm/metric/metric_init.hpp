@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "tsm/base/model_selector.hpp"
 #include "tsm/dmp/dmp.hpp"
 #include "tsm/metric/bandwidth.hpp"
 #include "tsm/metric/leave_one_out.hpp"
@@ -147,6 +148,84 @@ RecordedMetric init_metric(const DmpSet& set, const MetricInitOptions& options, 
 // The same for explicit piece boundaries [b_0 = 0, b_1, ..., b_P = duration].
 RecordedMetric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, const MetricInitOptions& options,
                               MetricInitReport* report = nullptr, const std::string& file = "");
+
+// metric-init's stages, in the order init_metric_on runs them; each takes what the ones
+// before it made. Decisions and warnings go into the report.
+namespace init_stages {
+
+// validate: the queries (one row per demonstration), centred, and the isotropic
+// metric in standardized units, diag(1 / var(q_j)) with unit trace. InputError (naming
+// `file`) for fewer demonstrations than query dimensions + 1 or identical queries;
+// warnings for collinear queries and demonstrations that share a query.
+struct Queries {
+  Eigen::MatrixXd rows, centred, standardized;
+};
+Queries validate_queries(const DmpSet& set, const std::string& file, MetricInitReport& out);
+
+// bind: the query bindings (given, or those the data show) with their start transport,
+// and the leave-one-out over loo_nodes(duration) nodes under them.
+struct Bound {
+  std::vector<QueryBinding> bindings;
+  LeaveOneOut loo;
+};
+Bound bind_queries(const DmpSet& set, double duration, const MetricInitOptions& options, MetricInitReport& out);
+
+// plan: whether the kernel, ridge or matrix is left to choose (the loo rule), whether
+// by nested leave-one-out (4 to nested_choice_limit demonstrations, Gram form), and the
+// nested folds' leave-one-outs (fold j without demonstration j).
+struct Plan {
+  bool choosing = false, nested = false;
+  std::vector<LeaveOneOut> folds;
+};
+Plan plan_choice(const DmpSet& set, const LeaveOneOut& loo, const std::vector<QueryBinding>& bindings, double duration,
+                 const MetricInitOptions& options, MetricInitReport& out);
+
+// embed: steps 1 to 4 above over [a, b]: the embedding x (n x k), the raw metric M =
+// Z^T Z and the relative fit residual; in the factor form also the piece's samples.
+struct Embedding {
+  Eigen::MatrixXd x, raw;
+  double residual = 0;
+  std::optional<LeaveOneOut::Piece> samples;
+};
+Embedding embed_piece(const LeaveOneOut& loo, const Queries& queries, double a, double b);
+
+// What a piece's choice needs from the stages before it, and how to tune a candidate's
+// bandwidth on the whole set (`tune`, logging it as candidate `k`) and say progress.
+struct PieceTask {
+  const LeaveOneOut& loo;
+  const Plan& plan;
+  const Queries& queries;
+  const MetricInitOptions& options;
+  MetricInitReport& out;
+  std::function<void(const std::string&)> say;
+  std::function<double(MetricPiece& piece, std::size_t k)> tune;
+  const std::optional<LeaveOneOut::Piece>* samples = nullptr;
+};
+
+// candidates: the loo rule's candidates for `piece` (kernels, ridges, matrices), each
+// with its bandwidth tuned, its leave-one-out cost and, nested, its held-out
+// demonstration's squared error per sample in each fold (the fold's own matrices).
+// Simplicity: the standardized matrix before the learned one, then the Gaussian before
+// local-linear, a larger ridge before a smaller one.
+struct Candidate {
+  MetricPiece piece;
+  MetricShape shape = MetricShape::mds;
+  int simplicity = 0;          // lower: fewer effective parameters
+  std::vector<double> errors;  // nested: per fold
+  double mean = 0;             // nested: of `errors`; else the leave-one-out cost
+  double loo_cost = 0;         // at its tuned alpha, on the whole set
+};
+std::vector<Candidate> score_candidates(const PieceTask& task, MetricPiece piece);
+
+// select: the lowest mean; nested, the simplest candidate not significantly worse than
+// it on the folds' held-out RMSE (ModelSelector::simplest_within, rounding-level
+// differences as ties).
+ModelSelector::Choice select_candidate(const std::vector<Candidate>& scored, bool nested);
+
+// record: the metric's provenance, metric-init's rules and step.
+MetricProvenance record_provenance(const MetricInitOptions& options, const MetricInitReport& report, bool nested);
+
+}  // namespace init_stages
 
 // The piece [t0, t1] of a metric time axis ending at `end`, as metric-init learns it:
 // from the layout [0, t0], [t0, t1], [t1, end] (each piece is learned on its own time
