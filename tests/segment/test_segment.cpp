@@ -345,3 +345,72 @@ TEST_CASE("segment's relearning chooses the kernels again as the input metric's 
   CHECK(as_made == told);
   CHECK(told != never);  // the choice matters here, so the first check can fail
 }
+
+TEST_CASE("Segmenter: distances, a merge without relearning by the closed form, the threshold's loop",
+          "[segment][segmenter]") {
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  const tsm::RecordedMetric input(tsm::test::paper_metric(3));
+  tsm::SegmentOptions o;
+  o.relearn = false;
+  o.threshold = 0.0;
+  tsm::Segmenter s(set, input, o);
+  CHECK(s.distances(false) == tsm::adjacent_distances(input));
+  CHECK(s.result().input_distances == tsm::adjacent_distances(input));
+  // Merging pieces 0 and 1: the duration-weighted mean of alpha M, normalized.
+  const tsm::MetricPiece& a = input.pieces[0];
+  const tsm::MetricPiece& b = input.pieces[1];
+  const double wa = a.t_end - a.t_begin, wb = b.t_end - b.t_begin;
+  const Eigen::MatrixXd raw = (wa * a.alpha * a.M + wb * b.alpha * b.M) / (wa + wb);
+  s.merge_at(0, 0.5);
+  REQUIRE(s.current().pieces.size() == 2);
+  CHECK(s.current().pieces[0].t_end == b.t_end);
+  CHECK((s.current().pieces[0].M - raw / raw.trace()).cwiseAbs().maxCoeff() < 1e-15);
+  CHECK(s.current().pieces[0].alpha == Approx(raw.trace()).epsilon(1e-14));
+  CHECK(s.result().groups == std::vector<std::vector<std::size_t>>{{0, 1}, {2}});
+  REQUIRE(s.result().merges.size() == 1);
+  CHECK(s.result().merges[0].t_boundary == a.t_end);
+  CHECK(s.result().merges[0].distance == 0.5);
+  // Threshold 0: the loop merges nothing more; without relearning, the leave-one-out
+  // operations do nothing.
+  s.merge_below_threshold();
+  CHECK(s.current().pieces.size() == 2);
+  s.heldout_merges();
+  s.boundary_search();
+  s.boundary_evidence();
+  CHECK(s.result().heldout_rounds.empty());
+  CHECK(s.result().merged_boundaries.empty());
+  CHECK(s.result().boundary_evidence.empty());
+  CHECK(s.result().final_distances == tsm::adjacent_distances(s.current()));
+  const tsm::SegmentResult r = s.finish();
+  CHECK(r.metric.pieces.size() == 2);
+  // A threshold above every distance (unit-trace matrices are at most sqrt 2 apart):
+  // one piece.
+  o.threshold = 2.0;
+  tsm::Segmenter all(set, input, o);
+  all.merge_below_threshold();
+  CHECK(all.current().pieces.size() == 1);
+  CHECK(all.result().merges.size() == 2);
+}
+
+TEST_CASE("Segmenter: a held-out trial merges and scores, and the state goes back with the trials",
+          "[segment][segmenter]") {
+  const tsm::DmpSet& set = tsm::test::two_phase_dmps();
+  tsm::MetricInitOptions init;
+  init.pieces = 4;
+  const tsm::RecordedMetric input = tsm::init_metric(set, init);
+  tsm::SegmentOptions o;
+  o.threshold = 0.0;
+  tsm::Segmenter s(set, input, o);
+  // Held-out merges try each of the 3 boundaries, and take one per round.
+  s.heldout_merges();
+  REQUIRE_FALSE(s.result().heldout_rounds.empty());
+  CHECK(s.result().heldout_rounds.front().size() == 3);
+  for (const tsm::HeldoutTrial& t : s.result().heldout_rounds.front()) {
+    CHECK(t.p >= 0.0);
+    CHECK(t.p <= 1.0);
+  }
+  // Every merge it made is in the result; the pieces left are one per segment.
+  const std::size_t made = s.result().merges.size();
+  CHECK(s.current().pieces.size() == 4 - made);
+  CHECK(s.result().groups.size() == s.current().pieces.size());
+}

@@ -80,293 +80,264 @@ std::vector<double> searched_boundaries(const LeaveOneOut& loo, const Metric& me
   return out;
 }
 
-SegmentResult segment(const DmpSet& set, const RecordedMetric& input, const SegmentOptions& options) {
+Segmenter::Segmenter(const DmpSet& set, const RecordedMetric& input, const SegmentOptions& options)
+    : set_(set), input_(input), options_(options), current_(input), scaling_(input.pieces.size()) {
   if (input.query_names != set.query_names) throw UsageError("the metric's query names differ from the DMP set's");
-  SegmentResult result;
-  // What the pieces are compared by (eq. 5, comparison_matrices): each current
-  // piece's M (refined after every merge), or the scaling's matrix of a piece whose
-  // standardized matrix was chosen, followed through the merges.
-  std::vector<std::optional<Eigen::MatrixXd>> scaling(input.pieces.size());
   {
     const std::vector<bool> chosen = standardized_by_choice(input);
-    for (std::size_t k = 0; k < chosen.size() && k < scaling.size(); ++k)
+    for (std::size_t k = 0; k < chosen.size() && k < scaling_.size(); ++k)
       if (chosen[k])
-        scaling[k] = scaling_matrix(set, input.pieces[k].t_begin, input.pieces[k].t_end, input.duration, input.bindings);
+        scaling_[k] = scaling_matrix(set, input.pieces[k].t_begin, input.pieces[k].t_end, input.duration, input.bindings);
   }
-  Metric current = input;  // the record is written at the end
-  // eq. 5 between the current pieces; with `flags`, 0 beside a piece whose metric
-  // means nothing (no preference).
-  auto distances = [&](bool flags) {
-    std::vector<double> d;
-    const std::vector<bool> none = flags ? meaningless_pieces(set, current) : std::vector<bool>(current.pieces.size());
-    auto of = [&](std::size_t k) -> const Eigen::MatrixXd& { return scaling[k] ? *scaling[k] : current.pieces[k].M; };
-    for (std::size_t k = 0; k + 1 < current.pieces.size(); ++k)
-      d.push_back(none[k] || none[k + 1] ? 0.0 : (of(k) - of(k + 1)).norm());
-    return d;
-  };
-  result.input_distances = distances(false);
+  result_.input_distances = distances(false);
   const std::vector<bool> input_none = meaningless_pieces(set, input);
   for (std::size_t k = 0; k < input_none.size(); ++k)
-    if (input_none[k]) result.meaningless.push_back(k);
+    if (input_none[k]) result_.meaningless.push_back(k);
   if (options.threshold && options.widest_gap) throw UsageError("give a threshold or the widest gap, not both");
   if (options.threshold) {
     if (!(*options.threshold >= 0)) throw UsageError("the merge threshold must be >= 0");
-    result.threshold = *options.threshold;
-    result.threshold_rule = "given";
+    result_.threshold = *options.threshold;
+    result_.threshold_rule = "given";
   } else if (options.widest_gap) {
     // Over the pairs of meaningful pieces (a meaningless one's 0 is no distance).
     std::vector<double> meaningful;
-    for (std::size_t k = 0; k < result.input_distances.size(); ++k)
-      if (!input_none[k] && !input_none[k + 1]) meaningful.push_back(result.input_distances[k]);
-    std::tie(result.threshold, result.threshold_rule) = automatic_threshold(meaningful);
+    for (std::size_t k = 0; k < result_.input_distances.size(); ++k)
+      if (!input_none[k] && !input_none[k + 1]) meaningful.push_back(result_.input_distances[k]);
+    std::tie(result_.threshold, result_.threshold_rule) = automatic_threshold(meaningful);
   } else {
-    result.threshold = SegmentOptions::default_threshold;
-    result.threshold_rule = "default (the directions that matter 45 degrees apart)";
+    result_.threshold = SegmentOptions::default_threshold;
+    result_.threshold_rule = "default (the directions that matter 45 degrees apart)";
   }
-  MetricInitOptions init = options.init;
-  init.bindings = input.bindings;  // relearned pieces are scored under the input's bindings
-  for (std::size_t k = 0; k < input.pieces.size(); ++k) result.groups.push_back({k});
-  // The pieces the refinements keep (RefineOptions::keep): given, or those whose
-  // standardized matrix metric-init chose by nested leave-one-out, followed through the
-  // merges (a merged piece takes its relearned metric-init's choice).
-  const bool keep_chosen = options.refine.keep.empty() && options.refine.keep_chosen_standardized &&
-                           options.relearn && options.cost.leave_one_out();
-  std::vector<bool> keep = options.refine.keep;
-  if (keep_chosen) keep = standardized_by_choice(input);
-  check_keep_flags(keep, input.pieces.size());
+  init_ = options.init;
+  init_.bindings = input.bindings;  // relearned pieces are scored under the input's bindings
+  for (std::size_t k = 0; k < input.pieces.size(); ++k) result_.groups.push_back({k});
+  keep_chosen_ = options.refine.keep.empty() && options.refine.keep_chosen_standardized && options.relearn &&
+                 options.cost.leave_one_out();
+  keep_ = options.refine.keep;
+  if (keep_chosen_) keep_ = standardized_by_choice(input);
+  check_keep_flags(keep_, input.pieces.size());
+}
 
-  // One leave-one-out for the relearning's costs, the held-out merges, the boundary
-  // search and its test (its rollouts do not depend on the layout), made when one of
-  // them runs; and one cost of any other kind (a task, a command: they score whole
-  // metrics, whatever their pieces), made at the first relearning.
-  std::shared_ptr<const LeaveOneOut> loo_store;
-  auto shared_loo = [&]() -> const std::shared_ptr<const LeaveOneOut>& {
-    if (!loo_store)
-      loo_store = std::make_shared<const LeaveOneOut>(
-          set, loo_rollouts(set, loo_nodes(current.duration), current.bindings), current.duration);
-    return loo_store;
-  };
-  auto layout_loo = [&]() -> const LeaveOneOut& { return *shared_loo(); };
-  std::unique_ptr<MetricCost> layout_free_cost;
+std::vector<double> Segmenter::distances(bool flags) const {
+  std::vector<double> d;
+  const std::vector<bool> none = flags ? meaningless_pieces(set_, current_) : std::vector<bool>(current_.pieces.size());
+  auto of = [&](std::size_t k) -> const Eigen::MatrixXd& { return scaling_[k] ? *scaling_[k] : current_.pieces[k].M; };
+  for (std::size_t k = 0; k + 1 < current_.pieces.size(); ++k)
+    d.push_back(none[k] || none[k + 1] ? 0.0 : (of(k) - of(k + 1)).norm());
+  return d;
+}
 
-  // Pieces learned again over their current ranges (metric-init, the piece alone; see
-  // init_metric_around), then the chosen refinement of the whole metric, the others
-  // starting where they are.
-  auto relearn = [&](const std::vector<std::size_t>& pieces) {
-    const double end = current.pieces.back().t_end;
-    for (std::size_t k : pieces) {
-      const double a = current.pieces[k].t_begin, b = current.pieces[k].t_end;
-      std::size_t at = 0;
-      const RecordedMetric fresh = init_metric_around(set, a, b, end, init, at);
-      const auto rho = current.pieces[k].rho;
-      current.pieces[k] = fresh.pieces[at];
-      current.pieces[k].rho = rho;
-      const std::vector<bool> chosen = standardized_by_choice(fresh);
-      const bool chosen_standardized = !chosen.empty() && chosen[at];
-      if (chosen_standardized)
-        scaling[k] = scaling_matrix(set, a, b, end, input.bindings);
-      else
-        scaling[k].reset();
-      if (keep_chosen) {
-        if (keep.empty()) keep.assign(current.pieces.size(), false);
-        keep[k] = chosen_standardized;
-      }
+const std::shared_ptr<const LeaveOneOut>& Segmenter::shared_loo() {
+  if (!loo_)
+    loo_ = std::make_shared<const LeaveOneOut>(set_, loo_rollouts(set_, loo_nodes(current_.duration), current_.bindings),
+                                               current_.duration);
+  return loo_;
+}
+
+void Segmenter::say(const std::string& what) const {
+  if (options_.progress) options_.progress(what);
+}
+
+void Segmenter::relearn(const std::vector<std::size_t>& pieces) {
+  const double end = current_.pieces.back().t_end;
+  for (std::size_t k : pieces) {
+    const double a = current_.pieces[k].t_begin, b = current_.pieces[k].t_end;
+    std::size_t at = 0;
+    const RecordedMetric fresh = init_metric_around(set_, a, b, end, init_, at);
+    const auto rho = current_.pieces[k].rho;
+    current_.pieces[k] = fresh.pieces[at];
+    current_.pieces[k].rho = rho;
+    const std::vector<bool> chosen = standardized_by_choice(fresh);
+    const bool chosen_standardized = !chosen.empty() && chosen[at];
+    if (chosen_standardized)
+      scaling_[k] = scaling_matrix(set_, a, b, end, input_.bindings);
+    else
+      scaling_[k].reset();
+    if (keep_chosen_) {
+      if (keep_.empty()) keep_.assign(current_.pieces.size(), false);
+      keep_[k] = chosen_standardized;
     }
-    // The leave-one-out cost is per piece: prepared again for the current layout, on
-    // the one leave-one-out.
-    std::optional<LooCost> loo_cost;
-    if (options.cost.leave_one_out())
-      loo_cost.emplace(shared_loo(), current);
-    else if (!layout_free_cost)
-      layout_free_cost = make_cost(options.cost, set, current);
-    const MetricCost* cost = loo_cost ? static_cast<const MetricCost*>(&*loo_cost) : layout_free_cost.get();
-    RefineOptions refine = options.refine;
-    refine.keep = keep;
-    refine.keep_chosen_standardized = false;  // the record no longer matches the pieces
-    if (refine.keep.empty()) refine.keep.assign(current.pieces.size(), false);
-    // (With the input's record: it says whether the kernels are chosen again after the search.)
-    current = refine_metric(RecordedMetric(current, input.provenance), *cost, refine).metric;
-  };
+  }
+  // The leave-one-out cost is per piece: prepared again for the current layout, on the
+  // one leave-one-out.
+  std::optional<LooCost> loo_cost;
+  if (options_.cost.leave_one_out())
+    loo_cost.emplace(shared_loo(), current_);
+  else if (!layout_free_cost_)
+    layout_free_cost_ = make_cost(options_.cost, set_, current_);
+  const MetricCost* cost = loo_cost ? static_cast<const MetricCost*>(&*loo_cost) : layout_free_cost_.get();
+  RefineOptions refine = options_.refine;
+  refine.keep = keep_;
+  refine.keep_chosen_standardized = false;  // metric-init's pieces are no longer these
+  if (refine.keep.empty()) refine.keep.assign(current_.pieces.size(), false);
+  // With the input's provenance: it says whether the kernels are chosen again after the search.
+  current_ = refine_metric(RecordedMetric(current_, input_.provenance), *cost, refine).metric;
+}
 
-  // Merges pieces `closest` and `closest + 1` (at eq. 5 distance `distance`), learning
-  // the merged one again with relearning on.
-  auto say = [&](const std::string& what) {
-    if (options.progress) options.progress(what);
-  };
-  // (A trial, undone after it is scored, says so: it leaves no fewer pieces.)
-  bool trying = false;
-  auto merge_at = [&](std::size_t closest, double distance) {
-    say(trying ? "trying a merge at " + format_number(current.pieces[closest].t_end) + " s"
-              : "merging at " + format_number(current.pieces[closest].t_end) + " s, " +
-                    std::to_string(current.pieces.size() - 1) + " pieces left");
-    MetricPiece& left = current.pieces[closest];
-    const MetricPiece& right = current.pieces[closest + 1];
-    const std::vector<bool> none = meaningless_pieces(set, current);
-    result.merges.push_back({closest, distance, left.t_end, none[closest] || none[closest + 1]});
-    const double wl = left.t_end - left.t_begin, wr = right.t_end - right.t_begin;
-    // Without relearning: the duration-weighted mean of the two effective metrics.
-    const Eigen::MatrixXd mean = (wl * left.alpha * left.M + wr * right.alpha * right.M) / (wl + wr);
-    left.t_end = right.t_end;
-    normalize_piece(mean, 1.0, left);
-    if (!left.rho) left.rho = right.rho;
-    {
-      // Without relearning the merged piece is the mean of the two: compared by the
-      // scaling's matrix over its range when both were compared by theirs, else by its M.
-      if (scaling[closest] && scaling[closest + 1] && !options.relearn)
-        scaling[closest] = scaling_matrix(set, left.t_begin, left.t_end, input.duration, input.bindings);
-      else
-        scaling[closest].reset();
-      scaling.erase(scaling.begin() + static_cast<std::ptrdiff_t>(closest + 1));
-    }
-    current.pieces.erase(current.pieces.begin() + static_cast<std::ptrdiff_t>(closest + 1));
-    if (!keep.empty()) keep.erase(keep.begin() + static_cast<std::ptrdiff_t>(closest + 1));
-    auto& group = result.groups[closest];
-    group.insert(group.end(), result.groups[closest + 1].begin(), result.groups[closest + 1].end());
-    result.groups.erase(result.groups.begin() + static_cast<std::ptrdiff_t>(closest + 1));
+void Segmenter::merge_at(std::size_t closest, double distance, bool trying) {
+  say(trying ? "trying a merge at " + format_number(current_.pieces[closest].t_end) + " s"
+             : "merging at " + format_number(current_.pieces[closest].t_end) + " s, " +
+                   std::to_string(current_.pieces.size() - 1) + " pieces left");
+  MetricPiece& left = current_.pieces[closest];
+  const MetricPiece& right = current_.pieces[closest + 1];
+  const std::vector<bool> none = meaningless_pieces(set_, current_);
+  result_.merges.push_back({closest, distance, left.t_end, none[closest] || none[closest + 1]});
+  const double wl = left.t_end - left.t_begin, wr = right.t_end - right.t_begin;
+  // Without relearning: the duration-weighted mean of the two effective metrics.
+  const Eigen::MatrixXd mean = (wl * left.alpha * left.M + wr * right.alpha * right.M) / (wl + wr);
+  left.t_end = right.t_end;
+  normalize_piece(mean, 1.0, left);
+  if (!left.rho) left.rho = right.rho;
+  // Without relearning the merged piece is the mean of the two: compared by the
+  // scaling's matrix over its range when both were compared by theirs, else by its M.
+  if (scaling_[closest] && scaling_[closest + 1] && !options_.relearn)
+    scaling_[closest] = scaling_matrix(set_, left.t_begin, left.t_end, input_.duration, input_.bindings);
+  else
+    scaling_[closest].reset();
+  scaling_.erase(scaling_.begin() + static_cast<std::ptrdiff_t>(closest + 1));
+  current_.pieces.erase(current_.pieces.begin() + static_cast<std::ptrdiff_t>(closest + 1));
+  if (!keep_.empty()) keep_.erase(keep_.begin() + static_cast<std::ptrdiff_t>(closest + 1));
+  auto& group = result_.groups[closest];
+  group.insert(group.end(), result_.groups[closest + 1].begin(), result_.groups[closest + 1].end());
+  result_.groups.erase(result_.groups.begin() + static_cast<std::ptrdiff_t>(closest + 1));
+  if (options_.relearn) relearn({closest});
+}
 
-    if (options.relearn) relearn({closest});
-  };
-  // The state merges change, saved to try a merge and go back.
-  struct State {
-    Metric metric;
-    std::vector<std::optional<Eigen::MatrixXd>> scaling;
-    std::vector<bool> keep;
-    std::vector<std::vector<std::size_t>> groups;
-    std::vector<Merge> merges;
-  };
-  auto save = [&] { return State{current, scaling, keep, result.groups, result.merges}; };
-  auto restore = [&](const State& state) {
-    current = state.metric;
-    scaling = state.scaling;
-    keep = state.keep;
-    result.groups = state.groups;
-    result.merges = state.merges;
-  };
-  // Merges pieces k and k + 1 (learned again) and returns the held-out demonstrations'
-  // leave-one-out RMSE increase over `now` as a trial (its p one-sided signed-rank).
-  auto try_merge = [&](const LeaveOneOut& loo, const std::vector<double>& now, std::size_t k, double distance) {
-    const double boundary = current.pieces[k].t_end;
-    trying = true;
-    merge_at(k, distance);
-    trying = false;
-    const std::vector<double> after = loo.demo_rmse(current);
-    std::vector<double> increase(after.size());
-    for (std::size_t i = 0; i < after.size(); ++i) increase[i] = after[i] - now[i];
-    return HeldoutTrial{boundary, mean(increase), ModelSelector::p_higher(after, now), false};
-  };
-  while (current.pieces.size() > 1) {
+Segmenter::State Segmenter::save() const { return State{current_, scaling_, keep_, result_.groups, result_.merges}; }
+
+void Segmenter::restore(const State& state) {
+  current_ = state.metric;
+  scaling_ = state.scaling;
+  keep_ = state.keep;
+  result_.groups = state.groups;
+  result_.merges = state.merges;
+}
+
+HeldoutTrial Segmenter::try_merge(const std::vector<double>& now, std::size_t k, double distance) {
+  const double boundary = current_.pieces[k].t_end;
+  merge_at(k, distance, true);
+  const std::vector<double> after = loo().demo_rmse(current_);
+  std::vector<double> increase(after.size());
+  for (std::size_t i = 0; i < after.size(); ++i) increase[i] = after[i] - now[i];
+  return HeldoutTrial{boundary, mean(increase), ModelSelector::p_higher(after, now), false};
+}
+
+void Segmenter::merge_below_threshold() {
+  while (current_.pieces.size() > 1) {
     const std::vector<double> d = distances(true);
     const auto closest = static_cast<std::size_t>(std::min_element(d.begin(), d.end()) - d.begin());
-    if (!(d[closest] < result.threshold)) break;
+    if (!(d[closest] < result_.threshold)) break;
     merge_at(closest, d[closest]);
   }
-  if (options.heldout_merge && options.relearn && options.cost.leave_one_out() && current.pieces.size() > 1) {
-    // Held-out merges: each adjacent pair merged and learned again, and the merge
-    // taken unless the merged layout's held-out RMSE is higher both significantly (a
-    // one-sided Wilcoxon signed-rank test at 5 % over the demonstrations' leave-one-out
-    // RMSE, as metric-init's choices) and materially (by more than 1 % of the mean
-    // RMSE: where the blend is exact to rounding, every difference is significant and
-    // none matters); of those, the one that costs least, then again.
-    const LeaveOneOut& loo = layout_loo();
-    while (current.pieces.size() > 1) {
-      const std::vector<double> now = loo.demo_rmse(current);
-      const std::vector<double> d = distances(true);
-      say("held-out merge round " + std::to_string(result.heldout_rounds.size() + 1));
-      const State before = save();
-      std::optional<State> best;
-      std::size_t best_trial = 0;
-      double best_increase = std::numeric_limits<double>::infinity();
-      std::vector<HeldoutTrial> trials;
-      for (std::size_t k = 0; k + 1 < before.metric.pieces.size(); ++k) {
-        HeldoutTrial trial = try_merge(loo, now, k, d[k]);
-        result.merges.back().heldout = true;
-        const bool worse = trial.p < ModelSelector::level && trial.rmse_increase > ModelSelector::material(now);
-        if (!worse && trial.rmse_increase < best_increase) {
-          best_increase = trial.rmse_increase;
-          best_trial = trials.size();
-          best = save();
-        }
-        trials.push_back(trial);
-        restore(before);
-      }
-      if (best) trials[best_trial].merged = true;
-      result.heldout_rounds.push_back(trials);
-      if (!best) break;
-      restore(*best);
-    }
-  }
-  if (options.relearn && options.boundary_search && options.cost.leave_one_out() && current.pieces.size() > 1) {
-    for (std::size_t k = 0; k + 1 < current.pieces.size(); ++k) result.merged_boundaries.push_back(current.pieces[k].t_end);
-    const LeaveOneOut& loo = layout_loo();
-    say("searching the boundaries");
-    const std::vector<double> moved = searched_boundaries(loo, current);
-    result.searched_boundaries = moved;
-    const Metric merged = current;
-    const auto merged_scaling = scaling;
-    const std::vector<bool> merged_keep = keep;
-    std::vector<std::size_t> changed;
-    for (std::size_t k = 0; k + 1 < current.pieces.size(); ++k) {
-      if (moved[k] == current.pieces[k].t_end) continue;
-      current.pieces[k].t_end = current.pieces[k + 1].t_begin = moved[k];
-      for (std::size_t c : {k, k + 1})
-        if (changed.empty() || changed.back() != c) changed.push_back(c);
-    }
-    if (!changed.empty()) {
-      // The searched layout stands only if, learned again, it explains the
-      // demonstrations significantly better than the merged one (ModelSelector, on the
-      // held-out demonstrations' leave-one-out RMSE: the leave-one-out means the same
-      // for every layout). Where the pieces beside a
-      // boundary do the same thing the search has nothing to find, and its pick is noise
-      // (the paper task from pieces at 1, 2.5 and 4: 3.25 searched to 4.11, leave-one-out
-      // 0.00245 -> 0.00226, RMSE gain 0.00073 +- 0.00076).
-      relearn(changed);
-      const std::vector<double> before = loo.demo_rmse(merged), after = loo.demo_rmse(current);
-      std::vector<double> gain(before.size());
-      // The cost is the mean of the demonstrations' squared RMSEs (every demonstration
-      // held out once, all nodes): no evaluation beyond the RMSEs.
-      double merged_cost = 0, searched_cost = 0;
-      for (std::size_t i = 0; i < gain.size(); ++i) {
-        gain[i] = before[i] - after[i];
-        merged_cost += before[i] * before[i];
-        searched_cost += after[i] * after[i];
-      }
-      result.search_cost_merged = merged_cost / static_cast<double>(gain.size());
-      result.search_cost_searched = searched_cost / static_cast<double>(gain.size());
-      result.search_gain = mean(gain);
-      result.search_gain_error = standard_error(gain);
-      result.search_kept = ModelSelector::higher(before, after, ModelSelector::material(before));
-      if (!result.search_kept) {
-        current = merged;
-        scaling = merged_scaling;
-        keep = merged_keep;
-      }
-    }
-  }
-  result.final_distances = distances(false);
-  if (options.relearn && options.cost.leave_one_out() && current.pieces.size() > 1) {
-    // The held-out evidence of each boundary left: what merging it (learned again) does
-    // to the demonstrations' leave-one-out RMSE. Reported, not acted on.
-    const LeaveOneOut& loo = layout_loo();
-    const std::vector<double> now = loo.demo_rmse(current);
-    const std::vector<double> d = distances(true);
-    const State kept = save();
-    say("the held-out evidence of each boundary");
-    for (std::size_t k = 0; k + 1 < kept.metric.pieces.size(); ++k) {
-      result.boundary_evidence.push_back(try_merge(loo, now, k, d[k]));
-      restore(kept);
-    }
-  }
+}
 
+bool Segmenter::judged_on_loo() const { return options_.relearn && options_.cost.leave_one_out(); }
+
+void Segmenter::heldout_merges() {
+  if (!judged_on_loo() || current_.pieces.size() < 2) return;
+  while (current_.pieces.size() > 1) {
+    const std::vector<double> now = loo().demo_rmse(current_);
+    const std::vector<double> d = distances(true);
+    say("held-out merge round " + std::to_string(result_.heldout_rounds.size() + 1));
+    const State before = save();
+    std::optional<State> best;
+    std::size_t best_trial = 0;
+    double best_increase = std::numeric_limits<double>::infinity();
+    std::vector<HeldoutTrial> trials;
+    for (std::size_t k = 0; k + 1 < before.metric.pieces.size(); ++k) {
+      HeldoutTrial trial = try_merge(now, k, d[k]);
+      result_.merges.back().heldout = true;
+      const bool worse = trial.p < ModelSelector::level && trial.rmse_increase > ModelSelector::material(now);
+      if (!worse && trial.rmse_increase < best_increase) {
+        best_increase = trial.rmse_increase;
+        best_trial = trials.size();
+        best = save();
+      }
+      trials.push_back(trial);
+      restore(before);
+    }
+    if (best) trials[best_trial].merged = true;
+    result_.heldout_rounds.push_back(trials);
+    if (!best) break;
+    restore(*best);
+  }
+}
+
+void Segmenter::boundary_search() {
+  if (!judged_on_loo() || current_.pieces.size() < 2) return;
+  for (std::size_t k = 0; k + 1 < current_.pieces.size(); ++k)
+    result_.merged_boundaries.push_back(current_.pieces[k].t_end);
+  say("searching the boundaries");
+  const std::vector<double> moved = searched_boundaries(loo(), current_);
+  result_.searched_boundaries = moved;
+  const State merged = save();
+  std::vector<std::size_t> changed;
+  for (std::size_t k = 0; k + 1 < current_.pieces.size(); ++k) {
+    if (moved[k] == current_.pieces[k].t_end) continue;
+    current_.pieces[k].t_end = current_.pieces[k + 1].t_begin = moved[k];
+    for (std::size_t c : {k, k + 1})
+      if (changed.empty() || changed.back() != c) changed.push_back(c);
+  }
+  if (changed.empty()) return;
+  // The searched layout stands only if, learned again, it explains the demonstrations
+  // significantly and materially better than the merged one (ModelSelector, on the
+  // held-out demonstrations' leave-one-out RMSE: the leave-one-out means the same for
+  // every layout).
+  relearn(changed);
+  const std::vector<double> before = loo().demo_rmse(merged.metric), after = loo().demo_rmse(current_);
+  std::vector<double> gain(before.size());
+  // The cost is the mean of the demonstrations' squared RMSEs (every demonstration held
+  // out once, all nodes): no evaluation beyond the RMSEs.
+  double merged_cost = 0, searched_cost = 0;
+  for (std::size_t i = 0; i < gain.size(); ++i) {
+    gain[i] = before[i] - after[i];
+    merged_cost += before[i] * before[i];
+    searched_cost += after[i] * after[i];
+  }
+  result_.search_cost_merged = merged_cost / static_cast<double>(gain.size());
+  result_.search_cost_searched = searched_cost / static_cast<double>(gain.size());
+  result_.search_gain = mean(gain);
+  result_.search_gain_error = standard_error(gain);
+  result_.search_kept = ModelSelector::higher(before, after, ModelSelector::material(before));
+  if (!result_.search_kept) restore(merged);
+}
+
+void Segmenter::boundary_evidence() {
+  result_.final_distances = distances(false);
+  if (!judged_on_loo() || current_.pieces.size() < 2) return;
+  // The held-out evidence of each boundary left: what merging it (learned again) does
+  // to the demonstrations' leave-one-out RMSE. Reported, not acted on.
+  const std::vector<double> now = loo().demo_rmse(current_);
+  const std::vector<double> d = distances(true);
+  const State kept = save();
+  say("the held-out evidence of each boundary");
+  for (std::size_t k = 0; k + 1 < kept.metric.pieces.size(); ++k) {
+    result_.boundary_evidence.push_back(try_merge(now, k, d[k]));
+    restore(kept);
+  }
+}
+
+SegmentResult Segmenter::finish() {
   auto step = std::make_shared<SegmentStep>();
-  static_cast<SegmentAccount&>(*step) = result;
-  for (std::size_t k = 0; k + 1 < current.pieces.size(); ++k) step->boundaries.push_back(current.pieces[k].t_end);
-  step->relearn = options.relearn;
-  step->input = input.provenance;
+  static_cast<SegmentAccount&>(*step) = result_;
+  for (std::size_t k = 0; k + 1 < current_.pieces.size(); ++k) step->boundaries.push_back(current_.pieces[k].t_end);
+  step->relearn = options_.relearn;
+  step->input = input_.provenance;
   MetricProvenance provenance;
-  provenance.init = input.provenance.init;
+  provenance.init = input_.provenance.init;
   provenance.made = std::move(step);
-  result.metric = RecordedMetric(current, std::move(provenance));
-  return result;
+  SegmentResult out = result_;
+  out.metric = RecordedMetric(current_, std::move(provenance));
+  return out;
+}
+
+SegmentResult segment(const DmpSet& set, const RecordedMetric& input, const SegmentOptions& options) {
+  Segmenter segmenter(set, input, options);
+  segmenter.merge_below_threshold();
+  if (options.heldout_merge) segmenter.heldout_merges();
+  if (options.boundary_search) segmenter.boundary_search();
+  segmenter.boundary_evidence();
+  return segmenter.finish();
 }
 
 void relearn_as_made(const RecordedMetric& metric, MetricInitOptions& init) {

@@ -33,6 +33,7 @@
 // change the blend (meaningless_pieces). Its distance to either neighbour counts as 0,
 // so it merges first, and the record lists it.
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -132,6 +133,80 @@ std::vector<bool> meaningless_pieces(const DmpSet& set, const Metric& metric);
 // each under its own metric, kernel and ridge (LeaveOneOut::node_errors), searched
 // at most a third of either piece away. Returns the boundaries (one per pair of pieces).
 std::vector<double> searched_boundaries(const LeaveOneOut& loo, const Metric& metric);
+
+// segment's work, one operation a method, on explicit state: the current pieces, what
+// each is compared by (its M, or the scaling's matrix where metric-init chose the
+// standardized one), the pieces the refinements keep, and the result so far. segment()
+// runs merge_below_threshold, heldout_merges (with SegmentOptions::heldout_merge),
+// boundary_search (with SegmentOptions::boundary_search), boundary_evidence, finish.
+// The leave-one-out operations need relearning and the loo cost, and do nothing
+// without them.
+class Segmenter {
+ public:
+  // Checks the options and the metric against the set, takes the threshold and the
+  // input's distances (eq. 5). It keeps references to all three, which must outlive it.
+  Segmenter(const DmpSet& set, const RecordedMetric& input, const SegmentOptions& options);
+
+  // eq. 5 between the current pieces; with `flags`, 0 beside a piece whose metric means
+  // nothing (no preference).
+  std::vector<double> distances(bool flags) const;
+  // Merges pieces k and k + 1 (at eq. 5 distance `distance`), learned again with
+  // relearning on (a trial says so in its progress).
+  void merge_at(std::size_t k, double distance, bool trying = false);
+  // The pieces learned again over their current ranges (init_metric_around), then the
+  // chosen refinement of the whole metric, the others starting where they are.
+  void relearn(const std::vector<std::size_t>& pieces);
+  // Merges pieces k and k + 1 and scores it against the demonstrations' held-out RMSE
+  // `now`: the mean increase and its one-sided signed-rank p (the merge stays made).
+  HeldoutTrial try_merge(const std::vector<double>& now, std::size_t k, double distance);
+
+  // The closest pair merged while its distance is below the threshold.
+  void merge_below_threshold();
+  // Held-out merges (SegmentOptions::heldout_merge), round by round.
+  void heldout_merges();
+  // Each boundary moved where the pieces beside it explain the demonstrations best,
+  // kept when the searched layout is significantly and materially better.
+  void boundary_search();
+  // The final distances, and each boundary's held-out evidence.
+  void boundary_evidence();
+  // The result: the current pieces with their provenance (a SegmentStep).
+  SegmentResult finish();
+
+  const Metric& current() const { return current_; }
+  const SegmentResult& result() const { return result_; }
+
+ private:
+  struct State {
+    Metric metric;
+    std::vector<std::optional<Eigen::MatrixXd>> scaling;
+    std::vector<bool> keep;
+    std::vector<std::vector<std::size_t>> groups;
+    std::vector<Merge> merges;
+  };
+  State save() const;
+  void restore(const State& state);
+  // One leave-one-out for the relearning's costs, the held-out merges, the boundary
+  // search and its test (its rollouts do not depend on the layout), made when first
+  // needed.
+  const std::shared_ptr<const LeaveOneOut>& shared_loo();
+  const LeaveOneOut& loo() { return *shared_loo(); }
+  bool judged_on_loo() const;
+  void say(const std::string& what) const;
+
+  const DmpSet& set_;
+  const RecordedMetric& input_;
+  const SegmentOptions& options_;
+  MetricInitOptions init_;
+  SegmentResult result_;
+  Metric current_;
+  std::vector<std::optional<Eigen::MatrixXd>> scaling_;
+  std::vector<bool> keep_;
+  bool keep_chosen_ = false;
+  std::shared_ptr<const LeaveOneOut> loo_;
+  // A cost of any other kind (a task, a command: they score whole metrics, whatever
+  // their pieces), made at the first relearning.
+  std::unique_ptr<MetricCost> layout_free_cost_;
+};
 
 SegmentResult segment(const DmpSet& set, const RecordedMetric& metric, const SegmentOptions& options);
 
