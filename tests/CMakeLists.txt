@@ -36,6 +36,7 @@ add_executable(tsm_unit_tests
   dmp/test_rollout.cpp
   formats/test_dmp_set_io.cpp
   formats/test_metric_io.cpp
+  formats/test_task_io.cpp
   dmp/test_normalized_rollouts.cpp
   sim/test_paper_synthetic.cpp
   metric/test_metric.cpp

@@ -113,14 +113,26 @@ std::unique_ptr<SimulatedTask> read_pour(const Node& root) {
 
 }  // namespace
 
-const std::vector<TaskType>& task_types() {
-  static const std::vector<TaskType> types{
+namespace {
+std::vector<TaskType>& registry() {
+  static std::vector<TaskType> types{
       {"paper-synthetic", read_paper_synthetic},
       {"reach", read_reach},
       {"obstacle-reach", read_obstacle_reach},
       {"pour", read_pour},
   };
   return types;
+}
+}  // namespace
+
+const std::vector<TaskType>& task_types() { return registry(); }
+
+void register_task_type(const TaskType& type) {
+  for (const TaskType& known : registry())
+    if (std::string(known.name) == type.name)
+      throw UsageError("a task type named \"" + excerpt(type.name) + "\" exists already");
+  if (!type.read) throw UsageError("a task type needs a reader");
+  registry().push_back(type);
 }
 
 std::unique_ptr<SimulatedTask> task_from_document(const Document& doc) {

@@ -3,8 +3,9 @@
 // Task files (`format: tsm-task`, `version: 1`, `task: TYPE`, then the type's fields;
 // schema: schemas/task.schema.json), and the table of task types that reads them.
 //
-// A new task is its class in sim/ (a SimulatedTask), its reader below in
-// task_io.cpp, one row of task_types(), and its branch of the schema.
+// A new task is its class in sim/ (a SimulatedTask), its reader in task_io.cpp with one
+// row of the built-in table, and its branch of schemas/task.schema.json; a program
+// (or a test) adds a task of its own with register_task_type, touching no tsm file.
 #include <memory>
 #include <string>
 #include <vector>
@@ -21,8 +22,12 @@ struct TaskType {
   std::unique_ptr<SimulatedTask> (*read)(const Node& root);
 };
 
-// Every task type, in the order their names are listed in messages.
+// Every task type, in the order their names are listed in messages: the built-in
+// ones, then those registered.
 const std::vector<TaskType>& task_types();
+// Adds a task type (UsageError when its name is taken). Not safe to call while another
+// thread reads a task file.
+void register_task_type(const TaskType& type);
 
 // The task a document describes (its `task` names a row of task_types()).
 std::unique_ptr<SimulatedTask> task_from_document(const Document& doc);

@@ -11,7 +11,7 @@ namespace tsm {
 
 // What executing a trajectory in a situation scored (SimulatedTask::run): a scalar
 // cost (lower is better), success, and the task's own measures, in the order the
-// report lists them. Its JSON form (`format: tsm-report`) is sim/report_io.hpp's.
+// report lists them. Its JSON form (`format: tsm-report`) is formats/report_io.hpp's.
 struct TaskReport {
   // A measure's value: a count, a flag, a number, or none (monostate: nothing to
   // measure, such as an error over samples the trajectory does not have).

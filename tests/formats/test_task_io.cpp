@@ -1,0 +1,71 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// formats/task_io: the table of task types, extended by a task of the test's own.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+
+#include "support/temp_dir.hpp"
+#include "tsm/base/errors.hpp"
+#include "tsm/formats/task_fields.hpp"
+#include "tsm/formats/task_io.hpp"
+
+namespace {
+// A test-only task: y(t) = c q over [0, 1] s for the query (q), demonstrated at the
+// file's grid.
+class ConstantTask : public tsm::SimulatedTask {
+ public:
+  double c = 1;
+  std::vector<double> grid{0, 1};
+  std::string type() const override { return "test-constant"; }
+  std::vector<std::string> query_names() const override { return {"q"}; }
+  std::vector<std::string> dof_names() const override { return {"y"}; }
+  std::vector<tsm::GeneratedDemo> demonstrations(std::uint64_t) const override {
+    std::vector<tsm::GeneratedDemo> out;
+    for (double q : grid) out.push_back(demonstration_at(Eigen::VectorXd::Constant(1, q)));
+    return out;
+  }
+  std::vector<std::pair<double, double>> query_range() const override { return {tsm::span(grid)}; }
+  tsm::Trajectory truth(const Eigen::VectorXd& query) const override {
+    tsm::Trajectory t;
+    t.dof_names = {"y"};
+    t.t = tsm::sample_times(1.0, 0.5);
+    t.y = Eigen::MatrixXd::Constant(t.t.size(), 1, c * query(0));
+    return t;
+  }
+  tsm::TaskReport run(const tsm::Trajectory&, const Eigen::VectorXd& query, const std::string&, tsm::Trajectory*,
+                      const tsm::QuerySchedule*) const override {
+    return tsm::TaskReport(type(), query);
+  }
+};
+
+std::unique_ptr<tsm::SimulatedTask> read_constant(const tsm::Node& root) {
+  auto task = std::make_unique<ConstantTask>();
+  tsm::require_known_fields(root, {"format", "version", "task", "c", "grid"}, "task test-constant");
+  if (root.has("c")) task->c = tsm::positive_number(root.at("c"));
+  if (root.has("grid")) task->grid = tsm::grid_values(root.at("grid"));
+  return task;
+}
+}  // namespace
+
+TEST_CASE("a task type of one's own is one registration, read through the same task files", "[formats][task_io]") {
+  tsm::test::TempDir dir;
+  const std::string path = dir.write("constant.yaml", "format: tsm-task\nversion: 1\ntask: test-constant\nc: 2\ngrid: [1, 3]\n");
+  // Before it is registered, the file names an unknown type, and the message lists the known ones.
+  CHECK_THROWS_WITH(tsm::load_task(path),
+                    Catch::Contains("unknown task type \"test-constant\", expected paper-synthetic, reach, "
+                                    "obstacle-reach or pour"));
+  if (std::none_of(tsm::task_types().begin(), tsm::task_types().end(),
+                   [](const tsm::TaskType& t) { return std::string(t.name) == "test-constant"; }))
+    tsm::register_task_type({"test-constant", read_constant});
+  const std::unique_ptr<tsm::SimulatedTask> task = tsm::load_task(path);
+  CHECK(task->type() == "test-constant");
+  const std::vector<tsm::GeneratedDemo> demos = task->demonstrations(1);
+  REQUIRE(demos.size() == 2);
+  CHECK(demos[1].entry.id == "q3");
+  CHECK(demos[1].trajectory.y(0, 0) == 6.0);  // c q = 2 * 3
+  // The table's own checks: a name taken, a field the reader does not know.
+  CHECK_THROWS_AS(tsm::register_task_type({"test-constant", read_constant}), tsm::UsageError);
+  CHECK_THROWS_AS(tsm::register_task_type({"pour", read_constant}), tsm::UsageError);
+  const std::string unknown = dir.write("unknown.yaml", "format: tsm-task\nversion: 1\ntask: test-constant\nd: 2\n");
+  CHECK_THROWS_WITH(tsm::load_task(unknown), Catch::Contains("unknown.yaml:4"));
+}
