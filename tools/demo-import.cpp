@@ -51,6 +51,8 @@ char delimiter_of(const std::string& name) {
 
 }  // namespace
 
+// The tool's options (CLI11), then one library call per step (Kaldi's layout): its
+// length is the options'.
 int main(int argc, char** argv) {
   CLI::App app("", "demo-import");
   tsm::tool::describe(app,

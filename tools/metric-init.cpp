@@ -25,6 +25,88 @@ std::string matrix_text(const Eigen::MatrixXd& m) {
   }
   return s + ")";
 }
+// The bindings --bind-start and --bind-goal give (DOF=QUERY items; --no-bind: none).
+std::vector<tsm::QueryBinding> given_bindings(const tsm::DmpSet& set, const std::vector<std::string>& start,
+                                              const std::vector<std::string>& goal) {
+  std::vector<tsm::QueryBinding> bindings;
+  for (const auto& [list, to] :
+       {std::pair{&start, tsm::QueryBinding::To::start}, std::pair{&goal, tsm::QueryBinding::To::goal}})
+    for (const std::string& item : *list) {
+      const auto eq = item.find('=');
+      if (eq == std::string::npos)
+        throw tsm::UsageError("--bind-start/--bind-goal: expected DOF=QUERY, got \"" + item + "\"");
+      tsm::add_binding(set, {item.substr(eq + 1), item.substr(0, eq), to}, bindings);
+    }
+  return bindings;
+}
+
+// Why a piece kept its kernel, matrix and alpha (--verbose).
+std::string kept_text(const tsm::MetricPiece& piece, const tsm::PieceReport& r, const tsm::MetricInitOptions& options) {
+  using tsm::tool::num;
+  std::string kept = "  kept: " + tsm::kernel_name(piece.kernel) +
+                     (piece.kernel == tsm::Kernel::local_linear ? " ridge " + num(piece.ridge) : "") +
+                     (r.shape == tsm::MetricShape::mds ? ", learned M" : ", standardized M");
+  switch (r.choice) {
+    case tsm::PieceChoice::identical: return "  kept: alpha 0, every trajectory is identical over the piece";
+    case tsm::PieceChoice::rule: return kept + ", alpha by the " + tsm::bandwidth_rule_name(options.bandwidth) + " rule";
+    case tsm::PieceChoice::given: return kept + " as given, alpha by the leave-one-out";
+    case tsm::PieceChoice::only: return kept + ": the only candidate";
+    case tsm::PieceChoice::lowest_cost: return kept + ": the lowest leave-one-out cost";
+    case tsm::PieceChoice::lowest_nested: return kept + ": the lowest nested error, no simpler candidate within it";
+    case tsm::PieceChoice::simplest_within:
+      return kept + ": the simplest candidate not significantly worse than the lowest (candidate " +
+             std::to_string(r.lowest + 1) + ")";
+  }
+  return kept;
+}
+
+// The summary on stderr: each piece, with --verbose the decisions and every candidate,
+// then the distances between adjacent pieces as segment compares them.
+void print_report(const tsm::DmpSet& set, const tsm::RecordedMetric& metric, const tsm::MetricInitReport& report,
+                  const tsm::MetricInitOptions& options, bool verbose) {
+  using tsm::tool::num;
+  if (verbose)
+    for (const std::string& d : report.decisions) tsm::tool::note("metric-init: " + d);
+  if (report.bindings_detected && !verbose)
+    for (const tsm::QueryBinding& b : metric.bindings)
+      tsm::tool::note("query " + b.query + " bound to the " +
+                      tsm::QueryBinding::to_names.name(b.to) + " of " + b.dof +
+                      (b.transport == tsm::QueryBinding::Transport::similarity ? ", similarity transport" : "") +
+                      " (equal in every demonstration; --no-bind blends it instead)");
+  for (std::size_t p = 0; p < metric.pieces.size(); ++p) {
+    const tsm::MetricPiece& piece = metric.pieces[p];
+    std::string line = "piece " + std::to_string(p) + " [" + num(piece.t_begin) + ", " + num(piece.t_end) +
+                       "] s: fit residual " + num(report.pieces[p].residual) + ", " +
+                       std::to_string(report.pieces[p].embedding_dims) + " embedding dims, alpha " + num(piece.alpha);
+    if (report.pieces[p].shape == tsm::MetricShape::standardized) line += ", standardized isotropic M";
+    if (piece.kernel == tsm::Kernel::local_linear) line += ", local-linear, ridge " + num(piece.ridge);
+    tsm::tool::note(line);
+    if (verbose) {
+      const tsm::PieceReport& r = report.pieces[p];
+      for (std::size_t k = 0; k < r.candidates.size(); ++k) {
+        const tsm::CandidateReport& c = r.candidates[k];
+        std::string text = std::string(c.chosen ? "  * " : "    ") + std::to_string(k + 1) + " " + tsm::kernel_name(c.kernel);
+        if (c.kernel == tsm::Kernel::local_linear) text += " ridge " + num(c.ridge);
+        text += std::string(c.shape == tsm::MetricShape::mds ? ", learned M" : ", standardized M") + ": alpha " +
+                num(c.alpha) + ", leave-one-out cost " + num(c.loo_cost);
+        if (c.nested_error) text += ", nested error " + num(*c.nested_error);
+        if (c.p) text += ", p " + num(*c.p) + " that the lowest beats it";
+        tsm::tool::note(text);
+      }
+      tsm::tool::note(kept_text(piece, r, options));
+    }
+    tsm::tool::note("  M (unit trace) = " + matrix_text(piece.M) +
+                    "   M / M[0][0] = " + matrix_text(tsm::paper_form(piece)));
+  }
+  // Adjacent pieces compared as segment compares them (comparison_matrices).
+  const std::vector<Eigen::MatrixXd> compared = tsm::comparison_matrices(set, metric);
+  for (std::size_t p = 0; p + 1 < metric.pieces.size(); ++p) {
+    const bool scaled = compared[p] != metric.pieces[p].M || compared[p + 1] != metric.pieces[p + 1].M;
+    tsm::tool::note("||M_" + std::to_string(p) + " - M_" + std::to_string(p + 1) +
+                    "||_F = " + num((compared[p] - compared[p + 1]).norm()) + " (unit trace" +
+                    (scaled ? "; the scaling's matrix for a standardized piece, as segment compares them" : "") + ")");
+  }
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -124,16 +206,7 @@ int main(int argc, char** argv) {
     }
     const tsm::DmpSet set = tsm::load_dmp_set(dmps);
     if (!bind_start.empty() || !bind_goal.empty() || no_bind) {
-      std::vector<tsm::QueryBinding> bindings;
-      for (const auto& [list, to] : {std::pair{&bind_start, tsm::QueryBinding::To::start},
-                                     std::pair{&bind_goal, tsm::QueryBinding::To::goal}})
-        for (const std::string& item : *list) {
-          const auto eq = item.find('=');
-          if (eq == std::string::npos)
-            throw tsm::UsageError("--bind-start/--bind-goal: expected DOF=QUERY, got \"" + item + "\"");
-          tsm::add_binding(set, {item.substr(eq + 1), item.substr(0, eq), to}, bindings);
-        }
-      options.bindings = bindings;
+      options.bindings = given_bindings(set, bind_start, bind_goal);
     } else if (options.bandwidth == tsm::BandwidthRule::paper) {
       options.bindings.emplace();  // the paper's setting: no bindings unless asked for
     }
@@ -150,62 +223,6 @@ int main(int argc, char** argv) {
     outputs.commit();
     for (const std::string& w : report.warnings) tsm::tool::note("metric-init: warning: " + w);
     if (quiet) return;
-    using tsm::tool::num;
-    if (verbose)
-      for (const std::string& d : report.decisions) tsm::tool::note("metric-init: " + d);
-    if (report.bindings_detected && !verbose)
-      for (const tsm::QueryBinding& b : metric.bindings)
-        tsm::tool::note("query " + b.query + " bound to the " +
-                        tsm::QueryBinding::to_names.name(b.to) + " of " + b.dof +
-                        (b.transport == tsm::QueryBinding::Transport::similarity ? ", similarity transport" : "") +
-                        " (equal in every demonstration; --no-bind blends it instead)");
-    for (std::size_t p = 0; p < metric.pieces.size(); ++p) {
-      const tsm::MetricPiece& piece = metric.pieces[p];
-      std::string line = "piece " + std::to_string(p) + " [" + num(piece.t_begin) + ", " + num(piece.t_end) +
-                         "] s: fit residual " + num(report.pieces[p].residual) + ", " +
-                         std::to_string(report.pieces[p].embedding_dims) + " embedding dims, alpha " + num(piece.alpha);
-      if (report.pieces[p].shape == tsm::MetricShape::standardized) line += ", standardized isotropic M";
-      if (piece.kernel == tsm::Kernel::local_linear) line += ", local-linear, ridge " + num(piece.ridge);
-      tsm::tool::note(line);
-      if (verbose) {
-        const tsm::PieceReport& r = report.pieces[p];
-        for (std::size_t k = 0; k < r.candidates.size(); ++k) {
-          const tsm::CandidateReport& c = r.candidates[k];
-          std::string text = std::string(c.chosen ? "  * " : "    ") + std::to_string(k + 1) + " " + tsm::kernel_name(c.kernel);
-          if (c.kernel == tsm::Kernel::local_linear) text += " ridge " + num(c.ridge);
-          text += std::string(c.shape == tsm::MetricShape::mds ? ", learned M" : ", standardized M") + ": alpha " +
-                  num(c.alpha) + ", leave-one-out cost " + num(c.loo_cost);
-          if (c.nested_error) text += ", nested error " + num(*c.nested_error);
-          if (c.p) text += ", p " + num(*c.p) + " that the lowest beats it";
-          tsm::tool::note(text);
-        }
-        std::string kept = "  kept: " + tsm::kernel_name(piece.kernel) +
-                           (piece.kernel == tsm::Kernel::local_linear ? " ridge " + num(piece.ridge) : "") +
-                           (r.shape == tsm::MetricShape::mds ? ", learned M" : ", standardized M");
-        switch (r.choice) {
-          case tsm::PieceChoice::identical: kept = "  kept: alpha 0, every trajectory is identical over the piece"; break;
-          case tsm::PieceChoice::rule: kept += ", alpha by the " + tsm::bandwidth_rule_name(options.bandwidth) + " rule"; break;
-          case tsm::PieceChoice::given: kept += " as given, alpha by the leave-one-out"; break;
-          case tsm::PieceChoice::only: kept += ": the only candidate"; break;
-          case tsm::PieceChoice::lowest_cost: kept += ": the lowest leave-one-out cost"; break;
-          case tsm::PieceChoice::lowest_nested: kept += ": the lowest nested error, no simpler candidate within it"; break;
-          case tsm::PieceChoice::simplest_within:
-            kept += ": the simplest candidate not significantly worse than the lowest (candidate " +
-                    std::to_string(r.lowest + 1) + ")";
-            break;
-        }
-        tsm::tool::note(kept);
-      }
-      tsm::tool::note("  M (unit trace) = " + matrix_text(piece.M) +
-                      "   M / M[0][0] = " + matrix_text(tsm::paper_form(piece)));
-    }
-    // Adjacent pieces compared as segment compares them (comparison_matrices).
-    const std::vector<Eigen::MatrixXd> compared = tsm::comparison_matrices(set, metric);
-    for (std::size_t p = 0; p + 1 < metric.pieces.size(); ++p) {
-      const bool scaled = compared[p] != metric.pieces[p].M || compared[p + 1] != metric.pieces[p + 1].M;
-      tsm::tool::note("||M_" + std::to_string(p) + " - M_" + std::to_string(p + 1) +
-                      "||_F = " + num((compared[p] - compared[p + 1]).norm()) + " (unit trace" +
-                      (scaled ? "; the scaling's matrix for a standardized piece, as segment compares them" : "") + ")");
-    }
+    print_report(set, metric, report, options, verbose);
   });
 }

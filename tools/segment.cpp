@@ -10,6 +10,8 @@
 #include "tsm/formats/metric_io.hpp"
 #include "tsm/segment/segment.hpp"
 
+// The tool's options (CLI11), then one library call per step (Kaldi's layout): its
+// length is the options'.
 int main(int argc, char** argv) {
   CLI::App app("", "segment");
   tsm::tool::describe(app,

@@ -13,6 +13,8 @@
 #include "tsm/formats/report_io.hpp"
 #include "tsm/sim/task.hpp"
 
+// The tool's options (CLI11), then one library call per step (Kaldi's layout): its
+// length is the options'.
 int main(int argc, char** argv) {
   CLI::App app("", "simulate-lwr");
   tsm::tool::describe(app,

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// io/text: reading whole files, paths, trimming, and the shortest round-trip numbers
+// base/text and formats/text_file: reading whole files, paths, trimming, and the shortest round-trip numbers
 // every file is written with.
 #include <catch2/catch.hpp>
 #include <algorithm>

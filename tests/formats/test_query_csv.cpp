@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// io/query_schedule: step changes of the query during execution.
+// formats/query_csv: step changes of the query during execution.
 #include <catch2/catch.hpp>
 
 #include "support/temp_dir.hpp"

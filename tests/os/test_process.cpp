@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// io/process: a shell command run as make runs a recipe, and each way it ends.
+// os/process: a shell command run as make runs a recipe, and each way it ends.
 #include <catch2/catch.hpp>
 #include <chrono>
 

@@ -276,6 +276,8 @@ Json metric_to_json(const RecordedMetric& metric) {
   return doc;
 }
 
+// Long by design: the metric file's fields in their order, each read with its check and
+// the line of the field in its message.
 RecordedMetric metric_from_document(const Document& doc) {
   const Node root = Node::root(doc);
   require_format(root, "tsm-metric", 1);

@@ -198,6 +198,9 @@ bool glob_match(const std::string& pattern, const std::string& text) {
   return p == pattern.size();
 }
 
+// Long by design: a logger's file read in one pass, in the order its parts come (the
+// preamble, the header and its units, the columns chosen, the rows with their missing
+// cells, the time column), each refusal naming the line it is found on.
 ImportedRecording import_recording(const std::string& text, const std::string& file, const ImportOptions& options) {
   if (text.find('\0') != std::string::npos)
     throw InputError(file, 0, "contains a NUL byte: binary data or UTF-16 text, expected UTF-8 text");

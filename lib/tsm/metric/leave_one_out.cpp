@@ -377,6 +377,10 @@ void add_product(const Eigen::MatrixXd& G, const Eigen::VectorXd& w, Eigen::Vect
 
 }  // namespace
 
+// Long by design: the leave-one-out's hot path (BM_LooCostEvaluation, BM_LooGradient)
+// makes each held-out demonstration's distances, kernel values, weights, error and
+// gradient terms in one pass over preallocated buffers; split into functions, the
+// buffers and the twin groups would have to be handed around or made again per call.
 double LeaveOneOut::gram_error(const Piece& whole, const std::vector<const Piece*>& parts, const Eigen::MatrixXd& A,
                                Eigen::MatrixXd* gradient, std::vector<double>* per_demo, bool nearest_only,
                                const LooWeighting& weighting) const {
@@ -529,6 +533,9 @@ double LeaveOneOut::gram_error(const Piece& whole, const std::vector<const Piece
   return total;
 }
 
+// Long by design, as gram_error: one pass per held-out demonstration over the kept
+// weights (sparse above e^-50 of the nearest), the error in the factor's rows and the
+// gradient terms together.
 double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
                                  std::vector<double>* per_demo, bool nearest_only,
                                  const LooWeighting& weighting) const {

@@ -251,6 +251,9 @@ SearchResult search_cmaes(const Objective& f, const Eigen::VectorXd& start, cons
   return tracker.result;
 }
 
+// Long by design: LBFGSpp's iteration with tsm's stopping tests, its recovery from a
+// line search that fails or meets a non-finite point, and the log, which share the
+// search's state at every step.
 SearchResult search_lbfgs(const GradientObjective& f, const Eigen::VectorXd& start, const SearchOptions& o,
                           const SearchProgress& progress) {
   if (o.iterations < 1) throw UsageError("the number of iterations must be at least 1");

@@ -37,6 +37,8 @@ void recorded(RecordedMetric& metric, const RefineStep& step) {
   metric.provenance.made = std::make_shared<RefineStep>(step);
 }
 
+// Long by design: one search from setup to its account, the state shared by the
+// objective, the log and the result (the parameters, the anchor, the kept pieces).
 RefineResult refine_once(const RecordedMetric& initial, const MetricCost& cost, const RefineOptions& options,
                          const SearchProgress& progress) {
   if (options.anchor && !(*options.anchor >= 0)) throw UsageError("the anchor weight must be at least 0");
