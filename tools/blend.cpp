@@ -15,9 +15,7 @@
 
 
 int main(int argc, char** argv) {
-  CLI::App app("", "blend");
-  tsm::tool::describe(
-      app,
+  tsm::tool::App app("blend",
       "Blends the demonstrations' DMP rollouts for a new query (paper eq. 1) with weights from the metric piece that "
       "covers each time (eq. 2), moving the weights smoothly at piece boundaries and query changes (eq. 3).",
       "blend dmps.json --metric metric.json --query 6,2.5 -o blend.csv --weights-out weights.csv");

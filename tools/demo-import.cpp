@@ -54,8 +54,7 @@ char delimiter_of(const std::string& name) {
 // The tool's options (CLI11), then one library call per step (Kaldi's layout): its
 // length is the options'.
 int main(int argc, char** argv) {
-  CLI::App app("", "demo-import");
-  tsm::tool::describe(app,
+  tsm::tool::App app("demo-import",
                       "Turns recordings as loggers write them (CSV or TSV, with a preamble, units, missing cells) into "
                       "a dataset manifest and one trajectory CSV each, in seconds, ready for dmp-fit. Prints each "
                       "recording's duration, rate and degrees of freedom, and warns about implausible times.",

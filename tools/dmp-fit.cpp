@@ -11,8 +11,7 @@
 #include "tsm/base/stats.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app("", "dmp-fit");
-  tsm::tool::describe(app,
+  tsm::tool::App app("dmp-fit",
                       "Fits one multi-DOF discrete DMP per demonstration of a dataset manifest and writes the DMP "
                       "set. Prints each demonstration's duration, sampling rate and reproduction RMSE on stderr, and warns about times that look like a wrong unit (even with -q).",
                       "simulate-lwr demos data/tasks/paper-synthetic.yaml -o demos/ && dmp-fit demos/dataset.json -o dmps.json");

@@ -7,8 +7,7 @@
 #include "tsm/formats/trajectory_csv.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app("", "dmp-rollout");
-  tsm::tool::describe(app,
+  tsm::tool::App app("dmp-rollout",
                       "Integrates one demonstration's DMP (RK4) and writes a trajectory CSV. With no options it "
                       "reproduces the demonstration on its own time grid.",
                       "dmp-rollout angle.dmps.json --demo demo0 --dt 0.01 --goal 5,5 -o demo0.csv");

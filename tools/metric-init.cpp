@@ -110,8 +110,7 @@ void print_report(const tsm::DmpSet& set, const tsm::RecordedMetric& metric, con
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app("", "metric-init");
-  tsm::tool::describe(app,
+  tsm::tool::App app("metric-init",
                       "Estimates a metric on query space from the demonstrations by classical multidimensional scaling "
                       "of their trajectory distances (paper II.C): one piece, N uniform pieces, or pieces centred at "
                       "given times.",

@@ -16,9 +16,7 @@
 #include "tsm/sim/task.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app("", "metric-refine");
-  tsm::tool::describe(
-      app,
+  tsm::tool::App app("metric-refine",
       "Refines a metric (from metric-init) by policy search (PoWER, PI^2, PGPE, CMA-ES) or by L-BFGS on the exact "
       "gradient of the leave-one-out cost. Default algorithm: lbfgs for the loo cost, cmaes for the others.",
       "metric-refine dmps.json --metric init.json -o refined.json --algorithm cmaes --seed 3 --log curve.csv");

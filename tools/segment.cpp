@@ -13,8 +13,7 @@
 // The tool's options (CLI11), then one library call per step (Kaldi's layout): its
 // length is the options'.
 int main(int argc, char** argv) {
-  CLI::App app("", "segment");
-  tsm::tool::describe(app,
+  tsm::tool::App app("segment",
                       "Segments a task into skills (paper section III): adjacent metric pieces whose unit-trace "
                       "matrices are closer than the threshold in Frobenius norm (1 by default: the query directions that "
                       "matter less than 45 degrees apart) are merged, the closest first, and a "

@@ -16,8 +16,7 @@
 // The tool's options (CLI11), then one library call per step (Kaldi's layout): its
 // length is the options'.
 int main(int argc, char** argv) {
-  CLI::App app("", "simulate-lwr");
-  tsm::tool::describe(app,
+  tsm::tool::App app("simulate-lwr",
                       "Simulated tasks (a task file, or one of the installed tasks by name: paper-synthetic, reach, "
                       "obstacle-reach, pour, from share/tsm/tasks/): generate demonstrations as a dataset manifest "
                       "plus CSVs, the ground-truth trajectory for a query, or execute and score a trajectory.",

@@ -17,6 +17,14 @@ namespace tsm::tool {
 // Sets the description, the example footer and --version.
 void describe(CLI::App& app, const std::string& description, const std::string& example);
 
+// A tool's command line: its name, what it does and an example (describe).
+class App : public CLI::App {
+ public:
+  App(const std::string& name, const std::string& description, const std::string& example) : CLI::App("", name) {
+    describe(*this, description, example);
+  }
+};
+
 // Parses the command line, then runs `body`, mapping errors to messages and exit codes.
 int run(CLI::App& app, int argc, char** argv, const std::function<void()>& body);
 

@@ -5,14 +5,18 @@
 #include "tsm/formats/metric_io.hpp"
 #include "tsm/base/errors.hpp"
 
+namespace {
+// `m` as a metric file with the record `rec` reads.
+tsm::RecordedMetric as_read(tsm::RecordedMetric m, const tsm::Json& rec) {
+  m.provenance = tsm::provenance_of_record(rec);
+  return m;
+}
+}  // namespace
+
 TEST_CASE("the rules a metric was made with are read through refined and segmented records", "[formats][metric_io]") {
   tsm::RecordedMetric m;
   tsm::Json rec;
-  // The metric as a file with this record reads.
-  auto read = [&] {
-    m.provenance = tsm::provenance_of_record(rec);
-    return m;
-  };
+  auto read = [&] { return as_read(m, rec); };
   rec = tsm::Json{{"made_by", "segment"},
                        {"input", {{"made_by", "metric-refine"},
                                   {"initial", {{"made_by", "metric-init"}, {"bandwidth", "fixed"}, {"alpha", 0.25},
@@ -33,11 +37,7 @@ TEST_CASE("the rules a metric was made with are read through refined and segment
 TEST_CASE("the matrix rule and the pieces whose standardized matrix was chosen, from the record", "[formats][metric_io]") {
   tsm::RecordedMetric m;
   tsm::Json rec;
-  // The metric as a file with this record reads.
-  auto read = [&] {
-    m.provenance = tsm::provenance_of_record(rec);
-    return m;
-  };
+  auto read = [&] { return as_read(m, rec); };
   m.pieces.resize(2);
   const tsm::Json init{{"made_by", "metric-init"},
                        {"matrix", {"standardized", "mds"}},

@@ -395,11 +395,13 @@ TEST_CASE("Segmenter: distances, a merge without relearning by the closed form, 
 TEST_CASE("Segmenter: a held-out trial merges and scores, and the state goes back with the trials",
           "[segment][segmenter]") {
   const tsm::DmpSet& set = tsm::test::two_phase_dmps();
-  tsm::MetricInitOptions init;
-  init.pieces = 4;
-  const tsm::RecordedMetric input = tsm::init_metric(set, init);
+  const tsm::RecordedMetric input = tsm::init_metric(set, [] {
+    tsm::MetricInitOptions init;
+    init.pieces = 4;
+    return init;
+  }());
   tsm::SegmentOptions o;
-  o.threshold = 0.0;
+  o.threshold = 0.0;  // the held-out trials alone decide
   tsm::Segmenter s(set, input, o);
   // Held-out merges try each of the 3 boundaries, and take one per round.
   s.heldout_merges();

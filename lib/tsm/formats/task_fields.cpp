@@ -3,6 +3,8 @@
 
 #include <set>
 
+#include "tsm/base/text.hpp"
+
 namespace tsm {
 
 std::vector<double> grid_values(const Node& node, bool positive_only) {
@@ -19,6 +21,16 @@ double positive_number(const Node& node) {
   const double v = node.number();
   if (!(v > 0)) node.fail("expected a positive number");
   return v;
+}
+
+void read_timing(const Node& root, double& duration, double& sampling_step, double shortest, const std::string& why) {
+  if (root.has("duration")) {
+    duration = positive_number(root.at("duration"));
+    if (duration <= shortest) root.at("duration").fail("expected more than " + format_number(shortest) + " s" + why);
+  }
+  if (root.has("sampling_step")) sampling_step = positive_number(root.at("sampling_step"));
+  if (duration / sampling_step > 1e7)
+    root.at(root.has("sampling_step") ? "sampling_step" : "duration").fail("expected at most 1e7 steps");
 }
 
 }  // namespace tsm

@@ -11,5 +11,9 @@ namespace tsm {
 // A grid of query values: non-empty and distinct (and positive with `positive_only`).
 std::vector<double> grid_values(const Node& node, bool positive_only = false);
 double positive_number(const Node& node);
+// A task's `duration` and `sampling_step` (seconds, each kept as it is when absent):
+// positive, the duration above `shortest` (`why` says why), at most 1e7 steps.
+void read_timing(const Node& root, double& duration, double& sampling_step, double shortest = 0,
+                 const std::string& why = "");
 
 }  // namespace tsm

@@ -20,17 +20,7 @@ std::unique_ptr<SimulatedTask> read_paper_synthetic(const Node& root) {
   auto made = std::make_unique<PaperSyntheticTask>();
   PaperSyntheticTask& task = *made;
   require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "grid"}, "task paper-synthetic");
-  if (root.has("duration")) {
-    const Node n = root.at("duration");
-    task.duration = n.number();
-    if (!(task.duration > 0)) n.fail("expected a positive duration in seconds");
-  }
-  if (root.has("sampling_step")) {
-    const Node n = root.at("sampling_step");
-    task.sampling_step = n.number();
-    if (!(task.sampling_step > 0) || task.duration / task.sampling_step > 1e7)
-      n.fail("expected a positive step in seconds, at most 1e7 steps per duration");
-  }
+  read_timing(root, task.duration, task.sampling_step);
   if (root.has("grid")) {
     const Node grid = root.at("grid");
     require_known_fields(grid, {"h", "v"}, "task paper-synthetic's grid");
@@ -44,11 +34,7 @@ std::unique_ptr<SimulatedTask> read_reach(const Node& root) {
   auto made = std::make_unique<ReachTask>();
   ReachTask& task = *made;
   require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "tolerance", "grid"}, "task reach");
-  if (root.has("duration")) task.duration = positive_number(root.at("duration"));
-  if (root.has("sampling_step")) {
-    task.sampling_step = positive_number(root.at("sampling_step"));
-    if (task.duration / task.sampling_step > 1e7) root.at("sampling_step").fail("expected at most 1e7 steps");
-  }
+  read_timing(root, task.duration, task.sampling_step);
   if (root.has("tolerance")) task.tolerance = positive_number(root.at("tolerance"));
   if (root.has("grid")) {
     const Node grid = root.at("grid");
@@ -64,12 +50,7 @@ std::unique_ptr<SimulatedTask> read_obstacle_reach(const Node& root) {
   auto made = std::make_unique<ObstacleReachTask>();
   ObstacleReachTask& task = *made;
   require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "noise", "grid"}, "task obstacle-reach");
-  if (root.has("duration")) {
-    task.duration = positive_number(root.at("duration"));
-    if (task.duration <= 3.5) root.at("duration").fail("expected more than 3.5 s: the reach starts at t = 3");
-  }
-  if (root.has("sampling_step")) task.sampling_step = positive_number(root.at("sampling_step"));
-  if (task.duration / task.sampling_step > 1e7) root.at("sampling_step").fail("expected at most 1e7 steps");
+  read_timing(root, task.duration, task.sampling_step, 3.5, ": the reach starts at t = 3");
   if (root.has("noise")) {
     task.noise = root.at("noise").number();
     if (task.noise < 0) root.at("noise").fail("expected a standard deviation >= 0 (m)");
@@ -88,10 +69,7 @@ std::unique_ptr<SimulatedTask> read_pour(const Node& root) {
   PourTask& task = *made;
   require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "cup_radius", "cup_height", "fill",
                               "target_radius", "target_height", "amount", "grid"}, "task pour");
-  if (root.has("duration")) task.duration = positive_number(root.at("duration"));
-  if (task.duration <= 3) root.at("duration").fail("expected more than 3 s (approach 2 s, then the pour)");
-  if (root.has("sampling_step")) task.sampling_step = positive_number(root.at("sampling_step"));
-  if (task.duration / task.sampling_step > 1e7) root.at("sampling_step").fail("expected at most 1e7 steps");
+  read_timing(root, task.duration, task.sampling_step, 3, " (approach 2 s, then the pour)");
   if (root.has("cup_radius")) task.cup_radius = positive_number(root.at("cup_radius"));
   if (root.has("cup_height")) task.cup_height = positive_number(root.at("cup_height"));
   if (root.has("fill")) task.fill = positive_number(root.at("fill"));
