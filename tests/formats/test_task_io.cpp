@@ -69,3 +69,25 @@ TEST_CASE("a task type of one's own is one registration, read through the same t
   const std::string unknown = dir.write("unknown.yaml", "format: tsm-task\nversion: 1\ntask: test-constant\nd: 2\n");
   CHECK_THROWS_WITH(tsm::load_task(unknown), Catch::Contains("unknown.yaml:4"));
 }
+
+TEST_CASE("task files: unknown type, unknown field and bad values are errors with lines", "[formats][task_io]") {
+  tsm::test::TempDir dir;
+  auto line_of_error = [&](const std::string& text) {
+    try {
+      tsm::load_task(dir.write("t.yaml", text));
+    } catch (const tsm::InputError& e) {
+      return e.line();
+    }
+    return -1;
+  };
+  CHECK(line_of_error("format: tsm-task\nversion: 1\ntask: juggle\n") == 3);
+  CHECK(line_of_error("format: tsm-task\nversion: 1\ntask: paper-synthetic\nspeed: 3\n") == 4);
+  CHECK(line_of_error("format: tsm-task\nversion: 1\ntask: paper-synthetic\nduration: -1\n") == 4);
+  CHECK(line_of_error("format: tsm-task\nversion: 1\ntask: paper-synthetic\ngrid:\n  h: [1]\n  w: [2]\n") == 6);
+  CHECK(line_of_error("format: tsm-task\nversion: 1\ntask: paper-synthetic\ngrid:\n  h: [1, 1]\n  v: [2]\n") == 5);
+  CHECK(line_of_error("format: tsm-task\nversion: 1\ntask: reach\ngrid:\n  x: [1]\n  y: [1]\n") == 5);  // no z
+  CHECK(line_of_error("format: tsm-task\nversion: 1\ntask: reach\ntolerance: 0\n") == 4);
+  CHECK(line_of_error("format: tsm-task\nversion: 1\ntask: reach\nspeed: 1\n") == 4);
+  CHECK(line_of_error("format: tsm-task\nversion: 1\ntask: obstacle-reach\nduration: 3\n") == 4);  // the reach starts at 3
+  CHECK(line_of_error("format: tsm-task\nversion: 1\ntask: pour\nsampling_step: 1e-9\n") == 4);     // over 1e7 steps
+}

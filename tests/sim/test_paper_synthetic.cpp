@@ -38,19 +38,3 @@ TEST_CASE("ground truth for any query, and its errors", "[sim][paper]") {
   CHECK(t(t.size() - 2) == Approx(4.8));
 }
 
-TEST_CASE("task files: unknown type, unknown field and bad values are errors with lines", "[sim][paper]") {
-  tsm::test::TempDir dir;
-  auto line_of_error = [&](const std::string& text) {
-    try {
-      tsm::load_task(dir.write("t.yaml", text));
-    } catch (const tsm::InputError& e) {
-      return e.line();
-    }
-    return -1;
-  };
-  CHECK(line_of_error("format: tsm-task\nversion: 1\ntask: juggle\n") == 3);
-  CHECK(line_of_error("format: tsm-task\nversion: 1\ntask: paper-synthetic\nspeed: 3\n") == 4);
-  CHECK(line_of_error("format: tsm-task\nversion: 1\ntask: paper-synthetic\nduration: -1\n") == 4);
-  CHECK(line_of_error("format: tsm-task\nversion: 1\ntask: paper-synthetic\ngrid:\n  h: [1]\n  w: [2]\n") == 6);
-  CHECK(line_of_error("format: tsm-task\nversion: 1\ntask: paper-synthetic\ngrid:\n  h: [1, 1]\n  v: [2]\n") == 5);
-}

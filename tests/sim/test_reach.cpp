@@ -55,18 +55,6 @@ TEST_CASE("reach input errors", "[sim][reach]") {
   wrong.y = Eigen::Matrix2d::Zero();
   CHECK_THROWS_AS(task.run(wrong, Eigen::Vector3d(0.5, 0, 0.1), "w.csv"), tsm::InputError);
   CHECK_THROWS_AS(task.run(task.truth(Eigen::Vector3d(0.5, 0, 0.1)), Eigen::Vector2d(1, 2), "w.csv"), tsm::UsageError);
-  tsm::test::TempDir dir;
-  auto line_of_error = [&](const std::string& text) {
-    try {
-      tsm::load_task(dir.write("t.yaml", text));
-    } catch (const tsm::InputError& e) {
-      return e.line();
-    }
-    return -1;
-  };
-  CHECK(line_of_error("format: tsm-task\nversion: 1\ntask: reach\ngrid:\n  x: [1]\n  y: [1]\n") == 5);  // no z
-  CHECK(line_of_error("format: tsm-task\nversion: 1\ntask: reach\ntolerance: 0\n") == 4);
-  CHECK(line_of_error("format: tsm-task\nversion: 1\ntask: reach\nspeed: 1\n") == 4);
 }
 
 TEST_CASE("minimum jerk", "[sim]") {
