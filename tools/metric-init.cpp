@@ -10,6 +10,7 @@
 #include "tsm/base/text.hpp"
 #include "tsm/formats/metric_io.hpp"
 #include "tsm/metric/bindings.hpp"
+#include "tsm/metric/kernels.hpp"
 #include "tsm/metric/metric_init.hpp"
 #include "tsm/segment/boundaries.hpp"
 
@@ -44,7 +45,7 @@ std::vector<tsm::QueryBinding> given_bindings(const tsm::DmpSet& set, const std:
 std::string kept_text(const tsm::MetricPiece& piece, const tsm::PieceReport& r, const tsm::MetricInitOptions& options) {
   using tsm::tool::num;
   std::string kept = "  kept: " + tsm::kernel_name(piece.kernel) +
-                     (piece.kernel == tsm::Kernel::local_linear ? " ridge " + num(piece.ridge) : "") +
+                     (tsm::kernel_type(piece.kernel).ridge ? " ridge " + num(piece.ridge) : "") +
                      (r.shape == tsm::MetricShape::mds ? ", learned M" : ", standardized M");
   switch (r.choice) {
     case tsm::PieceChoice::identical: return "  kept: alpha 0, every trajectory is identical over the piece";
@@ -79,14 +80,14 @@ void print_report(const tsm::DmpSet& set, const tsm::RecordedMetric& metric, con
                        "] s: fit residual " + num(report.pieces[p].residual) + ", " +
                        std::to_string(report.pieces[p].embedding_dims) + " embedding dims, alpha " + num(piece.alpha);
     if (report.pieces[p].shape == tsm::MetricShape::standardized) line += ", standardized isotropic M";
-    if (piece.kernel == tsm::Kernel::local_linear) line += ", local-linear, ridge " + num(piece.ridge);
+    if (tsm::kernel_type(piece.kernel).ridge) line += ", " + tsm::kernel_name(piece.kernel) + ", ridge " + num(piece.ridge);
     tsm::tool::note(line);
     if (verbose) {
       const tsm::PieceReport& r = report.pieces[p];
       for (std::size_t k = 0; k < r.candidates.size(); ++k) {
         const tsm::CandidateReport& c = r.candidates[k];
         std::string text = std::string(c.chosen ? "  * " : "    ") + std::to_string(k + 1) + " " + tsm::kernel_name(c.kernel);
-        if (c.kernel == tsm::Kernel::local_linear) text += " ridge " + num(c.ridge);
+        if (tsm::kernel_type(c.kernel).ridge) text += " ridge " + num(c.ridge);
         text += std::string(c.shape == tsm::MetricShape::mds ? ", learned M" : ", standardized M") + ": alpha " +
                 num(c.alpha) + ", leave-one-out cost " + num(c.loo_cost);
         if (c.nested_error) text += ", nested error " + num(*c.nested_error);
@@ -135,9 +136,9 @@ int main(int argc, char** argv) {
   std::string kernel = "loo";
   std::optional<double> ridge;
   app.add_option("--kernel", kernel,
-                 "loo (per piece, whichever of the two below has the lowest leave-one-out cost, with --alpha loo), "
-                 "gaussian (paper eq. 1, a convex combination) or local-linear (locally weighted linear regression "
-                 "on the whitened query)")
+                 "loo (per piece, whichever of gaussian and local-linear has the lowest leave-one-out cost, with "
+                 "--alpha loo), gaussian (paper eq. 1, a convex combination), local-linear or local-quadratic "
+                 "(locally weighted linear or quadratic regression on the whitened query)")
       ->capture_default_str();
   app.add_option("--ridge", ridge, "local-linear: the ridge on the whitened slopes (default: chosen with alpha by the "
                                    "leave-one-out from 1e-4, 0.01, 1, 100)")
@@ -192,7 +193,8 @@ int main(int argc, char** argv) {
     if (rho && !(*rho > 0)) throw tsm::UsageError("--rho must be positive");
     options.kernel = tsm::kernel_rule_from_name(kernel, "--kernel");
     if (ridge && !(*ridge >= 0)) throw tsm::UsageError("--ridge must be >= 0");
-    if (ridge && options.kernel == tsm::Kernel::gaussian) throw tsm::UsageError("--ridge needs a local-linear kernel");
+    if (ridge && options.kernel && !tsm::kernel_type(*options.kernel).ridge)
+      throw tsm::UsageError("--ridge needs a kernel that takes one (local-linear or local-quadratic)");
     options.ridge = ridge;
     options.shape = tsm::matrix_rule_from_name(matrix, "--matrix");
     options.rho = rho;

@@ -8,6 +8,7 @@
 #include "tsm/base/errors.hpp"
 #include "tsm/base/text.hpp"
 #include "tsm/formats/metric_io.hpp"
+#include "tsm/metric/kernels.hpp"
 #include "tsm/segment/segment.hpp"
 
 // The tool's options (CLI11), then one library call per step (Kaldi's layout): its
@@ -141,7 +142,7 @@ int main(int argc, char** argv) {
              "] s, input pieces " + members;
       if (verbose)
         line += "; " + tsm::kernel_name(piece.kernel) +
-                (piece.kernel == tsm::Kernel::local_linear ? " ridge " + num(piece.ridge) : "") + ", alpha " +
+                (tsm::kernel_type(piece.kernel).ridge ? " ridge " + num(piece.ridge) : "") + ", alpha " +
                 num(piece.alpha);
       tsm::tool::note(line);
     }

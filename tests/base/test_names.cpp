@@ -42,7 +42,7 @@ TEST_CASE("every name table round-trips and lists its names", "[base][names]") {
 TEST_CASE("a name table parses, and refuses any other text by its names", "[base][names]") {
   CHECK(tsm::kernel_names.parse("local-linear", "--kernel") == tsm::Kernel::local_linear);
   CHECK_THROWS_WITH(tsm::kernel_names.parse("Gaussian", "--kernel"),
-                    "--kernel: expected gaussian or local-linear, got \"Gaussian\"");
+                    "--kernel: expected gaussian, local-linear or local-quadratic, got \"Gaussian\"");
   CHECK(tsm::algorithm_names.list() == "power, pi2, pg, cmaes or lbfgs");
   CHECK(tsm::matrix_names.list("loo") == "loo, mds or standardized");
   CHECK_THROWS_AS(tsm::formulation_names.parse("linear", "--formulation"), tsm::UsageError);

@@ -146,6 +146,25 @@ class Paper(ToolTest):
         self.assertEqual(code, 1)
         self.assertIn("stdin:2: time went backwards", err)
 
+    def test_the_local_quadratic_kernel_end_to_end(self):
+        # The third kernel of the kernel table, named: metric-init chooses its ridge, the
+        # metric file carries it, and the blend at (6, 2.5) follows the bilinear reach
+        # after t = 3 that the local-linear kernel cannot reproduce (paper task, 3 pieces).
+        m = self.path("lq.json")
+        ok("metric-init", self.dmps, "-o", m, "--times", "1,2.5,4", "--kernel", "local-quadratic", "-q")
+        with open(m) as f:
+            doc = json.load(f)
+        self.assertEqual([p["kernel"] for p in doc["pieces"]], ["local-quadratic"] * 3)
+        self.assertTrue(all(p["ridge"] >= 0 for p in doc["pieces"]))
+        self.assertEqual(doc["record"]["kernel"], "local-quadratic")
+        header, rows = table(ok("blend", self.dmps, "--metric", m, "--query", "6,2.5", "-q"))
+        errors = [abs(r[1] - truth(r[0], 6, 2.5)) for r in rows if r[0] > 3.2]
+        self.assertLess(max(errors), 0.01)
+        # --ridge needs a kernel that takes one.
+        code, _, err = run("metric-init", self.dmps, "--kernel", "gaussian", "--ridge", "1", "-o", self.path("g.json"))
+        self.assertEqual(code, 2)
+        self.assertIn("--ridge needs a kernel that takes one", err)
+
     def test_same_inputs_same_bytes(self):
         ok("metric-init", self.dmps, "-o", self.path("a.json"), "--times", "1,2.5,4", "-q")
         with open(self.m3, "rb") as f:

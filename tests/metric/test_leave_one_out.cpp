@@ -6,6 +6,7 @@
 
 #include "support/paper_fixture.hpp"
 #include "tsm/dmp/normalized_rollouts.hpp"
+#include "tsm/metric/kernels.hpp"
 #include "tsm/metric/leave_one_out.hpp"
 
 namespace {
@@ -371,5 +372,46 @@ TEST_CASE("per-node leave-one-out errors sum to the piece's and match a one-node
                                      .epsilon(1e-10));
       }
     }
+  }
+}
+
+TEST_CASE("local-quadratic: exact on the paper task's bilinear reach, one cost in both forms, a gradient by "
+          "differences in the analytic kernels' convention",
+          "[learn][loo][local-quadratic]") {
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  const tsm::NormalizedRollouts r = tsm::normalized_rollouts(set, 201);
+  const tsm::LeaveOneOut gram(set, r, 5.0, tsm::LeaveOneOut::Form::gram);
+  const tsm::LeaveOneOut factor(set, r, 5.0, tsm::LeaveOneOut::Form::factor);
+  const Eigen::MatrixXd A = full_metric(0.5);
+  tsm::LooWeighting quadratic, linear;
+  quadratic.kernel = tsm::Kernel::local_quadratic;
+  quadratic.ridge = 1e-6;
+  linear.kernel = tsm::Kernel::local_linear;
+  linear.ridge = 1e-6;
+  // After t = 3, y = h exp(-(t - 1)^2 / 1.2) + 0.1 h v (t - 3): bilinear in the query,
+  // which the quadratic fit reproduces (to the DMPs' own error) and the linear one cannot.
+  const tsm::LeaveOneOut::Piece reach = gram.prepare(3.2, 5.0);
+  const double lq = gram.squared_error(reach, A, nullptr, nullptr, false, quadratic);
+  const double ll = gram.squared_error(reach, A, nullptr, nullptr, false, linear);
+  CHECK(lq < 1e-3 * ll);
+  CHECK(factor.squared_error(factor.prepare(3.2, 5.0), A, nullptr, nullptr, false, quadratic) ==
+        Approx(lq).epsilon(1e-6).margin(1e-12));
+  // dC = <G, dA> along a random symmetric direction, for the local-quadratic gradient
+  // (central differences inside) as for the local-linear one (analytic).
+  const tsm::LeaveOneOut::Piece whole = gram.prepare(0.0, 5.0);
+  std::mt19937_64 rng(4);
+  std::normal_distribution<double> n(0, 1);
+  Eigen::Matrix2d B;
+  B << n(rng), n(rng), 0, n(rng);
+  B(1, 0) = B(0, 1);
+  for (const tsm::LooWeighting& w : {quadratic, linear}) {
+    Eigen::MatrixXd gradient;
+    gram.squared_error(whole, A, &gradient, nullptr, false, w);
+    const double t = 1e-5;
+    const double fd = (gram.squared_error(whole, A + t * B, nullptr, nullptr, false, w) -
+                       gram.squared_error(whole, A - t * B, nullptr, nullptr, false, w)) /
+                      (2 * t);
+    INFO(tsm::kernel_name(w.kernel));
+    CHECK((gradient.array() * B.array()).sum() == Approx(fd).epsilon(1e-4).margin(1e-9));
   }
 }

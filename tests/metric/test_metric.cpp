@@ -104,9 +104,9 @@ TEST_CASE("a piece's kernel and ridge read, round-trip, and are checked", "[metr
   CHECK_FALSE(tsm::metric_to_json(back)["pieces"][0].contains("kernel"));
   std::string msg;
   CHECK(error_line(metric_text("  - {t_begin: 0, t_end: 5, M: [[1, 0], [0, 1]], kernel: cubic}\n"), &msg) == 6);
-  CHECK(msg.find("unknown kernel \"cubic\", expected gaussian or local-linear") != std::string::npos);
+  CHECK(msg.find("unknown kernel \"cubic\", expected gaussian, local-linear or local-quadratic") != std::string::npos);
   CHECK(error_line(metric_text("  - {t_begin: 0, t_end: 5, M: [[1, 0], [0, 1]], ridge: 1}\n"), &msg) == 6);
-  CHECK(msg.find("a ridge needs kernel: local-linear") != std::string::npos);
+  CHECK(msg.find("a ridge needs a kernel that takes one: local-linear or local-quadratic") != std::string::npos);
   CHECK(error_line(metric_text("  - {t_begin: 0, t_end: 5, M: [[1, 0], [0, 1]], kernel: local-linear, ridge: -1}\n"),
                    &msg) == 6);
   CHECK(msg.find("expected a ridge >= 0") != std::string::npos);

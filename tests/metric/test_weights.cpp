@@ -4,6 +4,7 @@
 #include <random>
 
 #include "support/alloc_counter.hpp"
+#include "tsm/metric/kernels.hpp"
 #include "tsm/metric/weights.hpp"
 
 namespace {
@@ -77,7 +78,7 @@ TEST_CASE("the cutoff zeroes distant demonstrations but never the nearest", "[me
   CHECK((w.array() == 0.25).all());
 }
 
-TEST_CASE("computing weights allocates nothing, Gaussian or local-linear", "[metric][weights][alloc]") {
+TEST_CASE("computing weights allocates nothing, whatever the kernel", "[metric][weights][alloc]") {
   TSM_REQUIRE_ALLOCATION_COUNTING();
   std::mt19937_64 rng(3);
   tsm::MetricPiece piece = random_piece(rng, 3);
@@ -85,9 +86,9 @@ TEST_CASE("computing weights allocates nothing, Gaussian or local-linear", "[met
   tsm::KernelWeights kernel(queries);
   Eigen::VectorXd w(100);
   const Eigen::Vector3d q(0.1, 0.2, 0.3);
-  for (const tsm::Kernel k : {tsm::Kernel::gaussian, tsm::Kernel::local_linear}) {
-    piece.kernel = k;
-    piece.ridge = k == tsm::Kernel::local_linear ? 0.01 : 0.0;
+  for (const tsm::KernelType& type : tsm::kernel_types()) {
+    piece.kernel = type.kernel;
+    piece.ridge = type.ridge ? 0.01 : 0.0;
     CHECK(tsm::test::allocations_during([&] {
             for (int r = 0; r < 100; ++r) kernel.compute(piece, q, w);
           }) == 0);
@@ -159,4 +160,79 @@ TEST_CASE("a large ridge gives the Gaussian weights; a singular system is said",
   CHECK(pair.fell_back());
   CHECK(pair.fallbacks() == 1);
   CHECK(w2.sum() == Approx(1));  // the minimum-norm fit along the line through the two
+}
+
+namespace {
+// The local-quadratic weights by a second, plain route: weighted least squares on the
+// raw query differences, regressors [1, e, e_a e_b (a <= b)], through a QR of sqrt(K) X;
+// without a ridge the whitening changes the regressors' basis, not the fit.
+Eigen::VectorXd plain_local_quadratic(const tsm::MetricPiece& p, const Eigen::MatrixXd& queries,
+                                      const Eigen::VectorXd& q) {
+  const Eigen::Index n = queries.cols(), d = queries.rows();
+  const Eigen::Index cols = 1 + d + d * (d + 1) / 2;
+  Eigen::VectorXd k(n);
+  Eigen::MatrixXd x(n, cols);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::VectorXd e = queries.col(i) - q;
+    k(i) = std::exp(-p.alpha * e.dot(p.M * e));
+    Eigen::Index c = 0;
+    x(i, c++) = 1;
+    for (Eigen::Index a = 0; a < d; ++a) x(i, c++) = e(a);
+    for (Eigen::Index a = 0; a < d; ++a)
+      for (Eigen::Index b = a; b < d; ++b) x(i, c++) = e(a) * e(b);
+  }
+  const Eigen::MatrixXd sx = k.cwiseSqrt().asDiagonal() * x;
+  const Eigen::MatrixXd pinv = sx.colPivHouseholderQr().solve(Eigen::MatrixXd(k.cwiseSqrt().asDiagonal()));
+  return pinv.row(0).transpose();
+}
+}  // namespace
+
+TEST_CASE("local-quadratic weights are weighted least squares and reproduce quadratic functions",
+          "[metric][weights][local-quadratic]") {
+  std::mt19937_64 rng(11);
+  for (int q : {1, 2, 3}) {
+    tsm::MetricPiece piece = random_piece(rng, q);
+    piece.kernel = tsm::Kernel::local_quadratic;
+    piece.ridge = 0;
+    const Eigen::MatrixXd queries = Eigen::MatrixXd::Random(q, 60);
+    tsm::KernelWeights kernel(queries);
+    Eigen::VectorXd w(60);
+    const Eigen::VectorXd a = Eigen::VectorXd::Random(q);
+    const Eigen::MatrixXd b = Eigen::MatrixXd::Random(q, q);
+    auto f = [&](const Eigen::VectorXd& x) { return 0.5 + a.dot(x) + x.dot(b * x); };
+    Eigen::VectorXd y(60);
+    for (Eigen::Index i = 0; i < 60; ++i) y(i) = f(queries.col(i));
+    for (int trial = 0; trial < 5; ++trial) {
+      const Eigen::VectorXd query = 1.2 * Eigen::VectorXd::Random(q);
+      kernel.compute(piece, query, w);
+      CHECK_FALSE(kernel.fell_back());
+      CHECK(w.sum() == Approx(1).epsilon(1e-10));
+      CHECK((w - plain_local_quadratic(piece, queries, query)).norm() <= 1e-7 * w.norm());
+      // A quadratic (with its cross terms: the paper task's h v) is reproduced exactly,
+      // which the local-linear blend is not.
+      CHECK(w.dot(y) == Approx(f(query)).epsilon(1e-8).margin(1e-10));
+    }
+  }
+}
+
+TEST_CASE("local-quadratic: a large ridge leaves the Gaussian blend, too few demonstrations are said",
+          "[metric][weights][local-quadratic]") {
+  std::mt19937_64 rng(12);
+  tsm::MetricPiece piece = random_piece(rng, 2);
+  const Eigen::MatrixXd queries = Eigen::MatrixXd::Random(2, 30);
+  tsm::KernelWeights kernel(queries);
+  Eigen::VectorXd gaussian(30), w(30);
+  const Eigen::Vector2d query(0.2, -0.1);
+  kernel.compute(piece, query, gaussian);
+  piece.kernel = tsm::Kernel::local_quadratic;
+  piece.ridge = 1e12;
+  kernel.compute(piece, query, w);
+  CHECK((w - gaussian).cwiseAbs().maxCoeff() < 1e-9);
+  // Five demonstrations for six regressors, no ridge: the minimum-norm fit, said.
+  tsm::KernelWeights five(queries.leftCols(5));
+  Eigen::VectorXd w5(5);
+  piece.ridge = 0;
+  five.compute(piece, query, w5);
+  CHECK(five.fell_back());
+  CHECK(w5.allFinite());
 }

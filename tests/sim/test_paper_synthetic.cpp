@@ -2,7 +2,6 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "support/temp_dir.hpp"
 #include "tsm/formats/task_io.hpp"
 #include "tsm/base/errors.hpp"
 #include "tsm/sim/paper_synthetic.hpp"

@@ -10,6 +10,7 @@
 #include "tsm/base/errors.hpp"
 #include "tsm/base/text.hpp"
 #include "tsm/metric/bandwidth.hpp"
+#include "tsm/metric/kernels.hpp"
 #include "tsm/refine/refine.hpp"
 #include "tsm/segment/segment.hpp"
 
@@ -94,8 +95,8 @@ Json refine_record(const RefineStep& step) {
     for (const KernelSwitch& w : *step.kernel_rechoice) {
       Json entry{{"piece", w.piece}, {"from", kernel_name(w.from)}, {"to", kernel_name(w.to)},
                  {"from_cost", w.from_cost}, {"to_cost", w.to_cost}};
-      if (w.from == Kernel::local_linear) entry["from_ridge"] = w.from_ridge;
-      if (w.to == Kernel::local_linear) entry["to_ridge"] = w.to_ridge;
+      if (kernel_type(w.from).ridge) entry["from_ridge"] = w.from_ridge;
+      if (kernel_type(w.to).ridge) entry["to_ridge"] = w.to_ridge;
       made.push_back(entry);
     }
     record["kernel_rechoice"] = made;
@@ -357,7 +358,7 @@ RecordedMetric metric_from_document(const Document& doc) {
       const Node ridge = node.at("ridge");
       p.ridge = ridge.number();
       if (!(p.ridge >= 0) || !std::isfinite(p.ridge)) ridge.fail("expected a ridge >= 0");
-      if (p.kernel != Kernel::local_linear) ridge.fail("a ridge needs kernel: local-linear");
+      if (!kernel_type(p.kernel).ridge) ridge.fail("a ridge needs a kernel that takes one: local-linear or local-quadratic");
     }
     metric.pieces.push_back(std::move(p));
   }

@@ -10,6 +10,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "tsm/base/errors.hpp"
+#include "tsm/metric/kernels.hpp"
 #include "tsm/metric/weights.hpp"
 #include "tsm/base/stats.hpp"
 
@@ -257,6 +258,31 @@ double LeaveOneOut::squared_error(const Piece& piece, const Eigen::MatrixXd& A, 
   if (gradient) gradient->setZero(q, q);
   if (per_demo) per_demo->assign(static_cast<std::size_t>(n), 0.0);
   if (piece.samples <= 0) return 0;
+  if (gradient && !nearest_only && !kernel_type(weighting.kernel).analytic_gradient) {
+    // Central differences over A's independent entries, each a symmetric step of
+    // 1e-4 of A's largest entry (at least 1e-12; a regression's eigen-solves make the
+    // cost's rounding noise larger than a Gaussian's, and 1e-6 let it show at 1e-3 of
+    // the gradient): dC/dA_ab for a < b is half the derivative along the step of both
+    // (a, b) and (b, a).
+    const double value = squared_error(piece, A, nullptr, per_demo, nearest_only, weighting);
+    const double h = std::max(1e-12, 1e-4 * A.cwiseAbs().maxCoeff());
+    Eigen::MatrixXd step = A;
+    for (Eigen::Index a = 0; a < q; ++a)
+      for (Eigen::Index b = a; b < q; ++b) {
+        step(a, b) += h;
+        if (b != a) step(b, a) += h;
+        const double up = squared_error(piece, step, nullptr, nullptr, nearest_only, weighting);
+        step(a, b) -= 2 * h;
+        if (b != a) step(b, a) -= 2 * h;
+        const double down = squared_error(piece, step, nullptr, nullptr, nearest_only, weighting);
+        step(a, b) = A(a, b);
+        step(b, a) = A(b, a);
+        const double d = (up - down) / (2 * h);
+        (*gradient)(a, b) = b == a ? d : d / 2;
+        (*gradient)(b, a) = (*gradient)(a, b);
+      }
+    return value;
+  }
   // A piece over several twin segments is scored as its blocks, each held-out
   // demonstration's weights made once per distinct set of its twins.
   std::vector<const Piece*> parts;
@@ -386,6 +412,10 @@ double LeaveOneOut::gram_error(const Piece& whole, const std::vector<const Piece
                                const LooWeighting& weighting) const {
   const Eigen::Index n = demos(), q = queries_.rows();
   const bool local = weighting.kernel == Kernel::local_linear && !nearest_only;
+  // Another kernel that reweights (kernels.hpp): its weights, and no gradient here
+  // (squared_error takes central differences for it).
+  const KernelType& type = kernel_type(weighting.kernel);
+  const std::unique_ptr<KernelWeighting> other = !local && !nearest_only && type.make ? type.make(q, n) : nullptr;
   // The local-linear fit's workspace only for that kernel (at n = 15 the allocations
   // are a sizeable part of an evaluation).
   std::optional<LocalLinear> fit;
@@ -395,6 +425,8 @@ double LeaveOneOut::gram_error(const Piece& whole, const std::vector<const Piece
   if (local) {
     fit.emplace(q, n);
     if (gradient) ll.emplace(q, n);
+  }
+  if (local || other) {
     e.resize(q, n);
     kernel.resize(n);
   }
@@ -478,10 +510,10 @@ double LeaveOneOut::gram_error(const Piece& whole, const std::vector<const Piece
     }
     const double inverse = 1.0 / sum;
     for (Eigen::Index k = 0; k < n; ++k) wp[k] *= inverse;
-    if (local) {
+    if (local || other) {
       kernel = w;
       e = queries_.colwise() - queries_.col(i);  // e_k = q_k - q_i
-      fit->weights(kernel, e, A, weighting.ridge, w);
+      (local ? static_cast<KernelWeighting&>(*fit) : *other).weights(kernel, e, A, weighting.ridge, w);
     }
     w(i) -= 1;  // w - e_i
     double* gp = g.data();
@@ -540,7 +572,11 @@ double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const E
                                  std::vector<double>* per_demo, bool nearest_only,
                                  const LooWeighting& weighting) const {
   const bool local = weighting.kernel == Kernel::local_linear && !nearest_only;
+  const KernelType& type = kernel_type(weighting.kernel);
+  const std::unique_ptr<KernelWeighting> other =
+      !local && !nearest_only && type.make ? type.make(queries_.rows(), demos()) : nullptr;
   LocalLinear fit(queries_.rows(), demos());
+  KernelWeighting& reweighting = other ? *other : static_cast<KernelWeighting&>(fit);
   const Eigen::Index n = demos(), q = queries_.rows();
   Eigen::Index r = 0;
   for (const Piece* part : parts) r = std::max(r, part->factor.rows());
@@ -613,10 +649,10 @@ double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const E
         for (Eigen::Index k = 0; k < n; ++k)
           if (d(k) == inf) w(k) = 0;
         w /= w.sum();
-        if (local) {
+        if (local || other) {
           ubuf = queries_.colwise() - queries_.col(i);
           kbuf = w;
-          fit.weights(kbuf, ubuf, A, weighting.ridge, w);
+          reweighting.weights(kbuf, ubuf, A, weighting.ridge, w);
         }
         if (gradient) g.setZero();
         each_part([&](const Eigen::MatrixXd& f) {
@@ -658,13 +694,13 @@ double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const E
           }
         }
         for (double& wm : weight) wm /= sum;
-        if (local) {
+        if (local || other) {
           const auto m = static_cast<Eigen::Index>(index.size());
           for (Eigen::Index j = 0; j < m; ++j) {
             kbuf(j) = weight[static_cast<std::size_t>(j)];
             ubuf.col(j) = queries_.col(index[static_cast<std::size_t>(j)]) - queries_.col(i);
           }
-          fit.weights(kbuf.head(m), ubuf.leftCols(m), A, weighting.ridge, w.head(m));
+          reweighting.weights(kbuf.head(m), ubuf.leftCols(m), A, weighting.ridge, w.head(m));
           for (Eigen::Index j = 0; j < m; ++j) weight[static_cast<std::size_t>(j)] = w(j);
         }
         const bool differentiate = gradient && !nearest_only;

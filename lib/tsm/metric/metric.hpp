@@ -25,9 +25,11 @@
 namespace tsm {
 
 // How a piece turns kernel values into blend weights (metric/weights.hpp).
+// (kernels.hpp: the table of kernels, their weights and how they are chosen.)
 enum class Kernel {
-  gaussian,     // paper eq. 1: w_i = s_i / sum_j s_j, a convex combination
-  local_linear  // locally weighted linear regression on the query (Ude et al. 2010), with a ridge
+  gaussian,        // paper eq. 1: w_i = s_i / sum_j s_j, a convex combination
+  local_linear,    // locally weighted linear regression on the query (Ude et al. 2010), with a ridge
+  local_quadratic  // locally weighted quadratic regression on the query (local_quadratic.hpp), with a ridge
 };
 
 struct MetricPiece {
@@ -36,15 +38,17 @@ struct MetricPiece {
   double alpha = 1;               // bandwidth, >= 0 (0: every demonstration weighs the same)
   std::optional<double> rho;      // cutoff: s_i = 0 where d_i^2 > rho * mean_j d_j^2 (nearest kept)
   Kernel kernel = Kernel::gaussian;
-  double ridge = 0;               // local-linear: lambda >= 0 on the whitened slopes (infinity: gaussian)
+  double ridge = 0;               // local regression: lambda >= 0 on the whitened slopes (infinity: gaussian)
 };
 
 // The ridges the leave-one-out chooses a local-linear piece's from (metric-init's
 // kernel choice, metric-refine's choice again at the refined matrix).
 inline const std::vector<double> default_ridge_candidates{1e-4, 1e-2, 1, 100};
 
-inline constexpr NameTable<Kernel, 2> kernel_names{{{{Kernel::gaussian, "gaussian"}, {Kernel::local_linear, "local-linear"}}}};
-// kernel_names.name(kernel): "gaussian" or "local-linear".
+inline constexpr NameTable<Kernel, 3> kernel_names{{{{Kernel::gaussian, "gaussian"},
+                                                      {Kernel::local_linear, "local-linear"},
+                                                      {Kernel::local_quadratic, "local-quadratic"}}}};
+// kernel_names.name(kernel).
 std::string kernel_name(Kernel kernel);
 
 // A query variable bound to a degree of freedom's start or goal (LASA's start point,

@@ -14,6 +14,7 @@
 #include "tsm/base/model_selector.hpp"
 #include "tsm/base/text.hpp"
 #include "tsm/metric/bindings.hpp"
+#include "tsm/metric/kernels.hpp"
 #include "tsm/metric/leave_one_out.hpp"
 #include "tsm/base/stats.hpp"
 
@@ -231,7 +232,7 @@ Plan plan_choice(const DmpSet& set, const LeaveOneOut& loo, const std::vector<Qu
   const Eigen::Index n = loo.demos();
   Plan plan;
   const bool choosing = options.bandwidth == BandwidthRule::loo &&
-                        (!options.kernel || !options.shape || (options.kernel == Kernel::local_linear && !options.ridge));
+                        (!options.kernel || !options.shape || (kernel_type(*options.kernel).ridge && !options.ridge));
   const bool nested = choosing && n <= static_cast<Eigen::Index>(nested_choice_limit) && n >= 4 && !loo.factored();
   {
     std::string rule = "bandwidth rule " + bandwidth_rule_name(options.bandwidth);
@@ -303,11 +304,12 @@ std::vector<Candidate> score_candidates(const PieceTask& task, MetricPiece piece
   // Gaussian first when the kernel is chosen too; ties keep the earlier). A kernel
   // given is the only one.
   std::vector<std::pair<Kernel, double>> kernels;
-  if (choose || piece.kernel == Kernel::gaussian) kernels.emplace_back(Kernel::gaussian, 0.0);
-  if (choose || piece.kernel == Kernel::local_linear) {
-    if (options.ridge) kernels.emplace_back(Kernel::local_linear, *options.ridge);
+  for (const KernelType& type : kernel_types()) {
+    if (choose ? !type.chosen_by_default : type.kernel != piece.kernel) continue;
+    if (!type.ridge) kernels.emplace_back(type.kernel, 0.0);
+    else if (options.ridge) kernels.emplace_back(type.kernel, *options.ridge);
     else
-      for (double ridge : options.ridge_candidates) kernels.emplace_back(Kernel::local_linear, ridge);
+      for (double ridge : options.ridge_candidates) kernels.emplace_back(type.kernel, ridge);
   }
   std::vector<std::pair<MetricShape, Eigen::MatrixXd>> shapes;
   if (options.shape != MetricShape::standardized) shapes.emplace_back(MetricShape::mds, piece.M);
@@ -356,15 +358,14 @@ std::vector<Candidate> score_candidates(const PieceTask& task, MetricPiece piece
       const double cost = task.tune(piece, scored.size());
       Candidate c{piece, shape, 0, {}, cost, cost};
       // The standardized matrix before the learned one (whose entries the scaling
-      // estimates), then the Gaussian before local-linear and a larger ridge before a
-      // smaller one (a stiffer fit).
+      // estimates), then the kernels in the table's order (the Gaussian first) and a
+      // larger ridge before a smaller one (a stiffer fit).
+      const auto table_rank = static_cast<int>(&kernel_type(c.piece.kernel) - kernel_types().data());
       const int kernel_rank =
-          c.piece.kernel == Kernel::gaussian
-              ? 0
-              : 1 + static_cast<int>(std::count_if(kernels.begin(), kernels.end(), [&](const auto& other) {
-                  return other.first == Kernel::local_linear && other.second > c.piece.ridge;
-                }));
-      c.simplicity = kernel_rank + (shape == MetricShape::mds ? 100 : 0);
+          1000 * table_rank + static_cast<int>(std::count_if(kernels.begin(), kernels.end(), [&](const auto& other) {
+            return other.first == c.piece.kernel && other.second > c.piece.ridge;
+          }));
+      c.simplicity = kernel_rank + (shape == MetricShape::mds ? 1000000 : 0);
       if (nested) {
         c.errors = nested_errors(piece, shape);
         c.mean = mean(c.errors);
@@ -441,7 +442,7 @@ std::pair<MetricPiece, PieceReport> learn_piece(init_stages::PieceTask& task, st
   piece.t_end = b;
   piece.rho = options.rho;
   piece.kernel = options.kernel.value_or(Kernel::gaussian);
-  if (piece.kernel == Kernel::local_linear)
+  if (kernel_type(piece.kernel).ridge)
     piece.ridge = options.ridge.value_or(options.ridge_candidates.empty() ? 0.0 : options.ridge_candidates.front());
   normalize_piece(embedding.raw, 1.0, piece);
   if (options.shape == MetricShape::standardized && piece.alpha > 0) {
@@ -467,7 +468,7 @@ std::pair<MetricPiece, PieceReport> learn_piece(init_stages::PieceTask& task, st
       break;
     case BandwidthRule::loo: {
       const bool choose_shape = !options.shape && !loo.factored();
-      if (!options.kernel || choose_shape || (piece.kernel == Kernel::local_linear && !options.ridge)) {
+      if (!options.kernel || choose_shape || (kernel_type(piece.kernel).ridge && !options.ridge)) {
         const std::vector<Candidate> scored = score_candidates(task, piece);
         const ModelSelector::Choice choice = select_candidate(scored, task.plan.nested);
         if (task.plan.nested && choose_shape) piece_report.shape_chosen = true;

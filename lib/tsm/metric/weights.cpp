@@ -76,9 +76,11 @@ bool LocalLinear::weights(const Eigen::Ref<const Eigen::VectorXd>& k, const Eige
 KernelWeights::KernelWeights(const Eigen::MatrixXd& queries)
     : queries_(queries), diff_(queries.rows(), queries.cols()), mdiff_(queries.rows(), queries.cols()),
       d2_(queries.cols()), r_(queries.cols()), delta_(queries.cols()),
-      mu_(queries.rows(), queries.cols()), anchor_(queries.rows()), local_(queries.rows(), queries.cols()),
+      mu_(queries.rows(), queries.cols()), anchor_(queries.rows()),
       effective_(queries.rows(), queries.rows()), gaussian_(queries.cols()) {
   if (queries.cols() == 0) throw UsageError("weights need at least one demonstration");
+  for (const KernelType& type : kernel_types())
+    weightings_.push_back(type.make ? type.make(queries.rows(), queries.cols()) : nullptr);
 }
 
 void KernelWeights::compute(const MetricPiece& piece, const Eigen::Ref<const Eigen::VectorXd>& query,
@@ -131,12 +133,15 @@ void KernelWeights::compute(const MetricPiece& piece, const Eigen::Ref<const Eig
   }
   out /= out.sum();  // >= 1: the nearest term is exactly 1
   fell_back_ = false;
-  if (piece.kernel == Kernel::local_linear && piece.alpha > 0) {
+  KernelWeighting* weighting = nullptr;
+  for (std::size_t t = 0; t < weightings_.size(); ++t)
+    if (kernel_types()[t].kernel == piece.kernel) weighting = weightings_[t].get();
+  if (weighting && piece.alpha > 0) {
     diff_ = queries_.colwise() - query;  // e_i = q_i - q
     if (!diff_.allFinite()) return;      // a query beyond the doubles: the Gaussian weights stand
     effective_ = piece.alpha * piece.M;
     gaussian_ = out;
-    fell_back_ = !local_.weights(gaussian_, diff_, effective_, piece.ridge, out);
+    fell_back_ = !weighting->weights(gaussian_, diff_, effective_, piece.ridge, out);
     if (fell_back_) ++fallbacks_;
   }
 }

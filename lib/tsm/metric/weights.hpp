@@ -23,15 +23,19 @@
 // whitened slopes, so it is dimensionless and does not depend on the units of the
 // query. When the system is singular (no ridge and fewer than q + 1 demonstrations
 // with weight, in general position) the minimum-norm fit is used and the call says so.
+#include <memory>
+#include <vector>
+
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 
+#include "tsm/metric/kernels.hpp"
 #include "tsm/metric/metric.hpp"
 
 namespace tsm {
 
-class LocalLinear {
+class LocalLinear : public KernelWeighting {
  public:
   // Buffers for q query variables and up to n demonstrations.
   LocalLinear(Eigen::Index query_dims, Eigen::Index demos);
@@ -47,7 +51,7 @@ class LocalLinear {
   // demonstrations with weight than the fit needs; the minimum-norm fit is used then).
   // No allocation.
   bool weights(const Eigen::Ref<const Eigen::VectorXd>& k, const Eigen::Ref<const Eigen::MatrixXd>& e,
-               const Eigen::MatrixXd& A, double ridge, Eigen::Ref<Eigen::VectorXd> out);
+               const Eigen::MatrixXd& A, double ridge, Eigen::Ref<Eigen::VectorXd> out) override;
 
   // After weights(): b = S^+ e1, the regressors A e (q x n), and S^+ c for any c.
   const Eigen::VectorXd& b() const { return b_; }
@@ -75,7 +79,7 @@ class KernelWeights {
 
   // The squared distances of the last compute().
   const Eigen::VectorXd& squared_distances() const { return d2_; }
-  // Whether the last compute() of a local-linear piece had a singular system (fewer
+  // Whether the last compute() of a local-regression piece had a singular system (fewer
   // demonstrations with weight than the fit needs), and how often that happened so far.
   bool fell_back() const { return fell_back_; }
   long fallbacks() const { return fallbacks_; }
@@ -87,7 +91,9 @@ class KernelWeights {
   Eigen::VectorXd d2_, r_, delta_;
   Eigen::MatrixXd mu_;
   Eigen::VectorXd anchor_;
-  LocalLinear local_;
+  // One workspace per kernel that reweights (kernel_types(), in its order; null for
+  // the Gaussian), all made with the KernelWeights.
+  std::vector<std::unique_ptr<KernelWeighting>> weightings_;
   Eigen::MatrixXd effective_;
   Eigen::VectorXd gaussian_;
   bool fell_back_ = false;

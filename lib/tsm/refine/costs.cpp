@@ -6,6 +6,7 @@
 
 #include "tsm/base/errors.hpp"
 #include "tsm/base/model_selector.hpp"
+#include "tsm/metric/kernels.hpp"
 #include "tsm/sim/task.hpp"
 #include "tsm/base/text.hpp"
 #include "tsm/metric/bindings.hpp"
@@ -61,16 +62,21 @@ Metric LooCost::rechoose_kernels(const Metric& metric, const std::vector<bool>& 
     const MetricPiece& current = metric.pieces[k];
     const std::vector<double> now = rmse(current);
     const double now_cost = cost_of(now);
-    std::vector<std::pair<Kernel, double>> candidates{{Kernel::gaussian, 0.0}};
-    for (double r : ridges) candidates.emplace_back(Kernel::local_linear, r);
+    std::vector<std::pair<Kernel, double>> candidates;
+    for (const KernelType& type : kernel_types()) {
+      if (!type.chosen_by_default) continue;
+      if (!type.ridge) candidates.emplace_back(type.kernel, 0.0);
+      else
+        for (double r : ridges) candidates.emplace_back(type.kernel, r);
+    }
     std::optional<MetricPiece> best;
     std::vector<double> best_rmse;
     double best_cost = now_cost;
     for (const auto& [kernel, ridge] : candidates) {
-      if (kernel == current.kernel && (kernel == Kernel::gaussian || ridge == current.ridge)) continue;
+      if (kernel == current.kernel && (!kernel_type(kernel).ridge || ridge == current.ridge)) continue;
       MetricPiece candidate = current;
       candidate.kernel = kernel;
-      candidate.ridge = kernel == Kernel::local_linear ? ridge : 0.0;
+      candidate.ridge = kernel_type(kernel).ridge ? ridge : 0.0;
       tune_bandwidth(*loo_, data, candidate, {}, true);  // coarse: the search after a switch refines alpha
       std::vector<double> r = rmse(candidate);
       const double c = cost_of(r);

@@ -1,0 +1,32 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "tsm/metric/kernels.hpp"
+
+#include "tsm/base/errors.hpp"
+#include "tsm/metric/local_quadratic.hpp"
+#include "tsm/metric/weights.hpp"
+
+namespace tsm {
+
+namespace {
+template <class Weighting>
+std::unique_ptr<KernelWeighting> make(Eigen::Index q, Eigen::Index n) {
+  return std::make_unique<Weighting>(q, n);
+}
+}  // namespace
+
+const std::vector<KernelType>& kernel_types() {
+  static const std::vector<KernelType> types{
+      {Kernel::gaussian, false, true, true, nullptr},
+      {Kernel::local_linear, true, true, true, make<LocalLinear>},
+      {Kernel::local_quadratic, true, false, false, make<LocalQuadratic>},
+  };
+  return types;
+}
+
+const KernelType& kernel_type(Kernel kernel) {
+  for (const KernelType& t : kernel_types())
+    if (t.kernel == kernel) return t;
+  throw RunError("a kernel without a row in the kernel table");
+}
+
+}  // namespace tsm

@@ -1,0 +1,53 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+// The table of kernels: how a piece turns its Gaussian kernel values
+// s_i = exp(-alpha d_i^2) into blend weights, and what metric-init and metric-refine
+// may choose among. The Gaussian uses the normalized values themselves (paper eq. 1);
+// every other kernel is a KernelWeighting, a locally weighted regression on the query
+// whose weights reproduce its regressors exactly. The blend (weights.hpp) and the
+// leave-one-out (leave_one_out.hpp) take every kernel's weights from here; the
+// leave-one-out's gradient is analytic for the kernels that say so and by central
+// differences over the effective metric's entries for the others.
+//
+// A new kernel is its KernelWeighting (one file), its value in Kernel and its name in
+// kernel_names (metric.hpp), and one row of kernel_types() (kernels.cpp).
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "tsm/metric/metric.hpp"
+
+namespace tsm {
+
+class KernelWeighting {
+ public:
+  virtual ~KernelWeighting() = default;
+  // The weights `out` (sum 1) from kernel values `k` (>= 0, any scale; zeros are left
+  // out), the query differences `e` (q x n, e_j = q_j - q), the effective metric
+  // A = alpha M and the piece's ridge. `k` and `out` must not overlap. Returns false
+  // when the fit is singular (fewer demonstrations with weight than it needs; the
+  // minimum-norm fit is used then). No allocation for up to the n it was made for.
+  virtual bool weights(const Eigen::Ref<const Eigen::VectorXd>& k, const Eigen::Ref<const Eigen::MatrixXd>& e,
+                       const Eigen::MatrixXd& A, double ridge, Eigen::Ref<Eigen::VectorXd> out) = 0;
+};
+
+struct KernelType {
+  Kernel kernel;
+  // Takes a ridge (chosen from the ridge candidates); and among the kernels that
+  // metric-init's and metric-refine's choices try unless one is named.
+  bool ridge = false;
+  bool chosen_by_default = false;
+  // The leave-one-out's gradient through its weights is analytic (else: central
+  // differences, 2 q (q + 1) / 2 evaluations more per gradient).
+  bool analytic_gradient = false;
+  // Its workspace for q query variables and up to n demonstrations; null for the
+  // Gaussian, whose weights are its kernel values.
+  std::unique_ptr<KernelWeighting> (*make)(Eigen::Index q, Eigen::Index n) = nullptr;
+};
+
+// Every kernel, simplest first (the order the choices rank them in).
+const std::vector<KernelType>& kernel_types();
+const KernelType& kernel_type(Kernel kernel);
+
+}  // namespace tsm
