@@ -194,7 +194,7 @@ int main(int argc, char** argv) {
     options.kernel = tsm::kernel_rule_from_name(kernel, "--kernel");
     if (ridge && !(*ridge >= 0)) throw tsm::UsageError("--ridge must be >= 0");
     if (ridge && options.kernel && !tsm::kernel_type(*options.kernel).ridge)
-      throw tsm::UsageError("--ridge needs a kernel that takes one (local-linear or local-quadratic)");
+      throw tsm::UsageError("--ridge needs a kernel that takes one (" + tsm::ridge_kernel_names() + ")");
     options.ridge = ridge;
     options.shape = tsm::matrix_rule_from_name(matrix, "--matrix");
     options.rho = rho;

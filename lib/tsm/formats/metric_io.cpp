@@ -358,7 +358,7 @@ RecordedMetric metric_from_document(const Document& doc) {
       const Node ridge = node.at("ridge");
       p.ridge = ridge.number();
       if (!(p.ridge >= 0) || !std::isfinite(p.ridge)) ridge.fail("expected a ridge >= 0");
-      if (!kernel_type(p.kernel).ridge) ridge.fail("a ridge needs a kernel that takes one: local-linear or local-quadratic");
+      if (!kernel_type(p.kernel).ridge) ridge.fail("a ridge needs a kernel that takes one: " + ridge_kernel_names());
     }
     metric.pieces.push_back(std::move(p));
   }

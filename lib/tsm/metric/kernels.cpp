@@ -29,4 +29,14 @@ const KernelType& kernel_type(Kernel kernel) {
   throw RunError("a kernel without a row in the kernel table");
 }
 
+std::string ridge_kernel_names() {
+  std::vector<std::string> names;
+  for (const KernelType& t : kernel_types())
+    if (t.ridge) names.push_back(kernel_name(t.kernel));
+  std::string out;
+  for (std::size_t k = 0; k < names.size(); ++k)
+    out += (k == 0 ? "" : k + 1 == names.size() ? " or " : ", ") + names[k];
+  return out;
+}
+
 }  // namespace tsm

@@ -12,6 +12,7 @@
 // A new kernel is its KernelWeighting (one file), its value in Kernel and its name in
 // kernel_names (metric.hpp), and one row of kernel_types() (kernels.cpp).
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -49,5 +50,7 @@ struct KernelType {
 // Every kernel, simplest first (the order the choices rank them in).
 const std::vector<KernelType>& kernel_types();
 const KernelType& kernel_type(Kernel kernel);
+// The names of the kernels that take a ridge, "a or b" (for messages).
+std::string ridge_kernel_names();
 
 }  // namespace tsm
