@@ -96,18 +96,25 @@ TEST_CASE("computing weights allocates nothing, whatever the kernel", "[metric][
 }
 
 namespace {
-// The local-linear weights by a second, plain route: weighted least squares on the raw
-// query differences X = [1, (q_i - q)^T] through a QR of sqrt(K) X; the weights are the
-// first row of (X^T K X)^-1 X^T K.
-Eigen::VectorXd plain_local_linear(const tsm::MetricPiece& p, const Eigen::MatrixXd& queries, const Eigen::VectorXd& q) {
+// The local-regression weights by a second, plain route: weighted least squares on the
+// raw query differences e = q_i - q, regressors X = [1, e^T] (and, `quadratic`, the
+// products e_a e_b for a <= b), through a QR of sqrt(K) X; the weights are the first row
+// of (X^T K X)^-1 X^T K. Without a ridge, the whitening changes the regressors' basis,
+// not the fit.
+Eigen::VectorXd plain_local_regression(const tsm::MetricPiece& p, const Eigen::MatrixXd& queries,
+                                       const Eigen::VectorXd& q, bool quadratic) {
   const Eigen::Index n = queries.cols(), d = queries.rows();
+  const Eigen::Index cols = 1 + d + (quadratic ? d * (d + 1) / 2 : 0);
   Eigen::VectorXd k(n);
-  Eigen::MatrixXd x(n, d + 1);
+  Eigen::MatrixXd x(n, cols);
   for (Eigen::Index i = 0; i < n; ++i) {
     const Eigen::VectorXd e = queries.col(i) - q;
     k(i) = std::exp(-p.alpha * e.dot(p.M * e));
-    x(i, 0) = 1;
-    x.row(i).tail(d) = e.transpose();
+    Eigen::Index c = 0;
+    x(i, c++) = 1;
+    for (Eigen::Index a = 0; a < d; ++a) x(i, c++) = e(a);
+    for (Eigen::Index a = 0; quadratic && a < d; ++a)
+      for (Eigen::Index b = a; b < d; ++b) x(i, c++) = e(a) * e(b);
   }
   const Eigen::MatrixXd sx = k.cwiseSqrt().asDiagonal() * x;
   const Eigen::MatrixXd pinv = sx.colPivHouseholderQr().solve(Eigen::MatrixXd(k.cwiseSqrt().asDiagonal()));
@@ -130,7 +137,7 @@ TEST_CASE("local-linear weights are weighted least squares and reproduce linear 
       kernel.compute(piece, query, w);
       CHECK_FALSE(kernel.fell_back());
       CHECK(w.sum() == Approx(1).epsilon(1e-12));
-      CHECK((w - plain_local_linear(piece, queries, query)).norm() <= 1e-9 * w.norm());
+      CHECK((w - plain_local_regression(piece, queries, query, false)).norm() <= 1e-9 * w.norm());
       // y = 0.5 + a^T q is reproduced exactly; the Gaussian blend is biased off centre.
       const Eigen::VectorXd y = (a.transpose() * queries).transpose().array() + 0.5;
       CHECK(w.dot(y) == Approx(0.5 + a.dot(query)).epsilon(1e-9).margin(1e-11));
@@ -162,31 +169,6 @@ TEST_CASE("a large ridge gives the Gaussian weights; a singular system is said",
   CHECK(w2.sum() == Approx(1));  // the minimum-norm fit along the line through the two
 }
 
-namespace {
-// The local-quadratic weights by a second, plain route: weighted least squares on the
-// raw query differences, regressors [1, e, e_a e_b (a <= b)], through a QR of sqrt(K) X;
-// without a ridge the whitening changes the regressors' basis, not the fit.
-Eigen::VectorXd plain_local_quadratic(const tsm::MetricPiece& p, const Eigen::MatrixXd& queries,
-                                      const Eigen::VectorXd& q) {
-  const Eigen::Index n = queries.cols(), d = queries.rows();
-  const Eigen::Index cols = 1 + d + d * (d + 1) / 2;
-  Eigen::VectorXd k(n);
-  Eigen::MatrixXd x(n, cols);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const Eigen::VectorXd e = queries.col(i) - q;
-    k(i) = std::exp(-p.alpha * e.dot(p.M * e));
-    Eigen::Index c = 0;
-    x(i, c++) = 1;
-    for (Eigen::Index a = 0; a < d; ++a) x(i, c++) = e(a);
-    for (Eigen::Index a = 0; a < d; ++a)
-      for (Eigen::Index b = a; b < d; ++b) x(i, c++) = e(a) * e(b);
-  }
-  const Eigen::MatrixXd sx = k.cwiseSqrt().asDiagonal() * x;
-  const Eigen::MatrixXd pinv = sx.colPivHouseholderQr().solve(Eigen::MatrixXd(k.cwiseSqrt().asDiagonal()));
-  return pinv.row(0).transpose();
-}
-}  // namespace
-
 TEST_CASE("local-quadratic weights are weighted least squares and reproduce quadratic functions",
           "[metric][weights][local-quadratic]") {
   std::mt19937_64 rng(11);
@@ -207,7 +189,7 @@ TEST_CASE("local-quadratic weights are weighted least squares and reproduce quad
       kernel.compute(piece, query, w);
       CHECK_FALSE(kernel.fell_back());
       CHECK(w.sum() == Approx(1).epsilon(1e-10));
-      CHECK((w - plain_local_quadratic(piece, queries, query)).norm() <= 1e-7 * w.norm());
+      CHECK((w - plain_local_regression(piece, queries, query, true)).norm() <= 1e-7 * w.norm());
       // A quadratic (with its cross terms: the paper task's h v) is reproduced exactly,
       // which the local-linear blend is not.
       CHECK(w.dot(y) == Approx(f(query)).epsilon(1e-8).margin(1e-10));
