@@ -1,5 +1,8 @@
 # SPDX-License-Identifier: BSD-3-Clause
 """Shared helpers for the command-line tests: run a built tool, make temp files."""
+import csv
+import io
+import math
 import os
 import subprocess
 import tempfile
@@ -10,6 +13,20 @@ SOURCE = os.environ.get("TSM_SOURCE_DIR", os.path.join(os.path.dirname(__file__)
 # scripts/test's second pass runs the suites under the sanitizers.
 SANITIZED = os.environ.get("TSM_SANITIZED") == "1"
 LASA = os.environ.get("TSM_LASA_DIR", os.path.join(SOURCE, "..", "shared", "data", "lasa"))
+# The paper's simulated experiment (data/tasks/paper-synthetic.yaml).
+TASK = os.path.join(SOURCE, "data", "tasks", "paper-synthetic.yaml")
+
+
+def table(text):
+    """A numeric CSV's header and rows of floats."""
+    rows = list(csv.reader(io.StringIO(text)))
+    return rows[0], [[float(x) for x in r] for r in rows[1:]]
+
+
+def paper_truth(t, h, v):
+    """The paper task's trajectory at time t for the query (h, v) (sim/paper_synthetic.hpp)."""
+    y = h * math.exp(-(t - 1) ** 2 / 1.2)
+    return y + 0.1 * h * v * (t - 3) if t > 3 else y
 
 
 def run(tool, *args, stdin=None, env=None, cwd=None):
@@ -19,6 +36,15 @@ def run(tool, *args, stdin=None, env=None, cwd=None):
                           capture_output=True, text=True, timeout=300,
                           env=dict(os.environ, **env) if env else None, cwd=cwd)
     return proc.returncode, proc.stdout, proc.stderr
+
+
+def paper_dmps(folder):
+    """The paper task's demonstrations in FOLDER/demos and their DMP set, FOLDER/dmps.json
+    (its path)."""
+    ok("simulate-lwr", "demos", TASK, "-o", os.path.join(folder, "demos"))
+    dmps = os.path.join(folder, "dmps.json")
+    ok("dmp-fit", os.path.join(folder, "demos", "dataset.json"), "-o", dmps, "-q")
+    return dmps
 
 
 def ok(tool, *args, **kwargs):

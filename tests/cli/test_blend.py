@@ -13,20 +13,11 @@ import sys
 import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
-from common import BIN, SOURCE, ToolTest, ok, run  # noqa: E402
+from common import BIN, ok, paper_dmps, paper_truth, run, SOURCE, table, TASK, ToolTest  # noqa: E402
 
-TASK = os.path.join(SOURCE, "data", "tasks", "paper-synthetic.yaml")
 PREVIOUS = "previous result\n"
 
 
-def table(text):
-    rows = list(csv.reader(io.StringIO(text)))
-    return rows[0], [[float(x) for x in r] for r in rows[1:]]
-
-
-def truth(t, h, v):
-    y = h * math.exp(-(t - 1) ** 2 / 1.2)
-    return y + 0.1 * h * v * (t - 3) if t > 3 else y
 
 
 class Paper(ToolTest):
@@ -35,9 +26,7 @@ class Paper(ToolTest):
         import tempfile
         cls._shared = tempfile.TemporaryDirectory(prefix="tsm-blend-")
         d = cls._shared.name
-        assert run("simulate-lwr", "demos", TASK, "-o", os.path.join(d, "demos"))[0] == 0
-        assert run("dmp-fit", os.path.join(d, "demos", "dataset.json"), "-o", os.path.join(d, "dmps.json"), "-q")[0] == 0
-        cls.dmps = os.path.join(d, "dmps.json")
+        cls.dmps = paper_dmps(d)
         cls.m1 = os.path.join(d, "m1.json")
         cls.m3 = os.path.join(d, "m3.json")
         code, _, cls.init_report = run("metric-init", cls.dmps, "-o", cls.m1)
@@ -66,7 +55,7 @@ class Paper(ToolTest):
         self.assertEqual(header, ["t", "y"])
         self.assertEqual(len(rows), 501)
         self.assertEqual(rows[-1][0], 5.0)
-        err_early = math.sqrt(sum((y - truth(t, 6, 2.5)) ** 2 for t, y in rows if t <= 3) / 301)
+        err_early = math.sqrt(sum((y - paper_truth(t, 6, 2.5)) ** 2 for t, y in rows if t <= 3) / 301)
         self.assertLess(err_early, 0.1)
 
     def test_local_linear_fallback_is_said(self):
@@ -158,7 +147,7 @@ class Paper(ToolTest):
         self.assertTrue(all(p["ridge"] >= 0 for p in doc["pieces"]))
         self.assertEqual(doc["record"]["kernel"], "local-quadratic")
         header, rows = table(ok("blend", self.dmps, "--metric", m, "--query", "6,2.5", "-q"))
-        errors = [abs(r[1] - truth(r[0], 6, 2.5)) for r in rows if r[0] > 3.2]
+        errors = [abs(r[1] - paper_truth(r[0], 6, 2.5)) for r in rows if r[0] > 3.2]
         self.assertLess(max(errors), 0.01)
         # --ridge needs a kernel that takes one.
         code, _, err = run("metric-init", self.dmps, "--kernel", "gaussian", "--ridge", "1", "-o", self.path("g.json"))

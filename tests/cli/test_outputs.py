@@ -17,9 +17,8 @@ import time
 import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
-from common import BIN, SOURCE, ToolTest, run  # noqa: E402
+from common import BIN, run, SOURCE, TASK, ToolTest  # noqa: E402
 
-TASK = os.path.join(SOURCE, "data", "tasks", "paper-synthetic.yaml")
 FIXTURE = None
 
 

@@ -10,10 +10,9 @@ import tempfile
 import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
-from common import SOURCE, ToolTest, run  # noqa: E402
+from common import run, SOURCE, TASK, ToolTest  # noqa: E402
 
 PLOT = os.path.join(SOURCE, "scripts", "plot")
-TASK = os.path.join(SOURCE, "data", "tasks", "paper-synthetic.yaml")
 MAGIC = {".png": b"\x89PNG\r\n\x1a\n", ".pdf": b"%PDF-", ".svg": b"<?xml"}
 
 

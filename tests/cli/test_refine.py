@@ -12,9 +12,8 @@ import tempfile
 import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
-from common import BIN, SOURCE, ToolTest, run  # noqa: E402
+from common import BIN, paper_dmps, run, SOURCE, TASK, ToolTest  # noqa: E402
 
-TASK = os.path.join(SOURCE, "data", "tasks", "paper-synthetic.yaml")
 PREVIOUS = "previous result\n"
 # Under the sanitizers (scripts/test's second pass) the ten-piece segmentations take
 # 90 s of its 7 minutes; the unit tests run the same library code there
@@ -28,9 +27,7 @@ class Refine(ToolTest):
     def setUpClass(cls):
         cls._shared = tempfile.TemporaryDirectory(prefix="tsm-refine-")
         d = cls._shared.name
-        assert run("simulate-lwr", "demos", TASK, "-o", os.path.join(d, "demos"))[0] == 0
-        cls.dmps = os.path.join(d, "dmps.json")
-        assert run("dmp-fit", os.path.join(d, "demos", "dataset.json"), "-o", cls.dmps, "-q")[0] == 0
+        cls.dmps = paper_dmps(d)
         cls.m3 = os.path.join(d, "m3.json")
         # The scaling's matrices: the ones refinement refines (see test_chosen_standardized_pieces_are_kept).
         assert run("metric-init", cls.dmps, "-o", cls.m3, "--times", "1,2.5,4", "--matrix", "mds", "-q")[0] == 0

@@ -14,9 +14,8 @@ import tempfile
 import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
-from common import SOURCE, ToolTest, run  # noqa: E402
+from common import run, SOURCE, TASK, ToolTest  # noqa: E402
 
-TASK = os.path.join(SOURCE, "data", "tasks", "paper-synthetic.yaml")
 
 
 def rows_of(path):

@@ -10,19 +10,10 @@ import sys
 import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
-from common import LASA, SOURCE, ToolTest, ok, run  # noqa: E402
-
-TASK = os.path.join(SOURCE, "data", "tasks", "paper-synthetic.yaml")
+from common import LASA, ok, paper_truth, run, SOURCE, table, TASK, ToolTest  # noqa: E402
 
 
-def read_csv(text):
-    rows = list(csv.reader(io.StringIO(text)))
-    return rows[0], [[float(x) for x in r] for r in rows[1:]]
 
-
-def paper(t, h, v):
-    y = h * math.exp(-(t - 1) ** 2 / 1.2)
-    return y + 0.1 * h * v * (t - 3) if t > 3 else y
 
 
 class PaperPipeline(ToolTest):
@@ -41,20 +32,20 @@ class PaperPipeline(ToolTest):
         self.assertEqual(queries, sorted((h, v) for h in (3, 5, 7, 9, 11) for v in (1, 2, 3)))
         for d in m["demos"]:
             with open(self.path("demos/" + d["trajectory"])) as f:
-                header, rows = read_csv(f.read())
+                header, rows = table(f.read())
             self.assertEqual(header, ["t", "y"])
             self.assertEqual(len(rows), 501)
             for t, y in rows[::50]:
-                self.assertAlmostEqual(y, paper(t, *d["query"]), places=12)
+                self.assertAlmostEqual(y, paper_truth(t, *d["query"]), places=12)
 
     def test_truth_for_any_query(self):
         code, out, err = run("simulate-lwr", "truth", TASK, "--query", "6,2.5")
         self.assertEqual(code, 0, err)
-        header, rows = read_csv(out)
+        header, rows = table(out)
         self.assertEqual(header, ["t", "y"])
         self.assertEqual(rows[-1][0], 5.0)
         for t, y in rows:
-            self.assertAlmostEqual(y, paper(t, 6, 2.5), places=12)
+            self.assertAlmostEqual(y, paper_truth(t, 6, 2.5), places=12)
 
     def test_run_scores_against_the_truth(self):
         code, out, err = run("simulate-lwr", "truth", TASK, "--query", "6,2.5", "-o", self.path("truth.csv"))
@@ -91,9 +82,9 @@ class PaperPipeline(ToolTest):
         for ident in ("h3-v1", "h11-v3"):
             code, out, err = run("dmp-rollout", dmps, "--demo", ident)
             self.assertEqual(code, 0, err)
-            header, rows = read_csv(out)
+            header, rows = table(out)
             with open(self.path(f"demos/{ident}.csv")) as f:
-                _, demo = read_csv(f.read())
+                _, demo = table(f.read())
             self.assertEqual([r[0] for r in rows], [r[0] for r in demo])
             rmse = math.sqrt(sum((a[1] - b[1]) ** 2 for a, b in zip(rows, demo)) / len(rows))
             self.assertAlmostEqual(rmse, stored[ident], delta=1e-12)
@@ -106,7 +97,7 @@ class PaperPipeline(ToolTest):
         code, out, err = run("dmp-rollout", dmps, "--demo", "h5-v2", "--dt", "0.3", "--duration", "2.5",
                              "--goal", "4", "--start", "1")
         self.assertEqual(code, 0, err)
-        _, rows = read_csv(out)
+        _, rows = table(out)
         self.assertEqual(rows[0], [0.0, 1.0])
         self.assertEqual(rows[-1][0], 2.5)
         self.assertAlmostEqual(rows[-2][0], 2.4)
@@ -191,7 +182,7 @@ class Robot(ToolTest):
         self.assertTrue(report["success"])
         self.assertLess(report["measures"]["final_error"], 1e-5)
         with open(self.path("q.csv")) as f:
-            header, rows = read_csv(f.read())
+            header, rows = table(f.read())
         self.assertEqual(header, ["t", "q1", "q2", "q3", "q4", "q5", "q6", "q7"])
         self.assertEqual(len(rows), 301)
         self.write("bad.csv", "t,a,b\n0,1,2\n1,2,3\n")
@@ -211,10 +202,10 @@ class Lasa(ToolTest):
         self.assertEqual(code, 0, err)
         code, out, err = run("dmp-rollout", dmps, "--demo", "demo3")
         self.assertEqual(code, 0, err)
-        header, rows = read_csv(out)
+        header, rows = table(out)
         self.assertEqual(header, ["t", "x", "y"])
         with open(os.path.join(LASA, "Angle", "demo3.csv")) as f:
-            _, demo = read_csv(f.read())
+            _, demo = table(f.read())
         self.assertEqual([r[0] for r in rows], [r[0] for r in demo])
         diag = math.hypot(*(max(r[c] for r in demo) - min(r[c] for r in demo) for c in (1, 2)))
         err2 = sum((a[1] - b[1]) ** 2 + (a[2] - b[2]) ** 2 for a, b in zip(rows, demo)) / (2 * len(rows))

@@ -16,9 +16,7 @@ class ConstantTask : public tsm::SimulatedTask {
  public:
   double c = 1;
   std::vector<double> grid{0, 1};
-  std::string type() const override { return "test-constant"; }
-  std::vector<std::string> query_names() const override { return {"q"}; }
-  std::vector<std::string> dof_names() const override { return {"y"}; }
+  ConstantTask() : tsm::SimulatedTask({"test-constant", {"q"}, {"y"}}, 1.0) {}
   std::vector<tsm::GeneratedDemo> demonstrations(std::uint64_t) const override {
     std::vector<tsm::GeneratedDemo> out;
     for (double q : grid) out.push_back(demonstration_at(Eigen::VectorXd::Constant(1, q)));

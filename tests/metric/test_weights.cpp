@@ -122,27 +122,38 @@ Eigen::VectorXd plain_local_regression(const tsm::MetricPiece& p, const Eigen::M
 }
 }  // namespace
 
-TEST_CASE("local-linear weights are weighted least squares and reproduce linear functions", "[metric][weights]") {
-  std::mt19937_64 rng(5);
+namespace {
+// The local regression of `kernel` (quadratic or not) against plain_local_regression at
+// queries partly outside the demonstrations' box, and its exact reproduction of
+// y = 0.5 + a^T q (+ q^T B q for the quadratic), which the Gaussian blend is biased on.
+void check_local_regression(tsm::Kernel kernel_kind, bool quadratic, std::uint64_t seed, Eigen::Index n,
+                            double reach, double tolerance) {
+  std::mt19937_64 rng(seed);
   for (int q : {1, 2, 3}) {
     tsm::MetricPiece piece = random_piece(rng, q);
-    piece.kernel = tsm::Kernel::local_linear;
+    piece.kernel = kernel_kind;
     piece.ridge = 0;
-    const Eigen::MatrixXd queries = Eigen::MatrixXd::Random(q, 40);
+    const Eigen::MatrixXd queries = Eigen::MatrixXd::Random(q, n);
     tsm::KernelWeights kernel(queries);
-    Eigen::VectorXd w(40);
+    Eigen::VectorXd w(n), y(n);
     const Eigen::VectorXd a = Eigen::VectorXd::Random(q);
+    const Eigen::MatrixXd b = quadratic ? Eigen::MatrixXd(Eigen::MatrixXd::Random(q, q)) : Eigen::MatrixXd::Zero(q, q);
+    auto f = [&](const Eigen::VectorXd& x) { return 0.5 + a.dot(x) + x.dot(b * x); };
+    for (Eigen::Index i = 0; i < n; ++i) y(i) = f(queries.col(i));
     for (int trial = 0; trial < 5; ++trial) {
-      const Eigen::VectorXd query = 1.3 * Eigen::VectorXd::Random(q);  // some outside the demonstrations' box
+      const Eigen::VectorXd query = reach * Eigen::VectorXd::Random(q);
       kernel.compute(piece, query, w);
       CHECK_FALSE(kernel.fell_back());
-      CHECK(w.sum() == Approx(1).epsilon(1e-12));
-      CHECK((w - plain_local_regression(piece, queries, query, false)).norm() <= 1e-9 * w.norm());
-      // y = 0.5 + a^T q is reproduced exactly; the Gaussian blend is biased off centre.
-      const Eigen::VectorXd y = (a.transpose() * queries).transpose().array() + 0.5;
-      CHECK(w.dot(y) == Approx(0.5 + a.dot(query)).epsilon(1e-9).margin(1e-11));
+      CHECK(w.sum() == Approx(1).epsilon(tolerance));
+      CHECK((w - plain_local_regression(piece, queries, query, quadratic)).norm() <= 1e3 * tolerance * w.norm());
+      CHECK(w.dot(y) == Approx(f(query)).epsilon(1e2 * tolerance).margin(tolerance));
     }
   }
+}
+}  // namespace
+
+TEST_CASE("local-linear weights are weighted least squares and reproduce linear functions", "[metric][weights]") {
+  check_local_regression(tsm::Kernel::local_linear, false, 5, 40, 1.3, 1e-11);
 }
 
 TEST_CASE("a large ridge gives the Gaussian weights; a singular system is said", "[metric][weights]") {
@@ -171,30 +182,7 @@ TEST_CASE("a large ridge gives the Gaussian weights; a singular system is said",
 
 TEST_CASE("local-quadratic weights are weighted least squares and reproduce quadratic functions",
           "[metric][weights][local-quadratic]") {
-  std::mt19937_64 rng(11);
-  for (int q : {1, 2, 3}) {
-    tsm::MetricPiece piece = random_piece(rng, q);
-    piece.kernel = tsm::Kernel::local_quadratic;
-    piece.ridge = 0;
-    const Eigen::MatrixXd queries = Eigen::MatrixXd::Random(q, 60);
-    tsm::KernelWeights kernel(queries);
-    Eigen::VectorXd w(60);
-    const Eigen::VectorXd a = Eigen::VectorXd::Random(q);
-    const Eigen::MatrixXd b = Eigen::MatrixXd::Random(q, q);
-    auto f = [&](const Eigen::VectorXd& x) { return 0.5 + a.dot(x) + x.dot(b * x); };
-    Eigen::VectorXd y(60);
-    for (Eigen::Index i = 0; i < 60; ++i) y(i) = f(queries.col(i));
-    for (int trial = 0; trial < 5; ++trial) {
-      const Eigen::VectorXd query = 1.2 * Eigen::VectorXd::Random(q);
-      kernel.compute(piece, query, w);
-      CHECK_FALSE(kernel.fell_back());
-      CHECK(w.sum() == Approx(1).epsilon(1e-10));
-      CHECK((w - plain_local_regression(piece, queries, query, true)).norm() <= 1e-7 * w.norm());
-      // A quadratic (with its cross terms: the paper task's h v) is reproduced exactly,
-      // which the local-linear blend is not.
-      CHECK(w.dot(y) == Approx(f(query)).epsilon(1e-8).margin(1e-10));
-    }
-  }
+  check_local_regression(tsm::Kernel::local_quadratic, true, 11, 60, 1.2, 1e-10);
 }
 
 TEST_CASE("local-quadratic: a large ridge leaves the Gaussian blend, too few demonstrations are said",

@@ -28,8 +28,7 @@ std::string rounded(double value) {  // four significant digits, for messages
 
 Dataset load_dataset(const std::string& manifest_path) {
   const Document doc = load_document(manifest_path);
-  const Node root = Node::root(doc);
-  require_format(root, "tsm-dataset", 1);
+  const Node root = format_root(doc, "tsm-dataset", 1);
   require_known_fields(root, {"format", "version", "query_names", "demos"}, "a dataset manifest");
 
   Dataset out;

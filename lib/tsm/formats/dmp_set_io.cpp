@@ -78,8 +78,7 @@ Json dmp_set_to_json(const DmpSet& set) {
 }
 
 DmpSet dmp_set_from_document(const Document& doc) {
-  const Node root = Node::root(doc);
-  require_format(root, "tsm-dmps", 1);
+  const Node root = format_root(doc, "tsm-dmps", 1);
   DmpSet set;
   const Node formulation = root.at("formulation");
   const Node name = formulation.at("name");

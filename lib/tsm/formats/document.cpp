@@ -721,6 +721,12 @@ void require_known_fields(const Node& node, const std::vector<std::string>& know
   }
 }
 
+Node format_root(const Document& doc, const std::string& format, std::int64_t newest_version) {
+  const Node root = Node::root(doc);
+  require_format(root, format, newest_version);
+  return root;
+}
+
 void require_format(const Node& root, const std::string& format, std::int64_t newest_version) {
   if (!root.is_object()) root.fail("expected a mapping with `format: " + format + "`");
   const std::string found = root.at("format").string();

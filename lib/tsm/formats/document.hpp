@@ -87,6 +87,8 @@ class Node {
 // Checks `format` and `version` of a document: an unknown format or a newer version
 // is refused with a clear message.
 void require_format(const Node& root, const std::string& format, std::int64_t newest_version);
+// The root of `doc` after require_format.
+Node format_root(const Document& doc, const std::string& format, std::int64_t newest_version);
 
 // Every key of the mapping `node` is one of `known`. Otherwise the error stands at
 // the unknown key's line, says what the mapping is (`what`, e.g. "a dataset

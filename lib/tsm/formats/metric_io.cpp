@@ -280,8 +280,7 @@ Json metric_to_json(const RecordedMetric& metric) {
 // Long by design: the metric file's fields in their order, each read with its check and
 // the line of the field in its message.
 RecordedMetric metric_from_document(const Document& doc) {
-  const Node root = Node::root(doc);
-  require_format(root, "tsm-metric", 1);
+  const Node root = format_root(doc, "tsm-metric", 1);
   RecordedMetric metric;
   const Node names = root.at("query_names");
   metric.query_names = names.strings();

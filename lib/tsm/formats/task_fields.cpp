@@ -23,7 +23,9 @@ double positive_number(const Node& node) {
   return v;
 }
 
-void read_timing(const Node& root, double& duration, double& sampling_step, double shortest, const std::string& why) {
+void read_timing(const Node& root, SimulatedTask& task, double shortest, const std::string& why) {
+  double& duration = task.duration;
+  double& sampling_step = task.sampling_step;
   if (root.has("duration")) {
     duration = positive_number(root.at("duration"));
     if (duration <= shortest) root.at("duration").fail("expected more than " + format_number(shortest) + " s" + why);
@@ -31,6 +33,16 @@ void read_timing(const Node& root, double& duration, double& sampling_step, doub
   if (root.has("sampling_step")) sampling_step = positive_number(root.at("sampling_step"));
   if (duration / sampling_step > 1e7)
     root.at(root.has("sampling_step") ? "sampling_step" : "duration").fail("expected at most 1e7 steps");
+}
+
+void read_grid(const Node& root, const SimulatedTask& task, const std::vector<std::vector<double>*>& values,
+               bool positive_only) {
+  if (!root.has("grid")) return;
+  const Node grid = root.at("grid");
+  const std::vector<std::string>& names = task.query_names();
+  require_known_fields(grid, names, "task " + task.type() + "'s grid");
+  for (std::size_t k = 0; k < names.size() && k < values.size(); ++k)
+    *values[k] = grid_values(grid.at(names[k]), positive_only);
 }
 
 }  // namespace tsm

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "tsm/formats/document.hpp"
+#include "tsm/sim/task.hpp"
 
 namespace tsm {
 
@@ -13,7 +14,10 @@ std::vector<double> grid_values(const Node& node, bool positive_only = false);
 double positive_number(const Node& node);
 // A task's `duration` and `sampling_step` (seconds, each kept as it is when absent):
 // positive, the duration above `shortest` (`why` says why), at most 1e7 steps.
-void read_timing(const Node& root, double& duration, double& sampling_step, double shortest = 0,
-                 const std::string& why = "");
+void read_timing(const Node& root, SimulatedTask& task, double shortest = 0, const std::string& why = "");
+// A task's optional `grid`: a mapping whose keys are the task's query names in order,
+// each a grid_values list, read into `values` (one per query name).
+void read_grid(const Node& root, const SimulatedTask& task, const std::vector<std::vector<double>*>& values,
+               bool positive_only = false);
 
 }  // namespace tsm

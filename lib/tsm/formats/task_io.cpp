@@ -20,13 +20,8 @@ std::unique_ptr<SimulatedTask> read_paper_synthetic(const Node& root) {
   auto made = std::make_unique<PaperSyntheticTask>();
   PaperSyntheticTask& task = *made;
   require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "grid"}, "task paper-synthetic");
-  read_timing(root, task.duration, task.sampling_step);
-  if (root.has("grid")) {
-    const Node grid = root.at("grid");
-    require_known_fields(grid, {"h", "v"}, "task paper-synthetic's grid");
-    task.h_grid = grid_values(grid.at("h"));
-    task.v_grid = grid_values(grid.at("v"));
-  }
+  read_timing(root, task);
+  read_grid(root, task, {&task.h_grid, &task.v_grid});
   return made;
 }
 
@@ -34,15 +29,9 @@ std::unique_ptr<SimulatedTask> read_reach(const Node& root) {
   auto made = std::make_unique<ReachTask>();
   ReachTask& task = *made;
   require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "tolerance", "grid"}, "task reach");
-  read_timing(root, task.duration, task.sampling_step);
+  read_timing(root, task);
   if (root.has("tolerance")) task.tolerance = positive_number(root.at("tolerance"));
-  if (root.has("grid")) {
-    const Node grid = root.at("grid");
-    require_known_fields(grid, {"x", "y", "z"}, "task reach's grid");
-    task.x_grid = grid_values(grid.at("x"));
-    task.y_grid = grid_values(grid.at("y"));
-    task.z_grid = grid_values(grid.at("z"));
-  }
+  read_grid(root, task, {&task.x_grid, &task.y_grid, &task.z_grid});
   return made;
 }
 
@@ -50,17 +39,12 @@ std::unique_ptr<SimulatedTask> read_obstacle_reach(const Node& root) {
   auto made = std::make_unique<ObstacleReachTask>();
   ObstacleReachTask& task = *made;
   require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "noise", "grid"}, "task obstacle-reach");
-  read_timing(root, task.duration, task.sampling_step, 3.5, ": the reach starts at t = 3");
+  read_timing(root, task, 3.5, ": the reach starts at t = 3");
   if (root.has("noise")) {
     task.noise = root.at("noise").number();
     if (task.noise < 0) root.at("noise").fail("expected a standard deviation >= 0 (m)");
   }
-  if (root.has("grid")) {
-    const Node grid = root.at("grid");
-    require_known_fields(grid, {"h", "v"}, "task obstacle-reach's grid");
-    task.h_grid = grid_values(grid.at("h"), true);
-    task.v_grid = grid_values(grid.at("v"), true);
-  }
+  read_grid(root, task, {&task.h_grid, &task.v_grid}, true);
   return made;
 }
 
@@ -69,7 +53,7 @@ std::unique_ptr<SimulatedTask> read_pour(const Node& root) {
   PourTask& task = *made;
   require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "cup_radius", "cup_height", "fill",
                               "target_radius", "target_height", "amount", "grid"}, "task pour");
-  read_timing(root, task.duration, task.sampling_step, 3, " (approach 2 s, then the pour)");
+  read_timing(root, task, 3, " (approach 2 s, then the pour)");
   if (root.has("cup_radius")) task.cup_radius = positive_number(root.at("cup_radius"));
   if (root.has("cup_height")) task.cup_height = positive_number(root.at("cup_height"));
   if (root.has("fill")) task.fill = positive_number(root.at("fill"));
@@ -80,12 +64,7 @@ std::unique_ptr<SimulatedTask> read_pour(const Node& root) {
     task.amount = positive_number(root.at("amount"));
     if (task.amount > 1) root.at("amount").fail("expected a fraction of the contents in (0, 1]");
   }
-  if (root.has("grid")) {
-    const Node grid = root.at("grid");
-    require_known_fields(grid, {"x", "y"}, "task pour's grid");
-    task.x_grid = grid_values(grid.at("x"));
-    task.y_grid = grid_values(grid.at("y"));
-  }
+  read_grid(root, task, {&task.x_grid, &task.y_grid});
   return made;
 }
 
@@ -114,8 +93,7 @@ void register_task_type(const TaskType& type) {
 }
 
 std::unique_ptr<SimulatedTask> task_from_document(const Document& doc) {
-  const Node root = Node::root(doc);
-  require_format(root, "tsm-task", 1);
+  const Node root = format_root(doc, "tsm-task", 1);
   const Node type = root.at("task");
   const std::string name = type.string();
   std::string known;

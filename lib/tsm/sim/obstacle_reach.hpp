@@ -31,8 +31,7 @@ double segment_box_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, 
 
 class ObstacleReachTask : public SimulatedTask {
  public:
-  double duration = 5.0;
-  double sampling_step = 0.01;
+  ObstacleReachTask() : SimulatedTask({"obstacle-reach", {"h", "v"}, {"x", "y", "z"}}, 5.0) {}
   double noise = 0.0;          // m: standard deviation of the demonstrations' perturbation
   double x_start = 0.35, x_end = 0.70, z0 = 0.35, lift = 0.25;
   double box_x = 0.55, box_depth = 0.06, box_width = 0.30;
@@ -40,9 +39,6 @@ class ObstacleReachTask : public SimulatedTask {
 
   Box box(double h) const;
 
-  std::string type() const override { return "obstacle-reach"; }
-  std::vector<std::string> query_names() const override { return {"h", "v"}; }
-  std::vector<std::string> dof_names() const override { return {"x", "y", "z"}; }
   std::vector<GeneratedDemo> demonstrations(std::uint64_t seed) const override;
   std::vector<std::pair<double, double>> query_range() const override;
   Trajectory truth(const Eigen::VectorXd& query) const override;

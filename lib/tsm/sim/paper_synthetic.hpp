@@ -14,15 +14,10 @@ namespace tsm {
 
 class PaperSyntheticTask : public SimulatedTask {
  public:
-  double duration = 5.0;
-  double sampling_step = 0.01;
+  PaperSyntheticTask() : SimulatedTask({"paper-synthetic", {"h", "v"}, {"y"}}, 5.0) {}
   std::vector<double> h_grid{3, 5, 7, 9, 11};
   std::vector<double> v_grid{1, 2, 3};
 
-
-  std::string type() const override { return "paper-synthetic"; }
-  std::vector<std::string> query_names() const override { return {"h", "v"}; }
-  std::vector<std::string> dof_names() const override { return {"y"}; }
   std::vector<GeneratedDemo> demonstrations(std::uint64_t seed) const override;
   // The grid's span: h in [min h, max h], v in [min v, max v] ([3, 11] x [1, 3] by default).
   std::vector<std::pair<double, double>> query_range() const override;

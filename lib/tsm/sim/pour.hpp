@@ -26,8 +26,7 @@ namespace tsm {
 
 class PourTask : public SimulatedTask {
  public:
-  double duration = 6.0;
-  double sampling_step = 0.01;
+  PourTask() : SimulatedTask({"pour", {"x", "y"}, {"x", "y", "z", "tilt"}}, 6.0) {}
   double cup_radius = 0.04, cup_height = 0.10, fill = 0.05;  // the held cup, m
   double target_radius = 0.05, target_height = 0.08;         // the target cup, m
   double amount = 1.0;                                        // fraction of the contents to pour
@@ -35,10 +34,6 @@ class PourTask : public SimulatedTask {
   double max_tilt = 2.0;                                      // rad
   std::vector<double> x_grid{0.45, 0.55, 0.65}, y_grid{-0.15, 0.0, 0.15};
 
-
-  std::string type() const override { return "pour"; }
-  std::vector<std::string> query_names() const override { return {"x", "y"}; }
-  std::vector<std::string> dof_names() const override { return {"x", "y", "z", "tilt"}; }
   std::vector<GeneratedDemo> demonstrations(std::uint64_t seed) const override;
   std::vector<std::pair<double, double>> query_range() const override;
   Trajectory truth(const Eigen::VectorXd& query) const override;

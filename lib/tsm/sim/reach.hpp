@@ -13,15 +13,10 @@ namespace tsm {
 
 class ReachTask : public SimulatedTask {
  public:
-  double duration = 3.0;
-  double sampling_step = 0.01;
+  ReachTask() : SimulatedTask({"reach", {"x", "y", "z"}, {"x", "y", "z"}}, 3.0) {}
   double tolerance = 0.01;  // m
   std::vector<double> x_grid{0.45, 0.55, 0.65}, y_grid{-0.2, 0.0, 0.2}, z_grid{0.1, 0.25};
 
-
-  std::string type() const override { return "reach"; }
-  std::vector<std::string> query_names() const override { return {"x", "y", "z"}; }
-  std::vector<std::string> dof_names() const override { return {"x", "y", "z"}; }
   std::vector<GeneratedDemo> demonstrations(std::uint64_t seed) const override;
   std::vector<std::pair<double, double>> query_range() const override;
   Trajectory truth(const Eigen::VectorXd& query) const override;

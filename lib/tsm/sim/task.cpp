@@ -11,7 +11,7 @@
 namespace tsm {
 
 GeneratedDemo SimulatedTask::demonstration_at(const Eigen::VectorXd& query) const {
-  const std::vector<std::string> names = query_names();
+  const std::vector<std::string>& names = query_names();
   GeneratedDemo demo;
   for (std::size_t i = 0; i < names.size(); ++i)
     demo.entry.id += (i ? "-" : "") + names[i] + format_number(query(static_cast<Eigen::Index>(i)));

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -23,12 +24,23 @@ struct GeneratedDemo {
   Trajectory trajectory;
 };
 
+// What names a task: its type (the task file's `task`), its query variables and its
+// trajectory's DOFs.
+struct TaskNames {
+  std::string type;
+  std::vector<std::string> queries, dofs;
+};
+
 class SimulatedTask {
  public:
   virtual ~SimulatedTask() = default;
-  virtual std::string type() const = 0;
-  virtual std::vector<std::string> query_names() const = 0;
-  virtual std::vector<std::string> dof_names() const = 0;
+  const std::string& type() const { return names_.type; }
+  const std::vector<std::string>& query_names() const { return names_.queries; }
+  const std::vector<std::string>& dof_names() const { return names_.dofs; }
+
+  double duration;              // s, of every demonstration
+  double sampling_step = 0.01;  // s, between the demonstrations' samples
+
   // The demonstrations of the task file's grid; `seed` drives any teaching noise.
   virtual std::vector<GeneratedDemo> demonstrations(std::uint64_t seed) const = 0;
   // The box of situations held-out test queries are drawn from: [low, high] per query variable.
@@ -46,6 +58,12 @@ class SimulatedTask {
   // The oracle's demonstration at `query`: id from the query names and values
   // ("h3-v1"), CSV file "ID.csv", trajectory truth(query).
   GeneratedDemo demonstration_at(const Eigen::VectorXd& query) const;
+
+ protected:
+  SimulatedTask(TaskNames names, double default_duration) : duration(default_duration), names_(std::move(names)) {}
+
+ private:
+  TaskNames names_;
 };
 
 // `count` queries drawn uniformly from the task's query range with std::mt19937_64
