@@ -67,11 +67,9 @@ tsm::RefineOptions refine_options(bool differentiable, const std::string& algori
 
 void save_json(const tsm::Json& json, const std::string& path) { tsm::write_output_file(path, tsm::to_json_text(json)); }
 
-}  // namespace
-
-PYBIND11_MODULE(tsm, m) {
-  m.doc() = "tsm: learning from demonstration by learned task-specific metrics (Hangl, Ugur, Piater)";
-  m.attr("__version__") = TSM_VERSION;
+// The library's errors as Python exceptions: InputError and UsageError are ValueErrors,
+// RunError a RuntimeError.
+void bind_errors(py::module_& m) {
   static py::exception<tsm::InputError> input_error(m, "InputError", PyExc_ValueError);
   static py::exception<tsm::UsageError> usage_error(m, "UsageError", PyExc_ValueError);
   static py::exception<tsm::RunError> run_error(m, "RunError", PyExc_RuntimeError);
@@ -86,7 +84,10 @@ PYBIND11_MODULE(tsm, m) {
       run_error(e.what());
     }
   });
+}
 
+// Trajectories and datasets: the CSV and the manifest.
+void bind_data(py::module_& m) {
   py::class_<tsm::Trajectory>(m, "Trajectory", "samples: t (seconds), y (samples x DOFs), the DOF names")
       .def(py::init<>())
       .def_readwrite("dof_names", &tsm::Trajectory::dof_names)
@@ -110,7 +111,10 @@ PYBIND11_MODULE(tsm, m) {
       .def_readwrite("dof_names", &tsm::Dataset::dof_names)
       .def_readwrite("demos", &tsm::Dataset::demos);
   m.def("load_dataset", &tsm::load_dataset, "path"_a, "a dataset manifest and every trajectory it names");
+}
 
+// DMPs: dmp-fit and dmp-rollout, the DMP set file.
+void bind_dmps(py::module_& m) {
   py::class_<tsm::Dmp>(m, "Dmp")
       .def_readonly("id", &tsm::Dmp::id)
       .def_readonly("query", &tsm::Dmp::query)
@@ -150,7 +154,10 @@ PYBIND11_MODULE(tsm, m) {
       },
       "dmps"_a, "id"_a, py::kw_only(), "dt"_a = py::none(), "duration"_a = py::none(), "start"_a = py::none(),
       "goal"_a = py::none(), "dmp-rollout: one DMP integrated, optionally with a new step, duration, start or goal");
+}
 
+// Metrics and their files.
+void bind_metrics(py::module_& m) {
   py::class_<tsm::MetricPiece>(m, "MetricPiece")
       .def_readwrite("t_begin", &tsm::MetricPiece::t_begin)
       .def_readwrite("t_end", &tsm::MetricPiece::t_end)
@@ -172,7 +179,10 @@ PYBIND11_MODULE(tsm, m) {
   m.def(
       "save_metric", [](const tsm::RecordedMetric& x, const std::string& path) { save_json(tsm::metric_to_json(x), path); },
       "metric"_a, "path"_a);
+}
 
+// metric-init, metric-refine and segment.
+void bind_learning(py::module_& m) {
   m.def(
       "metric_init",
       [](const tsm::DmpSet& set, std::optional<int> pieces, const std::vector<double>& times, const std::string& split,
@@ -212,6 +222,10 @@ PYBIND11_MODULE(tsm, m) {
       "dmps"_a, "metric"_a, py::kw_only(), "threshold"_a = py::none(), "widest_gap"_a = false,
       "heldout_merge"_a = false, "relearn"_a = true, "boundary_search"_a = true,
       "segment: adjacent pieces merged into skills; the record (JSON) explains every boundary and merge");
+}
+
+// blend and the online Blender.
+void bind_blend(py::module_& m) {
   m.def(
       "blend",
       [](const tsm::DmpSet& set, const tsm::RecordedMetric& metric, const Eigen::VectorXd& query, std::optional<double> dt) {
@@ -239,7 +253,10 @@ PYBIND11_MODULE(tsm, m) {
           "t"_a, "query"_a, "the position at time t (t grows), the query as it is now")
       .def_property_readonly("weights", &tsm::Blender::weights)
       .def_property_readonly("duration", &tsm::Blender::duration);
+}
 
+// The simulated tasks (simulate-lwr).
+void bind_tasks(py::module_& m) {
   py::class_<tsm::SimulatedTask>(m, "Task", "a simulated task (simulate-lwr): demonstrations, truth, execution")
       .def_property_readonly("type", &tsm::SimulatedTask::type)
       .def_property_readonly("query_names", &tsm::SimulatedTask::query_names)
@@ -268,4 +285,18 @@ PYBIND11_MODULE(tsm, m) {
           },
           "trajectory"_a, "query"_a, "executes and scores the trajectory: the report as JSON text");
   m.def("load_task", &tsm::load_task, "path"_a, "a task file (YAML or JSON)");
+}
+
+}  // namespace
+
+PYBIND11_MODULE(tsm, m) {
+  m.doc() = "tsm: learning from demonstration by learned task-specific metrics (Hangl, Ugur, Piater)";
+  m.attr("__version__") = TSM_VERSION;
+  bind_errors(m);
+  bind_data(m);
+  bind_dmps(m);
+  bind_metrics(m);
+  bind_learning(m);
+  bind_blend(m);
+  bind_tasks(m);
 }

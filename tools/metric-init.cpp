@@ -110,6 +110,8 @@ void print_report(const tsm::DmpSet& set, const tsm::RecordedMetric& metric, con
 }
 }  // namespace
 
+// The tool's options (CLI11), then one library call per step (Kaldi's layout): its
+// length is the options'.
 int main(int argc, char** argv) {
   tsm::tool::App app("metric-init",
                       "Estimates a metric on query space from the demonstrations by classical multidimensional scaling "

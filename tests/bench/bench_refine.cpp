@@ -78,11 +78,10 @@ BENCHMARK(BM_RefineLbfgsToConvergence)->Arg(1)->Arg(3)->Unit(benchmark::kMillise
 // The paper task's demonstrations on a side x side grid of (h, v), fitted.
 tsm::DmpSet paper_grid_dmps(int side) {
   tsm::PaperSyntheticTask task;
-  task.h_grid.clear();
-  task.v_grid.clear();
+  task.grid = {{}, {}};
   for (int k = 0; k < side; ++k) {
-    task.h_grid.push_back(3 + 8.0 * k / (side - 1));
-    task.v_grid.push_back(1 + 2.0 * k / (side - 1));
+    task.grid[0].push_back(3 + 8.0 * k / (side - 1));
+    task.grid[1].push_back(1 + 2.0 * k / (side - 1));
   }
   tsm::Dataset dataset;
   dataset.query_names = task.query_names();

@@ -77,3 +77,17 @@ class ToolTest(unittest.TestCase):
     def read(self, name):
         with open(self.path(name), "rb") as f:
             return f.read()
+
+
+class PaperDmpsTest(ToolTest):
+    """Tests that share one fit of the paper task's demonstrations: cls.folder holds
+    them (paper_dmps), cls.dmps is their DMP set."""
+    @classmethod
+    def setUpClass(cls):
+        cls._shared = tempfile.TemporaryDirectory(prefix="tsm-paper-")
+        cls.folder = cls._shared.name
+        cls.dmps = paper_dmps(cls.folder)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls._shared.cleanup()

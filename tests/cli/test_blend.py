@@ -13,30 +13,22 @@ import sys
 import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
-from common import BIN, ok, paper_dmps, paper_truth, run, SOURCE, table, TASK, ToolTest  # noqa: E402
+from common import BIN, ok, PaperDmpsTest, paper_truth, run, SOURCE, table, TASK  # noqa: E402
 
 PREVIOUS = "previous result\n"
 
 
-
-
-class Paper(ToolTest):
+class Paper(PaperDmpsTest):
     @classmethod
     def setUpClass(cls):
-        import tempfile
-        cls._shared = tempfile.TemporaryDirectory(prefix="tsm-blend-")
-        d = cls._shared.name
-        cls.dmps = paper_dmps(d)
+        super().setUpClass()
+        d = cls.folder
         cls.m1 = os.path.join(d, "m1.json")
         cls.m3 = os.path.join(d, "m3.json")
         code, _, cls.init_report = run("metric-init", cls.dmps, "-o", cls.m1)
         assert code == 0, cls.init_report
         code, _, cls.init3_report = run("metric-init", cls.dmps, "-o", cls.m3, "--times", "1,2.5,4")
         assert code == 0, cls.init3_report
-
-    @classmethod
-    def tearDownClass(cls):
-        cls._shared.cleanup()
 
     def test_metric_init_report_and_file(self):
         self.assertIn("fit residual", self.init_report)
@@ -66,7 +58,7 @@ class Paper(ToolTest):
         m["pieces"][0]["kernel"] = "local-linear"
         m["pieces"][0]["ridge"] = 0  # with a ridge the slopes are determined (shrunk to 0)
         m["pieces"][0]["alpha"] = 1e6
-        narrow = os.path.join(self._shared.name, "narrow.json")
+        narrow = os.path.join(self.folder, "narrow.json")
         with open(narrow, "w") as f:
             json.dump(m, f)
         code, out, err = run("blend", self.dmps, "--metric", narrow, "--query", "6.1,1.5", "-q")

@@ -8,11 +8,10 @@ import os
 import stat
 import subprocess
 import sys
-import tempfile
 import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
-from common import BIN, paper_dmps, run, SOURCE, TASK, ToolTest  # noqa: E402
+from common import BIN, PaperDmpsTest, run, SOURCE, TASK  # noqa: E402
 
 PREVIOUS = "previous result\n"
 # Under the sanitizers (scripts/test's second pass) the ten-piece segmentations take
@@ -22,19 +21,13 @@ SANITIZED = os.environ.get("TSM_SANITIZED") == "1"
 HEAVY = "a ten-piece segmentation: under the sanitizers the unit tests run its code (tests/segment)"
 
 
-class Refine(ToolTest):
+class Refine(PaperDmpsTest):
     @classmethod
     def setUpClass(cls):
-        cls._shared = tempfile.TemporaryDirectory(prefix="tsm-refine-")
-        d = cls._shared.name
-        cls.dmps = paper_dmps(d)
-        cls.m3 = os.path.join(d, "m3.json")
+        super().setUpClass()
+        cls.m3 = os.path.join(cls.folder, "m3.json")
         # The scaling's matrices: the ones refinement refines (see test_chosen_standardized_pieces_are_kept).
         assert run("metric-init", cls.dmps, "-o", cls.m3, "--times", "1,2.5,4", "--matrix", "mds", "-q")[0] == 0
-
-    @classmethod
-    def tearDownClass(cls):
-        cls._shared.cleanup()
 
     def refine(self, *args, env=None):
         code, out, err = run("metric-refine", self.dmps, "--metric", self.m3, *args, env=env)

@@ -15,14 +15,7 @@ namespace {
 class ConstantTask : public tsm::SimulatedTask {
  public:
   double c = 1;
-  std::vector<double> grid{0, 1};
-  ConstantTask() : tsm::SimulatedTask({"test-constant", {"q"}, {"y"}}, 1.0) {}
-  std::vector<tsm::GeneratedDemo> demonstrations(std::uint64_t) const override {
-    std::vector<tsm::GeneratedDemo> out;
-    for (double q : grid) out.push_back(demonstration_at(Eigen::VectorXd::Constant(1, q)));
-    return out;
-  }
-  std::vector<std::pair<double, double>> query_range() const override { return {tsm::span(grid)}; }
+  ConstantTask() : tsm::SimulatedTask({"test-constant", {"q"}, {"y"}}, 1.0, {{0, 1}}) {}
   tsm::Trajectory truth(const Eigen::VectorXd& query) const override {
     tsm::Trajectory t;
     t.dof_names = {"y"};
@@ -40,7 +33,7 @@ std::unique_ptr<tsm::SimulatedTask> read_constant(const tsm::Node& root) {
   auto task = std::make_unique<ConstantTask>();
   tsm::require_known_fields(root, {"format", "version", "task", "c", "grid"}, "task test-constant");
   if (root.has("c")) task->c = tsm::positive_number(root.at("c"));
-  if (root.has("grid")) task->grid = tsm::grid_values(root.at("grid"));
+  if (root.has("grid")) task->grid = {tsm::grid_values(root.at("grid"))};
   return task;
 }
 }  // namespace

@@ -14,6 +14,9 @@ TEST_CASE("the shipped paper-synthetic task has the paper's 15 demonstrations", 
   const auto demos = task->demonstrations(1);
   REQUIRE(demos.size() == 15);
   CHECK(demos.front().entry.id == "h3-v1");
+  CHECK(demos[1].entry.id == "h3-v2");  // the grid's first variable outermost
+  CHECK(demos[3].entry.id == "h5-v1");
+  CHECK(task->query_range() == std::vector<std::pair<double, double>>{{3, 11}, {1, 3}});
   CHECK(demos.back().entry.id == "h11-v3");
   for (const auto& d : demos) {
     const double h = d.entry.query(0), v = d.entry.query(1);

@@ -35,14 +35,13 @@ void read_timing(const Node& root, SimulatedTask& task, double shortest, const s
     root.at(root.has("sampling_step") ? "sampling_step" : "duration").fail("expected at most 1e7 steps");
 }
 
-void read_grid(const Node& root, const SimulatedTask& task, const std::vector<std::vector<double>*>& values,
-               bool positive_only) {
+void read_grid(const Node& root, SimulatedTask& task, bool positive_only) {
   if (!root.has("grid")) return;
   const Node grid = root.at("grid");
   const std::vector<std::string>& names = task.query_names();
   require_known_fields(grid, names, "task " + task.type() + "'s grid");
-  for (std::size_t k = 0; k < names.size() && k < values.size(); ++k)
-    *values[k] = grid_values(grid.at(names[k]), positive_only);
+  task.grid.clear();
+  for (const std::string& name : names) task.grid.push_back(grid_values(grid.at(name), positive_only));
 }
 
 }  // namespace tsm

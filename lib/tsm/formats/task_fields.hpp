@@ -15,9 +15,8 @@ double positive_number(const Node& node);
 // A task's `duration` and `sampling_step` (seconds, each kept as it is when absent):
 // positive, the duration above `shortest` (`why` says why), at most 1e7 steps.
 void read_timing(const Node& root, SimulatedTask& task, double shortest = 0, const std::string& why = "");
-// A task's optional `grid`: a mapping whose keys are the task's query names in order,
-// each a grid_values list, read into `values` (one per query name).
-void read_grid(const Node& root, const SimulatedTask& task, const std::vector<std::vector<double>*>& values,
-               bool positive_only = false);
+// A task's optional `grid`: a mapping whose keys are the task's query names, each a
+// grid_values list, read into task.grid.
+void read_grid(const Node& root, SimulatedTask& task, bool positive_only = false);
 
 }  // namespace tsm

@@ -16,56 +16,55 @@ namespace tsm {
 
 namespace {
 
+// A task of type T: the fields every task has (timing and grid) and T's own, `own`
+// reading those; `shortest` and `why` as read_timing's, `positive_grid` as read_grid's.
+template <class T, class Own>
+std::unique_ptr<SimulatedTask> read_task(const Node& root, std::vector<std::string> fields, Own own,
+                                         double shortest = 0, const std::string& why = "", bool positive_grid = false) {
+  auto task = std::make_unique<T>();
+  fields.insert(fields.begin(), {"format", "version", "task", "duration", "sampling_step"});
+  fields.push_back("grid");
+  require_known_fields(root, fields, "task " + task->type());
+  read_timing(root, *task, shortest, why);
+  own(*task);
+  read_grid(root, *task, positive_grid);
+  return task;
+}
+
 std::unique_ptr<SimulatedTask> read_paper_synthetic(const Node& root) {
-  auto made = std::make_unique<PaperSyntheticTask>();
-  PaperSyntheticTask& task = *made;
-  require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "grid"}, "task paper-synthetic");
-  read_timing(root, task);
-  read_grid(root, task, {&task.h_grid, &task.v_grid});
-  return made;
+  return read_task<PaperSyntheticTask>(root, {}, [](PaperSyntheticTask&) {});
 }
 
 std::unique_ptr<SimulatedTask> read_reach(const Node& root) {
-  auto made = std::make_unique<ReachTask>();
-  ReachTask& task = *made;
-  require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "tolerance", "grid"}, "task reach");
-  read_timing(root, task);
-  if (root.has("tolerance")) task.tolerance = positive_number(root.at("tolerance"));
-  read_grid(root, task, {&task.x_grid, &task.y_grid, &task.z_grid});
-  return made;
+  return read_task<ReachTask>(root, {"tolerance"}, [&](ReachTask& task) {
+    if (root.has("tolerance")) task.tolerance = positive_number(root.at("tolerance"));
+  });
 }
 
 std::unique_ptr<SimulatedTask> read_obstacle_reach(const Node& root) {
-  auto made = std::make_unique<ObstacleReachTask>();
-  ObstacleReachTask& task = *made;
-  require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "noise", "grid"}, "task obstacle-reach");
-  read_timing(root, task, 3.5, ": the reach starts at t = 3");
-  if (root.has("noise")) {
+  auto noise = [&](ObstacleReachTask& task) {
+    if (!root.has("noise")) return;
     task.noise = root.at("noise").number();
     if (task.noise < 0) root.at("noise").fail("expected a standard deviation >= 0 (m)");
-  }
-  read_grid(root, task, {&task.h_grid, &task.v_grid}, true);
-  return made;
+  };
+  return read_task<ObstacleReachTask>(root, {"noise"}, noise, 3.5, ": the reach starts at t = 3", true);
 }
 
 std::unique_ptr<SimulatedTask> read_pour(const Node& root) {
-  auto made = std::make_unique<PourTask>();
-  PourTask& task = *made;
-  require_known_fields(root, {"format", "version", "task", "duration", "sampling_step", "cup_radius", "cup_height", "fill",
-                              "target_radius", "target_height", "amount", "grid"}, "task pour");
-  read_timing(root, task, 3, " (approach 2 s, then the pour)");
-  if (root.has("cup_radius")) task.cup_radius = positive_number(root.at("cup_radius"));
-  if (root.has("cup_height")) task.cup_height = positive_number(root.at("cup_height"));
-  if (root.has("fill")) task.fill = positive_number(root.at("fill"));
-  if (task.fill >= task.cup_height) root.at("fill").fail("expected less than cup_height");
-  if (root.has("target_radius")) task.target_radius = positive_number(root.at("target_radius"));
-  if (root.has("target_height")) task.target_height = positive_number(root.at("target_height"));
-  if (root.has("amount")) {
-    task.amount = positive_number(root.at("amount"));
-    if (task.amount > 1) root.at("amount").fail("expected a fraction of the contents in (0, 1]");
-  }
-  read_grid(root, task, {&task.x_grid, &task.y_grid});
-  return made;
+  auto cups = [&](PourTask& task) {
+    if (root.has("cup_radius")) task.cup_radius = positive_number(root.at("cup_radius"));
+    if (root.has("cup_height")) task.cup_height = positive_number(root.at("cup_height"));
+    if (root.has("fill")) task.fill = positive_number(root.at("fill"));
+    if (task.fill >= task.cup_height) root.at("fill").fail("expected less than cup_height");
+    if (root.has("target_radius")) task.target_radius = positive_number(root.at("target_radius"));
+    if (root.has("target_height")) task.target_height = positive_number(root.at("target_height"));
+    if (root.has("amount")) {
+      task.amount = positive_number(root.at("amount"));
+      if (task.amount > 1) root.at("amount").fail("expected a fraction of the contents in (0, 1]");
+    }
+  };
+  return read_task<PourTask>(root, {"cup_radius", "cup_height", "fill", "target_radius", "target_height", "amount"}, cups,
+                             3, " (approach 2 s, then the pour)");
 }
 
 }  // namespace

@@ -70,8 +70,9 @@ Eigen::VectorXd exponentiated(const std::vector<double>& costs, double h) {
 
 struct Tracker {
   SearchResult result;
+  const Objective& f;
   const SearchProgress& progress;
-  Tracker(const Objective& f, const Eigen::VectorXd& start, const SearchProgress& p) : progress(p) {
+  Tracker(const Objective& objective, const Eigen::VectorXd& start, const SearchProgress& p) : f(objective), progress(p) {
     result.best = start;
     result.best_cost = result.start_cost = f(start);
     result.evaluations = 1;
@@ -83,6 +84,17 @@ struct Tracker {
         result.best_cost = costs[k];
         result.best = points[k];
       }
+  }
+  // The costs of `points` (on `threads` threads), counted and the best kept.
+  std::vector<double> evaluate(const std::vector<Eigen::VectorXd>& points, int threads) {
+    std::vector<double> costs = evaluate_all(f, points, threads);
+    batch(points, costs);
+    return costs;
+  }
+  // The search's result once the final mean is evaluated (it is the best when it is).
+  SearchResult finish(const Eigen::VectorXd& mean) {
+    evaluate({mean}, 1);
+    return result;
   }
   void log(int iteration, const std::vector<double>& costs) {
     SearchLogRow row;
@@ -113,8 +125,7 @@ SearchResult search_power(const Objective& f, const Eigen::VectorXd& start, cons
   for (int it = 0; it < o.iterations; ++it) {
     std::vector<Eigen::VectorXd> points;
     for (int k = 0; k < o.rollouts; ++k) points.push_back(mean + o.sigma * draw(o.seed, it, k, start.size()));
-    const std::vector<double> costs = evaluate_all(f, points, o.threads);
-    tracker.batch(points, costs);
+    const std::vector<double> costs = tracker.evaluate(points, o.threads);
     for (int k = 0; k < o.rollouts; ++k) memory.emplace_back(costs[static_cast<std::size_t>(k)], points[static_cast<std::size_t>(k)]);
     // Importance sampling: the best `rollouts` of all rollouts so far (stable order on ties).
     std::stable_sort(memory.begin(), memory.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
@@ -127,9 +138,7 @@ SearchResult search_power(const Objective& f, const Eigen::VectorXd& start, cons
     mean += step;
     tracker.log(it, costs);
   }
-  const std::vector<double> final_cost = evaluate_all(f, {mean}, 1);
-  tracker.batch({mean}, final_cost);
-  return tracker.result;
+  return tracker.finish(mean);
 }
 
 SearchResult search_pi2(const Objective& f, const Eigen::VectorXd& start, const SearchOptions& o,
@@ -141,8 +150,7 @@ SearchResult search_pi2(const Objective& f, const Eigen::VectorXd& start, const 
   for (int it = 0; it < o.iterations; ++it) {
     std::vector<Eigen::VectorXd> points;
     for (int k = 0; k < o.rollouts; ++k) points.push_back(mean + sigma * draw(o.seed, it, k, start.size()));
-    const std::vector<double> costs = evaluate_all(f, points, o.threads);
-    tracker.batch(points, costs);
+    const std::vector<double> costs = tracker.evaluate(points, o.threads);
     const Eigen::VectorXd p = exponentiated(costs, o.h);
     Eigen::VectorXd next = Eigen::VectorXd::Zero(start.size());
     for (int k = 0; k < o.rollouts; ++k) next += p(k) * points[static_cast<std::size_t>(k)];
@@ -150,8 +158,7 @@ SearchResult search_pi2(const Objective& f, const Eigen::VectorXd& start, const 
     sigma *= o.decay;
     tracker.log(it, costs);
   }
-  tracker.batch({mean}, evaluate_all(f, {mean}, 1));
-  return tracker.result;
+  return tracker.finish(mean);
 }
 
 SearchResult search_pgpe(const Objective& f, const Eigen::VectorXd& start, const SearchOptions& o,
@@ -170,8 +177,7 @@ SearchResult search_pgpe(const Objective& f, const Eigen::VectorXd& start, const
       points.push_back(mu + eps.back());
       points.push_back(mu - eps.back());
     }
-    const std::vector<double> costs = evaluate_all(f, points, o.threads);
-    tracker.batch(points, costs);
+    const std::vector<double> costs = tracker.evaluate(points, o.threads);
     const double mean = std::accumulate(costs.begin(), costs.end(), 0.0) / static_cast<double>(costs.size());
     double spread = 0;
     for (double c : costs) spread = std::max(spread, std::fabs(c - mean));
@@ -189,8 +195,7 @@ SearchResult search_pgpe(const Objective& f, const Eigen::VectorXd& start, const
     }
     tracker.log(it, costs);
   }
-  tracker.batch({mu}, evaluate_all(f, {mu}, 1));
-  return tracker.result;
+  return tracker.finish(mu);
 }
 
 SearchResult search_cmaes(const Objective& f, const Eigen::VectorXd& start, const SearchOptions& o,
@@ -220,8 +225,7 @@ SearchResult search_cmaes(const Objective& f, const Eigen::VectorXd& start, cons
       ys.push_back(b * d.cwiseProduct(draw(o.seed, it, k, n)));
       points.push_back(mean + sigma * ys.back());
     }
-    const std::vector<double> costs = evaluate_all(f, points, o.threads);
-    tracker.batch(points, costs);
+    const std::vector<double> costs = tracker.evaluate(points, o.threads);
     std::vector<int> order(static_cast<std::size_t>(lambda));
     std::iota(order.begin(), order.end(), 0);
     std::stable_sort(order.begin(), order.end(), [&](int a, int z) { return costs[static_cast<std::size_t>(a)] < costs[static_cast<std::size_t>(z)]; });
@@ -247,8 +251,7 @@ SearchResult search_cmaes(const Objective& f, const Eigen::VectorXd& start, cons
     inv_sqrt_c = b * d.cwiseInverse().asDiagonal() * b.transpose();
     tracker.log(it, costs);
   }
-  tracker.batch({mean}, evaluate_all(f, {mean}, 1));
-  return tracker.result;
+  return tracker.finish(mean);
 }
 
 // Long by design: LBFGSpp's iteration with tsm's stopping tests, its recovery from a

@@ -27,10 +27,6 @@ Box ObstacleReachTask::box(double h) const {
   return {Eigen::Vector3d(box_x - box_depth / 2, -box_width / 2, -1.0), Eigen::Vector3d(box_x + box_depth / 2, box_width / 2, h)};
 }
 
-std::vector<std::pair<double, double>> ObstacleReachTask::query_range() const {
-  return {span(h_grid), span(v_grid)};
-}
-
 Trajectory ObstacleReachTask::truth(const Eigen::VectorXd& query) const {
   if (query.size() != 2)
     throw UsageError("the obstacle-reach query is (h, v): expected 2 values, got " + std::to_string(query.size()));
@@ -53,21 +49,20 @@ std::vector<GeneratedDemo> ObstacleReachTask::demonstrations(std::uint64_t seed)
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> normal(0.0, 1.0);
   const double pi = std::acos(-1.0);
-  for (double h : h_grid)
-    for (double v : v_grid) {
-      GeneratedDemo demo = demonstration_at(Eigen::Vector2d(h, v));
-      if (noise > 0) {
-        // Kinesthetic teaching: a smooth perturbation of a few sine modes, zero at both ends.
-        for (int d = 0; d < 3; ++d) {
-          const double a1 = noise * normal(rng), a2 = noise * normal(rng) / 2, a3 = noise * normal(rng) / 3;
-          for (Eigen::Index k = 0; k < demo.trajectory.samples(); ++k) {
-            const double s = demo.trajectory.t(k) / duration;
-            demo.trajectory.y(k, d) += a1 * std::sin(pi * s) + a2 * std::sin(2 * pi * s) + a3 * std::sin(3 * pi * s);
-          }
+  for (const Eigen::VectorXd& query : grid_queries()) {
+    GeneratedDemo demo = demonstration_at(query);
+    if (noise > 0) {
+      // Kinesthetic teaching: a smooth perturbation of a few sine modes, zero at both ends.
+      for (int d = 0; d < 3; ++d) {
+        const double a1 = noise * normal(rng), a2 = noise * normal(rng) / 2, a3 = noise * normal(rng) / 3;
+        for (Eigen::Index k = 0; k < demo.trajectory.samples(); ++k) {
+          const double s = demo.trajectory.t(k) / duration;
+          demo.trajectory.y(k, d) += a1 * std::sin(pi * s) + a2 * std::sin(2 * pi * s) + a3 * std::sin(3 * pi * s);
         }
       }
-      out.push_back(std::move(demo));
     }
+    out.push_back(std::move(demo));
+  }
   return out;
 }
 

@@ -31,16 +31,14 @@ double segment_box_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, 
 
 class ObstacleReachTask : public SimulatedTask {
  public:
-  ObstacleReachTask() : SimulatedTask({"obstacle-reach", {"h", "v"}, {"x", "y", "z"}}, 5.0) {}
+  ObstacleReachTask() : SimulatedTask({"obstacle-reach", {"h", "v"}, {"x", "y", "z"}}, 5.0, {{0.05, 0.10, 0.15, 0.20, 0.25}, {0.05, 0.10, 0.15}}) {}
   double noise = 0.0;          // m: standard deviation of the demonstrations' perturbation
   double x_start = 0.35, x_end = 0.70, z0 = 0.35, lift = 0.25;
   double box_x = 0.55, box_depth = 0.06, box_width = 0.30;
-  std::vector<double> h_grid{0.05, 0.10, 0.15, 0.20, 0.25}, v_grid{0.05, 0.10, 0.15};
 
   Box box(double h) const;
 
   std::vector<GeneratedDemo> demonstrations(std::uint64_t seed) const override;
-  std::vector<std::pair<double, double>> query_range() const override;
   Trajectory truth(const Eigen::VectorXd& query) const override;
   TaskReport run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
                  Trajectory* joints = nullptr, const QuerySchedule* schedule = nullptr) const override;

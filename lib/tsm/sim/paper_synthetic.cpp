@@ -9,10 +9,6 @@
 
 namespace tsm {
 
-std::vector<std::pair<double, double>> PaperSyntheticTask::query_range() const {
-  return {span(h_grid), span(v_grid)};
-}
-
 double PaperSyntheticTask::value(double t, double h, double v) {
   const double bump = h * std::exp(-(t - 1.0) * (t - 1.0) / 1.2);
   return t > 3.0 ? bump + 0.1 * h * v * (t - 3.0) : bump;
@@ -28,16 +24,6 @@ Trajectory PaperSyntheticTask::truth(const Eigen::VectorXd& query) const {
   out.t = times();
   out.y.resize(out.t.size(), 1);
   for (Eigen::Index k = 0; k < out.t.size(); ++k) out.y(k, 0) = value(out.t(k), query(0), query(1));
-  return out;
-}
-
-std::vector<GeneratedDemo> PaperSyntheticTask::demonstrations(std::uint64_t /*seed: noise-free task*/) const {
-  std::vector<GeneratedDemo> out;
-  for (double h : h_grid) {
-    for (double v : v_grid) {
-      out.push_back(demonstration_at(Eigen::Vector2d(h, v)));
-    }
-  }
   return out;
 }
 

@@ -14,13 +14,8 @@ namespace tsm {
 
 class PaperSyntheticTask : public SimulatedTask {
  public:
-  PaperSyntheticTask() : SimulatedTask({"paper-synthetic", {"h", "v"}, {"y"}}, 5.0) {}
-  std::vector<double> h_grid{3, 5, 7, 9, 11};
-  std::vector<double> v_grid{1, 2, 3};
+  PaperSyntheticTask() : SimulatedTask({"paper-synthetic", {"h", "v"}, {"y"}}, 5.0, {{3, 5, 7, 9, 11}, {1, 2, 3}}) {}
 
-  std::vector<GeneratedDemo> demonstrations(std::uint64_t seed) const override;
-  // The grid's span: h in [min h, max h], v in [min v, max v] ([3, 11] x [1, 3] by default).
-  std::vector<std::pair<double, double>> query_range() const override;
   Trajectory truth(const Eigen::VectorXd& query) const override;
   // Scores a trajectory against the formula at its own sample times: cost = RMSE,
   // with the RMSE before and after the reach starts (t <= 3 and t > 3). There is

@@ -16,10 +16,6 @@ constexpr double kPi = 3.14159265358979323846;
 
 }  // namespace
 
-std::vector<std::pair<double, double>> PourTask::query_range() const {
-  return {span(x_grid), span(y_grid)};
-}
-
 double PourTask::initial_volume() const { return kPi * cup_radius * cup_radius * fill; }
 
 Eigen::Vector3d PourTask::lip_offset(double theta) const {
@@ -93,15 +89,6 @@ Trajectory PourTask::truth(const Eigen::VectorXd& query) const {
     out.y.row(k) << p.x(), p.y(), p.z(), theta;
     previous_lip = p + lip_offset(theta);
   }
-  return out;
-}
-
-std::vector<GeneratedDemo> PourTask::demonstrations(std::uint64_t /*seed: noise-free oracle*/) const {
-  std::vector<GeneratedDemo> out;
-  for (double x : x_grid)
-    for (double y : y_grid) {
-      out.push_back(demonstration_at(Eigen::Vector2d(x, y)));
-    }
   return out;
 }
 

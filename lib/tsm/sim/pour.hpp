@@ -26,16 +26,13 @@ namespace tsm {
 
 class PourTask : public SimulatedTask {
  public:
-  PourTask() : SimulatedTask({"pour", {"x", "y"}, {"x", "y", "z", "tilt"}}, 6.0) {}
+  PourTask() : SimulatedTask({"pour", {"x", "y"}, {"x", "y", "z", "tilt"}}, 6.0, {{0.45, 0.55, 0.65}, {-0.15, 0.0, 0.15}}) {}
   double cup_radius = 0.04, cup_height = 0.10, fill = 0.05;  // the held cup, m
   double target_radius = 0.05, target_height = 0.08;         // the target cup, m
   double amount = 1.0;                                        // fraction of the contents to pour
   double pour_height = 0.08;                                  // lip above the target rim while pouring, m
   double max_tilt = 2.0;                                      // rad
-  std::vector<double> x_grid{0.45, 0.55, 0.65}, y_grid{-0.15, 0.0, 0.15};
 
-  std::vector<GeneratedDemo> demonstrations(std::uint64_t seed) const override;
-  std::vector<std::pair<double, double>> query_range() const override;
   Trajectory truth(const Eigen::VectorXd& query) const override;
   TaskReport run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
                  Trajectory* joints = nullptr, const QuerySchedule* schedule = nullptr) const override;

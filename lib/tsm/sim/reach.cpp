@@ -10,10 +10,6 @@
 
 namespace tsm {
 
-std::vector<std::pair<double, double>> ReachTask::query_range() const {
-  return {span(x_grid), span(y_grid), span(z_grid)};
-}
-
 Trajectory ReachTask::truth(const Eigen::VectorXd& query) const {
   if (query.size() != 3) throw UsageError("the reach query is (x, y, z): expected 3 values, got " + std::to_string(query.size()));
   const Eigen::Vector3d start = lwr::forward(lwr::home()).position;
@@ -25,16 +21,6 @@ Trajectory ReachTask::truth(const Eigen::VectorXd& query) const {
     const double s = out.t(k) / duration;
     for (int d = 0; d < 3; ++d) out.y(k, d) = minimum_jerk(start(d), query(d), s);
   }
-  return out;
-}
-
-std::vector<GeneratedDemo> ReachTask::demonstrations(std::uint64_t /*seed: noise-free oracle*/) const {
-  std::vector<GeneratedDemo> out;
-  for (double x : x_grid)
-    for (double y : y_grid)
-      for (double z : z_grid) {
-        out.push_back(demonstration_at(Eigen::Vector3d(x, y, z)));
-      }
   return out;
 }
 

@@ -13,12 +13,9 @@ namespace tsm {
 
 class ReachTask : public SimulatedTask {
  public:
-  ReachTask() : SimulatedTask({"reach", {"x", "y", "z"}, {"x", "y", "z"}}, 3.0) {}
+  ReachTask() : SimulatedTask({"reach", {"x", "y", "z"}, {"x", "y", "z"}}, 3.0, {{0.45, 0.55, 0.65}, {-0.2, 0.0, 0.2}, {0.1, 0.25}}) {}
   double tolerance = 0.01;  // m
-  std::vector<double> x_grid{0.45, 0.55, 0.65}, y_grid{-0.2, 0.0, 0.2}, z_grid{0.1, 0.25};
 
-  std::vector<GeneratedDemo> demonstrations(std::uint64_t seed) const override;
-  std::vector<std::pair<double, double>> query_range() const override;
   Trajectory truth(const Eigen::VectorXd& query) const override;
   TaskReport run(const Trajectory& trajectory, const Eigen::VectorXd& query, const std::string& file,
                  Trajectory* joints = nullptr, const QuerySchedule* schedule = nullptr) const override;

@@ -21,6 +21,33 @@ GeneratedDemo SimulatedTask::demonstration_at(const Eigen::VectorXd& query) cons
   return demo;
 }
 
+std::vector<Eigen::VectorXd> SimulatedTask::grid_queries() const {
+  std::vector<Eigen::VectorXd> out{Eigen::VectorXd(0)};
+  for (const std::vector<double>& values : grid) {
+    std::vector<Eigen::VectorXd> longer;
+    for (const Eigen::VectorXd& head : out)
+      for (double v : values) {
+        Eigen::VectorXd q(head.size() + 1);
+        q << head, v;
+        longer.push_back(q);
+      }
+    out = std::move(longer);
+  }
+  return out;
+}
+
+std::vector<GeneratedDemo> SimulatedTask::demonstrations(std::uint64_t /*seed: a noise-free oracle*/) const {
+  std::vector<GeneratedDemo> out;
+  for (const Eigen::VectorXd& q : grid_queries()) out.push_back(demonstration_at(q));
+  return out;
+}
+
+std::vector<std::pair<double, double>> SimulatedTask::query_range() const {
+  std::vector<std::pair<double, double>> out;
+  for (const std::vector<double>& values : grid) out.push_back(span(values));
+  return out;
+}
+
 std::vector<Eigen::VectorXd> draw_queries(const SimulatedTask& task, int count, std::uint64_t seed) {
   if (count < 1) throw UsageError("the number of queries to draw must be at least 1");
   const auto range = task.query_range();

@@ -40,11 +40,16 @@ class SimulatedTask {
 
   double duration;              // s, of every demonstration
   double sampling_step = 0.01;  // s, between the demonstrations' samples
+  // The demonstrations' queries: every combination of one value per query variable
+  // (grid[k] for query_names()[k]), the first variable outermost.
+  std::vector<std::vector<double>> grid;
 
-  // The demonstrations of the task file's grid; `seed` drives any teaching noise.
-  virtual std::vector<GeneratedDemo> demonstrations(std::uint64_t seed) const = 0;
-  // The box of situations held-out test queries are drawn from: [low, high] per query variable.
-  virtual std::vector<std::pair<double, double>> query_range() const = 0;
+  // The demonstrations of the grid; `seed` drives any teaching noise. By default the
+  // oracle's demonstration_at every grid query.
+  virtual std::vector<GeneratedDemo> demonstrations(std::uint64_t seed) const;
+  // The box of situations held-out test queries are drawn from: [low, high] per query
+  // variable; by default the grid's span.
+  virtual std::vector<std::pair<double, double>> query_range() const;
   // The oracle's trajectory for `query` (UsageError for a query of the wrong length).
   virtual Trajectory truth(const Eigen::VectorXd& query) const = 0;
   // Executes `trajectory` in the situation `query` and scores it: its report; with
@@ -58,9 +63,12 @@ class SimulatedTask {
   // The oracle's demonstration at `query`: id from the query names and values
   // ("h3-v1"), CSV file "ID.csv", trajectory truth(query).
   GeneratedDemo demonstration_at(const Eigen::VectorXd& query) const;
+  // The grid's queries in the order of `grid`'s comment.
+  std::vector<Eigen::VectorXd> grid_queries() const;
 
  protected:
-  SimulatedTask(TaskNames names, double default_duration) : duration(default_duration), names_(std::move(names)) {}
+  SimulatedTask(TaskNames names, double default_duration, std::vector<std::vector<double>> default_grid)
+      : duration(default_duration), grid(std::move(default_grid)), names_(std::move(names)) {}
 
  private:
   TaskNames names_;
