@@ -26,6 +26,7 @@
 #include "tsm/segment/boundaries.hpp"
 #include "tsm/segment/segment.hpp"
 #include "tsm/formats/metric_io.hpp"
+#include "tsm/formats/segmentation_io.hpp"
 #include "tsm/formats/report_io.hpp"
 #include "tsm/formats/task_io.hpp"
 #include "tsm/sim/task.hpp"
@@ -187,6 +188,7 @@ void bind_learning(py::module_& m) {
       "metric_init",
       [](const tsm::DmpSet& set, std::optional<int> pieces, const std::vector<double>& times, const std::string& split,
          const std::string& kernel, const std::string& matrix, std::optional<double> alpha) {
+        tsm::require_queries(set, "the DMP set");
         const tsm::MetricInitOptions o = init_options(pieces, times, split, kernel, matrix, alpha);
         return split == "extrema" ? tsm::init_metric_on(set, tsm::extrema_boundaries(set, tsm::mean_duration(set)), o)
                                   : tsm::init_metric(set, o);
@@ -222,6 +224,12 @@ void bind_learning(py::module_& m) {
       "dmps"_a, "metric"_a, py::kw_only(), "threshold"_a = py::none(), "widest_gap"_a = false,
       "heldout_merge"_a = false, "relearn"_a = true, "boundary_search"_a = true,
       "segment: adjacent pieces merged into skills; the record (JSON) explains every boundary and merge");
+  m.def(
+      "segment_recordings",
+      [](const tsm::Dataset& data) { return tsm::segmentation_to_json(tsm::segment_recordings(data)).dump(); },
+      "dataset"_a,
+      "segment MANIFEST: every demonstration cut at its rests and speed minima, labelled alike across "
+      "demonstrations; the segmentation file as JSON text (queries not needed)");
 }
 
 // blend and the online Blender.
@@ -229,6 +237,7 @@ void bind_blend(py::module_& m) {
   m.def(
       "blend",
       [](const tsm::DmpSet& set, const tsm::RecordedMetric& metric, const Eigen::VectorXd& query, std::optional<double> dt) {
+        tsm::require_queries(set, "the DMP set");
         tsm::require_same_queries(metric, set.query_names, "metric");
         tsm::BlendResult r = tsm::blend(set, metric, query, dt.value_or(tsm::default_blend_step(set)));
         return py::make_tuple(r.trajectory, r.weights);

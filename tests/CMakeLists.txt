@@ -37,6 +37,7 @@ add_executable(tsm_unit_tests
   formats/test_dmp_set_io.cpp
   formats/test_metric_io.cpp
   formats/test_task_io.cpp
+  formats/test_segmentation_io.cpp
   dmp/test_normalized_rollouts.cpp
   sim/test_paper_synthetic.cpp
   metric/test_metric.cpp
@@ -51,6 +52,7 @@ add_executable(tsm_unit_tests
   refine/test_refine.cpp
   segment/test_segment.cpp
   segment/test_boundaries.cpp
+  segment/test_recordings.cpp
   sim/test_lwr.cpp
   sim/test_reach.cpp
   sim/test_obstacle_reach.cpp

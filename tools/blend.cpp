@@ -41,6 +41,7 @@ int main(int argc, char** argv) {
   return tsm::tool::run(app, argc, argv, [&] {
     tsm::require_distinct_outputs({{"-o", output}, {"--weights-out", weights_out}});
     const tsm::DmpSet set = tsm::load_dmp_set(dmps);
+    tsm::require_queries(set, dmps);
     const tsm::Metric metric = tsm::load_metric(metric_path);  // blending needs no record
     tsm::require_same_queries(metric, set.query_names, metric_path);
     const auto q = static_cast<Eigen::Index>(set.query_names.size());

@@ -68,8 +68,8 @@ int main(int argc, char** argv) {
   app.add_option("RECORDINGS", inputs, "recording files, or folders of .csv/.tsv/.txt files")->required();
   app.add_option("--queries", queries_path,
                  "CSV of one query per recording: a first column naming the recording (file name, with or without "
-                 "extension), then one column per query variable")
-      ->required();
+                 "extension), then one column per query variable (without it, a dataset with no query variables: "
+                 "enough for dmp-fit and segment, not for metric-init or blend)");
   app.add_option("-o,--output", folder, "folder to write dataset.json and the trajectories into (created if missing)")
       ->required();
   app.add_option("--time-column", options.time_column, "the time column (default: the first named t, time or timestamp)");
@@ -113,7 +113,7 @@ int main(int argc, char** argv) {
     options.start = start;
     options.end = end;
 
-    const tsm::QueryTable queries = tsm::read_query_table(queries_path);
+    const tsm::QueryTable queries = queries_path.empty() ? tsm::QueryTable{} : tsm::read_query_table(queries_path);
     std::map<std::string, std::size_t> query_row;
     for (std::size_t k = 0; k < queries.ids.size(); ++k) query_row[queries.ids[k]] = k;
 
@@ -130,9 +130,9 @@ int main(int argc, char** argv) {
         throw tsm::UsageError("two recordings are named \"" + tsm::excerpt(id) + "\"; give each its own file name");
       auto row = query_row.find(p.filename().string());
       if (row == query_row.end()) row = query_row.find(id);
-      if (row == query_row.end())
+      if (row == query_row.end() && !queries_path.empty())
         throw tsm::InputError(queries_path, 0, "no query for the recording \"" + tsm::excerpt(id) + "\" (" + path + ")");
-      used_rows.insert(row->first);
+      if (row != query_row.end()) used_rows.insert(row->first);
       if (!dataset.demos.empty() && r.trajectory.dof_names != dataset.dof_names)
         throw tsm::InputError(path, r.header_line, "its degree-of-freedom columns differ from " +
                                                        dataset.demos.front().trajectory_path + "'s");
@@ -155,8 +155,10 @@ int main(int argc, char** argv) {
       }
       tsm::Demonstration demo;
       demo.id = id;
-      const std::vector<double>& q = queries.values[row->second];
-      demo.query = Eigen::Map<const Eigen::VectorXd>(q.data(), static_cast<Eigen::Index>(q.size()));
+      if (row != query_row.end()) {
+        const std::vector<double>& q = queries.values[row->second];
+        demo.query = Eigen::Map<const Eigen::VectorXd>(q.data(), static_cast<Eigen::Index>(q.size()));
+      }
       demo.trajectory_path = path;
       demo.trajectory = std::move(r.trajectory);
       entries.push_back({id, demo.query, id + ".csv"});

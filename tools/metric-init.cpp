@@ -208,6 +208,7 @@ int main(int argc, char** argv) {
       progress("loading " + dmps);
     }
     const tsm::DmpSet set = tsm::load_dmp_set(dmps);
+    tsm::require_queries(set, dmps);
     if (!bind_start.empty() || !bind_goal.empty() || no_bind) {
       options.bindings = given_bindings(set, bind_start, bind_goal);
     } else if (options.bandwidth == tsm::BandwidthRule::paper) {

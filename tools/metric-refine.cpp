@@ -41,6 +41,7 @@ int main(int argc, char** argv) {
   return tsm::tool::run(app, argc, argv, [&] {
     tsm::require_distinct_outputs({{"-o", output}, {"--log", log_path}});
     const tsm::DmpSet set = tsm::load_dmp_set(dmps);
+    tsm::require_queries(set, dmps);
     const tsm::RecordedMetric initial = tsm::load_metric(metric_path);
     tsm::require_same_queries(initial, set.query_names, metric_path);
     const std::unique_ptr<tsm::MetricCost> cost = tsm::make_cost(refine_cli.cost(set), set, initial);

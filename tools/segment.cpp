@@ -9,7 +9,35 @@
 #include "tsm/base/text.hpp"
 #include "tsm/formats/metric_io.hpp"
 #include "tsm/metric/kernels.hpp"
+#include "tsm/formats/dataset.hpp"
+#include "tsm/formats/segmentation_io.hpp"
+#include "tsm/os/output.hpp"
+#include "tsm/segment/recordings.hpp"
 #include "tsm/segment/segment.hpp"
+
+namespace {
+// Recordings mode: the dataset's demonstrations cut and labelled, the segmentation file
+// written, one line per demonstration printed.
+void cut_recordings(const std::string& manifest, const std::string& output, bool quiet) {
+  const tsm::Dataset data = tsm::load_dataset(manifest);
+  const tsm::RecordingSegmentation result = tsm::segment_recordings(data);
+  tsm::OutputFiles outputs;
+  outputs.add(output, tsm::to_json_text(tsm::segmentation_to_json(result)));
+  outputs.commit();
+  if (quiet) return;
+  using tsm::tool::num;
+  tsm::tool::note("segment: " + std::to_string(result.demos.size()) + " recordings cut at their rests and speed "
+                  "minima; labels from " + result.reference + "'s segments");
+  for (const tsm::RecordingCut& cut : result.demos) {
+    std::string line = "  " + cut.id + ": " + std::to_string(cut.boundaries.size()) +
+                       (cut.boundaries.size() == 1 ? " boundary" : " boundaries");
+    for (const tsm::CutBoundary& b : cut.boundaries) line += " " + num(b.t);
+    line += "; labels";
+    for (int l : cut.labels) line += " " + std::to_string(l);
+    tsm::tool::note(line);
+  }
+}
+}  // namespace
 
 // The tool's options (CLI11), then one library call per step (Kaldi's layout): its
 // length is the options'.
@@ -20,15 +48,19 @@ int main(int argc, char** argv) {
                       "matter less than 45 degrees apart) are merged, the closest first, and a "
                       "merged piece is learned again (metric-init, then refinement) before the next comparison; then each "
                       "boundary moves to where the pieces beside it explain the demonstrations best, when that is "
-                      "significantly better.",
+                      "significantly better. Given a dataset manifest and no --metric, it cuts each recording into "
+                      "sub-tasks from its own samples instead (both ends of every rest, the speed minima between rests), "
+                      "labels the same sub-task alike in every recording and writes a segmentation file.",
                       "segment dmps.json --metric refined8.json -o segments.json");
   std::string dmps, metric_path, output = "-";
   std::optional<double> threshold;
   bool automatic = false, widest_gap = false, no_relearn = false, no_boundary_search = false, heldout_merge = false, quiet = false;
   tsm::tool::RefineCli refine_cli;
-  app.add_option("DMPS", dmps, "DMP set (from dmp-fit)")->required();
-  app.add_option("--metric", metric_path, "the over-segmented metric (from metric-init or metric-refine)")->required();
-  app.add_option("-o,--output", output, "segmented metric to write (JSON), - for stdout")->capture_default_str();
+  app.add_option("INPUT", dmps, "DMP set (from dmp-fit) with --metric; or a dataset manifest, without --metric")->required();
+  app.add_option("--metric", metric_path, "the over-segmented metric (from metric-init or metric-refine)");
+  app.add_option("-o,--output", output,
+                 "segmented metric (or, for recordings, segmentation file) to write (JSON), - for stdout")
+      ->capture_default_str();
   auto* t = app.add_option("--threshold", threshold,
                            "merge while the closest adjacent distance is below this (default 1: the query directions "
                            "that matter 45 degrees apart)")
@@ -60,7 +92,18 @@ int main(int argc, char** argv) {
   progress.add_to(app);
 
   return tsm::tool::run(app, argc, argv, [&] {
+    if (metric_path.empty()) {
+      const tsm::Document doc = tsm::load_document(dmps);
+      const tsm::Node format = tsm::Node::root(doc).at("format");
+      if (format.string() != "tsm-dataset")
+        throw tsm::UsageError("--metric is required with " + dmps +
+                              " (a DMP set is segmented by its metric; a dataset manifest without --metric is cut as "
+                              "recordings)");
+      cut_recordings(dmps, output, quiet);
+      return;
+    }
     const tsm::DmpSet set = tsm::load_dmp_set(dmps);
+    tsm::require_queries(set, dmps);
     const tsm::RecordedMetric metric = tsm::load_metric(metric_path);
     tsm::require_same_queries(metric, set.query_names, metric_path);
     tsm::SegmentOptions options;

@@ -35,6 +35,19 @@ def qualisys(n, first_frame, shift, nulls=()):
     return "\n".join(lines) + "\n"
 
 
+def resting(first_frame, moves):
+    """A Qualisys export of a hand that rests 1 s (60 frames), then for each of `moves`
+    frames moves 10 mm per frame along X and rests 1 s again."""
+    x, xs = 0.0, []
+    for m in [0] + list(moves):
+        xs += [x + 10 * (k + 1) for k in range(m)] + [x + 10 * m] * 60
+        x += 10 * m
+    lines = [PREAMBLE.format(n=len(xs)) + "Frame\tTime\tShoulder X\tShoulder Y\tShoulder Z\tHand top X\tHand top Y\tHand top Z\t"]
+    for k, v in enumerate(xs):
+        lines.append(f"{first_frame + k}\t{(first_frame + k) / 60:.5f}\t1000.000\t250.000\t150.000\t{v:.3f}\t0.000\t-400.000\t")
+    return "\n".join(lines) + "\n"
+
+
 class DemoImport(ToolTest):
     def queries(self, rows, names=("x",)):
         return self.write("queries.csv", "recording," + ",".join(names) + "\n" +
@@ -147,6 +160,50 @@ class DemoImport(ToolTest):
         code, _, err = run("demo-import", self.path("a.csv"), self.path("b.csv"), "--queries", q3, "-o", self.path("d"))
         self.assertEqual(code, 1, err)
         self.assertIn("queries.csv:4: the query of \"c\" names no recording given", err)
+
+    def test_recordings_without_queries_through_every_tool_that_takes_them(self):
+        self.write("rec/a.tsv", resting(1, [30, 45]))
+        self.write("rec/b.tsv", resting(200, [36, 40]))
+        code, _, err = run("demo-import", self.path("rec"), "--columns-like", "Hand top *", "--scale", "0.001",
+                           "-o", self.path("demos"))
+        self.assertEqual(code, 0, err)
+        with open(self.path("demos/dataset.json")) as f:
+            manifest = json.load(f)
+        self.assertEqual(manifest["query_names"], [])
+        self.assertEqual([d["query"] for d in manifest["demos"]], [[], []])
+        code, _, err = run("dmp-fit", self.path("demos/dataset.json"), "-o", self.path("dmps.json"), "-q")
+        self.assertEqual(code, 0, err)
+        code, _, err = run("segment", self.path("demos/dataset.json"), "-o", self.path("segments.json"))
+        self.assertEqual(code, 0, err)
+        self.assertIn("segment: 2 recordings cut at their rests and speed minima", err)
+        with open(self.path("segments.json")) as f:
+            segments = json.load(f)
+        # Rests of 60 frames around the moves: both ends of each inner one, to two frames
+        # of where the hand leaves and arrives (between frames 59 and 60, 89 and 90, ...),
+        # the default smoothing moving each by 1.55 sigma, 0.1 s, into the rest (see
+        # tests/segment/test_recordings.cpp).
+        a = segments["demos"][0]
+        self.assertEqual(a["id"], "a")
+        expected = [59.5 / 60 - 0.1, 89.5 / 60 + 0.1, 149.5 / 60 - 0.1, 194.5 / 60 + 0.1]
+        self.assertEqual(len(a["boundaries"]), 4)
+        for got, want in zip(a["boundaries"], expected):
+            self.assertAlmostEqual(got, want, delta=2.5 / 60)
+        self.assertEqual(a["labels"], [0, 1, 2, 3, 4])
+        self.assertEqual(segments["demos"][1]["labels"], a["labels"])
+        code, _, err = run(os.path.join(SOURCE, "scripts", "plot"), "demos", self.path("demos/dataset.json"),
+                           "--segments", self.path("segments.json"), "-o", self.path("demos.svg"))
+        self.assertEqual(code, 0, err)
+        # What needs a query refuses, saying how to give one, and writes nothing.
+        for tool, args in (("metric-init", ["-o", self.path("m.json")]),
+                           ("blend", ["--metric", self.path("m.json"), "--query", "1", "-o", self.path("b.csv")])):
+            code, _, err = run(tool, self.path("dmps.json"), *args)
+            self.assertEqual(code, 1, err)
+            self.assertIn("dmps.json: its demonstrations have no query variables", err)
+            self.assertIn("demo-import ... --queries FILE", err)
+            self.assertFalse(os.path.exists(self.path("m.json")) or os.path.exists(self.path("b.csv")))
+        code, _, err = run("segment", self.path("dmps.json"), "-o", self.path("s.json"))
+        self.assertEqual(code, 2, err)
+        self.assertIn("--metric is required with", err)
 
     @unittest.skipUnless(os.path.isdir(VMCI), f"the vMCI recordings are not at {VMCI}")
     def test_the_real_qualisys_recordings(self):

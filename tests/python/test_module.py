@@ -118,6 +118,33 @@ class Module(unittest.TestCase):
         flat, weights = tsm.blend(self.dmps, metric, QUERY)
         np.testing.assert_allclose(weights, 1 / 15, atol=1e-12)
 
+    def test_a_dataset_without_queries_is_fitted_and_segmented_not_blended(self):
+        data = tsm.Dataset()
+        data.dof_names = ["x"]
+        demos = []
+        for ident, scale in (("a", 1.0), ("b", 1.2)):
+            # At rest for 1 s, 0.3 m in 0.5 s, at rest for 1 s (100 Hz).
+            t = np.arange(0, 2.5 + 1e-9, 0.01)
+            demo = tsm.Demonstration()
+            demo.id = ident
+            demo.query = np.zeros(0)
+            demo.trajectory = tsm.Trajectory()
+            demo.trajectory.dof_names = ["x"]
+            demo.trajectory.t = t * scale
+            demo.trajectory.y = (0.3 * np.clip(t - 1, 0, 0.5) / 0.5).reshape(-1, 1)
+            demos.append(demo)
+        data.demos = demos  # (a list property: appending to data.demos would change a copy)
+        dmps = tsm.fit(data)
+        self.assertEqual(len(dmps.dmps), 2)
+        self.assertEqual(dmps.query_names, [])
+        cut = json.loads(tsm.segment_recordings(data))
+        self.assertEqual(cut["format"], "tsm-segmentation")
+        self.assertEqual([len(d["boundaries"]) for d in cut["demos"]], [2, 2])
+        self.assertEqual(cut["demos"][0]["labels"], cut["demos"][1]["labels"])
+        with self.assertRaises(tsm.InputError) as e:
+            tsm.metric_init(dmps)
+        self.assertIn("no query variables", str(e.exception))
+
     def test_errors(self):
         with self.assertRaises(tsm.InputError) as e:
             tsm.load_dataset(self.path("missing.json"))

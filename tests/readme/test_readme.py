@@ -22,12 +22,15 @@ import yaml
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "cli"))
 from common import BIN, LASA, SOURCE  # noqa: E402
 
+VMCI = os.environ.get("TSM_VMCI_DIR", os.path.join(SOURCE, "..", "shared", "data", "vmci-pick-and-place"))
+
 README = os.path.join(SOURCE, "README.md")
 TUTORIAL = os.path.join(SOURCE, "docs", "tutorial.md")
 FORMATS = os.path.join(SOURCE, "docs", "formats.md")
 BENCHMARKS = os.path.join(SOURCE, "docs", "benchmarks.md")
 TOOLS = ["simulate-lwr", "dmp-fit", "dmp-rollout", "metric-init", "blend", "metric-refine", "segment", "demo-import"]
-SCHEMAS = {"tsm-dataset": "dataset", "tsm-metric": "metric", "tsm-dmps": "dmps", "tsm-task": "task"}
+SCHEMAS = {"tsm-dataset": "dataset", "tsm-metric": "metric", "tsm-dmps": "dmps", "tsm-task": "task",
+           "tsm-segmentation": "segmentation"}
 
 
 class Block:
@@ -91,9 +94,12 @@ class Readme(unittest.TestCase):
         os.symlink(os.path.join(os.path.abspath(SOURCE), "data"), os.path.join(self.dir, "data"))
         os.symlink(os.path.join(os.path.abspath(SOURCE), "scripts"), os.path.join(self.dir, "scripts"))
         self.lasa = os.path.isdir(LASA)
+        self.vmci = os.path.isdir(VMCI)
+        os.makedirs(os.path.join(self._tmp.name, "shared", "data"))
         if self.lasa:
-            os.makedirs(os.path.join(self._tmp.name, "shared", "data"))
             os.symlink(os.path.abspath(LASA), os.path.join(self._tmp.name, "shared", "data", "lasa"))
+        if self.vmci:
+            os.symlink(os.path.abspath(VMCI), os.path.join(self._tmp.name, "shared", "data", "vmci-pick-and-place"))
         # The Python module beside the tools (build/python), for the Python example.
         self.python = python = os.path.abspath(os.path.join(BIN, "..", "python"))
         self.env = dict(os.environ, PATH=os.path.abspath(BIN) + os.pathsep + os.environ["PATH"],
@@ -113,8 +119,10 @@ class Readme(unittest.TestCase):
         for block in blocks(path, part):
             if block.info == "sh":
                 skipped = False
-                if "../shared/data/lasa" in block.text and not self.lasa:
-                    print(f"{block.where()}: skipped: {LASA} is absent", file=sys.stderr)
+                absent = [d for d, here in ((LASA, self.lasa), (VMCI, self.vmci))
+                          if "../shared/data/" + os.path.basename(os.path.normpath(d)) in block.text and not here]
+                if absent:
+                    print(f"{block.where()}: skipped: {absent[0]} is absent", file=sys.stderr)
                     output, skipped = None, True
                     continue
                 # The sanitizer build makes no Python module (CMakeLists.txt: TSM_PYTHON_MODULE).
@@ -181,11 +189,13 @@ class Readme(unittest.TestCase):
             path = os.path.join(self.dir, "demos", f"example-{kind}.yaml")
             with open(path, "w") as f:
                 f.write(block.text + "\n")
-            command = {"dataset": f"dmp-fit {path} -q -o example-check.json",
+            command = {"segmentation": None, "dataset": f"dmp-fit {path} -q -o example-check.json",
                        "metric": f"blend dmps.json --metric {path} --query 6,2.5 -o example-check.csv 2>/dev/null"}[kind]
-            self.sh(Block(block.section, "sh", block.line, command))
+            if command:  # the segmentation file is segment's output; no tool reads it yet
+                self.sh(Block(block.section, "sh", block.line, command))
             seen.add(kind)
-        self.assertEqual(seen, {"csv", "dataset", "metric"}, "docs/formats.md: File formats has its three examples")
+        self.assertEqual(seen, {"csv", "dataset", "metric", "segmentation"},
+                         "docs/formats.md: File formats has its four examples")
 
     def test_the_benchmark_table_lists_every_benchmark(self):
         bench = os.path.join(BIN, "tsm_bench")

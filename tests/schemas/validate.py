@@ -121,6 +121,26 @@ class Schemas(unittest.TestCase):
         bad["speed"] = 3
         self.assertFalse(v.is_valid(bad))
 
+    def test_segmentation_files(self):
+        v = schema("segmentation.schema.json")
+        d = os.path.join(self.dir, "recordings")
+        # The paper task's demonstrations as recordings without queries: a rest-free
+        # movement still yields a file with one segment per demonstration at least.
+        tool("simulate-lwr", "demos", os.path.join(SOURCE, "data", "tasks", "obstacle-reach.yaml"), "-o", d)
+        tool("segment", os.path.join(d, "dataset.json"), "-o", os.path.join(self.dir, "segments.json"), "-q")
+        good = load(os.path.join(self.dir, "segments.json"))
+        v.validate(good)
+        self.assertTrue(all(len(x["labels"]) == len(x["boundaries"]) + 1 for x in good["demos"]))
+        broken = copy.deepcopy(good)
+        broken["demos"][0]["labels"] = [-1]
+        self.assertFalse(v.is_valid(broken))
+        broken = copy.deepcopy(good)
+        broken["demos"][0]["boundaries"] = [0]
+        self.assertFalse(v.is_valid(broken))
+        broken = copy.deepcopy(good)
+        broken["format"] = "tsm-metric"
+        self.assertFalse(v.is_valid(broken))
+
     def test_trajectory_csvs(self):
         v = schema("trajectory-csv.schema.json")
         paths = [os.path.join(self.dir, n) for n in ("truth.csv", "rollout.csv", "blend.csv", "weights.csv")]

@@ -29,6 +29,7 @@
 #include <iomanip>
 #include <iostream>
 #include <limits>
+#include <map>
 #include <sstream>
 
 #include "tsm/dmp/fit.hpp"
@@ -36,6 +37,7 @@
 #include "tsm/formats/recording_import.hpp"
 #include "tsm/metric/metric_init.hpp"
 #include "tsm/segment/boundaries.hpp"
+#include "tsm/segment/recordings.hpp"
 
 namespace {
 namespace fs = std::filesystem;
@@ -54,6 +56,7 @@ struct Recording {
   tsm::Trajectory hand;            // t in seconds (the export's Time), Hand top X/Y/Z in metres
   std::vector<double> human;       // interior human boundaries, seconds from the first frame
   std::vector<double> human_parts; // the same with the *_part marks
+  std::vector<std::pair<std::string, std::pair<double, double>>> segments;  // main marks: label, [start, end] s
   Eigen::MatrixXd resampled;       // 3 x nodes, uniform on [0, duration]
   double duration = 0;
 };
@@ -103,6 +106,9 @@ std::vector<Recording> load_recordings() {
     };
     for (const auto& s : segments) {
       const bool part = s["label"].get<std::string>().find("_part") != std::string::npos;
+      if (!part)
+        r.segments.push_back({s["label"].get<std::string>(),
+                              {(s["start index"].get<double>() - first) / frame_rate, (s["end index"].get<double>() - first) / frame_rate}});
       for (const char* key : {"start index", "end index"}) {
         if (!part) add(r.human, s[key].get<double>());
         add(r.human_parts, s[key].get<double>());
@@ -265,6 +271,76 @@ TEST_CASE("speed minima of the hand against people's boundaries, per recording, 
   CHECK(own.human == 112);
   CHECK(own.recall() >= 0.55);
   CHECK(own.precision() >= 0.8);
+}
+
+TEST_CASE("segment's recordings mode against people's boundaries and labels", "[vmci]") {
+  const auto& all = recordings();
+  REQUIRE(all.size() == 15);
+  tsm::Dataset data;
+  data.dof_names = all.front().hand.dof_names;
+  for (const Recording& r : all) {
+    tsm::Demonstration d;
+    d.id = r.name;
+    d.trajectory = r.hand;
+    data.demos.push_back(d);
+  }
+  const tsm::RecordingSegmentation cut = tsm::segment_recordings(data);
+  Score mine, minima, none;
+  auto f1 = [](const Score& s) { return s.found ? 2 * s.recall() * s.precision() / (s.recall() + s.precision()) : 0.0; };
+  std::cout << std::fixed << std::setprecision(2)
+            << "recording       human | segment: proposals recall precision F1 | speed minima: F1 | no boundary: F1\n";
+  // Label consistency: each human segment takes the label of the tsm segment it overlaps
+  // most; the share of human segments whose label is the one most of their kind received.
+  std::map<std::string, std::map<int, int>> votes;
+  std::vector<std::pair<std::string, int>> given;
+  for (std::size_t k = 0; k < all.size(); ++k) {
+    const Recording& r = all[k];
+    const tsm::RecordingCut& c = cut.demos[k];
+    std::vector<double> proposals;
+    for (const tsm::CutBoundary& b : c.boundaries) proposals.push_back(b.t);
+    const Score a = score(proposals, r.human), b = score(speed_minima(r.resampled, r.duration), r.human),
+                n = score({}, r.human);
+    mine.add(a);
+    minima.add(b);
+    none.add(n);
+    std::cout << std::left << std::setw(16) << r.name << std::right << std::setw(5) << r.human.size() << std::setw(12)
+              << a.proposals << std::setw(7) << a.recall() << std::setw(10) << a.precision() << std::setw(6) << f1(a)
+              << std::setw(18) << f1(b) << std::setw(17) << f1(n) << "\n";
+    for (const auto& [label, span] : r.segments) {
+      double best = -1;
+      int chosen = -1;
+      for (std::size_t s = 0; s < c.labels.size(); ++s) {
+        const double a0 = s == 0 ? 0.0 : c.boundaries[s - 1].t, a1 = s == c.boundaries.size() ? c.duration : c.boundaries[s].t;
+        const double overlap = std::min(a1, span.second) - std::max(a0, span.first);
+        if (overlap > best) {
+          best = overlap;
+          chosen = c.labels[s];
+        }
+      }
+      ++votes[label][chosen];
+      given.push_back({label, chosen});
+    }
+  }
+  std::size_t consistent = 0;
+  for (const auto& [label, chosen] : given) {
+    const auto& v = votes[label];
+    const auto top = std::max_element(v.begin(), v.end(), [](const auto& x, const auto& y) { return x.second < y.second; });
+    if (top->first == chosen) ++consistent;
+  }
+  const double consistency = static_cast<double>(consistent) / static_cast<double>(given.size());
+  std::cout << "total           " << std::setw(5) << mine.human << std::setw(12) << mine.proposals << std::setw(7)
+            << mine.recall() << std::setw(10) << mine.precision() << std::setw(6) << f1(mine) << std::setw(18) << f1(minima)
+            << std::setw(17) << f1(none) << "\n"
+            << std::setprecision(3) << "segment: recall " << mine.recall() << ", precision " << mine.precision()
+            << ", F1 " << f1(mine) << "; speed minima: recall " << minima.recall() << ", precision " << minima.precision() << "\n"
+            << "labels from " << cut.reference << ": " << consistent << " of " << given.size()
+            << " human segments carry their kind's most common label (" << consistency << ")\n";
+  CHECK(mine.human == 112);
+  CHECK(f1(mine) > f1(minima));
+  // Floors a little below this rule's figures (F1 0.95, labels 0.93), so that a change
+  // that loses boundaries or labels shows.
+  CHECK(f1(mine) >= 0.93);
+  CHECK(consistency >= 0.9);
 }
 
 int main(int argc, char** argv) {

@@ -26,4 +26,14 @@ const Dmp& DmpSet::find(const std::string& id) const {
   throw UsageError("no demonstration \"" + id + "\" in the DMP set (it has " + known + ")");
 }
 
+void require_queries(const DmpSet& set, const std::string& file) {
+  if (!set.query_names.empty()) return;
+  throw InputError(file, 0,
+                   "its demonstrations have no query variables, and a metric or a blend needs a query per "
+                   "demonstration (the situation it solves): import them with `demo-import ... --queries FILE`, a CSV "
+                   "of a recording column and one column per query variable, or write `query_names` and each "
+                   "demonstration's `query` into the dataset manifest; `segment MANIFEST` cuts recordings without "
+                   "queries");
+}
+
 }  // namespace tsm

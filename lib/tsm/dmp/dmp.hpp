@@ -45,4 +45,9 @@ struct DmpSet {
   const Dmp& find(const std::string& id) const;
 };
 
+// For what needs a query per demonstration (a metric, a blend): InputError naming `file`
+// when the set has no query variables (a dataset imported without --queries), saying
+// how to give them.
+void require_queries(const DmpSet& set, const std::string& file);
+
 }  // namespace tsm

@@ -34,7 +34,6 @@ Dataset load_dataset(const std::string& manifest_path) {
   Dataset out;
   const Node names = root.at("query_names");
   out.query_names = names.strings();
-  if (out.query_names.empty()) names.fail("expected at least one query name");
   std::set<std::string> unique_names(out.query_names.begin(), out.query_names.end());
   if (unique_names.size() != out.query_names.size()) names.fail("query names must differ from each other");
 

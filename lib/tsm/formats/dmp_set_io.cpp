@@ -26,9 +26,9 @@ double positive(const Node& node) {
   return v;
 }
 
-std::vector<std::string> unique_names(const Node& node) {
+std::vector<std::string> unique_names(const Node& node, bool may_be_empty = false) {
   std::vector<std::string> names = node.strings();
-  if (names.empty()) node.fail("expected at least one name");
+  if (names.empty() && !may_be_empty) node.fail("expected at least one name");
   if (std::set<std::string>(names.begin(), names.end()).size() != names.size())
     node.fail("names must differ from each other");
   return names;
@@ -100,7 +100,7 @@ DmpSet dmp_set_from_document(const Document& doc) {
   set.regularization = regularization.number();
   if (set.regularization < 0) regularization.fail("expected a number >= 0");
   set.dof_names = unique_names(root.at("dof_names"));
-  set.query_names = unique_names(root.at("query_names"));
+  set.query_names = unique_names(root.at("query_names"), true);  // none: a dataset without queries
   const auto dofs = static_cast<Eigen::Index>(set.dof_names.size());
   const auto queries = static_cast<Eigen::Index>(set.query_names.size());
 
