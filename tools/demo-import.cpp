@@ -19,14 +19,17 @@ namespace {
 
 // The recordings named on the command line: files as given, folders expanded to their
 // .csv, .tsv and .txt files in name order.
-std::vector<std::string> recording_paths(const std::vector<std::string>& inputs) {
+// The recordings among `inputs` (files, or folders of .csv, .tsv and .txt files), less
+// the queries file `queries` where a folder holds it.
+std::vector<std::string> recording_paths(const std::vector<std::string>& inputs, const std::string& queries) {
   std::vector<std::string> out;
+  std::error_code ec;
   for (const std::string& in : inputs) {
-    std::error_code ec;
     if (fs::is_directory(in, ec)) {
       std::vector<std::string> found;
       for (const fs::directory_entry& e : fs::directory_iterator(in, ec)) {
         const std::string ext = e.path().extension().string();
+        if (!queries.empty() && fs::equivalent(e.path(), queries, ec)) continue;
         if (e.is_regular_file(ec) && (ext == ".csv" || ext == ".tsv" || ext == ".txt")) found.push_back(e.path().string());
       }
       if (ec) throw tsm::InputError(in, 0, "cannot list the folder: " + ec.message());
@@ -122,7 +125,7 @@ int main(int argc, char** argv) {
     std::vector<tsm::ManifestEntry> entries;
     std::set<std::string> ids, used_rows;
     std::vector<std::string> summary;
-    for (const std::string& path : recording_paths(inputs)) {
+    for (const std::string& path : recording_paths(inputs, queries_path)) {
       tsm::ImportedRecording r = tsm::import_recording_file(path, options);
       const fs::path p(path);
       const std::string id = p.stem().string();
@@ -146,7 +149,8 @@ int main(int argc, char** argv) {
         std::string about = "time column `" + r.time_column + "`, unit " +
                             (r.seconds_per_unit == 1 ? "s" : r.seconds_per_unit == 1e-3 ? "ms"
                                                          : r.seconds_per_unit == 1e-6 ? "us" : "ns") +
-                            " (" + r.time_unit_source + ")";
+                            " (" + r.time_unit_source + ")" + (r.decimal_comma ? "; decimal commas" : "");
+        for (const std::string& n : r.unit_notes) about += "; " + n;
         if (!r.skipped_columns.empty()) {
           about += "; text columns left out:";
           for (const std::string& c : r.skipped_columns) about += " `" + c + "`";
@@ -164,10 +168,9 @@ int main(int argc, char** argv) {
       entries.push_back({id, demo.query, id + ".csv"});
       dataset.demos.push_back(std::move(demo));
     }
+    std::vector<std::string> unused;  // rows for recordings not imported this time: said, not refused
     for (std::size_t k = 0; k < queries.ids.size(); ++k)
-      if (!used_rows.count(queries.ids[k]))
-        throw tsm::InputError(queries_path, queries.lines[k],
-                              "the query of \"" + tsm::excerpt(queries.ids[k]) + "\" names no recording given");
+      if (!used_rows.count(queries.ids[k])) unused.push_back(queries.ids[k] + " (line " + std::to_string(queries.lines[k]) + ")");
 
     std::error_code ec;
     fs::create_directories(folder, ec);
@@ -183,6 +186,12 @@ int main(int argc, char** argv) {
     for (const std::string& warning : tsm::timing_warnings(dataset))
       tsm::tool::note("demo-import: warning: " + warning);
     if (quiet) return;
+    if (!unused.empty()) {
+      std::string line = "demo-import: " + std::to_string(unused.size()) + " row" + (unused.size() == 1 ? "" : "s") + " of " +
+                         queries_path + " name no recording given, left out:";
+      for (const std::string& u : unused) line += " " + u;
+      tsm::tool::note(line);
+    }
     tsm::tool::note("demo-import: " + std::to_string(dataset.demos.size()) + " recordings, " +
                     std::to_string(dataset.dof_names.size()) + " degrees of freedom, " + summary.front());
     tsm::tool::note("id\trows\tduration_s\trate_hz\tdofs\theader_line\tfilled");

@@ -96,6 +96,7 @@ class DemoImport(ToolTest):
         code, _, err = run("demo-import", self.path("a.tsv"), "--queries", q, "-o", self.path("demos"))
         self.assertEqual(code, 1, err)
         self.assertIn("a.tsv:15: column `Hand top X`: a missing value (\"null\"), expected a number", err)
+        self.assertIn("(demo-import --missing interpolate)", err)  # the option that accepts them
         self.assertFalse(os.path.exists(self.path("demos/dataset.json")))
 
     def test_csv_with_a_millisecond_timestamp_a_text_column_and_units_in_the_headers(self):
@@ -118,6 +119,16 @@ class DemoImport(ToolTest):
                            "-o", self.path("d2"))
         self.assertEqual(code, 2, err)
         self.assertIn("says its unit is ms, but another unit was given", err)
+        # With --scale, a unit in a name follows the numbers, or the summary says why not.
+        code, _, err = run("demo-import", self.path("logger.csv"), "--queries", q, "--scale", "0.001",
+                           "-o", self.path("d3"))
+        self.assertEqual(code, 0, err)
+        self.assertIn("`x [mm]` is `x [m]` after --scale", err)
+        self.assertEqual(self.read_csv(self.path("d3/logger.csv"))[0], ["t", "x [m]", "y [m]"])
+        code, _, err = run("demo-import", self.path("logger.csv"), "--queries", q, "--scale", "0.5",
+                           "-o", self.path("d4"))
+        self.assertEqual(code, 0, err)
+        self.assertIn("`x [mm]` scaled by 0.5 is in no unit of mm's kind: its name keeps [mm]", err)
 
     def test_a_millisecond_time_column_without_a_unit_is_warned_about(self):
         self.write("a.csv", "time,x\n" + "".join(f"{10 * k},{k % 5}\n" for k in range(300)))
@@ -158,8 +169,34 @@ class DemoImport(ToolTest):
         self.write("b.csv", "t,elbow,wrist\n0,1,2\n1,2,3\n")
         q3 = self.queries([("a", [1]), ("b", [2]), ("c", [3])])
         code, _, err = run("demo-import", self.path("a.csv"), self.path("b.csv"), "--queries", q3, "-o", self.path("d"))
+        self.assertEqual(code, 0, err)  # a row for a recording not imported is left out, and said
+        self.assertIn(f"demo-import: 1 row of {q3} name no recording given, left out: c (line 4)", err)
+        with open(self.path("d/dataset.json")) as f:
+            self.assertEqual([d["id"] for d in json.load(f)["demos"]], ["a", "b"])
+
+    def test_decimal_commas_with_semicolons(self):
+        self.write("a.csv", "time;x;y\n0;0,02;1,5\n0,5;0,04;1,25\n1;-0,06;1\n")
+        q = self.queries([("a", [1])])
+        code, _, err = run("demo-import", self.path("a.csv"), "--queries", q, "-o", self.path("d"))
+        self.assertEqual(code, 0, err)
+        self.assertIn("unit s (assumed (seconds)); decimal commas", err)
+        names, rows = self.read_csv(self.path("d/a.csv"))
+        self.assertEqual(rows, [[0, 0.02, 1.5], [0.5, 0.04, 1.25], [1, -0.06, 1]])
+        # Separated by commas, a decimal comma cannot be told from a separator: named in the error.
+        self.write("b.csv", "time,x\n0,a\n1,b\n")
+        code, _, err = run("demo-import", self.path("b.csv"), "--queries", self.queries([("b", [1])]), "-o", self.path("e"))
         self.assertEqual(code, 1, err)
-        self.assertIn("queries.csv:4: the query of \"c\" names no recording given", err)
+        self.assertIn("numbers with a decimal comma, 0,02, are read when tabs or semicolons separate the fields", err)
+
+    def test_a_queries_file_in_the_recordings_folder_is_not_a_recording(self):
+        self.write("rec/a.csv", "t,x\n0,1\n1,2\n")
+        self.write("rec/b.csv", "t,x\n0,2\n1,3\n")
+        q = self.write("rec/queries.csv", "recording,target\na,1\nb,2\n")
+        code, _, err = run("demo-import", self.path("rec"), "--queries", q, "-o", self.path("d"))
+        self.assertEqual(code, 0, err)
+        self.assertIn("demo-import: 2 recordings", err)
+        with open(self.path("d/dataset.json")) as f:
+            self.assertEqual([d["query"] for d in json.load(f)["demos"]], [[1], [2]])
 
     def test_recordings_without_queries_through_every_tool_that_takes_them(self):
         self.write("rec/a.tsv", resting(1, [30, 45]))

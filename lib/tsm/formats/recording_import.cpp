@@ -88,9 +88,17 @@ bool is_missing(const std::string& field) {
   return l.empty() || l == "null" || l == "nan" || l == "na" || l == "n/a" || l == "none";
 }
 
-// The number in `field`, or nullopt when it is not one (missing cells included).
-std::optional<double> number_of(const std::string& field) {
+// The number in `field`, or nullopt when it is not one (missing cells included). With
+// `decimal_comma`, one comma is the decimal point ("0,02", as European spreadsheets
+// write numbers).
+std::optional<double> number_of(const std::string& field, bool decimal_comma = false) {
   if (field.empty()) return std::nullopt;
+  if (decimal_comma && field.find(',') != std::string::npos) {
+    if (field.find('.') != std::string::npos || std::count(field.begin(), field.end(), ',') != 1) return std::nullopt;
+    std::string dotted = field;
+    std::replace(dotted.begin(), dotted.end(), ',', '.');
+    return number_of(dotted);
+  }
   const char* first = field.data();
   const char* last = field.data() + field.size();
   if (*first == '+') ++first;
@@ -100,8 +108,10 @@ std::optional<double> number_of(const std::string& field) {
   return v;
 }
 
-bool has_number(const std::vector<std::string>& fields) {
-  return std::any_of(fields.begin(), fields.end(), [](const std::string& f) { return number_of(f).has_value(); });
+// A field that is a number, with a decimal comma too unless commas separate the fields.
+bool has_number(const std::vector<std::string>& fields, char delimiter) {
+  return std::any_of(fields.begin(), fields.end(),
+                     [&](const std::string& f) { return number_of(f, delimiter != ',').has_value(); });
 }
 
 std::size_t next_content(const std::vector<std::string_view>& lines, std::size_t from) {
@@ -113,11 +123,11 @@ std::size_t next_content(const std::vector<std::string_view>& lines, std::size_t
 std::size_t find_header(const std::vector<std::string_view>& lines, char delimiter) {
   for (std::size_t i = next_content(lines, 0); i < lines.size(); i = next_content(lines, i + 1)) {
     const std::vector<std::string> names = header_names(lines[i], delimiter);
-    if (names.size() < 2 || has_number(names)) continue;
+    if (names.size() < 2 || has_number(names, delimiter)) continue;
     const std::size_t j = next_content(lines, i + 1);
     if (j >= lines.size()) break;
     const std::vector<std::string> row = row_fields(lines[j], delimiter, names.size());
-    if (row.size() == names.size() && has_number(row)) return i;
+    if (row.size() == names.size() && has_number(row, delimiter)) return i;
   }
   return lines.size();
 }
@@ -136,6 +146,36 @@ std::pair<std::string, std::string> name_and_unit(const std::string& name) {
       return {std::string(trim(std::string_view(l).substr(0, a))), l.substr(a + 1)};
   }
   return {l, ""};
+}
+
+// A degree of freedom's name after --scale: a unit in brackets or parentheses that the
+// scale turns into another known unit of the same kind is rewritten ("x [mm]" scaled
+// by 0.001 is "x [m]"); `note` says what happened to a unit that it does not.
+std::string scaled_name(const std::string& name, double scale, std::string& note) {
+  if (scale == 1) return name;
+  static const std::vector<std::vector<std::pair<const char*, double>>> kinds{
+      {{"m", 1}, {"cm", 1e-2}, {"mm", 1e-3}, {"um", 1e-6}, {"km", 1e3}, {"in", 0.0254}, {"ft", 0.3048}},
+      {{"rad", 1}, {"mrad", 1e-3}, {"deg", 0.017453292519943295}},
+      {{"m/s", 1}, {"mm/s", 1e-3}, {"cm/s", 1e-2}}};
+  for (const auto& [open, close] : {std::pair{'[', ']'}, std::pair{'(', ')'}}) {
+    const auto a = name.rfind(open);
+    if (a == std::string::npos || name.back() != close) continue;
+    const std::string unit = std::string(trim(std::string_view(name).substr(a + 1, name.size() - a - 2)));
+    for (const auto& kind : kinds)
+      for (const auto& [from, factor] : kind) {
+        if (unit != from) continue;
+        for (const auto& [to, to_factor] : kind)
+          if (std::fabs(factor / (scale * to_factor) - 1) < 1e-9)
+            return name.substr(0, a + 1) + to + std::string(1, close);
+        note = "`" + excerpt(name) + "` scaled by " + format_number(scale) + " is in no unit of " + unit +
+               "'s kind: its name keeps [" + unit + "]";
+        return name;
+      }
+    note = "`" + excerpt(name) + "`: the unit " + excerpt(unit) + " is not one tsm knows, scaled by " +
+           format_number(scale) + " it keeps its name";
+    return name;
+  }
+  return name;
 }
 
 bool is_time_name(const std::string& name) {
@@ -277,6 +317,12 @@ ImportedRecording import_recording(const std::string& text, const std::string& f
   const std::size_t first_row = next_content(lines, header + 1);
   if (first_row >= lines.size()) throw InputError(file, out.header_line, "header only, expected data rows after it");
   const std::vector<std::string> first = row_fields(lines[first_row], delimiter, names.size());
+  // Decimal commas: when commas do not separate the fields and the first row has a
+  // field that is a number only with its comma read as the decimal point.
+  out.decimal_comma = delimiter != ',' && std::any_of(first.begin(), first.end(), [](const std::string& f) {
+                        return !number_of(f) && number_of(f, true);
+                      });
+  auto number = [&](const std::string& f) { return number_of(f, out.decimal_comma); };
 
   std::vector<std::size_t> dofs;
   if (!options.columns.empty()) {
@@ -296,15 +342,26 @@ ImportedRecording import_recording(const std::string& text, const std::string& f
   } else {
     for (std::size_t c = 0; c < names.size(); ++c) {
       if (c == time || is_counter_name(names[c])) continue;
-      if (c < first.size() && !number_of(first[c]) && !is_missing(first[c])) {
+      if (c < first.size() && !number(first[c]) && !is_missing(first[c])) {
         out.skipped_columns.push_back(names[c]);
         continue;
       }
       dofs.push_back(c);
     }
-    if (dofs.empty()) throw InputError(file, out.header_line, "no numeric column besides the time");
+    if (dofs.empty())
+      throw InputError(file, out.header_line,
+                       std::string("no numeric column besides the time") +
+                           (delimiter == ',' ? " (numbers with a decimal comma, 0,02, are read when tabs or semicolons "
+                                               "separate the fields: --delimiter semicolon)"
+                                             : ""));
   }
-  for (const std::size_t c : dofs) out.trajectory.dof_names.push_back(names[c]);
+  for (const std::size_t c : dofs) {
+    std::string note;
+    out.trajectory.dof_names.push_back(scaled_name(names[c], options.scale, note));
+    if (out.trajectory.dof_names.back() != names[c])
+      out.unit_notes.push_back("`" + names[c] + "` is `" + out.trajectory.dof_names.back() + "` after --scale");
+    if (!note.empty()) out.unit_notes.push_back(note);
+  }
 
   // The rows.
   std::vector<double> t;
@@ -318,7 +375,7 @@ ImportedRecording import_recording(const std::string& text, const std::string& f
       throw InputError(file, lineno,
                        "expected " + std::to_string(names.size()) + " fields as in the header (line " +
                            std::to_string(out.header_line) + "), found " + std::to_string(fields.size()));
-    const std::optional<double> ti = number_of(fields[time]);
+    const std::optional<double> ti = number(fields[time]);
     if (!ti)
       throw InputError(file, lineno, "column `" + excerpt(names[time]) + "`: \"" + excerpt(fields[time]) +
                                          "\" is not a time, expected a number");
@@ -334,12 +391,13 @@ ImportedRecording import_recording(const std::string& text, const std::string& f
     std::vector<double> values(dofs.size());
     for (std::size_t k = 0; k < dofs.size(); ++k) {
       const std::string& f = fields[dofs[k]];
-      if (const std::optional<double> v = number_of(f)) {
+      if (const std::optional<double> v = number(f)) {
         values[k] = *v * options.scale;
       } else if (is_missing(f)) {
         if (!options.interpolate_missing)
           throw InputError(file, lineno, "column `" + excerpt(names[dofs[k]]) + "`: a missing value (\"" + excerpt(f) +
-                                             "\"), expected a number; missing values are refused unless interpolated");
+                                             "\"), expected a number; missing values are refused unless interpolated "
+                                             "(demo-import --missing interpolate)");
         values[k] = NAN;
       } else {
         throw InputError(file, lineno, "column `" + excerpt(names[dofs[k]]) + "`: \"" + excerpt(f) + "\" is not a number");

@@ -13,7 +13,9 @@
 //   - a time column in any unit, given or read from the name (`timestamp [ms]`,
 //     `time (us)`, `t_ns`), converted to seconds;
 //   - the degree-of-freedom columns chosen by name or by a glob pattern (`Hand top *`),
-//     multiplied by a scale (0.001 turns millimetres into metres); by default every
+//     multiplied by a scale (0.001 turns millimetres into metres; a unit in a name's
+//     brackets or parentheses that the scale turns into another known unit of its kind
+//     is rewritten, `x [mm]` to `x [m]`, and one it does not is said); by default every
 //     column but the time, a frame counter (`frame`, `index`, `sample`) and text
 //     columns (a `status` column of words);
 //   - missing cells (`null`, `NaN`, `NA`, empty) refused with their line and column,
@@ -49,6 +51,8 @@ struct ImportedRecording {
   std::vector<std::string> skipped_columns; // text columns left out by default
   std::size_t interpolated = 0;             // missing cells filled in
   std::size_t rows_trimmed = 0;             // rows outside [start, end]
+  bool decimal_comma = false;               // numbers written 0,02 (found when commas do not separate fields)
+  std::vector<std::string> unit_notes;      // units in the names rewritten by the scale, or kept and why
 };
 
 // Reads one recording. InputError with the file and line for anything it cannot read
