@@ -79,12 +79,13 @@ if(TSM_PYTHON_MODULE AND NOT TSM_SANITIZE)
 endif()
 
 # Installation: the tools, the library and its headers, the schemas, the man pages,
-# and a CMake package (find_package(tsm) gives tsm::tsm).
+# the examples, and a CMake package (find_package(tsm) gives tsm::core and tsm::tsm).
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 install(FILES ${PROJECT_SOURCE_DIR}/LICENSE ${PROJECT_SOURCE_DIR}/CITATION.cff DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/tsm)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/schemas/ DESTINATION ${CMAKE_INSTALL_DATADIR}/tsm/schemas)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/data/tasks/ DESTINATION ${CMAKE_INSTALL_DATADIR}/tsm/tasks)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/examples/ DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/tsm/examples)
 install(EXPORT tsmTargets NAMESPACE tsm:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tsm)
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/tsmConfig.cmake.in ${CMAKE_BINARY_DIR}/tsmConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tsm)

@@ -14,8 +14,9 @@
 # include (symbolic links under build/layers/LAYER/tsm/), so an include that runs up
 # the layers fails to compile: "tsm/formats/document.hpp: No such file or directory"
 # in metric/. The test layering.includes (tests/layering/check_includes.py) reads the
-# same order from this file and says it in words. libtsm (tsm::tsm) is all of them in
-# one library.
+# same order from this file and says it in words. Two libraries: libtsm_core
+# (tsm::core), the core layers, which needs Eigen alone; and libtsm (tsm::tsm), the
+# formats and os layers on top of it, which needs nlohmann-json and yaml-cpp too.
 
 # Layer, then the layers it may include (directly or through another).
 set(TSM_LAYERS base dmp metric blend sim refine segment formats os)
@@ -51,7 +52,9 @@ set(TSM_SOURCES_os os/output.cpp os/cleanup.cpp os/process.cpp os/command_cost.c
 
 find_path(LBFGSPP_INCLUDE_DIR LBFGS.h PATH_SUFFIXES include REQUIRED)  # Debian liblbfgspp-dev, header-only
 find_package(Threads REQUIRED)
-set(tsm_layer_objects "")
+set(TSM_CORE_LAYERS base dmp metric blend sim refine segment)
+set(tsm_core_objects "")
+set(tsm_format_objects "")
 foreach(layer IN LISTS TSM_LAYERS)
   set(tree ${CMAKE_BINARY_DIR}/layers/${layer})
   file(REMOVE_RECURSE ${tree})
@@ -65,21 +68,30 @@ foreach(layer IN LISTS TSM_LAYERS)
   if(layer IN_LIST TSM_FORMAT_LAYERS)
     target_link_libraries(tsm_${layer} PRIVATE nlohmann_json::nlohmann_json yaml-cpp)
   endif()
-  list(APPEND tsm_layer_objects $<TARGET_OBJECTS:tsm_${layer}>)
+  if(layer IN_LIST TSM_CORE_LAYERS)
+    list(APPEND tsm_core_objects $<TARGET_OBJECTS:tsm_${layer}>)
+  else()
+    list(APPEND tsm_format_objects $<TARGET_OBJECTS:tsm_${layer}>)
+  endif()
 endforeach()
 target_include_directories(tsm_refine PRIVATE ${LBFGSPP_INCLUDE_DIR})
 
-add_library(tsm ${tsm_layer_objects})  # static by default, shared with BUILD_SHARED_LIBS
-target_include_directories(tsm PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/lib> $<INSTALL_INTERFACE:include>)
+# Static by default, shared with BUILD_SHARED_LIBS.
+add_library(tsm_core ${tsm_core_objects})
+set_target_properties(tsm_core PROPERTIES EXPORT_NAME core)
+target_include_directories(tsm_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/lib> $<INSTALL_INTERFACE:include>)
+target_link_libraries(tsm_core PUBLIC Eigen3::Eigen Threads::Threads)
+add_library(tsm::core ALIAS tsm_core)
+add_library(tsm ${tsm_format_objects})
 add_library(tsm::tsm ALIAS tsm)
-target_link_libraries(tsm PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads PRIVATE yaml-cpp)
+target_link_libraries(tsm PUBLIC tsm_core nlohmann_json::nlohmann_json PRIVATE yaml-cpp)
 
 include(GNUInstallDirs)
 # Where load_task finds a task by name (formats/task_io.hpp: task_file).
 set_property(SOURCE formats/task_io.cpp APPEND PROPERTY COMPILE_DEFINITIONS
   "TSM_TASKS_INSTALL_DIR=\"${CMAKE_INSTALL_FULL_DATADIR}/tsm/tasks\""
   "TSM_TASKS_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}/data/tasks\"")
-install(TARGETS tsm EXPORT tsmTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+install(TARGETS tsm_core tsm EXPORT tsmTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tsm
         FILES_MATCHING PATTERN "*.hpp")
