@@ -48,6 +48,13 @@ int main(int argc, char** argv) {
     tsm::RefineOptions options = refine_cli.refine(cost->differentiable());
     options.log_piece_costs = !log_path.empty();
 
+    // Said before the work: when every piece is one that metric-init chose standardized
+    // by nested leave-one-out, and kept as such, there is nothing to refine.
+    const std::vector<bool> keeping = options.keep_chosen_standardized && cost->name() == "loo"
+                                          ? tsm::standardized_by_choice(initial) : std::vector<bool>{};
+    if (!quiet && !keeping.empty() && std::all_of(keeping.begin(), keeping.end(), [](bool k) { return k; }))
+      tsm::tool::note("metric-refine: nothing to refine: metric-init chose every piece's standardized matrix by "
+                      "nested leave-one-out, and those are kept as they are; --refine-all refines them");
     progress.start("metric-refine", quiet);
     const auto started = std::chrono::steady_clock::now();
     const tsm::CheckedRefinement checked = tsm::refine_checked(

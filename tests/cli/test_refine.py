@@ -38,9 +38,26 @@ class Refine(PaperDmpsTest):
         m = self.path("chosen.json")
         code, _, err = run("metric-init", self.dmps, "-o", m, "-q")
         self.assertEqual(code, 0, err)
-        code, _, err = run("metric-refine", self.dmps, "--metric", m, "-o", self.path("kept.json"))
+        code, _, err = run("metric-refine", self.dmps, "--metric", m, "-o", self.path("kept.json"),
+                           "--log", self.path("kept.csv"))
         self.assertEqual(code, 0, err)
+        # Said first, with how to force it; the log holds the initial cost as iteration 0,
+        # which the plot draws as a flat curve.
+        self.assertTrue(err.startswith("metric-refine: nothing to refine: metric-init chose every piece's "
+                                       "standardized matrix by nested leave-one-out, and those are kept as they are; "
+                                       "--refine-all refines them\n"), err)
         self.assertIn("metric-refine: every piece kept as it was: nothing to refine", err)
+        with open(self.path("kept.csv")) as f:
+            log = list(csv.reader(f))
+        self.assertEqual(log[0][:4], ["iteration", "evaluations", "mean_cost", "best_cost"])
+        self.assertEqual(len(log), 2)
+        self.assertEqual(log[1][:2], ["0", "0"])
+        self.assertAlmostEqual(float(log[1][3]), 0.001284, places=6)
+        code, _, plot_err = run(os.path.join(SOURCE, "scripts", "plot"), "curves", self.path("kept.csv"),
+                                "-o", self.path("kept.svg"))
+        self.assertEqual(code, 0, plot_err)
+        with open(self.path("kept.svg")) as f:
+            self.assertIn("nothing refined: the initial cost", f.read())
         self.assertIn("piece 0: cost 0.001284 -> 0.001284 (kept: metric-init chose its standardized matrix", err)
         with open(self.path("kept.json")) as f:
             kept = json.load(f)

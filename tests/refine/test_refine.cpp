@@ -337,7 +337,10 @@ TEST_CASE("a piece whose standardized matrix metric-init chose by nested leave-o
   const tsm::LooCost cost(set, m);
   const tsm::RefineResult kept = tsm::refine_metric(m, cost, tsm::RefineOptions{});
   CHECK(kept.kept == std::vector<bool>{true});
-  CHECK(kept.search.evaluations == 0);
+  CHECK(kept.search.evaluations == 0);  // no search (the initial cost is evaluated outside it)
+  REQUIRE(kept.log.size() == 1);         // the initial cost as iteration 0
+  CHECK(kept.log[0].search.iteration == 0);
+  CHECK(kept.log[0].search.best_cost == kept.initial_cost);
   CHECK(kept.metric.pieces[0].M == m.pieces[0].M);
   CHECK(kept.metric.pieces[0].alpha == m.pieces[0].alpha);
   CHECK(tsm::record_json(kept.metric.provenance)["kept_pieces"] == tsm::Json::array({0}));

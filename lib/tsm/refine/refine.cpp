@@ -84,10 +84,16 @@ RefineResult refine_once(const RecordedMetric& initial, const MetricCost& cost, 
   const Objective objective = [&](const Eigen::VectorXd& theta) {
     return cost.evaluate(params.decode(theta)) + penalty(params.normalized(theta));
   };
-  if (all_kept) {  // nothing to search
+  if (all_kept) {  // nothing to search: the log is the initial metric, as iteration 0
     result.search.best = theta0;
     result.search.best_cost = result.search.start_cost = result.initial_cost;
     result.search.converged = true;
+    RefineLogRow entry;  // no search, so no search evaluations (the initial cost is evaluated outside it)
+    entry.search.iteration = 0;
+    entry.search.evaluations = 0;
+    entry.search.mean_cost = entry.search.best_cost = result.initial_cost;
+    if (options.log_piece_costs) entry.piece_costs = result.initial_piece_costs;
+    result.log.push_back(std::move(entry));
   } else
   switch (options.algorithm) {
     case RefineAlgorithm::power: result.search = search_power(objective, theta0, options.search, logged); break;

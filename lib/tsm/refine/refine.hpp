@@ -124,7 +124,7 @@ struct RefineLogRow {
 struct RefineResult {
   RecordedMetric metric;  // with its provenance: `step`, the initial one inside
   RefineStep step;
-  std::vector<RefineLogRow> log;
+  std::vector<RefineLogRow> log;  // one row per iteration; with every piece kept, the initial metric's alone
   SearchResult search;
   double initial_cost = 0, final_cost = 0;     // the cost without the penalty
   std::vector<double> initial_piece_costs, final_piece_costs;
