@@ -14,17 +14,59 @@
 #include "tsm/formats/trajectory_csv.hpp"
 
 
+namespace {
+// blend --queries: each query blended on its own, the trajectories one after another in
+// one table whose first column is the query's row (from 0).
+void blend_many(const tsm::DmpSet& set, const tsm::Metric& metric, const std::vector<Eigen::VectorXd>& queries,
+                double step, tsm::BlendOptions options, const std::string& output, bool quiet) {
+  options.keep_weights = false;
+  std::vector<Eigen::MatrixXd> parts;
+  Eigen::Index rows = 0;
+  long fallbacks = 0;
+  for (std::size_t k = 0; k < queries.size(); ++k) {
+    const tsm::BlendResult r = tsm::blend(set, metric, queries[k], step, options);
+    fallbacks += r.weight_fallbacks;
+    Eigen::MatrixXd part(r.trajectory.t.size(), 2 + r.trajectory.y.cols());
+    part.col(0).setConstant(static_cast<double>(k));
+    part.col(1) = r.trajectory.t;
+    part.rightCols(r.trajectory.y.cols()) = r.trajectory.y;
+    rows += part.rows();
+    parts.push_back(std::move(part));
+  }
+  Eigen::MatrixXd table(rows, 2 + static_cast<Eigen::Index>(set.dof_names.size()));
+  Eigen::Index at = 0;
+  for (const Eigen::MatrixXd& part : parts) {
+    table.middleRows(at, part.rows()) = part;
+    at += part.rows();
+  }
+  std::vector<std::string> names{"query", "t"};
+  names.insert(names.end(), set.dof_names.begin(), set.dof_names.end());
+  tsm::OutputFiles outputs;
+  outputs.add(output, tsm::format_csv_table(names, table));
+  outputs.commit();
+  if (fallbacks > 0)
+    tsm::tool::note("blend: warning: " + std::to_string(fallbacks) +
+                    " weight computation(s) of a local-linear piece had fewer demonstrations with weight than its "
+                    "query needs (q + 1): the minimum-norm fit was used");
+  if (!quiet) tsm::tool::note("blend: " + std::to_string(queries.size()) + " queries blended, " + std::to_string(rows) + " rows");
+}
+}  // namespace
+
 int main(int argc, char** argv) {
   tsm::tool::App app("blend",
       "Blends the demonstrations' DMP rollouts for a new query (paper eq. 1) with weights from the metric piece that "
       "covers each time (eq. 2), moving the weights smoothly at piece boundaries and query changes (eq. 3).",
       "blend dmps.json --metric metric.json --query 6,2.5 -o blend.csv --weights-out weights.csv");
-  std::string dmps, metric_path, query_text, output = "-", schedule_path, weights_out;
+  std::string dmps, metric_path, query_text, output = "-", schedule_path, weights_out, queries_path;
   std::optional<double> dt, alpha_s;
   bool streaming = false, quiet = false;
   app.add_option("DMPS", dmps, "DMP set (from dmp-fit)")->required();
   app.add_option("--metric", metric_path, "metric file (from metric-init, metric-refine or segment)")->required();
   app.add_option("--query", query_text, "the query, comma-separated, one value per query name");
+  app.add_option("--queries", queries_path,
+                 "CSV of many queries, one per row, its columns the query names (any order): every one blended, "
+                 "all in one CSV whose first column `query` is the row's index from 0")
+      ->excludes(app.get_option("--query"));
   app.add_option("-o,--output", output, "trajectory CSV to write, - for stdout")->capture_default_str();
   app.add_option("--dt", dt, "output (control) step in seconds (default: the demonstrations' median step)")
       ->check(tsm::tool::finite_number());
@@ -52,6 +94,12 @@ int main(int argc, char** argv) {
     std::optional<Eigen::VectorXd> query;
     if (!query_text.empty()) query = tsm::tool::parse_numbers(query_text, "--query", q);
 
+    if (!queries_path.empty()) {
+      if (streaming || !schedule_path.empty() || !weights_out.empty())
+        throw tsm::UsageError("--queries blends each row from t = 0; it takes no --stream, --schedule or --weights-out");
+      blend_many(set, metric, tsm::read_queries(queries_path, set.query_names), step, options, output, quiet);
+      return;
+    }
     if (streaming) {
       if (!schedule_path.empty() || !weights_out.empty() || output != "-")
         throw tsm::UsageError("--stream writes setpoints to stdout; it takes no --schedule, --weights-out or -o");

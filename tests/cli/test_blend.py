@@ -50,6 +50,28 @@ class Paper(PaperDmpsTest):
         err_early = math.sqrt(sum((y - paper_truth(t, 6, 2.5)) ** 2 for t, y in rows if t <= 3) / 301)
         self.assertLess(err_early, 0.1)
 
+    def test_many_queries_in_one_call(self):
+        # Columns in another order than the metric's query names; one table, the query's
+        # row first, each part the trajectory that a blend of that query alone writes.
+        queries = self.write("queries.csv", "v,h\n2.5,6\n1,3.5\n")
+        code, out, err = run("blend", self.dmps, "--metric", self.m3, "--queries", queries)
+        self.assertEqual(code, 0, err)
+        self.assertIn("blend: 2 queries blended, 1002 rows", err)
+        header, rows = table(out)
+        self.assertEqual(header, ["query", "t", "y"])
+        for k, q in enumerate(("6,2.5", "3.5,1")):
+            single = table(ok("blend", self.dmps, "--metric", self.m3, "--query", q, "-q"))[1]
+            self.assertEqual([r[1:] for r in rows if r[0] == k], single)
+        code, _, err = run("blend", self.dmps, "--metric", self.m3, "--queries", queries, "--query", "6,2.5")
+        self.assertEqual(code, 2, err)
+        code, _, err = run("blend", self.dmps, "--metric", self.m3, "--queries", queries, "--stream")
+        self.assertEqual(code, 2, err)
+        self.assertIn("--queries blends each row from t = 0", err)
+        bad = self.write("bad.csv", "h,w\n6,2\n")
+        code, _, err = run("blend", self.dmps, "--metric", self.m3, "--queries", bad)
+        self.assertEqual(code, 1, err)
+        self.assertIn("bad.csv", err)
+
     def test_local_linear_fallback_is_said(self):
         # A local-linear piece so narrow that at (6, 1.5), between four demonstrations,
         # only the nearest has a weight that is not 0: no line through one point.
