@@ -245,23 +245,58 @@ void bind_blend(py::module_& m) {
       "dmps"_a, "metric"_a, "query"_a, py::kw_only(), "dt"_a = py::none(),
       "blend: the trajectory for a query and the weights over time (samples x demonstrations)");
 
+  py::enum_<tsm::TransitionKind>(m, "TransitionKind")
+      .value("none", tsm::TransitionKind::none)
+      .value("boundary", tsm::TransitionKind::boundary)
+      .value("query", tsm::TransitionKind::query);
+  py::class_<tsm::TransitionEvent>(m, "TransitionEvent", "the change the last step handled (kind none: none)")
+      .def_property_readonly("kind", [](const tsm::TransitionEvent& e) { return e.kind; })
+      .def_readonly("time", &tsm::TransitionEvent::time)
+      .def_readonly("rate", &tsm::TransitionEvent::rate, "alpha_s in 1/s (inf: an instant switch)")
+      .def_readonly("piece", &tsm::TransitionEvent::piece, "the piece entered");
   py::class_<tsm::Blender>(m, "Blender", "the online blend of eq. 1-3, step by step (what a controller embeds)")
-      .def(py::init([](const tsm::DmpSet& set, const tsm::RecordedMetric& metric, const Eigen::VectorXd& query) {
-             return std::make_unique<tsm::Blender>(set, metric, query);
+      .def(py::init([](const tsm::DmpSet& set, const tsm::RecordedMetric& metric, const Eigen::VectorXd& query,
+                       std::optional<double> alpha_s, double grid_step, double speed_window, double speed_factor) {
+             tsm::require_queries(set, "the DMP set");
+             tsm::BlendOptions o;
+             o.alpha_s = alpha_s;
+             o.grid_step = grid_step;
+             o.speed_window = speed_window;
+             o.speed_factor = speed_factor;
+             return std::make_unique<tsm::Blender>(set, metric, query, o);
            }),
-           "dmps"_a, "metric"_a,
-           "query"_a)
+           "dmps"_a, "metric"_a, "query"_a, py::kw_only(), "alpha_s"_a = py::none(), "grid_step"_a = tsm::BlendOptions{}.grid_step,
+           "speed_window"_a = tsm::BlendOptions{}.speed_window, "speed_factor"_a = tsm::BlendOptions{}.speed_factor,
+           "blend's options (lib/tsm/blend/blender.hpp: BlendOptions): a fixed eq. 3 rate alpha_s (1/s; default "
+           "chosen per change), the rollout grid's step, and the speed window and factor of the chosen rate")
       .def("reset", &tsm::Blender::reset, "query"_a, "back to t = 0 with this query")
       .def(
           "step",
-          [](tsm::Blender& b, double t, const Eigen::VectorXd& query) {
+          [](tsm::Blender& b, double t, const Eigen::Ref<const Eigen::VectorXd>& query,
+             std::optional<Eigen::Ref<Eigen::VectorXd>> out)
+              -> py::object {
+            if (out) {
+              if (out->size() != b.dofs())
+                throw tsm::UsageError("step: out has " + std::to_string(out->size()) + " values, expected " +
+                                      std::to_string(b.dofs()) + " (one per DOF)");
+              b.step(t, query, *out);
+              return py::none();
+            }
             Eigen::VectorXd y(b.dofs());
             b.step(t, query, y);
-            return y;
+            return py::cast(y);
           },
-          "t"_a, "query"_a, "the position at time t (t grows), the query as it is now")
+          "t"_a, "query"_a, "out"_a = py::none(),
+          "the position at time t (t grows), the query as it is now; with out (a float64 array of one value per "
+          "DOF), written into it and None returned, allocating no array")
       .def_property_readonly("weights", &tsm::Blender::weights)
-      .def_property_readonly("duration", &tsm::Blender::duration);
+      .def_property_readonly("duration", &tsm::Blender::duration)
+      .def_property_readonly("dofs", &tsm::Blender::dofs)
+      .def_property_readonly("weight_fallbacks", &tsm::Blender::weight_fallbacks,
+                             "weight computations so far whose local-linear fit had too few demonstrations with weight")
+      .def_property_readonly(
+          "last_event", [](const tsm::Blender& b) { return b.last_event(); },
+          "the change the last step handled (a copy: it stays as it was after the next step)");
 }
 
 // The simulated tasks (simulate-lwr).

@@ -118,6 +118,30 @@ class Module(unittest.TestCase):
         flat, weights = tsm.blend(self.dmps, metric, QUERY)
         np.testing.assert_allclose(weights, 1 / 15, atol=1e-12)
 
+    def test_the_blender_takes_options_steps_into_an_array_and_reports_events(self):
+        metric = tsm.metric_init(self.dmps, times=[1, 2.5, 4])
+        trajectory, _ = tsm.blend(self.dmps, metric, QUERY, dt=0.01)
+        blender = tsm.Blender(self.dmps, metric, QUERY)
+        out = np.zeros(blender.dofs)
+        kinds = []
+        for k in range(1, trajectory.t.size):
+            self.assertIsNone(blender.step(trajectory.t[k], QUERY, out))
+            self.assertEqual(out[0], trajectory.y[k, 0], f"sample {k}")  # out= is step() into the caller's array
+            kinds.append(blender.last_event.kind)
+        # The three pieces' two boundaries, each a transition entering the next piece.
+        self.assertEqual(kinds.count(tsm.TransitionKind.boundary), 2)
+        self.assertEqual(blender.weight_fallbacks, 0)
+        # A fixed eq. 3 rate, as blend --alpha-s; a query change is an event of its own.
+        fixed = tsm.Blender(self.dmps, metric, QUERY, alpha_s=10.0)
+        fixed.step(0.5, QUERY, out)
+        fixed.step(0.51, np.array([9.0, 1.0]), out)
+        self.assertEqual(fixed.last_event.kind, tsm.TransitionKind.query)
+        self.assertEqual(fixed.last_event.rate, 10.0)
+        with self.assertRaises(tsm.UsageError):
+            fixed.step(0.6, QUERY, np.zeros(2))  # one value per DOF
+        with self.assertRaises(TypeError):
+            tsm.Blender(self.dmps, metric, QUERY, 10.0)  # the options are keywords
+
     def test_a_dataset_without_queries_is_fitted_and_segmented_not_blended(self):
         data = tsm.Dataset()
         data.dof_names = ["x"]
