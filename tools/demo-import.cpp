@@ -123,6 +123,7 @@ int main(int argc, char** argv) {
     tsm::Dataset dataset;  // for the timing checks
     dataset.query_names = queries.names;
     std::vector<tsm::ManifestEntry> entries;
+    std::vector<std::pair<std::string, tsm::Trajectory>> frame_tables;  // ID.frames.csv: t and the frame numbers
     std::set<std::string> ids, used_rows;
     std::vector<std::string> summary;
     for (const std::string& path : recording_paths(inputs, queries_path)) {
@@ -165,7 +166,14 @@ int main(int argc, char** argv) {
       }
       demo.trajectory_path = path;
       demo.trajectory = std::move(r.trajectory);
-      entries.push_back({id, demo.query, id + ".csv"});
+      entries.push_back({id, demo.query, id + ".csv", r.frames.empty() ? "" : id + ".frames.csv"});
+      if (!r.frames.empty()) {
+        tsm::Trajectory frames;
+        frames.dof_names = {r.frame_column};
+        frames.t = demo.trajectory.t;
+        frames.y = Eigen::Map<const Eigen::VectorXd>(r.frames.data(), static_cast<Eigen::Index>(r.frames.size()));
+        frame_tables.push_back({id + ".frames.csv", std::move(frames)});
+      }
       dataset.demos.push_back(std::move(demo));
     }
     std::vector<std::string> unused;  // rows for recordings not imported this time: said, not refused
@@ -178,6 +186,8 @@ int main(int argc, char** argv) {
     tsm::OutputFiles outputs;
     for (const tsm::Demonstration& demo : dataset.demos)
       outputs.add((fs::path(folder) / (demo.id + ".csv")).string(), tsm::format_trajectory_csv(demo.trajectory));
+    for (const auto& [name, table] : frame_tables)
+      outputs.add((fs::path(folder) / name).string(), tsm::format_trajectory_csv(table));
     // The manifest last: it only ever names CSVs that are complete.
     outputs.add((fs::path(folder) / "dataset.json").string(),
                 tsm::to_json_text(tsm::dataset_manifest(queries.names, entries)));

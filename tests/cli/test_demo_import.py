@@ -85,6 +85,14 @@ class DemoImport(ToolTest):
         self.assertAlmostEqual(rows[4][1], 0.040, places=5)  # times are rounded to 10 us
         self.assertAlmostEqual(rows[5][1], 0.050, places=5)
         self.assertAlmostEqual(rows[2][2], -0.010)
+        # The frame counter is kept beside each trajectory, named in the manifest.
+        with open(self.path("demos/dataset.json")) as f:
+            entry = json.load(f)["demos"][0]
+        self.assertEqual(entry["frames"], "a.frames.csv")
+        names, frames = self.read_csv(self.path("demos/a.frames.csv"))
+        self.assertEqual(names, ["t", "Frame"])
+        self.assertEqual([r[1] for r in frames[:3]], [690, 691, 692])
+        self.assertEqual([r[0] for r in frames], [r[0] for r in rows])
         # dmp-fit reads what it wrote.
         code, _, err = run("dmp-fit", self.path("demos/dataset.json"), "-o", self.path("dmps.json"))
         self.assertEqual(code, 0, err)

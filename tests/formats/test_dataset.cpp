@@ -72,7 +72,7 @@ TEST_CASE("unknown manifest fields are refused at their line, with the nearest k
   // A misspelled one: the message names the field it probably is.
   CHECK(load_error_line(f.manifest("  - id: a\n    querys: [1, 2]\n    trajectory: a.csv\n"), &m) == 6);
   CHECK(m.find("`demos[0].querys`: unknown field in a demonstration; did you mean `query`? (expected id, query, "
-               "trajectory)") != std::string::npos);
+               "trajectory, frames)") != std::string::npos);
   CHECK(load_error_line(f.manifest("  - id: a\n    query: [1, 2]\n    trajectroy: a.csv\n"), &m) == 7);
   CHECK(m.find("did you mean `trajectory`?") != std::string::npos);
 }
@@ -139,10 +139,13 @@ TEST_CASE("nearest_name: edits, swaps and case count one each; far names suggest
 
 TEST_CASE("a manifest written by dataset_manifest reads back", "[io][dataset]") {
   Fixture f;
-  std::vector<tsm::ManifestEntry> entries{{"a", Eigen::Vector2d(1, 2), "a.csv"}, {"b", Eigen::Vector2d(0.1, 3), "b.csv"}};
+  std::vector<tsm::ManifestEntry> entries{{"a", Eigen::Vector2d(1, 2), "a.csv", ""}, {"b", Eigen::Vector2d(0.1, 3), "b.csv", "b.frames.csv"}};
   const std::string path = f.dir.write("w.json", tsm::to_json_text(tsm::dataset_manifest({"h", "v"}, entries)));
   const tsm::Dataset d = tsm::load_dataset(path);
   REQUIRE(d.demos.size() == 2);
   CHECK(d.demos[1].query(0) == 0.1);
   CHECK(d.demos[1].id == "b");
+  const tsm::Json written = tsm::Json::parse(tsm::to_json_text(tsm::dataset_manifest({"h", "v"}, entries)));
+  CHECK_FALSE(written["demos"][0].contains("frames"));  // none: no field
+  CHECK(written["demos"][1]["frames"] == "b.frames.csv");
 }

@@ -31,6 +31,7 @@ struct ManifestEntry {
   std::string id;
   Eigen::VectorXd query;
   std::string trajectory;
+  std::string frames;  // optional: a CSV of t and the recording's frame numbers (demo-import), "" for none
 };
 
 }  // namespace tsm

@@ -42,7 +42,8 @@ Dataset load_dataset(const std::string& manifest_path) {
   std::set<std::string> ids;
   for (const Node& entry : demos.items()) {
     Demonstration demo;
-    require_known_fields(entry, {"id", "query", "trajectory"}, "a demonstration");
+    require_known_fields(entry, {"id", "query", "trajectory", "frames"}, "a demonstration");
+    if (entry.has("frames") && entry.at("frames").string().empty()) entry.at("frames").fail("expected a file name");
     const Node id = entry.at("id");
     demo.id = id.string();
     if (demo.id.empty()) id.fail("expected a non-empty id");
@@ -126,6 +127,7 @@ Json dataset_manifest(const std::vector<std::string>& query_names, const std::ve
     d["id"] = e.id;
     d["query"] = std::vector<double>(e.query.data(), e.query.data() + e.query.size());
     d["trajectory"] = e.trajectory;
+    if (!e.frames.empty()) d["frames"] = e.frames;
     demos.push_back(std::move(d));
   }
   doc["demos"] = std::move(demos);

@@ -363,6 +363,15 @@ ImportedRecording import_recording(const std::string& text, const std::string& f
     if (!note.empty()) out.unit_notes.push_back(note);
   }
 
+  // The frame counter, kept beside the trajectory: the first column named as one that
+  // is not a degree of freedom and holds a number in the first row.
+  std::size_t counter = names.size();
+  for (std::size_t c = 0; c < names.size() && counter == names.size(); ++c)
+    if (c != time && is_counter_name(names[c]) && std::find(dofs.begin(), dofs.end(), c) == dofs.end() &&
+        c < first.size() && number(first[c]))
+      counter = c;
+  if (counter < names.size()) out.frame_column = names[counter];
+
   // The rows.
   std::vector<double> t;
   std::vector<std::vector<double>> y;  // per row
@@ -402,6 +411,13 @@ ImportedRecording import_recording(const std::string& text, const std::string& f
       } else {
         throw InputError(file, lineno, "column `" + excerpt(names[dofs[k]]) + "`: \"" + excerpt(f) + "\" is not a number");
       }
+    }
+    if (counter < names.size()) {
+      const std::optional<double> frame = number(fields[counter]);
+      if (!frame)
+        throw InputError(file, lineno, "column `" + excerpt(names[counter]) + "`: \"" + excerpt(fields[counter]) +
+                                           "\" is not a frame number");
+      out.frames.push_back(*frame);
     }
     t.push_back(seconds);
     y.push_back(std::move(values));

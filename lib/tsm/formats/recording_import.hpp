@@ -53,6 +53,8 @@ struct ImportedRecording {
   std::size_t rows_trimmed = 0;             // rows outside [start, end]
   bool decimal_comma = false;               // numbers written 0,02 (found when commas do not separate fields)
   std::vector<std::string> unit_notes;      // units in the names rewritten by the scale, or kept and why
+  std::string frame_column;                 // the frame counter's column (`Frame`), "" when there is none
+  std::vector<double> frames;               // its value at every kept row
 };
 
 // Reads one recording. InputError with the file and line for anything it cannot read
