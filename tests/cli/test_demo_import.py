@@ -184,12 +184,14 @@ class DemoImport(ToolTest):
 
     def test_decimal_commas_with_semicolons(self):
         self.write("a.csv", "time;x;y\n0;0,02;1,5\n0,5;0,04;1,25\n1;-0,06;1\n")
-        q = self.queries([("a", [1])])
+        q = self.write("q.csv", "recording;target\na;0,35\n")  # the queries file in the same style
         code, _, err = run("demo-import", self.path("a.csv"), "--queries", q, "-o", self.path("d"))
         self.assertEqual(code, 0, err)
         self.assertIn("unit s (assumed (seconds)); decimal commas", err)
         names, rows = self.read_csv(self.path("d/a.csv"))
         self.assertEqual(rows, [[0, 0.02, 1.5], [0.5, 0.04, 1.25], [1, -0.06, 1]])
+        with open(self.path("d/dataset.json")) as f:
+            self.assertEqual(json.load(f)["demos"][0]["query"], [0.35])
         # Separated by commas, a decimal comma cannot be told from a separator: named in the error.
         self.write("b.csv", "time,x\n0,a\n1,b\n")
         code, _, err = run("demo-import", self.path("b.csv"), "--queries", self.queries([("b", [1])]), "-o", self.path("e"))

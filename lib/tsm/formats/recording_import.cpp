@@ -470,11 +470,18 @@ QueryTable read_query_table(const std::string& path) {
   QueryTable out;
   const std::size_t header = next_content(lines, 0);
   if (header >= lines.size()) throw InputError(path, 0, "empty file, expected a header such as `recording,x,y`");
-  const char delimiter = lines[header].find(',') == std::string_view::npos && lines[header].find('\t') != std::string_view::npos ? '\t' : ',';
+  // Commas, or else tabs or semicolons, whichever the header has; with tabs or
+  // semicolons, a decimal comma is read as the decimal point (0,35).
+  const std::string_view head = lines[header];
+  const char delimiter = head.find(',') != std::string_view::npos    ? ','
+                         : head.find('\t') != std::string_view::npos ? '\t'
+                         : head.find(';') != std::string_view::npos  ? ';'
+                                                                     : ',';
   std::vector<std::string> names = header_names(lines[header], delimiter);
   if (names.size() < 2)
     throw InputError(path, static_cast<int>(header) + 1,
-                     "expected a header of a recording column and at least one query name, such as `recording,x,y`");
+                     "expected a header of a recording column and at least one query name, such as `recording,x,y` "
+                     "(separated by commas, tabs or semicolons)");
   out.names.assign(names.begin() + 1, names.end());
   std::set<std::string> seen(out.names.begin(), out.names.end());
   if (seen.size() != out.names.size()) throw InputError(path, static_cast<int>(header) + 1, "query names must differ");
@@ -491,9 +498,11 @@ QueryTable read_query_table(const std::string& path) {
       throw InputError(path, lineno, "recording \"" + excerpt(fields[0]) + "\" has a query already");
     std::vector<double> values;
     for (std::size_t c = 1; c < fields.size(); ++c) {
-      const std::optional<double> v = number_of(fields[c]);
+      const std::optional<double> v = number_of(fields[c], delimiter != ',');
       if (!v)
-        throw InputError(path, lineno, "column `" + excerpt(names[c]) + "`: \"" + excerpt(fields[c]) + "\" is not a number");
+        throw InputError(path, lineno, "column `" + excerpt(names[c]) + "`: \"" + excerpt(fields[c]) + "\" is not a number" +
+                                           (delimiter == ',' && fields[c].find(',') == std::string::npos
+                                                ? "" : " (a decimal comma is read where tabs or semicolons separate the fields)"));
       values.push_back(*v);
     }
     out.ids.push_back(fields[0]);

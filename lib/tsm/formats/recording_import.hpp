@@ -72,7 +72,9 @@ bool glob_match(const std::string& pattern, const std::string& text);
 
 // The queries of the recordings: a CSV whose first column names the recording (its
 // file name, with or without the extension) and whose other columns are the query
-// variables, named in the header. Returns the names and, per id, the values and line.
+// variables, named in the header; separated by commas, or by tabs or semicolons, with
+// which a decimal comma (0,35) is read as the decimal point. Returns the names and, per
+// id, the values and line.
 struct QueryTable {
   std::vector<std::string> names;
   std::vector<std::string> ids;
