@@ -53,6 +53,7 @@ add_executable(tsm_unit_tests
   segment/test_segment.cpp
   segment/test_boundaries.cpp
   segment/test_recordings.cpp
+  segment/test_dtw.cpp
   sim/test_lwr.cpp
   sim/test_reach.cpp
   sim/test_obstacle_reach.cpp

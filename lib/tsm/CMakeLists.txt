@@ -43,7 +43,7 @@ set(TSM_SOURCES_sim
   sim/task.cpp sim/paper_synthetic.cpp sim/lwr.cpp sim/robot.cpp sim/reach.cpp sim/obstacle_reach.cpp sim/pour.cpp
   sim/report.cpp)
 set(TSM_SOURCES_refine refine/parameters.cpp refine/costs.cpp refine/optimizers.cpp refine/refine.cpp)
-set(TSM_SOURCES_segment segment/segment.cpp segment/boundaries.cpp segment/recordings.cpp)
+set(TSM_SOURCES_segment segment/segment.cpp segment/boundaries.cpp segment/recordings.cpp segment/dtw.cpp)
 set(TSM_SOURCES_formats
   formats/text_file.cpp formats/document.cpp formats/trajectory_csv.cpp formats/dataset.cpp formats/recording_import.cpp
   formats/query_csv.cpp formats/dmp_set_io.cpp formats/metric_io.cpp formats/report_io.cpp formats/task_fields.cpp formats/logs.cpp

@@ -3,6 +3,7 @@
 
 #include <cstdio>
 
+#include "support/input_error.hpp"
 #include "support/temp_dir.hpp"
 #include "tsm/formats/dataset.hpp"
 #include "tsm/formats/document.hpp"
@@ -22,13 +23,7 @@ struct Fixture {
 };
 
 int load_error_line(const std::string& path, std::string* message) {
-  try {
-    tsm::load_dataset(path);
-  } catch (const tsm::InputError& e) {
-    *message = e.what();
-    return e.line();
-  }
-  return -1;
+  return tsm::test::input_error_line([&] { tsm::load_dataset(path); }, message);
 }
 
 const char* kDemoA = "  - id: a\n    query: [1, 2]\n    trajectory: a.csv\n";

@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
+#include "support/input_error.hpp"
 #include "tsm/formats/dmp_set_io.hpp"
 #include "tsm/dmp/fit.hpp"
 #include "tsm/base/errors.hpp"
@@ -33,13 +34,7 @@ tsm::DmpSet small_set(bool uniform_grid) {
 }
 
 int error_line(const std::string& text, std::string* message) {
-  try {
-    tsm::dmp_set_from_document(tsm::parse_json_document(text, "s.json"));
-  } catch (const tsm::InputError& e) {
-    *message = e.what();
-    return e.line();
-  }
-  return -1;
+  return tsm::test::input_error_line([&] { tsm::dmp_set_from_document(tsm::parse_json_document(text, "s.json")); }, message);
 }
 }  // namespace
 

@@ -3,6 +3,7 @@
 // stand at the offending line.
 #include <catch2/catch.hpp>
 
+#include "support/input_error.hpp"
 #include "tsm/base/errors.hpp"
 #include "tsm/formats/segmentation_io.hpp"
 
@@ -28,12 +29,7 @@ tsm::RecordingSegmentation two_demos() {
 }
 
 int line_of_error(const std::string& text) {
-  try {
-    tsm::segmentation_from_document(tsm::parse_json_document(text, "s.json"));
-  } catch (const tsm::InputError& e) {
-    return e.line();
-  }
-  return -1;
+  return tsm::test::input_error_line([&] { tsm::segmentation_from_document(tsm::parse_json_document(text, "s.json")); });
 }
 }  // namespace
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "support/input_error.hpp"
 #include "support/temp_dir.hpp"
 #include "tsm/base/errors.hpp"
 #include "tsm/formats/task_fields.hpp"
@@ -64,12 +65,7 @@ TEST_CASE("a task type of one's own is one registration, read through the same t
 TEST_CASE("task files: unknown type, unknown field and bad values are errors with lines", "[formats][task_io]") {
   tsm::test::TempDir dir;
   auto line_of_error = [&](const std::string& text) {
-    try {
-      tsm::load_task(dir.write("t.yaml", text));
-    } catch (const tsm::InputError& e) {
-      return e.line();
-    }
-    return -1;
+    return tsm::test::input_error_line([&] { tsm::load_task(dir.write("t.yaml", text)); });
   };
   CHECK(line_of_error("format: tsm-task\nversion: 1\ntask: juggle\n") == 3);
   CHECK(line_of_error("format: tsm-task\nversion: 1\ntask: paper-synthetic\nspeed: 3\n") == 4);

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <catch2/catch.hpp>
 
+#include "support/input_error.hpp"
 #include "tsm/base/errors.hpp"
 #include "tsm/metric/metric.hpp"
 #include "tsm/formats/metric_io.hpp"
@@ -11,13 +12,7 @@ std::string metric_text(const std::string& pieces, const std::string& names = "[
   return "format: tsm-metric\nversion: 1\nquery_names: " + names + "\nduration: 5\npieces:\n" + pieces;
 }
 int error_line(const std::string& text, std::string* message) {
-  try {
-    tsm::metric_from_document(tsm::parse_yaml_document(text, "m.yaml"));
-  } catch (const tsm::InputError& e) {
-    *message = e.what();
-    return e.line();
-  }
-  return -1;
+  return tsm::test::input_error_line([&] { tsm::metric_from_document(tsm::parse_yaml_document(text, "m.yaml")); }, message);
 }
 }  // namespace
 

@@ -37,6 +37,7 @@
 #include "tsm/formats/recording_import.hpp"
 #include "tsm/metric/metric_init.hpp"
 #include "tsm/segment/boundaries.hpp"
+#include "tsm/segment/dtw.hpp"
 #include "tsm/segment/recordings.hpp"
 
 namespace {
@@ -178,29 +179,14 @@ std::vector<double> new_user(const Recording& r) {
 // Dynamic time warping of b onto a (columns are samples), squared Euclidean cost, the
 // usual three steps: for each column of a, the mean index of b matched to it.
 std::vector<double> warp(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  const auto n = static_cast<std::size_t>(a.cols()), m = static_cast<std::size_t>(b.cols());
-  const double inf = std::numeric_limits<double>::infinity();
-  std::vector<double> cost((n + 1) * (m + 1), inf);
-  auto at = [&](std::size_t i, std::size_t j) -> double& { return cost[i * (m + 1) + j]; };
-  at(0, 0) = 0;
-  for (std::size_t i = 1; i <= n; ++i)
-    for (std::size_t j = 1; j <= m; ++j)
-      at(i, j) = (a.col(static_cast<Eigen::Index>(i - 1)) - b.col(static_cast<Eigen::Index>(j - 1))).squaredNorm() +
-                 std::min({at(i - 1, j), at(i, j - 1), at(i - 1, j - 1)});
+  const auto n = static_cast<std::size_t>(a.cols());
+  const tsm::Warp w = tsm::dynamic_time_warp(n, static_cast<std::size_t>(b.cols()), [&](std::size_t i, std::size_t j) {
+    return (a.col(static_cast<Eigen::Index>(i)) - b.col(static_cast<Eigen::Index>(j))).squaredNorm();
+  });
   std::vector<double> sum(n, 0), count(n, 0);
-  std::size_t i = n, j = m;
-  while (i > 0 && j > 0) {
-    sum[i - 1] += static_cast<double>(j - 1);
-    count[i - 1] += 1;
-    const double diag = at(i - 1, j - 1), up = at(i - 1, j), left = at(i, j - 1);
-    if (diag <= up && diag <= left) {
-      --i;
-      --j;
-    } else if (up <= left) {
-      --i;
-    } else {
-      --j;
-    }
+  for (const auto& [i, j] : w.path) {
+    sum[i] += static_cast<double>(j);
+    count[i] += 1;
   }
   for (std::size_t k = 0; k < n; ++k) sum[k] /= count[k];
   return sum;

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "tsm/base/errors.hpp"
+#include "tsm/segment/dtw.hpp"
 
 namespace tsm {
 
@@ -159,36 +160,19 @@ struct Alignment {
 };
 
 Alignment align(const std::vector<SegmentFeature>& a, const std::vector<SegmentFeature>& b, double kind_penalty) {
-  const std::size_t n = a.size(), m = b.size();
   auto pair_cost = [&](std::size_t i, std::size_t j) {
     return (a[i].start - b[j].start).norm() + (a[i].end - b[j].end).norm() + (a[i].rest != b[j].rest ? kind_penalty : 0);
   };
-  const double inf = std::numeric_limits<double>::infinity();
-  std::vector<double> d((n + 1) * (m + 1), inf);
-  auto at = [&](std::size_t i, std::size_t j) -> double& { return d[i * (m + 1) + j]; };
-  at(0, 0) = 0;
-  for (std::size_t i = 1; i <= n; ++i)
-    for (std::size_t j = 1; j <= m; ++j)
-      at(i, j) = pair_cost(i - 1, j - 1) + std::min({at(i - 1, j), at(i, j - 1), at(i - 1, j - 1)});
+  const Warp warp = dynamic_time_warp(a.size(), b.size(), pair_cost);
   Alignment out;
-  out.cost = at(n, m);
-  out.to_a.assign(m, -1);
-  std::vector<double> best(m, inf);
-  std::size_t i = n, j = m;
-  while (i > 0 && j > 0) {
-    const double c = pair_cost(i - 1, j - 1);
-    if (c < best[j - 1]) {
-      best[j - 1] = c;
-      out.to_a[j - 1] = static_cast<int>(i - 1);
-    }
-    const double diag = at(i - 1, j - 1), up = at(i - 1, j), left = at(i, j - 1);
-    if (diag <= up && diag <= left) {
-      --i;
-      --j;
-    } else if (up <= left) {
-      --i;
-    } else {
-      --j;
+  out.cost = warp.cost;
+  out.to_a.assign(b.size(), -1);
+  std::vector<double> best(b.size(), std::numeric_limits<double>::infinity());
+  for (const auto& [i, j] : warp.path) {
+    const double c = pair_cost(i, j);
+    if (c < best[j]) {
+      best[j] = c;
+      out.to_a[j] = static_cast<int>(i);
     }
   }
   return out;
