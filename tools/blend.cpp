@@ -81,6 +81,7 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", quiet, "print no transition report");
 
   return tsm::tool::run(app, argc, argv, [&] {
+    tsm::tool::require_one_stdin({{"DMPS", dmps}, {"--metric", metric_path}});
     tsm::require_distinct_outputs({{"-o", output}, {"--weights-out", weights_out}});
     const tsm::DmpSet set = tsm::load_dmp_set(dmps);
     tsm::require_queries(set, dmps);

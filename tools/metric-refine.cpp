@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
   progress.add_to(app);
 
   return tsm::tool::run(app, argc, argv, [&] {
+    tsm::tool::require_one_stdin({{"DMPS", dmps}, {"--metric", metric_path}});
     tsm::require_distinct_outputs({{"-o", output}, {"--log", log_path}});
     const tsm::DmpSet set = tsm::load_dmp_set(dmps);
     tsm::require_queries(set, dmps);

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "refine_cli.hpp"
 
+#include <cctype>
 #include <thread>
 
 #include "tool.hpp"
@@ -21,9 +22,19 @@ void RefineCli::add_to(CLI::App& app) {
   app.add_option("--cost-command", command_, "score each blend by running CMD TRAJ.csv QUERY with /bin/sh -c (as make runs recipes), in "
                  "a process group of its own that is killed when it exits, times out or metric-refine is "
                  "interrupted; the cost is the last number it prints");
-  app.add_option("--cost-timeout", timeout_, "seconds a cost command may take (beyond a year: no limit)")
+  app.add_option("--cost-timeout", timeout_, "seconds a cost command may take (inf, or beyond a year: no limit)")
       ->capture_default_str()
-      ->check(tsm::tool::finite_number());
+      ->check(CLI::Validator(
+          [](std::string& text) {
+            std::string lower = text;
+            for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+            if (lower == "inf" || lower == "infinity") {
+              text = "inf";
+              return std::string();
+            }
+            return tsm::tool::finite_number()(text);
+          },
+          "SECONDS|inf"));
   app.add_option("--iterations", iterations_, "updates (default 50; lbfgs: at most 500 iterations)");
   app.add_option("--rollouts", options_.search.rollouts, "rollouts per update")->capture_default_str();
   app.add_option("--sigma", options_.search.sigma, "initial exploration per parameter")

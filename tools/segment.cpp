@@ -92,6 +92,7 @@ int main(int argc, char** argv) {
   progress.add_to(app);
 
   return tsm::tool::run(app, argc, argv, [&] {
+    tsm::tool::require_one_stdin({{"INPUT", dmps}, {"--metric", metric_path}});
     if (metric_path.empty()) {
       const tsm::Document doc = tsm::load_document(dmps);
       const tsm::Node format = tsm::Node::root(doc).at("format");

@@ -76,6 +76,10 @@ int main(int argc, char** argv) {
   ik->add_option("--seed-joints", seed_text, "q1,...,q7 to start from (default: the home pose of the robot tasks)");
   ik->footer("Example:\n  simulate-lwr ik --position 0.5,0.1,0.3");
 
+  // The options every tool has, on every subcommand: -q (simulate-lwr prints warnings
+  // only, which -q keeps, as every tool's -q does).
+  bool quiet = false;
+  for (CLI::App* sub : {demos, truth, run, queries, fk, ik}) sub->add_flag("-q,--quiet", quiet, "print no report (warnings still)");
   return tsm::tool::run(app, argc, argv, [&] {
     if (*fk || *ik) {
       tsm::Json out = tsm::Json::object();

@@ -66,6 +66,26 @@ std::string option_suggestion(CLI::App& app, int argc, char** argv) {
   }
   return "";
 }
+// For a required argument that is missing: an argument before `--` that looks like an
+// option none of the app's (`-d.json`) was taken as one; say so, and how to pass it.
+std::string option_like_file(CLI::App& app, int argc, char** argv) {
+  std::vector<std::string> known;
+  long_options(app, known);
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--") break;
+    if (arg.size() < 2 || arg[0] != '-' || arg == "-") continue;
+    const std::string name = arg.substr(0, arg.find('='));
+    if (std::find(known.begin(), known.end(), name) != known.end()) continue;
+    bool short_known = false;
+    for (const CLI::Option* o : app.get_options())
+      for (const std::string& s : o->get_snames())
+        if (name == "-" + s) short_known = true;
+    if (short_known) continue;
+    return " (\"" + arg + "\" looks like an option; `-- " + arg + "` passes it as a file name)";
+  }
+  return "";
+}
 }  // namespace
 
 int run(CLI::App& app, int argc, char** argv, const std::function<void()>& body) {
@@ -75,7 +95,9 @@ int run(CLI::App& app, int argc, char** argv, const std::function<void()>& body)
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
-    const std::string hint = dynamic_cast<const CLI::ExtrasError*>(&e) ? option_suggestion(app, argc, argv) : "";
+    const std::string hint = dynamic_cast<const CLI::ExtrasError*>(&e)     ? option_suggestion(app, argc, argv)
+                             : dynamic_cast<const CLI::RequiredError*>(&e) ? option_like_file(app, argc, argv)
+                                                                           : "";
     std::cerr << name << ": error: " << e.what() << hint << "\nRun with --help for more information.\n";
     return 2;
   }
@@ -97,6 +119,17 @@ int run(CLI::App& app, int argc, char** argv, const std::function<void()>& body)
   } catch (const std::exception& e) {
     std::cerr << name << ": error: " << e.what() << "\n";
     return 1;
+  }
+}
+
+void require_one_stdin(const std::vector<std::pair<std::string, std::string>>& inputs) {
+  const std::string* first = nullptr;
+  for (const auto& [name, path] : inputs) {
+    if (path != "-") continue;
+    if (first)
+      throw UsageError(*first + " and " + name + " both read standard input (-): it can be read once; give one "
+                       "of them as a file");
+    first = &name;
   }
 }
 

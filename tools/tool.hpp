@@ -43,6 +43,10 @@ const CLI::Validator& seed_number();
 // Prints to stderr (the library never prints).
 void note(const std::string& line);
 
+// Standard input read by at most one of the inputs (option name, path): a UsageError
+// before anything is read when two of them are "-".
+void require_one_stdin(const std::vector<std::pair<std::string, std::string>>& inputs);
+
 // The one precision rule for what a tool prints for a person (its report on stderr,
 // --verbose, progress): every number to 4 significant digits, percentages included;
 // what it writes into a file (JSON, YAML, CSV, --log) carries every double exactly

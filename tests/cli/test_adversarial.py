@@ -163,7 +163,7 @@ class NonFiniteOptions(ToolTest):
             (refine + ["--sigma", "inf"], "--sigma"),
             (refine + ["--anchor", "nan"], "--anchor"),
             (["segment", f"{d}/dmps.json", "--metric", f"{d}/m3.json", "--threshold", "inf"], "--threshold"),
-            (refine + ["--cost-timeout", "inf"], "--cost-timeout"),
+            (refine + ["--cost-timeout", "nan"], "--cost-timeout"),  # (inf is accepted: no limit)
             (refine + ["--cost-timeout", "1e400"], "--cost-timeout"),
             (refine + ["--seed", "99999999999999999999"], "--seed"),
             (["simulate-lwr", "queries", TASK, "--seed", "99999999999999999999"], "--seed"),

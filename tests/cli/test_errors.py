@@ -22,6 +22,44 @@ def demo(ident, query="[1, 2]", trajectory="a.csv"):
     return f"  - id: {ident}\n    query: {query}\n    trajectory: {trajectory}\n"
 
 
+class OptionFrictions(ToolTest):
+    """The option cases of the adversarial run: each refused or accepted as its help says."""
+
+    def test_an_option_like_file_name_is_said_with_how_to_pass_it(self):
+        code, _, err = run("dmp-fit", "-d.json")
+        self.assertEqual(code, 2, err)
+        self.assertIn('dmp-fit: error: MANIFEST is required ("-d.json" looks like an option; `-- -d.json` passes it '
+                      'as a file name)', err)
+        code, _, err = run("dmp-fit", "-q", "--", "-d.json", cwd=self.dir)  # and -- passes it: then it is a file
+        self.assertEqual(code, 1, err)
+        self.assertIn("-d.json: cannot open", err)
+
+    def test_standard_input_read_once(self):
+        for tool, first in (("blend", "DMPS"), ("metric-refine", "DMPS"), ("segment", "INPUT")):
+            code, _, err = run(tool, "-", "--metric", "-", "--query", "1,2", stdin="") if tool == "blend" else \
+                run(tool, "-", "--metric", "-", stdin="")
+            self.assertEqual(code, 2, err)
+            self.assertIn(f"{tool}: error: {first} and --metric both read standard input (-): it can be read once", err)
+
+    def test_an_infinite_cost_timeout_is_no_limit(self):
+        code, _, err = run("metric-refine", self.path("none.json"), "--metric", self.path("m.json"),
+                           "--cost-timeout", "inf")
+        self.assertEqual(code, 1, err)  # past the options: the missing file is the error
+        self.assertIn("none.json", err)
+        code, _, err = run("metric-refine", self.path("none.json"), "--metric", self.path("m.json"),
+                           "--cost-timeout", "nan")
+        self.assertEqual(code, 2, err)
+
+    def test_every_simulate_lwr_subcommand_takes_the_common_options(self):
+        code, _, err = run("simulate-lwr", "demos", "paper-synthetic", "-o", self.path("demos"), "-q")
+        self.assertEqual(code, 0, err)
+        code, out, err = run("simulate-lwr", "truth", "paper-synthetic", "--query", "6,2.5", "-q")
+        self.assertEqual(code, 0, err)
+        self.assertTrue(out.startswith("t,y\n"))
+        code, _, err = run("simulate-lwr", "fk", "--joints", "0,0,0,0,0,0,0", "--quiet")
+        self.assertEqual(code, 0, err)
+
+
 class DmpFitBadInput(ToolTest):
     def setUp(self):
         super().setUp()

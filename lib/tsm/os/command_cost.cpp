@@ -57,7 +57,7 @@ double run_cost_command(const std::string& command, const std::vector<std::strin
 
 CommandCost::CommandCost(const DmpSet& set, std::string command, std::vector<Eigen::VectorXd> queries, double timeout)
     : context_(set, std::move(queries)), command_(std::move(command)), timeout_(timeout) {
-  if (!(timeout > 0) || !std::isfinite(timeout)) throw UsageError("the cost command's timeout must be a positive finite number of seconds");
+  if (!(timeout > 0)) throw UsageError("the cost command's timeout must be a positive number of seconds (inf: no limit)");
 }
 
 double CommandCost::evaluate(const Metric& metric) const {

@@ -17,7 +17,7 @@ struct ShellResult {
   int exit_status = 0;    // when it exited
 };
 
-// A timeout beyond a year is none. RunError when no process can be made (pipe, fork).
+// A timeout beyond a year (or infinite) is none. RunError when no process can be made (pipe, fork).
 ShellResult run_shell(const std::string& command, const std::vector<std::string>& args, double timeout);
 
 }  // namespace tsm
