@@ -60,6 +60,33 @@ class OptionFrictions(ToolTest):
         self.assertEqual(code, 0, err)
 
 
+class BinaryAndDeepInput(ToolTest):
+    def test_a_nul_byte_is_said_at_its_line_and_column(self):
+        for name, data in (("m.yaml", b"format: tsm-dataset\nversion: 1\nquery_names: [a\x00]\n"),
+                           ("m.json", b'{"format": "tsm-dataset",\n "version": 1\x00}')):
+            path = os.path.join(self.dir, name)
+            with open(path, "wb") as f:
+                f.write(data)
+            code, _, err = run("dmp-fit", path, "-o", self.path("x.json"))
+            self.assertEqual(code, 1, err)
+            line, column = (3, 16) if name == "m.yaml" else (2, 14)
+            self.assertIn(f"{name}:{line}: binary data (NUL byte) at line {line}, column {column}: expected UTF-8 text", err)
+        with open(self.path("a.csv"), "wb") as f:
+            f.write(b"t,x\n0,1\n1,\x002\n")
+        code, _, err = run("dmp-rollout", self.path("a.csv"), "--demo", "a")
+        self.assertEqual(code, 1, err)
+        self.assertIn("a.csv:3: binary data (NUL byte) at line 3, column 3", err)
+
+    def test_nesting_beyond_the_limit_is_named_with_its_line(self):
+        for name in ("deep.yaml", "deep.json"):
+            path = self.write(name, "format: tsm-dataset\nversion: 1\nquery_names: " + "[" * 100000 + "]" * 100000 + "\n"
+                              if name.endswith(".yaml") else '{"format": "tsm-dataset",\n"version": ' + "[" * 100000 + "]" * 100000 + "}")
+            code, _, err = run("dmp-fit", path, "-o", self.path("x.json"))
+            self.assertEqual(code, 1, err)
+            line = 3 if name.endswith(".yaml") else 2
+            self.assertIn(f"{name}:{line}: nesting deeper than 512 levels (column", err)
+
+
 class DmpFitBadInput(ToolTest):
     def setUp(self):
         super().setUp()

@@ -534,7 +534,50 @@ std::string Document::name_of(const Json& value) const {
 
 namespace {
 // The text is kept (moved, not copied) for the list scalars' lines, should one be asked.
+// What no parser should meet: a NUL byte (binary data, or UTF-16 text), and brackets or
+// braces nested deeper than 512 levels (the readers' limit, said before a parser
+// recurses into them), each at its line and column. Quotes and # comments (YAML) are
+// skipped for the nesting.
+static void check_document_text(const std::string& text, const std::string& file, bool yaml) {
+  const std::size_t nul = text.find('\0');
+  auto where = [&](std::size_t at) {
+    const std::size_t line_start = text.rfind('\n', at == 0 ? 0 : at - 1);
+    const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n'));
+    const std::size_t column = at - (line_start == std::string::npos || at == 0 ? 0 : line_start + 1) + 1;
+    return std::pair<int, std::size_t>{line, column};
+  };
+  if (nul != std::string::npos) {
+    const auto [line, column] = where(nul);
+    throw InputError(file, line, "binary data (NUL byte) at line " + std::to_string(line) + ", column " +
+                                     std::to_string(column) + ": expected UTF-8 text (UTF-16 text has NUL bytes too)");
+  }
+  int depth = 0;
+  char quote = 0;
+  for (std::size_t k = 0; k < text.size(); ++k) {
+    const char c = text[k];
+    if (quote) {
+      if (c == '\\' && quote == '"') ++k;
+      else if (c == quote) quote = 0;
+      continue;
+    }
+    if (c == '"' || (yaml && c == '\'' && (k == 0 || !std::isalnum(static_cast<unsigned char>(text[k - 1]))))) {
+      quote = c;
+    } else if (yaml && c == '#' && (k == 0 || text[k - 1] == ' ' || text[k - 1] == '\n')) {
+      while (k < text.size() && text[k] != '\n') ++k;
+    } else if (c == '[' || c == '{') {
+      if (++depth > 512) {
+        const auto [line, column] = where(k);
+        throw InputError(file, line, "nesting deeper than 512 levels (column " + std::to_string(column) +
+                                         "): expected a tsm document, whose values nest a few levels deep");
+      }
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+  }
+}
+
 Document parse_json_text(std::shared_ptr<const std::string> text, const std::string& file) {
+  check_document_text(*text, file, false);
   Document doc;
   doc.file = file;
   JsonParser parser(*text, doc, false);
@@ -550,6 +593,7 @@ Document parse_json_document(const std::string& text, const std::string& file) {
 }
 
 Document parse_yaml_document(const std::string& text, const std::string& file) {
+  check_document_text(text, file, true);
   Document doc;
   doc.file = file;
   YAML::Node node;

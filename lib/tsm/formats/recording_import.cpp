@@ -242,8 +242,13 @@ bool glob_match(const std::string& pattern, const std::string& text) {
 // preamble, the header and its units, the columns chosen, the rows with their missing
 // cells, the time column), each refusal naming the line it is found on.
 ImportedRecording import_recording(const std::string& text, const std::string& file, const ImportOptions& options) {
-  if (text.find('\0') != std::string::npos)
-    throw InputError(file, 0, "contains a NUL byte: binary data or UTF-16 text, expected UTF-8 text");
+  if (const std::size_t nul = text.find('\0'); nul != std::string::npos) {
+    const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(nul), '\n'));
+    const std::size_t start = text.rfind('\n', nul);
+    throw InputError(file, line, "binary data (NUL byte) at line " + std::to_string(line) + ", column " +
+                                     std::to_string(nul - (start == std::string::npos ? 0 : start + 1) + 1) +
+                                     ": expected UTF-8 text (UTF-16 text has NUL bytes too)");
+  }
   const std::vector<std::string_view> lines = split_lines(text);
   ImportedRecording out;
 

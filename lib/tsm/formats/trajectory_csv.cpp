@@ -52,8 +52,9 @@ class LineSource {
     ++number_;
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     if (number_ == 1) line = check_encoding(line);
-    if (line.find('\0') != std::string_view::npos)
-      throw InputError(file_name_, number_, "contains a NUL byte: binary data or UTF-16 text, expected UTF-8 text");
+    if (const std::size_t nul = line.find('\0'); nul != std::string_view::npos)
+      throw InputError(file_name_, number_, "binary data (NUL byte) at line " + std::to_string(number_) + ", column " +
+                                                std::to_string(nul + 1) + ": expected UTF-8 text (UTF-16 text has NUL bytes too)");
     return true;
   }
 
