@@ -274,6 +274,30 @@ class Temporaries(ToolTest):
         self.assertTrue(os.path.exists(alive), "a live process's temporary was removed")
         self.assertTrue(os.path.exists(other), "another output's temporary was removed")
 
+    def test_sigkill_during_a_large_write_leaves_no_temporary(self):
+        # The output is staged unnamed (O_TMPFILE) and named only for its rename: a kill
+        # at any moment of the write leaves the old output and nothing beside it. The
+        # kills are spread over the run, whose last part is the write of 40 MB.
+        d = fixture()
+        previous = "previous result\n"
+        out = self.write("rollout.csv", previous)
+        argv = [os.path.join(BIN, "dmp-rollout"), f"{d}/dmps.json", "--demo", "h3-v1", "--dt", "5e-6", "-o", out]
+        started = time.monotonic()
+        subprocess.run(argv, check=True, capture_output=True, timeout=300)
+        whole = time.monotonic() - started
+        self.write("rollout.csv", previous)
+        for k in range(12):
+            proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            time.sleep(whole * (0.5 + 0.5 * k / 12))
+            proc.kill()
+            proc.wait()
+            left = [n for n in os.listdir(self.dir) if ".tmp." in n]
+            self.assertEqual(left, [], f"after a kill at {0.5 + 0.5 * k / 12:.2f} of the run")
+            with open(out, "rb") as f:
+                head = f.read(len(previous))
+            self.assertTrue(head == previous.encode() or head.startswith(b"t,y\n"), head)  # old, or the new whole
+            self.write("rollout.csv", previous)
+
     def refine_with(self, script_text, *extra, timeout=300):
         script = self.write("score.sh", script_text)
         os.chmod(script, 0o755)

@@ -171,9 +171,12 @@ void remove_stale_temporaries(const std::string& folder, const std::set<std::str
   ::closedir(dir);
 }
 
-// A complete temporary beside the target, not yet renamed.
+// A complete temporary beside the target, not yet renamed: named (`temporary`), or
+// still unnamed (`fd`, an O_TMPFILE file: nothing in the folder until commit links it,
+// so that even SIGKILL during the write leaves nothing behind).
 struct Staged {
   std::string temporary;
+  int fd = -1;
   std::unique_ptr<TemporaryFileGuard> guard;
 };
 
@@ -181,6 +184,67 @@ std::pair<std::string, std::string> folder_and_base(const Target& target) {
   const std::filesystem::path p(target.path);
   std::string folder = p.parent_path().string();
   return {folder.empty() ? "." : folder, p.filename().string()};
+}
+
+// The content, the target's mode (and owner, as root) and an fsync on `fd`.
+void fill(int fd, const Target& target, std::string_view content, const std::string& shown) {
+  write_to_descriptor(fd, content, shown);
+  if (target.exists) {
+    ::fchmod(fd, target.st.st_mode & 07777);
+    if (::geteuid() == 0 && ::fchown(fd, target.st.st_uid, target.st.st_gid) != 0) {
+      // Keeping the owner is a courtesy; the content and the mode are what matter.
+    }
+  } else {
+    const mode_t mask = ::umask(0);
+    ::umask(mask);
+    ::fchmod(fd, 0666 & ~mask);
+  }
+  if (::fsync(fd) != 0) fail(shown, std::strerror(errno));
+}
+
+// An unnamed temporary in the target's folder (O_TMPFILE), filled; nullopt where the
+// file system has none.
+std::optional<Staged> write_unnamed(const Target& target, std::string_view content, const std::string& shown) {
+#ifdef O_TMPFILE
+  const int fd = ::open(folder_and_base(target).first.c_str(), O_TMPFILE | O_WRONLY | O_CLOEXEC, 0600);
+  if (fd < 0) return std::nullopt;
+  try {
+    fill(fd, target, content, shown);
+  } catch (...) {
+    ::close(fd);
+    throw;
+  }
+  Staged staged;
+  staged.fd = fd;
+  return staged;
+#else
+  (void)target, (void)content, (void)shown;
+  return std::nullopt;
+#endif
+}
+
+// Gives an unnamed temporary the usual name, `.BASE.tmp.PID.XXXXXX`, just before its
+// rename; false when the system cannot link it (then a named one is written instead).
+bool name_unnamed(Staged& staged, const Target& target) {
+  const auto [folder, base] = folder_and_base(target);
+  const std::string from = "/proc/self/fd/" + std::to_string(staged.fd);
+  static unsigned counter = 0;
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    char suffix[16];
+    std::snprintf(suffix, sizeof suffix, "%06x", (++counter * 2654435761u + static_cast<unsigned>(attempt)) & 0xffffffu);
+    const std::string name = folder + "/." + base + ".tmp." + std::to_string(::getpid()) + "." + suffix;
+    if (::linkat(AT_FDCWD, from.c_str(), AT_FDCWD, name.c_str(), AT_SYMLINK_FOLLOW) == 0) {
+      staged.temporary = name;
+      staged.guard = std::make_unique<TemporaryFileGuard>(staged.temporary);
+      ::close(staged.fd);
+      staged.fd = -1;
+      return true;
+    }
+    if (errno != EEXIST) break;
+  }
+  ::close(staged.fd);
+  staged.fd = -1;
+  return false;
 }
 
 Staged write_temporary(const Target& target, std::string_view content, const std::string& shown) {
@@ -191,18 +255,7 @@ Staged write_temporary(const Target& target, std::string_view content, const std
   if (fd < 0) fail(shown, std::strerror(errno));
   staged.guard = std::make_unique<TemporaryFileGuard>(staged.temporary);
   try {
-    write_to_descriptor(fd, content, shown);
-    if (target.exists) {
-      ::fchmod(fd, target.st.st_mode & 07777);
-      if (::geteuid() == 0 && ::fchown(fd, target.st.st_uid, target.st.st_gid) != 0) {
-        // Keeping the owner is a courtesy; the content and the mode are what matter.
-      }
-    } else {
-      const mode_t mask = ::umask(0);
-      ::umask(mask);
-      ::fchmod(fd, 0666 & ~mask);
-    }
-    if (::fsync(fd) != 0) fail(shown, std::strerror(errno));
+    fill(fd, target, content, shown);
   } catch (...) {
     ::close(fd);
     ::unlink(staged.temporary.c_str());
@@ -276,18 +329,32 @@ void OutputFiles::commit() {
   for (const auto& [folder, bases] : folders) remove_stale_temporaries(folder, bases);
   std::vector<Staged> staged(entries_.size());
   auto discard = [&](std::size_t from) {
-    for (std::size_t k = from; k < staged.size(); ++k)
+    for (std::size_t k = from; k < staged.size(); ++k) {
       if (!staged[k].temporary.empty()) ::unlink(staged[k].temporary.c_str());
+      if (staged[k].fd >= 0) ::close(staged[k].fd);
+      staged[k].fd = -1;
+    }
   };
   try {
-    for (std::size_t k = 0; k < entries_.size(); ++k)
-      if (targets[k].way == Way::atomic) staged[k] = write_temporary(targets[k], entries_[k].content, entries_[k].path);
+    for (std::size_t k = 0; k < entries_.size(); ++k) {
+      if (targets[k].way != Way::atomic) continue;
+      std::optional<Staged> unnamed = write_unnamed(targets[k], entries_[k].content, entries_[k].path);
+      staged[k] = unnamed ? std::move(*unnamed) : write_temporary(targets[k], entries_[k].content, entries_[k].path);
+    }
   } catch (...) {
     discard(0);
     throw;
   }
   for (std::size_t k = 0; k < entries_.size(); ++k) {
     if (targets[k].way != Way::atomic) continue;
+    if (staged[k].fd >= 0 && !name_unnamed(staged[k], targets[k])) {
+      try {
+        staged[k] = write_temporary(targets[k], entries_[k].content, entries_[k].path);
+      } catch (...) {
+        discard(k);
+        throw;
+      }
+    }
     if (std::rename(staged[k].temporary.c_str(), targets[k].path.c_str()) != 0) {
       const std::string reason = std::strerror(errno);
       discard(k);

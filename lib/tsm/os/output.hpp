@@ -11,9 +11,12 @@
 //   - a folder or a block device: refused.
 // Nothing that is not a regular file is ever replaced. A run stages all its outputs in
 // one OutputFiles and commits them together at its end: a run that fails before the
-// commit leaves every output as it was. Temporary files are named
-// `.NAME.tmp.PID.XXXXXX`; a commit removes the stale ones of its targets whose process
-// is gone (left behind by a SIGKILL), and the interrupt cleanup removes a run's own.
+// commit leaves every output as it was. Where the file system allows it (O_TMPFILE),
+// a temporary has no name while it is written: it is linked as `.NAME.tmp.PID.XXXXXX`
+// just before its rename, so that even a SIGKILL during the write leaves nothing
+// beside the output. Elsewhere the temporary carries that name from the start; a
+// commit removes the stale ones of its targets whose process is gone (left behind by a
+// SIGKILL), and the interrupt cleanup removes a run's own.
 #include <memory>
 #include <string>
 #include <string_view>
