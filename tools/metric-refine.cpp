@@ -51,9 +51,19 @@ int main(int argc, char** argv) {
 
     // Said before the work: when every piece is one that metric-init chose standardized
     // by nested leave-one-out, and kept as such, there is nothing to refine.
-    const std::vector<bool> keeping = options.keep_chosen_standardized && cost->name() == "loo"
-                                          ? tsm::standardized_by_choice(initial) : std::vector<bool>{};
-    if (!quiet && !keeping.empty() && std::all_of(keeping.begin(), keeping.end(), [](bool k) { return k; }))
+    std::vector<bool> keeping = options.keep_chosen_standardized && cost->name() == "loo"
+                                    ? tsm::standardized_by_choice(initial) : std::vector<bool>{};
+    keeping.resize(initial.pieces.size(), false);
+    bool all_equal = true;
+    for (std::size_t k = 0; k < initial.pieces.size(); ++k) {
+      const bool equal = !(initial.pieces[k].alpha > 0);
+      all_equal = all_equal && equal;
+      keeping[k] = keeping[k] || equal;
+    }
+    if (!quiet && all_equal)
+      tsm::tool::note("metric-refine: nothing to refine: every piece has alpha 0 (every demonstration weighs the "
+                      "same: metric-init's choice where the trajectories are identical)");
+    else if (!quiet && std::all_of(keeping.begin(), keeping.end(), [](bool k) { return k; }))
       tsm::tool::note("metric-refine: nothing to refine: metric-init chose every piece's standardized matrix by "
                       "nested leave-one-out, and those are kept as they are; --refine-all refines them");
     progress.start("metric-refine", quiet);
@@ -97,7 +107,8 @@ int main(int argc, char** argv) {
     }
     tsm::tool::note("metric-refine: " + tsm::algorithm_name(options.algorithm) + " on the " + cost->name() +
                     " cost: " + num(result.initial_cost) + " -> " + num(result.final_cost) + " (" +
-                    tsm::tool::percent((result.final_cost - result.initial_cost) / result.initial_cost) + "), " +
+                    (result.initial_cost > 0 ? tsm::tool::percent((result.final_cost - result.initial_cost) / result.initial_cost)
+                                             : std::string("no error to lower")) + "), " +
                     std::to_string(result.search.evaluations) + " cost evaluations, " + num(seconds) + " s");
     if (all_kept) {
       tsm::tool::note("metric-refine: every piece kept as it was: nothing to refine");
@@ -112,10 +123,13 @@ int main(int argc, char** argv) {
                       (nested->refined_better() ? "refined" : "initial") + " metric");
     for (std::size_t k = 0; k < result.final_piece_costs.size(); ++k) {
       const bool kept = k < result.kept.size() && result.kept[k];
+      const bool equal = k < result.equal_weights.size() && result.equal_weights[k];
       tsm::tool::note("  piece " + std::to_string(k) + ": cost " + num(result.initial_piece_costs[k]) + " -> " +
                       num(result.final_piece_costs[k]) +
-                      (kept ? " (kept: metric-init chose its standardized matrix by nested leave-one-out; "
-                              "--refine-all refines it)"
+                      (equal  ? " (kept: alpha 0, every demonstration weighs the same there, as metric-init chose "
+                                "where every trajectory is identical; give it a positive alpha to refine it)"
+                       : kept ? " (kept: metric-init chose its standardized matrix by nested leave-one-out; "
+                                "--refine-all refines it)"
                             : ""));
     }
   });

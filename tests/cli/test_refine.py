@@ -73,6 +73,26 @@ class Refine(PaperDmpsTest):
         self.assertNotIn("kept_pieces", refined["record"])
         self.assertNotEqual(refined["pieces"][0]["M"], initial["pieces"][0]["M"])
 
+    def test_one_recording_listed_twice_is_said_in_the_datas_terms(self):
+        # Identical demonstrations (one trajectory under two queries): metric-init gives
+        # every piece alpha 0, and refinement and segmentation keep them, saying why,
+        # where the L-BFGS search had failed on its non-finite starting point.
+        demo = os.path.join(self.folder, "demos", "h3-v1.csv")
+        m = self.write("twice.yaml", "format: tsm-dataset\nversion: 1\nquery_names: [q]\ndemos:\n"
+                       f"  - {{id: a, query: [0], trajectory: {demo}}}\n  - {{id: b, query: [1], trajectory: {demo}}}\n")
+        dmps, metric = self.path("twice-dmps.json"), self.path("twice-metric.json")
+        for argv in (["dmp-fit", m, "-o", dmps, "-q"], ["metric-init", dmps, "--split", "extrema", "-o", metric, "-q"]):
+            code, _, err = run(*argv)
+            self.assertEqual(code, 0, err)
+        code, _, err = run("metric-refine", dmps, "--metric", metric, "-o", self.path("twice-refined.json"))
+        self.assertEqual(code, 0, err)
+        self.assertIn("metric-refine: nothing to refine: every piece has alpha 0 (every demonstration weighs the same", err)
+        self.assertIn("0 -> 0 (no error to lower)", err)
+        self.assertNotIn("nan", err)
+        code, _, err = run("segment", dmps, "--metric", metric, "-o", self.path("twice-segments.json"))
+        self.assertEqual(code, 0, err)
+        self.assertIn("segment: one segment", err)
+
     def test_loo_lbfgs_converges_and_logs(self):
         err = self.refine("-o", self.path("r.json"), "--log", self.path("curve.csv"))
         self.assertIn("lbfgs on the loo cost", err)

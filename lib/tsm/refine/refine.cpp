@@ -50,7 +50,17 @@ RefineResult refine_once(const RecordedMetric& initial, const MetricCost& cost, 
   // other settings search Z and log alpha.
   const bool cholesky = options.algorithm == RefineAlgorithm::lbfgs && !options.fix_alpha &&
                         options.normalization == Normalization::trace;
-  const MetricParameters params(initial, options.normalization, options.fix_alpha,
+  // A piece of alpha 0 (every demonstration weighs the same: metric-init's choice where
+  // every trajectory is identical) has no log alpha to search from: it is kept as it
+  // is, and the search starts it at alpha 1.
+  Metric start_metric = initial;
+  std::vector<bool> equal_weights(initial.pieces.size(), false);
+  for (std::size_t k = 0; k < initial.pieces.size(); ++k)
+    if (!(initial.pieces[k].alpha > 0)) {
+      equal_weights[k] = true;
+      start_metric.pieces[k].alpha = 1;
+    }
+  const MetricParameters params(start_metric, options.normalization, options.fix_alpha,
                                 cholesky ? Parameterization::cholesky : Parameterization::factor);
   const Eigen::VectorXd theta0 = params.initial();
   const std::vector<Eigen::MatrixXd> n0 = params.normalized(theta0);
@@ -60,6 +70,11 @@ RefineResult refine_once(const RecordedMetric& initial, const MetricCost& cost, 
   if (result.kept.empty() && options.keep_chosen_standardized && cost.name() == "loo")
     result.kept = standardized_by_choice(initial);
   check_keep_flags(result.kept, initial.pieces.size());
+  if (std::find(equal_weights.begin(), equal_weights.end(), true) != equal_weights.end()) {
+    result.equal_weights = equal_weights;
+    if (result.kept.empty()) result.kept.assign(initial.pieces.size(), false);
+    for (std::size_t k = 0; k < equal_weights.size(); ++k) result.kept[k] = result.kept[k] || equal_weights[k];
+  }
   if (std::none_of(result.kept.begin(), result.kept.end(), [](bool k) { return k; })) result.kept.clear();
   const bool all_kept = !result.kept.empty() && std::all_of(result.kept.begin(), result.kept.end(), [](bool k) { return k; });
   // Costs outside the search: the initial metric's and the final one's, each with its

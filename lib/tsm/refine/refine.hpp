@@ -129,6 +129,9 @@ struct RefineResult {
   double initial_cost = 0, final_cost = 0;     // the cost without the penalty
   std::vector<double> initial_piece_costs, final_piece_costs;
   std::vector<bool> kept;  // the pieces kept as they were (empty: none)
+  // Among them, the pieces of alpha 0 (every demonstration weighs the same there; empty:
+  // none): a search has no log alpha to start them from.
+  std::vector<bool> equal_weights;
   // The search's best scored worse than the initial metric when evaluated again (a
   // noisy cost): `metric` is then the initial one, and search.notes says so.
   bool ended_worse = false;
