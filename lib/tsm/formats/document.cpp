@@ -539,18 +539,7 @@ namespace {
 // recurses into them), each at its line and column. Quotes and # comments (YAML) are
 // skipped for the nesting.
 static void check_document_text(const std::string& text, const std::string& file, bool yaml) {
-  const std::size_t nul = text.find('\0');
-  auto where = [&](std::size_t at) {
-    const std::size_t line_start = text.rfind('\n', at == 0 ? 0 : at - 1);
-    const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n'));
-    const std::size_t column = at - (line_start == std::string::npos || at == 0 ? 0 : line_start + 1) + 1;
-    return std::pair<int, std::size_t>{line, column};
-  };
-  if (nul != std::string::npos) {
-    const auto [line, column] = where(nul);
-    throw InputError(file, line, "binary data (NUL byte) at line " + std::to_string(line) + ", column " +
-                                     std::to_string(column) + ": expected UTF-8 text (UTF-16 text has NUL bytes too)");
-  }
+  refuse_nul_bytes(text, file);
   int depth = 0;
   char quote = 0;
   for (std::size_t k = 0; k < text.size(); ++k) {
@@ -566,7 +555,7 @@ static void check_document_text(const std::string& text, const std::string& file
       while (k < text.size() && text[k] != '\n') ++k;
     } else if (c == '[' || c == '{') {
       if (++depth > 512) {
-        const auto [line, column] = where(k);
+        const auto [line, column] = line_and_column(text, k);
         throw InputError(file, line, "nesting deeper than 512 levels (column " + std::to_string(column) +
                                          "): expected a tsm document, whose values nest a few levels deep");
       }

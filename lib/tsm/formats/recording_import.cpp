@@ -238,17 +238,91 @@ bool glob_match(const std::string& pattern, const std::string& text) {
   return p == pattern.size();
 }
 
-// Long by design: a logger's file read in one pass, in the order its parts come (the
-// preamble, the header and its units, the columns chosen, the rows with their missing
-// cells, the time column), each refusal naming the line it is found on.
-ImportedRecording import_recording(const std::string& text, const std::string& file, const ImportOptions& options) {
-  if (const std::size_t nul = text.find('\0'); nul != std::string::npos) {
-    const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(nul), '\n'));
-    const std::size_t start = text.rfind('\n', nul);
-    throw InputError(file, line, "binary data (NUL byte) at line " + std::to_string(line) + ", column " +
-                                     std::to_string(nul - (start == std::string::npos ? 0 : start + 1) + 1) +
-                                     ": expected UTF-8 text (UTF-16 text has NUL bytes too)");
+namespace {
+
+// The degree-of-freedom columns: named (`columns`), matched (`columns_like`), or every
+// column but the time, a frame counter and the text columns of the first data row
+// (named into `skipped`).
+std::vector<std::size_t> choose_columns(const std::vector<std::string>& names, std::size_t time,
+                                        const std::vector<std::string>& first, bool decimal_comma, char delimiter,
+                                        const ImportOptions& options, const std::string& file, int header_line,
+                                        std::vector<std::string>& skipped) {
+  auto number = [&](const std::string& f) { return number_of(f, decimal_comma); };
+  std::vector<std::size_t> dofs;
+  if (!options.columns.empty()) {
+    for (const std::string& c : options.columns) {
+      const std::size_t k = column_named(names, c, "degree-of-freedom");
+      if (k == time) throw UsageError("the column \"" + excerpt(c) + "\" is the time column");
+      if (std::find(dofs.begin(), dofs.end(), k) != dofs.end())
+        throw UsageError("the column \"" + excerpt(c) + "\" is named twice");
+      dofs.push_back(k);
+    }
+  } else if (!options.columns_like.empty()) {
+    for (std::size_t c = 0; c < names.size(); ++c)
+      if (c != time && glob_match(options.columns_like, names[c])) dofs.push_back(c);
+    if (dofs.empty())
+      throw UsageError(file + ": no column matches \"" + excerpt(options.columns_like) + "\" (the columns are " +
+                       list_names(names) + ")");
+  } else {
+    for (std::size_t c = 0; c < names.size(); ++c) {
+      if (c == time || is_counter_name(names[c])) continue;
+      if (c < first.size() && !number(first[c]) && !is_missing(first[c])) {
+        skipped.push_back(names[c]);
+        continue;
+      }
+      dofs.push_back(c);
+    }
+    if (dofs.empty())
+      throw InputError(file, header_line,
+                       std::string("no numeric column besides the time") +
+                           (delimiter == ',' ? " (numbers with a decimal comma, 0,02, are read when tabs or semicolons "
+                                               "separate the fields: --delimiter semicolon)"
+                                             : ""));
   }
+  return dofs;
+}
+
+// Missing cells (NaN in `y`, one row per time of `t`): linear in time between the known
+// neighbours, held at the ends. Returns how many were filled; InputError for a column
+// with no value at all.
+std::size_t interpolate_missing(const std::vector<double>& t, std::vector<std::vector<double>>& y,
+                                const std::vector<std::string>& names, const std::vector<std::size_t>& dofs,
+                                const std::string& file, int header_line) {
+  const std::size_t n = t.size();
+  std::size_t filled = 0;
+  for (std::size_t k = 0; k < dofs.size(); ++k) {
+    std::vector<std::size_t> known;
+    for (std::size_t r = 0; r < n; ++r)
+      if (!std::isnan(y[r][k])) known.push_back(r);
+    if (known.empty())
+      throw InputError(file, header_line, "column `" + excerpt(names[dofs[k]]) + "` has no values, only missing ones");
+    std::size_t next = 0;
+    for (std::size_t r = 0; r < n; ++r) {
+      while (next < known.size() && known[next] < r) ++next;
+      if (!std::isnan(y[r][k])) continue;
+      ++filled;
+      if (next == 0) {
+        y[r][k] = y[known.front()][k];
+      } else if (next == known.size()) {
+        y[r][k] = y[known.back()][k];
+      } else {
+        const std::size_t a = known[next - 1], b = known[next];
+        const double u = (t[r] - t[a]) / (t[b] - t[a]);
+        y[r][k] = (1 - u) * y[a][k] + u * y[b][k];
+      }
+    }
+  }
+  return filled;
+}
+
+}  // namespace
+
+// Long by design: a logger's file read in one pass, in the order its parts come (the
+// preamble, the header and its units, the time column, the columns chosen
+// (choose_columns), the rows, their missing cells (interpolate_missing)), each refusal
+// naming the line it is found on.
+ImportedRecording import_recording(const std::string& text, const std::string& file, const ImportOptions& options) {
+  refuse_nul_bytes(text, file);
   const std::vector<std::string_view> lines = split_lines(text);
   ImportedRecording out;
 
@@ -329,37 +403,8 @@ ImportedRecording import_recording(const std::string& text, const std::string& f
                       });
   auto number = [&](const std::string& f) { return number_of(f, out.decimal_comma); };
 
-  std::vector<std::size_t> dofs;
-  if (!options.columns.empty()) {
-    for (const std::string& c : options.columns) {
-      const std::size_t k = column_named(names, c, "degree-of-freedom");
-      if (k == time) throw UsageError("the column \"" + excerpt(c) + "\" is the time column");
-      if (std::find(dofs.begin(), dofs.end(), k) != dofs.end())
-        throw UsageError("the column \"" + excerpt(c) + "\" is named twice");
-      dofs.push_back(k);
-    }
-  } else if (!options.columns_like.empty()) {
-    for (std::size_t c = 0; c < names.size(); ++c)
-      if (c != time && glob_match(options.columns_like, names[c])) dofs.push_back(c);
-    if (dofs.empty())
-      throw UsageError(file + ": no column matches \"" + excerpt(options.columns_like) + "\" (the columns are " +
-                       list_names(names) + ")");
-  } else {
-    for (std::size_t c = 0; c < names.size(); ++c) {
-      if (c == time || is_counter_name(names[c])) continue;
-      if (c < first.size() && !number(first[c]) && !is_missing(first[c])) {
-        out.skipped_columns.push_back(names[c]);
-        continue;
-      }
-      dofs.push_back(c);
-    }
-    if (dofs.empty())
-      throw InputError(file, out.header_line,
-                       std::string("no numeric column besides the time") +
-                           (delimiter == ',' ? " (numbers with a decimal comma, 0,02, are read when tabs or semicolons "
-                                               "separate the fields: --delimiter semicolon)"
-                                             : ""));
-  }
+  const std::vector<std::size_t> dofs =
+      choose_columns(names, time, first, out.decimal_comma, delimiter, options, file, out.header_line, out.skipped_columns);
   for (const std::size_t c : dofs) {
     std::string note;
     out.trajectory.dof_names.push_back(scaled_name(names[c], options.scale, note));
@@ -380,7 +425,6 @@ ImportedRecording import_recording(const std::string& text, const std::string& f
   // The rows.
   std::vector<double> t;
   std::vector<std::vector<double>> y;  // per row
-  std::vector<int> row_lines;
   double previous = -INFINITY;
   for (std::size_t i = first_row; i < lines.size(); i = next_content(lines, i + 1)) {
     const int lineno = static_cast<int>(i) + 1;
@@ -426,37 +470,14 @@ ImportedRecording import_recording(const std::string& text, const std::string& f
     }
     t.push_back(seconds);
     y.push_back(std::move(values));
-    row_lines.push_back(lineno);
   }
   if (t.size() < 2)
     throw InputError(file, 0,
                      std::to_string(t.size()) + " rows" + (out.rows_trimmed ? " inside the kept time span" : "") +
                          ", expected at least 2");
 
-  // Missing cells: linear in time between the known neighbours, held at the ends.
+  out.interpolated = interpolate_missing(t, y, names, dofs, file, out.header_line);
   const std::size_t n = t.size();
-  for (std::size_t k = 0; k < dofs.size(); ++k) {
-    std::vector<std::size_t> known;
-    for (std::size_t r = 0; r < n; ++r)
-      if (!std::isnan(y[r][k])) known.push_back(r);
-    if (known.empty())
-      throw InputError(file, out.header_line, "column `" + excerpt(names[dofs[k]]) + "` has no values, only missing ones");
-    std::size_t next = 0;
-    for (std::size_t r = 0; r < n; ++r) {
-      while (next < known.size() && known[next] < r) ++next;
-      if (!std::isnan(y[r][k])) continue;
-      ++out.interpolated;
-      if (next == 0) {
-        y[r][k] = y[known.front()][k];
-      } else if (next == known.size()) {
-        y[r][k] = y[known.back()][k];
-      } else {
-        const std::size_t a = known[next - 1], b = known[next];
-        const double u = (t[r] - t[a]) / (t[b] - t[a]);
-        y[r][k] = (1 - u) * y[a][k] + u * y[b][k];
-      }
-    }
-  }
   out.trajectory.t = Eigen::Map<const Eigen::VectorXd>(t.data(), static_cast<Eigen::Index>(n));
   out.trajectory.y.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(dofs.size()));
   for (std::size_t r = 0; r < n; ++r)

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "tsm/formats/text_file.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -49,6 +50,21 @@ std::string read_text_file(const std::string& path) {
     text.append(block.data(), static_cast<std::size_t>(in.gcount()));
   if (in.bad()) throw InputError(path, 0, "read failed");
   return checked_encoding(std::move(text), path);
+}
+
+std::pair<int, std::size_t> line_and_column(std::string_view text, std::size_t offset) {
+  const std::string_view before = text.substr(0, offset);
+  const int line = 1 + static_cast<int>(std::count(before.begin(), before.end(), '\n'));
+  const std::size_t start = before.rfind('\n');
+  return {line, offset - (start == std::string_view::npos ? 0 : start + 1) + 1};
+}
+
+void refuse_nul_bytes(std::string_view text, const std::string& file) {
+  const std::size_t nul = text.find('\0');
+  if (nul == std::string_view::npos) return;
+  const auto [line, column] = line_and_column(text, nul);
+  throw InputError(file, line, "binary data (NUL byte) at line " + std::to_string(line) + ", column " +
+                                   std::to_string(column) + ": expected UTF-8 text (UTF-16 text has NUL bytes too)");
 }
 
 }  // namespace tsm
