@@ -7,7 +7,8 @@
 #
 # Tasks: the paper task (40 held-out queries), LASA leave-one-out (210 folds; skipped
 # when LASA is absent), a three-sub-task task (30 noisy demonstrations at random
-# queries, 20 held-out), and the robot tasks reach, obstacle-reach and pour (20
+# queries, 20 held-out), the same with each sub-task's duration depending on the query
+# (timed-phase: tsm on registered sub-tasks against the GPs and tsm without), and the robot tasks reach, obstacle-reach and pour (20
 # held-out queries each). Methods: see scripts/generalize.py. Writes $(OUT)/table.md
 # (method x task, with a paired bootstrap interval of tsm against the best peer) and,
 # with PLOTS=1, $(OUT)/generalize.svg (each method's error over the best peer's).
@@ -34,6 +35,8 @@ TOOLS = $(addprefix $(BIN)/,simulate-lwr dmp-fit metric-init metric-refine segme
 
 SIM_RESULTS = $(foreach t,$(SIM_TASKS),$(foreach m,$(METHODS),$(OUT)/$(t)/$(m).csv))
 THREE_RESULTS = $(foreach m,$(METHODS),$(OUT)/three-phase/$(m).csv)
+TIMED_METHODS ?= tsm-aligned tsm tsm-segmented gp gp-dtw
+TIMED_RESULTS = $(foreach m,$(TIMED_METHODS),$(OUT)/timed-phase/$(m).csv)
 LASA_RESULTS = $(if $(wildcard $(LASA)/Angle/dataset.json),$(foreach m,$(LASA_METHODS),$(OUT)/lasa/$(m).csv))
 
 .PHONY: all
@@ -49,6 +52,8 @@ $(OUT)/%/queries.csv: $(TOOLS)
 	$(BIN)/simulate-lwr queries $(ROOT)/data/tasks/$(TASK_$*).yaml --count $(HELD_OUT_$*) --seed $(SEED) -o $@
 $(OUT)/three-phase/demos/dataset.json $(OUT)/three-phase/queries.csv &: $(ROOT)/scripts/generalize.py
 	$(G) three-phase --out $(OUT)/three-phase --seed $(SEED)
+$(OUT)/timed-phase/demos/dataset.json $(OUT)/timed-phase/queries.csv $(OUT)/timed-phase/segments.json $(OUT)/timed-phase/truth.csv $(OUT)/timed-phase/timing.json &: $(ROOT)/scripts/generalize.py
+	$(G) timed-phase --out $(OUT)/timed-phase --seed $(SEED)
 $(OUT)/%/dmps.json: $(OUT)/%/demos/dataset.json $(BIN)/dmp-fit
 	$(BIN)/dmp-fit $< -o $@ -q
 
@@ -65,10 +70,15 @@ $(THREE_RESULTS): $(OUT)/three-phase/%.csv: $(OUT)/three-phase/dmps.json $(OUT)/
 	$(G) run --kind three-phase --method $* --bin $(BIN) --manifest $(OUT)/three-phase/demos/dataset.json \
 	  --dmps $(OUT)/three-phase/dmps.json --queries $(OUT)/three-phase/queries.csv -o $@
 
+$(TIMED_RESULTS): $(OUT)/timed-phase/%.csv: $(OUT)/timed-phase/dmps.json $(OUT)/timed-phase/queries.csv $(TOOLS)
+	$(G) run --kind timed-phase --method $* --bin $(BIN) --manifest $(OUT)/timed-phase/demos/dataset.json \
+	  --dmps $(OUT)/timed-phase/dmps.json --queries $(OUT)/timed-phase/queries.csv \
+	  --segments $(OUT)/timed-phase/segments.json -o $@
+
 $(foreach m,$(LASA_METHODS),$(OUT)/lasa/$(m).csv): $(OUT)/lasa/%.csv: $(TOOLS)
 	$(G) run --kind lasa --method $* --bin $(BIN) --data $(LASA) -o $@
 
-$(OUT)/table.md $(OUT)/plot.tsv &: $(SIM_RESULTS) $(THREE_RESULTS) $(LASA_RESULTS)
+$(OUT)/table.md $(OUT)/plot.tsv &: $(SIM_RESULTS) $(THREE_RESULTS) $(TIMED_RESULTS) $(LASA_RESULTS)
 	$(G) table --out $(OUT) -o $(OUT)/table.md --plot-data $(OUT)/plot.tsv
 
 $(OUT)/generalize.svg: $(OUT)/plot.tsv $(ROOT)/scripts/plots/generalize.gp

@@ -45,6 +45,9 @@ C_METHODS = {
     "tsm-unbound": [["metric-init", "--no-bind"], ["metric-refine"]],
 }
 METHODS = [m for m in C_METHODS if m != "tsm-unbound"] + ["gp", "gp-windows", "tsm-unbound"]
+# The timed-phase task: tsm on registered sub-tasks (dmp-fit --segments, then the
+# defaults), tsm and tsm-segmented without, the GP on normalized time and gp-dtw.
+TIMED_METHODS = ["tsm-aligned", "tsm", "tsm-segmented", "gp", "gp-dtw"]
 
 
 def write_whole(path, text):
@@ -135,6 +138,178 @@ def cmd_three_phase(a):
     write_whole(os.path.join(folder, "dataset.json"), json.dumps(manifest, indent=1) + "\n")
 
 
+# --- the sub-tasks with timing that varies ----------------------------------------
+# The three-sub-task shapes, each sub-task stretched to a duration of its own that
+# depends on the query variable of its shape: lift d1 = 1.4 + 1.2 a, wave
+# d2 = 1.4 + 1.2 b, place d3 = 1.4 + 1.2 c (so every demonstration changes sub-task at
+# other times, from 0.2 to 0.5 of its run for the first change). With --cross the
+# durations take the next variable instead (d1 from b, d2 from c, d3 from a):
+#   y(t) = three_phase(tau(t), q),  tau piecewise linear through (0, 0), (d1, 2),
+#   (d1 + d2, 4), (d1 + d2 + d3, 6).
+# Sampled every 0.01 s, with the same teaching noise. The generator also writes the
+# true sub-task boundaries as a segmentation file (segments.json), as a person who
+# marked them would; truth.csv holds each held-out query's true boundaries.
+TIMED_CROSS = False
+
+
+def timed_durations(q):
+    a, b, c = q
+    return 1.4 + 1.2 * (np.array([b, c, a]) if TIMED_CROSS else np.array([a, b, c]))
+
+
+def timed_phase(t, q):
+    d = timed_durations(q)
+    knots = np.concatenate([[0], np.cumsum(d)])
+    return three_phase(np.interp(t, knots, [0, 2, 4, 6]), q)
+
+
+def timed_grid(q):
+    total = float(timed_durations(q).sum())
+    return np.linspace(0, total, int(round(total / THREE_PHASE_STEP)) + 1)
+
+
+def cmd_timed_phase(a):
+    global TIMED_CROSS
+    TIMED_CROSS = a.cross
+    rng = np.random.RandomState(a.seed)
+    demos, cuts = [], []
+    folder = os.path.join(a.out, "demos")
+    for i in range(a.count):
+        q = rng.uniform(0, 1, 3)
+        t = timed_grid(q)
+        y = timed_phase(t, q) + rng.normal(0, a.noise, t.size)
+        name = f"d{i:02d}"
+        write_whole(os.path.join(folder, name + ".csv"), csv_text(["t", "y"], [[tk, yk] for tk, yk in zip(t, y)]))
+        demos.append({"id": name, "query": [float(x) for x in q], "trajectory": name + ".csv"})
+        cuts.append({"id": name, "boundaries": [float(x) for x in np.cumsum(timed_durations(q))[:2]], "labels": [0, 1, 2]})
+    held = rng.uniform(0, 1, (a.held_out, 3))
+    write_whole(os.path.join(a.out, "queries.csv"), csv_text(["a", "b", "c"], held))
+    write_whole(os.path.join(a.out, "truth.csv"), csv_text(
+        ["boundary1", "boundary2", "duration"], [np.cumsum(timed_durations(q)) for q in held]))
+    write_whole(os.path.join(a.out, "timing.json"), json.dumps({"cross": a.cross}) + "\n")
+    manifest = {"format": "tsm-dataset", "version": 1, "query_names": ["a", "b", "c"], "demos": demos}
+    write_whole(os.path.join(folder, "dataset.json"), json.dumps(manifest, indent=1) + "\n")
+    segmentation = {"format": "tsm-segmentation", "version": 1, "demos": cuts,
+                    "record": {"made_by": "scripts/generalize.py timed-phase", "mode": "the generator's true boundaries"}}
+    write_whole(os.path.join(a.out, "segments.json"), json.dumps(segmentation, indent=1) + "\n")
+
+
+def dtw_path(a, b):
+    """Dynamic time warping of the rows of a (n x f) onto those of b (m x f): the
+    matched index pairs, with the steps (1, 0), (0, 1), (1, 1) and the squared
+    Euclidean cost."""
+    n, m = len(a), len(b)
+    cost = ((a[:, None, :] - b[None, :, :]) ** 2).sum(axis=2)
+    acc = np.full((n + 1, m + 1), np.inf)
+    acc[0, 0] = 0
+    for i in range(1, n + 1):
+        row, prev = acc[i], acc[i - 1]
+        for j in range(1, m + 1):
+            row[j] = cost[i - 1, j - 1] + min(prev[j], row[j - 1], prev[j - 1])
+    i, j, path = n, m, []
+    while i > 0 and j > 0:
+        path.append((i - 1, j - 1))
+        k = int(np.argmin([acc[i - 1, j - 1], acc[i - 1, j], acc[i, j - 1]]))
+        i, j = (i - 1, j - 1) if k == 0 else (i - 1, j) if k == 1 else (i, j - 1)
+    return path[::-1]
+
+
+def gp_dtw_predict(demos, queries, reference_boundaries=None):
+    """The GP on DTW-aligned time (after Forte et al. 2012): every demonstration is
+    warped onto a reference (the medoid in normalized time) by DTW on its standardized
+    positions and velocities; one GP regresses the aligned shapes and another the
+    warps (each reference node's time in the demonstration) on the query. Returns
+    (t, y) per query, and with reference_boundaries (seconds in the reference) the
+    predicted boundary times."""
+    shapes = np.array([normalized(d[1], d[2]) for d in demos])  # n x NODES x dofs
+    n = len(demos)
+    flat = shapes.reshape(n, -1)
+    ref = int(np.argmin([np.sum((flat - f) ** 2) for f in flat]))
+    feats = []
+    for s in shapes:
+        v = np.gradient(s, axis=0) * NODES
+        feats.append(np.column_stack([s, v]))
+    scale = np.concatenate(feats).std(axis=0)
+    scale[scale == 0] = 1
+    nodes = np.arange(NODES)
+    aligned, times = [], []
+    for (q, t, y), s, f in zip(demos, shapes, feats):
+        path = np.array(dtw_path(f / scale, feats[ref] / scale))
+        warp = np.array([path[path[:, 1] == j, 0].mean() for j in nodes])
+        warp = np.maximum.accumulate(warp)
+        aligned.append(np.column_stack([np.interp(warp, nodes, s[:, k]) for k in range(s.shape[1])]))
+        times.append(t[0] + warp / (NODES - 1) * (t[-1] - t[0]))
+    x = np.array([d[0] for d in demos])
+    dofs = shapes.shape[2]
+    shape_pred = gp_fit_predict(x, np.array([a_.T.ravel() for a_ in aligned]), queries, 1)
+    time_pred = gp_fit_predict(x, np.array(times), queries, 1)
+    out, ends = [], []
+    ref_t = demos[ref][1]
+    for sp, tp in zip(shape_pred, time_pred):
+        tp = np.maximum.accumulate(tp)
+        tp = tp + np.arange(NODES) * 1e-9  # strictly increasing for the CSV
+        out.append((tp, sp.reshape(dofs, NODES).T))
+        if reference_boundaries is not None:
+            where = (np.asarray(reference_boundaries[ref]) / (ref_t[-1] - ref_t[0])) * (NODES - 1)
+            ends.append(np.interp(where, nodes, tp) - tp[0])
+    return out, ends
+
+
+def run_timed(a, work):
+    """Scores one method on the timed-phase task: RMSE in time, RMSE in normalized time
+    (the path, whatever the timing), and each boundary's timing error."""
+    global TIMED_CROSS
+    _, queries = read_queries(a.queries)
+    with open(os.path.join(os.path.dirname(a.queries), "timing.json")) as f:
+        TIMED_CROSS = json.load(f)["cross"]
+    with open(os.path.join(os.path.dirname(a.queries), "truth.csv"), newline="") as f:
+        truth = [[float(r["boundary1"]), float(r["boundary2"])] for r in csv.DictReader(f)]
+    with open(a.segments) as f:
+        cuts = {d["id"]: d["boundaries"] for d in json.load(f)["demos"]}
+    d, demos = load_demos(a.manifest)
+    ids = [x["id"] for x in d["demos"]]
+    phases = np.mean([np.array(cuts[i]) / (x[1][-1] - x[1][0]) for i, x in zip(ids, demos)], axis=0)
+    results = []  # (t, y, boundaries)
+    if a.method in C_METHODS or a.method == "tsm-aligned":
+        dmps = a.dmps
+        steps = C_METHODS["tsm" if a.method == "tsm-aligned" else a.method]
+        if a.method == "tsm-aligned":
+            dmps = os.path.join(work, "aligned.dmps.json")
+            tool(a.bin, ["dmp-fit", a.manifest, "--segments", a.segments, "-o", dmps, "-q"])
+        metric = None
+        for k, step in enumerate(steps):
+            out = os.path.join(work, f"metric{k}.json")
+            tool(a.bin, [step[0], dmps] + (["--metric", metric] if metric else []) + step[1:] + ["-o", out, "-q"])
+            metric = out
+        for q in queries:
+            run = subprocess.run([os.path.join(a.bin, "blend"), dmps, "--metric", metric, "--query",
+                                  ",".join(repr(x) for x in q)], capture_output=True, text=True, check=True)
+            _, t, y = read_trajectory_text(run.stdout)
+            ends = [line for line in run.stderr.splitlines() if line.startswith("blend: sub-tasks end at t = ")]
+            if ends:
+                b = [float(x) for x in ends[0].split("= ")[1].rstrip(" s").split(", ")][:2]
+            else:
+                b = list(phases * (t[-1] - t[0]))
+            results.append((t, y, b))
+    elif a.method == "gp-dtw":
+        demos3 = [(x[0], x[1], x[2]) for x in demos]
+        preds, ends = gp_dtw_predict(demos3, queries, [cuts[i] for i in ids])
+        results = [(t, y, list(e)) for (t, y), e in zip(preds, ends)]
+    else:
+        for t, y in gp_predict(a.method, [(x[0], x[1], x[2]) for x in demos], queries):
+            results.append((t, y, list(phases * (t[-1] - t[0]))))
+    header = ["query", "rmse", "rmse_normalized", "boundary1_error", "boundary2_error"]
+    rows = []
+    for q, (t, y, b), tb in zip(queries, results, truth):
+        tt = timed_grid(q)
+        got = np.interp(tt, t - t[0], y[:, 0])
+        rmse = float(np.sqrt(np.mean((got - timed_phase(tt, q)) ** 2)))
+        shape = normalized(t, y)[:, 0] - normalized(tt, timed_phase(tt, q)[:, None])[:, 0]
+        rows.append([";".join(repr(x) for x in q), rmse, float(np.sqrt(np.mean(shape ** 2))),
+                     abs(b[0] - tb[0]), abs(b[1] - tb[1])])
+    return header, rows
+
+
 # --- the methods ------------------------------------------------------------------
 def make_metric(bin_dir, method, dmps, work):
     """Runs the method's tools on the DMP set; returns the metric file."""
@@ -222,7 +397,9 @@ def trajectory_csv(names, t, y):
 def cmd_run(a):
     header, rows = None, []
     with tempfile.TemporaryDirectory() as work:
-        if a.kind == "lasa":
+        if a.kind == "timed-phase":
+            header, rows = run_timed(a, work)
+        elif a.kind == "lasa":
             header = ["shape", "demo", "relative_rmse"]
             for shape in sorted(os.listdir(a.data)):
                 manifest = os.path.join(a.data, shape, "dataset.json")
@@ -304,6 +481,35 @@ def fmt(x):
     return f"{x:.3g}" if abs(x) >= 1e-3 or x == 0 else f"{x:.2e}"
 
 
+TIMED_MEASURES = [("rmse", "RMSE in time"), ("rmse_normalized", "RMSE in normalized time"),
+                  ("boundary1_error", "boundary 1 timing error (s)"), ("boundary2_error", "boundary 2 timing error (s)")]
+
+
+def timed_table(out):
+    """The timed-phase task's own table: its methods, and tsm-aligned against each
+    of the others (paired bootstrap of the RMSE in time)."""
+    have = {m: os.path.join(out, "timed-phase", m + ".csv") for m in TIMED_METHODS}
+    have = {m: p for m, p in have.items() if os.path.isfile(p)}
+    if "tsm-aligned" not in have:
+        return []
+    lines = ["", "## Sub-tasks whose timing varies (timed-phase)", "",
+             "30 demonstrations, 20 held-out queries; the truth in time. tsm-aligned: dmp-fit --segments",
+             "(the generator's boundaries), metric-init, metric-refine.", "",
+             "| method | " + " | ".join(label for _, label in TIMED_MEASURES) + " |",
+             "|" + " --- |" * (1 + len(TIMED_MEASURES))]
+    for m, p in have.items():
+        lines.append(f"| {m} | " + " | ".join(fmt(read_column(p, c).mean()) for c, _ in TIMED_MEASURES) + " |")
+    mine = read_column(have["tsm-aligned"], "rmse")
+    lines += ["", "| tsm-aligned - method, RMSE in time | mean difference [95 % interval] | ratio |", "| --- | --- | --- |"]
+    for m, p in have.items():
+        if m == "tsm-aligned":
+            continue
+        other = read_column(p, "rmse")
+        lo, hi = bootstrap(mine - other)
+        lines.append(f"| {m} | {fmt((mine - other).mean())} [{fmt(lo)}, {fmt(hi)}] | {fmt(mine.mean() / other.mean())} |")
+    return lines
+
+
 def cmd_table(a):
     lines = ["# Generalization: tsm and its peers on the same held-out queries", "",
              "Mean over the held-out queries (LASA: over 210 leave-one-out folds); lower is better.",
@@ -344,6 +550,7 @@ def cmd_table(a):
                     if values[(m, t, col)] is not None:
                         plot.append([f"{t} {label}", m, values[(m, t, col)].mean() / max(best_value, 1e-300)])
         lines.append(f"| {ours} - best peer | " + " | ".join(cells) + " |" + " |" * len(SUCCESS_TASKS))
+    lines += timed_table(a.out)
     write_whole(a.output, "\n".join(lines) + "\n")
     if a.plot_data:
         tasks = list(dict.fromkeys(p[0] for p in plot))
@@ -363,9 +570,17 @@ def main():
     s.add_argument("--held-out", type=int, default=20)
     s.add_argument("--noise", type=float, default=0.01)
     s.add_argument("--seed", type=int, default=1)
+    s = sub.add_parser("timed-phase")
+    s.add_argument("--out", required=True)
+    s.add_argument("--cross", action="store_true", help="each duration from another query variable than its shape's")
+    s.add_argument("--count", type=int, default=30)
+    s.add_argument("--held-out", type=int, default=20)
+    s.add_argument("--noise", type=float, default=0.01)
+    s.add_argument("--seed", type=int, default=1)
     s = sub.add_parser("run")
-    s.add_argument("--kind", choices=["sim", "lasa", "three-phase"], required=True)
-    s.add_argument("--method", choices=METHODS, required=True)
+    s.add_argument("--kind", choices=["sim", "lasa", "three-phase", "timed-phase"], required=True)
+    s.add_argument("--method", choices=METHODS + TIMED_METHODS[:1] + ["gp-dtw"], required=True)
+    s.add_argument("--segments", help="timed-phase: the segmentation file")
     s.add_argument("--bin", required=True)
     s.add_argument("--task")
     s.add_argument("--manifest")
@@ -378,7 +593,7 @@ def main():
     s.add_argument("-o", "--output", required=True)
     s.add_argument("--plot-data")
     a = p.parse_args()
-    {"three-phase": cmd_three_phase, "run": cmd_run, "table": cmd_table}[a.command](a)
+    {"three-phase": cmd_three_phase, "timed-phase": cmd_timed_phase, "run": cmd_run, "table": cmd_table}[a.command](a)
 
 
 if __name__ == "__main__":

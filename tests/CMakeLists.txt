@@ -34,6 +34,7 @@ add_executable(tsm_unit_tests
   dmp/test_formulation.cpp
   dmp/test_fit.cpp
   dmp/test_rollout.cpp
+  dmp/test_time_warp.cpp
   formats/test_dmp_set_io.cpp
   formats/test_metric_io.cpp
   formats/test_task_io.cpp

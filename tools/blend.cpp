@@ -135,6 +135,13 @@ int main(int argc, char** argv) {
                       "directions");
     if (quiet) return;
     using tsm::tool::num;
+    if (!set.sub_tasks.empty()) {
+      std::string ends;
+      for (Eigen::Index k = 1; k < result.sub_task_times.size(); ++k) ends += (k > 1 ? ", " : "") + num(result.sub_task_times(k));
+      tsm::tool::note("blend: sub-tasks end at t = " + ends + " s");
+      for (std::size_t k = 0; k < result.timing_choices.size(); ++k)
+        tsm::tool::note("blend: sub-task " + std::to_string(k) + "'s duration from " + result.timing_choices[k]);
+    }
     for (const tsm::TransitionEvent& e : result.transitions) {
       const std::string head = std::string("blend: ") +
                                (e.kind == tsm::TransitionKind::boundary ? "piece boundary" : "query change") +

@@ -124,7 +124,7 @@ int main(int argc, char** argv) {
   bool quiet = false;
   app.add_option("DMPS", dmps, "DMP set (from dmp-fit)")->required();
   app.add_option("-o,--output", output, "metric file to write (JSON), - for stdout")->capture_default_str();
-  app.add_option("--pieces", pieces, "N uniform pieces over the mean duration");
+  app.add_option("--pieces", pieces, "N uniform pieces over the mean duration (default: one, or one per sub-task of a set from dmp-fit --segments)");
   app.add_option("--times", times_text, "pieces centred at these times (s), boundaries at the midpoints");
   std::string split = "uniform";
   app.add_option("--split", split, "uniform, or extrema: boundaries at the mean trajectory's extrema and speed minima")

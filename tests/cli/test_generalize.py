@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: BSD-3-Clause
 """The generalization benchmark's Makefile on a small scale (the paper task with 6
-held-out queries and the three-sub-task task, three methods, no LASA, no plot):
+held-out queries, the three-sub-task task and the one whose sub-tasks' timing
+varies, three methods each, no LASA, no plot):
 every step runs, a rerun does nothing, the three-sub-task data is what the script
 documents, and the table has its rows and the bootstrap interval."""
 import csv
@@ -24,7 +25,7 @@ class GeneralizeMakefile(unittest.TestCase):
         with tempfile.TemporaryDirectory(prefix="tsm-generalize-") as out:
             make = ["make", "-f", os.path.join(SOURCE, "scripts", "generalize.mk"), f"BIN={BIN}", f"OUT={out}",
                     "PLOTS=0", "LASA=/nonexistent", "SIM_TASKS=paper", "HELD_OUT_paper=6",
-                    "METHODS=tsm isotropic-ll gp", "-j2"]
+                    "METHODS=tsm isotropic-ll gp", "TIMED_METHODS=tsm-aligned tsm gp-dtw", "-j2"]
             first = subprocess.run(make, capture_output=True, text=True, timeout=900)
             self.assertEqual(first.returncode, 0, first.stdout + first.stderr)
             again = subprocess.run(make + ["-q"], capture_output=True, text=True, timeout=60)
@@ -46,6 +47,18 @@ class GeneralizeMakefile(unittest.TestCase):
                 self.assertIn(f"\n| {method} |", table)
             row = next(l for l in table.splitlines() if l.startswith("| tsm - best peer"))
             self.assertRegex(row, r"\[[-0-9.e]+, [-0-9.e]+\] vs (gp|isotropic-ll)")
+            # Sub-tasks whose timing varies: registered, tsm is below the GP on DTW-aligned
+            # time and below half of itself without registration (the issue's claim,
+            # on this seed's data); each boundary is predicted within 0.05 s on average.
+            timed = {m: list(csv.DictReader(open(os.path.join(out, "timed-phase", m + ".csv"))))
+                     for m in ("tsm-aligned", "tsm", "gp-dtw")}
+            mean = lambda m, c: sum(float(r[c]) for r in timed[m]) / len(timed[m])
+            self.assertEqual(len(timed["tsm-aligned"]), 20)
+            self.assertLess(mean("tsm-aligned", "rmse"), mean("gp-dtw", "rmse"))
+            self.assertLess(mean("tsm-aligned", "rmse"), 0.5 * mean("tsm", "rmse"))
+            self.assertLess(mean("tsm-aligned", "boundary1_error"), 0.05)
+            self.assertLess(mean("tsm-aligned", "boundary2_error"), 0.05)
+            self.assertIn("| gp-dtw | ", table.split("## Sub-tasks whose timing varies")[1])
 
 
 if __name__ == "__main__":

@@ -79,3 +79,25 @@ TEST_CASE("a DMP set with inconsistent sizes or names is refused with the line",
   bad.replace(bad.find("\"version\": 1"), 12, "\"version\": 9");
   CHECK(error_line(bad, &m) == 3);
 }
+
+TEST_CASE("a set on registered sub-tasks keeps its phases and boundaries, and refuses a bad one with the line",
+          "[dmp][io][time_warp]") {
+  tsm::DmpSet set = small_set(true);
+  set.sub_tasks.labels = {0, 1};
+  set.sub_tasks.phases = Eigen::VectorXd::Constant(1, 0.5);
+  for (tsm::Dmp& d : set.dmps) d.boundaries = Eigen::VectorXd::Constant(1, 1.25);
+  const std::string text = tsm::to_json_text(tsm::dmp_set_to_json(set));
+  const tsm::DmpSet back = tsm::dmp_set_from_document(tsm::parse_json_document(text, "s.json"));
+  CHECK(back.sub_tasks.labels == set.sub_tasks.labels);
+  CHECK(back.sub_tasks.phases == set.sub_tasks.phases);
+  CHECK(back.dmps[1].boundaries == set.dmps[1].boundaries);
+  CHECK(tsm::to_json_text(tsm::dmp_set_to_json(back)) == text);
+  std::string m, bad = text;
+  bad.replace(bad.find("\"boundaries\": [1.25]"), 20, "\"boundaries\": [9.5]");  // past the 2.95 s duration
+  CHECK(error_line(bad, &m) > 0);
+  CHECK(m.find("expected strictly increasing boundaries between 0 and the duration") != std::string::npos);
+  bad = text;
+  bad.replace(bad.find("\"phases\": [0.5]"), 15, "\"phases\": [1.5]");
+  CHECK(error_line(bad, &m) > 0);
+  CHECK(m.find("phases between 0 and 1") != std::string::npos);
+}

@@ -92,6 +92,25 @@ class Schemas(unittest.TestCase):
         broken = copy.deepcopy(bad)
         del broken["demos"][0]["weights"]
         self.assertFalse(v.is_valid(broken))
+        # A set on registered sub-tasks (dmp-fit --segments): boundaries at 0.4 and
+        # 0.7 of each demonstration's run, as a segmentation file gives them.
+        with open(os.path.join(self.dir, "demos", "dataset.json")) as f:
+            manifest = json.load(f)
+        dur = {d["id"]: d["duration"] for d in bad["demos"]}
+        cut = {"format": "tsm-segmentation", "version": 1,
+               "demos": [{"id": d["id"], "boundaries": [0.4 * dur[d["id"]], 0.7 * dur[d["id"]]], "labels": [0, 1, 2]}
+                         for d in manifest["demos"]]}
+        with open(os.path.join(self.dir, "cut.json"), "w") as f:
+            json.dump(cut, f)
+        registered = os.path.join(self.dir, "registered.json")
+        tool("dmp-fit", os.path.join(self.dir, "demos", "dataset.json"), "--segments", os.path.join(self.dir, "cut.json"),
+             "-o", registered, "-q")
+        doc = load(registered)
+        v.validate(doc)
+        self.assertEqual(doc["sub_tasks"]["labels"], [0, 1, 2])
+        broken = copy.deepcopy(doc)
+        broken["sub_tasks"]["phases"] = [0.7, 1.2]
+        self.assertFalse(v.is_valid(broken))
 
     def test_metric_files(self):
         v = schema("metric.schema.json")

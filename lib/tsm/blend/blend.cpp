@@ -51,6 +51,8 @@ BlendResult blend(const DmpSet& set, const Metric& metric, const Eigen::VectorXd
   if (intervals > 100000000) throw UsageError("the blend's time step is so small that it would have over 1e8 samples");
 
   BlendResult result;
+  result.sub_task_times = blender.sub_task_times();
+  result.timing_choices = blender.timing_choices();
   result.trajectory.dof_names = set.dof_names;
   result.trajectory.t.resize(intervals + 1);
   result.trajectory.y.resize(intervals + 1, blender.dofs());

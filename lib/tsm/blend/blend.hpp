@@ -3,6 +3,7 @@
 // The offline blend (what the `blend` tool writes): the Blender stepped over a
 // uniform grid of the blended duration, optionally under a query schedule, with the
 // weights over time and every transition it made.
+#include <string>
 #include <vector>
 
 #include "tsm/blend/blender.hpp"
@@ -17,6 +18,8 @@ struct BlendResult {
   Eigen::MatrixXd weights;                     // samples x demonstrations
   std::vector<TransitionEvent> transitions;
   long weight_fallbacks = 0;  // Blender::weight_fallbacks() at the end
+  Eigen::VectorXd sub_task_times;  // Blender::sub_task_times() at the start
+  std::vector<std::string> timing_choices;  // Blender::timing_choices()
 };
 
 // Blends at `query` on the grid t_k = k T / K, K = max(1, round(T / dt)), which ends

@@ -6,6 +6,8 @@
 
 #include "tsm/dmp/normalized_rollouts.hpp"
 #include "tsm/base/errors.hpp"
+#include "tsm/base/text.hpp"
+#include "tsm/dmp/time_warp.hpp"
 #include "tsm/metric/bindings.hpp"
 
 namespace tsm {
@@ -39,6 +41,21 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
     queries_.col(i) = set.dmps[static_cast<std::size_t>(i)].query;
     durations_(i) = set.dmps[static_cast<std::size_t>(i)].duration;
   }
+  const auto sub_tasks = static_cast<Eigen::Index>(std::max<std::size_t>(1, set.sub_tasks.labels.size()));
+  sub_task_durations_.resize(sub_tasks, demos_);
+  phase_knots_.resize(sub_tasks + 1);
+  time_knots_.resize(sub_tasks + 1);
+  timing_weights_.resize(demos_);
+  phase_knots_(0) = 0;
+  phase_knots_(sub_tasks) = 1;
+  for (Eigen::Index k = 1; k < sub_tasks; ++k) phase_knots_(k) = set.sub_tasks.phases(k - 1);
+  for (Eigen::Index i = 0; i < demos_; ++i) {
+    const Dmp& dmp = set.dmps[static_cast<std::size_t>(i)];
+    if (sub_tasks > 1 && dmp.boundaries.size() != sub_tasks - 1)
+      throw UsageError("demonstration " + dmp.id + " has no sub-task boundaries, though the set has sub-tasks");
+    for (Eigen::Index k = 0; k < sub_tasks; ++k)
+      sub_task_durations_(k, i) = (k + 1 < sub_tasks ? dmp.boundaries(k) : dmp.duration) - (k ? dmp.boundaries(k - 1) : 0.0);
+  }
   query_ = initial_query;
   weights_.resize(demos_);
   target_.resize(demos_);
@@ -48,8 +65,10 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
   speed_.resize(dofs_);
 
   // The duration at the initial query fixes the grid's resolution in blended time.
-  kernel_.compute(metric.pieces[0], initial_query, weights_);
-  const double initial_duration = weighted_duration(weights_);
+  query_ = initial_query;
+  if (sub_tasks > 1) choose_timing_pieces();
+  blend_timing();
+  const double initial_duration = duration_;
   // The same count as the offline blend grid, so that its samples fall on the nodes.
   const double intervals = std::round(initial_duration / options.grid_step);
   if (intervals > 1e7) throw UsageError("the blend grid step is too small for the duration (over 1e7 nodes)");
@@ -103,10 +122,98 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
   reset(initial_query);
 }
 
-double Blender::weighted_duration(const Eigen::VectorXd& w) const {
-  // min + sum_i w_i (tau_i - min): exactly tau when every duration is tau.
-  const double shortest = durations_.minCoeff();
-  return shortest + (durations_.array() - shortest).matrix().dot(w);
+void Blender::choose_timing_pieces() {
+  // Candidates per sub-task: its shape's piece (the metric piece at its middle phase),
+  // and local-linear fits in standardized query units (M = diag 1 / var, unit trace) at
+  // alpha = c / median pairwise squared distance, c in {0 (least squares, linear in the
+  // query), 0.25, 1, 4}. The one whose leave-one-out prediction of the demonstrations'
+  // durations has the smallest squared error is kept (the shape's piece on ties): the
+  // shape's metric may ignore a variable that the timing depends on.
+  const Eigen::Index q = queries_.rows(), n = demos_, sub_tasks = sub_task_durations_.rows();
+  Eigen::VectorXd var = Eigen::VectorXd::Ones(q);
+  if (n > 1)
+    for (Eigen::Index j = 0; j < q; ++j) {
+      const double mean = queries_.row(j).mean();
+      const double v = (queries_.row(j).array() - mean).square().sum() / static_cast<double>(n - 1);
+      if (v > 0) var(j) = v;
+    }
+  const Eigen::MatrixXd standardized = var.cwiseInverse().asDiagonal();
+  std::vector<double> d2;
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index k = i + 1; k < n; ++k)
+      d2.push_back((queries_.col(i) - queries_.col(k)).cwiseQuotient(var).dot(queries_.col(i) - queries_.col(k)) /
+                   var.cwiseInverse().sum());
+  double median_d2 = 1;
+  if (!d2.empty()) {
+    std::nth_element(d2.begin(), d2.begin() + static_cast<long>(d2.size() / 2), d2.end());
+    if (d2[d2.size() / 2] > 0) median_d2 = d2[d2.size() / 2];
+  }
+  std::vector<std::vector<MetricPiece>> candidates(static_cast<std::size_t>(sub_tasks));
+  std::vector<std::vector<std::string>> names(static_cast<std::size_t>(sub_tasks));
+  for (Eigen::Index k = 0; k < sub_tasks; ++k) {
+    const double middle = 0.5 * (phase_knots_(k) + phase_knots_(k + 1));
+    candidates[static_cast<std::size_t>(k)].push_back(metric_.pieces[metric_.piece_at(middle * metric_.duration)]);
+    names[static_cast<std::size_t>(k)].push_back("shape");
+    for (double c : {0.0, 0.25, 1.0, 4.0}) {
+      MetricPiece p;
+      normalize_piece(standardized, c / median_d2, p);
+      p.kernel = Kernel::local_linear;
+      p.ridge = 1e-6;
+      candidates[static_cast<std::size_t>(k)].push_back(p);
+      names[static_cast<std::size_t>(k)].push_back("standardized local-linear, alpha " + format_number(p.alpha));
+    }
+  }
+  std::vector<std::vector<double>> error(static_cast<std::size_t>(sub_tasks));
+  for (auto& e : error) e.assign(candidates[0].size(), 0.0);
+  if (n > 2) {
+    Eigen::MatrixXd others(q, n - 1);
+    Eigen::VectorXd w(n - 1), d(n - 1);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      others << queries_.leftCols(i), queries_.rightCols(n - 1 - i);
+      KernelWeights kernel(others);
+      for (Eigen::Index k = 0; k < sub_tasks; ++k) {
+        const auto row = sub_task_durations_.row(k);
+        d << row.head(i).transpose(), row.tail(n - 1 - i).transpose();
+        for (std::size_t c = 0; c < candidates[0].size(); ++c) {
+          kernel.compute(candidates[static_cast<std::size_t>(k)][c], queries_.col(i), w);
+          const double e = w.dot(d) - row(i);
+          error[static_cast<std::size_t>(k)][c] += e * e;
+        }
+      }
+    }
+  }
+  for (Eigen::Index k = 0; k < sub_tasks; ++k) {
+    const auto& e = error[static_cast<std::size_t>(k)];
+    std::size_t best = 0;
+    for (std::size_t c = 1; c < e.size(); ++c)
+      if (e[c] < e[best] * (1 - 1e-9)) best = c;
+    timing_pieces_.push_back(candidates[static_cast<std::size_t>(k)][best]);
+    timing_choices_.push_back(names[static_cast<std::size_t>(k)][best] + " (leave-one-out RMSE " +
+                              format_number(std::sqrt(e[best] / static_cast<double>(std::max<Eigen::Index>(1, n)))) +
+                              " s)");
+  }
+}
+
+void Blender::blend_timing() {
+  const Eigen::Index sub_tasks = sub_task_durations_.rows();
+  time_knots_(0) = 0;
+  for (Eigen::Index k = 0; k < sub_tasks; ++k) {
+    // One sub-task: the first piece's weights, where the movement starts.
+    kernel_.compute(sub_tasks > 1 ? timing_pieces_[static_cast<std::size_t>(k)] : metric_.pieces[0], query_,
+                    timing_weights_);
+    // min + sum_i w_i (d_i - min): exactly d when every demonstration's is d.
+    const auto d = sub_task_durations_.row(k);
+    const double shortest = d.minCoeff();
+    double blended = shortest + (d.array() - shortest).matrix().dot(timing_weights_);
+    if (sub_tasks > 1) blended = std::max(blended, 0.5 * shortest);
+    time_knots_(k + 1) = time_knots_(k) + blended;
+  }
+  duration_ = time_knots_(sub_tasks);
+}
+
+double Blender::phase(double t) const {
+  if (time_knots_.size() == 2) return t / duration_;
+  return piecewise_linear(t, time_knots_, phase_knots_);
 }
 
 void Blender::set_target(std::size_t piece, const Eigen::Ref<const Eigen::VectorXd>& query) {
@@ -119,7 +226,7 @@ void Blender::reset(const Eigen::Ref<const Eigen::VectorXd>& query) {
   piece_ = 0;
   set_target(0, query_);
   weights_ = target_;
-  duration_ = weighted_duration(weights_);
+  blend_timing();
   // Bound starts: the offset from the blended start, fixed for the run (the movement
   // starts there). Bound goals: the value to reach, moved by eq. 3 on query changes.
   start_offset_.setZero();
@@ -156,7 +263,7 @@ void Blender::blend_at(double s, const Eigen::Ref<const Eigen::VectorXd>& w, Eig
 }
 
 double Blender::adaptive_rate(double t) {
-  const double s = t / duration_;
+  const double s = phase(t);
   const double window = options_.speed_window / duration_;
   // The gap the transition has to close, at the change and one window later.
   // |blend under the new weights - under the old| at normalized time x, in the DOFs'
@@ -202,7 +309,8 @@ void Blender::step(double t, const Eigen::Ref<const Eigen::VectorXd>& query, Eig
   time_ = t;
   event_.kind = TransitionKind::none;
 
-  const double metric_time = t * metric_.duration / duration_;
+  const double s = phase(t);
+  const double metric_time = s * metric_.duration;
   const std::size_t piece = metric_.piece_at(metric_time);
   const bool query_changed = query.size() != query_.size() || query != query_;
   if (piece != piece_ || query_changed) {
@@ -218,12 +326,12 @@ void Blender::step(double t, const Eigen::Ref<const Eigen::VectorXd>& query, Eig
     event_.rate = rate_;
     event_.piece = piece_;
   }
-  blend_at(t / duration_, weights_, y);
+  blend_at(s, weights_, y);
   if (similarity_) {
     frame_out_.noalias() = to_query_ * y;
     y = frame_centre_ + frame_out_;
   }
-  if (!bound_.empty()) bound_offsets(t / duration_, y);
+  if (!bound_.empty()) bound_offsets(s, y);
 }
 
 void Blender::bound_offsets(double s, Eigen::Ref<Eigen::VectorXd> y) {

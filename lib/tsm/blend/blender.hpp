@@ -7,8 +7,11 @@
 //   s(t0 + dt) = s_next (1 - exp(-alpha_s dt)) + s(t0) exp(-alpha_s dt),
 //
 // so the output never jumps. Demonstrations of different durations are blended in
-// normalized time s = t / T, T the weighted mean of their durations at the initial
-// query. Each demonstration's DMP is rolled out once, at construction, on a grid of
+// normalized time s = t / T, T the weighted mean of their durations at the query of
+// the last reset. A set with registered sub-tasks (dmp-fit --segments) is blended in
+// registered phase, and each sub-task's duration D_k is blended with the weights of
+// its timing piece (time_warp.hpp, choose_timing_pieces): s(t) is then piecewise
+// linear, through (sum_{j<=k} D_j, p_k). Each demonstration's DMP is rolled out once, at construction, on a grid of
 // normalized time with positions and velocities; step() interpolates it (cubic
 // Hermite, exact at the grid nodes) and allocates nothing, so a 1 kHz controller can
 // call it every cycle.
@@ -77,6 +80,15 @@ class Blender {
   void step(double t, const Eigen::Ref<const Eigen::VectorXd>& query, Eigen::Ref<Eigen::VectorXd> y);
 
   double duration() const { return duration_; }
+  // The blended ends of the sub-tasks, seconds from the start (0, D_1, D_1 + D_2, ...,
+  // duration), or (0, duration) for a set without sub-tasks.
+  const Eigen::VectorXd& sub_task_times() const { return time_knots_; }
+  // The normalized (registered) time s at blended time t.
+  double phase(double t) const;
+  // Per sub-task, what its duration was regressed with ("shape": its metric piece's
+  // weights; "standardized local-linear, alpha A": see choose_timing_pieces), and
+  // the leave-one-out RMSE of that choice in seconds. Empty without sub-tasks.
+  const std::vector<std::string>& timing_choices() const { return timing_choices_; }
   Eigen::Index dofs() const { return dofs_; }
   Eigen::Index demos() const { return demos_; }
   Eigen::Index query_size() const { return queries_.rows(); }
@@ -98,7 +110,10 @@ class Blender {
   // h the transformation system's response to a unit start offset (exact for the
   // linear-phase formulation, whose rollout is linear in start, goal and forcing).
   void bound_offsets(double s, Eigen::Ref<Eigen::VectorXd> y);
-  double weighted_duration(const Eigen::VectorXd& w) const;
+  // duration_ and time_knots_ at query_ (each sub-task's duration under its timing piece).
+  void blend_timing();
+  // Sets with sub-tasks: each sub-task's timing piece, chosen by leave-one-out.
+  void choose_timing_pieces();
   void set_target(std::size_t piece, const Eigen::Ref<const Eigen::VectorXd>& query);
 
   Metric metric_;  // a copy: the Blender may outlive the metric it was made with
@@ -107,6 +122,10 @@ class Blender {
   BlendOptions options_;
   Eigen::MatrixXd queries_;          // query x demos
   Eigen::VectorXd durations_;
+  Eigen::MatrixXd sub_task_durations_;  // sub-tasks x demos (one row without sub-tasks)
+  Eigen::VectorXd phase_knots_, time_knots_, timing_weights_;
+  std::vector<MetricPiece> timing_pieces_;  // one per sub-task
+  std::vector<std::string> timing_choices_;
   std::shared_ptr<const NormalizedRollouts> rollouts_;
   Eigen::MatrixXd node_speed_;       // dofs x nodes: max_i |y_i'| in the demonstration's own time
   KernelWeights kernel_;

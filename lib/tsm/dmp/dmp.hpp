@@ -30,8 +30,21 @@ struct Dmp {
   TimeGrid grid;
   double rmse = 0;                  // reproduction RMSE over samples and DOFs
   Eigen::VectorXd rmse_per_dof;
+  // With sub-tasks (DmpSet::sub_tasks): the interior boundaries in seconds from t0, in
+  // the demonstration's own time; `grid` and the DMP are then in registered time
+  // (time_warp.hpp). Empty otherwise.
+  Eigen::VectorXd boundaries;
 
   Eigen::Index dofs() const { return start.size(); }
+};
+
+// The sub-tasks every demonstration of a set goes through (dmp-fit --segments): their
+// labels in order, and the common phases p_k of the interior boundaries in
+// registered time (time_warp.hpp). Empty: a set fitted on its own time.
+struct SubTasks {
+  std::vector<int> labels;
+  Eigen::VectorXd phases;  // labels.size() - 1, strictly increasing in (0, 1)
+  bool empty() const { return labels.empty(); }
 };
 
 struct DmpSet {
@@ -40,6 +53,7 @@ struct DmpSet {
   std::vector<std::string> dof_names;
   std::vector<std::string> query_names;
   std::vector<Dmp> dmps;
+  SubTasks sub_tasks;
 
   // The DMP with this id; UsageError naming the known ids when there is none.
   const Dmp& find(const std::string& id) const;

@@ -9,6 +9,7 @@
 
 #include "tsm/dmp/finite_difference.hpp"
 #include "tsm/dmp/rollout.hpp"
+#include "tsm/dmp/time_warp.hpp"
 #include "tsm/base/errors.hpp"
 #include "tsm/base/text.hpp"
 
@@ -148,6 +149,35 @@ DmpSet fit_dmp_set(const Formulation& formulation, double regularization, const 
     dmp.query = demo.query;
     set.dmps.push_back(std::move(dmp));
   }
+  return set;
+}
+
+DmpSet fit_registered_dmp_set(const Formulation& formulation, double regularization, const Dataset& dataset,
+                              const std::vector<Eigen::VectorXd>& boundaries, const std::vector<int>& labels) {
+  if (boundaries.size() != dataset.demos.size()) throw UsageError("expected sub-task boundaries for every demonstration");
+  if (labels.size() != static_cast<std::size_t>(boundaries.empty() ? 0 : boundaries[0].size() + 1))
+    throw UsageError("expected one sub-task label more than boundaries");
+  std::vector<double> durations;
+  for (const Demonstration& demo : dataset.demos) durations.push_back(demo.trajectory.t(demo.trajectory.samples() - 1) - demo.trajectory.t(0));
+  Eigen::VectorXd phases;
+  try {
+    phases = common_phases(boundaries, durations);
+  } catch (const UsageError& e) {
+    throw UsageError(std::string(e.what()) + " (demonstrations in the order of the manifest)");
+  }
+  Dataset registered = dataset;
+  for (std::size_t i = 0; i < registered.demos.size(); ++i) {
+    Trajectory& t = registered.demos[i].trajectory;
+    const double t0 = t.t(0);
+    const Eigen::VectorXd own = own_knots(boundaries[i], durations[i]);
+    const Eigen::VectorXd reg = registered_knots(phases, durations[i]);
+    for (Eigen::Index k = 0; k < t.t.size(); ++k) t.t(k) = t0 + piecewise_linear(t.t(k) - t0, own, reg);
+    t.t(t.t.size() - 1) = t0 + durations[i];  // the end exactly where it was
+  }
+  DmpSet set = fit_dmp_set(formulation, regularization, registered);
+  for (std::size_t i = 0; i < set.dmps.size(); ++i) set.dmps[i].boundaries = boundaries[i];
+  set.sub_tasks.labels = labels;
+  set.sub_tasks.phases = phases;
   return set;
 }
 

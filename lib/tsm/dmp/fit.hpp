@@ -22,6 +22,8 @@
 // Phi^T Phi built from its two central bands (BasisFunctions::gram_from_bands),
 // w = v / a_d. lambda = regularization * trace(Phi^T Phi) / N, so that the
 // regularization is relative and does not depend on units or sample count.
+#include <vector>
+
 #include "tsm/dmp/dmp.hpp"
 #include "tsm/base/dataset.hpp"
 #include "tsm/base/trajectory.hpp"
@@ -47,6 +49,15 @@ void fit_weights(const Formulation& formulation, double regularization, const Tr
 
 // Fits every demonstration of a dataset (what dmp-fit does).
 DmpSet fit_dmp_set(const Formulation& formulation, double regularization, const Dataset& dataset);
+
+// The same in registered time (time_warp.hpp; dmp-fit --segments): `boundaries[i]` are
+// demonstration i's interior sub-task boundaries in seconds from its first sample, and
+// `labels` the sub-tasks' labels, the same sequence in every demonstration. Each
+// demonstration's samples keep their values and move to their registered times; the
+// reproduction RMSE is the same in either time. UsageError naming the demonstration
+// for a boundary count or position that does not fit.
+DmpSet fit_registered_dmp_set(const Formulation& formulation, double regularization, const Dataset& dataset,
+                              const std::vector<Eigen::VectorXd>& boundaries, const std::vector<int>& labels);
 
 // The basis count dmp-fit uses when none is given: Formulation's default (100), or as
 // many as the shortest demonstration has samples when that is fewer, but at least 50

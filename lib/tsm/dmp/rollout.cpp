@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "tsm/base/errors.hpp"
+#include "tsm/dmp/time_warp.hpp"
 #include "tsm/base/text.hpp"
 
 namespace tsm {
@@ -158,7 +159,23 @@ Trajectory rollout(const DmpSet& set, const Dmp& dmp, const RolloutOptions& opti
     if (!(out.t(k) > out.t(k - 1)))
       throw RunError("demonstration " + dmp.id + ": its start time t0 = " + format_number(dmp.t0) +
                      " is too large for its steps: the time column would not increase");
-  out.y = rollout_positions(set.formulation, dmp, options, out.t);
+  if (dmp.boundaries.size() == 0) {
+    out.y = rollout_positions(set.formulation, dmp, options, out.t);
+    return out;
+  }
+  // Registered sub-tasks: the DMP runs in registered time, the output is in the
+  // demonstration's own (its own grid maps back to its sample times; --dt is uniform
+  // in its own time). A new duration scales both times alike.
+  const double tau = options.duration.value_or(dmp.duration);
+  const Eigen::VectorXd own = own_knots(dmp.boundaries * (tau / dmp.duration), tau);
+  const Eigen::VectorXd registered = registered_knots(set.sub_tasks.phases, tau);
+  Eigen::VectorXd times = out.t;
+  for (Eigen::Index k = 0; k < times.size(); ++k) {
+    const double r = out.t(k) - dmp.t0;
+    if (options.dt) times(k) = dmp.t0 + piecewise_linear(r, own, registered);
+    else out.t(k) = dmp.t0 + piecewise_linear(r, registered, own);
+  }
+  out.y = rollout_positions(set.formulation, dmp, options, times);
   return out;
 }
 

@@ -51,6 +51,8 @@ Json dmp_set_to_json(const DmpSet& set) {
   doc["regularization"] = set.regularization;
   doc["dof_names"] = set.dof_names;
   doc["query_names"] = set.query_names;
+  if (!set.sub_tasks.empty())
+    doc["sub_tasks"] = Json{{"labels", set.sub_tasks.labels}, {"phases", to_vector(set.sub_tasks.phases)}};
   Json demos = Json::array();
   for (const Dmp& dmp : set.dmps) {
     Json d = Json::object();
@@ -71,6 +73,7 @@ Json dmp_set_to_json(const DmpSet& set) {
     d["weights"] = std::move(weights);
     d["rmse"] = dmp.rmse;
     d["rmse_per_dof"] = to_vector(dmp.rmse_per_dof);
+    if (!set.sub_tasks.empty()) d["boundaries"] = to_vector(dmp.boundaries);
     demos.push_back(std::move(d));
   }
   doc["demos"] = std::move(demos);
@@ -104,6 +107,22 @@ DmpSet dmp_set_from_document(const Document& doc) {
   const auto dofs = static_cast<Eigen::Index>(set.dof_names.size());
   const auto queries = static_cast<Eigen::Index>(set.query_names.size());
 
+  if (root.has("sub_tasks")) {
+    const Node sub = root.at("sub_tasks");
+    const Node labels = sub.at("labels");
+    for (const Node& label : labels.items()) {
+      const std::int64_t v = label.integer();
+      if (v < 0 || v > 1000000) label.fail("expected a sub-task label from 0 to 1000000");
+      set.sub_tasks.labels.push_back(static_cast<int>(v));
+    }
+    if (set.sub_tasks.labels.size() < 2) labels.fail("expected at least two sub-tasks");
+    const Node phases = sub.at("phases");
+    set.sub_tasks.phases = vector_of(phases, static_cast<Eigen::Index>(set.sub_tasks.labels.size()) - 1,
+                                     "one per interior boundary: a label less than there are labels");
+    for (Eigen::Index k = 0; k < set.sub_tasks.phases.size(); ++k)
+      if (!(set.sub_tasks.phases(k) > (k ? set.sub_tasks.phases(k - 1) : 0.0)) || !(set.sub_tasks.phases(k) < 1))
+        phases.fail("expected strictly increasing phases between 0 and 1");
+  }
   std::set<std::string> ids;
   const Node demos = root.at("demos");
   if (demos.size() == 0) demos.fail("expected at least one demonstration");
@@ -147,6 +166,15 @@ DmpSet dmp_set_from_document(const Document& doc) {
       dmp.weights.row(j) = vector_of(weights.at(static_cast<std::size_t>(j)), n, "one per basis function").transpose();
     dmp.rmse = entry.at("rmse").number();
     dmp.rmse_per_dof = vector_of(entry.at("rmse_per_dof"), dofs, "one per degree of freedom");
+    if (!set.sub_tasks.empty()) {
+      const Node b = entry.at("boundaries");
+      dmp.boundaries = vector_of(b, set.sub_tasks.phases.size(), "one per interior boundary of sub_tasks");
+      for (Eigen::Index k = 0; k < dmp.boundaries.size(); ++k)
+        if (!(dmp.boundaries(k) > (k ? dmp.boundaries(k - 1) : 0.0)) || !(dmp.boundaries(k) < dmp.duration))
+          b.fail("expected strictly increasing boundaries between 0 and the duration (seconds from t0)");
+    } else if (entry.has("boundaries")) {
+      entry.at("boundaries").fail("boundaries without the set's sub_tasks");
+    }
     set.dmps.push_back(std::move(dmp));
   }
   return set;

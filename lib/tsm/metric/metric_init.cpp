@@ -125,7 +125,13 @@ double mean_duration(const DmpSet& set) {
 
 RecordedMetric init_metric(const DmpSet& set, const MetricInitOptions& options, MetricInitReport* report,
                            const std::string& file) {
-  return init_metric_on(set, piece_boundaries(mean_duration(set), options), options, report, file);
+  const double duration = mean_duration(set);
+  if (set.sub_tasks.empty() || options.pieces || !options.times.empty())
+    return init_metric_on(set, piece_boundaries(duration, options), options, report, file);
+  std::vector<double> b{0.0};  // registered sub-tasks: one piece each
+  for (Eigen::Index k = 0; k < set.sub_tasks.phases.size(); ++k) b.push_back(set.sub_tasks.phases(k) * duration);
+  b.push_back(duration);
+  return init_metric_on(set, b, options, report, file);
 }
 
 namespace init_stages {

@@ -142,6 +142,8 @@ std::vector<double> piece_boundaries(double duration, const MetricInitOptions& o
 // Throws InputError (naming `file`) for fewer demonstrations than query dimensions + 1
 // or queries that are all identical; degenerate but usable input (duplicate or
 // collinear queries, identical trajectories) gives a regularized result and a warning.
+// Pieces: options.pieces or options.times when given; otherwise one piece, or, for a
+// set with registered sub-tasks (DmpSet::sub_tasks), one piece per sub-task.
 RecordedMetric init_metric(const DmpSet& set, const MetricInitOptions& options, MetricInitReport* report = nullptr,
                            const std::string& file = "");
 

@@ -1,0 +1,54 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "tsm/dmp/time_warp.hpp"
+
+#include <algorithm>
+#include <string>
+
+#include "tsm/base/errors.hpp"
+#include "tsm/base/text.hpp"
+
+namespace tsm {
+
+double piecewise_linear(double x, const Eigen::Ref<const Eigen::VectorXd>& xs,
+                        const Eigen::Ref<const Eigen::VectorXd>& ys) {
+  const Eigen::Index last = xs.size() - 1;
+  if (x <= xs(0)) return ys(0);
+  if (x >= xs(last)) return ys(last);
+  Eigen::Index k = 0;
+  while (k + 1 < last && x >= xs(k + 1)) ++k;  // a handful of knots: a scan beats a bisection
+  const double f = (x - xs(k)) / (xs(k + 1) - xs(k));
+  return ys(k) + f * (ys(k + 1) - ys(k));
+}
+
+Eigen::VectorXd own_knots(const Eigen::VectorXd& boundaries, double tau) {
+  Eigen::VectorXd k(boundaries.size() + 2);
+  k << 0.0, boundaries, tau;
+  return k;
+}
+
+Eigen::VectorXd registered_knots(const Eigen::VectorXd& phases, double tau) {
+  Eigen::VectorXd k(phases.size() + 2);
+  k << 0.0, phases * tau, tau;
+  return k;
+}
+
+Eigen::VectorXd common_phases(const std::vector<Eigen::VectorXd>& boundaries, const std::vector<double>& durations) {
+  if (boundaries.empty()) throw UsageError("registering sub-tasks needs at least one demonstration");
+  const Eigen::Index count = boundaries[0].size();
+  Eigen::VectorXd phases = Eigen::VectorXd::Zero(count);
+  for (std::size_t i = 0; i < boundaries.size(); ++i) {
+    const Eigen::VectorXd& b = boundaries[i];
+    if (b.size() != count)
+      throw UsageError("demonstration " + std::to_string(i + 1) + " has " + std::to_string(b.size()) +
+                       " sub-task boundaries, the first has " + std::to_string(count));
+    for (Eigen::Index k = 0; k < count; ++k)
+      if (!(b(k) > (k ? b(k - 1) : 0.0)) || !(b(k) < durations[i]))
+        throw UsageError("demonstration " + std::to_string(i + 1) + ": boundary " + format_number(b(k)) +
+                         " s is not strictly inside its duration (0, " + format_number(durations[i]) +
+                         " s) after the previous one");
+    phases += b / durations[i];
+  }
+  return phases / static_cast<double>(boundaries.size());
+}
+
+}  // namespace tsm
