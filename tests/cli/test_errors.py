@@ -2,6 +2,7 @@
 """Bad input to the tools: each case checks the exit code, that the message has the
 form `TOOL: error: FILE[:LINE]: ...` naming the right file (and line), and that an
 output file from an earlier run is left untouched."""
+import json
 import os
 import re
 import sys
@@ -85,6 +86,43 @@ class BinaryAndDeepInput(ToolTest):
             self.assertEqual(code, 1, err)
             line = 3 if name.endswith(".yaml") else 2
             self.assertIn(f"{name}:{line}: nesting deeper than 512 levels (column", err)
+
+
+class DmpFitSegments(ToolTest):
+    """dmp-fit --segments: a segmentation file that does not fit the dataset is refused
+    with exit 1, the file named and what was expected, and nothing written."""
+
+    def setUp(self):
+        super().setUp()
+        self.write("a.csv", GOOD)  # 5.9 s
+        self.manifest = self.write("m.yaml", manifest(demo("a") + demo("b", query="[2, 1]")))
+        self.out = self.write("out.json", PREVIOUS)
+
+    def fit(self, cuts):
+        seg = self.write("s.json", json.dumps({"format": "tsm-segmentation", "version": 1, "demos": cuts}))
+        return run("dmp-fit", self.manifest, "--segments", seg, "-o", self.out, "-q") + (seg,)
+
+    def test_a_good_file_registers_and_others_are_refused(self):
+        code, _, err, _ = self.fit([{"id": "a", "boundaries": [2.0], "labels": [0, 1]},
+                                    {"id": "b", "boundaries": [3.0], "labels": [0, 1]}])
+        self.assertEqual(code, 0, err)
+        fitted = json.loads(self.read("out.json"))
+        self.assertEqual(fitted["sub_tasks"], {"labels": [0, 1], "phases": [2.5 / 5.9]})
+        self.assertEqual([d["boundaries"] for d in fitted["demos"]], [[2.0], [3.0]])
+        self.write("out.json", PREVIOUS)
+        for cuts, text in (
+                ([{"id": "a", "boundaries": [2.0], "labels": [0, 1]}], 'has no demonstration "b" of the dataset'),
+                ([{"id": "a", "boundaries": [2.0, 3.0], "labels": [0, 1, 0]},
+                  {"id": "b", "boundaries": [3.0], "labels": [0, 1]}], "its labels go back (1 then 0)"),
+                ([{"id": "a", "boundaries": [2.0], "labels": [0, 1]},
+                  {"id": "b", "boundaries": [3.0], "labels": [0, 2]}], "fewer than two sub-tasks in common"),
+                ([{"id": "a", "boundaries": [7.0], "labels": [0, 1]},
+                  {"id": "b", "boundaries": [3.0], "labels": [0, 1]}], "is not strictly inside its duration")):
+            code, _, err, seg = self.fit(cuts)
+            self.assertEqual(code, 1, err)
+            self.assertRegex(err, r"^dmp-fit: error: " + re.escape(seg) + ": ")
+            self.assertIn(text, err)
+            self.assertEqual(self.read("out.json").decode(), PREVIOUS)
 
 
 class DmpFitBadInput(ToolTest):
