@@ -7,6 +7,7 @@
 #include "tool.hpp"
 #include "tsm/formats/dmp_set_io.hpp"
 #include "tsm/dmp/fit.hpp"
+#include "tsm/dmp/time_warp.hpp"
 #include "tsm/formats/dataset.hpp"
 #include "tsm/formats/segmentation_io.hpp"
 #include "tsm/base/text.hpp"
@@ -14,56 +15,23 @@
 
 namespace {
 
-// Each demonstration's boundaries from the segmentation file, matched by id, on the
-// sub-tasks that every demonstration has: a label that some lack is merged into the
-// sub-task before it, and each kept label's boundary is where it first starts. The
-// labels must not go back in any demonstration (segment's labels do not: they follow
-// one reference's order).
+// Each demonstration's cut from the segmentation file, matched by id, registered on
+// the sub-tasks they all have (tsm::common_sub_tasks).
 tsm::DmpSet fit_registered(const tsm::Formulation& formulation, double regularization, const tsm::Dataset& dataset,
-                           const std::string& path, std::vector<int>& dropped) {
+                           const std::string& path, std::vector<int>& merged) {
   const tsm::SegmentationFile file = tsm::load_segmentation(path);
-  std::vector<const tsm::DemoSegments*> cuts;
+  std::vector<tsm::SubTaskCut> cuts;
   for (const tsm::Demonstration& demo : dataset.demos) {
     const auto found = std::find_if(file.demos.begin(), file.demos.end(),
                                     [&](const tsm::DemoSegments& d) { return d.id == demo.id; });
     if (found == file.demos.end())
       throw tsm::InputError(path, 0, "has no demonstration \"" + demo.id + "\" of the dataset");
-    for (std::size_t k = 1; k < found->labels.size(); ++k)
-      if (found->labels[k] < found->labels[k - 1])
-        throw tsm::InputError(path, 0, "demonstration " + demo.id + ": its labels go back (" +
-                                           std::to_string(found->labels[k - 1]) + " then " +
-                                           std::to_string(found->labels[k]) +
-                                           "); registering needs sub-tasks in one order in every demonstration");
-    cuts.push_back(&*found);
-  }
-  std::vector<int> common;  // in the first demonstration's order
-  for (int label : cuts[0]->labels) {
-    if (!common.empty() && common.back() == label) continue;
-    bool everywhere = true;
-    for (const tsm::DemoSegments* c : cuts)
-      everywhere = everywhere && std::find(c->labels.begin(), c->labels.end(), label) != c->labels.end();
-    if (everywhere) common.push_back(label);
-    else if (std::find(dropped.begin(), dropped.end(), label) == dropped.end()) dropped.push_back(label);
-  }
-  for (const tsm::DemoSegments* c : cuts)
-    for (int label : c->labels)
-      if (std::find(common.begin(), common.end(), label) == common.end() &&
-          std::find(dropped.begin(), dropped.end(), label) == dropped.end())
-        dropped.push_back(label);
-  std::sort(dropped.begin(), dropped.end());
-  if (common.size() < 2)
-    throw tsm::InputError(path, 0, "its demonstrations have fewer than two sub-tasks in common: nothing to register");
-  std::vector<Eigen::VectorXd> boundaries;
-  for (const tsm::DemoSegments* c : cuts) {
-    Eigen::VectorXd b(static_cast<Eigen::Index>(common.size()) - 1);
-    for (std::size_t k = 1; k < common.size(); ++k) {
-      const auto first = std::find(c->labels.begin(), c->labels.end(), common[k]) - c->labels.begin();
-      b(static_cast<Eigen::Index>(k) - 1) = c->boundaries[static_cast<std::size_t>(first) - 1];
-    }
-    boundaries.push_back(b);
+    cuts.push_back({demo.id, found->boundaries, found->labels});
   }
   try {
-    return tsm::fit_registered_dmp_set(formulation, regularization, dataset, boundaries, common);
+    const tsm::CommonSubTasks common = tsm::common_sub_tasks(cuts);
+    merged = common.merged;
+    return tsm::fit_registered_dmp_set(formulation, regularization, dataset, common.boundaries, common.labels);
   } catch (const tsm::UsageError& e) {
     throw tsm::InputError(path, 0, e.what());
   }
@@ -105,19 +73,19 @@ int main(int argc, char** argv) {
     formulation.kind = tsm::Formulation::kind_from_name(formulation_name);
     const tsm::Dataset dataset = tsm::load_dataset(manifest);
     formulation.basis_count = basis ? *basis : tsm::default_basis_count(dataset);
-    std::vector<int> dropped;
+    std::vector<int> merged;
     const tsm::DmpSet set = segments.empty() ? tsm::fit_dmp_set(formulation, regularization, dataset)
-                                             : fit_registered(formulation, regularization, dataset, segments, dropped);
+                                             : fit_registered(formulation, regularization, dataset, segments, merged);
     tsm::write_output_file(output, tsm::to_json_text(tsm::dmp_set_to_json(set)));
     // Implausible times are reported even with -q: a unit mistake is not a summary.
     for (const std::string& warning : tsm::timing_warnings(dataset)) tsm::tool::note("dmp-fit: warning: " + warning);
     if (quiet) return;
     if (!set.sub_tasks.empty()) {
-      std::string kept, merged;
+      std::string kept, merged_text;
       for (int l : set.sub_tasks.labels) kept += (kept.empty() ? "" : ", ") + std::to_string(l);
-      for (int l : dropped) merged += (merged.empty() ? "" : ", ") + std::to_string(l);
+      for (int l : merged) merged_text += (merged_text.empty() ? "" : ", ") + std::to_string(l);
       tsm::tool::note("dmp-fit: registered on the sub-tasks every demonstration has: " + kept +
-                      (merged.empty() ? "" : " (labels " + merged + ", which some lack, are merged into the sub-task before them)"));
+                      (merged_text.empty() ? "" : " (labels " + merged_text + ", which some lack, are merged into the sub-task before them)"));
     }
     std::vector<double> relative;
     tsm::tool::note("dmp-fit: " + std::to_string(set.dmps.size()) + " demonstrations, formulation " +

@@ -32,6 +32,38 @@ Eigen::VectorXd registered_knots(const Eigen::VectorXd& phases, double tau) {
   return k;
 }
 
+CommonSubTasks common_sub_tasks(const std::vector<SubTaskCut>& cuts) {
+  if (cuts.empty()) throw UsageError("registering sub-tasks needs at least one demonstration");
+  auto has = [](const std::vector<int>& v, int x) { return std::find(v.begin(), v.end(), x) != v.end(); };
+  for (const SubTaskCut& c : cuts)
+    for (std::size_t k = 1; k < c.labels.size(); ++k)
+      if (c.labels[k] < c.labels[k - 1])
+        throw UsageError("demonstration " + c.id + ": its labels go back (" + std::to_string(c.labels[k - 1]) +
+                         " then " + std::to_string(c.labels[k]) +
+                         "); registering needs sub-tasks in one order in every demonstration");
+  CommonSubTasks out;
+  for (const SubTaskCut& c : cuts)
+    for (int label : c.labels) {
+      bool everywhere = true;
+      for (const SubTaskCut& other : cuts) everywhere = everywhere && has(other.labels, label);
+      std::vector<int>& into = everywhere ? out.labels : out.merged;
+      if (!has(into, label)) into.push_back(label);
+    }
+  std::sort(out.labels.begin(), out.labels.end());  // labels do not go back: their order
+  std::sort(out.merged.begin(), out.merged.end());
+  if (out.labels.size() < 2)
+    throw UsageError("its demonstrations have fewer than two sub-tasks in common: nothing to register");
+  for (const SubTaskCut& c : cuts) {
+    Eigen::VectorXd b(static_cast<Eigen::Index>(out.labels.size()) - 1);
+    for (std::size_t k = 1; k < out.labels.size(); ++k) {
+      const auto first = std::find(c.labels.begin(), c.labels.end(), out.labels[k]) - c.labels.begin();
+      b(static_cast<Eigen::Index>(k) - 1) = c.boundaries[static_cast<std::size_t>(first) - 1];
+    }
+    out.boundaries.push_back(b);
+  }
+  return out;
+}
+
 Eigen::VectorXd common_phases(const std::vector<Eigen::VectorXd>& boundaries, const std::vector<double>& durations) {
   if (boundaries.empty()) throw UsageError("registering sub-tasks needs at least one demonstration");
   const Eigen::Index count = boundaries[0].size();

@@ -18,6 +18,7 @@
 // floored at half the shortest demonstration's d_ik (local-linear weights may be
 // negative), and the output time t is the piecewise-linear map through
 // (sum_{j<=k} D_j, p_k).
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -33,6 +34,26 @@ double piecewise_linear(double x, const Eigen::Ref<const Eigen::VectorXd>& xs,
 // and (0, p_1 tau, ..., p_{K-1} tau, tau) in registered time.
 Eigen::VectorXd own_knots(const Eigen::VectorXd& boundaries, double tau);
 Eigen::VectorXd registered_knots(const Eigen::VectorXd& phases, double tau);
+
+// One demonstration's cut as a segmentation file gives it: interior boundaries
+// (seconds from its first sample) and one label per segment.
+struct SubTaskCut {
+  std::string id;
+  std::vector<double> boundaries;
+  std::vector<int> labels;
+};
+
+// The sub-tasks every demonstration has, in order, and per demonstration the boundary
+// where each of them but the first first starts; a label that some demonstrations lack
+// is merged into the sub-task before it (listed in `merged`). UsageError naming the
+// demonstration when its labels go back (segment's labels follow one reference's order,
+// so they do not), or when fewer than two sub-tasks are common to all.
+struct CommonSubTasks {
+  std::vector<int> labels;
+  std::vector<Eigen::VectorXd> boundaries;
+  std::vector<int> merged;
+};
+CommonSubTasks common_sub_tasks(const std::vector<SubTaskCut>& cuts);
 
 // p_k = mean_i b_ik / tau_i. UsageError when the boundary counts differ, or a
 // boundary is not strictly inside (0, tau_i) and increasing.
