@@ -355,3 +355,29 @@ TEST_CASE("a DmpIntegrator made from temporaries owns what it needs", "[dmp][rol
     REQUIRE(temporary.position()(0) == Approx(offline(k, 0)).epsilon(1e-9).margin(1e-12));
   }
 }
+
+TEST_CASE("a control step finer than the finest node step interpolates between nodes no closer than it",
+          "[blend]") {
+  // Memory and start-up do not grow below 0.01 s: at dt = 0.001 the nodes are 0.01 s
+  // apart, and the Hermite interpolation between them stays within 1e-5 of the
+  // range of the blend with a node at every millisecond (finest_node_step 0).
+  std::mt19937_64 rng(7);
+  const tsm::DmpSet set = random_set(rng, 6, 3, 2, false);
+  const tsm::Metric metric = one_piece(rng, 2, 1.0);
+  const Eigen::VectorXd q = Eigen::VectorXd::Zero(2);
+  tsm::BlendOptions fine, floored;
+  fine.grid_step = floored.grid_step = 0.001;
+  fine.finest_node_step = 0;
+  tsm::Blender a(set, metric, q, floored), b(set, metric, q, fine);
+  CHECK(a.grid_nodes() == static_cast<std::size_t>(std::round(a.duration() / 0.01)) + 1);
+  CHECK(b.grid_nodes() == static_cast<std::size_t>(std::round(b.duration() / 0.001)) + 1);
+  Eigen::VectorXd ya(3), yb(3);
+  double worst = 0, range = 0;
+  for (int k = 0; k * 0.001 <= a.duration(); ++k) {
+    a.step(k * 0.001, q, ya);
+    b.step(k * 0.001, q, yb);
+    worst = std::max(worst, (ya - yb).cwiseAbs().maxCoeff());
+    range = std::max(range, yb.cwiseAbs().maxCoeff());
+  }
+  CHECK(worst < 1e-5 * range);
+}

@@ -70,7 +70,7 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
   blend_timing();
   const double initial_duration = duration_;
   // The same count as the offline blend grid, so that its samples fall on the nodes.
-  const double intervals = std::round(initial_duration / options.grid_step);
+  const double intervals = std::round(initial_duration / std::max(options.grid_step, options.finest_node_step));
   if (intervals > 1e7) throw UsageError("the blend grid step is too small for the duration (over 1e7 nodes)");
   if (rollouts) {
     if (rollouts->demos != demos_ || rollouts->positions.rows() != dofs_)

@@ -11,8 +11,9 @@
 // the last reset. A set with registered sub-tasks (dmp-fit --segments) is blended in
 // registered phase, and each sub-task's duration D_k is blended with the weights of
 // its timing piece (time_warp.hpp, choose_timing_pieces): s(t) is then piecewise
-// linear, through (sum_{j<=k} D_j, p_k). Each demonstration's DMP is rolled out once, at construction, on a grid of
-// normalized time with positions and velocities; step() interpolates it (cubic
+// linear, through (sum_{j<=k} D_j, p_k). Each demonstration's DMP is rolled out once,
+// at construction, on a grid of normalized time (the blend's step, but no finer than
+// BlendOptions::finest_node_step) with positions and velocities; step() interpolates it (cubic
 // Hermite, exact at the grid nodes) and allocates nothing, so a 1 kHz controller can
 // call it every cycle.
 //
@@ -40,6 +41,10 @@ namespace tsm {
 
 struct BlendOptions {
   double grid_step = 0.01;              // seconds of blended time between rollout grid nodes
+  // The nodes are no closer than this (seconds): a finer control step (blend --dt
+  // 0.001) interpolates between them (cubic Hermite with the rollouts' own slopes), so
+  // that memory and start-up do not grow as the step falls below it. 0: no floor.
+  double finest_node_step = 0.01;
   std::optional<double> alpha_s;        // fixed eq. 3 rate (1/s); default: chosen per change
   double speed_window = 0.1;            // seconds either side of a change
   double speed_factor = 0.4;            // c in alpha = c v / g

@@ -44,8 +44,10 @@ bool parse_stream_line(const std::string& text, int line, double& t, Eigen::Ref<
 }
 
 namespace {
-void write_setpoint(std::ostream& out, double t, const Eigen::VectorXd& y) {
-  std::string line;
+// `line` is the caller's buffer: once it has grown to a setpoint's length, a
+// setpoint allocates nothing.
+void write_setpoint(std::ostream& out, double t, const Eigen::VectorXd& y, std::string& line) {
+  line.clear();
   append_number(line, t);
   for (Eigen::Index d = 0; d < y.size(); ++d) {
     line += ' ';
@@ -76,6 +78,8 @@ void stream_blend(const DmpSet& set, const Metric& metric, std::optional<Eigen::
   grid.grid_step = dt;
   Blender blender(set, metric, *query, grid);
   Eigen::VectorXd current = *query, y(blender.dofs());
+  std::string line_out;
+  line_out.reserve(static_cast<std::size_t>(32 * (blender.dofs() + 1)));
   long long k = 0;
   double last_time = -1e300;
   // Setpoints at the control times k dt up to `until` (inclusive or not).
@@ -84,7 +88,7 @@ void stream_blend(const DmpSet& set, const Metric& metric, std::optional<Eigen::
     while (inclusive ? static_cast<double>(k) * dt <= until + slack : static_cast<double>(k) * dt < until - slack) {
       const double t = static_cast<double>(k) * dt;
       blender.step(t, current, y);
-      write_setpoint(out, t, y);
+      write_setpoint(out, t, y, line_out);
       ++k;
     }
   };
@@ -96,7 +100,7 @@ void stream_blend(const DmpSet& set, const Metric& metric, std::optional<Eigen::
       // setpoint held, one line for this input line (never every dt up to t_in).
       emit_until(blender.duration(), true);
       current = update;
-      write_setpoint(out, t_in, y);
+      write_setpoint(out, t_in, y, line_out);
       return;
     }
     emit_until(t_in, false);  // before the update: the query in force until now
