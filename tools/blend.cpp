@@ -104,6 +104,10 @@ int main(int argc, char** argv) {
     if (streaming) {
       if (!schedule_path.empty() || !weights_out.empty() || output != "-")
         throw tsm::UsageError("--stream writes setpoints to stdout; it takes no --schedule, --weights-out or -o");
+      // Unsynchronized with C stdio, and reading does not flush first: each setpoint
+      // is flushed as it is written, so neither is needed (stream.hpp).
+      std::ios::sync_with_stdio(false);
+      std::cin.tie(nullptr);
       tsm::stream_blend(set, metric, query, step, options, std::cin, std::cout);
       return;
     }

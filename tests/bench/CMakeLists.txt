@@ -7,3 +7,7 @@ if(TSM_TESTS)
   # Only that the suite builds and runs; speed is read from scripts/bench, never asserted.
   add_test(NAME bench.smoke COMMAND tsm_bench --benchmark_min_time=0.001 "--benchmark_filter=-BM_ReadTrajectoryCsv/10000000|BM_MetricInitPaperGrid/10000|Scale/(1000|5000)")
 endif()
+
+# The stream loop in process (scripts/stream-load): not a test, a measurement.
+add_executable(tsm_stream_harness stream_harness.cpp)
+target_link_libraries(tsm_stream_harness PRIVATE tsm)

@@ -131,16 +131,33 @@ class Overflow(ToolTest):
         return dict(zip(header, first))
 
     def test_a_far_query_is_dominated_by_its_nearest_demonstrations(self):
-        # So far out, the v differences vanish beside the h distance in a double: under
-        # the default (diagonal, standardized) matrix the three demonstrations of the
-        # nearest h are tied and share the weight; every other weight is exactly 0.
-        for query, nearest_h in (("1e200,0", "h11"), ("1e154,1e154", "h11"), ("-1e300,2", "h3")):
+        # 900 spans out (h spans 3 to 11, v 1 to 3; within the limit of 1000), the v
+        # differences vanish beside the h distance: under the default (diagonal,
+        # standardized) matrix the three demonstrations of the nearest h share the weight.
+        for query, nearest_h in (("7211,2", "h11"), ("-7197,2", "h3")):
             with self.subTest(query=query):
                 w = self.weights_at(query)
                 near = {k: v for k, v in w.items() if k.startswith(nearest_h + "-")}
-                self.assertAlmostEqual(sum(near.values()), 1.0, places=12, msg=w)
+                self.assertAlmostEqual(sum(near.values()), 1.0, places=6, msg=w)
                 self.assertTrue(all(v >= 0 for v in near.values()), w)
-                self.assertTrue(all(v == 0.0 for k, v in w.items() if k not in near), w)
+
+    def test_a_query_beyond_1000_spans_is_refused_whatever_the_kernel(self):
+        d = fixture()
+        out = self.write("b.csv", "previous\n")
+        for metric in ("m1.json", "ll.json"):
+            if metric == "ll.json":
+                run("metric-init", f"{d}/dmps.json", "--kernel", "local-linear", "-o", self.path("ll.json"), "-q")
+                path = self.path("ll.json")
+            else:
+                path = f"{d}/{metric}"
+            for query, text in (("1e200,0", "the query's h = 1e+200 lies 1.25e+199 times the demonstrations' span (3 to 11)"),
+                                ("6,-1e154", "the query's v = -1e+154 lies 5e+153 times the demonstrations' span (1 to 3)")):
+                with self.subTest(metric=metric, query=query):
+                    code, _, err = run("blend", f"{d}/dmps.json", "--metric", path, "--query", query, "-o", out)
+                    self.assertEqual(code, 1, err)
+                    self.assertIn("blend: error: " + text + " outside them: a blend that far out says nothing, "
+                                  "and is refused (the limit is 1000 times)", err)
+                    self.assertEqual(self.read("b.csv").decode(), "previous\n")
 
     def test_a_cost_command_that_prints_1e308(self):
         d = fixture()

@@ -65,6 +65,9 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
   speed_.resize(dofs_);
 
   // The duration at the initial query fixes the grid's resolution in blended time.
+  query_low_ = queries_.rowwise().minCoeff();
+  query_high_ = queries_.rowwise().maxCoeff();
+  require_within_reach(initial_query);
   query_ = initial_query;
   if (sub_tasks > 1) choose_timing_pieces();
   blend_timing();
@@ -220,8 +223,24 @@ void Blender::set_target(std::size_t piece, const Eigen::Ref<const Eigen::Vector
   kernel_.compute(metric_.pieces[piece], query, target_);
 }
 
+void Blender::require_within_reach(const Eigen::Ref<const Eigen::VectorXd>& query) const {
+  for (Eigen::Index j = 0; j < query.size(); ++j) {
+    const double lo = query_low_(j), hi = query_high_(j);
+    const double span = hi > lo ? hi - lo : std::max(1.0, std::fabs(lo));
+    const double outside = std::max({0.0, lo - query(j), query(j) - hi});
+    if (!(outside <= kFarOutside * span))  // NaN too
+      throw RunError("the query's " + metric_.query_names[static_cast<std::size_t>(j)] + " = " +
+                     format_number(query(j)) + " lies " + format_number(outside / span) + " times " +
+                     (hi > lo ? "the demonstrations' span (" + format_number(lo) + " to " + format_number(hi) + ")"
+                              : "the value all demonstrations share (" + format_number(lo) + ")") +
+                     " outside them: a blend that far out says nothing, and is refused (the limit is " +
+                     format_number(kFarOutside) + " times)");
+  }
+}
+
 void Blender::reset(const Eigen::Ref<const Eigen::VectorXd>& query) {
   if (query.size() != queries_.rows()) throw UsageError("the query has the wrong number of values");
+  require_within_reach(query);
   query_ = query;
   piece_ = 0;
   set_target(0, query_);
@@ -315,6 +334,7 @@ void Blender::step(double t, const Eigen::Ref<const Eigen::VectorXd>& query, Eig
   const bool query_changed = query.size() != query_.size() || query != query_;
   if (piece != piece_ || query_changed) {
     if (query.size() != query_.size()) throw UsageError("the query has the wrong number of values");
+    if (query_changed) require_within_reach(query);
     query_ = query;
     piece_ = piece;
     set_target(piece_, query_);

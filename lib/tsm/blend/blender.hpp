@@ -69,6 +69,8 @@ struct TransitionEvent {
 
 class Blender {
  public:
+  static constexpr double kFarOutside = 1000;
+
   // The Blender keeps what it needs (its own copy of the metric, the DMPs' rollouts,
   // starts, goals and formulation): `set` and `metric` may be temporaries.
   // With `rollouts`, the DMPs are not rolled out again (many blends of one DMP set:
@@ -77,7 +79,11 @@ class Blender {
           const BlendOptions& options = {}, std::shared_ptr<const NormalizedRollouts> rollouts = nullptr);
 
   // Back to t = 0 with query q: weights are set directly (no transition), and the
-  // duration becomes the weighted mean duration at q. Allocates nothing.
+  // duration becomes the weighted mean duration at q. Allocates nothing. Here and in
+  // step(), a query farther outside the demonstrations' queries than kFarOutside times
+  // their span (per variable; for a variable all of them share, its value's
+  // magnitude, at least 1) is refused with a RunError naming the variable: no kernel
+  // says anything that far out (blend --query 1e200).
   void reset(const Eigen::Ref<const Eigen::VectorXd>& query);
 
   // Advances to time t (not before the previous one) under query q and writes the
@@ -120,12 +126,14 @@ class Blender {
   // Sets with sub-tasks: each sub-task's timing piece, chosen by leave-one-out.
   void choose_timing_pieces();
   void set_target(std::size_t piece, const Eigen::Ref<const Eigen::VectorXd>& query);
+  void require_within_reach(const Eigen::Ref<const Eigen::VectorXd>& query) const;
 
   Metric metric_;  // a copy: the Blender may outlive the metric it was made with
   Eigen::Index dofs_, demos_;
   std::size_t nodes_;
   BlendOptions options_;
   Eigen::MatrixXd queries_;          // query x demos
+  Eigen::VectorXd query_low_, query_high_;
   Eigen::VectorXd durations_;
   Eigen::MatrixXd sub_task_durations_;  // sub-tasks x demos (one row without sub-tasks)
   Eigen::VectorXd phase_knots_, time_knots_, timing_weights_;
