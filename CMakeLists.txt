@@ -95,7 +95,7 @@ install(FILES ${CMAKE_BINARY_DIR}/tsmConfig.cmake ${CMAKE_BINARY_DIR}/tsmConfigV
 
 # The readers under fuzzing, in the order of TSM_FUZZ_TARGET (tests/fuzz/fuzz_readers.cpp);
 # the libFuzzer targets and the corpus replay tests both come from this list.
-set(TSM_FUZZ_TARGETS csv json yaml manifest dmps metric task schedule stream)
+set(TSM_FUZZ_TARGETS csv json yaml manifest dmps metric task schedule stream segmentation recording)
 
 if(TSM_TESTS)
   enable_testing()

@@ -157,6 +157,13 @@ class DmpFitBadInput(ToolTest):
     def test_empty_csv(self):
         self.expect_error(*self.two(""), file="b.csv", text="empty file")
 
+    def test_a_file_that_is_not_csv_is_named_and_not_quoted(self):
+        # A manifest may name any readable file: of one whose first line has no comma,
+        # nothing is quoted.
+        err = self.expect_error(*self.two("root secret words here\nmore\n"), file="b.csv", line=1,
+                                text="its first line is not a CSV header (it has no comma)")
+        self.assertNotIn("secret", err)
+
     def test_empty_manifest(self):
         self.expect_error("", file="m.yaml", text="empty document")
 

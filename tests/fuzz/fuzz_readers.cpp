@@ -24,6 +24,8 @@
 #include "tsm/blend/stream.hpp"
 #include "tsm/formats/trajectory_csv.hpp"
 #include "tsm/formats/metric_io.hpp"
+#include "tsm/formats/recording_import.hpp"
+#include "tsm/formats/segmentation_io.hpp"
 #include "tsm/sim/task.hpp"
 
 namespace {
@@ -81,6 +83,20 @@ void exercise(int target, const std::string& text) {
       }
       break;
     }
+    case 10:
+      tsm::segmentation_from_document(tsm::parse_yaml_document(text, "fuzz.yaml"));
+      break;
+    case 11: {
+      // A logger's recording: detected separator, preamble, units; missing cells
+      // interpolated, and refused.
+      tsm::ImportOptions options;
+      options.interpolate_missing = true;
+      tsm::import_recording(text, "fuzz.tsv", options);
+      options.interpolate_missing = false;
+      options.scale = 0.001;
+      tsm::import_recording(text, "fuzz.tsv", options);
+      break;
+    }
   }
 }
 
@@ -97,8 +113,8 @@ int run_one(int target, const std::uint8_t* data, std::size_t size) {
 }  // namespace
 
 #ifdef TSM_FUZZ_TARGET
-#if TSM_FUZZ_TARGET < 1 || TSM_FUZZ_TARGET > 9
-#error "TSM_FUZZ_TARGET must be 1..9"
+#if TSM_FUZZ_TARGET < 1 || TSM_FUZZ_TARGET > 11
+#error "TSM_FUZZ_TARGET must be 1..11"
 #endif
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   return run_one(TSM_FUZZ_TARGET, data, size);
@@ -108,12 +124,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 // as a regression test in every build, sanitizers included.
 //   tsm_fuzz_replay TARGET FILE_OR_FOLDER...
 int main(int argc, char** argv) {
-  constexpr const char* kTargets[] = {"csv", "json", "yaml", "manifest", "dmps", "metric", "task", "schedule", "stream"};
+  constexpr const char* kTargets[] = {"csv",  "json",     "yaml",   "manifest",     "dmps",     "metric",
+                                      "task", "schedule", "stream", "segmentation", "recording"};
   int target = 0;
-  for (int i = 0; argc > 1 && i < 9; ++i)
+  for (int i = 0; argc > 1 && i < 11; ++i)
     if (std::string(argv[1]) == kTargets[i]) target = i + 1;
   if (target == 0 || argc < 3) {
-    std::fprintf(stderr, "usage: tsm_fuzz_replay csv|json|yaml|manifest|dmps|metric|task|schedule|stream PATH...\n");
+    std::fprintf(stderr,
+                 "usage: tsm_fuzz_replay csv|json|yaml|manifest|dmps|metric|task|schedule|stream|segmentation|recording "
+                 "PATH...\n");
     return 2;
   }
   std::vector<std::filesystem::path> files;

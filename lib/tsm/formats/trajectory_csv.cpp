@@ -226,6 +226,12 @@ Trajectory parse_trajectory(LineSource& source, const std::string& file, std::si
   Trajectory out;
   std::vector<std::string> names;
   const int header_line = read_header(source, file, names);
+  // A first line without a separator is not a CSV header: nothing of it is quoted (a
+  // manifest may name any readable file, and its first line may be private).
+  if (names.size() == 1 && names.front() != "t")
+    throw InputError(file, header_line,
+                     "its first line is not a CSV header (it has no comma): expected `t,NAME,...` "
+                     "(a trajectory CSV; is it the file you meant?)");
   if (names.front() != "t")
     throw InputError(file, header_line,
                      "first column is `" + excerpt(names.front()) + "`, expected `t` (time in seconds)");
