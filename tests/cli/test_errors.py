@@ -125,6 +125,66 @@ class DmpFitSegments(ToolTest):
             self.assertEqual(self.read("out.json").decode(), PREVIOUS)
 
 
+class DegenerateData(ToolTest):
+    """The degenerate class reaches no optimizer's internal state: constant queries,
+    identical trajectories, collinear queries, a piece of zero duration and pieces
+    shorter than a sample are each refused in the data's terms or handled with a
+    warning, through metric-init, metric-refine and segment."""
+
+    CSV = ["t,x\n0,0\n0.5,0.4\n1,1\n1.5,1.2\n2,1\n", "t,x\n0,0\n0.5,0.6\n1,1.3\n1.5,1.1\n2,0.9\n",
+           "t,x\n0,0\n0.5,0.5\n1,1.1\n1.5,1.0\n2,1.1\n"]
+
+    def dmps(self, name, queries, same_trajectory=False):
+        for k, text in enumerate(self.CSV):
+            self.write(f"{k}.csv", text)
+        names = ", ".join(["h", "v"][:len(queries[0])])
+        demos = "".join(f"  - {{id: d{k}, query: {list(q)}, trajectory: {0 if same_trajectory else k}.csv}}\n"
+                        for k, q in enumerate(queries))
+        manifest = self.write(name + ".yaml", f"format: tsm-dataset\nversion: 1\nquery_names: [{names}]\ndemos:\n{demos}")
+        code, _, err = run("dmp-fit", manifest, "--basis", "5", "-o", self.path(name + ".json"), "-q")
+        self.assertEqual(code, 0, err)
+        return self.path(name + ".json")
+
+    def chain(self, dmps, *init):
+        code, _, err = run("metric-init", dmps, *init, "-o", self.path("m.json"), "-q")
+        self.assertEqual(code, 0, err)
+        for tool, args in (("metric-refine", ["-o", self.path("r.json")]), ("segment", ["-o", self.path("s.json")])):
+            code, _, e = run(tool, dmps, "--metric", self.path("m.json"), "-q", *args)
+            self.assertEqual(code, 0, e)
+            self.assertNotIn("L-BFGS", e)
+        return err
+
+    def test_constant_queries_are_refused_in_the_data_s_terms(self):
+        code, _, err = run("metric-init", self.dmps("const", [[1], [1], [1]]), "-o", self.path("m.json"))
+        self.assertEqual(code, 1)
+        self.assertIn("every demonstration has the same query: no metric can be learned", err)
+
+    def test_identical_trajectories_weigh_the_same_through_every_tool(self):
+        dmps = self.dmps("same", [[1], [2], [3]], same_trajectory=True)
+        for init in ([], ["--pieces", "4"], ["--split", "extrema"]):
+            with self.subTest(init=init):
+                err = self.chain(dmps, *init)
+                self.assertIn("every trajectory is identical there: all demonstrations weigh the same (alpha 0)", err)
+
+    def test_collinear_queries_are_said_and_regularized(self):
+        err = self.chain(self.dmps("collinear", [[1, 1], [2, 2], [3, 3]]), "--pieces", "4")
+        self.assertIn("the queries are collinear (they span fewer than 2 dimensions)", err)
+
+    def test_pieces_shorter_than_a_sample_and_a_piece_of_zero_duration(self):
+        dmps = self.dmps("two", [[1], [2]])
+        self.chain(dmps, "--pieces", "400")
+        metric = json.loads(self.read("m.json"))
+        p = metric["pieces"][0]
+        metric["pieces"] = [dict(p, t_begin=0, t_end=1), dict(p, t_begin=1, t_end=1),
+                            dict(p, t_begin=1, t_end=metric["duration"])]
+        bad = self.write("zero.json", json.dumps(metric, indent=1))
+        for tool in ("blend", "metric-refine", "segment"):
+            extra = ["--query", "1.5"] if tool == "blend" else []
+            code, _, err = run(tool, dmps, "--metric", bad, *extra, "-o", self.path("out"), "-q")
+            self.assertEqual(code, 1, err)
+            self.assertRegex(err, re.escape(bad) + r":\d+: `pieces\[1\]\.t_end`: expected t_end > t_begin")
+
+
 class DmpFitBadInput(ToolTest):
     def setUp(self):
         super().setUp()
