@@ -12,13 +12,38 @@
 #include "tsm/base/text.hpp"
 #include "tsm/formats/metric_io.hpp"
 #include "tsm/formats/trajectory_csv.hpp"
+#include "tsm/metric/support.hpp"
 
 
 namespace {
+// The extrapolation check (tsm::QuerySupport): one stable line per query outside the
+// demonstrations' support, `blend: warning: extrapolation: ...` even with -q, or with
+// --refuse-extrapolation an error (exit 1, nothing written).
+struct Extrapolation {
+  const tsm::QuerySupport support;
+  const std::vector<std::string>& names;
+  bool refuse;
+  void check(const Eigen::VectorXd& q, const std::string& where) const {
+    const tsm::QuerySupport::Verdict v = support.check(q);
+    if (!v.outside) return;
+    std::string query;
+    for (std::size_t j = 0; j < names.size(); ++j)
+      query += (j ? ", " : "") + names[j] + " = " + tsm::format_number(q(static_cast<Eigen::Index>(j)));
+    const std::string text = "extrapolation: " + where + "the query " + query + " lies " +
+                             tsm::tool::num(v.ratio) + " times as far out as the farthest demonstration (piece " +
+                             std::to_string(v.piece) + "'s metric; the limit is " +
+                             tsm::format_number(tsm::QuerySupport::kThreshold) + ")";
+    if (refuse) throw tsm::RunError(text + "; --refuse-extrapolation");
+    tsm::tool::note("blend: warning: " + text);
+  }
+};
+
 // blend --queries: each query blended on its own, the trajectories one after another in
 // one table whose first column is the query's row (from 0).
 void blend_many(const tsm::DmpSet& set, const tsm::Metric& metric, const std::vector<Eigen::VectorXd>& queries,
-                double step, tsm::BlendOptions options, const std::string& output, bool quiet) {
+                double step, tsm::BlendOptions options, const std::string& output, bool quiet,
+                const Extrapolation& extrapolation) {
+  for (std::size_t k = 0; k < queries.size(); ++k) extrapolation.check(queries[k], "row " + std::to_string(k) + ": ");
   options.keep_weights = false;
   std::vector<Eigen::MatrixXd> parts;
   Eigen::Index rows = 0;
@@ -79,6 +104,11 @@ int main(int argc, char** argv) {
                "read `t q1 q2 ...` lines from stdin, write `t y1 y2 ...` setpoints to stdout: every dt up to each "
                "update's time; an update after the movement's end gets one line, its time and the last setpoint held");
   app.add_flag("-q,--quiet", quiet, "print no transition report");
+  bool refuse_extrapolation = false;
+  app.add_flag("--refuse-extrapolation", refuse_extrapolation,
+               "a query outside the demonstrations' support is an error (exit 1, nothing written), not a warning: "
+               "farther from their centroid than 1.1 times the farthest of them, in their own covariance along the "
+               "directions a piece's metric weighs (docs/method.md)");
 
   return tsm::tool::run(app, argc, argv, [&] {
     tsm::tool::require_one_stdin({{"DMPS", dmps}, {"--metric", metric_path}});
@@ -88,6 +118,9 @@ int main(int argc, char** argv) {
     const tsm::Metric metric = tsm::load_metric(metric_path);  // blending needs no record
     tsm::require_same_queries(metric, set.query_names, metric_path);
     const auto q = static_cast<Eigen::Index>(set.query_names.size());
+    Eigen::MatrixXd demo_queries(q, static_cast<Eigen::Index>(set.dmps.size()));
+    for (Eigen::Index i = 0; i < demo_queries.cols(); ++i) demo_queries.col(i) = set.dmps[static_cast<std::size_t>(i)].query;
+    const Extrapolation extrapolation{tsm::QuerySupport(demo_queries, metric), set.query_names, refuse_extrapolation};
     tsm::BlendOptions options;
     options.alpha_s = alpha_s;
     if (alpha_s && !(*alpha_s > 0)) throw tsm::UsageError("--alpha-s must be positive");
@@ -98,7 +131,8 @@ int main(int argc, char** argv) {
     if (!queries_path.empty()) {
       if (streaming || !schedule_path.empty() || !weights_out.empty())
         throw tsm::UsageError("--queries blends each row from t = 0; it takes no --stream, --schedule or --weights-out");
-      blend_many(set, metric, tsm::read_queries(queries_path, set.query_names), step, options, output, quiet);
+      blend_many(set, metric, tsm::read_queries(queries_path, set.query_names), step, options, output, quiet,
+                 extrapolation);
       return;
     }
     if (streaming) {
@@ -108,7 +142,10 @@ int main(int argc, char** argv) {
       // is flushed as it is written, so neither is needed (stream.hpp).
       std::ios::sync_with_stdio(false);
       std::cin.tie(nullptr);
-      tsm::stream_blend(set, metric, query, step, options, std::cin, std::cout);
+      tsm::stream_blend(set, metric, query, step, options, std::cin, std::cout, "stdin",
+                        [&](double t, const Eigen::VectorXd& at) {
+                          extrapolation.check(at, "at t = " + tsm::tool::num(t) + " s, ");
+                        });
       return;
     }
     std::optional<tsm::QuerySchedule> schedule;
@@ -118,6 +155,11 @@ int main(int argc, char** argv) {
         throw tsm::UsageError("give --query, or a --schedule whose first row is at t <= 0");
       query = schedule->queries.front();
     }
+    extrapolation.check(*query, "");
+    if (schedule)
+      for (std::size_t k = 0; k < schedule->queries.size(); ++k)
+        if (schedule->queries[k] != *query)
+          extrapolation.check(schedule->queries[k], "at t = " + tsm::tool::num(schedule->times[k]) + " s, ");
     options.keep_weights = !weights_out.empty();
     const tsm::BlendResult result =
         tsm::blend(set, metric, *query, step, options, schedule ? &*schedule : nullptr);

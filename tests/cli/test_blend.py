@@ -7,6 +7,7 @@ import io
 import json
 import math
 import os
+import re
 import select
 import subprocess
 import sys
@@ -216,6 +217,80 @@ class Paper(PaperDmpsTest):
         self.assertEqual(code, 1)
         self.assertIn("needs at least 3 demonstrations for 2 query variables", err)
         self.assertEqual(self.read("out.json").decode(), PREVIOUS)
+
+
+class Extrapolation(PaperDmpsTest):
+    """The extrapolation warning on the paper task (a 5 x 3 grid of h in [3, 11], v in
+    [1, 3]): its ratio against the closed form and a plain numpy reimplementation
+    (tsm::QuerySupport), silent on the 40 held-out queries inside the grid, and firing
+    on the 200 queries outside exactly when the ratio passes 1.1; --refuse-extrapolation
+    exits 1 and writes nothing, and the stream warns at the update's time."""
+
+    RATE = re.compile(r"^blend: warning: extrapolation: row (\d+): the query .* lies ([0-9.e+-]+) times as far out")
+
+    def test_inside_silent_outside_at_the_threshold(self):
+        import numpy as np
+        metric = self.path("m.json")
+        self.assertEqual(run("metric-init", self.dmps, "-o", metric, "-q")[0], 0)
+        # The closed form: the grid's centroid (7, 2), variances 8 and 2/3, the corner at
+        # sqrt(16 / 8 + 1 / (2 / 3)) = sqrt(3.5); (13, 2) at sqrt(36 / 8) = sqrt(4.5).
+        code, _, err = run("blend", self.dmps, "--metric", metric, "--query", "13,2", "-o", self.path("b.csv"), "-q")
+        self.assertEqual(code, 0, err)
+        self.assertEqual(err, "blend: warning: extrapolation: the query h = 13, v = 2 lies "
+                         f"{math.sqrt(4.5 / 3.5):.4g} times as far out as the farthest demonstration "
+                         "(piece 0's metric; the limit is 1.1)\n")
+        rng = np.random.RandomState(3)
+        inside = np.column_stack([rng.uniform(3, 11, 40), rng.uniform(1, 3, 40)])
+        # Outside: a random direction from the centre, out to 0.05 to 2 half-ranges past the box.
+        angle = rng.uniform(0, 2 * np.pi, 200)
+        u = np.column_stack([np.cos(angle), np.sin(angle)])
+        to_box = 1 / np.max(np.abs(u) / [4, 1], axis=1)
+        beyond = rng.uniform(0.05, 2, 200)
+        outside = np.array([7, 2]) + u * (to_box * (1 + beyond))[:, None]
+        grid = np.array([[h, v] for h in (3, 5, 7, 9, 11) for v in (1, 2, 3)], float)
+        centred = grid - grid.mean(axis=0)
+        s_inv = np.linalg.inv(centred.T @ centred / len(grid))
+        d = lambda q: np.sqrt(np.einsum("ij,jk,ik->i", q - grid.mean(axis=0), s_inv, q - grid.mean(axis=0)))
+        farthest = d(grid).max()
+        fired = {}
+        for name, qs in (("inside", inside), ("outside", outside)):
+            path = self.write(name + ".csv", "h,v\n" + "".join(f"{a!r},{b!r}\n" for a, b in qs))
+            code, _, err = run("blend", self.dmps, "--metric", metric, "--queries", path, "-o", self.path("o.csv"), "-q")
+            self.assertEqual(code, 0, err)
+            rows = {int(m.group(1)): float(m.group(2)) for m in map(self.RATE.match, err.splitlines()) if m}
+            fired[name] = rows
+            expect = d(qs) / farthest
+            for k in range(len(qs)):
+                self.assertEqual(k in rows, expect[k] > 1.1, (name, k, qs[k], expect[k]))
+                if k in rows:
+                    self.assertAlmostEqual(rows[k], expect[k], delta=1e-3 * expect[k])
+        self.assertEqual(fired["inside"], {})
+        # By distance past the box (half-ranges): the share that fires, for the closing note.
+        for lo, hi in ((0.05, 0.25), (0.25, 0.5), (0.5, 1), (1, 2)):
+            sel = [k for k in range(200) if lo <= beyond[k] < hi]
+            share = sum(k in fired["outside"] for k in sel) / max(1, len(sel))
+            print(f"outside by {lo}-{hi} half-ranges: {len(sel)} queries, warned {share:.2f}", file=sys.stderr)
+
+    def test_refusal_and_the_stream(self):
+        metric = self.path("m.json")
+        self.assertEqual(run("metric-init", self.dmps, "-o", metric, "-q")[0], 0)
+        out = self.write("b.csv", "previous\n")
+        code, _, err = run("blend", self.dmps, "--metric", metric, "--query", "20,2", "-o", out, "-q",
+                           "--refuse-extrapolation")
+        self.assertEqual(code, 1)
+        self.assertRegex(err, r"^blend: error: extrapolation: the query h = 20, v = 2 lies [0-9.]+ times as far out "
+                              r"as the farthest demonstration \(piece 0's metric; the limit is 1\.1\); "
+                              r"--refuse-extrapolation\n$")
+        self.assertEqual(self.read("b.csv").decode(), "previous\n")
+        code, text, err = run("blend", self.dmps, "--metric", metric, "--stream", "--dt", "0.1", "-q",
+                              stdin="0 6 2.5\n1 30 2.5\n2 6 2.5\n")
+        self.assertEqual(code, 0, err)
+        self.assertRegex(err, r"^blend: warning: extrapolation: at t = 1 s, the query h = 30, v = 2\.5 lies ")
+        self.assertEqual(len(err.splitlines()), 1)
+        code, text, err = run("blend", self.dmps, "--metric", metric, "--stream", "--dt", "0.1", "-q",
+                              "--refuse-extrapolation", stdin="0 6 2.5\n1 30 2.5\n")
+        self.assertEqual(code, 1)
+        self.assertIn("blend: error: extrapolation: at t = 1 s, the query h = 30", err)
 
 
 if __name__ == "__main__":

@@ -60,7 +60,8 @@ void write_setpoint(std::ostream& out, double t, const Eigen::VectorXd& y, std::
 }  // namespace
 
 void stream_blend(const DmpSet& set, const Metric& metric, std::optional<Eigen::VectorXd> query, double dt,
-                  const BlendOptions& options, std::istream& in, std::ostream& out, const std::string& source) {
+                  const BlendOptions& options, std::istream& in, std::ostream& out, const std::string& source,
+                  const std::function<void(double, const Eigen::VectorXd&)>& on_query) {
   const auto q = static_cast<Eigen::Index>(set.query_names.size());
   Eigen::VectorXd update(q);
   double t_in = 0;
@@ -74,6 +75,7 @@ void stream_blend(const DmpSet& set, const Metric& metric, std::optional<Eigen::
     }
   }
   if (!query) throw InputError(source, line, "no query update and no initial query: nothing to blend");
+  if (on_query) on_query(0.0, *query);
   BlendOptions grid = options;
   grid.grid_step = dt;
   Blender blender(set, metric, *query, grid);
@@ -99,11 +101,13 @@ void stream_blend(const DmpSet& set, const Metric& metric, std::optional<Eigen::
       // Past the movement's end: its rest with the query in force, then the last
       // setpoint held, one line for this input line (never every dt up to t_in).
       emit_until(blender.duration(), true);
+      if (on_query && update != current) on_query(t_in, update);
       current = update;
       write_setpoint(out, t_in, y, line_out);
       return;
     }
     emit_until(t_in, false);  // before the update: the query in force until now
+    if (on_query && update != current) on_query(t_in, update);
     current = update;
     emit_until(t_in, true);
   };

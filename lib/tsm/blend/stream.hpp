@@ -4,6 +4,7 @@
 // out. The input has one query update per line, `t q1 q2 ...`, separated by spaces,
 // tabs or commas; blank lines and `#` comments are skipped.
 #include <istream>
+#include <functional>
 #include <optional>
 #include <ostream>
 #include <string>
@@ -26,8 +27,12 @@ bool parse_stream_line(const std::string& text, int line, double& t, Eigen::Ref<
 // update after the movement's end gets one line, its time and the last setpoint held.
 // `query` is the query at t = 0 (unset: the first update's). InputError naming `source`
 // and the line for a bad line, time going backwards, or no query at all.
+// `on_query`, when set, is called with the time and the query each time a query comes
+// into force (the first, then every update that changes it), before its setpoints: the
+// tool's extrapolation check, which may warn or throw.
 void stream_blend(const DmpSet& set, const Metric& metric, std::optional<Eigen::VectorXd> query, double dt,
                   const BlendOptions& options, std::istream& in, std::ostream& out,
-                  const std::string& source = "stdin");
+                  const std::string& source = "stdin",
+                  const std::function<void(double, const Eigen::VectorXd&)>& on_query = {});
 
 }  // namespace tsm
