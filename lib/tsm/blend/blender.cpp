@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "tsm/dmp/normalized_rollouts.hpp"
 #include "tsm/base/errors.hpp"
@@ -14,6 +15,12 @@ namespace tsm {
 
 namespace {
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+std::string four_digits(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.4g", v);
+  return text;
+}
 }
 
 Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd& initial_query,
@@ -163,7 +170,7 @@ void Blender::choose_timing_pieces() {
       p.kernel = Kernel::local_linear;
       p.ridge = 1e-6;
       candidates[static_cast<std::size_t>(k)].push_back(p);
-      names[static_cast<std::size_t>(k)].push_back("standardized local-linear, alpha " + format_number(p.alpha));
+      names[static_cast<std::size_t>(k)].push_back("standardized local-linear, alpha " + four_digits(p.alpha));
     }
   }
   std::vector<std::vector<double>> error(static_cast<std::size_t>(sub_tasks));
@@ -192,7 +199,7 @@ void Blender::choose_timing_pieces() {
       if (e[c] < e[best] * (1 - 1e-9)) best = c;
     timing_pieces_.push_back(candidates[static_cast<std::size_t>(k)][best]);
     timing_choices_.push_back(names[static_cast<std::size_t>(k)][best] + " (leave-one-out RMSE " +
-                              format_number(std::sqrt(e[best] / static_cast<double>(std::max<Eigen::Index>(1, n)))) +
+                              four_digits(std::sqrt(e[best] / static_cast<double>(std::max<Eigen::Index>(1, n)))) +
                               " s)");
   }
 }
