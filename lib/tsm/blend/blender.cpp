@@ -7,6 +7,8 @@
 
 #include "tsm/dmp/normalized_rollouts.hpp"
 #include "tsm/base/errors.hpp"
+#include "tsm/base/model_selector.hpp"
+#include "tsm/base/stats.hpp"
 #include "tsm/base/text.hpp"
 #include "tsm/dmp/time_warp.hpp"
 #include "tsm/metric/bindings.hpp"
@@ -136,9 +138,9 @@ void Blender::choose_timing_pieces() {
   // Candidates per sub-task: its shape's piece (the metric piece at its middle phase),
   // and local-linear fits in standardized query units (M = diag 1 / var, unit trace) at
   // alpha = c / median pairwise squared distance, c in {0 (least squares, linear in the
-  // query), 0.25, 1, 4}. The one whose leave-one-out prediction of the demonstrations'
-  // durations has the smallest squared error is kept (the shape's piece on ties): the
-  // shape's metric may ignore a variable that the timing depends on.
+  // query), 0.25, 1, 4}, compared on the leave-one-out prediction of the
+  // demonstrations' durations: the shape's metric may ignore a variable that the
+  // timing depends on.
   const Eigen::Index q = queries_.rows(), n = demos_, sub_tasks = sub_task_durations_.rows();
   Eigen::VectorXd var = Eigen::VectorXd::Ones(q);
   if (n > 1)
@@ -173,8 +175,10 @@ void Blender::choose_timing_pieces() {
       names[static_cast<std::size_t>(k)].push_back("standardized local-linear, alpha " + four_digits(p.alpha));
     }
   }
-  std::vector<std::vector<double>> error(static_cast<std::size_t>(sub_tasks));
-  for (auto& e : error) e.assign(candidates[0].size(), 0.0);
+  // Squared leave-one-out errors per sub-task, candidate and held-out demonstration.
+  const std::size_t count = candidates[0].size();
+  std::vector<std::vector<std::vector<double>>> error(
+      static_cast<std::size_t>(sub_tasks), std::vector<std::vector<double>>(count, std::vector<double>(static_cast<std::size_t>(n), 0.0)));
   if (n > 2) {
     Eigen::MatrixXd others(q, n - 1);
     Eigen::VectorXd w(n - 1), d(n - 1);
@@ -184,23 +188,27 @@ void Blender::choose_timing_pieces() {
       for (Eigen::Index k = 0; k < sub_tasks; ++k) {
         const auto row = sub_task_durations_.row(k);
         d << row.head(i).transpose(), row.tail(n - 1 - i).transpose();
-        for (std::size_t c = 0; c < candidates[0].size(); ++c) {
+        for (std::size_t c = 0; c < count; ++c) {
           kernel.compute(candidates[static_cast<std::size_t>(k)][c], queries_.col(i), w);
           const double e = w.dot(d) - row(i);
-          error[static_cast<std::size_t>(k)][c] += e * e;
+          error[static_cast<std::size_t>(k)][c][static_cast<std::size_t>(i)] = e * e;
         }
       }
     }
   }
+  // The project's rule (ModelSelector): the shape's piece, the simplest, unless the
+  // lowest-error fit is significantly better on the paired held-out errors.
+  std::vector<int> simplicity(count, 1);
+  simplicity[0] = 0;
   for (Eigen::Index k = 0; k < sub_tasks; ++k) {
     const auto& e = error[static_cast<std::size_t>(k)];
-    std::size_t best = 0;
-    for (std::size_t c = 1; c < e.size(); ++c)
-      if (e[c] < e[best] * (1 - 1e-9)) best = c;
+    std::vector<double> means;
+    for (const auto& fold : e) means.push_back(mean(fold));
+    const double negligible = 1e-12 * std::max(1.0, sub_task_durations_.row(k).cwiseAbs().maxCoeff());
+    const std::size_t best = ModelSelector::simplest_within(e, means, simplicity, negligible * negligible).pick;
     timing_pieces_.push_back(candidates[static_cast<std::size_t>(k)][best]);
     timing_choices_.push_back(names[static_cast<std::size_t>(k)][best] + " (leave-one-out RMSE " +
-                              four_digits(std::sqrt(e[best] / static_cast<double>(std::max<Eigen::Index>(1, n)))) +
-                              " s)");
+                              four_digits(std::sqrt(means[best])) + " s)");
   }
 }
 
