@@ -26,6 +26,8 @@ add_executable(tsm_unit_tests
   base/test_text.cpp
   base/test_stats.cpp
   base/test_names.cpp
+  base/test_quaternion.cpp
+  dmp/test_orientation.cpp
   blend/test_stream.cpp
   formats/test_query_csv.cpp
   os/test_process.cpp
@@ -129,7 +131,7 @@ foreach(name IN LISTS TSM_FUZZ_TARGETS)
 endforeach()
 
 # Command-line behaviour and schemas: the built tools run on files.
-foreach(suite cli/test_errors cli/test_tools cli/test_demo_import cli/test_blend cli/test_refine cli/test_paper cli/test_generalize cli/test_outputs cli/test_adversarial cli/test_plot cli/test_reports
+foreach(suite cli/test_errors cli/test_tools cli/test_demo_import cli/test_poses cli/test_blend cli/test_refine cli/test_paper cli/test_generalize cli/test_outputs cli/test_adversarial cli/test_plot cli/test_reports
               schemas/validate golden/pipeline
               readme/test_readme)
   # The output-kind tests (FIFOs, links, devices, stale temporaries) check system calls'

@@ -58,14 +58,15 @@ void blend_many(const tsm::DmpSet& set, const tsm::Metric& metric, const std::ve
     rows += part.rows();
     parts.push_back(std::move(part));
   }
-  Eigen::MatrixXd table(rows, 2 + static_cast<Eigen::Index>(set.dof_names.size()));
+  const std::vector<std::string> columns = set.output_names();
+  Eigen::MatrixXd table(rows, 2 + static_cast<Eigen::Index>(columns.size()));
   Eigen::Index at = 0;
   for (const Eigen::MatrixXd& part : parts) {
     table.middleRows(at, part.rows()) = part;
     at += part.rows();
   }
   std::vector<std::string> names{"query", "t"};
-  names.insert(names.end(), set.dof_names.begin(), set.dof_names.end());
+  names.insert(names.end(), columns.begin(), columns.end());
   tsm::OutputFiles outputs;
   outputs.add(output, tsm::format_csv_table(names, table));
   outputs.commit();

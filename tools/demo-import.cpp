@@ -91,6 +91,11 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"refuse", "interpolate"}));
   app.add_option("--start", start, "drop rows before this time (seconds)")->check(tsm::tool::finite_number());
   app.add_option("--end", end, "drop rows after this time (seconds)")->check(tsm::tool::finite_number());
+  std::vector<std::string> quaternions;
+  app.add_option("--quaternion", quaternions,
+                 "NAME=W,X,Y,Z: four of the columns hold a unit quaternion (w first), an orientation group of the "
+                 "dataset; repeat for more groups. --scale does not apply to them")
+      ->take_all();
   app.add_flag("-q,--quiet", quiet, "print no summary (warnings still)");
   app.get_option("--columns")->excludes(app.get_option("--columns-like"));
 
@@ -176,6 +181,42 @@ int main(int argc, char** argv) {
       }
       dataset.demos.push_back(std::move(demo));
     }
+    // Orientation groups: their columns unscaled, unit and sign-continuous.
+    for (const std::string& spec : quaternions) {
+      const std::size_t eq = spec.find('=');
+      tsm::OrientationGroup group;
+      std::vector<std::string> names;
+      if (eq != std::string::npos) {
+        group.name = spec.substr(0, eq);
+        std::string item;
+        for (std::size_t k = eq + 1; k <= spec.size(); ++k) {
+          if (k == spec.size() || spec[k] == ',') names.push_back(item), item.clear();
+          else item += spec[k];
+        }
+      }
+      if (group.name.empty() || names.size() != 4)
+        throw tsm::UsageError("--quaternion \"" + tsm::excerpt(spec) + "\": expected NAME=W,X,Y,Z (four column names)");
+      std::array<Eigen::Index, 4> columns{};
+      for (std::size_t k = 0; k < 4; ++k) {
+        const auto it = std::find(dataset.dof_names.begin(), dataset.dof_names.end(), names[k]);
+        if (it == dataset.dof_names.end())
+          throw tsm::UsageError("--quaternion " + group.name + ": the recordings have no column \"" +
+                                tsm::excerpt(names[k]) + "\" among their degrees of freedom");
+        group.columns[k] = names[k];
+        columns[k] = it - dataset.dof_names.begin();
+      }
+      for (tsm::Demonstration& demo : dataset.demos) {
+        for (Eigen::Index c : columns) demo.trajectory.y.col(c) /= options.scale;
+        tsm::QuaternionRepair repair;
+        const Eigen::Index bad = tsm::repair_quaternions(demo.trajectory, columns, repair);
+        if (bad >= 0)
+          throw tsm::InputError(demo.trajectory_path, 0,
+                                "columns " + names[0] + ", " + names[1] + ", " + names[2] + ", " + names[3] +
+                                    " at t = " + tsm::tool::num(demo.trajectory.t(bad)) +
+                                    " s: not a unit quaternion (|q| off 1 by more than 0.01)");
+      }
+      dataset.orientations.push_back(group);
+    }
     std::vector<std::string> unused;  // rows for recordings not imported this time: said, not refused
     for (std::size_t k = 0; k < queries.ids.size(); ++k)
       if (!used_rows.count(queries.ids[k])) unused.push_back(queries.ids[k] + " (line " + std::to_string(queries.lines[k]) + ")");
@@ -190,7 +231,7 @@ int main(int argc, char** argv) {
       outputs.add((fs::path(folder) / name).string(), tsm::format_trajectory_csv(table));
     // The manifest last: it only ever names CSVs that are complete.
     outputs.add((fs::path(folder) / "dataset.json").string(),
-                tsm::to_json_text(tsm::dataset_manifest(queries.names, entries)));
+                tsm::to_json_text(tsm::dataset_manifest(queries.names, entries, dataset.orientations)));
     outputs.commit();
 
     for (const std::string& warning : tsm::timing_warnings(dataset))

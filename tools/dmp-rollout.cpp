@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
     tsm::RolloutOptions options;
     options.dt = dt;
     options.duration = duration;
-    const auto dofs = static_cast<Eigen::Index>(set.dof_names.size());
+    const auto dofs = static_cast<Eigen::Index>(set.output_names().size());
     if (!goal.empty()) options.goal = tsm::tool::parse_numbers(goal, "--goal", dofs);
     if (!start.empty()) options.start = tsm::tool::parse_numbers(start, "--start", dofs);
     tsm::write_output_file(output, tsm::format_trajectory_csv(tsm::rollout(set, dmp, options)));

@@ -32,7 +32,7 @@ set(TSM_LAYER_os base dmp metric blend sim refine segment formats)
 # The layers JSON and YAML are linked into.
 set(TSM_FORMAT_LAYERS formats os)
 
-set(TSM_SOURCES_base base/errors.cpp base/text.cpp)
+set(TSM_SOURCES_base base/errors.cpp base/text.cpp base/quaternion.cpp base/orientation.cpp)
 set(TSM_SOURCES_dmp
   dmp/finite_difference.cpp dmp/formulation.cpp dmp/dmp.cpp dmp/fit.cpp dmp/rollout.cpp dmp/normalized_rollouts.cpp dmp/time_warp.cpp)
 set(TSM_SOURCES_metric

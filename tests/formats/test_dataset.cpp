@@ -62,7 +62,7 @@ TEST_CASE("unknown manifest fields are refused at their line, with the nearest k
   std::string m;
   // A unit that the manifest has no field for (issue 14: `time_unit: ms` passed).
   CHECK(load_error_line(f.manifest(kDemoA, "format: tsm-dataset\nversion: 1\ntime_unit: ms\n"), &m) == 3);
-  CHECK(m.find("`time_unit`: unknown field in a dataset manifest (expected query_names, demos)") != std::string::npos);
+  CHECK(m.find("`time_unit`: unknown field in a dataset manifest (expected query_names, demos, orientations)") != std::string::npos);
   CHECK(m.find("did you mean") == std::string::npos);
   // A misspelled one: the message names the field it probably is.
   CHECK(load_error_line(f.manifest("  - id: a\n    querys: [1, 2]\n    trajectory: a.csv\n"), &m) == 6);
@@ -143,4 +143,38 @@ TEST_CASE("a manifest written by dataset_manifest reads back", "[io][dataset]") 
   const tsm::Json written = tsm::Json::parse(tsm::to_json_text(tsm::dataset_manifest({"h", "v"}, entries)));
   CHECK_FALSE(written["demos"][0].contains("frames"));  // none: no field
   CHECK(written["demos"][1]["frames"] == "b.frames.csv");
+}
+
+TEST_CASE("orientation groups: a non-unit quaternion is refused at its line, a small drift normalized, signs made continuous",
+          "[io][dataset][orientation]") {
+  tsm::test::TempDir dir;
+  const std::string head = "format: tsm-dataset\nversion: 1\nquery_names: [h]\n";
+  const std::string group = "orientations:\n  - name: tool\n    dofs: [qw, qx, qy, qz]\n";
+  // Line 4 (after a comment line): |q| = 1.2.
+  dir.write("bad.csv", "t,x,qw,qx,qy,qz\n0,0,1,0,0,0\n# a comment\n1,1,1.2,0,0,0\n2,2,1,0,0,0\n");
+  std::string message;
+  const std::string bad = dir.write("bad.yaml", head + "demos:\n  - {id: a, query: [0], trajectory: bad.csv}\n" + group);
+  CHECK(load_error_line(bad, &message) == 4);
+  CHECK(message.find("columns qw, qx, qy, qz (orientation group \"tool\"): |q| = 1.2, expected a unit quaternion") !=
+        std::string::npos);
+  // A drift of 1e-4 is normalized; a negated row in the middle is flipped back; both said.
+  dir.write("ok.csv", "t,x,qw,qx,qy,qz\n0,0,1.0001,0,0,0\n1,1,-0.8,-0.6,0,0\n2,2,0.6,0.8,0,0\n");
+  const tsm::Dataset d = tsm::load_dataset(dir.write("ok.yaml", head + "demos:\n  - {id: a, query: [0], trajectory: ok.csv}\n" + group));
+  REQUIRE(d.orientations.size() == 1);
+  CHECK(d.demos[0].trajectory.y(0, 1) == 1.0);
+  CHECK(d.demos[0].trajectory.y(1, 1) == Approx(0.8));
+  CHECK(d.demos[0].trajectory.y(1, 2) == Approx(0.6));
+  REQUIRE(d.notes.size() == 2);
+  CHECK(d.notes[0] == "orientation group \"tool\": 1 quaternions normalized (|q| was off 1 by up to 0.0001)");
+  CHECK(d.notes[1] ==
+        "orientation group \"tool\": 1 quaternions negated to make the signs continuous (q and -q are the same rotation)");
+  // A group naming a column the trajectories lack, or one column twice.
+  const std::string missing = dir.write(
+      "m.yaml", head + "demos:\n  - {id: a, query: [0], trajectory: ok.csv}\norientations:\n  - {name: tool, dofs: [qw, qx, qy, qq]}\n");
+  CHECK(load_error_line(missing, &message) == 7);
+  CHECK(message.find("names the column \"qq\", which the trajectories do not have") != std::string::npos);
+  const std::string twice = dir.write(
+      "t.yaml", head + "demos:\n  - {id: a, query: [0], trajectory: ok.csv}\norientations:\n  - {name: tool, dofs: [qw, qx, qy, qx]}\n");
+  CHECK(load_error_line(twice, &message) == 7);
+  CHECK(message.find("the column \"qx\" is in two orientation groups") != std::string::npos);
 }

@@ -101,3 +101,44 @@ TEST_CASE("a set on registered sub-tasks keeps its phases and boundaries, and re
   CHECK(error_line(bad, &m) > 0);
   CHECK(m.find("phases between 0 and 1") != std::string::npos);
 }
+
+TEST_CASE("a set with orientation groups keeps them and its goals bit for bit, and refuses a non-unit goal",
+          "[dmp][io][orientation]") {
+  tsm::Dataset dataset;
+  dataset.query_names = {"h"};
+  dataset.dof_names = {"qw", "qx", "qy", "qz", "x"};
+  dataset.orientations = {{"tool", {"qw", "qx", "qy", "qz"}}};
+  for (int i = 0; i < 2; ++i) {
+    tsm::Demonstration demo;
+    demo.id = "d" + std::to_string(i);
+    demo.query = Eigen::VectorXd::Constant(1, i);
+    demo.trajectory.dof_names = dataset.dof_names;
+    demo.trajectory.t = Eigen::VectorXd::LinSpaced(60, 0, 1);
+    demo.trajectory.y.resize(60, 5);
+    for (int k = 0; k < 60; ++k) {
+      const double a = 0.5 * (1 + i) * demo.trajectory.t(k);
+      demo.trajectory.y.row(k) << std::cos(a), 0, std::sin(a), 0, a;
+    }
+    dataset.demos.push_back(demo);
+  }
+  tsm::Formulation f;
+  f.basis_count = 20;
+  const tsm::DmpSet set = tsm::fit_dmp_set(f, 1e-9, dataset);
+  CHECK(set.dof_names == std::vector<std::string>{"tool.rx", "tool.ry", "tool.rz", "x"});
+  const std::string text = tsm::to_json_text(tsm::dmp_set_to_json(set));
+  const tsm::DmpSet back = tsm::dmp_set_from_document(tsm::parse_json_document(text, "s.json"));
+  REQUIRE(back.orientations.size() == 1);
+  CHECK(back.orientations[0].columns[2] == "qy");
+  CHECK(back.dmps[1].orientation_goals == set.dmps[1].orientation_goals);
+  CHECK(back.output_names() == dataset.dof_names);
+  CHECK(tsm::to_json_text(tsm::dmp_set_to_json(back)) == text);
+  std::string m;
+  tsm::Json two = tsm::dmp_set_to_json(set);
+  two["demos"][0]["orientation_goals"].push_back(std::vector<double>{1, 0, 0, 0});
+  CHECK(error_line(tsm::to_json_text(two), &m) > 0);
+  CHECK(m.find("expected one per orientation group (1)") != std::string::npos);
+  tsm::Json long_goal = tsm::dmp_set_to_json(set);
+  long_goal["demos"][1]["orientation_goals"][0] = std::vector<double>{2, 0, 0, 0};
+  CHECK(error_line(tsm::to_json_text(long_goal), &m) > 0);
+  CHECK(m.find("expected a unit quaternion") != std::string::npos);
+}

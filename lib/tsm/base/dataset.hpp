@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 
+#include "tsm/base/orientation.hpp"
 #include "tsm/base/trajectory.hpp"
 
 namespace tsm {
@@ -23,6 +24,10 @@ struct Dataset {
   std::vector<std::string> query_names;
   std::vector<std::string> dof_names;  // the same for every demonstration
   std::vector<Demonstration> demos;
+  // Columns that hold unit quaternions (base/orientation.hpp), made unit and
+  // sign-continuous by the reader, and what it did to them, one sentence each.
+  std::vector<OrientationGroup> orientations;
+  std::vector<std::string> notes;
 };
 
 // A demonstration as a manifest lists it: its id, its query and its trajectory's

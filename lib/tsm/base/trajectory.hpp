@@ -13,6 +13,7 @@ struct Trajectory {
   std::vector<std::string> dof_names;
   Eigen::VectorXd t;   // samples
   Eigen::MatrixXd y;   // samples x degrees of freedom
+  std::vector<int> lines;  // each sample's line in the file it was read from (empty: not read from a file)
 
   Eigen::Index samples() const { return t.size(); }
   Eigen::Index dofs() const { return y.cols(); }

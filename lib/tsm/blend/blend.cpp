@@ -53,7 +53,7 @@ BlendResult blend(const DmpSet& set, const Metric& metric, const Eigen::VectorXd
   BlendResult result;
   result.sub_task_times = blender.sub_task_times();
   result.timing_choices = blender.timing_choices();
-  result.trajectory.dof_names = set.dof_names;
+  result.trajectory.dof_names = set.output_names();
   result.trajectory.t.resize(intervals + 1);
   result.trajectory.y.resize(intervals + 1, blender.dofs());
   if (options.keep_weights) result.weights.resize(intervals + 1, blender.demos());

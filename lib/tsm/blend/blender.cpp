@@ -30,6 +30,8 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
     : metric_(metric),
       dofs_(static_cast<Eigen::Index>(set.dof_names.size())),
       demos_(static_cast<Eigen::Index>(set.dmps.size())),
+      columns_(static_cast<Eigen::Index>(set.output_names().size())),
+      layout_(set.layout()),
       options_(options),
       queries_(static_cast<Eigen::Index>(set.query_names.size()), static_cast<Eigen::Index>(set.dmps.size())),
       durations_(static_cast<Eigen::Index>(set.dmps.size())),
@@ -85,7 +87,8 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
   const double intervals = std::round(initial_duration / std::max(options.grid_step, options.finest_node_step));
   if (intervals > 1e7) throw UsageError("the blend grid step is too small for the duration (over 1e7 nodes)");
   if (rollouts) {
-    if (rollouts->demos != demos_ || rollouts->positions.rows() != dofs_)
+    if (rollouts->demos != demos_ || rollouts->positions.rows() != dofs_ ||
+        rollouts->references.size() != layout_.groups.size())
       throw UsageError("the precomputed rollouts do not belong to this DMP set");
     rollouts_ = std::move(rollouts);
   } else {
@@ -107,7 +110,15 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
     if (d == set.dof_names.end())
       throw UsageError("the metric binds \"" + b.query + "\" to \"" + b.dof +
                        "\", which is not a degree of freedom of the DMP set");
+    for (const PoseLayout::Group& g : layout_.groups)
+      if (d - set.dof_names.begin() >= g.row && d - set.dof_names.begin() < g.row + 3)
+        throw UsageError("the metric binds \"" + b.query + "\" to \"" + b.dof +
+                         "\", a row of an orientation group: a query cannot be bound to an orientation yet");
     bound_.push_back({q - metric.query_names.begin(), d - set.dof_names.begin(), b.to == QueryBinding::To::start});
+  }
+  if (!layout_.empty()) {
+    rows_out_.resize(dofs_);
+    frames_.resize(4, static_cast<Eigen::Index>(layout_.groups.size()));
   }
   start_offset_ = Eigen::VectorXd::Zero(dofs_);
   goal_value_ = Eigen::VectorXd::Zero(dofs_);
@@ -118,6 +129,7 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
     for (Eigen::Index i = 0; i < demos_; ++i)
       node_speed_.col(j) = node_speed_.col(j).cwiseMax(rollouts_->slopes.col(j * demos_ + i).cwiseAbs() / durations_(i));
   if (const auto frame = similarity_transport(set, metric.bindings)) {
+    if (!layout_.empty()) throw UsageError("the similarity transport does not apply to a set with orientation groups");
     similarity_ = true;
     frame_centre_ = frame->centre;
     frame_reference_ = frame->reference;
@@ -361,12 +373,32 @@ void Blender::step(double t, const Eigen::Ref<const Eigen::VectorXd>& query, Eig
     event_.rate = rate_;
     event_.piece = piece_;
   }
+  if (!layout_.empty()) {
+    if (y.size() != columns_) throw UsageError("the setpoint has the wrong number of values");
+    blend_at(s, weights_, rows_out_);
+    if (!bound_.empty()) bound_offsets(s, rows_out_);
+    orientation_frames(s);
+    to_columns(layout_, rows_out_, frames_, y);
+    return;
+  }
   blend_at(s, weights_, y);
   if (similarity_) {
     frame_out_.noalias() = to_query_ * y;
     y = frame_centre_ + frame_out_;
   }
   if (!bound_.empty()) bound_offsets(s, y);
+}
+
+void Blender::orientation_frames(double s) {
+  const auto last = static_cast<Eigen::Index>(nodes_ - 1);
+  const double x = std::clamp(s, 0.0, 1.0) * static_cast<double>(last);
+  const Eigen::Index j = std::min(static_cast<Eigen::Index>(x), last - 1);
+  const double u = x - static_cast<double>(j);
+  for (std::size_t g = 0; g < rollouts_->references.size(); ++g) {
+    const Eigen::Matrix4Xd& r = rollouts_->references[g];
+    frames_.col(static_cast<Eigen::Index>(g)) =
+        u == 0.0 ? quaternion::Quat(r.col(j)) : quaternion::slerp(r.col(j), r.col(j + 1), u);
+  }
 }
 
 void Blender::bound_offsets(double s, Eigen::Ref<Eigen::VectorXd> y) {

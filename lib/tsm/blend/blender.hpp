@@ -17,6 +17,11 @@
 // Hermite, exact at the grid nodes) and allocates nothing, so a 1 kHz controller can
 // call it every cycle.
 //
+// Orientation groups (DmpSet::orientations) are blended in the chart of
+// normalized_rollouts.hpp: the rows hold sum_i s_i(t) c_i(s), and the output's
+// quaternion columns Exp(sum_i s_i c_i(s)) r(s), r slerped between the nodes; the
+// weights, eq. 3 and the rate are the positions' (the rate's gap in radians).
+//
 // Transition rate. With --alpha-s the rate is fixed. Otherwise it is chosen at each
 // change from the gap g_d between the blend with the old and with the new weights
 // (the larger of the gaps at the change and one speed window later) and the fastest
@@ -100,7 +105,10 @@ class Blender {
   // weights; "standardized local-linear, alpha A": see choose_timing_pieces), and
   // the leave-one-out RMSE of that choice in seconds. Empty without sub-tasks.
   const std::vector<std::string>& timing_choices() const { return timing_choices_; }
-  Eigen::Index dofs() const { return dofs_; }
+  // The output's columns (step()'s y): dof_names, or with orientation groups
+  // DmpSet::output_names().
+  Eigen::Index dofs() const { return columns_; }
+  Eigen::Index rows() const { return dofs_; }
   Eigen::Index demos() const { return demos_; }
   Eigen::Index query_size() const { return queries_.rows(); }
   const Eigen::VectorXd& weights() const { return weights_; }
@@ -112,7 +120,8 @@ class Blender {
   std::size_t grid_nodes() const { return nodes_; }
 
   // sum_i w_i y_i(s) at normalized time s, for any weights w (under the similarity
-  // transport, of the demonstrations in its frame). No allocation.
+  // transport, of the demonstrations in its frame), in rows (orientation groups:
+  // their chart coordinates). No allocation.
   void blend_at(double s, const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::Ref<Eigen::VectorXd> out) const;
 
  private:
@@ -121,6 +130,8 @@ class Blender {
   // h the transformation system's response to a unit start offset (exact for the
   // linear-phase formulation, whose rollout is linear in start, goal and forcing).
   void bound_offsets(double s, Eigen::Ref<Eigen::VectorXd> y);
+  // frames_: each orientation group's reference r(s), slerped between the nodes.
+  void orientation_frames(double s);
   // duration_ and time_knots_ at query_ (each sub-task's duration under its timing piece).
   void blend_timing();
   // Sets with sub-tasks: each sub-task's timing piece, chosen by leave-one-out.
@@ -129,7 +140,10 @@ class Blender {
   void require_within_reach(const Eigen::Ref<const Eigen::VectorXd>& query) const;
 
   Metric metric_;  // a copy: the Blender may outlive the metric it was made with
-  Eigen::Index dofs_, demos_;
+  Eigen::Index dofs_, demos_, columns_;
+  PoseLayout layout_;
+  Eigen::VectorXd rows_out_;
+  Eigen::Matrix4Xd frames_;
   std::size_t nodes_;
   BlendOptions options_;
   Eigen::MatrixXd queries_;          // query x demos

@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 
+#include "tsm/base/orientation.hpp"
 #include "tsm/dmp/formulation.hpp"
 
 namespace tsm {
@@ -34,6 +35,9 @@ struct Dmp {
   // the demonstration's own time; `grid` and the DMP are then in registered time
   // (time_warp.hpp). Empty otherwise.
   Eigen::VectorXd boundaries;
+  // Per orientation group of the set (DmpSet::orientations): its goal quaternion g,
+  // the frame its rows' rotation vectors e = Log(q g^-1) are relative to. 4 x groups.
+  Eigen::Matrix4Xd orientation_goals;
 
   Eigen::Index dofs() const { return start.size(); }
 };
@@ -50,13 +54,21 @@ struct SubTasks {
 struct DmpSet {
   Formulation formulation;
   double regularization = 1e-9;
+  // The DMPs' rows: a position per row, and three rotation-vector rows per
+  // orientation group (base/orientation.hpp; layout() turns them into the output's
+  // columns).
   std::vector<std::string> dof_names;
+  std::vector<OrientationGroup> orientations;
   std::vector<std::string> query_names;
   std::vector<Dmp> dmps;
   SubTasks sub_tasks;
 
   // The DMP with this id; UsageError naming the known ids when there is none.
   const Dmp& find(const std::string& id) const;
+  PoseLayout layout() const { return pose_layout(dof_names, orientations); }
+  // The columns a rollout or a blend writes: dof_names, with each group's three rows
+  // turned into its four quaternion columns.
+  std::vector<std::string> output_names() const { return orientations.empty() ? dof_names : layout().columns; }
 };
 
 // For what needs a query per demonstration (a metric, a blend): InputError naming `file`

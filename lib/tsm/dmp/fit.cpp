@@ -142,9 +142,22 @@ DmpSet fit_dmp_set(const Formulation& formulation, double regularization, const 
   set.regularization = regularization;
   set.dof_names = dataset.dof_names;
   set.query_names = dataset.query_names;
+  PoseLayout layout;
+  if (!dataset.orientations.empty()) {
+    if (formulation.kind != FormulationKind::linear_phase)
+      throw UsageError("orientation groups need the linear_phase formulation: ijspeert2013's amplitude g - y0 "
+                       "vanishes for a rotation vector relative to the goal");
+    set.orientations = dataset.orientations;
+    set.dof_names = pose_rows(dataset.dof_names, dataset.orientations);
+    layout = set.layout();
+  }
   FitWorkspace workspace;
   for (const Demonstration& demo : dataset.demos) {
-    Dmp dmp = fit_dmp(formulation, regularization, demo.trajectory, demo.trajectory_path, &workspace);
+    Eigen::Matrix4Xd goals;
+    Dmp dmp = layout.empty() ? fit_dmp(formulation, regularization, demo.trajectory, demo.trajectory_path, &workspace)
+                             : fit_dmp(formulation, regularization, to_rows(demo.trajectory, layout, goals),
+                                       demo.trajectory_path, &workspace);
+    dmp.orientation_goals = goals;
     dmp.id = demo.id;
     dmp.query = demo.query;
     set.dmps.push_back(std::move(dmp));

@@ -6,8 +6,55 @@
 
 #include "tsm/dmp/rollout.hpp"
 #include "tsm/base/errors.hpp"
+#include "tsm/base/quaternion.hpp"
 
 namespace tsm {
+
+namespace {
+// The groups' rows from each demonstration's goal-relative rotation vector to the
+// chart at the nodes' reference orientations (normalized_rollouts.hpp).
+void into_chart(const DmpSet& set, const std::vector<bool>& only, NormalizedRollouts& out) {
+  using namespace quaternion;
+  const PoseLayout layout = set.layout();
+  const Eigen::Index n = out.demos, nodes = static_cast<Eigen::Index>(out.nodes);
+  const double h = 1.0 / static_cast<double>(nodes - 1), delta = 1e-6;
+  Eigen::VectorXd participates = Eigen::VectorXd::Ones(n);
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (!only.empty() && !only[static_cast<std::size_t>(i)]) participates(i) = 0;
+  Eigen::Matrix4Xd q(4, n);
+  for (std::size_t g = 0; g < layout.groups.size(); ++g) {
+    const Eigen::Index row = layout.groups[g].row;
+    out.group_rows.push_back(row);
+    Eigen::Matrix4Xd reference(4, nodes);
+    auto orientation = [&](Eigen::Index j, Eigen::Index i, double ds) {
+      const Eigen::Vector3d e = out.positions.block<3, 1>(row, j * n + i) + ds * out.slopes.block<3, 1>(row, j * n + i);
+      return multiply(exp_map(e), Quat(set.dmps[static_cast<std::size_t>(i)].orientation_goals.col(static_cast<Eigen::Index>(g))));
+    };
+    for (Eigen::Index j = 0; j < nodes; ++j) {
+      for (Eigen::Index i = 0; i < n; ++i) q.col(i) = participates(i) > 0 ? orientation(j, i, 0) : identity();
+      reference.col(j) = markley_mean(q, participates, j ? Quat(reference.col(j - 1)) : identity());
+    }
+    for (Eigen::Index j = 0; j < nodes; ++j) {
+      const Quat r = reference.col(j);
+      // r(s_j +- delta), slerped towards the neighbouring nodes
+      const Quat before = j > 0 ? slerp(r, reference.col(j - 1), delta / h) : r;
+      const Quat after = j + 1 < nodes ? slerp(r, reference.col(j + 1), delta / h) : r;
+      const double lo = j > 0 ? delta : 0, hi = j + 1 < nodes ? delta : 0;
+      for (Eigen::Index i = 0; i < n; ++i) {
+        if (participates(i) == 0) continue;
+        auto chart = [&](double ds, const Quat& frame) {
+          return log_map(hemisphere(multiply(orientation(j, i, ds), conjugate(frame)), identity()));
+        };
+        const Eigen::Vector3d c = chart(0, r);
+        const Eigen::Vector3d slope = (chart(hi, after) - chart(-lo, before)) / (hi + lo);
+        out.positions.block<3, 1>(row, j * n + i) = c;
+        out.slopes.block<3, 1>(row, j * n + i) = slope;
+      }
+    }
+    out.references.push_back(std::move(reference));
+  }
+}
+}  // namespace
 
 NormalizedRollouts normalized_rollouts(const DmpSet& set, std::size_t nodes, const std::vector<bool>& only) {
   if (nodes < 2) throw UsageError("normalized rollouts need at least 2 nodes");
@@ -43,6 +90,7 @@ NormalizedRollouts normalized_rollouts(const DmpSet& set, std::size_t nodes, con
       require_finite_rollout(dmp, out.slopes.col(j * out.demos + i));
     }
   }
+  if (!set.orientations.empty()) into_chart(set, only, out);
   return out;
 }
 

@@ -22,6 +22,18 @@ struct NormalizedRollouts {
   // frame, and a held-out one's error there is its real error over its scale squared
   // (metric/bindings.hpp).
   Eigen::VectorXd error_weights;
+  // With orientation groups (DmpSet::orientations), per group: its first row, and
+  // the reference orientation r(s_j) of every node (4 x nodes): Markley's mean of the
+  // demonstrations' orientations there, signed continuously along s. The group's rows
+  // then hold the chart coordinates
+  //   c_i(s_j) = Log(q_i(s_j) r(s_j)^-1),  q_i = Exp(e_i) g_i  (taken in r's hemisphere),
+  // not the DMP's own goal-relative e_i, so that every demonstration is in one chart and
+  // a blend sum_i w_i c_i(s) is one orientation, Exp(sum_i w_i c_i) r(s), whatever any
+  // q_i's sign; |c_i - c_k| is their geodesic angle to first order. Between nodes, r is
+  // slerped; the slopes are dc_i/ds with that r (the mean of the two one-sided
+  // derivatives at an inner node).
+  std::vector<Eigen::Index> group_rows;
+  std::vector<Eigen::Matrix4Xd> references;
 
   auto node_positions(std::size_t j) const { return positions.middleCols(static_cast<Eigen::Index>(j) * demos, demos); }
   auto node_slopes(std::size_t j) const { return slopes.middleCols(static_cast<Eigen::Index>(j) * demos, demos); }

@@ -151,7 +151,55 @@ Eigen::MatrixXd rollout_positions(const Formulation& formulation, const Dmp& dmp
   return out;
 }
 
+namespace {
+// A rollout's options in the output's columns to the DMP's rows: a group's new goal
+// quaternion becomes its frame (`frames`), and a new start quaternion its rotation
+// vector relative to the frame.
+RolloutOptions options_in_rows(const DmpSet& set, const PoseLayout& layout, const Dmp& dmp,
+                               const RolloutOptions& options, Eigen::Matrix4Xd& frames) {
+  using namespace quaternion;
+  RolloutOptions out = options;
+  frames = dmp.orientation_goals;
+  auto quat = [](const Eigen::VectorXd& v, const PoseLayout::Group& g, const char* what) {
+    Quat q(v(g.column[0]), v(g.column[1]), v(g.column[2]), v(g.column[3]));
+    if (!(std::fabs(q.norm() - 1) <= kUnitTolerance))
+      throw UsageError(std::string("the new ") + what + "'s quaternion has |q| = " + format_number(q.norm()) +
+                       ", expected a unit quaternion");
+    return Quat(q / q.norm());
+  };
+  const auto rows = static_cast<Eigen::Index>(set.dof_names.size());
+  if (options.goal) {
+    Eigen::VectorXd goal = dmp.goal;
+    for (const auto& [row, col] : layout.positions) goal(row) = (*options.goal)(col);
+    for (std::size_t g = 0; g < layout.groups.size(); ++g)
+      frames.col(static_cast<Eigen::Index>(g)) = quat(*options.goal, layout.groups[g], "goal");
+    out.goal = goal;
+  }
+  if (options.start) {
+    Eigen::VectorXd start(rows);
+    for (const auto& [row, col] : layout.positions) start(row) = (*options.start)(col);
+    for (std::size_t g = 0; g < layout.groups.size(); ++g) {
+      const Quat frame = frames.col(static_cast<Eigen::Index>(g));
+      start.segment<3>(layout.groups[g].row) =
+          log_map(hemisphere(multiply(quat(*options.start, layout.groups[g], "start"), conjugate(frame)), identity()));
+    }
+    out.start = start;
+  }
+  return out;
+}
+}  // namespace
+
 Trajectory rollout(const DmpSet& set, const Dmp& dmp, const RolloutOptions& options) {
+  if (!set.orientations.empty()) {
+    const PoseLayout layout = set.layout();
+    Eigen::Matrix4Xd frames;
+    DmpSet rows_only;  // what the rollout reads of the set, without the groups
+    rows_only.formulation = set.formulation;
+    rows_only.dof_names = set.dof_names;
+    rows_only.sub_tasks = set.sub_tasks;
+    const Trajectory rows = rollout(rows_only, dmp, options_in_rows(set, layout, dmp, options, frames));
+    return to_columns(layout, rows, frames);
+  }
   Trajectory out;
   out.dof_names = set.dof_names;
   out.t = rollout_times(dmp, options);

@@ -69,6 +69,9 @@ Eigen::VectorXd rollout_times(const Dmp& dmp, const RolloutOptions& options);
 Eigen::MatrixXd rollout_positions(const Formulation& formulation, const Dmp& dmp,
                                   const RolloutOptions& options, const Eigen::VectorXd& times);
 
+// In the set's output columns (DmpSet::output_names): with orientation groups, the
+// rows' rotation vectors are turned into quaternions, q = Exp(e) g, and a new start or
+// goal is given in columns too (a group's new goal quaternion is its new frame g).
 Trajectory rollout(const DmpSet& set, const Dmp& dmp, const RolloutOptions& options = {});
 
 }  // namespace tsm

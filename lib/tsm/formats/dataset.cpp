@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <algorithm>
 #include <set>
 
 #include "tsm/base/errors.hpp"
@@ -24,12 +25,65 @@ std::string rounded(double value) {  // four significant digits, for messages
   std::snprintf(text, sizeof text, "%.4g", value);
   return text;
 }
+void read_orientations(const Node& list, Dataset& out) {
+  std::set<std::string> names, used;
+  std::vector<std::array<Eigen::Index, 4>> columns;
+  for (const Node& entry : list.items()) {
+    require_known_fields(entry, {"name", "dofs"}, "an orientation group");
+    OrientationGroup group;
+    const Node name = entry.at("name");
+    group.name = name.string();
+    if (group.name.empty()) name.fail("expected a non-empty group name");
+    if (!names.insert(group.name).second) name.fail("duplicate orientation group \"" + excerpt(group.name) + "\"");
+    if (std::find(out.dof_names.begin(), out.dof_names.end(), group.name) != out.dof_names.end())
+      name.fail("the group name \"" + excerpt(group.name) + "\" is also a column name; give the group another");
+    const Node dofs = entry.at("dofs");
+    const std::vector<std::string> d = dofs.strings();
+    if (d.size() != 4)
+      dofs.fail("has " + std::to_string(d.size()) + " names, expected 4: the quaternion's w, x, y, z columns");
+    std::array<Eigen::Index, 4> c{};
+    for (std::size_t k = 0; k < 4; ++k) {
+      const auto it = std::find(out.dof_names.begin(), out.dof_names.end(), d[k]);
+      if (it == out.dof_names.end())
+        dofs.fail("names the column \"" + excerpt(d[k]) + "\", which the trajectories do not have: they have " +
+                  join(out.dof_names));
+      if (!used.insert(d[k]).second) dofs.fail("the column \"" + excerpt(d[k]) + "\" is in two orientation groups");
+      group.columns[k] = d[k];
+      c[k] = it - out.dof_names.begin();
+    }
+    out.orientations.push_back(group);
+    columns.push_back(c);
+  }
+  for (std::size_t g = 0; g < out.orientations.size(); ++g) {
+    const OrientationGroup& group = out.orientations[g];
+    const std::string names4 = group.columns[0] + ", " + group.columns[1] + ", " + group.columns[2] + ", " + group.columns[3];
+    QuaternionRepair repair;
+    for (Demonstration& demo : out.demos) {
+      const Eigen::Index bad = repair_quaternions(demo.trajectory, columns[g], repair);
+      if (bad >= 0) {
+        double norm = 0;
+        for (Eigen::Index k : columns[g]) norm += demo.trajectory.y(bad, k) * demo.trajectory.y(bad, k);
+        const int line = demo.trajectory.lines.empty() ? 0 : demo.trajectory.lines[static_cast<std::size_t>(bad)];
+        throw InputError(demo.trajectory_path, line,
+                         "columns " + names4 + " (orientation group \"" + excerpt(group.name) + "\"): |q| = " +
+                             rounded(std::sqrt(norm)) + ", expected a unit quaternion (within " +
+                             rounded(kUnitTolerance) + " of 1)");
+      }
+    }
+    if (repair.normalized > 0)
+      out.notes.push_back("orientation group \"" + group.name + "\": " + std::to_string(repair.normalized) +
+                          " quaternions normalized (|q| was off 1 by up to " + rounded(repair.largest_drift) + ")");
+    if (repair.flipped > 0)
+      out.notes.push_back("orientation group \"" + group.name + "\": " + std::to_string(repair.flipped) +
+                          " quaternions negated to make the signs continuous (q and -q are the same rotation)");
+  }
+}
 }  // namespace
 
 Dataset load_dataset(const std::string& manifest_path) {
   const Document doc = load_document(manifest_path);
   const Node root = format_root(doc, "tsm-dataset", 1);
-  require_known_fields(root, {"format", "version", "query_names", "demos"}, "a dataset manifest");
+  require_known_fields(root, {"format", "version", "query_names", "demos", "orientations"}, "a dataset manifest");
 
   Dataset out;
   const Node names = root.at("query_names");
@@ -72,6 +126,7 @@ Dataset load_dataset(const std::string& manifest_path) {
     }
     out.demos.push_back(std::move(demo));
   }
+  if (root.has("orientations")) read_orientations(root.at("orientations"), out);
   return out;
 }
 
@@ -116,7 +171,8 @@ std::vector<std::string> timing_warnings(const Dataset& dataset) {
   return out;
 }
 
-Json dataset_manifest(const std::vector<std::string>& query_names, const std::vector<ManifestEntry>& entries) {
+Json dataset_manifest(const std::vector<std::string>& query_names, const std::vector<ManifestEntry>& entries,
+                      const std::vector<OrientationGroup>& orientations) {
   Json doc = Json::object();
   doc["format"] = "tsm-dataset";
   doc["version"] = 1;
@@ -131,6 +187,12 @@ Json dataset_manifest(const std::vector<std::string>& query_names, const std::ve
     demos.push_back(std::move(d));
   }
   doc["demos"] = std::move(demos);
+  if (!orientations.empty()) {
+    Json groups = Json::array();
+    for (const OrientationGroup& g : orientations)
+      groups.push_back(Json{{"name", g.name}, {"dofs", std::vector<std::string>(g.columns.begin(), g.columns.end())}});
+    doc["orientations"] = std::move(groups);
+  }
   return doc;
 }
 

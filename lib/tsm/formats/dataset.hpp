@@ -3,6 +3,8 @@
 // Dataset manifest (`format: tsm-dataset`, `version: 1`), JSON or YAML:
 // `query_names`, and `demos`: a list of {id, query, trajectory} where `trajectory`
 // is a CSV path, relative to the manifest's folder (`../` allowed) or absolute.
+// Optionally `orientations`: a list of {name, dofs: [w, x, y, z]}, four of the
+// trajectories' columns that hold a unit quaternion each (base/orientation.hpp).
 #include <string>
 #include <vector>
 
@@ -16,7 +18,11 @@ namespace tsm {
 
 // Reads the manifest and every trajectory it names. Checks: format and version,
 // unique non-empty ids, each query as long as `query_names`, each trajectory file
-// present and valid, the same degree-of-freedom names in every trajectory.
+// present and valid, the same degree-of-freedom names in every trajectory. Each
+// orientation group's quaternions: a row whose |q| is off 1 by more than 1e-2 is
+// refused at its line, naming the columns; a smaller drift is normalized and the
+// signs are made continuous along each recording (q and -q are the same rotation),
+// both said in Dataset::notes.
 Dataset load_dataset(const std::string& manifest_path);
 
 // A recording's timing as its file gives it: the first time, the duration and the
@@ -37,6 +43,7 @@ std::vector<std::string> timing_warnings(const Dataset& dataset);
 
 // A manifest document for demonstrations whose CSVs lie beside it (ManifestEntry:
 // base/dataset.hpp).
-Json dataset_manifest(const std::vector<std::string>& query_names, const std::vector<ManifestEntry>& entries);
+Json dataset_manifest(const std::vector<std::string>& query_names, const std::vector<ManifestEntry>& entries,
+                      const std::vector<OrientationGroup>& orientations = {});
 
 }  // namespace tsm

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "tsm/formats/dmp_set_io.hpp"
 
+#include <cmath>
 #include <set>
 
 #include "tsm/base/errors.hpp"
@@ -53,6 +54,12 @@ Json dmp_set_to_json(const DmpSet& set) {
   doc["query_names"] = set.query_names;
   if (!set.sub_tasks.empty())
     doc["sub_tasks"] = Json{{"labels", set.sub_tasks.labels}, {"phases", to_vector(set.sub_tasks.phases)}};
+  if (!set.orientations.empty()) {
+    Json groups = Json::array();
+    for (const OrientationGroup& g : set.orientations)
+      groups.push_back(Json{{"name", g.name}, {"dofs", std::vector<std::string>(g.columns.begin(), g.columns.end())}});
+    doc["orientations"] = std::move(groups);
+  }
   Json demos = Json::array();
   for (const Dmp& dmp : set.dmps) {
     Json d = Json::object();
@@ -74,6 +81,12 @@ Json dmp_set_to_json(const DmpSet& set) {
     d["rmse"] = dmp.rmse;
     d["rmse_per_dof"] = to_vector(dmp.rmse_per_dof);
     if (!set.sub_tasks.empty()) d["boundaries"] = to_vector(dmp.boundaries);
+    if (!set.orientations.empty()) {
+      Json goals = Json::array();
+      for (Eigen::Index g = 0; g < dmp.orientation_goals.cols(); ++g)
+        goals.push_back(to_vector(dmp.orientation_goals.col(g)));
+      d["orientation_goals"] = std::move(goals);
+    }
     demos.push_back(std::move(d));
   }
   doc["demos"] = std::move(demos);
@@ -123,6 +136,24 @@ DmpSet dmp_set_from_document(const Document& doc) {
       if (!(set.sub_tasks.phases(k) > (k ? set.sub_tasks.phases(k - 1) : 0.0)) || !(set.sub_tasks.phases(k) < 1))
         phases.fail("expected strictly increasing phases between 0 and 1");
   }
+  if (root.has("orientations")) {
+    const Node list = root.at("orientations");
+    for (const Node& entry : list.items()) {
+      OrientationGroup g;
+      g.name = entry.at("name").string();
+      const Node d = entry.at("dofs");
+      const std::vector<std::string> columns = d.strings();
+      if (columns.size() != 4) d.fail("expected 4 names: the quaternion's w, x, y, z columns");
+      for (std::size_t k = 0; k < 4; ++k) g.columns[k] = columns[k];
+      set.orientations.push_back(g);
+    }
+    try {
+      (void)set.layout();
+    } catch (const UsageError& e) {
+      list.fail(e.what());
+    }
+  }
+  const auto groups = static_cast<Eigen::Index>(set.orientations.size());
   std::set<std::string> ids;
   const Node demos = root.at("demos");
   if (demos.size() == 0) demos.fail("expected at least one demonstration");
@@ -174,6 +205,20 @@ DmpSet dmp_set_from_document(const Document& doc) {
           b.fail("expected strictly increasing boundaries between 0 and the duration (seconds from t0)");
     } else if (entry.has("boundaries")) {
       entry.at("boundaries").fail("boundaries without the set's sub_tasks");
+    }
+    if (groups > 0) {
+      const Node goals = entry.at("orientation_goals");
+      if (static_cast<Eigen::Index>(goals.size()) != groups)
+        goals.fail("has " + std::to_string(goals.size()) + " quaternions, expected one per orientation group (" +
+                   std::to_string(groups) + ")");
+      dmp.orientation_goals.resize(4, groups);
+      for (Eigen::Index g = 0; g < groups; ++g) {
+        const Node q = goals.at(static_cast<std::size_t>(g));
+        dmp.orientation_goals.col(g) = vector_of(q, 4, "w, x, y, z");
+        if (!(std::fabs(dmp.orientation_goals.col(g).norm() - 1) <= 1e-9)) q.fail("expected a unit quaternion");
+      }
+    } else if (entry.has("orientation_goals")) {
+      entry.at("orientation_goals").fail("orientation goals without the set's orientations");
     }
     set.dmps.push_back(std::move(dmp));
   }

@@ -244,10 +244,12 @@ Trajectory parse_trajectory(LineSource& source, const std::string& file, std::si
   // arrays, with no copy and no growth.
   out.t.resize(n);
   out.y.resize(n, d);
+  out.lines.resize(static_cast<std::size_t>(n));
   Eigen::Index k = 0;
   read_rows(source, file, names, [&](const std::vector<double>& values, int lineno) {
     if (k >= n) throw InputError(file, lineno, "the file changed while it was read");
     out.t(k) = values[0];
+    out.lines[static_cast<std::size_t>(k)] = lineno;
     for (Eigen::Index c = 0; c < d; ++c) out.y(k, c) = values[static_cast<std::size_t>(c + 1)];
     if (k > 0 && !(out.t(k) > out.t(k - 1)))
       throw InputError(file, lineno,

@@ -1,0 +1,127 @@
+# SPDX-License-Identifier: BSD-3-Clause
+"""Orientation groups through the tools: demo-import --quaternion, dmp-fit, dmp-rollout
+and blend write unit quaternions whatever the recordings' signs, bad quaternions are
+refused at their line, and the turning-tool benchmark (scripts/orientation-benchmark)
+meets the issue's targets with the local-quadratic kernel and shows the component-wise
+blend failing under sign switches."""
+import json
+import math
+import os
+import subprocess
+import sys
+import unittest
+
+sys.path.insert(0, os.path.dirname(__file__))
+from common import BIN, SOURCE, ToolTest, ok, run, table  # noqa: E402
+
+
+def turning(shift, negate_from=None):
+    """A recording: t, x in mm, and a tool turning by 1.5 + 0.5 shift rad about z over 1 s,
+    with w >= 0 except from row `negate_from` on (a tracker's hemisphere switch)."""
+    lines = ["t,x,qw,qx,qy,qz"]
+    for k in range(101):
+        t = k / 100
+        a = (1.5 + 0.5 * shift) * t
+        q = [math.cos(a / 2), 0.0, 0.0, math.sin(a / 2)]
+        if negate_from is not None and k >= negate_from:
+            q = [-c for c in q]
+        lines.append(f"{t:.2f},{1000 * shift * t:.6f}," + ",".join(f"{c:.12f}" for c in q))
+    return "\n".join(lines) + "\n"
+
+
+class DemoImportQuaternion(ToolTest):
+    def import_set(self, negate):
+        for i in range(4):
+            self.write(f"rec/r{i}.csv", turning(i, 50 if negate and i % 2 else None))
+        self.write("q.csv", "recording,s\n" + "".join(f"r{i},{i}\n" for i in range(4)))
+        out = self.path("negated" if negate else "plain")
+        ok("demo-import", self.path("rec"), "--queries", self.path("q.csv"), "--scale", "0.001",
+           "--quaternion", "tool=qw,qx,qy,qz", "-o", out, "-q")
+        return out
+
+    def test_import_fit_rollout_blend_unit_and_sign_free(self):
+        plain = self.import_set(False)
+        with open(os.path.join(plain, "dataset.json")) as f:
+            manifest = json.load(f)
+        self.assertEqual(manifest["orientations"], [{"name": "tool", "dofs": ["qw", "qx", "qy", "qz"]}])
+        # --scale applied to x (mm to m), not to the quaternion
+        with open(os.path.join(plain, "r2.csv")) as f:
+            header, rows = table(f.read())
+        self.assertAlmostEqual(rows[-1][header.index("x")], 2.0, places=9)
+        self.assertAlmostEqual(rows[0][header.index("qw")], 1.0, places=12)
+        negated = self.import_set(True)
+        outputs = {}
+        for name, folder in (("plain", plain), ("negated", negated)):
+            ok("dmp-fit", os.path.join(folder, "dataset.json"), "-o", self.path(name + ".dmps.json"), "-q")
+            ok("metric-init", self.path(name + ".dmps.json"), "-o", self.path(name + ".metric.json"), "-q")
+            outputs[name] = ok("blend", self.path(name + ".dmps.json"), "--metric", self.path(name + ".metric.json"),
+                               "--query", "1.5", "--dt", "0.01", "-q")
+        # demo-import made each recording's signs continuous, and the blend does not
+        # depend on any recording's sign: the same bytes.
+        self.assertEqual(outputs["plain"], outputs["negated"])
+        header, rows = table(outputs["plain"])
+        self.assertEqual(header, ["t", "x", "qw", "qx", "qy", "qz"])
+        cols = [header.index(c) for c in ("qw", "qx", "qy", "qz")]
+        for r in rows:
+            self.assertLess(abs(math.sqrt(sum(r[c] ** 2 for c in cols)) - 1), 1e-12)
+        # At s = 1.5 the turn is 2.25 rad about z (the demonstrations' angles are linear in s).
+        end = rows[-1]
+        angle = 2 * math.atan2(abs(end[cols[3]]), abs(end[cols[0]]))
+        self.assertAlmostEqual(angle, 2.25, delta=2e-3)
+        # dmp-rollout: unit quaternions, and a new goal quaternion in the columns.
+        out = ok("dmp-rollout", self.path("plain.dmps.json"), "--demo", "r1", "--dt", "0.05",
+                 "--goal", "1,0,1,0,0")
+        header, rows = table(out)
+        for r in rows:
+            self.assertLess(abs(math.sqrt(sum(r[c] ** 2 for c in cols)) - 1), 1e-12)
+        self.assertAlmostEqual(abs(rows[-1][cols[1]]), 1.0, places=3)  # (0, 1, 0, 0): a half turn about x
+        self.assertAlmostEqual(rows[-1][header.index("x")], 1.0, places=3)
+
+    def test_a_quaternion_off_unit_is_refused_at_its_line_with_its_columns(self):
+        text = turning(0).splitlines()
+        text[4] = "0.03,0,1.5,0,0,0"
+        self.write("d/a.csv", "\n".join(text) + "\n")
+        self.write("d/dataset.json", json.dumps({
+            "format": "tsm-dataset", "version": 1, "query_names": ["s"],
+            "demos": [{"id": "a", "query": [0], "trajectory": "a.csv"}],
+            "orientations": [{"name": "tool", "dofs": ["qw", "qx", "qy", "qz"]}]}))
+        code, _, err = run("dmp-fit", self.path("d/dataset.json"), "-o", self.path("x.json"))
+        self.assertEqual(code, 1)
+        self.assertIn("a.csv:5: columns qw, qx, qy, qz (orientation group \"tool\"): |q| = 1.5, "
+                      "expected a unit quaternion (within 0.01 of 1)", err)
+        self.assertFalse(os.path.exists(self.path("x.json")))
+        code, _, err = run("demo-import", self.path("d/a.csv"), "--quaternion", "tool=qw,qx,qy", "-o", self.path("o"))
+        self.assertEqual(code, 2)
+        self.assertIn("expected NAME=W,X,Y,Z", err)
+
+
+class TurningTool(unittest.TestCase):
+    def benchmark(self, *args):
+        out = subprocess.run([sys.executable, os.path.join(SOURCE, "scripts", "orientation-benchmark"),
+                              "--bin", BIN, *args], capture_output=True, text=True, check=True, timeout=600).stdout
+        lines = [l.split("\t") for l in out.splitlines() if "\t" in l][1:]
+        return {l[0]: (float(l[1]), float(l[2]), float(l[3])) for l in lines}
+
+    def test_the_targets_and_the_peers(self):
+        plain = self.benchmark()
+        negated = self.benchmark("--negate", "4")
+        # The issue's targets, met with the local-quadratic kernel: mean <= 0.5 degrees,
+        # largest <= 2, | |q| - 1 | <= 1e-9; the same to 0.01 degrees with signs negated.
+        mean, largest, drift = plain["tsm-local-quadratic"]
+        self.assertLessEqual(mean, 0.5)
+        self.assertLessEqual(largest, 2.0)
+        for name in ("tsm", "tsm-local-quadratic"):
+            self.assertLessEqual(plain[name][2], 1e-9)
+            self.assertAlmostEqual(plain[name][0], negated[name][0], delta=0.01)
+            self.assertAlmostEqual(plain[name][1], negated[name][1], delta=0.01)
+        # tsm below every peer with the same kernel choice...
+        self.assertLess(plain["tsm-local-quadratic"][0], plain["tsm-components-local-quadratic"][0])
+        for peer in ("scipy-mean", "scipy-rotvec-ll"):
+            self.assertLess(plain["tsm"][0], plain[peer][0])
+        # ...and the component-wise blend leaves the sphere, and fails under sign switches.
+        self.assertGreater(plain["tsm-components"][2], 1e-3)
+        self.assertGreater(negated["tsm-components"][0], 5.0)
+
+
+if __name__ == "__main__":
+    unittest.main()
