@@ -2,7 +2,9 @@
 // Blending: one Blender::step for 15 demonstrations of 7 DOF (target at most 0.5 us)
 // and for 1000 (at most 20 us), with no heap allocation (`allocs/step` must read
 // 0); and `blend` on the paper task end to end (at most 5 ms): the Blender's
-// rollouts of the 15 DMPs, then 501 steps with a 3-piece metric.
+// rollouts of the 15 DMPs, then 501 steps with a 3-piece metric. BM_BlenderStep_Pose:
+// three positions and one orientation group (7 output columns, as the 7-DOF set has),
+// at most 2x BM_BlenderStep_7dof at 1000 demonstrations, allocation-free.
 #include <benchmark/benchmark.h>
 
 #include <random>
@@ -83,6 +85,42 @@ BENCHMARK(BM_BlenderStep_7dof)->Arg(15)->Arg(1000)->Unit(benchmark::kMicrosecond
 // The same with local-linear weights (ridge 0.01) in both pieces.
 void BM_BlenderStep_7dof_LocalLinear(benchmark::State& state) { blender_step(state, tsm::Kernel::local_linear); }
 BENCHMARK(BM_BlenderStep_7dof_LocalLinear)->Arg(15)->Arg(1000)->Unit(benchmark::kMicrosecond);
+
+// Three positions and a tool orientation (rows j0, j1, j2, tool.rx, tool.ry, tool.rz):
+// the random set's rotation-vector rows kept small, each demonstration's goal turned.
+void BM_BlenderStep_Pose(benchmark::State& state) {
+  tsm::DmpSet set = random_set(static_cast<int>(state.range(0)), 6);
+  set.dof_names = {"j0", "j1", "j2", "tool.rx", "tool.ry", "tool.rz"};
+  set.orientations = {{"tool", {"qw", "qx", "qy", "qz"}}};
+  std::mt19937_64 rng(2);
+  std::normal_distribution<double> n(0, 0.3);
+  for (tsm::Dmp& dmp : set.dmps) {
+    dmp.start.tail(3) *= 0.3;
+    dmp.goal.tail(3).setZero();
+    dmp.weights.bottomRows(3) *= 0.1;
+    dmp.orientation_goals = tsm::quaternion::exp_map(Eigen::Vector3d(n(rng), n(rng), n(rng)));
+  }
+  const tsm::Metric metric = two_pieces(tsm::Kernel::gaussian);
+  tsm::Blender blender(set, metric, Eigen::Vector3d(0.1, 0.2, 0.3), {});
+  Eigen::VectorXd y(7);
+  Eigen::Vector3d q(0.1, 0.2, 0.3);
+  double t = 0;
+  std::int64_t steps = 0;
+  const std::size_t before = tsm::test::allocation_count();
+  for (auto _ : state) {
+    t += 1e-3;
+    if (t > 2.5) {
+      t = 0;
+      blender.reset(q);
+    }
+    blender.step(t, q, y);
+    benchmark::DoNotOptimize(y.data());
+    ++steps;
+  }
+  state.counters["allocs/step"] = static_cast<double>(tsm::test::allocation_count() - before) /
+                                  static_cast<double>(std::max<std::int64_t>(steps, 1));
+}
+BENCHMARK(BM_BlenderStep_Pose)->Arg(15)->Arg(1000)->Unit(benchmark::kMicrosecond);
 
 void BM_BlendPaperTaskEndToEnd(benchmark::State& state) {
   const tsm::DmpSet& set = tsm::test::paper_dmps();

@@ -4,6 +4,8 @@
 // heap allocation: the `allocs/step` counter must read 0).
 #include <benchmark/benchmark.h>
 
+#include "tsm/base/quaternion.hpp"
+
 #include <cmath>
 
 #include "support/alloc_counter.hpp"
@@ -66,5 +68,49 @@ void BM_Rk4Step_2dof_25basis(benchmark::State& state) {
       static_cast<double>(tsm::test::allocation_count() - before) / static_cast<double>(std::max<std::int64_t>(steps, 1));
 }
 BENCHMARK(BM_Rk4Step_2dof_25basis)->Unit(benchmark::kNanosecond);
+
+// An orientation's rollout step against a position's of the same DOF count (the
+// quaternion's four numbers): RK4 on the three rows of the goal-relative rotation
+// vector, then q = Exp(e) g. Target: at most 2x BM_Rk4Step_Position4.
+tsm::Dmp random_dmp(int rows) {
+  tsm::Dmp dmp;
+  dmp.duration = 1;
+  dmp.start = Eigen::VectorXd::Constant(rows, 0.3);
+  dmp.goal = Eigen::VectorXd::Zero(rows);
+  dmp.start_velocity = Eigen::VectorXd::Zero(rows);
+  dmp.weights = Eigen::MatrixXd::NullaryExpr(rows, 25, [] { return 0.5; });
+  dmp.grid.t = Eigen::VectorXd::LinSpaced(101, 0, 1);
+  return dmp;
+}
+
+void BM_Rk4Step_Position4(benchmark::State& state) {
+  const tsm::Dmp dmp = random_dmp(4);
+  tsm::DmpIntegrator integrator(formulation_25(), dmp);
+  for (auto _ : state) {
+    if (integrator.time() > 1.5) integrator.reset();
+    integrator.step(1e-3);
+    benchmark::DoNotOptimize(integrator.position().data());
+  }
+}
+BENCHMARK(BM_Rk4Step_Position4)->Unit(benchmark::kNanosecond);
+
+void BM_Rk4Step_Orientation(benchmark::State& state) {
+  const tsm::Dmp dmp = random_dmp(3);
+  tsm::DmpIntegrator integrator(formulation_25(), dmp);
+  const tsm::quaternion::Quat goal = tsm::quaternion::exp_map(Eigen::Vector3d(0.1, 0.2, 0.3));
+  const std::size_t before = tsm::test::allocation_count();
+  std::int64_t steps = 0;
+  for (auto _ : state) {
+    if (integrator.time() > 1.5) integrator.reset();
+    integrator.step(1e-3);
+    const tsm::quaternion::Quat q =
+        tsm::quaternion::multiply(tsm::quaternion::exp_map(integrator.position()), goal);
+    benchmark::DoNotOptimize(q.data());
+    ++steps;
+  }
+  state.counters["allocs/step"] =
+      static_cast<double>(tsm::test::allocation_count() - before) / static_cast<double>(std::max<std::int64_t>(steps, 1));
+}
+BENCHMARK(BM_Rk4Step_Orientation)->Unit(benchmark::kNanosecond);
 
 }  // namespace
