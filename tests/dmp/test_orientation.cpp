@@ -161,3 +161,48 @@ TEST_CASE("a query cannot be bound to an orientation group's rows, and ijspeert2
   CHECK_THROWS_WITH(tsm::blend(set, metric, Eigen::VectorXd::Constant(1, 0.5), 0.01),
                     Catch::Contains("cannot be bound to an orientation"));
 }
+
+TEST_CASE("the blend is the weighted Karcher mean of the demonstrations' orientations to third order",
+          "[dmp][orientation][blend]") {
+  // Three turns 70 degrees apart at the end; the Karcher mean of their rollouts with the
+  // blend's own weights, by Gauss-Newton to convergence, is the second implementation.
+  std::vector<tsm::Demonstration> demos = {turning("a", 0, Eigen::Vector3d(1.2, 0, 0)),
+                                           turning("b", 1, Eigen::Vector3d(0, 1.2, 0)),
+                                           turning("c", 2, Eigen::Vector3d(0, 0, 1.2))};
+  const tsm::DmpSet set = tsm::fit_dmp_set(tsm::Formulation{}, 1e-9, with_group(demos));
+  tsm::Metric metric;
+  metric.query_names = {"q"};
+  metric.duration = 1;
+  tsm::MetricPiece piece;
+  piece.t_begin = 0;
+  piece.t_end = 1;
+  tsm::normalize_piece(Eigen::MatrixXd::Identity(1, 1), 0.3, piece);
+  metric.pieces = {piece};
+  const tsm::BlendResult out = tsm::blend(set, metric, Eigen::VectorXd::Constant(1, 0.8), 0.01);
+  std::vector<tsm::Trajectory> own;
+  for (const tsm::Dmp& d : set.dmps) own.push_back(tsm::rollout(set, d));
+  double largest = 0, spread = 0, first_order = 0;
+  for (Eigen::Index k = 0; k < out.trajectory.samples(); ++k) {
+    const Eigen::VectorXd w = out.weights.row(k).transpose();
+    Quat mean = column_quat(out.trajectory, k);
+    for (int it = 0; it < 50; ++it) {
+      Eigen::Vector3d step = Eigen::Vector3d::Zero();
+      for (std::size_t i = 0; i < 3; ++i)
+        step += w(static_cast<Eigen::Index>(i)) *
+                log_map(hemisphere(multiply(column_quat(own[i], k), conjugate(mean)), identity()));
+      mean = multiply(exp_map(step), mean);
+    }
+    largest = std::max(largest, geodesic_angle(mean, column_quat(out.trajectory, k)));
+    // The chart's first-order mean alone (no moments), for comparison.
+    Eigen::Matrix4Xd q(4, 3);
+    for (std::size_t i = 0; i < 3; ++i) q.col(static_cast<Eigen::Index>(i)) = column_quat(own[i], k);
+    const Quat r = markley_mean(q, Eigen::Vector3d::Ones(), identity());
+    Eigen::Vector3d m = Eigen::Vector3d::Zero();
+    for (Eigen::Index i = 0; i < 3; ++i) m += w(i) * log_map(hemisphere(multiply(q.col(i), conjugate(r)), identity()));
+    first_order = std::max(first_order, geodesic_angle(mean, multiply(exp_map(m), r)));
+    spread = std::max(spread, geodesic_angle(column_quat(own[0], k), column_quat(own[2], k)));
+  }
+  CHECK(spread > 1.2);      // the demonstrations are 70 degrees apart at the end
+  CHECK(largest < 3e-4);    // radians, there: the fifth-order remainder
+  CHECK(first_order > 10 * largest);
+}

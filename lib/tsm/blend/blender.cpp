@@ -118,6 +118,7 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
   }
   if (!layout_.empty()) {
     rows_out_.resize(dofs_);
+    moments_out_.resize(6 * static_cast<Eigen::Index>(layout_.groups.size()));
     frames_.resize(4, static_cast<Eigen::Index>(layout_.groups.size()));
   }
   start_offset_ = Eigen::VectorXd::Zero(dofs_);
@@ -377,6 +378,7 @@ void Blender::step(double t, const Eigen::Ref<const Eigen::VectorXd>& query, Eig
     if (y.size() != columns_) throw UsageError("the setpoint has the wrong number of values");
     blend_at(s, weights_, rows_out_);
     if (!bound_.empty()) bound_offsets(s, rows_out_);
+    karcher_correction(s);
     orientation_frames(s);
     to_columns(layout_, rows_out_, frames_, y);
     return;
@@ -387,6 +389,31 @@ void Blender::step(double t, const Eigen::Ref<const Eigen::VectorXd>& query, Eig
     y = frame_centre_ + frame_out_;
   }
   if (!bound_.empty()) bound_offsets(s, y);
+}
+
+void Blender::karcher_correction(double s) {
+  // The second moments' cubic Hermite blend, as blend_at's.
+  const auto last = static_cast<Eigen::Index>(nodes_ - 1);
+  const double x = std::clamp(s, 0.0, 1.0) * static_cast<double>(last);
+  const Eigen::Index j = std::min(static_cast<Eigen::Index>(x), last - 1);
+  const double u = x - static_cast<double>(j);
+  const double h = 1.0 / static_cast<double>(last);
+  const double u2 = u * u, u3 = u2 * u;
+  const auto a = static_cast<std::size_t>(j), b = a + 1;
+  moments_out_.noalias() = (2 * u3 - 3 * u2 + 1) * (rollouts_->node_moments(a) * weights_);
+  if (u != 0.0) {
+    moments_out_.noalias() += (-2 * u3 + 3 * u2) * (rollouts_->node_moments(b) * weights_);
+    moments_out_.noalias() += ((u3 - 2 * u2 + u) * h) * (rollouts_->node_moment_slopes(a) * weights_);
+    moments_out_.noalias() += ((u3 - u2) * h) * (rollouts_->node_moment_slopes(b) * weights_);
+  }
+  for (std::size_t g = 0; g < layout_.groups.size(); ++g) {
+    const auto v = moments_out_.segment<6>(6 * static_cast<Eigen::Index>(g));
+    Eigen::Matrix3d S;
+    S << v(0), v(3), v(4), v(3), v(1), v(5), v(4), v(5), v(2);
+    auto m = rows_out_.segment<3>(layout_.groups[g].row);
+    const Eigen::Vector3d d = -(S * m - S.trace() * m) / 12;
+    m += d;
+  }
 }
 
 void Blender::orientation_frames(double s) {

@@ -18,9 +18,12 @@
 // call it every cycle.
 //
 // Orientation groups (DmpSet::orientations) are blended in the chart of
-// normalized_rollouts.hpp: the rows hold sum_i s_i(t) c_i(s), and the output's
-// quaternion columns Exp(sum_i s_i c_i(s)) r(s), r slerped between the nodes; the
-// weights, eq. 3 and the rate are the positions' (the rate's gap in radians).
+// normalized_rollouts.hpp: the rows hold m = sum_i s_i(t) c_i(s), and the output's
+// quaternion columns Exp(m + d) r(s), r slerped between the nodes, with
+//   d = -(1/12) (S - tr(S) I) m,  S = sum_i s_i c_i c_i^T,
+// the weighted Karcher mean's correction to third order (BCH: sum_i s_i
+// Log(Exp(c_i) Exp(-m)) = -(1/12) sum_i s_i c_i x (c_i x m) + O(c^5), as the weights sum
+// to 1); the weights, eq. 3 and the rate are the positions' (the rate's gap in radians).
 //
 // Transition rate. With --alpha-s the rate is fixed. Otherwise it is chosen at each
 // change from the gap g_d between the blend with the old and with the new weights
@@ -132,6 +135,8 @@ class Blender {
   void bound_offsets(double s, Eigen::Ref<Eigen::VectorXd> y);
   // frames_: each orientation group's reference r(s), slerped between the nodes.
   void orientation_frames(double s);
+  // rows_out_'s orientation rows m to m + d (the class comment), from the blended moments.
+  void karcher_correction(double s);
   // duration_ and time_knots_ at query_ (each sub-task's duration under its timing piece).
   void blend_timing();
   // Sets with sub-tasks: each sub-task's timing piece, chosen by leave-one-out.
@@ -142,7 +147,7 @@ class Blender {
   Metric metric_;  // a copy: the Blender may outlive the metric it was made with
   Eigen::Index dofs_, demos_, columns_;
   PoseLayout layout_;
-  Eigen::VectorXd rows_out_;
+  Eigen::VectorXd rows_out_, moments_out_;
   Eigen::Matrix4Xd frames_;
   std::size_t nodes_;
   BlendOptions options_;

@@ -22,6 +22,8 @@ void into_chart(const DmpSet& set, const std::vector<bool>& only, NormalizedRoll
   for (Eigen::Index i = 0; i < n; ++i)
     if (!only.empty() && !only[static_cast<std::size_t>(i)]) participates(i) = 0;
   Eigen::Matrix4Xd q(4, n);
+  out.moments.setZero(6 * static_cast<Eigen::Index>(layout.groups.size()), n * nodes);
+  out.moment_slopes.setZero(out.moments.rows(), n * nodes);
   for (std::size_t g = 0; g < layout.groups.size(); ++g) {
     const Eigen::Index row = layout.groups[g].row;
     out.group_rows.push_back(row);
@@ -49,6 +51,11 @@ void into_chart(const DmpSet& set, const std::vector<bool>& only, NormalizedRoll
         const Eigen::Vector3d slope = (chart(hi, after) - chart(-lo, before)) / (hi + lo);
         out.positions.block<3, 1>(row, j * n + i) = c;
         out.slopes.block<3, 1>(row, j * n + i) = slope;
+        auto m = out.moments.block<6, 1>(6 * static_cast<Eigen::Index>(g), j * n + i);
+        auto dm = out.moment_slopes.block<6, 1>(6 * static_cast<Eigen::Index>(g), j * n + i);
+        m << c(0) * c(0), c(1) * c(1), c(2) * c(2), c(0) * c(1), c(0) * c(2), c(1) * c(2);
+        dm << 2 * c(0) * slope(0), 2 * c(1) * slope(1), 2 * c(2) * slope(2), slope(0) * c(1) + c(0) * slope(1),
+            slope(0) * c(2) + c(0) * slope(2), slope(1) * c(2) + c(1) * slope(2);
       }
     }
     out.references.push_back(std::move(reference));

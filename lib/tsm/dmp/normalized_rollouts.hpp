@@ -34,6 +34,15 @@ struct NormalizedRollouts {
   // derivatives at an inner node).
   std::vector<Eigen::Index> group_rows;
   std::vector<Eigen::Matrix4Xd> references;
+  // Per group, the six entries (xx, yy, zz, xy, xz, yz) of c_i c_i^T, and their slopes
+  // (6 groups x (demos * nodes), the layout of `positions`): blended with the same
+  // weights they give the second moment S = sum_i w_i c_i c_i^T, and with it the
+  // Karcher mean to third order (Blender; docs/method.md, "Orientations").
+  Eigen::MatrixXd moments, moment_slopes;
+  auto node_moments(std::size_t j) const { return moments.middleCols(static_cast<Eigen::Index>(j) * demos, demos); }
+  auto node_moment_slopes(std::size_t j) const {
+    return moment_slopes.middleCols(static_cast<Eigen::Index>(j) * demos, demos);
+  }
 
   auto node_positions(std::size_t j) const { return positions.middleCols(static_cast<Eigen::Index>(j) * demos, demos); }
   auto node_slopes(std::size_t j) const { return slopes.middleCols(static_cast<Eigen::Index>(j) * demos, demos); }
