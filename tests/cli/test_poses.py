@@ -123,5 +123,29 @@ class TurningTool(unittest.TestCase):
         self.assertGreater(negated["tsm-components"][0], 5.0)
 
 
+VMCI = os.environ.get("TSM_VMCI_DIR", os.path.join(SOURCE, "..", "shared", "data", "vmci-pick-and-place"))
+
+
+class VmciHandFrame(ToolTest):
+    """The real hand's orientation (scripts/vmci-hand-frame): the frame of the three hand
+    markers fitted as an orientation DMP and rolled out against the recording."""
+
+    def test_the_hand_orientation_is_reproduced(self):
+        if not os.path.isdir(VMCI):
+            self.skipTest(f"the vMCI recordings are not at {VMCI} (set TSM_VMCI_DIR)")
+        out = subprocess.run([sys.executable, os.path.join(SOURCE, "scripts", "vmci-hand-frame"), "--bin", BIN,
+                              "--data", VMCI, "--out", self.dir], capture_output=True, text=True, check=True,
+                             timeout=600).stdout
+        rows = [l.split("\t") for l in out.splitlines()[1:]]
+        self.assertEqual(len(rows), 16)  # 15 recordings and "all"
+        total = rows[-1]
+        self.assertEqual(total[0], "all")
+        # 0.74 degrees and 0.57 mm when measured (100 basis functions over 8 to 17 s)
+        self.assertLess(float(total[2]), 1.0)
+        self.assertLess(float(total[3]), 1.0)
+        with open(os.path.join(self.dir, "hand", "dataset.json")) as f:
+            self.assertEqual(json.load(f)["orientations"][0]["name"], "hand")
+
+
 if __name__ == "__main__":
     unittest.main()

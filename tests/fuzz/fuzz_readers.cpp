@@ -56,7 +56,7 @@ void exercise(int target, const std::string& text) {
       break;
     case 4:
       // The manifest names trajectories: one valid CSV is there beside it.
-      as_file("t,x\n0,1\n1,2\n2,3\n", ".csv");
+      as_file("t,x,qw,qx,qy,qz\n0,1,1,0,0,0\n1,2,0.8,0.6,0,0\n2,3,-0.6,-0.8,0,0.0001\n", ".csv");
       tsm::load_dataset(as_file(text, ".yaml"));
       break;
     case 5:
