@@ -106,11 +106,31 @@ void bind_data(py::module_& m) {
       .def_readwrite("id", &tsm::Demonstration::id)
       .def_readwrite("query", &tsm::Demonstration::query)
       .def_readwrite("trajectory", &tsm::Demonstration::trajectory);
+  py::class_<tsm::OrientationGroup>(m, "OrientationGroup",
+                                    "four columns that hold one unit quaternion, w first (a manifest's orientations)")
+      .def(py::init<>())
+      .def(py::init([](const std::string& name, const std::array<std::string, 4>& columns) {
+             return tsm::OrientationGroup{name, columns};
+           }),
+           "name"_a, "columns"_a)
+      .def_readwrite("name", &tsm::OrientationGroup::name)
+      .def_readwrite("columns", &tsm::OrientationGroup::columns);
   py::class_<tsm::Dataset>(m, "Dataset", "demonstrations with their queries (a dataset manifest)")
       .def(py::init<>())
       .def_readwrite("query_names", &tsm::Dataset::query_names)
       .def_readwrite("dof_names", &tsm::Dataset::dof_names)
-      .def_readwrite("demos", &tsm::Dataset::demos);
+      .def_readwrite("demos", &tsm::Dataset::demos)
+      .def_readwrite("orientations", &tsm::Dataset::orientations)
+      .def_readonly("notes", &tsm::Dataset::notes);
+  // Rotation vectors (angle times axis, scipy's as_rotvec) and unit quaternions (w first).
+  m.def("quaternion_exp", [](const Eigen::Vector3d& r) { return tsm::quaternion::Quat(tsm::quaternion::exp_map(r)); },
+        "rotation_vector"_a, "Exp: the unit quaternion (w, x, y, z) of a rotation vector");
+  m.def("quaternion_log", [](const Eigen::Vector4d& q) { return Eigen::Vector3d(tsm::quaternion::log_map(q)); },
+        "quaternion"_a, "Log: the rotation vector of a unit quaternion (w, x, y, z), angle in [0, 2 pi]");
+  m.def("geodesic_angle", [](const Eigen::Vector4d& a, const Eigen::Vector4d& b) {
+          return tsm::quaternion::geodesic_angle(a, b);
+        },
+        "a"_a, "b"_a, "the rotation angle between two unit quaternions in [0, pi], whatever their signs");
   m.def("load_dataset", &tsm::load_dataset, "path"_a, "a dataset manifest and every trajectory it names");
 }
 
@@ -124,11 +144,15 @@ void bind_dmps(py::module_& m) {
       .def_readonly("start", &tsm::Dmp::start)
       .def_readonly("goal", &tsm::Dmp::goal)
       .def_readonly("weights", &tsm::Dmp::weights)
-      .def_readonly("rmse", &tsm::Dmp::rmse);
+      .def_readonly("rmse", &tsm::Dmp::rmse)
+      .def_readonly("orientation_goals", &tsm::Dmp::orientation_goals);
   py::class_<tsm::DmpSet>(m, "DmpSet", "one DMP per demonstration (dmp-fit's output)")
       .def_readonly("dof_names", &tsm::DmpSet::dof_names)
       .def_readonly("query_names", &tsm::DmpSet::query_names)
       .def_readonly("dmps", &tsm::DmpSet::dmps)
+      .def_readonly("orientations", &tsm::DmpSet::orientations)
+      .def("output_names", &tsm::DmpSet::output_names,
+           "the columns a rollout or a blend writes (each orientation group's rows as its quaternion)")
       .def("find", &tsm::DmpSet::find, "id"_a, py::return_value_policy::copy);
   m.def(
       "fit", [](const tsm::Dataset& d, double regularization) { return tsm::fit_dmp_set(tsm::Formulation{}, regularization, d); },
@@ -146,12 +170,7 @@ void bind_dmps(py::module_& m) {
         o.duration = duration;
         o.start = start;
         o.goal = goal;
-        const tsm::Dmp& dmp = set.find(id);
-        tsm::Trajectory out;
-        out.dof_names = set.dof_names;
-        out.t = tsm::rollout_times(dmp, o);
-        out.y = tsm::rollout_positions(set.formulation, dmp, o, out.t);
-        return out;
+        return tsm::rollout(set, set.find(id), o);
       },
       "dmps"_a, "id"_a, py::kw_only(), "dt"_a = py::none(), "duration"_a = py::none(), "start"_a = py::none(),
       "goal"_a = py::none(), "dmp-rollout: one DMP integrated, optionally with a new step, duration, start or goal");

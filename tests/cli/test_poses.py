@@ -77,6 +77,36 @@ class DemoImportQuaternion(ToolTest):
         self.assertAlmostEqual(abs(rows[-1][cols[1]]), 1.0, places=3)  # (0, 1, 0, 0): a half turn about x
         self.assertAlmostEqual(rows[-1][header.index("x")], 1.0, places=3)
 
+    def test_plot_draws_an_orientation_as_rotation_vector_panels(self):
+        plain = self.import_set(False)
+        ok("dmp-fit", os.path.join(plain, "dataset.json"), "-o", self.path("d.json"), "-q")
+        ok("metric-init", self.path("d.json"), "-o", self.path("m.json"), "-q")
+        ok("blend", self.path("d.json"), "--metric", self.path("m.json"), "--query", "1.5", "-o", self.path("b.csv"),
+           "-q")
+        proc = subprocess.run(["/usr/bin/python3", os.path.join(SOURCE, "scripts", "plot"), "demos",
+                               os.path.join(plain, "dataset.json"), "--blend", self.path("b.csv"), "-o",
+                               self.path("p.svg")], capture_output=True, text=True, timeout=120)
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        with open(self.path("p.svg")) as f:
+            svg = f.read()
+        for axis in "xyz":
+            self.assertIn(f"tool r{axis} [deg]", svg)
+        self.assertNotIn(">qw<", svg)
+        # The module's own conversion: a turn by 90 degrees about z is (0, 0, 90).
+        import importlib.machinery
+        import importlib.util
+        import numpy as np
+        loader = importlib.machinery.SourceFileLoader("tsm_plot", os.path.join(SOURCE, "scripts", "plot"))
+        spec = importlib.util.spec_from_loader("tsm_plot", loader)
+        module = importlib.util.module_from_spec(spec)
+        loader.exec_module(module)
+        c = math.cos(math.pi / 4)
+        names, data = module.as_rotation_vectors(
+            ["t", "qw", "qx", "qy", "qz"], np.array([[0, c, 0, 0, c], [1, -c, 0, 0, -c]]),
+            [{"name": "g", "dofs": ["qw", "qx", "qy", "qz"]}], {"g": np.array([1.0, 0, 0, 0])})
+        self.assertEqual(names, ["t", "g rx [deg]", "g ry [deg]", "g rz [deg]"])
+        self.assertTrue(np.allclose(data[:, 1:], [[0, 0, 90], [0, 0, 90]]))
+
     def test_a_quaternion_off_unit_is_refused_at_its_line_with_its_columns(self):
         text = turning(0).splitlines()
         text[4] = "0.03,0,1.5,0,0,0"

@@ -52,6 +52,40 @@ class Module(unittest.TestCase):
         self.assertEqual(loaded.query_names, ["h", "v"])
         np.testing.assert_array_equal(loaded.dmps[3].weights, self.dmps.dmps[3].weights)
 
+    def test_orientations(self):
+        # Exp, Log and the geodesic angle against their closed forms (a turn about z).
+        q = tsm.quaternion_exp(np.array([0, 0, 2.0]))
+        np.testing.assert_allclose(q, [math.cos(1), 0, 0, math.sin(1)], atol=1e-15)
+        np.testing.assert_allclose(tsm.quaternion_log(q), [0, 0, 2.0], atol=1e-14)
+        self.assertAlmostEqual(tsm.geodesic_angle(q, -tsm.quaternion_exp(np.array([0, 0, 0.5]))), 1.5, places=14)
+        # A dataset with a group: the same rollout bytes as dmp-rollout, unit quaternions.
+        folder = self.path("turns")
+        os.makedirs(folder, exist_ok=True)
+        entries = []
+        for i in range(3):
+            t = np.linspace(0, 1, 101)
+            a = (1 + 0.5 * i) * t
+            rows = np.column_stack([t, t * i, np.cos(a / 2), 0 * t, np.sin(a / 2), 0 * t])
+            np.savetxt(os.path.join(folder, f"d{i}.csv"), rows, delimiter=",", header="t,x,qw,qx,qy,qz", comments="")
+            entries.append({"id": f"d{i}", "query": [i], "trajectory": f"d{i}.csv"})
+        with open(os.path.join(folder, "dataset.json"), "w") as f:
+            json.dump({"format": "tsm-dataset", "version": 1, "query_names": ["s"], "demos": entries,
+                       "orientations": [{"name": "tool", "dofs": ["qw", "qx", "qy", "qz"]}]}, f)
+        data = tsm.load_dataset(os.path.join(folder, "dataset.json"))
+        self.assertEqual(data.orientations[0].columns, ["qw", "qx", "qy", "qz"])
+        dmps = tsm.fit(data)
+        self.assertEqual(dmps.dof_names, ["x", "tool.rx", "tool.ry", "tool.rz"])
+        self.assertEqual(dmps.output_names(), ["x", "qw", "qx", "qy", "qz"])
+        out = tsm.rollout(dmps, "d2", dt=0.05)
+        self.assertEqual(out.dof_names, ["x", "qw", "qx", "qy", "qz"])
+        np.testing.assert_allclose(np.linalg.norm(out.y[:, 1:], axis=1), 1, atol=1e-14)
+        tsm.save_dmps(dmps, self.path("turns.dmps.json"))
+        code, _, err = run("dmp-rollout", self.path("turns.dmps.json"), "--demo", "d2", "--dt", "0.05", "-o",
+                           self.path("turns-tool.csv"))
+        self.assertEqual(code, 0, err)
+        tsm.write_trajectory(out, self.path("turns-py.csv"))
+        self.same_bytes(self.path("turns-py.csv"), self.path("turns-tool.csv"))
+
     def test_dataset_and_task(self):
         data = tsm.load_dataset(self.manifest)
         generated = tsm.load_task(TASK).demonstrations()
