@@ -206,3 +206,25 @@ TEST_CASE("the blend is the weighted Karcher mean of the demonstrations' orienta
   CHECK(largest < 3e-4);    // radians, there: the fifth-order remainder
   CHECK(first_order > 10 * largest);
 }
+
+TEST_CASE("an orientation group on registered sub-tasks rolls out in the demonstration's own time, unit",
+          "[dmp][orientation][time_warp]") {
+  const tsm::Dataset data = with_group({turning("a", 0, Eigen::Vector3d(0.4, 1.0, 0)),
+                                        turning("b", 1, Eigen::Vector3d(0, 1.0, 0.4))});
+  const std::vector<Eigen::VectorXd> boundaries = {Eigen::VectorXd::Constant(1, 0.4), Eigen::VectorXd::Constant(1, 0.6)};
+  const tsm::DmpSet set = tsm::fit_registered_dmp_set(tsm::Formulation{}, 1e-9, data, boundaries, {0, 1});
+  REQUIRE(set.orientations.size() == 1);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const tsm::Trajectory out = tsm::rollout(set, set.dmps[i]);
+    REQUIRE(out.dof_names == data.dof_names);
+    CHECK((out.t - data.demos[i].trajectory.t).cwiseAbs().maxCoeff() < 1e-12);
+    double largest = 0;
+    for (Eigen::Index k = 0; k < out.samples(); ++k) {
+      CHECK(std::fabs(column_quat(out, k).norm() - 1) < 1e-14);
+      largest = std::max(largest, geodesic_angle(column_quat(out, k), column_quat(data.demos[i].trajectory, k)));
+    }
+    // radians: 0.0025 and 0.0029 when written, against 0.0015 unregistered (the warp puts
+    // a kink into the rotation vector at the boundary, which the basis functions round)
+    CHECK(largest < 5e-3);
+  }
+}
