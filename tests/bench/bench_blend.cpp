@@ -58,11 +58,9 @@ tsm::Metric two_pieces(tsm::Kernel kernel = tsm::Kernel::gaussian) {
   return m;
 }
 
-void blender_step(benchmark::State& state, tsm::Kernel kernel) {
-  const tsm::DmpSet set = random_set(static_cast<int>(state.range(0)), 7);
-  const tsm::Metric metric = two_pieces(kernel);
+void step_loop(benchmark::State& state, const tsm::DmpSet& set, const tsm::Metric& metric) {
   tsm::Blender blender(set, metric, Eigen::Vector3d(0.1, 0.2, 0.3), {});
-  Eigen::VectorXd y(7);
+  Eigen::VectorXd y(blender.dofs());
   Eigen::Vector3d q(0.1, 0.2, 0.3);
   double t = 0;
   std::int64_t steps = 0;
@@ -79,6 +77,9 @@ void blender_step(benchmark::State& state, tsm::Kernel kernel) {
   }
   state.counters["allocs/step"] = static_cast<double>(tsm::test::allocation_count() - before) /
                                   static_cast<double>(std::max<std::int64_t>(steps, 1));
+}
+void blender_step(benchmark::State& state, tsm::Kernel kernel) {
+  step_loop(state, random_set(static_cast<int>(state.range(0)), 7), two_pieces(kernel));
 }
 void BM_BlenderStep_7dof(benchmark::State& state) { blender_step(state, tsm::Kernel::gaussian); }
 BENCHMARK(BM_BlenderStep_7dof)->Arg(15)->Arg(1000)->Unit(benchmark::kMicrosecond);
@@ -100,25 +101,7 @@ void BM_BlenderStep_Pose(benchmark::State& state) {
     dmp.weights.bottomRows(3) *= 0.1;
     dmp.orientation_goals = tsm::quaternion::exp_map(Eigen::Vector3d(n(rng), n(rng), n(rng)));
   }
-  const tsm::Metric metric = two_pieces(tsm::Kernel::gaussian);
-  tsm::Blender blender(set, metric, Eigen::Vector3d(0.1, 0.2, 0.3), {});
-  Eigen::VectorXd y(7);
-  Eigen::Vector3d q(0.1, 0.2, 0.3);
-  double t = 0;
-  std::int64_t steps = 0;
-  const std::size_t before = tsm::test::allocation_count();
-  for (auto _ : state) {
-    t += 1e-3;
-    if (t > 2.5) {
-      t = 0;
-      blender.reset(q);
-    }
-    blender.step(t, q, y);
-    benchmark::DoNotOptimize(y.data());
-    ++steps;
-  }
-  state.counters["allocs/step"] = static_cast<double>(tsm::test::allocation_count() - before) /
-                                  static_cast<double>(std::max<std::int64_t>(steps, 1));
+  step_loop(state, set, two_pieces(tsm::Kernel::gaussian));
 }
 BENCHMARK(BM_BlenderStep_Pose)->Arg(15)->Arg(1000)->Unit(benchmark::kMicrosecond);
 

@@ -47,6 +47,20 @@ tsm::Dataset with_group(std::vector<tsm::Demonstration> demos) {
 }
 
 Quat column_quat(const tsm::Trajectory& t, Eigen::Index k) { return t.y.block<1, 4>(k, 1).transpose(); }
+
+// One piece over [0, 1] s on the query q, M = 1, bandwidth alpha.
+tsm::Metric one_piece(double alpha, tsm::Kernel kernel = tsm::Kernel::gaussian) {
+  tsm::Metric metric;
+  metric.query_names = {"q"};
+  metric.duration = 1;
+  tsm::MetricPiece piece;
+  piece.t_begin = 0;
+  piece.t_end = 1;
+  tsm::normalize_piece(Eigen::MatrixXd::Identity(1, 1), alpha, piece);
+  piece.kernel = kernel;
+  metric.pieces = {piece};
+  return metric;
+}
 }  // namespace
 
 TEST_CASE("a constant-velocity rotation is reproduced, unit, as the position DMP of its rotation vector",
@@ -109,15 +123,7 @@ TEST_CASE("a blend of orientations is unit and does not depend on any demonstrat
   }
   const tsm::DmpSet set = tsm::fit_dmp_set(tsm::Formulation{}, 1e-9, with_group(demos));
   const tsm::DmpSet negated = tsm::fit_dmp_set(tsm::Formulation{}, 1e-9, with_group(flipped));
-  tsm::Metric metric;
-  metric.query_names = {"q"};
-  metric.duration = 1;
-  tsm::MetricPiece piece;
-  piece.t_begin = 0;
-  piece.t_end = 1;
-  tsm::normalize_piece(Eigen::MatrixXd::Identity(1, 1), 2.0, piece);
-  piece.kernel = tsm::Kernel::local_linear;
-  metric.pieces = {piece};
+  const tsm::Metric metric = one_piece(2.0, tsm::Kernel::local_linear);
   for (double q : {0.0, 1.7, 2.5, 3.9}) {
     const tsm::BlendResult a = tsm::blend(set, metric, Eigen::VectorXd::Constant(1, q), 0.01);
     const tsm::BlendResult b = tsm::blend(negated, metric, Eigen::VectorXd::Constant(1, q), 0.01);
@@ -131,9 +137,7 @@ TEST_CASE("a blend of orientations is unit and does not depend on any demonstrat
     CHECK(sign < 1e-12);
   }
   // At a demonstration's own query with a narrow Gaussian, the blend is its rollout.
-  tsm::Metric narrow = metric;
-  tsm::normalize_piece(Eigen::MatrixXd::Identity(1, 1), 200.0, narrow.pieces[0]);
-  narrow.pieces[0].kernel = tsm::Kernel::gaussian;
+  const tsm::Metric narrow = one_piece(200.0);
   const tsm::BlendResult at2 = tsm::blend(set, narrow, Eigen::VectorXd::Constant(1, 2.0), 0.01);
   const tsm::Trajectory own = tsm::rollout(set, set.dmps[2]);
   double largest = 0;
@@ -149,14 +153,7 @@ TEST_CASE("a query cannot be bound to an orientation group's rows, and ijspeert2
   ijspeert.kind = tsm::FormulationKind::ijspeert2013;
   CHECK_THROWS_AS(tsm::fit_dmp_set(ijspeert, 1e-9, data), tsm::UsageError);
   const tsm::DmpSet set = tsm::fit_dmp_set(tsm::Formulation{}, 1e-9, data);
-  tsm::Metric metric;
-  metric.query_names = {"q"};
-  metric.duration = 1;
-  tsm::MetricPiece piece;
-  piece.t_begin = 0;
-  piece.t_end = 1;
-  tsm::normalize_piece(Eigen::MatrixXd::Identity(1, 1), 1.0, piece);
-  metric.pieces = {piece};
+  tsm::Metric metric = one_piece(1.0);
   metric.bindings.push_back({"q", "tool.rx", tsm::QueryBinding::To::goal});
   CHECK_THROWS_WITH(tsm::blend(set, metric, Eigen::VectorXd::Constant(1, 0.5), 0.01),
                     Catch::Contains("cannot be bound to an orientation"));
@@ -170,14 +167,7 @@ TEST_CASE("the blend is the weighted Karcher mean of the demonstrations' orienta
                                            turning("b", 1, Eigen::Vector3d(0, 1.2, 0)),
                                            turning("c", 2, Eigen::Vector3d(0, 0, 1.2))};
   const tsm::DmpSet set = tsm::fit_dmp_set(tsm::Formulation{}, 1e-9, with_group(demos));
-  tsm::Metric metric;
-  metric.query_names = {"q"};
-  metric.duration = 1;
-  tsm::MetricPiece piece;
-  piece.t_begin = 0;
-  piece.t_end = 1;
-  tsm::normalize_piece(Eigen::MatrixXd::Identity(1, 1), 0.3, piece);
-  metric.pieces = {piece};
+  const tsm::Metric metric = one_piece(0.3);
   const tsm::BlendResult out = tsm::blend(set, metric, Eigen::VectorXd::Constant(1, 0.8), 0.01);
   std::vector<tsm::Trajectory> own;
   for (const tsm::Dmp& d : set.dmps) own.push_back(tsm::rollout(set, d));

@@ -291,7 +291,7 @@ void Blender::reset(const Eigen::Ref<const Eigen::VectorXd>& query) {
   event_ = TransitionEvent{};
 }
 
-void Blender::blend_at(double s, const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::Ref<Eigen::VectorXd> out) const {
+Blender::Hermite Blender::hermite(double s) const {
   // Cubic Hermite interpolation in s between the nodes j and j + 1 (exact at nodes).
   const auto last = static_cast<Eigen::Index>(nodes_ - 1);
   const double x = std::clamp(s, 0.0, 1.0) * static_cast<double>(last);
@@ -299,14 +299,17 @@ void Blender::blend_at(double s, const Eigen::Ref<const Eigen::VectorXd>& w, Eig
   const double u = x - static_cast<double>(j);
   const double h = 1.0 / static_cast<double>(last);
   const double u2 = u * u, u3 = u2 * u;
-  const double h00 = 2 * u3 - 3 * u2 + 1, h10 = (u3 - 2 * u2 + u) * h;
-  const double h01 = -2 * u3 + 3 * u2, h11 = (u3 - u2) * h;
-  const auto a = static_cast<std::size_t>(j), b = a + 1;
-  out.noalias() = h00 * (rollouts_->node_positions(a) * w);
-  if (u == 0.0) return;
-  out.noalias() += h01 * (rollouts_->node_positions(b) * w);
-  out.noalias() += h10 * (rollouts_->node_slopes(a) * w);
-  out.noalias() += h11 * (rollouts_->node_slopes(b) * w);
+  return {static_cast<std::size_t>(j), u,         2 * u3 - 3 * u2 + 1, -2 * u3 + 3 * u2,
+          (u3 - 2 * u2 + u) * h,       (u3 - u2) * h};
+}
+
+void Blender::blend_at(double s, const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::Ref<Eigen::VectorXd> out) const {
+  const Hermite c = hermite(s);
+  out.noalias() = c.h00 * (rollouts_->node_positions(c.node) * w);
+  if (c.u == 0.0) return;
+  out.noalias() += c.h01 * (rollouts_->node_positions(c.node + 1) * w);
+  out.noalias() += c.h10 * (rollouts_->node_slopes(c.node) * w);
+  out.noalias() += c.h11 * (rollouts_->node_slopes(c.node + 1) * w);
 }
 
 double Blender::adaptive_rate(double t) {
@@ -393,18 +396,12 @@ void Blender::step(double t, const Eigen::Ref<const Eigen::VectorXd>& query, Eig
 
 void Blender::karcher_correction(double s) {
   // The second moments' cubic Hermite blend, as blend_at's.
-  const auto last = static_cast<Eigen::Index>(nodes_ - 1);
-  const double x = std::clamp(s, 0.0, 1.0) * static_cast<double>(last);
-  const Eigen::Index j = std::min(static_cast<Eigen::Index>(x), last - 1);
-  const double u = x - static_cast<double>(j);
-  const double h = 1.0 / static_cast<double>(last);
-  const double u2 = u * u, u3 = u2 * u;
-  const auto a = static_cast<std::size_t>(j), b = a + 1;
-  moments_out_.noalias() = (2 * u3 - 3 * u2 + 1) * (rollouts_->node_moments(a) * weights_);
-  if (u != 0.0) {
-    moments_out_.noalias() += (-2 * u3 + 3 * u2) * (rollouts_->node_moments(b) * weights_);
-    moments_out_.noalias() += ((u3 - 2 * u2 + u) * h) * (rollouts_->node_moment_slopes(a) * weights_);
-    moments_out_.noalias() += ((u3 - u2) * h) * (rollouts_->node_moment_slopes(b) * weights_);
+  const Hermite c = hermite(s);
+  moments_out_.noalias() = c.h00 * (rollouts_->node_moments(c.node) * weights_);
+  if (c.u != 0.0) {
+    moments_out_.noalias() += c.h01 * (rollouts_->node_moments(c.node + 1) * weights_);
+    moments_out_.noalias() += c.h10 * (rollouts_->node_moment_slopes(c.node) * weights_);
+    moments_out_.noalias() += c.h11 * (rollouts_->node_moment_slopes(c.node + 1) * weights_);
   }
   for (std::size_t g = 0; g < layout_.groups.size(); ++g) {
     const auto v = moments_out_.segment<6>(6 * static_cast<Eigen::Index>(g));
@@ -417,14 +414,12 @@ void Blender::karcher_correction(double s) {
 }
 
 void Blender::orientation_frames(double s) {
-  const auto last = static_cast<Eigen::Index>(nodes_ - 1);
-  const double x = std::clamp(s, 0.0, 1.0) * static_cast<double>(last);
-  const Eigen::Index j = std::min(static_cast<Eigen::Index>(x), last - 1);
-  const double u = x - static_cast<double>(j);
+  const Hermite c = hermite(s);
+  const auto j = static_cast<Eigen::Index>(c.node);
   for (std::size_t g = 0; g < rollouts_->references.size(); ++g) {
     const Eigen::Matrix4Xd& r = rollouts_->references[g];
     frames_.col(static_cast<Eigen::Index>(g)) =
-        u == 0.0 ? quaternion::Quat(r.col(j)) : quaternion::slerp(r.col(j), r.col(j + 1), u);
+        c.u == 0.0 ? quaternion::Quat(r.col(j)) : quaternion::slerp(r.col(j), r.col(j + 1), c.u);
   }
 }
 

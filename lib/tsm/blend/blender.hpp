@@ -133,6 +133,13 @@ class Blender {
   // h the transformation system's response to a unit start offset (exact for the
   // linear-phase formulation, whose rollout is linear in start, goal and forcing).
   void bound_offsets(double s, Eigen::Ref<Eigen::VectorXd> y);
+  // Where normalized time s falls among the nodes (node, node + 1, fraction u) and the
+  // cubic Hermite coefficients there (values h00, h01; slopes h10, h11, times the node spacing).
+  struct Hermite {
+    std::size_t node;
+    double u, h00, h01, h10, h11;
+  };
+  Hermite hermite(double s) const;
   // frames_: each orientation group's reference r(s), slerped between the nodes.
   void orientation_frames(double s);
   // rows_out_'s orientation rows m to m + d (the class comment), from the blended moments.
