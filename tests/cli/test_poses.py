@@ -12,7 +12,7 @@ import sys
 import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
-from common import BIN, SOURCE, ToolTest, ok, run, table  # noqa: E402
+from common import BIN, SANITIZED, SOURCE, ToolTest, ok, run, table  # noqa: E402
 
 
 def turning(shift, negate_from=None):
@@ -132,6 +132,8 @@ class TurningTool(unittest.TestCase):
         lines = [l.split("\t") for l in out.splitlines() if "\t" in l][1:]
         return {l[0]: (float(l[1]), float(l[2]), float(l[3])) for l in lines}
 
+    @unittest.skipIf(SANITIZED, "the turning-tool benchmark end to end: not under the sanitizers (the unit tests "
+                                "run its library code there)")
     def test_the_targets_and_the_peers(self):
         plain = self.benchmark()
         negated = self.benchmark("--negate", "4")
@@ -160,6 +162,8 @@ class VmciHandFrame(ToolTest):
     """The real hand's orientation (scripts/vmci-hand-frame): the frame of the three hand
     markers fitted as an orientation DMP and rolled out against the recording."""
 
+    @unittest.skipIf(SANITIZED, "the vMCI hand frame end to end: not under the sanitizers (the unit tests run its "
+                                "library code there)")
     def test_the_hand_orientation_is_reproduced(self):
         if not os.path.isdir(VMCI):
             self.skipTest(f"the vMCI recordings are not at {VMCI} (set TSM_VMCI_DIR)")
