@@ -17,10 +17,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// The recordings named on the command line: files as given, folders expanded to their
-// .csv, .tsv and .txt files in name order.
 // The recordings among `inputs` (files, or folders of .csv, .tsv and .txt files), less
-// the queries file `queries` where a folder holds it.
+// the queries file `queries` where a folder holds it, in name order within a folder.
 std::vector<std::string> recording_paths(const std::vector<std::string>& inputs, const std::string& queries) {
   std::vector<std::string> out;
   std::error_code ec;
@@ -40,6 +38,18 @@ std::vector<std::string> recording_paths(const std::vector<std::string>& inputs,
       out.push_back(in);
     }
   }
+  return out;
+}
+
+// "a,b,c" as {a, b, c}; an empty name is a usage error of `option`.
+std::vector<std::string> comma_list(const std::string& text, const std::string& option) {
+  std::vector<std::string> out(1);
+  for (const char c : text) {
+    if (c == ',') out.emplace_back();
+    else out.back() += c;
+  }
+  for (const std::string& name : out)
+    if (name.empty()) throw tsm::UsageError(option + ": an empty column name in \"" + tsm::excerpt(text) + "\"");
   return out;
 }
 
@@ -101,17 +111,19 @@ int main(int argc, char** argv) {
 
   return tsm::tool::run(app, argc, argv, [&] {
     if (!time_unit.empty()) options.seconds_per_unit = tsm::seconds_per_time_unit(time_unit);
-    if (!columns_text.empty()) {
-      std::string item;
-      for (std::size_t k = 0; k <= columns_text.size(); ++k) {
-        if (k == columns_text.size() || columns_text[k] == ',') {
-          if (item.empty()) throw tsm::UsageError("--columns: an empty column name in \"" + tsm::excerpt(columns_text) + "\"");
-          options.columns.push_back(item);
-          item.clear();
-        } else {
-          item += columns_text[k];
-        }
-      }
+    if (!columns_text.empty()) options.columns = comma_list(columns_text, "--columns");
+    std::vector<tsm::OrientationGroup> groups;
+    for (const std::string& spec : quaternions) {
+      const std::size_t eq = spec.find('=');
+      const std::vector<std::string> names =
+          eq == std::string::npos ? std::vector<std::string>{} : comma_list(spec.substr(eq + 1), "--quaternion");
+      if (eq == 0 || names.size() != 4)
+        throw tsm::UsageError("--quaternion \"" + tsm::excerpt(spec) + "\": expected NAME=W,X,Y,Z (four column names)");
+      tsm::OrientationGroup group;
+      group.name = spec.substr(0, eq);
+      std::copy(names.begin(), names.end(), group.columns.begin());
+      options.unscaled.insert(options.unscaled.end(), names.begin(), names.end());
+      groups.push_back(group);
     }
     if (!(options.scale != 0)) throw tsm::UsageError("--scale: 0 would erase every degree of freedom");
     if (start && end && !(*end > *start)) throw tsm::UsageError("--end must be after --start");
@@ -181,42 +193,9 @@ int main(int argc, char** argv) {
       }
       dataset.demos.push_back(std::move(demo));
     }
-    // Orientation groups: their columns unscaled, unit and sign-continuous.
-    for (const std::string& spec : quaternions) {
-      const std::size_t eq = spec.find('=');
-      tsm::OrientationGroup group;
-      std::vector<std::string> names;
-      if (eq != std::string::npos) {
-        group.name = spec.substr(0, eq);
-        std::string item;
-        for (std::size_t k = eq + 1; k <= spec.size(); ++k) {
-          if (k == spec.size() || spec[k] == ',') names.push_back(item), item.clear();
-          else item += spec[k];
-        }
-      }
-      if (group.name.empty() || names.size() != 4)
-        throw tsm::UsageError("--quaternion \"" + tsm::excerpt(spec) + "\": expected NAME=W,X,Y,Z (four column names)");
-      std::array<Eigen::Index, 4> columns{};
-      for (std::size_t k = 0; k < 4; ++k) {
-        const auto it = std::find(dataset.dof_names.begin(), dataset.dof_names.end(), names[k]);
-        if (it == dataset.dof_names.end())
-          throw tsm::UsageError("--quaternion " + group.name + ": the recordings have no column \"" +
-                                tsm::excerpt(names[k]) + "\" among their degrees of freedom");
-        group.columns[k] = names[k];
-        columns[k] = it - dataset.dof_names.begin();
-      }
-      for (tsm::Demonstration& demo : dataset.demos) {
-        for (Eigen::Index c : columns) demo.trajectory.y.col(c) /= options.scale;
-        tsm::QuaternionRepair repair;
-        const Eigen::Index bad = tsm::repair_quaternions(demo.trajectory, columns, repair);
-        if (bad >= 0)
-          throw tsm::InputError(demo.trajectory_path, 0,
-                                "columns " + names[0] + ", " + names[1] + ", " + names[2] + ", " + names[3] +
-                                    " at t = " + tsm::tool::num(demo.trajectory.t(bad)) +
-                                    " s: not a unit quaternion (|q| off 1 by more than 0.01)");
-      }
-      dataset.orientations.push_back(group);
-    }
+    // Orientation groups: their columns unscaled (above), unit and sign-continuous.
+    dataset.orientations = groups;
+    tsm::repair_orientations(dataset);
     std::vector<std::string> unused;  // rows for recordings not imported this time: said, not refused
     for (std::size_t k = 0; k < queries.ids.size(); ++k)
       if (!used_rows.count(queries.ids[k])) unused.push_back(queries.ids[k] + " (line " + std::to_string(queries.lines[k]) + ")");
@@ -237,6 +216,7 @@ int main(int argc, char** argv) {
     for (const std::string& warning : tsm::timing_warnings(dataset))
       tsm::tool::note("demo-import: warning: " + warning);
     if (quiet) return;
+    for (const std::string& n : dataset.notes) tsm::tool::note("demo-import: " + n);
     if (!unused.empty()) {
       std::string line = "demo-import: " + std::to_string(unused.size()) + " row" + (unused.size() == 1 ? "" : "s") + " of " +
                          queries_path + " name no recording given, left out:";

@@ -123,6 +123,14 @@ class DemoImportQuaternion(ToolTest):
         code, _, err = run("demo-import", self.path("d/a.csv"), "--quaternion", "tool=qw,qx,qy", "-o", self.path("o"))
         self.assertEqual(code, 2)
         self.assertIn("expected NAME=W,X,Y,Z", err)
+        # demo-import applies the manifest reader's check: the same line and columns
+        code, _, err = run("demo-import", self.path("d/a.csv"), "--quaternion", "tool=qw,qx,qy,qz", "-o", self.path("o"))
+        self.assertEqual(code, 1)
+        self.assertIn("a.csv:5: columns qw, qx, qy, qz (orientation group \"tool\"): |q| = 1.5", err)
+        self.assertFalse(os.path.exists(self.path("o/dataset.json")))
+        code, _, err = run("demo-import", self.path("d/a.csv"), "--quaternion", "tool=qw,qx,qy,qv", "-o", self.path("o"))
+        self.assertEqual(code, 2)
+        self.assertIn("orientation group \"tool\": no column \"qv\" among the degrees of freedom", err)
 
 
 class TurningTool(unittest.TestCase):

@@ -27,7 +27,6 @@ std::string rounded(double value) {  // four significant digits, for messages
 }
 void read_orientations(const Node& list, Dataset& out) {
   std::set<std::string> names, used;
-  std::vector<std::array<Eigen::Index, 4>> columns;
   for (const Node& entry : list.items()) {
     require_known_fields(entry, {"name", "dofs"}, "an orientation group");
     OrientationGroup group;
@@ -41,28 +40,44 @@ void read_orientations(const Node& list, Dataset& out) {
     const std::vector<std::string> d = dofs.strings();
     if (d.size() != 4)
       dofs.fail("has " + std::to_string(d.size()) + " names, expected 4: the quaternion's w, x, y, z columns");
-    std::array<Eigen::Index, 4> c{};
     for (std::size_t k = 0; k < 4; ++k) {
-      const auto it = std::find(out.dof_names.begin(), out.dof_names.end(), d[k]);
-      if (it == out.dof_names.end())
+      if (std::find(out.dof_names.begin(), out.dof_names.end(), d[k]) == out.dof_names.end())
         dofs.fail("names the column \"" + excerpt(d[k]) + "\", which the trajectories do not have: they have " +
                   join(out.dof_names));
       if (!used.insert(d[k]).second) dofs.fail("the column \"" + excerpt(d[k]) + "\" is in two orientation groups");
       group.columns[k] = d[k];
-      c[k] = it - out.dof_names.begin();
     }
     out.orientations.push_back(group);
-    columns.push_back(c);
   }
-  for (std::size_t g = 0; g < out.orientations.size(); ++g) {
-    const OrientationGroup& group = out.orientations[g];
+  repair_orientations(out);
+}
+}  // namespace
+
+void repair_orientations(Dataset& dataset) {
+  std::set<std::string> names, used;
+  for (const OrientationGroup& group : dataset.orientations) {
+    if (group.name.empty() || !names.insert(group.name).second ||
+        std::find(dataset.dof_names.begin(), dataset.dof_names.end(), group.name) != dataset.dof_names.end())
+      throw UsageError("orientation group \"" + excerpt(group.name) +
+                       "\": expected a non-empty name that is neither another group's nor a column's");
+    std::array<Eigen::Index, 4> columns{};
+    for (std::size_t k = 0; k < 4; ++k) {
+      if (!used.insert(group.columns[k]).second)
+        throw UsageError("orientation group \"" + excerpt(group.name) + "\": the column \"" +
+                         excerpt(group.columns[k]) + "\" is in two orientation groups");
+      const auto it = std::find(dataset.dof_names.begin(), dataset.dof_names.end(), group.columns[k]);
+      if (it == dataset.dof_names.end())
+        throw UsageError("orientation group \"" + excerpt(group.name) + "\": no column \"" + excerpt(group.columns[k]) +
+                         "\" among the degrees of freedom " + join(dataset.dof_names));
+      columns[k] = it - dataset.dof_names.begin();
+    }
     const std::string names4 = group.columns[0] + ", " + group.columns[1] + ", " + group.columns[2] + ", " + group.columns[3];
     QuaternionRepair repair;
-    for (Demonstration& demo : out.demos) {
-      const Eigen::Index bad = repair_quaternions(demo.trajectory, columns[g], repair);
+    for (Demonstration& demo : dataset.demos) {
+      const Eigen::Index bad = repair_quaternions(demo.trajectory, columns, repair);
       if (bad >= 0) {
         double norm = 0;
-        for (Eigen::Index k : columns[g]) norm += demo.trajectory.y(bad, k) * demo.trajectory.y(bad, k);
+        for (Eigen::Index k : columns) norm += demo.trajectory.y(bad, k) * demo.trajectory.y(bad, k);
         const int line = demo.trajectory.lines.empty() ? 0 : demo.trajectory.lines[static_cast<std::size_t>(bad)];
         throw InputError(demo.trajectory_path, line,
                          "columns " + names4 + " (orientation group \"" + excerpt(group.name) + "\"): |q| = " +
@@ -71,14 +86,13 @@ void read_orientations(const Node& list, Dataset& out) {
       }
     }
     if (repair.normalized > 0)
-      out.notes.push_back("orientation group \"" + group.name + "\": " + std::to_string(repair.normalized) +
-                          " quaternions normalized (|q| was off 1 by up to " + rounded(repair.largest_drift) + ")");
+      dataset.notes.push_back("orientation group \"" + group.name + "\": " + std::to_string(repair.normalized) +
+                              " quaternions normalized (|q| was off 1 by up to " + rounded(repair.largest_drift) + ")");
     if (repair.flipped > 0)
-      out.notes.push_back("orientation group \"" + group.name + "\": " + std::to_string(repair.flipped) +
-                          " quaternions negated to make the signs continuous (q and -q are the same rotation)");
+      dataset.notes.push_back("orientation group \"" + group.name + "\": " + std::to_string(repair.flipped) +
+                              " quaternions negated to make the signs continuous (q and -q are the same rotation)");
   }
 }
-}  // namespace
 
 Dataset load_dataset(const std::string& manifest_path) {
   const Document doc = load_document(manifest_path);

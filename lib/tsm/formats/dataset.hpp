@@ -25,6 +25,13 @@ namespace tsm {
 // both said in Dataset::notes.
 Dataset load_dataset(const std::string& manifest_path);
 
+// Those checks and repairs on every demonstration, for dataset.orientations: a
+// quaternion off unit is an InputError at the demonstration's file and the sample's
+// line (Trajectory::lines); a group whose name is empty, a column's or another
+// group's, or whose columns are not among dataset.dof_names or in another group, a
+// UsageError. Notes are appended to dataset.notes.
+void repair_orientations(Dataset& dataset);
+
 // A recording's timing as its file gives it: the first time, the duration and the
 // rate (one over the median sampling step), in the file's unit, taken as seconds.
 struct Timing {

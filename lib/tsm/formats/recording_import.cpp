@@ -405,9 +405,12 @@ ImportedRecording import_recording(const std::string& text, const std::string& f
 
   const std::vector<std::size_t> dofs =
       choose_columns(names, time, first, out.decimal_comma, delimiter, options, file, out.header_line, out.skipped_columns);
+  std::vector<double> scales;  // per degree of freedom
   for (const std::size_t c : dofs) {
+    const bool kept = std::find(options.unscaled.begin(), options.unscaled.end(), names[c]) != options.unscaled.end();
+    scales.push_back(kept ? 1 : options.scale);
     std::string note;
-    out.trajectory.dof_names.push_back(scaled_name(names[c], options.scale, note));
+    out.trajectory.dof_names.push_back(scaled_name(names[c], scales.back(), note));
     if (out.trajectory.dof_names.back() != names[c])
       out.unit_notes.push_back("`" + names[c] + "` is `" + out.trajectory.dof_names.back() + "` after --scale");
     if (!note.empty()) out.unit_notes.push_back(note);
@@ -424,6 +427,7 @@ ImportedRecording import_recording(const std::string& text, const std::string& f
 
   // The rows.
   std::vector<double> t;
+  std::vector<int> row_lines;
   std::vector<std::vector<double>> y;  // per row
   double previous = -INFINITY;
   for (std::size_t i = first_row; i < lines.size(); i = next_content(lines, i + 1)) {
@@ -450,7 +454,7 @@ ImportedRecording import_recording(const std::string& text, const std::string& f
     for (std::size_t k = 0; k < dofs.size(); ++k) {
       const std::string& f = fields[dofs[k]];
       if (const std::optional<double> v = number(f)) {
-        values[k] = *v * options.scale;
+        values[k] = *v * scales[k];
       } else if (is_missing(f)) {
         if (!options.interpolate_missing)
           throw InputError(file, lineno, "column `" + excerpt(names[dofs[k]]) + "`: a missing value (\"" + excerpt(f) +
@@ -469,6 +473,7 @@ ImportedRecording import_recording(const std::string& text, const std::string& f
       out.frames.push_back(*frame);
     }
     t.push_back(seconds);
+    row_lines.push_back(lineno);
     y.push_back(std::move(values));
   }
   if (t.size() < 2)
@@ -483,6 +488,7 @@ ImportedRecording import_recording(const std::string& text, const std::string& f
   for (std::size_t r = 0; r < n; ++r)
     for (std::size_t k = 0; k < dofs.size(); ++k)
       out.trajectory.y(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(k)) = y[r][k];
+  out.trajectory.lines = std::move(row_lines);
   return out;
 }
 

@@ -34,7 +34,8 @@ struct ImportOptions {
   std::optional<double> seconds_per_unit;   // the time unit; unset = from the column's name, else seconds
   std::vector<std::string> columns;         // exact names, in order
   std::string columns_like;                 // a glob (* and ?) over the names, when `columns` is empty
-  double scale = 1;                         // every degree of freedom is multiplied by it
+  double scale = 1;                         // every degree of freedom is multiplied by it,
+  std::vector<std::string> unscaled;        // but these columns (a quaternion's, say), kept as read
   std::optional<int> skip_rows;             // lines before the header; unset = detected
   char delimiter = 0;                       // 0 = detected
   bool interpolate_missing = false;         // false: a missing cell is an error
@@ -42,7 +43,7 @@ struct ImportOptions {
 };
 
 struct ImportedRecording {
-  Trajectory trajectory;                    // t in seconds, the chosen columns scaled
+  Trajectory trajectory;                    // t in seconds, the chosen columns scaled, lines the file's
   int header_line = 0;                      // 1-based
   char delimiter = ',';
   double seconds_per_unit = 1;
