@@ -152,8 +152,9 @@ class Blender {
   void require_within_reach(const Eigen::Ref<const Eigen::VectorXd>& query) const;
 
   Metric metric_;  // a copy: the Blender may outlive the metric it was made with
-  Eigen::Index dofs_, demos_, columns_;
+  Eigen::Index dofs_, demos_;
   PoseLayout layout_;
+  Eigen::Index columns_;  // the output's: layout_.columns
   Eigen::VectorXd rows_out_, moments_out_;
   Eigen::Matrix4Xd frames_;
   std::size_t nodes_;

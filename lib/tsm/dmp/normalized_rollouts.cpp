@@ -21,7 +21,7 @@ void into_chart(const DmpSet& set, const std::vector<bool>& only, NormalizedRoll
   Eigen::VectorXd participates = Eigen::VectorXd::Ones(n);
   for (Eigen::Index i = 0; i < n; ++i)
     if (!only.empty() && !only[static_cast<std::size_t>(i)]) participates(i) = 0;
-  Eigen::Matrix4Xd q(4, n);
+  Eigen::Matrix4Xd q(4, n * nodes);  // demonstration i's orientation at node j in column j * n + i
   out.moments.setZero(6 * static_cast<Eigen::Index>(layout.groups.size()), n * nodes);
   out.moment_slopes.setZero(out.moments.rows(), n * nodes);
   for (std::size_t g = 0; g < layout.groups.size(); ++g) {
@@ -33,8 +33,8 @@ void into_chart(const DmpSet& set, const std::vector<bool>& only, NormalizedRoll
       return multiply(exp_map(e), Quat(set.dmps[static_cast<std::size_t>(i)].orientation_goals.col(static_cast<Eigen::Index>(g))));
     };
     for (Eigen::Index j = 0; j < nodes; ++j) {
-      for (Eigen::Index i = 0; i < n; ++i) q.col(i) = participates(i) > 0 ? orientation(j, i, 0) : identity();
-      reference.col(j) = markley_mean(q, participates, j ? Quat(reference.col(j - 1)) : identity());
+      for (Eigen::Index i = 0; i < n; ++i) q.col(j * n + i) = participates(i) > 0 ? orientation(j, i, 0) : identity();
+      reference.col(j) = markley_mean(q.middleCols(j * n, n), participates, j ? Quat(reference.col(j - 1)) : identity());
     }
     for (Eigen::Index j = 0; j < nodes; ++j) {
       const Quat r = reference.col(j);
@@ -44,11 +44,11 @@ void into_chart(const DmpSet& set, const std::vector<bool>& only, NormalizedRoll
       const double lo = j > 0 ? delta : 0, hi = j + 1 < nodes ? delta : 0;
       for (Eigen::Index i = 0; i < n; ++i) {
         if (participates(i) == 0) continue;
-        auto chart = [&](double ds, const Quat& frame) {
-          return log_map(hemisphere(multiply(orientation(j, i, ds), conjugate(frame)), identity()));
+        auto chart = [&](const Quat& orientation, const Quat& frame) {
+          return log_map(hemisphere(multiply(orientation, conjugate(frame)), identity()));
         };
-        const Eigen::Vector3d c = chart(0, r);
-        const Eigen::Vector3d slope = (chart(hi, after) - chart(-lo, before)) / (hi + lo);
+        const Eigen::Vector3d c = chart(Quat(q.col(j * n + i)), r);
+        const Eigen::Vector3d slope = (chart(orientation(j, i, hi), after) - chart(orientation(j, i, -lo), before)) / (hi + lo);
         out.positions.block<3, 1>(row, j * n + i) = c;
         out.slopes.block<3, 1>(row, j * n + i) = slope;
         auto m = out.moments.block<6, 1>(6 * static_cast<Eigen::Index>(g), j * n + i);

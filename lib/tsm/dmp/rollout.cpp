@@ -189,17 +189,10 @@ RolloutOptions options_in_rows(const DmpSet& set, const PoseLayout& layout, cons
 }
 }  // namespace
 
-Trajectory rollout(const DmpSet& set, const Dmp& dmp, const RolloutOptions& options) {
-  if (!set.orientations.empty()) {
-    const PoseLayout layout = set.layout();
-    Eigen::Matrix4Xd frames;
-    DmpSet rows_only;  // what the rollout reads of the set, without the groups
-    rows_only.formulation = set.formulation;
-    rows_only.dof_names = set.dof_names;
-    rows_only.sub_tasks = set.sub_tasks;
-    const Trajectory rows = rollout(rows_only, dmp, options_in_rows(set, layout, dmp, options, frames));
-    return to_columns(layout, rows, frames);
-  }
+namespace {
+// The rollout in the DMP's rows (set.orientations not read): positions, and each
+// orientation group's rotation vector.
+Trajectory rollout_rows(const DmpSet& set, const Dmp& dmp, const RolloutOptions& options) {
   Trajectory out;
   out.dof_names = set.dof_names;
   out.t = rollout_times(dmp, options);
@@ -225,6 +218,15 @@ Trajectory rollout(const DmpSet& set, const Dmp& dmp, const RolloutOptions& opti
   }
   out.y = rollout_positions(set.formulation, dmp, options, times);
   return out;
+}
+}  // namespace
+
+Trajectory rollout(const DmpSet& set, const Dmp& dmp, const RolloutOptions& options) {
+  if (set.orientations.empty()) return rollout_rows(set, dmp, options);
+  const PoseLayout layout = set.layout();
+  Eigen::Matrix4Xd frames;
+  const Trajectory rows = rollout_rows(set, dmp, options_in_rows(set, layout, dmp, options, frames));
+  return to_columns(layout, rows, frames);
 }
 
 }  // namespace tsm
