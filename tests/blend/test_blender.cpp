@@ -5,6 +5,7 @@
 #include <random>
 
 #include "support/alloc_counter.hpp"
+#include "support/metrics.hpp"
 #include "support/paper_fixture.hpp"
 #include "tsm/blend/blend.hpp"
 #include "tsm/dmp/rollout.hpp"
@@ -37,15 +38,9 @@ tsm::DmpSet random_set(std::mt19937_64& rng, int demos, int dofs, int queries, b
 tsm::Metric one_piece(std::mt19937_64& rng, int queries, double duration) {
   std::normal_distribution<double> n(0, 1);
   const Eigen::MatrixXd z = Eigen::MatrixXd::NullaryExpr(queries, queries, [&] { return n(rng); });
-  tsm::Metric m;
-  for (int q = 0; q < queries; ++q) m.query_names.push_back("q" + std::to_string(q));
-  m.duration = duration;
-  tsm::MetricPiece p;
-  p.t_begin = 0;
-  p.t_end = duration;
-  tsm::normalize_piece(z * z.transpose(), 0.7, p);
-  m.pieces.push_back(p);
-  return m;
+  std::vector<std::string> names;
+  for (int q = 0; q < queries; ++q) names.push_back("q" + std::to_string(q));
+  return tsm::test::one_piece_metric(names, duration, z * z.transpose(), 0.7);
 }
 
 // The largest step-to-step change of column `c` of rows with t in [a, b].

@@ -6,6 +6,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
+#include "support/metrics.hpp"
 #include "support/temp_dir.hpp"
 #include "tsm/base/errors.hpp"
 #include "tsm/base/orientation.hpp"
@@ -50,16 +51,7 @@ Quat column_quat(const tsm::Trajectory& t, Eigen::Index k) { return t.y.block<1,
 
 // One piece over [0, 1] s on the query q, M = 1, bandwidth alpha.
 tsm::Metric one_piece(double alpha, tsm::Kernel kernel = tsm::Kernel::gaussian) {
-  tsm::Metric metric;
-  metric.query_names = {"q"};
-  metric.duration = 1;
-  tsm::MetricPiece piece;
-  piece.t_begin = 0;
-  piece.t_end = 1;
-  tsm::normalize_piece(Eigen::MatrixXd::Identity(1, 1), alpha, piece);
-  piece.kernel = kernel;
-  metric.pieces = {piece};
-  return metric;
+  return tsm::test::one_piece_metric({"q"}, 1, Eigen::MatrixXd::Identity(1, 1), alpha, kernel);
 }
 }  // namespace
 

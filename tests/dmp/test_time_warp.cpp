@@ -6,6 +6,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
+#include "support/metrics.hpp"
 #include "tsm/base/errors.hpp"
 #include "tsm/blend/blend.hpp"
 #include "tsm/blend/blender.hpp"
@@ -81,14 +82,7 @@ TEST_CASE("registered sub-tasks: one movement at two timings fits as one, and bl
   }
   // Equal weights at q = 0.5 (a Gaussian piece, the queries symmetric about it): each
   // sub-task lasts the mean of the two, so the ends are 1, 2, 3 s and y(t) = g(t).
-  tsm::Metric metric;
-  metric.query_names = {"q"};
-  metric.duration = 3;
-  tsm::MetricPiece piece;
-  piece.t_begin = 0;
-  piece.t_end = 3;
-  tsm::normalize_piece(Eigen::MatrixXd::Identity(1, 1), 1.0, piece);
-  metric.pieces = {piece};
+  const tsm::Metric metric = tsm::test::one_piece_metric({"q"}, 3, Eigen::MatrixXd::Identity(1, 1), 1.0);
   const tsm::BlendResult out = tsm::blend(set, metric, Eigen::VectorXd::Constant(1, 0.5), 0.01);
   REQUIRE(out.sub_task_times.size() == 4);
   CHECK(out.sub_task_times(1) == Approx(1.0));
@@ -131,15 +125,9 @@ TEST_CASE("a sub-task's duration that depends on a variable its shape ignores is
       dmp.grid.t = Eigen::VectorXd::LinSpaced(20, 0, dmp.duration);
       set.dmps.push_back(dmp);
     }
-  tsm::Metric metric;
-  metric.query_names = {"a", "b"};
-  metric.duration = 2.9;
-  tsm::MetricPiece piece;
-  piece.t_end = 2.9;
   Eigen::Matrix2d m = Eigen::Matrix2d::Zero();
   m(0, 0) = 1;
-  tsm::normalize_piece(m, 4.0, piece);
-  metric.pieces = {piece};
+  const tsm::Metric metric = tsm::test::one_piece_metric({"a", "b"}, 2.9, m, 4.0);
   tsm::Blender blender(set, metric, Eigen::Vector2d(0.3, 0.7));
   REQUIRE(blender.timing_choices().size() == 2);
   CHECK(blender.timing_choices()[0].rfind("standardized local-linear", 0) == 0);
