@@ -8,7 +8,7 @@ include(Catch)
 set(TSM_PYTHON /usr/bin/python3 CACHE FILEPATH "Python 3 with the jsonschema and yaml modules")
 set(TSM_LASA_DIR ${PROJECT_SOURCE_DIR}/../shared/data/lasa CACHE PATH "LASA handwriting demonstrations")
 
-add_library(tsm_test_support STATIC support/alloc_counter.cpp support/temp_dir.cpp)
+add_library(tsm_test_support STATIC support/alloc_counter.cpp support/temp_dir.cpp support/catch_session.cpp)
 
 # The library in a shared module, as a ROS 2 component or a Python extension links it:
 # this fails to link unless libtsm's objects are position-independent.

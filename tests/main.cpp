@@ -1,3 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-#define CATCH_CONFIG_MAIN
-#include <catch2/catch.hpp>
+// The unit tests' main.
+#include "support/catch_session.hpp"
+
+int main(int argc, char** argv) { return tsm::test::run_catch(argc, argv); }

@@ -3,7 +3,6 @@
 // (30 shapes x 7) is fitted with the default formulation and basis count, and its
 // reproduction RMSE must be at most 1 % of its bounding-box diagonal. Skipped
 // (exit 77, reported by ctest as skipped) when the data folder is absent.
-#define CATCH_CONFIG_RUNNER
 #include <catch2/catch.hpp>
 
 #include "support/lasa.hpp"
@@ -46,5 +45,5 @@ TEST_CASE("every LASA demonstration is reproduced within 1 % of its bounding-box
 }
 
 int main(int argc, char** argv) {
-  return tsm::test::lasa_main<Catch::Session>(argc, argv, "the real-data reproduction test");
+  return tsm::test::lasa_main(argc, argv, "the real-data reproduction test");
 }

@@ -8,7 +8,6 @@
 // nearest neighbour in query space, and an isotropic metric whose bandwidth (and
 // ridge, for local-linear) is tuned on the same leave-one-out error of the six.
 // Skipped (exit 77) without the data.
-#define CATCH_CONFIG_RUNNER
 #include <catch2/catch.hpp>
 
 #include "support/lasa.hpp"
@@ -190,5 +189,5 @@ TEST_CASE("LASA leave-one-out: MDS metric beside nearest neighbour and a tuned i
 }
 
 int main(int argc, char** argv) {
-  return tsm::test::lasa_main<Catch::Session>(argc, argv, "the real-data leave-one-out test");
+  return tsm::test::lasa_main(argc, argv, "the real-data leave-one-out test");
 }

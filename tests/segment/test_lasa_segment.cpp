@@ -3,7 +3,6 @@
 // one letter, the start point the query) through the pipeline a new user runs
 // (dmp-fit's defaults, metric-init --pieces 10, metric-refine, segment) is one
 // segment. Skipped (exit 77) without the data.
-#define CATCH_CONFIG_RUNNER
 #include <catch2/catch.hpp>
 
 #include "support/lasa.hpp"
@@ -32,5 +31,5 @@ TEST_CASE("one LASA shape, no sub-tasks: one segment by default", "[lasa][segmen
 }
 
 int main(int argc, char** argv) {
-  return tsm::test::lasa_main<Catch::Session>(argc, argv, "the LASA segmentation test");
+  return tsm::test::lasa_main(argc, argv, "the LASA segmentation test");
 }

@@ -18,8 +18,9 @@
 //   - the whole set: the 15 recordings aligned in time by dynamic time warping onto
 //     the first, their mean's speed minima mapped back into each recording.
 // Skipped (exit 77) with a message when the folder is absent.
-#define CATCH_CONFIG_RUNNER
 #include <catch2/catch.hpp>
+
+#include "support/catch_session.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -335,5 +336,5 @@ int main(int argc, char** argv) {
               << " (set TSM_VMCI_DIR); the human-boundary test did not run.\n";
     return 77;
   }
-  return Catch::Session().run(argc, argv);
+  return tsm::test::run_catch(argc, argv);
 }

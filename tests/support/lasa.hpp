@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "support/catch_session.hpp"
+
 namespace tsm::test {
 
 inline std::string lasa_dir() {
@@ -26,14 +28,13 @@ inline std::vector<std::filesystem::path> lasa_manifests() {
 }
 
 // Runs the Catch session when the data are there; otherwise says so and returns 77.
-template <class Session>
-int lasa_main(int argc, char** argv, const char* what) {
+inline int lasa_main(int argc, char** argv, const char* what) {
   if (!std::filesystem::is_directory(lasa_dir())) {
     std::cout << "SKIPPED: LASA demonstrations not found at " << lasa_dir() << " (set TSM_LASA_DIR); " << what
               << " did not run.\n";
     return 77;
   }
-  return Session().run(argc, argv);
+  return run_catch(argc, argv);
 }
 
 }  // namespace tsm::test
