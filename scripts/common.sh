@@ -10,7 +10,7 @@ TSM_JOBS=${TSM_JOBS:-2}
 TSM_PACKAGES=(cmake make g++ libeigen3-dev libcli11-dev nlohmann-json3-dev libyaml-cpp-dev catch2
               libbenchmark-dev liblbfgspp-dev liborocos-kdl-dev help2man python3 python3-jsonschema python3-yaml
               python3-sklearn python3-numpy pybind11-dev python3-pybind11 python3-pytest groff-base gnuplot-nox
-              slurmctld slurmd slurm-client munge)
+              slurmctld slurmd slurm-client munge ccache)
 # (slurm and munge: tests/slurm runs the batch experiments as a Slurm job array on a
 # one-node cluster it starts itself; no daemon is started by installing them here.)
 
@@ -18,9 +18,11 @@ TSM_PACKAGES=(cmake make g++ libeigen3-dev libcli11-dev nlohmann-json3-dev libya
 TSM_DEMO_PACKAGES=()
 
 # The sanitizer build (scripts/test's second pass): -O1 with line tables (-g1), the
-# usual setting for ASan: readable reports, a shorter build than -O2 -g.
+# usual setting for ASan: readable reports, a shorter build than -O2 -g. The line
+# tables name files relative to the source tree (-fdebug-prefix-map), so that ccache
+# (below) serves a fresh clone elsewhere from an earlier clone's objects.
 TSM_SANITIZE_OPTIONS=(-DTSM_TESTS=ON -DTSM_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
-                      "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1")
+                      "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -fdebug-prefix-map=$TSM_ROOT=.")
 
 # tsm_install_missing [extra packages...]
 tsm_install_missing() {
@@ -45,9 +47,18 @@ tsm_install_missing() {
 }
 
 # tsm_build DIR [cmake options...]
+# Compiles through ccache (Debian's, above) unless TSM_CCACHE=0: a rebuild of sources
+# already compiled, in this tree or in another clone (CCACHE_BASEDIR makes the paths
+# relative to the tree), takes seconds instead of minutes. The cache is ccache's own
+# (~/.cache/ccache, at most 5 GB); results are the compiler's, byte for byte.
 tsm_build() {
   local dir=$1
   shift
-  cmake -S "$TSM_ROOT" -B "$dir" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+  local launcher=()
+  if [ "${TSM_CCACHE:-1}" != 0 ] && command -v ccache >/dev/null; then
+    launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+    export CCACHE_BASEDIR=$TSM_ROOT
+  fi
+  cmake -S "$TSM_ROOT" -B "$dir" -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" "$@" >/dev/null
   cmake --build "$dir" -j "$TSM_JOBS"
 }
