@@ -8,7 +8,7 @@
 # Tasks: the paper task (40 held-out queries), LASA leave-one-out (210 folds; skipped
 # when LASA is absent), a three-sub-task task (30 noisy demonstrations at random
 # queries, 20 held-out), the same with each sub-task's duration depending on the query
-# (timed-phase: tsm on registered sub-tasks against the GPs and tsm without), and the robot tasks reach, obstacle-reach and pour (20
+# (timed-phase: tsm on registered sub-tasks against the GPs and tsm without), and the robot tasks reach, obstacle-reach, pour and place (20
 # held-out queries each). Methods: see scripts/generalize.py. Writes $(OUT)/table.md
 # (method x task, with a paired bootstrap interval of tsm against the best peer) and,
 # with PLOTS=1, $(OUT)/generalize.svg (each method's error over the best peer's).
@@ -21,15 +21,17 @@ SEED ?= 1
 PLOTS ?= 1
 METHODS ?= tsm tsm-segmented nearest isotropic isotropic-ll gp gp-windows
 LASA_METHODS ?= tsm tsm-unbound nearest isotropic isotropic-ll gp gp-windows
-SIM_TASKS = paper reach obstacle-reach pour
+SIM_TASKS = paper reach obstacle-reach pour place
 TASK_paper = paper-synthetic
 TASK_reach = reach
 TASK_obstacle-reach = obstacle-reach
 TASK_pour = pour
+TASK_place = place
 HELD_OUT_paper = 40
 HELD_OUT_reach = 20
 HELD_OUT_obstacle-reach = 20
 HELD_OUT_pour = 20
+HELD_OUT_place = 20
 G = $(PYTHON) $(ROOT)/scripts/generalize.py
 TOOLS = $(addprefix $(BIN)/,simulate-lwr dmp-fit metric-init metric-refine segment blend) $(ROOT)/scripts/generalize.py
 

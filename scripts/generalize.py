@@ -461,8 +461,10 @@ TASKS = [  # name, measure column, how to show it, lower is better
     ("reach", "cost", "mean cost"),
     ("obstacle-reach", "cost", "mean cost"),
     ("pour", "cost", "mean cost"),
+    ("place", "cost", "mean cost"),
+    ("place", "final_orientation_error", "final orientation error (rad)"),
 ]
-SUCCESS_TASKS = ["reach", "obstacle-reach", "pour"]
+SUCCESS_TASKS = ["reach", "obstacle-reach", "pour", "place"]
 
 
 def read_column(path, column):

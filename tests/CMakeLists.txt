@@ -61,6 +61,7 @@ add_executable(tsm_unit_tests
   sim/test_reach.cpp
   sim/test_obstacle_reach.cpp
   sim/test_pour.cpp
+  sim/test_place.cpp
   sim/test_robot.cpp
 )
 target_link_libraries(tsm_unit_tests PRIVATE tsm_test_support ${orocos_kdl_LIBRARIES})

@@ -18,13 +18,13 @@
 int main(int argc, char** argv) {
   tsm::tool::App app("simulate-lwr",
                       "Simulated tasks (a task file, or one of the installed tasks by name: paper-synthetic, reach, "
-                      "obstacle-reach, pour, from share/tsm/tasks/): generate demonstrations as a dataset manifest "
+                      "obstacle-reach, pour, place, from share/tsm/tasks/): generate demonstrations as a dataset manifest "
                       "plus CSVs, the ground-truth trajectory for a query, or execute and score a trajectory.",
                       "simulate-lwr demos paper-synthetic -o demos/ && "
                       "simulate-lwr truth paper-synthetic --query 6,2.5 -o truth.csv");
   app.require_subcommand(1);
 
-  const char* const kTask = "task file (YAML or JSON), or a task's name (paper-synthetic, reach, obstacle-reach, pour)";
+  const char* const kTask = "task file (YAML or JSON), or a task's name (paper-synthetic, reach, obstacle-reach, pour, place)";
   std::string task_path, folder, output = "-", query_text;
   std::uint64_t seed = 1;
   CLI::App* demos = app.add_subcommand("demos", "write the task's demonstrations: DIR/dataset.json and one CSV each");
@@ -134,7 +134,7 @@ int main(int argc, char** argv) {
       if (!demos_log.empty()) outputs.add(demos_log, tsm::format_demos_log(task->query_names(), generated));
       // The manifest last: it only ever names CSVs that are complete.
       outputs.add((std::filesystem::path(folder) / "dataset.json").string(),
-                  tsm::to_json_text(tsm::dataset_manifest(task->query_names(), entries)));
+                  tsm::to_json_text(tsm::dataset_manifest(task->query_names(), entries, task->orientations())));
       outputs.commit();
     } else if (*queries) {
       const std::vector<Eigen::VectorXd> drawn = tsm::draw_queries(*task, count, seed);

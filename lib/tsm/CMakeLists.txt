@@ -41,6 +41,7 @@ set(TSM_SOURCES_metric
 set(TSM_SOURCES_blend blend/blender.cpp blend/blend.cpp blend/stream.cpp)
 set(TSM_SOURCES_sim
   sim/task.cpp sim/paper_synthetic.cpp sim/lwr.cpp sim/robot.cpp sim/reach.cpp sim/obstacle_reach.cpp sim/pour.cpp
+  sim/place.cpp
   sim/report.cpp)
 set(TSM_SOURCES_refine refine/parameters.cpp refine/costs.cpp refine/optimizers.cpp refine/refine.cpp)
 set(TSM_SOURCES_segment segment/segment.cpp segment/boundaries.cpp segment/recordings.cpp segment/dtw.cpp)

@@ -45,7 +45,7 @@ TEST_CASE("a task type of one's own is one registration, read through the same t
   // Before it is registered, the file names an unknown type, and the message lists the known ones.
   CHECK_THROWS_WITH(tsm::load_task(path),
                     Catch::Contains("unknown task type \"test-constant\", expected paper-synthetic, reach, "
-                                    "obstacle-reach or pour"));
+                                    "obstacle-reach, pour or place"));
   if (std::none_of(tsm::task_types().begin(), tsm::task_types().end(),
                    [](const tsm::TaskType& t) { return std::string(t.name) == "test-constant"; }))
     tsm::register_task_type({"test-constant", read_constant});

@@ -8,6 +8,7 @@
 #include <kdl/chainfksolverpos_recursive.hpp>
 
 #include "support/alloc_counter.hpp"
+#include "support/lwr_kdl.hpp"
 #include "tsm/sim/lwr.hpp"
 
 namespace {
@@ -20,19 +21,6 @@ Joints random_joints(std::mt19937_64& rng, double fraction = 1.0) {
   return q;
 }
 
-// The same chain in orocos-kdl: a fixed segment up to joint 1, then each joint with
-// the offset to the next one as its tip.
-KDL::Chain kdl_chain() {
-  KDL::Chain chain;
-  chain.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::None), KDL::Frame(KDL::Vector(0, 0, tsm::lwr::kOffsets[0]))));
-  for (int i = 0; i < 7; ++i) {
-    const Eigen::Vector3d& a = tsm::lwr::kAxes[static_cast<std::size_t>(i)];
-    const double next = i + 1 < 7 ? tsm::lwr::kOffsets[static_cast<std::size_t>(i) + 1] : 0.0;
-    chain.addSegment(KDL::Segment(KDL::Joint(KDL::Vector(0, 0, 0), KDL::Vector(a.x(), a.y(), a.z()), KDL::Joint::RotAxis),
-                                  KDL::Frame(KDL::Vector(0, 0, next))));
-  }
-  return chain;
-}
 }  // namespace
 
 TEST_CASE("at q = 0 the flange is at (0, 0, 1.1785) pointing up", "[sim][lwr]") {
@@ -45,7 +33,7 @@ TEST_CASE("at q = 0 the flange is at (0, 0, 1.1785) pointing up", "[sim][lwr]") 
 }
 
 TEST_CASE("forward kinematics agrees with orocos-kdl on 1000 random configurations", "[sim][lwr][kdl]") {
-  const KDL::Chain chain = kdl_chain();
+  const KDL::Chain chain = tsm::test::lwr_kdl_chain();
   KDL::ChainFkSolverPos_recursive solver(chain);
   std::mt19937_64 rng(42);
   double worst_position = 0, worst_rotation = 0;

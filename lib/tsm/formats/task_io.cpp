@@ -2,6 +2,7 @@
 #include "tsm/formats/task_io.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 
@@ -9,6 +10,7 @@
 #include "tsm/formats/task_fields.hpp"
 #include "tsm/sim/obstacle_reach.hpp"
 #include "tsm/sim/paper_synthetic.hpp"
+#include "tsm/sim/place.hpp"
 #include "tsm/sim/pour.hpp"
 #include "tsm/sim/reach.hpp"
 
@@ -67,6 +69,22 @@ std::unique_ptr<SimulatedTask> read_pour(const Node& root) {
                              3, " (approach 2 s, then the pour)");
 }
 
+std::unique_ptr<SimulatedTask> read_place(const Node& root) {
+  auto own = [&](PlaceTask& task) {
+    if (root.has("z_high")) task.z_high = positive_number(root.at("z_high"));
+    if (root.has("z_place")) task.z_place = positive_number(root.at("z_place"));
+    if (root.has("tilt")) {
+      task.tilt = root.at("tilt").number();
+      if (!(std::fabs(task.tilt) <= 1.5)) root.at("tilt").fail("expected a tilt in [-1.5, 1.5] rad");
+    }
+    if (root.has("position_tolerance")) task.position_tolerance = positive_number(root.at("position_tolerance"));
+    if (root.has("orientation_tolerance")) task.orientation_tolerance = positive_number(root.at("orientation_tolerance"));
+    if (root.has("orientation_scale")) task.orientation_scale = positive_number(root.at("orientation_scale"));
+  };
+  return read_task<PlaceTask>(root, {"z_high", "z_place", "tilt", "position_tolerance", "orientation_tolerance",
+                                     "orientation_scale"}, own);
+}
+
 }  // namespace
 
 namespace {
@@ -76,6 +94,7 @@ std::vector<TaskType>& registry() {
       {"reach", read_reach},
       {"obstacle-reach", read_obstacle_reach},
       {"pour", read_pour},
+      {"place", read_place},
   };
   return types;
 }

@@ -44,6 +44,10 @@ class SimulatedTask {
   // (grid[k] for query_names()[k]), the first variable outermost.
   std::vector<std::vector<double>> grid;
 
+  // The trajectory's orientation groups (four of dof_names() holding a unit
+  // quaternion, base/orientation.hpp): the manifest of the demonstrations declares
+  // them. None by default.
+  virtual std::vector<OrientationGroup> orientations() const { return {}; }
   // The demonstrations of the grid; `seed` drives any teaching noise. By default the
   // oracle's demonstration_at every grid query.
   virtual std::vector<GeneratedDemo> demonstrations(std::uint64_t seed) const;
