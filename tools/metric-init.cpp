@@ -70,10 +70,10 @@ void print_report(const tsm::DmpSet& set, const tsm::RecordedMetric& metric, con
     for (const std::string& d : report.decisions) tsm::tool::note("metric-init: " + d);
   if (report.bindings_detected && !verbose)
     for (const tsm::QueryBinding& b : metric.bindings)
-      tsm::tool::note("query " + b.query + " bound to the " +
-                      tsm::QueryBinding::to_names.name(b.to) + " of " + b.dof +
+      tsm::tool::note(tsm::describe_binding(b) +
                       (b.transport == tsm::QueryBinding::Transport::similarity ? ", similarity transport" : "") +
-                      " (equal in every demonstration; --no-bind blends it instead)");
+                      (b.axis ? " (turns about one axis by it in every demonstration; --no-bind blends it instead)"
+                              : " (equal in every demonstration; --no-bind blends it instead)"));
   for (std::size_t p = 0; p < metric.pieces.size(); ++p) {
     const tsm::MetricPiece& piece = metric.pieces[p];
     std::string line = "piece " + std::to_string(p) + " [" + num(piece.t_begin) + ", " + num(piece.t_end) +
@@ -150,7 +150,7 @@ int main(int argc, char** argv) {
                  "DOF=QUERY: roll the blend out from the query variable's value for that degree of freedom (for "
                  "LASA: x=x0 y=y0)")
       ->delimiter(',');
-  app.add_option("--bind-goal", bind_goal, "DOF=QUERY: roll the blend out to the query variable's value")->delimiter(',');
+  app.add_option("--bind-goal", bind_goal, "DOF=QUERY: roll the blend out to the query variable's value (DOF an orientation group: QUERY is an angle in radians about the axis the demonstrations' goals turn about)")->delimiter(',');
   std::string transport;
   app.add_option("--transport", transport,
                  "how the start bindings carry the demonstrations: offset (the DMP's own start adaptation) or "

@@ -138,7 +138,7 @@ TEST_CASE("a blend of orientations is unit and does not depend on any demonstrat
   CHECK(largest < 1e-9);
 }
 
-TEST_CASE("a query cannot be bound to an orientation group's rows, and ijspeert2013 is refused",
+TEST_CASE("a query is bound to an orientation group, not to its rows, and ijspeert2013 is refused",
           "[dmp][orientation]") {
   const tsm::Dataset data = with_group({turning("a", 0, Eigen::Vector3d(0, 1, 0)), turning("b", 1, Eigen::Vector3d(1, 0, 0))});
   tsm::Formulation ijspeert;
@@ -148,7 +148,7 @@ TEST_CASE("a query cannot be bound to an orientation group's rows, and ijspeert2
   tsm::Metric metric = one_piece(1.0);
   metric.bindings.push_back({"q", "tool.rx", tsm::QueryBinding::To::goal});
   CHECK_THROWS_WITH(tsm::blend(set, metric, Eigen::VectorXd::Constant(1, 0.5), 0.01),
-                    Catch::Contains("cannot be bound to an orientation"));
+                    Catch::Contains("\"tool.rx\", a row of an orientation group: bind the group, by an angle about an axis"));
 }
 
 TEST_CASE("the blend is the weighted Karcher mean of the demonstrations' orientations to third order",

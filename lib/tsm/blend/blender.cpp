@@ -107,13 +107,34 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
     const auto q = std::find(metric.query_names.begin(), metric.query_names.end(), b.query);
     const auto d = std::find(set.dof_names.begin(), set.dof_names.end(), b.dof);
     if (q == metric.query_names.end()) throw UsageError("a binding names the unknown query \"" + b.query + "\"");
+    if (b.axis) {
+      const Eigen::Index g = layout_group(set, b.dof);
+      if (g < 0)
+        throw UsageError("the metric binds the angle \"" + b.query + "\" to \"" + b.dof +
+                         "\", which is not an orientation group of the DMP set");
+      OrientationBound o;
+      o.query = q - metric.query_names.begin();
+      o.group = g;
+      o.start = b.to == QueryBinding::To::start;
+      o.axis = *b.axis;
+      o.ends = orientation_ends(set, *rollouts_, g, b.to);
+      o.moments.resize(6, demos_);
+      for (Eigen::Index i = 0; i < demos_; ++i) {
+        const Eigen::Vector3d c = o.ends.col(i);
+        o.moments.col(i) << c(0) * c(0), c(1) * c(1), c(2) * c(2), c(0) * c(1), c(0) * c(2), c(1) * c(2);
+      }
+      const Eigen::Matrix4Xd& r = rollouts_->references[static_cast<std::size_t>(g)];
+      o.reference = o.start ? Eigen::Vector4d(r.col(0)) : Eigen::Vector4d(r.col(r.cols() - 1));
+      oriented_.push_back(std::move(o));
+      continue;
+    }
     if (d == set.dof_names.end())
       throw UsageError("the metric binds \"" + b.query + "\" to \"" + b.dof +
                        "\", which is not a degree of freedom of the DMP set");
     for (const PoseLayout::Group& g : layout_.groups)
       if (d - set.dof_names.begin() >= g.row && d - set.dof_names.begin() < g.row + 3)
         throw UsageError("the metric binds \"" + b.query + "\" to \"" + b.dof +
-                         "\", a row of an orientation group: a query cannot be bound to an orientation yet");
+                         "\", a row of an orientation group: bind the group, by an angle about an axis");
     bound_.push_back({q - metric.query_names.begin(), d - set.dof_names.begin(), b.to == QueryBinding::To::start});
   }
   if (!layout_.empty()) {
@@ -286,6 +307,13 @@ void Blender::reset(const Eigen::Ref<const Eigen::VectorXd>& query) {
     if (b.start) start_offset_(b.dof) = query_(b.query) - starts_.row(b.dof).dot(weights_);
     else goal_value_(b.dof) = goal_target_(b.dof) = query_(b.query);
   }
+  for (OrientationBound& b : oriented_) {
+    b.angle_value = b.angle_target = query_(b.query);
+    if (b.start)
+      b.delta = quaternion::log_map(quaternion::hemisphere(
+          quaternion::multiply(bound_orientation(b.axis, b.angle_value), quaternion::conjugate(blended_end(b))),
+          quaternion::identity()));
+  }
   time_ = 0;
   rate_ = kInfinity;
   event_ = TransitionEvent{};
@@ -352,9 +380,11 @@ void Blender::step(double t, const Eigen::Ref<const Eigen::VectorXd>& query, Eig
   if (std::isfinite(rate_)) {
     weights_ = target_ + (weights_ - target_) * decay;
     goal_value_ = goal_target_ + (goal_value_ - goal_target_) * decay;
+    for (OrientationBound& b : oriented_) b.angle_value = b.angle_target + (b.angle_value - b.angle_target) * decay;
   } else {
     weights_ = target_;
     goal_value_ = goal_target_;
+    for (OrientationBound& b : oriented_) b.angle_value = b.angle_target;
   }
   time_ = t;
   event_.kind = TransitionKind::none;
@@ -371,6 +401,7 @@ void Blender::step(double t, const Eigen::Ref<const Eigen::VectorXd>& query, Eig
     set_target(piece_, query_);
     for (const Bound& b : bound_)
       if (!b.start) goal_target_(b.dof) = query_(b.query);
+    for (OrientationBound& b : oriented_) b.angle_target = query_(b.query);
     rate_ = options_.alpha_s ? *options_.alpha_s : adaptive_rate(t);
     event_.kind = query_changed ? TransitionKind::query : TransitionKind::boundary;
     event_.time = t;
@@ -384,6 +415,7 @@ void Blender::step(double t, const Eigen::Ref<const Eigen::VectorXd>& query, Eig
     karcher_correction(s);
     orientation_frames(s);
     to_columns(layout_, rows_out_, frames_, y);
+    if (!oriented_.empty()) turn_onto_bound(s, y);
     return;
   }
   blend_at(s, weights_, y);
@@ -392,6 +424,39 @@ void Blender::step(double t, const Eigen::Ref<const Eigen::VectorXd>& query, Eig
     y = frame_centre_ + frame_out_;
   }
   if (!bound_.empty()) bound_offsets(s, y);
+}
+
+namespace {
+// The Karcher term d = -(S m - tr(S) m) / 12 of a blended chart mean m, S the blended
+// second moments (entries xx, yy, zz, xy, xz, yz).
+Eigen::Vector3d karcher_term(const Eigen::Ref<const Eigen::Matrix<double, 6, 1>>& v, const Eigen::Vector3d& m) {
+  Eigen::Matrix3d S;
+  S << v(0), v(3), v(4), v(3), v(1), v(5), v(4), v(5), v(2);
+  return -(S * m - S.trace() * m) / 12;
+}
+}  // namespace
+
+Eigen::Vector4d Blender::blended_end(const OrientationBound& b) const {
+  Eigen::Vector3d m;
+  m.noalias() = b.ends * weights_;
+  Eigen::Matrix<double, 6, 1> v;
+  v.noalias() = b.moments * weights_;
+  m += karcher_term(v, m);
+  return quaternion::multiply(quaternion::exp_map(m), b.reference);
+}
+
+void Blender::turn_onto_bound(double s, Eigen::Ref<Eigen::VectorXd> y) const {
+  using namespace quaternion;
+  const double h = unit_start_response(formulation_, s);
+  for (const OrientationBound& b : oriented_) {
+    Eigen::Vector3d delta = b.delta;
+    if (!b.start)
+      delta = log_map(hemisphere(multiply(bound_orientation(b.axis, b.angle_value), conjugate(blended_end(b))), identity()));
+    const std::array<Eigen::Index, 4>& c = layout_.groups[static_cast<std::size_t>(b.group)].column;
+    const Quat q(y(c[0]), y(c[1]), y(c[2]), y(c[3]));
+    const Quat turned = multiply(exp_map(Eigen::Vector3d((b.start ? h : 1 - h) * delta)), q);
+    for (std::size_t k = 0; k < 4; ++k) y(c[k]) = turned(static_cast<Eigen::Index>(k));
+  }
 }
 
 void Blender::karcher_correction(double s) {
@@ -404,12 +469,8 @@ void Blender::karcher_correction(double s) {
     moments_out_.noalias() += c.h11 * (rollouts_->node_moment_slopes(c.node + 1) * weights_);
   }
   for (std::size_t g = 0; g < layout_.groups.size(); ++g) {
-    const auto v = moments_out_.segment<6>(6 * static_cast<Eigen::Index>(g));
-    Eigen::Matrix3d S;
-    S << v(0), v(3), v(4), v(3), v(1), v(5), v(4), v(5), v(2);
     auto m = rows_out_.segment<3>(layout_.groups[g].row);
-    const Eigen::Vector3d d = -(S * m - S.trace() * m) / 12;
-    m += d;
+    m += karcher_term(moments_out_.segment<6>(6 * static_cast<Eigen::Index>(g)), m);
   }
 }
 

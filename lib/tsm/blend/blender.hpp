@@ -180,6 +180,26 @@ class Blender {
     bool start;
   };
   std::vector<Bound> bound_;
+  // Angle bindings on orientation groups (metric.hpp's AxisBinding): the blended
+  // orientation q of the group is turned, q <- Exp(f(s) delta) q, with
+  // delta = Log(o(theta) o_hat^-1). For a goal, o_hat = Exp(m + d) r is the blend of the
+  // ends' chart coordinates c_i at the last node's reference r under the current
+  // weights, with its Karcher term d, theta moves by eq. 3 as a bound position goal
+  // does, and f = 1 - h; for a start, delta is fixed at reset (first node) and f = h.
+  struct OrientationBound {
+    Eigen::Index query, group;  // group: its index in layout_.groups
+    bool start;
+    AxisBinding axis;
+    Eigen::Matrix3Xd ends;                              // c_i, 3 x demos
+    Eigen::Matrix<double, 6, Eigen::Dynamic> moments;   // c_i c_i^T's six entries, 6 x demos
+    Eigen::Vector4d reference;
+    double angle_value = 0, angle_target = 0;
+    Eigen::Vector3d delta = Eigen::Vector3d::Zero();
+  };
+  std::vector<OrientationBound> oriented_;
+  Eigen::Vector4d blended_end(const OrientationBound& b) const;
+  // y (output columns) turned onto the angle bindings' orientations.
+  void turn_onto_bound(double s, Eigen::Ref<Eigen::VectorXd> y) const;
   // The similarity transport (metric/bindings.hpp): the rollouts hold each
   // demonstration in the frame, z_i = S(u_i -> e) (y_i - c), and the output is
   // c + S(e -> q - c) sum_i w_i z_i with q the bound start, fixed at reset.

@@ -268,6 +268,10 @@ Json metric_to_json(const RecordedMetric& metric) {
     for (const QueryBinding& b : metric.bindings) {
       Json j{{"query", b.query}, {"dof", b.dof}, {"to", QueryBinding::to_names.name(b.to)}};
       if (b.transport != QueryBinding::Transport::offset) j["transport"] = QueryBinding::transport_names.name(b.transport);
+      if (b.axis) {
+        j["axis"] = {b.axis->axis(0), b.axis->axis(1), b.axis->axis(2)};
+        j["at_zero"] = {b.axis->at_zero(0), b.axis->at_zero(1), b.axis->at_zero(2), b.axis->at_zero(3)};
+      }
       bindings.push_back(std::move(j));
     }
     doc["bindings"] = std::move(bindings);
@@ -386,9 +390,24 @@ RecordedMetric metric_from_document(const Document& doc) {
         if (binding.transport == QueryBinding::Transport::similarity && binding.to == QueryBinding::To::goal)
           b.at("transport").fail("the similarity transport is for start bindings only");
       }
-      if (!metric.bindings.empty() && binding.to == QueryBinding::To::start)
+      if (b.has("axis") || b.has("at_zero")) {
+        // An angle about a fixed axis bound to an orientation group (metric.hpp).
+        AxisBinding axis;
+        const Node a = b.at("axis"), zero = b.at("at_zero");
+        const std::vector<double> av = a.numbers(), zv = zero.numbers();
+        if (av.size() != 3) a.fail("expected the axis as 3 numbers");
+        if (zv.size() != 4) zero.fail("expected the orientation at angle 0 as a quaternion w, x, y, z");
+        axis.axis = Eigen::Vector3d(av[0], av[1], av[2]);
+        axis.at_zero = Eigen::Vector4d(zv[0], zv[1], zv[2], zv[3]);
+        if (!(std::fabs(axis.axis.norm() - 1) <= 1e-6)) a.fail("expected a unit axis");
+        if (!(std::fabs(axis.at_zero.norm() - 1) <= 1e-6)) zero.fail("expected a unit quaternion");
+        if (binding.transport != QueryBinding::Transport::offset)
+          b.at("transport").fail("an angle binding carries the orientation by its own fade, not a transport");
+        binding.axis = axis;
+      }
+      if (!metric.bindings.empty() && binding.to == QueryBinding::To::start && !binding.axis)
         for (const QueryBinding& other : metric.bindings)
-          if (other.to == QueryBinding::To::start && other.transport != binding.transport)
+          if (other.to == QueryBinding::To::start && !other.axis && other.transport != binding.transport)
             b.fail("every start binding must have the same transport");
       for (const QueryBinding& other : metric.bindings)
         if (other.dof == binding.dof && other.to == binding.to)

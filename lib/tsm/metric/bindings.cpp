@@ -3,12 +3,20 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "tsm/base/errors.hpp"
+#include "tsm/base/quaternion.hpp"
 
 namespace tsm {
 
 namespace {
+std::string short_number(double value) {  // four significant digits, for messages
+  char text[32];
+  std::snprintf(text, sizeof text, "%.4g", value);
+  return text;
+}
+
 Eigen::Index index_of(const std::vector<std::string>& names, const std::string& name) {
   const auto it = std::find(names.begin(), names.end(), name);
   return it == names.end() ? -1 : it - names.begin();
@@ -111,7 +119,7 @@ bool similarity_applies(const DmpSet& set, const std::vector<QueryBinding>& bind
 std::optional<SimilarityFrame> similarity_transport(const DmpSet& set, const std::vector<QueryBinding>& bindings) {
   bool asked = false, all = true;
   for (const QueryBinding& b : bindings)
-    if (b.to == QueryBinding::To::start) {
+    if (b.to == QueryBinding::To::start && !b.axis) {
       asked = asked || b.transport == QueryBinding::Transport::similarity;
       all = all && b.transport == QueryBinding::Transport::similarity;
     }
@@ -122,16 +130,137 @@ std::optional<SimilarityFrame> similarity_transport(const DmpSet& set, const std
   return similarity_frame(set);
 }
 
-void add_binding(const DmpSet& set, const QueryBinding& binding, std::vector<QueryBinding>& bindings) {
-  if (index_of(set.dof_names, binding.dof) < 0)
-    throw UsageError("\"" + binding.dof + "\" is not a degree of freedom of the DMP set");
+Eigen::Index layout_group(const DmpSet& set, const std::string& name) {
+  if (set.orientations.empty()) return -1;
+  const PoseLayout layout = set.layout();
+  for (std::size_t g = 0; g < layout.groups.size(); ++g)
+    if (layout.rows[static_cast<std::size_t>(layout.groups[g].row)] == name + ".rx") return static_cast<Eigen::Index>(g);
+  return -1;
+}
+
+std::string describe_binding(const QueryBinding& b) {
+  std::string out = "query " + b.query + " bound to the " + QueryBinding::to_names.name(b.to) + " of " + b.dof;
+  if (b.axis) {
+    char axis[96];
+    std::snprintf(axis, sizeof axis, " as an angle about (%.4g, %.4g, %.4g)", b.axis->axis(0), b.axis->axis(1),
+                  b.axis->axis(2));
+    out += axis;
+  }
+  return out;
+}
+
+Eigen::Vector4d bound_orientation(const AxisBinding& binding, double angle) {
+  return quaternion::multiply(quaternion::exp_map(Eigen::Vector3d(angle * binding.axis)), binding.at_zero);
+}
+
+namespace {
+// Each demonstration's goal (start) orientation of layout group g, 4 x n.
+Eigen::Matrix4Xd orientation_end_points(const DmpSet& set, Eigen::Index g, QueryBinding::To to) {
+  const PoseLayout layout = set.layout();
+  const Eigen::Index row = layout.groups[static_cast<std::size_t>(g)].row;
+  Eigen::Matrix4Xd out(4, static_cast<Eigen::Index>(set.dmps.size()));
+  for (std::size_t i = 0; i < set.dmps.size(); ++i) {
+    const Dmp& dmp = set.dmps[i];
+    const quaternion::Quat goal = dmp.orientation_goals.col(g);
+    out.col(static_cast<Eigen::Index>(i)) =
+        to == QueryBinding::To::goal ? goal
+                                     : quaternion::multiply(quaternion::exp_map(dmp.start.segment<3>(row)), goal);
+  }
+  return out;
+}
+}  // namespace
+
+Eigen::Matrix3Xd orientation_ends(const DmpSet& set, const NormalizedRollouts& rollouts, Eigen::Index group,
+                                  QueryBinding::To to) {
+  using namespace quaternion;
+  const Eigen::Matrix4Xd o = orientation_end_points(set, group, to);
+  const Eigen::Matrix4Xd& reference = rollouts.references[static_cast<std::size_t>(group)];
+  const Quat r = to == QueryBinding::To::goal ? Quat(reference.col(reference.cols() - 1)) : Quat(reference.col(0));
+  Eigen::Matrix3Xd out(3, o.cols());
+  for (Eigen::Index i = 0; i < o.cols(); ++i) out.col(i) = log_map(hemisphere(multiply(o.col(i), conjugate(r)), identity()));
+  return out;
+}
+
+std::optional<AxisBinding> fit_axis_binding(const DmpSet& set, const std::string& group, const std::string& query,
+                                            QueryBinding::To to, std::string* why) {
+  using namespace quaternion;
+  auto fail = [&](const std::string& reason) -> std::optional<AxisBinding> {
+    if (why) *why = reason;
+    return std::nullopt;
+  };
+  const Eigen::Index g = layout_group(set, group), k = index_of(set.query_names, query);
+  if (g < 0) return fail("\"" + group + "\" is not an orientation group of the DMP set");
+  if (k < 0) return fail("\"" + query + "\" is not a query variable of the DMP set");
+  const auto n = static_cast<Eigen::Index>(set.dmps.size());
+  if (n < 2) return fail("it needs two demonstrations");
+  const Eigen::Matrix4Xd o = orientation_end_points(set, g, to);
+  Eigen::VectorXd theta(n);
+  for (Eigen::Index i = 0; i < n; ++i) theta(i) = set.dmps[static_cast<std::size_t>(i)].query(k);
+  const double span = theta.maxCoeff() - theta.minCoeff();
+  if (!(span > 0)) return fail("\"" + query + "\" is the same in every demonstration");
+  std::vector<Eigen::Index> order(static_cast<std::size_t>(n));
+  for (Eigen::Index i = 0; i < n; ++i) order[static_cast<std::size_t>(i)] = i;
+  std::sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index b) { return theta(a) < theta(b); });
+  const Eigen::Index m = order[static_cast<std::size_t>(n / 2)];
+  const double pi = 3.14159265358979323846;
+  if (!((theta.array() - theta(m)).abs().maxCoeff() < 0.9 * pi))
+    return fail("its values lie more than 0.9 pi from their median: an angle binding needs the query in radians, "
+                "within 0.9 pi of its median");
+  Eigen::Matrix3Xd r(3, n);
+  Eigen::Vector3d a = Eigen::Vector3d::Zero();
+  double dd = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    r.col(i) = log_map(hemisphere(multiply(o.col(i), conjugate(o.col(m))), identity()));
+    a += r.col(i) * (theta(i) - theta(m));
+    dd += (theta(i) - theta(m)) * (theta(i) - theta(m));
+  }
+  a /= dd;
+  if (!(std::fabs(a.norm() - 1) <= 1e-2))
+    return fail("the " + std::string(QueryBinding::to_names.name(to)) + "s turn by " + short_number(a.norm()) +
+                " rad per unit of \"" + query + "\", not 1: not an angle in radians about one axis");
+  AxisBinding out;
+  for (Eigen::Index c = 0; c < 3; ++c)
+    if (std::fabs(a(c)) < 1e-12) a(c) = 0;  // rounding off a coordinate axis
+  out.axis = a.normalized();
+  double residual = 0;
+  for (Eigen::Index i = 0; i < n; ++i) residual = std::max(residual, (r.col(i) - (theta(i) - theta(m)) * out.axis).norm());
+  if (!(residual <= 1e-2 * span))
+    return fail("the " + std::string(QueryBinding::to_names.name(to)) + "s are " + short_number(residual) +
+                " rad from turns about one axis by \"" + query + "\"");
+  Eigen::Matrix4Xd zero(4, n);
+  for (Eigen::Index i = 0; i < n; ++i) zero.col(i) = multiply(exp_map(Eigen::Vector3d(-theta(i) * out.axis)), o.col(i));
+  out.at_zero = markley_mean(zero, Eigen::VectorXd::Ones(n), zero.col(0));
+  if (out.at_zero(0) < 0) out.at_zero = -out.at_zero;  // w >= 0: one sign for the file
+  return out;
+}
+
+void add_binding(const DmpSet& set, const QueryBinding& given, std::vector<QueryBinding>& bindings) {
+  QueryBinding binding = given;
   if (index_of(set.query_names, binding.query) < 0)
     throw UsageError("\"" + binding.query + "\" is not a query variable of the DMP set");
+  if (layout_group(set, binding.dof) >= 0) {
+    if (!binding.axis) {
+      std::string why;
+      binding.axis = fit_axis_binding(set, binding.dof, binding.query, binding.to, &why);
+      if (!binding.axis)
+        throw UsageError("the " + std::string(QueryBinding::to_names.name(binding.to)) + " of the orientation group \"" +
+                         binding.dof + "\" cannot be bound to \"" + binding.query + "\": " + why);
+    }
+  } else if (binding.axis) {
+    throw UsageError("\"" + binding.dof + "\" is not an orientation group of the DMP set: an angle binding needs one");
+  } else if (index_of(set.dof_names, binding.dof) < 0) {
+    throw UsageError("\"" + binding.dof + "\" is not a degree of freedom of the DMP set");
+  } else {
+    for (const OrientationGroup& g : set.orientations)
+      if (binding.dof.rfind(g.name + ".r", 0) == 0)
+        throw UsageError("\"" + binding.dof + "\" is a row of the orientation group \"" + g.name +
+                         "\": bind the group itself (" + g.name + "=" + binding.query + "), with its query in radians");
+  }
   for (const QueryBinding& other : bindings)
     if (other.dof == binding.dof && other.to == binding.to)
       throw UsageError("the " + std::string(QueryBinding::to_names.name(binding.to)) + " of \"" +
                        binding.dof + "\" is bound twice");
-  bindings.push_back(binding);
+  bindings.push_back(std::move(binding));
 }
 
 std::vector<QueryBinding> detect_bindings(const DmpSet& set, const NormalizedRollouts& rollouts) {
@@ -152,8 +281,13 @@ std::vector<QueryBinding> detect_bindings(const DmpSet& set, const NormalizedRol
     scale = scale.cwiseMax(hi - lo);
   }
   std::vector<bool> query_used(static_cast<std::size_t>(q), false);
+  const PoseLayout layout = set.layout();
+  std::vector<bool> orientation_row(static_cast<std::size_t>(dofs), false);
+  for (const PoseLayout::Group& g : layout.groups)
+    for (Eigen::Index r = 0; r < 3; ++r) orientation_row[static_cast<std::size_t>(g.row + r)] = true;
   for (const QueryBinding::To to : {QueryBinding::To::start, QueryBinding::To::goal})
     for (Eigen::Index d = 0; d < dofs; ++d) {
+      if (orientation_row[static_cast<std::size_t>(d)]) continue;  // bound as groups, below
       double lo = INFINITY, hi = -INFINITY;
       for (const Dmp& dmp : set.dmps) {
         lo = std::min(lo, dmp.start(d));
@@ -177,6 +311,22 @@ std::vector<QueryBinding> detect_bindings(const DmpSet& set, const NormalizedRol
         }
       }
     }
+  for (const QueryBinding::To to : {QueryBinding::To::start, QueryBinding::To::goal})
+    for (const PoseLayout::Group& g : layout.groups) {
+      const std::string& row = layout.rows[static_cast<std::size_t>(g.row)];
+      const std::string name = row.substr(0, row.size() - 3);  // NAME.rx
+      for (Eigen::Index k = 0; k < q; ++k) {
+        if (query_used[static_cast<std::size_t>(k)]) continue;
+        const std::string& query = set.query_names[static_cast<std::size_t>(k)];
+        if (const auto axis = fit_axis_binding(set, name, query, to)) {
+          QueryBinding b{query, name, to};
+          b.axis = axis;
+          out.push_back(b);
+          query_used[static_cast<std::size_t>(k)] = true;
+          break;
+        }
+      }
+    }
   return out;
 }
 
@@ -194,6 +344,30 @@ void turn_into_frame(const DmpSet& set, const SimilarityFrame& frame, Normalized
   }
 }
 
+namespace {
+// remove_bound_parts for an angle binding: the group's chart rows less c_i f(s).
+void remove_bound_orientation(const DmpSet& set, const QueryBinding& b, NormalizedRollouts& rollouts) {
+  const Eigen::Index g = layout_group(set, b.dof);
+  if (g < 0) throw UsageError("\"" + b.dof + "\" is not an orientation group of the DMP set");
+  const Eigen::Index row = set.layout().groups[static_cast<std::size_t>(g)].row;
+  const Eigen::Matrix3Xd ends = orientation_ends(set, rollouts, g, b.to);
+  const bool start = b.to == QueryBinding::To::start;
+  const double step = 1.0 / static_cast<double>(rollouts.nodes - 1);
+  for (std::size_t j = 0; j < rollouts.nodes; ++j) {
+    const double s = static_cast<double>(j) * step;
+    const double h = unit_start_response(set.formulation, s);
+    const double e = 1e-6, lo = std::max(0.0, s - e), hi = std::min(1.0, s + e);
+    const double dh = (unit_start_response(set.formulation, hi) - unit_start_response(set.formulation, lo)) / (hi - lo);
+    const double f = start ? h : 1 - h, df = start ? dh : -dh;
+    for (Eigen::Index i = 0; i < rollouts.demos; ++i) {
+      const Eigen::Index col = static_cast<Eigen::Index>(j) * rollouts.demos + i;
+      rollouts.positions.block<3, 1>(row, col) -= f * ends.col(i);
+      rollouts.slopes.block<3, 1>(row, col) -= df * ends.col(i);
+    }
+  }
+}
+}  // namespace
+
 void remove_bound_parts(const DmpSet& set, const std::vector<QueryBinding>& bindings, NormalizedRollouts& rollouts) {
   if (bindings.empty() || rollouts.nodes < 2) return;
   if (const auto frame = similarity_transport(set, bindings)) {
@@ -202,6 +376,10 @@ void remove_bound_parts(const DmpSet& set, const std::vector<QueryBinding>& bind
   }
   const double step = 1.0 / static_cast<double>(rollouts.nodes - 1);
   for (const QueryBinding& b : bindings) {
+    if (b.axis) {
+      remove_bound_orientation(set, b, rollouts);
+      continue;
+    }
     const Eigen::Index d = index_of(set.dof_names, b.dof);
     if (d < 0) throw UsageError("\"" + b.dof + "\" is not a degree of freedom of the DMP set");
     const bool start = b.to == QueryBinding::To::start;

@@ -71,7 +71,10 @@ std::optional<SimilarityFrame> similarity_transport(const DmpSet& set, const std
 void turn_into_frame(const DmpSet& set, const SimilarityFrame& frame, NormalizedRollouts& rollouts);
 
 // Appends `binding` to `bindings`; UsageError when it names a degree of freedom or a
-// query variable the set does not have, or binds one DOF's start (or goal) twice.
+// query variable the set does not have, or binds one DOF's start (or goal) twice. A
+// binding to an orientation group's name without its axis gets the one the data show
+// (fit_axis_binding), or a UsageError that says why there is none; one to a row of a
+// group (NAME.rx) is refused.
 void add_binding(const DmpSet& set, const QueryBinding& binding, std::vector<QueryBinding>& bindings);
 
 // The bindings the data show: query variable k is bound to the start (goal) of DOF d
@@ -82,7 +85,9 @@ void add_binding(const DmpSet& set, const QueryBinding& binding, std::vector<Que
 // WShape it lies 0.06 mm from the recorded one, against a motion of 20 mm. Each DOF
 // is bound at most once per end, each query variable at most once (the first match
 // in DOF order, starts before goals). LASA's query, the start point, is found this
-// way; reach's target is the goal; the paper task's (h, v) binds nothing. `rollouts`
+// way; reach's target is the goal; the paper task's (h, v) binds nothing. Then each
+// orientation group's start and goal, to a query variable not bound yet, by
+// fit_axis_binding: place's yaw is the tool's goal. `rollouts`
 // are the set's (normalized_rollouts). Needs two demonstrations.
 std::vector<QueryBinding> detect_bindings(const DmpSet& set, const NormalizedRollouts& rollouts);
 
@@ -91,6 +96,37 @@ std::vector<QueryBinding> detect_bindings(const DmpSet& set, const NormalizedRol
 // slopes; under the similarity transport z_i(s) and its slopes, with the error
 // weights |u_i|^2. `rollouts` must be the set's (normalized_rollouts(set, nodes)).
 void remove_bound_parts(const DmpSet& set, const std::vector<QueryBinding>& bindings, NormalizedRollouts& rollouts);
+
+// Angle bindings (metric.hpp's AxisBinding) on orientation groups.
+//
+// With o_i the demonstrations' goals (starts: Exp(e_i(0)) g_i) and r the rollouts'
+// reference orientation at the last (first) node, c_i = Log(o_i r^-1) are the ends'
+// chart coordinates. To first order in the spread, the bound blend's chart coordinates
+// are sum_i w_i (c_i(s) - c_i f(s)) + c_bound f(s), with f = 1 - h for a goal and h for
+// a start: the position offset's formula with c_i for the DOF's goal (start). So a
+// leave-one-out under an angle binding compares c_i(s) - c_i f(s), and the Blender
+// turns its blend by the exact fade (metric.hpp).
+//
+// The index of the orientation group `name` among set.layout().groups, or -1.
+Eigen::Index layout_group(const DmpSet& set, const std::string& name);
+// The bound orientation at angle `angle`: Exp(angle a) o_0.
+Eigen::Vector4d bound_orientation(const AxisBinding& binding, double angle);
+// The ends' chart coordinates c_i, 3 x n, of layout group `group` (rollouts: the
+// set's normalized_rollouts).
+Eigen::Matrix3Xd orientation_ends(const DmpSet& set, const NormalizedRollouts& rollouts, Eigen::Index group,
+                                  QueryBinding::To to);
+// The angle binding that the data show for the orientation group `group` and the
+// query variable `query`, or unset with the reason in `why`: every demonstration's
+// end o_i = Exp(theta_i a) o_0 for one unit axis a, with theta_i the query in radians,
+// to within 1 % of the angles' span (each o_i o_m^-1 against Exp((theta_i - theta_m) a),
+// m the demonstration of the median angle, whose angles must lie within 0.9 pi of
+// it). a by least squares, o_0 as Markley's mean of Exp(-theta_i a) o_i.
+std::optional<AxisBinding> fit_axis_binding(const DmpSet& set, const std::string& group, const std::string& query,
+                                            QueryBinding::To to, std::string* why = nullptr);
+
+// "query Q bound to the goal of D", and for an angle binding " as an angle about
+// (ax, ay, az)", for messages.
+std::string describe_binding(const QueryBinding& binding);
 
 // normalized_rollouts(set, nodes) with remove_bound_parts applied.
 NormalizedRollouts loo_rollouts(const DmpSet& set, std::size_t nodes, const std::vector<QueryBinding>& bindings);

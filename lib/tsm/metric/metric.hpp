@@ -61,6 +61,20 @@ std::string kernel_name(Kernel kernel);
 //    query's, which for a DMP is its forcing term rotated and scaled (after Koutras
 //    and Doulgeri, "A novel DMP formulation for global and frame independent spatial
 //    scaling in the task space", IEEE RO-MAN 2020).
+//
+// An orientation group's start or goal (base/orientation.hpp) can be bound to a query
+// variable that is an angle theta (rad) about a fixed axis a: the bound orientation is
+//
+//   o(theta) = Exp(theta a) o_0       (o_0 the orientation at theta = 0),
+//
+// and the blended orientation q(s) is turned onto it by the same fade as a position's
+// offset, on the sphere: q(s) <- Exp(f(s) Log(o(theta) o_hat^-1)) q(s), with o_hat the
+// blend's own goal (start) and f = 1 - h (h) for a goal (start).
+struct AxisBinding {
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();      // a, unit
+  Eigen::Vector4d at_zero = Eigen::Vector4d(1, 0, 0, 0);  // o_0, unit, w first
+};
+
 struct QueryBinding {
   enum class To { start, goal };
   enum class Transport { offset, similarity };
@@ -68,9 +82,10 @@ struct QueryBinding {
   static constexpr NameTable<Transport, 2> transport_names{
       {{{Transport::offset, "offset"}, {Transport::similarity, "similarity"}}}};
   std::string query;  // a query name
-  std::string dof;    // a degree of freedom of the DMP set (checked when blending)
+  std::string dof;    // a degree of freedom of the DMP set, or with `axis` an orientation group's name
   To to = To::start;
   Transport transport = Transport::offset;
+  std::optional<AxisBinding> axis = std::nullopt;  // set: `query` is an angle about axis->axis (offset transport only)
 };
 
 // The metric alone: what blending needs. How it was made (its record) travels beside
