@@ -4,10 +4,12 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
+#include "support/alloc_counter.hpp"
 #include "support/metrics.hpp"
 #include "tsm/base/errors.hpp"
 #include "tsm/base/quaternion.hpp"
 #include "tsm/blend/blend.hpp"
+#include "tsm/blend/blender.hpp"
 #include "tsm/dmp/fit.hpp"
 #include "tsm/formats/document.hpp"
 #include "tsm/formats/metric_io.hpp"
@@ -134,4 +136,23 @@ TEST_CASE("a metric file carries an angle binding's axis and orientation at zero
   std::string bad = text;
   bad.replace(bad.find("\"axis\": ["), 9, "\"axis\": [2, ");
   CHECK_THROWS_WITH(tsm::metric_from_document(tsm::parse_json_document(bad, "m.json")), Catch::Contains("m.json:25: `bindings[0].axis`: expected the axis as 3 numbers"));
+}
+
+TEST_CASE("under an angle binding, Blender::step allocates nothing, also when the yaw changes every step",
+          "[metric][bindings][angle][alloc]") {
+  TSM_REQUIRE_ALLOCATION_COUNTING();
+  const tsm::DmpSet set = place_set();
+  tsm::Metric metric = tsm::test::one_piece_metric(set.query_names, 3, Eigen::Matrix3d::Identity(), 1.0);
+  tsm::add_binding(set, {"yaw", "tool", tsm::QueryBinding::To::goal}, metric.bindings);
+  tsm::Blender blender(set, metric, Eigen::Vector3d(0.55, 0, 0.2), {});
+  Eigen::VectorXd y(blender.dofs());
+  Eigen::Vector3d q(0.55, 0, 0.2);
+  const std::size_t allocations = tsm::test::allocations_during([&] {
+    for (int k = 0; k <= 3000; ++k) {
+      q(2) = 0.2 + 1e-4 * k;
+      blender.step(k * 1e-3, q, y);
+    }
+  });
+  CHECK(allocations == 0);
+  CHECK(std::fabs(y.tail<4>().norm() - 1) < 1e-12);
 }
