@@ -133,6 +133,38 @@ class DemoImportQuaternion(ToolTest):
         self.assertIn("orientation group \"tool\": no column \"qv\" among the degrees of freedom", err)
 
 
+class PlaceTask(ToolTest):
+    """simulate-lwr place end to end: the yaw found as an angle binding (or given), the
+    blend executed by 6-D inverse kinematics ends on the target's pose, outside the
+    demonstrations' yaws too; a binding to a group's row is a usage error."""
+
+    def test_bound_yaw_blend_reaches_the_target_pose(self):
+        demos = self.path("demos")
+        ok("simulate-lwr", "demos", "place", "-o", demos, "-q")
+        ok("dmp-fit", os.path.join(demos, "dataset.json"), "-o", self.path("dmps.json"), "-q")
+        ok("metric-init", self.path("dmps.json"), "-o", self.path("found.json"), "-q")
+        ok("metric-init", self.path("dmps.json"), "--bind-goal", "x=x,y=y,tool=yaw", "-o", self.path("given.json"), "-q")
+        with open(self.path("found.json")) as f:
+            found = json.load(f)["bindings"]
+        with open(self.path("given.json")) as f:
+            given = json.load(f)["bindings"]
+        angle = [b for b in found if b["dof"] == "tool"]
+        self.assertEqual(len(angle), 1)
+        self.assertEqual(angle[0]["query"], "yaw")
+        self.assertAlmostEqual(abs(angle[0]["axis"][2]), 1.0, places=9)
+        self.assertEqual([b for b in given if b["dof"] == "tool"], angle)
+        for query in ("0.6,-0.1,0.6", "0.5,0.1,1.3"):  # inside the demonstrations' yaws, and 0.3 rad beyond
+            ok("blend", self.path("dmps.json"), "--metric", self.path("found.json"), "--query", query,
+               "-o", self.path("b.csv"), "-q")
+            report = json.loads(ok("simulate-lwr", "run", "place", self.path("b.csv"), "--query", query))
+            self.assertTrue(report["success"], report)
+            self.assertLess(report["measures"]["final_orientation_error"], 1e-3)
+        code, _, err = run("metric-init", self.path("dmps.json"), "--bind-goal", "tool.rz=yaw", "-o", self.path("x.json"))
+        self.assertEqual(code, 2)
+        self.assertIn("\"tool.rz\" is a row of the orientation group \"tool\": bind the group itself", err)
+        self.assertFalse(os.path.exists(self.path("x.json")))
+
+
 class TurningTool(unittest.TestCase):
     def benchmark(self, *args):
         out = subprocess.run([sys.executable, os.path.join(SOURCE, "scripts", "orientation-benchmark"),
