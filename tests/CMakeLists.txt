@@ -46,7 +46,7 @@ add_executable(tsm_unit_tests
   metric/test_metric.cpp
   metric/test_weights.cpp
   metric/test_bindings.cpp
-  metric/test_angle_bindings.cpp
+  metric/test_orientation_bindings.cpp
   metric/test_bandwidth.cpp
   metric/test_metric_init.cpp
   blend/test_blender.cpp

@@ -2,6 +2,7 @@
 // metric-init: the first estimate of the metric by multidimensional scaling.
 
 #include <algorithm>
+#include <array>
 
 #include "tool.hpp"
 #include "tsm/formats/logs.hpp"
@@ -36,7 +37,19 @@ std::vector<tsm::QueryBinding> given_bindings(const tsm::DmpSet& set, const std:
       const auto eq = item.find('=');
       if (eq == std::string::npos)
         throw tsm::UsageError("--bind-start/--bind-goal: expected DOF=QUERY, got \"" + item + "\"");
-      tsm::add_binding(set, {item.substr(eq + 1), item.substr(0, eq), to}, bindings);
+      tsm::QueryBinding b{item.substr(eq + 1), item.substr(0, eq), to};
+      if (std::count(b.query.begin(), b.query.end(), '/') == 3) {  // GROUP=W/X/Y/Z: a quaternion
+        std::array<std::string, 4> four;
+        std::size_t at = 0;
+        for (std::string& name : four) {
+          const std::size_t end = std::min(b.query.find('/', at), b.query.size());
+          name = b.query.substr(at, end - at);
+          at = end + 1;
+        }
+        b.query = four[0];
+        b.quaternion = four;
+      }
+      tsm::add_binding(set, b, bindings);
     }
   return bindings;
 }
@@ -72,7 +85,8 @@ void print_report(const tsm::DmpSet& set, const tsm::RecordedMetric& metric, con
     for (const tsm::QueryBinding& b : metric.bindings)
       tsm::tool::note(tsm::describe_binding(b) +
                       (b.transport == tsm::QueryBinding::Transport::similarity ? ", similarity transport" : "") +
-                      (b.axis ? " (turns about one axis by it in every demonstration; --no-bind blends it instead)"
+                      (b.axis         ? " (turns about one axis by it in every demonstration; --no-bind blends it instead)"
+                       : b.quaternion ? " (equal to it in every demonstration; --no-bind blends it instead)"
                               : " (equal in every demonstration; --no-bind blends it instead)"));
   for (std::size_t p = 0; p < metric.pieces.size(); ++p) {
     const tsm::MetricPiece& piece = metric.pieces[p];
@@ -150,7 +164,7 @@ int main(int argc, char** argv) {
                  "DOF=QUERY: roll the blend out from the query variable's value for that degree of freedom (for "
                  "LASA: x=x0 y=y0)")
       ->delimiter(',');
-  app.add_option("--bind-goal", bind_goal, "DOF=QUERY: roll the blend out to the query variable's value (DOF an orientation group: QUERY is an angle in radians about the axis the demonstrations' goals turn about)")->delimiter(',');
+  app.add_option("--bind-goal", bind_goal, "DOF=QUERY: roll the blend out to the query variable's value (DOF an orientation group: QUERY is an angle in radians about the axis the demonstrations' goals turn about, or W/X/Y/Z four query variables that are the goal's quaternion)")->delimiter(',');
   std::string transport;
   app.add_option("--transport", transport,
                  "how the start bindings carry the demonstrations: offset (the DMP's own start adaptation) or "

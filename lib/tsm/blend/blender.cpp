@@ -107,7 +107,7 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
     const auto q = std::find(metric.query_names.begin(), metric.query_names.end(), b.query);
     const auto d = std::find(set.dof_names.begin(), set.dof_names.end(), b.dof);
     if (q == metric.query_names.end()) throw UsageError("a binding names the unknown query \"" + b.query + "\"");
-    if (b.axis) {
+    if (b.orientation()) {
       const Eigen::Index g = layout_group(set, b.dof);
       if (g < 0)
         throw UsageError("the metric binds the angle \"" + b.query + "\" to \"" + b.dof +
@@ -116,7 +116,14 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
       o.query = q - metric.query_names.begin();
       o.group = g;
       o.start = b.to == QueryBinding::To::start;
-      o.axis = *b.axis;
+      o.axis = b.axis;
+      if (b.quaternion)
+        for (std::size_t c = 0; c < 4; ++c) {
+          const auto k = std::find(metric.query_names.begin(), metric.query_names.end(), (*b.quaternion)[c]);
+          if (k == metric.query_names.end())
+            throw UsageError("a binding names the unknown query \"" + (*b.quaternion)[c] + "\"");
+          o.quaternion[c] = k - metric.query_names.begin();
+        }
       o.ends = orientation_ends(set, *rollouts_, g, b.to);
       o.moments.resize(6, demos_);
       for (Eigen::Index i = 0; i < demos_; ++i) {
@@ -308,11 +315,10 @@ void Blender::reset(const Eigen::Ref<const Eigen::VectorXd>& query) {
     else goal_value_(b.dof) = goal_target_(b.dof) = query_(b.query);
   }
   for (OrientationBound& b : oriented_) {
-    b.angle_value = b.angle_target = query_(b.query);
+    b.value = b.target = bound_target(b, query_);
     if (b.start)
       b.delta = quaternion::log_map(quaternion::hemisphere(
-          quaternion::multiply(bound_orientation(b.axis, b.angle_value), quaternion::conjugate(blended_end(b))),
-          quaternion::identity()));
+          quaternion::multiply(b.value, quaternion::conjugate(blended_end(b))), quaternion::identity()));
   }
   time_ = 0;
   rate_ = kInfinity;
@@ -380,11 +386,15 @@ void Blender::step(double t, const Eigen::Ref<const Eigen::VectorXd>& query, Eig
   if (std::isfinite(rate_)) {
     weights_ = target_ + (weights_ - target_) * decay;
     goal_value_ = goal_target_ + (goal_value_ - goal_target_) * decay;
-    for (OrientationBound& b : oriented_) b.angle_value = b.angle_target + (b.angle_value - b.angle_target) * decay;
+    for (OrientationBound& b : oriented_) {
+      const Eigen::Vector3d gap = quaternion::log_map(
+          quaternion::hemisphere(quaternion::multiply(b.value, quaternion::conjugate(b.target)), quaternion::identity()));
+      b.value = quaternion::multiply(quaternion::exp_map(Eigen::Vector3d(decay * gap)), b.target);
+    }
   } else {
     weights_ = target_;
     goal_value_ = goal_target_;
-    for (OrientationBound& b : oriented_) b.angle_value = b.angle_target;
+    for (OrientationBound& b : oriented_) b.value = b.target;
   }
   time_ = t;
   event_.kind = TransitionKind::none;
@@ -401,7 +411,7 @@ void Blender::step(double t, const Eigen::Ref<const Eigen::VectorXd>& query, Eig
     set_target(piece_, query_);
     for (const Bound& b : bound_)
       if (!b.start) goal_target_(b.dof) = query_(b.query);
-    for (OrientationBound& b : oriented_) b.angle_target = query_(b.query);
+    for (OrientationBound& b : oriented_) b.target = bound_target(b, query_);
     rate_ = options_.alpha_s ? *options_.alpha_s : adaptive_rate(t);
     event_.kind = query_changed ? TransitionKind::query : TransitionKind::boundary;
     event_.time = t;
@@ -436,6 +446,16 @@ Eigen::Vector3d karcher_term(const Eigen::Ref<const Eigen::Matrix<double, 6, 1>>
 }
 }  // namespace
 
+Eigen::Vector4d Blender::bound_target(const OrientationBound& b, const Eigen::Ref<const Eigen::VectorXd>& query) const {
+  if (b.axis) return bound_orientation(*b.axis, query(b.query));
+  const Eigen::Vector4d q(query(b.quaternion[0]), query(b.quaternion[1]), query(b.quaternion[2]), query(b.quaternion[3]));
+  const double norm = q.norm();
+  if (!(norm > 1e-6) || !std::isfinite(norm))
+    throw UsageError("the query's quaternion (" + metric_.query_names[static_cast<std::size_t>(b.quaternion[0])] +
+                     ", ...) has |q| = " + format_number(norm) + ": expected a unit quaternion");
+  return q / norm;
+}
+
 Eigen::Vector4d Blender::blended_end(const OrientationBound& b) const {
   Eigen::Vector3d m;
   m.noalias() = b.ends * weights_;
@@ -451,7 +471,7 @@ void Blender::turn_onto_bound(double s, Eigen::Ref<Eigen::VectorXd> y) const {
   for (const OrientationBound& b : oriented_) {
     Eigen::Vector3d delta = b.delta;
     if (!b.start)
-      delta = log_map(hemisphere(multiply(bound_orientation(b.axis, b.angle_value), conjugate(blended_end(b))), identity()));
+      delta = log_map(hemisphere(multiply(b.value, conjugate(blended_end(b))), identity()));
     const std::array<Eigen::Index, 4>& c = layout_.groups[static_cast<std::size_t>(b.group)].column;
     const Quat q(y(c[0]), y(c[1]), y(c[2]), y(c[3]));
     const Quat turned = multiply(exp_map(Eigen::Vector3d((b.start ? h : 1 - h) * delta)), q);

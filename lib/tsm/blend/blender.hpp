@@ -182,20 +182,26 @@ class Blender {
   std::vector<Bound> bound_;
   // Angle bindings on orientation groups (metric.hpp's AxisBinding): the blended
   // orientation q of the group is turned, q <- Exp(f(s) delta) q, with
-  // delta = Log(o(theta) o_hat^-1). For a goal, o_hat = Exp(m + d) r is the blend of the
-  // ends' chart coordinates c_i at the last node's reference r under the current
-  // weights, with its Karcher term d, theta moves by eq. 3 as a bound position goal
-  // does, and f = 1 - h; for a start, delta is fixed at reset (first node) and f = h.
+  // delta = Log(o o_hat^-1), o the bound orientation (Exp(theta a) o_0, or the query's
+  // quaternion). For a goal, o_hat = Exp(m + d) r is the blend of the ends' chart
+  // coordinates c_i at the last node's reference r under the current weights, with its
+  // Karcher term d, o moves by eq. 3 on the sphere (Exp(decay Log(o o*^-1)) o*) as a
+  // bound position goal does, and f = 1 - h; for a start, delta is fixed at reset
+  // (first node) and f = h.
   struct OrientationBound {
     Eigen::Index query, group;  // group: its index in layout_.groups
     bool start;
-    AxisBinding axis;
+    std::optional<AxisBinding> axis;                    // an angle about it, or
+    std::array<Eigen::Index, 4> quaternion{};           // the four query variables w, x, y, z
     Eigen::Matrix3Xd ends;                              // c_i, 3 x demos
     Eigen::Matrix<double, 6, Eigen::Dynamic> moments;   // c_i c_i^T's six entries, 6 x demos
     Eigen::Vector4d reference;
-    double angle_value = 0, angle_target = 0;
+    // the bound orientation: target from the query, value moving to it by eq. 3
+    Eigen::Vector4d value = Eigen::Vector4d(1, 0, 0, 0), target = Eigen::Vector4d(1, 0, 0, 0);
     Eigen::Vector3d delta = Eigen::Vector3d::Zero();
   };
+  // The bound orientation the query gives (UsageError for a zero quaternion).
+  Eigen::Vector4d bound_target(const OrientationBound& b, const Eigen::Ref<const Eigen::VectorXd>& query) const;
   std::vector<OrientationBound> oriented_;
   Eigen::Vector4d blended_end(const OrientationBound& b) const;
   // y (output columns) turned onto the angle bindings' orientations.

@@ -272,6 +272,7 @@ Json metric_to_json(const RecordedMetric& metric) {
         j["axis"] = {b.axis->axis(0), b.axis->axis(1), b.axis->axis(2)};
         j["at_zero"] = {b.axis->at_zero(0), b.axis->at_zero(1), b.axis->at_zero(2), b.axis->at_zero(3)};
       }
+      if (b.quaternion) j["quaternion"] = {(*b.quaternion)[0], (*b.quaternion)[1], (*b.quaternion)[2], (*b.quaternion)[3]};
       bindings.push_back(std::move(j));
     }
     doc["bindings"] = std::move(bindings);
@@ -405,9 +406,24 @@ RecordedMetric metric_from_document(const Document& doc) {
           b.at("transport").fail("an angle binding carries the orientation by its own fade, not a transport");
         binding.axis = axis;
       }
-      if (!metric.bindings.empty() && binding.to == QueryBinding::To::start && !binding.axis)
+      if (b.has("quaternion")) {
+        // Four query variables that are an orientation group's bound orientation.
+        const Node names = b.at("quaternion");
+        const std::vector<std::string> four = names.strings();
+        if (four.size() != 4) names.fail("expected the four query variables w, x, y, z");
+        if (binding.axis) names.fail("a binding is an angle about an axis or a quaternion, not both");
+        std::array<std::string, 4> q;
+        for (std::size_t c = 0; c < 4; ++c) {
+          if (std::find(metric.query_names.begin(), metric.query_names.end(), four[c]) == metric.query_names.end())
+            names.fail("\"" + excerpt(four[c]) + "\" is not one of the query names");
+          q[c] = four[c];
+        }
+        if (q[0] != binding.query) b.at("query").fail("expected the quaternion's first query variable, \"" + excerpt(q[0]) + "\"");
+        binding.quaternion = q;
+      }
+      if (!metric.bindings.empty() && binding.to == QueryBinding::To::start && !binding.orientation())
         for (const QueryBinding& other : metric.bindings)
-          if (other.to == QueryBinding::To::start && !other.axis && other.transport != binding.transport)
+          if (other.to == QueryBinding::To::start && !other.orientation() && other.transport != binding.transport)
             b.fail("every start binding must have the same transport");
       for (const QueryBinding& other : metric.bindings)
         if (other.dof == binding.dof && other.to == binding.to)

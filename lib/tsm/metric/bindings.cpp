@@ -119,7 +119,7 @@ bool similarity_applies(const DmpSet& set, const std::vector<QueryBinding>& bind
 std::optional<SimilarityFrame> similarity_transport(const DmpSet& set, const std::vector<QueryBinding>& bindings) {
   bool asked = false, all = true;
   for (const QueryBinding& b : bindings)
-    if (b.to == QueryBinding::To::start && !b.axis) {
+    if (b.to == QueryBinding::To::start && !b.orientation()) {
       asked = asked || b.transport == QueryBinding::Transport::similarity;
       all = all && b.transport == QueryBinding::Transport::similarity;
     }
@@ -146,6 +146,9 @@ std::string describe_binding(const QueryBinding& b) {
                   b.axis->axis(2));
     out += axis;
   }
+  if (b.quaternion)
+    out += " as the quaternion (" + (*b.quaternion)[0] + ", " + (*b.quaternion)[1] + ", " + (*b.quaternion)[2] + ", " +
+           (*b.quaternion)[3] + ")";
   return out;
 }
 
@@ -234,11 +237,52 @@ std::optional<AxisBinding> fit_axis_binding(const DmpSet& set, const std::string
   return out;
 }
 
+bool quaternion_binding_fits(const DmpSet& set, const std::string& group, const std::array<std::string, 4>& queries,
+                             QueryBinding::To to, std::string* why) {
+  using namespace quaternion;
+  auto fail = [&](const std::string& reason) {
+    if (why) *why = reason;
+    return false;
+  };
+  const Eigen::Index g = layout_group(set, group);
+  if (g < 0) return fail("\"" + group + "\" is not an orientation group of the DMP set");
+  std::array<Eigen::Index, 4> k{};
+  for (std::size_t c = 0; c < 4; ++c) {
+    k[c] = index_of(set.query_names, queries[c]);
+    if (k[c] < 0) return fail("\"" + queries[c] + "\" is not a query variable of the DMP set");
+  }
+  if (set.dmps.size() < 2) return fail("it needs two demonstrations");
+  const Eigen::Matrix4Xd o = orientation_end_points(set, g, to);
+  double spread = 0, gap = 0;
+  for (std::size_t i = 0; i < set.dmps.size(); ++i) {
+    const Eigen::VectorXd& query = set.dmps[i].query;
+    const Quat q(query(k[0]), query(k[1]), query(k[2]), query(k[3]));
+    if (!(std::fabs(q.norm() - 1) <= kUnitTolerance))
+      return fail("demonstration " + set.dmps[i].id + "'s query has |q| = " + short_number(q.norm()) +
+                  ", not a unit quaternion");
+    gap = std::max(gap, geodesic_angle(q / q.norm(), o.col(static_cast<Eigen::Index>(i))));
+    spread = std::max(spread, geodesic_angle(o.col(0), o.col(static_cast<Eigen::Index>(i))));
+  }
+  if (!(spread > 0)) return fail("the " + std::string(QueryBinding::to_names.name(to)) + "s are the same in every demonstration");
+  if (!(gap <= 1e-2))
+    return fail("the query's quaternion is up to " + short_number(gap) + " rad from the " +
+                QueryBinding::to_names.name(to) + " (expected within 0.01 rad)");
+  return true;
+}
+
 void add_binding(const DmpSet& set, const QueryBinding& given, std::vector<QueryBinding>& bindings) {
   QueryBinding binding = given;
+  if (binding.quaternion && binding.query.empty()) binding.query = (*binding.quaternion)[0];
   if (index_of(set.query_names, binding.query) < 0)
     throw UsageError("\"" + binding.query + "\" is not a query variable of the DMP set");
-  if (layout_group(set, binding.dof) >= 0) {
+  if (binding.quaternion) {
+    std::string why;
+    if (binding.axis) throw UsageError("a binding is an angle about an axis or a quaternion, not both");
+    if (!quaternion_binding_fits(set, binding.dof, *binding.quaternion, binding.to, &why))
+      throw UsageError("the " + std::string(QueryBinding::to_names.name(binding.to)) + " of \"" + binding.dof +
+                       "\" cannot be bound to the quaternion " + (*binding.quaternion)[0] + "/" + (*binding.quaternion)[1] +
+                       "/" + (*binding.quaternion)[2] + "/" + (*binding.quaternion)[3] + ": " + why);
+  } else if (layout_group(set, binding.dof) >= 0) {
     if (!binding.axis) {
       std::string why;
       binding.axis = fit_axis_binding(set, binding.dof, binding.query, binding.to, &why);
@@ -325,6 +369,21 @@ std::vector<QueryBinding> detect_bindings(const DmpSet& set, const NormalizedRol
           query_used[static_cast<std::size_t>(k)] = true;
           break;
         }
+        // four consecutive query variables, w to z, that are the end itself
+        if (k + 4 > q) continue;
+        bool free = true;
+        std::array<std::string, 4> four;
+        for (Eigen::Index c = 0; c < 4; ++c) {
+          free = free && !query_used[static_cast<std::size_t>(k + c)];
+          four[static_cast<std::size_t>(c)] = set.query_names[static_cast<std::size_t>(k + c)];
+        }
+        if (free && quaternion_binding_fits(set, name, four, to)) {
+          QueryBinding b{query, name, to};
+          b.quaternion = four;
+          out.push_back(b);
+          for (Eigen::Index c = 0; c < 4; ++c) query_used[static_cast<std::size_t>(k + c)] = true;
+          break;
+        }
       }
     }
   return out;
@@ -376,7 +435,7 @@ void remove_bound_parts(const DmpSet& set, const std::vector<QueryBinding>& bind
   }
   const double step = 1.0 / static_cast<double>(rollouts.nodes - 1);
   for (const QueryBinding& b : bindings) {
-    if (b.axis) {
+    if (b.orientation()) {
       remove_bound_orientation(set, b, rollouts);
       continue;
     }

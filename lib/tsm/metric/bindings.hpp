@@ -87,7 +87,8 @@ void add_binding(const DmpSet& set, const QueryBinding& binding, std::vector<Que
 // in DOF order, starts before goals). LASA's query, the start point, is found this
 // way; reach's target is the goal; the paper task's (h, v) binds nothing. Then each
 // orientation group's start and goal, to a query variable not bound yet, by
-// fit_axis_binding: place's yaw is the tool's goal. `rollouts`
+// fit_axis_binding (place's yaw is the tool's goal), or to four consecutive ones by
+// quaternion_binding_fits. `rollouts`
 // are the set's (normalized_rollouts). Needs two demonstrations.
 std::vector<QueryBinding> detect_bindings(const DmpSet& set, const NormalizedRollouts& rollouts);
 
@@ -123,6 +124,12 @@ Eigen::Matrix3Xd orientation_ends(const DmpSet& set, const NormalizedRollouts& r
 // it). a by least squares, o_0 as Markley's mean of Exp(-theta_i a) o_i.
 std::optional<AxisBinding> fit_axis_binding(const DmpSet& set, const std::string& group, const std::string& query,
                                             QueryBinding::To to, std::string* why = nullptr);
+
+// Whether the four query variables `queries` (w, x, y, z) are the end itself of the
+// orientation group `group` in every demonstration: unit to 0.01, within 0.01 rad of
+// it whatever their signs, and the ends not all the same; the reason in `why` when not.
+bool quaternion_binding_fits(const DmpSet& set, const std::string& group, const std::array<std::string, 4>& queries,
+                             QueryBinding::To to, std::string* why = nullptr);
 
 // "query Q bound to the goal of D", and for an angle binding " as an angle about
 // (ax, ay, az)", for messages.

@@ -14,6 +14,7 @@
 // query variable does not matter in a piece (the seed authors' M[0][0] = 1 form
 // breaks when M[0][0] is near 0), and its scale lives in alpha: the weight of a
 // demonstration is exp(-alpha (q - q_i)^T M (q - q_i)).
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -69,7 +70,9 @@ std::string kernel_name(Kernel kernel);
 //
 // and the blended orientation q(s) is turned onto it by the same fade as a position's
 // offset, on the sphere: q(s) <- Exp(f(s) Log(o(theta) o_hat^-1)) q(s), with o_hat the
-// blend's own goal (start) and f = 1 - h (h) for a goal (start).
+// blend's own goal (start) and f = 1 - h (h) for a goal (start). Or four query
+// variables (w, x, y, z) are the bound orientation itself, o = q / |q| (either sign):
+// the same fade.
 struct AxisBinding {
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();      // a, unit
   Eigen::Vector4d at_zero = Eigen::Vector4d(1, 0, 0, 0);  // o_0, unit, w first
@@ -86,6 +89,10 @@ struct QueryBinding {
   To to = To::start;
   Transport transport = Transport::offset;
   std::optional<AxisBinding> axis = std::nullopt;  // set: `query` is an angle about axis->axis (offset transport only)
+  // set: these four query variables (w, x, y, z; `query` is the first) are the
+  // orientation group's bound orientation
+  std::optional<std::array<std::string, 4>> quaternion = std::nullopt;
+  bool orientation() const { return axis || quaternion; }
 };
 
 // The metric alone: what blending needs. How it was made (its record) travels beside

@@ -209,9 +209,9 @@ Bound bind_queries(const DmpSet& set, double duration, const MetricInitOptions& 
                           : (similarity_applies(set, bindings) ? QueryBinding::Transport::similarity
                                                                : QueryBinding::Transport::offset);
     for (QueryBinding& b : bindings)
-      if (b.to == QueryBinding::To::start && !b.axis) b.transport = transport;
+      if (b.to == QueryBinding::To::start && !b.orientation()) b.transport = transport;
     for (const QueryBinding& b : bindings)
-      out.decisions.push_back(b.axis ? describe_binding(b) + (options.bindings ? " (given)" : " (the ends turn about one axis by it in every demonstration)") :
+      out.decisions.push_back(b.orientation() ? describe_binding(b) + (options.bindings ? " (given)" : " (found in every demonstration)") :
           "query " + b.query + " bound to the " + QueryBinding::to_names.name(b.to) + " of " + b.dof +
           (options.bindings ? " (given)" : " (equal to it in every demonstration)") +
           (b.to == QueryBinding::To::start

@@ -156,3 +156,64 @@ TEST_CASE("under an angle binding, Blender::step allocates nothing, also when th
   CHECK(allocations == 0);
   CHECK(std::fabs(y.tail<4>().norm() - 1) < 1e-12);
 }
+
+namespace {
+// The place demonstrations with the query (x, y, qw, qx, qy, qz): the target's
+// orientation as a quaternion, negated in every other demonstration (as a tracker
+// might write it).
+tsm::DmpSet quaternion_set() {
+  tsm::PlaceTask task;
+  task.grid = {{0.5, 0.6}, {0.0}, {-1.0, 0.0, 1.0}};
+  tsm::Dataset data;
+  data.query_names = {"x", "y", "qw", "qx", "qy", "qz"};
+  data.dof_names = task.dof_names();
+  data.orientations = task.orientations();
+  int k = 0;
+  for (const tsm::GeneratedDemo& g : task.demonstrations(1)) {
+    tsm::Demonstration d;
+    d.id = g.entry.id;
+    const Quat o = (k++ % 2 ? -1.0 : 1.0) * quat(task.target_rotation(g.entry.query(2)));
+    d.query.resize(6);
+    d.query << g.entry.query(0), g.entry.query(1), o(0), o(1), o(2), o(3);
+    d.trajectory = g.trajectory;
+    data.demos.push_back(d);
+  }
+  return tsm::fit_dmp_set(tsm::Formulation{}, 1e-9, data);
+}
+}  // namespace
+
+TEST_CASE("four query variables that are the goal's quaternion are bound to it, whatever their signs",
+          "[metric][bindings][angle]") {
+  const tsm::DmpSet set = quaternion_set();
+  const tsm::PlaceTask task;
+  const std::vector<tsm::QueryBinding> found = tsm::detect_bindings(set, tsm::normalized_rollouts(set, 101));
+  REQUIRE(found.size() == 2);
+  CHECK(found[1].dof == "tool");
+  REQUIRE(found[1].quaternion);
+  CHECK(*found[1].quaternion == std::array<std::string, 4>{"qw", "qx", "qy", "qz"});
+  CHECK(tsm::describe_binding(found[1]) == "query qw bound to the goal of tool as the quaternion (qw, qx, qy, qz)");
+  tsm::Metric metric = tsm::test::one_piece_metric(set.query_names, 3, Eigen::MatrixXd::Identity(6, 6), 300.0);
+  metric.bindings = found;
+  for (const double sign : {1.0, -1.0}) {
+    const Quat o = sign * quat(task.target_rotation(0.45));
+    Eigen::VectorXd query(6);
+    query << 0.55, 0, o(0), o(1), o(2), o(3);
+    const Quat end = last_orientation(tsm::blend(set, metric, query, 0.01).trajectory);
+    CHECK(tsm::quaternion::geodesic_angle(end, o) < 1e-4);
+  }
+  // A quaternion query of the wrong size is refused when blending; a query that is not
+  // the goal is refused when given.
+  Eigen::VectorXd zero = Eigen::VectorXd::Zero(6);
+  CHECK_THROWS_WITH(tsm::blend(set, metric, zero, 0.01), Catch::Contains("|q| = 0: expected a unit quaternion"));
+  std::vector<tsm::QueryBinding> given;
+  tsm::QueryBinding wrong{"", "tool", tsm::QueryBinding::To::goal};
+  wrong.quaternion = std::array<std::string, 4>{"qw", "qy", "qx", "qz"};
+  CHECK_THROWS_WITH(tsm::add_binding(set, wrong, given), Catch::Contains("cannot be bound to the quaternion qw/qy/qx/qz"));
+  // and a metric file carries it
+  tsm::RecordedMetric recorded;
+  static_cast<tsm::Metric&>(recorded) = metric;
+  const tsm::RecordedMetric back =
+      tsm::metric_from_document(tsm::parse_json_document(tsm::to_json_text(tsm::metric_to_json(recorded)), "m.json"));
+  REQUIRE(back.bindings.size() == 2);
+  CHECK(back.bindings[1].quaternion == found[1].quaternion);
+}
