@@ -159,6 +159,30 @@ class PlaceTask(ToolTest):
             report = json.loads(ok("simulate-lwr", "run", "place", self.path("b.csv"), "--query", query))
             self.assertTrue(report["success"], report)
             self.assertLess(report["measures"]["final_orientation_error"], 1e-3)
+        # The target's orientation given as a quaternion query (w, x, y, z) instead of the
+        # yaw, in every other demonstration negated: found, and given as GROUP=W/X/Y/Z.
+        with open(os.path.join(demos, "dataset.json")) as f:
+            manifest = json.load(f)
+        manifest["query_names"] = ["x", "y", "qw", "qx", "qy", "qz"]
+        for i, d in enumerate(manifest["demos"]):
+            with open(os.path.join(demos, d["trajectory"])) as f:
+                header, rows = table(f.read())
+            q = [rows[-1][header.index(c)] for c in ("qw", "qx", "qy", "qz")]
+            d["query"] = d["query"][:2] + [-c if i % 2 else c for c in q]
+        with open(os.path.join(demos, "quaternion.json"), "w") as f:
+            json.dump(manifest, f)
+        ok("dmp-fit", os.path.join(demos, "quaternion.json"), "-o", self.path("qdmps.json"), "-q")
+        for extra in ([], ["--bind-goal", "x=x,y=y,tool=qw/qx/qy/qz"]):
+            ok("metric-init", self.path("qdmps.json"), *extra, "-o", self.path("q.json"), "-q")
+            with open(self.path("q.json")) as f:
+                bound = [b for b in json.load(f)["bindings"] if b["dof"] == "tool"]
+            self.assertEqual(bound, [{"query": "qw", "dof": "tool", "to": "goal", "quaternion": ["qw", "qx", "qy", "qz"]}])
+        # Rz(0.5) R0 with the home orientation R0 = (0, 0, 1, 0): (0, -sin 0.25, cos 0.25, 0)
+        target = [0.0, -math.sin(0.25), math.cos(0.25), 0.0]
+        query = "0.6,-0.1," + ",".join(repr(c) for c in target)
+        ok("blend", self.path("qdmps.json"), "--metric", self.path("q.json"), "--query", query, "-o", self.path("q.csv"), "-q")
+        report = json.loads(ok("simulate-lwr", "run", "place", self.path("q.csv"), "--query", "0.6,-0.1,0.5"))
+        self.assertLess(report["measures"]["final_orientation_error"], 1e-3)
         code, _, err = run("metric-init", self.path("dmps.json"), "--bind-goal", "tool.rz=yaw", "-o", self.path("x.json"))
         self.assertEqual(code, 2)
         self.assertIn("\"tool.rz\" is a row of the orientation group \"tool\": bind the group itself", err)

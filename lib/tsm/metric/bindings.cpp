@@ -348,7 +348,7 @@ std::vector<QueryBinding> detect_bindings(const DmpSet& set, const NormalizedRol
           qhi = std::max(qhi, dmp.query(k));
           gap = std::max(gap, std::fabs(dmp.query(k) - end));
         }
-        if (qhi > qlo && gap <= tolerance) {
+        if (qhi - qlo > tolerance && gap <= tolerance) {  // a query that varies by less tells the blend nothing
           out.push_back({set.query_names[static_cast<std::size_t>(k)], set.dof_names[static_cast<std::size_t>(d)], to});
           query_used[static_cast<std::size_t>(k)] = true;
           break;

@@ -80,8 +80,8 @@ void add_binding(const DmpSet& set, const QueryBinding& binding, std::vector<Que
 // The bindings the data show: query variable k is bound to the start (goal) of DOF d
 // when, in every demonstration, it equals that DOF's start (goal) to within 1 % of
 // the DOF's scale (the largest extent of one demonstration's motion in it, or the
-// spread of the starts if larger), and it varies across them (a constant one tells
-// the blend nothing). The fitted start is the smoothed first sample: on LASA's
+// spread of the starts if larger), and it varies across them by more than that (a
+// constant one, or one that differs by rounding, tells the blend nothing). The fitted start is the smoothed first sample: on LASA's
 // WShape it lies 0.06 mm from the recorded one, against a motion of 20 mm. Each DOF
 // is bound at most once per end, each query variable at most once (the first match
 // in DOF order, starts before goals). LASA's query, the start point, is found this
