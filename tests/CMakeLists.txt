@@ -73,8 +73,10 @@ target_compile_definitions(tsm_unit_tests PRIVATE TSM_SOURCE_DIR="${PROJECT_SOUR
 # together they took 6 of the pass's 11 minutes.
 # The allocation tests, [alloc], count nothing under AddressSanitizer
 # (support/alloc_counter.hpp): there they say so and end, and ctest reports them skipped.
+# [kdl-eigen]: orocos-kdl and the instrumented Eigen disagree on allocation there
+# (tests/sim/test_place.cpp says how).
 if(TSM_SANITIZE)
-  catch_discover_tests(tsm_unit_tests TEST_SPEC "~[pipeline]~[alloc]")
+  catch_discover_tests(tsm_unit_tests TEST_SPEC "~[pipeline]~[alloc]~[kdl-eigen]")
   catch_discover_tests(tsm_unit_tests TEST_SPEC "[alloc]" PROPERTIES SKIP_REGULAR_EXPRESSION "tsm: skipped: allocations")
 else()
   catch_discover_tests(tsm_unit_tests)

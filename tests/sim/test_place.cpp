@@ -110,7 +110,14 @@ TEST_CASE("place normalizes a trajectory's quaternions, reports how far off they
   CHECK_THROWS_AS(task.run(task.truth(target), Eigen::Vector2d(1, 2), "w.csv"), tsm::UsageError);
 }
 
-TEST_CASE("the LWR's 6-D inverse kinematics reaches the place poses as orocos-kdl's LMA solver does", "[sim][place][kdl]") {
+// Tagged [kdl-eigen]: not under AddressSanitizer, where Eigen allocates with its own
+// aligned malloc (Eigen/src/Core/util/Memory.h turns EIGEN_MALLOC_ALREADY_ALIGNED off
+// under __SANITIZE_ADDRESS__) while Debian's liborocos-kdl, built without it, allocates
+// the solver's vectors with plain malloc: the LMA solver's resizes then free them
+// through the instrumented binary's Eigen and ASan reports an overflow that is this
+// mismatch, not a defect of either.
+TEST_CASE("the LWR's 6-D inverse kinematics reaches the place poses as orocos-kdl's LMA solver does",
+          "[sim][place][kdl][kdl-eigen]") {
   // Every 30th sample of three place movements: both solvers from the same seed (the
   // previous sample's solution) must reach the pose, checked by KDL's forward kinematics.
   const tsm::PlaceTask task;
