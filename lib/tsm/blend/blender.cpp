@@ -110,7 +110,7 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
     if (b.orientation()) {
       const Eigen::Index g = layout_group(set, b.dof);
       if (g < 0)
-        throw UsageError("the metric binds the angle \"" + b.query + "\" to \"" + b.dof +
+        throw UsageError("the metric binds \"" + b.query + "\" to the orientation of \"" + b.dof +
                          "\", which is not an orientation group of the DMP set");
       OrientationBound o;
       o.query = q - metric.query_names.begin();
