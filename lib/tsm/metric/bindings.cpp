@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <utility>
 
 #include "tsm/base/errors.hpp"
 #include "tsm/base/quaternion.hpp"
@@ -404,26 +405,14 @@ void turn_into_frame(const DmpSet& set, const SimilarityFrame& frame, Normalized
 }
 
 namespace {
-// remove_bound_parts for an angle binding: the group's chart rows less c_i f(s).
-void remove_bound_orientation(const DmpSet& set, const QueryBinding& b, NormalizedRollouts& rollouts) {
-  const Eigen::Index g = layout_group(set, b.dof);
-  if (g < 0) throw UsageError("\"" + b.dof + "\" is not an orientation group of the DMP set");
-  const Eigen::Index row = set.layout().groups[static_cast<std::size_t>(g)].row;
-  const Eigen::Matrix3Xd ends = orientation_ends(set, rollouts, g, b.to);
-  const bool start = b.to == QueryBinding::To::start;
-  const double step = 1.0 / static_cast<double>(rollouts.nodes - 1);
-  for (std::size_t j = 0; j < rollouts.nodes; ++j) {
-    const double s = static_cast<double>(j) * step;
-    const double h = unit_start_response(set.formulation, s);
-    const double e = 1e-6, lo = std::max(0.0, s - e), hi = std::min(1.0, s + e);
-    const double dh = (unit_start_response(set.formulation, hi) - unit_start_response(set.formulation, lo)) / (hi - lo);
-    const double f = start ? h : 1 - h, df = start ? dh : -dh;
-    for (Eigen::Index i = 0; i < rollouts.demos; ++i) {
-      const Eigen::Index col = static_cast<Eigen::Index>(j) * rollouts.demos + i;
-      rollouts.positions.block<3, 1>(row, col) -= f * ends.col(i);
-      rollouts.slopes.block<3, 1>(row, col) -= df * ends.col(i);
-    }
-  }
+// The fade of a bound end at normalized time s and its slope: f = h(s) for a start,
+// 1 - h(s) for a goal, h the transformation system's response to a unit start offset,
+// df/ds by central differences (one-sided at the ends, where h is clamped).
+std::pair<double, double> bound_fade(const Formulation& formulation, double s, bool start) {
+  const double h = unit_start_response(formulation, s);
+  const double e = 1e-6, lo = std::max(0.0, s - e), hi = std::min(1.0, s + e);
+  const double dh = (unit_start_response(formulation, hi) - unit_start_response(formulation, lo)) / (hi - lo);
+  return start ? std::pair{h, dh} : std::pair{1 - h, -dh};
 }
 }  // namespace
 
@@ -433,31 +422,34 @@ void remove_bound_parts(const DmpSet& set, const std::vector<QueryBinding>& bind
     turn_into_frame(set, *frame, rollouts);
     return;
   }
+  // Every bound end e_i (a DOF's start or goal; an orientation group's ends' chart
+  // coordinates c_i, three rows) leaves y_i(s) - e_i f(s), and its slope less e_i f'(s).
   const double step = 1.0 / static_cast<double>(rollouts.nodes - 1);
   for (const QueryBinding& b : bindings) {
-    if (b.orientation()) {
-      remove_bound_orientation(set, b, rollouts);
-      continue;
-    }
-    const Eigen::Index d = index_of(set.dof_names, b.dof);
-    if (d < 0) throw UsageError("\"" + b.dof + "\" is not a degree of freedom of the DMP set");
     const bool start = b.to == QueryBinding::To::start;
-    for (std::size_t j = 0; j < rollouts.nodes; ++j) {
-      const double s = static_cast<double>(j) * step;
-      const double h = unit_start_response(set.formulation, s);
-      // dh/ds by central differences (one-sided at the ends, where h is clamped).
-      const double e = 1e-6, a = std::max(0.0, s - e), c = std::min(1.0, s + e);
-      const double dh = (unit_start_response(set.formulation, c) - unit_start_response(set.formulation, a)) / (c - a);
+    Eigen::Index row = 0, rows = 1;
+    Eigen::MatrixXd ends;  // rows x demos
+    if (b.orientation()) {
+      const Eigen::Index g = layout_group(set, b.dof);
+      if (g < 0) throw UsageError("\"" + b.dof + "\" is not an orientation group of the DMP set");
+      row = set.layout().groups[static_cast<std::size_t>(g)].row;
+      rows = 3;
+      ends = orientation_ends(set, rollouts, g, b.to);
+    } else {
+      row = index_of(set.dof_names, b.dof);
+      if (row < 0) throw UsageError("\"" + b.dof + "\" is not a degree of freedom of the DMP set");
+      ends.resize(1, rollouts.demos);
       for (Eigen::Index i = 0; i < rollouts.demos; ++i) {
         const Dmp& dmp = set.dmps[static_cast<std::size_t>(i)];
+        ends(0, i) = start ? dmp.start(row) : dmp.goal(row);
+      }
+    }
+    for (std::size_t j = 0; j < rollouts.nodes; ++j) {
+      const auto [f, df] = bound_fade(set.formulation, static_cast<double>(j) * step, start);
+      for (Eigen::Index i = 0; i < rollouts.demos; ++i) {
         const Eigen::Index col = static_cast<Eigen::Index>(j) * rollouts.demos + i;
-        if (start) {
-          rollouts.positions(d, col) -= dmp.start(d) * h;
-          rollouts.slopes(d, col) -= dmp.start(d) * dh;
-        } else {
-          rollouts.positions(d, col) -= dmp.goal(d) * (1 - h);
-          rollouts.slopes(d, col) += dmp.goal(d) * dh;
-        }
+        rollouts.positions.block(row, col, rows, 1) -= f * ends.col(i);
+        rollouts.slopes.block(row, col, rows, 1) -= df * ends.col(i);
       }
     }
   }
