@@ -12,6 +12,7 @@
 
 #include "tsm/blend/blend.hpp"
 #include "tsm/blend/blender.hpp"
+#include "tsm/metric/band.hpp"
 #include "tsm/formats/dmp_set_io.hpp"
 #include "tsm/dmp/fit.hpp"
 #include "tsm/dmp/rollout.hpp"
@@ -209,8 +210,11 @@ void bind_learning(py::module_& m) {
          const std::string& kernel, const std::string& matrix, std::optional<double> alpha) {
         tsm::require_queries(set, "the DMP set");
         const tsm::MetricInitOptions o = init_options(pieces, times, split, kernel, matrix, alpha);
-        return split == "extrema" ? tsm::init_metric_on(set, tsm::extrema_boundaries(set, tsm::mean_duration(set)), o)
-                                  : tsm::init_metric(set, o);
+        tsm::RecordedMetric metric =
+            split == "extrema" ? tsm::init_metric_on(set, tsm::extrema_boundaries(set, tsm::mean_duration(set)), o)
+                               : tsm::init_metric(set, o);
+        tsm::calibrate_bands(set, metric);  // as the tool: the band's calibration (metric/band.hpp)
+        return metric;
       },
       "dmps"_a, py::kw_only(), "pieces"_a = py::none(), "times"_a = std::vector<double>{}, "split"_a = "uniform",
       "kernel"_a = "loo", "matrix"_a = "loo", "alpha"_a = py::none(),
@@ -221,7 +225,10 @@ void bind_learning(py::module_& m) {
          bool nested) {
         tsm::require_same_queries(metric, set.query_names, "metric");
         const std::unique_ptr<tsm::MetricCost> cost = tsm::make_cost(tsm::CostSpec{}, set, metric);
-        return tsm::refine_checked(set, metric, *cost, refine_options(cost->differentiable(), algorithm, iterations), nested).metric;
+        tsm::RecordedMetric out =
+            tsm::refine_checked(set, metric, *cost, refine_options(cost->differentiable(), algorithm, iterations), nested).metric;
+        tsm::calibrate_bands(set, out);
+        return out;
       },
       "dmps"_a, "metric"_a, py::kw_only(), "algorithm"_a = "", "iterations"_a = py::none(), "nested"_a = true,
       "metric-refine on the leave-one-out cost (with its nested check unless nested=False)");
@@ -238,7 +245,9 @@ void bind_learning(py::module_& m) {
         o.boundary_search = boundary_search;
         tsm::relearn_as_made(metric, o.init);
         o.refine = refine_options(o.cost.differentiable(), "", std::nullopt);
-        return tsm::segment(set, metric, o).metric;
+        tsm::RecordedMetric out = tsm::segment(set, metric, o).metric;
+        tsm::calibrate_bands(set, out);
+        return out;
       },
       "dmps"_a, "metric"_a, py::kw_only(), "threshold"_a = py::none(), "widest_gap"_a = false,
       "heldout_merge"_a = false, "relearn"_a = true, "boundary_search"_a = true,
@@ -255,14 +264,19 @@ void bind_learning(py::module_& m) {
 void bind_blend(py::module_& m) {
   m.def(
       "blend",
-      [](const tsm::DmpSet& set, const tsm::RecordedMetric& metric, const Eigen::VectorXd& query, std::optional<double> dt) {
+      [](const tsm::DmpSet& set, const tsm::RecordedMetric& metric, const Eigen::VectorXd& query, std::optional<double> dt,
+         bool uncertainty) {
         tsm::require_queries(set, "the DMP set");
         tsm::require_same_queries(metric, set.query_names, "metric");
-        tsm::BlendResult r = tsm::blend(set, metric, query, dt.value_or(tsm::default_blend_step(set)));
+        tsm::BlendOptions o;
+        o.uncertainty = uncertainty;
+        tsm::BlendResult r = tsm::blend(set, metric, query, dt.value_or(tsm::default_blend_step(set)), o);
+        if (uncertainty) return py::make_tuple(r.trajectory, r.weights, r.band);
         return py::make_tuple(r.trajectory, r.weights);
       },
-      "dmps"_a, "metric"_a, "query"_a, py::kw_only(), "dt"_a = py::none(),
-      "blend: the trajectory for a query and the weights over time (samples x demonstrations)");
+      "dmps"_a, "metric"_a, "query"_a, py::kw_only(), "dt"_a = py::none(), "uncertainty"_a = false,
+      "blend: the trajectory for a query and the weights over time (samples x demonstrations); with "
+      "uncertainty=True also the band (samples x band_names: blend --uncertainty's NAME_sd columns)");
 
   py::enum_<tsm::TransitionKind>(m, "TransitionKind")
       .value("none", tsm::TransitionKind::none)
@@ -275,9 +289,11 @@ void bind_blend(py::module_& m) {
       .def_readonly("piece", &tsm::TransitionEvent::piece, "the piece entered");
   py::class_<tsm::Blender>(m, "Blender", "the online blend of eq. 1-3, step by step (what a controller embeds)")
       .def(py::init([](const tsm::DmpSet& set, const tsm::RecordedMetric& metric, const Eigen::VectorXd& query,
-                       std::optional<double> alpha_s, double grid_step, double speed_window, double speed_factor) {
+                       std::optional<double> alpha_s, double grid_step, double speed_window, double speed_factor,
+                       bool uncertainty) {
              tsm::require_queries(set, "the DMP set");
              tsm::BlendOptions o;
+             o.uncertainty = uncertainty;
              o.alpha_s = alpha_s;
              o.grid_step = grid_step;
              o.speed_window = speed_window;
@@ -286,8 +302,10 @@ void bind_blend(py::module_& m) {
            }),
            "dmps"_a, "metric"_a, "query"_a, py::kw_only(), "alpha_s"_a = py::none(), "grid_step"_a = tsm::BlendOptions{}.grid_step,
            "speed_window"_a = tsm::BlendOptions{}.speed_window, "speed_factor"_a = tsm::BlendOptions{}.speed_factor,
+           "uncertainty"_a = false,
            "blend's options (lib/tsm/blend/blender.hpp: BlendOptions): a fixed eq. 3 rate alpha_s (1/s; default "
-           "chosen per change), the rollout grid's step, and the speed window and factor of the chosen rate")
+           "chosen per change), the rollout grid's step, the speed window and factor of the chosen rate, and "
+           "uncertainty (the predictive band after each step: band, band_names)")
       .def("reset", &tsm::Blender::reset, "query"_a, "back to t = 0 with this query")
       .def(
           "step",
@@ -309,6 +327,10 @@ void bind_blend(py::module_& m) {
           "the position at time t (t grows), the query as it is now; with out (a float64 array of one value per "
           "DOF), written into it and None returned, allocating no array")
       .def_property_readonly("weights", &tsm::Blender::weights)
+      .def_property_readonly("band", &tsm::Blender::band,
+                             "with uncertainty=True, the predictive sd after the last step, one per band_names")
+      .def_property_readonly("band_names", &tsm::Blender::band_names)
+      .def_property_readonly("effective_demos", &tsm::Blender::effective_demos, "1 / sum w_i^2 under the current weights")
       .def_property_readonly("duration", &tsm::Blender::duration)
       .def_property_readonly("dofs", &tsm::Blender::dofs)
       .def_property_readonly("weight_fallbacks", &tsm::Blender::weight_fallbacks,

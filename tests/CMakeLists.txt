@@ -48,6 +48,7 @@ add_executable(tsm_unit_tests
   metric/test_bindings.cpp
   metric/test_orientation_bindings.cpp
   metric/test_bandwidth.cpp
+  metric/test_band.cpp
   metric/test_metric_init.cpp
   blend/test_blender.cpp
   blend/test_edge_cases.cpp

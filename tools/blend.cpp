@@ -12,6 +12,7 @@
 #include "tsm/base/text.hpp"
 #include "tsm/formats/metric_io.hpp"
 #include "tsm/formats/trajectory_csv.hpp"
+#include "tsm/metric/band.hpp"
 #include "tsm/metric/support.hpp"
 
 
@@ -38,6 +39,16 @@ struct Extrapolation {
   }
 };
 
+// The trajectory with the band's columns after its own.
+tsm::Trajectory with_band(const tsm::BlendResult& r) {
+  tsm::Trajectory out = r.trajectory;
+  if (r.band.cols() == 0) return out;
+  out.dof_names.insert(out.dof_names.end(), r.band_names.begin(), r.band_names.end());
+  out.y.conservativeResize(Eigen::NoChange, out.y.cols() + r.band.cols());
+  out.y.rightCols(r.band.cols()) = r.band;
+  return out;
+}
+
 // blend --queries: each query blended on its own, the trajectories one after another in
 // one table whose first column is the query's row (from 0).
 void blend_many(const tsm::DmpSet& set, const tsm::Metric& metric, const std::vector<Eigen::VectorXd>& queries,
@@ -51,14 +62,19 @@ void blend_many(const tsm::DmpSet& set, const tsm::Metric& metric, const std::ve
   for (std::size_t k = 0; k < queries.size(); ++k) {
     const tsm::BlendResult r = tsm::blend(set, metric, queries[k], step, options);
     fallbacks += r.weight_fallbacks;
-    Eigen::MatrixXd part(r.trajectory.t.size(), 2 + r.trajectory.y.cols());
+    Eigen::MatrixXd part(r.trajectory.t.size(), 2 + r.trajectory.y.cols() + r.band.cols());
     part.col(0).setConstant(static_cast<double>(k));
     part.col(1) = r.trajectory.t;
-    part.rightCols(r.trajectory.y.cols()) = r.trajectory.y;
+    part.middleCols(2, r.trajectory.y.cols()) = r.trajectory.y;
+    part.rightCols(r.band.cols()) = r.band;
     rows += part.rows();
     parts.push_back(std::move(part));
   }
-  const std::vector<std::string> columns = set.output_names();
+  std::vector<std::string> columns = set.output_names();
+  if (options.uncertainty) {
+    const std::vector<std::string> band = tsm::band_names(set);
+    columns.insert(columns.end(), band.begin(), band.end());
+  }
   Eigen::MatrixXd table(rows, 2 + static_cast<Eigen::Index>(columns.size()));
   Eigen::Index at = 0;
   for (const Eigen::MatrixXd& part : parts) {
@@ -105,7 +121,12 @@ int main(int argc, char** argv) {
                "read `t q1 q2 ...` lines from stdin, write `t y1 y2 ...` setpoints to stdout: every dt up to each "
                "update's time; an update after the movement's end gets one line, its time and the last setpoint held");
   app.add_flag("-q,--quiet", quiet, "print no transition report");
-  bool refuse_extrapolation = false;
+  bool refuse_extrapolation = false, uncertainty = false;
+  app.add_flag("--uncertainty", uncertainty,
+               "add the predictive band: one column NAME_sd per DOF (an orientation group's as an angle in rad) after "
+               "the trajectory's, the standard deviation of a new demonstration at the query (calibrated by "
+               "leave-one-out in the metric; docs/method.md, 'Uncertainty'); with --weights-out also the effective "
+               "number of demonstrations, 1 / sum w_i^2; with --stream the band after each setpoint");
   app.add_flag("--refuse-extrapolation", refuse_extrapolation,
                "a query outside the demonstrations' support is an error (exit 1, nothing written), not a warning: "
                "farther from their centroid than 1.1 times the farthest of them, in their own covariance along the "
@@ -124,6 +145,7 @@ int main(int argc, char** argv) {
     const Extrapolation extrapolation{tsm::QuerySupport(demo_queries, metric), set.query_names, refuse_extrapolation};
     tsm::BlendOptions options;
     options.alpha_s = alpha_s;
+    options.uncertainty = uncertainty;
     if (alpha_s && !(*alpha_s > 0)) throw tsm::UsageError("--alpha-s must be positive");
     const double step = dt.value_or(tsm::default_blend_step(set));
     std::optional<Eigen::VectorXd> query;
@@ -168,12 +190,14 @@ int main(int argc, char** argv) {
     if (!weights_out.empty()) {
       std::vector<std::string> names{"t"};
       for (const tsm::Dmp& d : set.dmps) names.push_back(d.id);
-      Eigen::MatrixXd rows(result.weights.rows(), result.weights.cols() + 1);
+      if (uncertainty) names.push_back("effective_demos");
+      Eigen::MatrixXd rows(result.weights.rows(), result.weights.cols() + 1 + (uncertainty ? 1 : 0));
       rows.col(0) = result.trajectory.t;
-      rows.rightCols(result.weights.cols()) = result.weights;
+      rows.middleCols(1, result.weights.cols()) = result.weights;
+      if (uncertainty) rows.col(rows.cols() - 1) = result.weights.rowwise().squaredNorm().cwiseInverse();
       outputs.add(weights_out, tsm::format_csv_table(names, rows));
     }
-    outputs.add(output, tsm::format_trajectory_csv(result.trajectory));
+    outputs.add(output, tsm::format_trajectory_csv(with_band(result)));
     outputs.commit();
     if (result.weight_fallbacks > 0)
       tsm::tool::note("blend: warning: " + std::to_string(result.weight_fallbacks) +

@@ -235,6 +235,7 @@ int main(int argc, char** argv) {
             : tsm::init_metric(set, options, &report, dmps);
     progress("done");
     progress.done();
+    tsm::tool::calibrate_band("metric-init", set, metric, quiet);
     tsm::OutputFiles outputs;
     if (!log_path.empty()) outputs.add(log_path, tsm::format_init_log(report));
     outputs.add(output, tsm::to_json_text(tsm::metric_to_json(metric)));

@@ -80,7 +80,8 @@ int main(int argc, char** argv) {
         });
     progress.done();
     const tsm::RefineResult& result = checked.result;
-    const tsm::RecordedMetric& chosen = checked.metric;
+    tsm::RecordedMetric chosen = checked.metric;
+    tsm::tool::calibrate_band("metric-refine", set, chosen, quiet);
     const std::optional<tsm::NestedCheck>& nested = checked.nested;
     const bool all_kept = checked.all_kept;
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();

@@ -124,8 +124,9 @@ int main(int argc, char** argv) {
     options.refine = refine_cli.refine(options.cost.differentiable());
     progress.start("segment", quiet);
     if (progress.on()) options.progress = [&](const std::string& what) { progress(what); };
-    const tsm::SegmentResult result = tsm::segment(set, metric, options);
+    tsm::SegmentResult result = tsm::segment(set, metric, options);
     progress.done();
+    tsm::tool::calibrate_band("segment", set, result.metric, quiet);
     tsm::OutputFiles outputs;
     if (!log_path.empty()) outputs.add(log_path, tsm::format_segment_log(result));
     outputs.add(output, tsm::to_json_text(tsm::metric_to_json(result.metric)));

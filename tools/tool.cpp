@@ -245,4 +245,16 @@ void Progress::done() {
   std::fflush(stderr);
 }
 
+void calibrate_band(const std::string& tool, const DmpSet& set, Metric& metric, bool quiet) {
+  const std::vector<BandCalibration> found = calibrate_bands(set, metric);
+  if (quiet) return;
+  for (std::size_t p = 0; p < found.size(); ++p) {
+    const BandCalibration& c = found[p];
+    note(tool + ": band of piece " + std::to_string(p) + ": scale " + num(c.band.scale) + ", pooling " +
+         num(c.band.pooling) + ", distance exponent " + num(c.band.distance) +
+         (c.held_out > 0 ? "; held-out coverage " + percent(c.coverage68) + " (68 %), " + percent(c.coverage95) + " (95 %)"
+                         : std::string("; nothing varies there (the band is the DMP fit's error)")));
+  }
+}
+
 }  // namespace tsm::tool

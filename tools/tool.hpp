@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 
 #include "tsm/os/output.hpp"
+#include "tsm/metric/band.hpp"
 #include "tsm/metric/metric_init.hpp"
 
 namespace tsm::tool {
@@ -42,6 +43,12 @@ const CLI::Validator& seed_number();
 
 // Prints to stderr (the library never prints).
 void note(const std::string& line);
+
+// metric-init, metric-refine and segment: the band of every piece of the metric they
+// write, calibrated on the set (tsm::calibrate_bands); unless `quiet`, one line per
+// piece, "TOOL: band of piece K: scale C, pooling B, distance exponent G; held-out
+// coverage A % (68 %), B % (95 %)".
+void calibrate_band(const std::string& tool, const DmpSet& set, Metric& metric, bool quiet);
 
 // Standard input read by at most one of the inputs (option name, path): a UsageError
 // before anything is read when two of them are "-".

@@ -37,7 +37,7 @@ set(TSM_SOURCES_dmp
   dmp/finite_difference.cpp dmp/formulation.cpp dmp/dmp.cpp dmp/fit.cpp dmp/rollout.cpp dmp/normalized_rollouts.cpp dmp/time_warp.cpp)
 set(TSM_SOURCES_metric
   metric/metric.cpp metric/provenance.cpp metric/kernels.cpp metric/local_quadratic.cpp metric/weights.cpp metric/bindings.cpp metric/bandwidth.cpp
-  metric/leave_one_out.cpp metric/metric_init.cpp metric/support.cpp)
+  metric/leave_one_out.cpp metric/metric_init.cpp metric/support.cpp metric/band.cpp)
 set(TSM_SOURCES_blend blend/blender.cpp blend/blend.cpp blend/stream.cpp)
 set(TSM_SOURCES_sim
   sim/task.cpp sim/paper_synthetic.cpp sim/lwr.cpp sim/robot.cpp sim/reach.cpp sim/obstacle_reach.cpp sim/pour.cpp

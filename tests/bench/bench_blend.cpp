@@ -5,6 +5,8 @@
 // rollouts of the 15 DMPs, then 501 steps with a 3-piece metric. BM_BlenderStep_Pose:
 // three positions and one orientation group (7 output columns, as the 7-DOF set has),
 // at most 2x BM_BlenderStep_7dof at 1000 demonstrations, allocation-free.
+// BM_BlenderStep_7dof_Band: the step with the predictive band, at most 1.5x the step
+// without it, allocation-free.
 #include <benchmark/benchmark.h>
 
 #include <random>
@@ -58,8 +60,9 @@ tsm::Metric two_pieces(tsm::Kernel kernel = tsm::Kernel::gaussian) {
   return m;
 }
 
-void step_loop(benchmark::State& state, const tsm::DmpSet& set, const tsm::Metric& metric) {
-  tsm::Blender blender(set, metric, Eigen::Vector3d(0.1, 0.2, 0.3), {});
+void step_loop(benchmark::State& state, const tsm::DmpSet& set, const tsm::Metric& metric,
+               const tsm::BlendOptions& options = {}) {
+  tsm::Blender blender(set, metric, Eigen::Vector3d(0.1, 0.2, 0.3), options);
   Eigen::VectorXd y(blender.dofs());
   Eigen::Vector3d q(0.1, 0.2, 0.3);
   double t = 0;
@@ -83,6 +86,16 @@ void blender_step(benchmark::State& state, tsm::Kernel kernel) {
 }
 void BM_BlenderStep_7dof(benchmark::State& state) { blender_step(state, tsm::Kernel::gaussian); }
 BENCHMARK(BM_BlenderStep_7dof)->Arg(15)->Arg(1000)->Unit(benchmark::kMicrosecond);
+// The same with the predictive band (metric/band.hpp) after every step: at most 1.5x
+// BM_BlenderStep_7dof at the same size, allocation-free.
+void BM_BlenderStep_7dof_Band(benchmark::State& state) {
+  tsm::Metric metric = two_pieces();
+  for (tsm::MetricPiece& p : metric.pieces) p.band = tsm::PieceBand{1.2, 0.25};
+  tsm::BlendOptions options;
+  options.uncertainty = true;
+  step_loop(state, random_set(static_cast<int>(state.range(0)), 7), metric, options);
+}
+BENCHMARK(BM_BlenderStep_7dof_Band)->Arg(15)->Arg(1000)->Unit(benchmark::kMicrosecond);
 // The same with local-linear weights (ridge 0.01) in both pieces.
 void BM_BlenderStep_7dof_LocalLinear(benchmark::State& state) { blender_step(state, tsm::Kernel::local_linear); }
 BENCHMARK(BM_BlenderStep_7dof_LocalLinear)->Arg(15)->Arg(1000)->Unit(benchmark::kMicrosecond);

@@ -51,6 +51,53 @@ class Paper(PaperDmpsTest):
         err_early = math.sqrt(sum((y - paper_truth(t, 6, 2.5)) ** 2 for t, y in rows if t <= 3) / 301)
         self.assertLess(err_early, 0.1)
 
+    def test_uncertainty_band_in_every_output(self):
+        # metric-init calibrated the band (its report says so); blend --uncertainty adds
+        # y_sd after the trajectory, the same in --queries, --stream and beside the weights.
+        self.assertRegex(self.init_report, r"metric-init: band of piece 0: scale [0-9.e+-]+, pooling [0-9.e+-]+, distance exponent [0-9.]+; "
+                                           r"held-out coverage [0-9.]+ % \(68 %\), 9[0-9.]+ % \(95 %\)")
+        with open(self.m1) as f:
+            self.assertIn("band", json.load(f)["pieces"][0])
+        code, out, err = run("blend", self.dmps, "--metric", self.m1, "--query", "6,2.5", "--uncertainty", "-q")
+        self.assertEqual(code, 0, err)
+        header, rows = table(out)
+        self.assertEqual(header, ["t", "y", "y_sd"])
+        _, plain = table(run("blend", self.dmps, "--metric", self.m1, "--query", "6,2.5", "-q")[1])
+        self.assertEqual([r[:2] for r in rows], plain)  # the band changes nothing of the blend
+        self.assertTrue(all(r[2] > 0 for r in rows))
+        weights = os.path.join(self.folder, "w-band.csv")
+        code, _, err = run("blend", self.dmps, "--metric", self.m1, "--query", "6,2.5", "--uncertainty", "-q",
+                           "-o", os.path.join(self.folder, "b.csv"), "--weights-out", weights)
+        self.assertEqual(code, 0, err)
+        with open(weights) as f:
+            w = list(csv.reader(f))
+        self.assertEqual(w[0][-1], "effective_demos")
+        self.assertAlmostEqual(float(w[1][-1]), 1 / sum(float(x) ** 2 for x in w[1][1:-1]), places=9)
+        code, out, err = run("blend", self.dmps, "--metric", self.m1, "--stream", "--uncertainty", "--dt", "0.01",
+                             "-q", stdin="0 6 2.5\n")
+        self.assertEqual(code, 0, err)
+        first = [float(x) for x in out.splitlines()[0].split()]
+        self.assertEqual(first, [0.0, rows[0][1], rows[0][2]])
+        queries = self.write("band-queries.csv", "h,v\n6,2.5\n")
+        code, out, err = run("blend", self.dmps, "--metric", self.m1, "--queries", queries, "--uncertainty", "-q")
+        self.assertEqual(code, 0, err)
+        self.assertEqual(table(out)[0], ["query", "t", "y", "y_sd"])
+
+    def test_uncertainty_needs_a_calibrated_metric(self):
+        with open(self.m1) as f:
+            m = json.load(f)
+        for p in m["pieces"]:
+            del p["band"]
+        bare = self.write("bare.json", json.dumps(m))
+        code, out, err = run("blend", self.dmps, "--metric", bare, "--query", "6,2.5", "--uncertainty")
+        self.assertEqual((code, out), (2, ""))
+        self.assertIn("the metric's piece 1 has no calibrated band, which the uncertainty needs", err)
+        m["pieces"][0]["band"] = {"scale": -1}
+        code, _, err = run("blend", self.dmps, "--metric", self.write("neg.json", json.dumps(m, indent=1)),
+                           "--query", "6,2.5")
+        self.assertEqual(code, 1)
+        self.assertIn("expected a band scale > 0", err)
+
     def test_many_queries_in_one_call(self):
         # Columns in another order than the metric's query names; one table, the query's
         # row first, each part the trajectory that a blend of that query alone writes.

@@ -152,6 +152,20 @@ class Module(unittest.TestCase):
         flat, weights = tsm.blend(self.dmps, metric, QUERY)
         np.testing.assert_allclose(weights, 1 / 15, atol=1e-12)
 
+    def test_the_band_from_python_is_the_tools(self):
+        # blend(..., uncertainty=True) and Blender(..., uncertainty=True) give the band
+        # that blend --uncertainty writes (the same metric: metric_init calibrates it).
+        metric = tsm.metric_init(self.dmps)
+        trajectory, _, band = tsm.blend(self.dmps, metric, QUERY, uncertainty=True)
+        self.assertEqual(band.shape, (trajectory.t.size, 1))
+        blender = tsm.Blender(self.dmps, metric, QUERY, uncertainty=True)
+        self.assertEqual(blender.band_names, ["y_sd"])
+        for k in range(1, trajectory.t.size):
+            blender.step(trajectory.t[k], QUERY)
+            self.assertEqual(blender.band[0], band[k, 0], f"sample {k}")
+        self.assertGreater(blender.effective_demos, 1.0)
+        self.assertTrue(np.all(band > 0))
+
     def test_the_blender_takes_options_steps_into_an_array_and_reports_events(self):
         metric = tsm.metric_init(self.dmps, times=[1, 2.5, 4])
         trajectory, _ = tsm.blend(self.dmps, metric, QUERY, dt=0.01)

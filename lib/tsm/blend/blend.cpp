@@ -57,6 +57,10 @@ BlendResult blend(const DmpSet& set, const Metric& metric, const Eigen::VectorXd
   result.trajectory.t.resize(intervals + 1);
   result.trajectory.y.resize(intervals + 1, blender.dofs());
   if (options.keep_weights) result.weights.resize(intervals + 1, blender.demos());
+  if (options.uncertainty) {
+    result.band_names = blender.band_names();
+    result.band.resize(intervals + 1, static_cast<Eigen::Index>(result.band_names.size()));
+  }
   Eigen::VectorXd y(blender.dofs());
   for (Eigen::Index k = 0; k <= intervals; ++k) {
     const double t = k == intervals ? duration : duration * static_cast<double>(k) / static_cast<double>(intervals);
@@ -68,6 +72,7 @@ BlendResult blend(const DmpSet& set, const Metric& metric, const Eigen::VectorXd
     result.trajectory.t(k) = t;
     result.trajectory.y.row(k) = y.transpose();
     if (options.keep_weights) result.weights.row(k) = blender.weights().transpose();
+    if (options.uncertainty) result.band.row(k) = blender.band().transpose();
   }
   result.weight_fallbacks = blender.weight_fallbacks();
   return result;

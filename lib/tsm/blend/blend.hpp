@@ -20,6 +20,9 @@ struct BlendResult {
   long weight_fallbacks = 0;  // Blender::weight_fallbacks() at the end
   Eigen::VectorXd sub_task_times;  // Blender::sub_task_times() at the start
   std::vector<std::string> timing_choices;  // Blender::timing_choices()
+  // BlendOptions::uncertainty: Blender::band() at every sample (samples x band_names).
+  Eigen::MatrixXd band;
+  std::vector<std::string> band_names;
 };
 
 // Blends at `query` on the grid t_k = k T / K, K = max(1, round(T / dt)), which ends

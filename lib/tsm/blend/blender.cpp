@@ -11,6 +11,7 @@
 #include "tsm/base/stats.hpp"
 #include "tsm/base/text.hpp"
 #include "tsm/dmp/time_warp.hpp"
+#include "tsm/metric/band.hpp"
 #include "tsm/metric/bindings.hpp"
 
 namespace tsm {
@@ -93,7 +94,8 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
     rollouts_ = std::move(rollouts);
   } else {
     const auto nodes = static_cast<std::size_t>(std::max(1.0, intervals)) + 1;  // >= 2
-    rollouts_ = std::make_shared<const NormalizedRollouts>(normalized_rollouts(set, nodes, options.participants));
+    rollouts_ = std::make_shared<const NormalizedRollouts>(
+        normalized_rollouts(set, nodes, options.uncertainty ? std::vector<bool>{} : options.participants));
   }
   nodes_ = rollouts_->nodes;
   formulation_ = set.formulation;
@@ -156,7 +158,9 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
   node_speed_.setZero(dofs_, nodes);
   for (Eigen::Index j = 0; j < nodes; ++j)
     for (Eigen::Index i = 0; i < demos_; ++i)
-      node_speed_.col(j) = node_speed_.col(j).cwiseMax(rollouts_->slopes.col(j * demos_ + i).cwiseAbs() / durations_(i));
+      if (options.participants.empty() || options.participants[static_cast<std::size_t>(i)])
+        node_speed_.col(j) = node_speed_.col(j).cwiseMax(rollouts_->slopes.col(j * demos_ + i).cwiseAbs() / durations_(i));
+  if (options.uncertainty) prepare_band(set);
   if (const auto frame = similarity_transport(set, metric.bindings)) {
     if (!layout_.empty()) throw UsageError("the similarity transport does not apply to a set with orientation groups");
     similarity_ = true;
@@ -277,6 +281,60 @@ double Blender::phase(double t) const {
 
 void Blender::set_target(std::size_t piece, const Eigen::Ref<const Eigen::VectorXd>& query) {
   kernel_.compute(metric_.pieces[piece], query, target_);
+  if (options_.uncertainty) {
+    band_kernel(metric_.pieces[piece], kernel_.squared_distances(), band_kernel_);
+    band_phi_ = band_nearness(metric_.pieces[piece], band_nearest_median_(static_cast<Eigen::Index>(piece)),
+                              kernel_.squared_distances());
+    band_node_ = -1;
+  }
+}
+
+void Blender::prepare_band(const DmpSet& set) {
+  for (std::size_t p = 0; p < metric_.pieces.size(); ++p)
+    if (!metric_.pieces[p].band)
+      throw UsageError("the metric's piece " + std::to_string(p + 1) +
+                       " has no calibrated band, which the uncertainty needs: metric-init, metric-refine and "
+                       "segment write one");
+  NormalizedRollouts samples = *rollouts_;
+  remove_bound_parts(set, metric_.bindings, samples);
+  BandResiduals residuals = band_residuals(samples, metric_, queries_);
+  band_residuals_ = std::move(residuals.normalized);
+  band_nearest_median_ = residuals.nearest_median;
+  band_fit_ = fit_variance(set);
+  band_kernel_.setOnes(demos_);
+  band_rows_.resize(dofs_);
+  band_scratch_.resize(dofs_);
+  band_a_.resize(dofs_);
+  band_b_.resize(dofs_);
+  band_parts_ = tsm::band_parts(set);
+  band_names_ = tsm::band_names(set);
+  band_.resize(static_cast<Eigen::Index>(band_parts_.size()));
+}
+
+void Blender::update_band(double s) {
+  const auto last = static_cast<Eigen::Index>(nodes_ - 1);
+  const double x = std::clamp(s, 0.0, 1.0) * static_cast<double>(last);
+  const Eigen::Index j = std::min(static_cast<Eigen::Index>(x), last - 1);
+  const double u = x - static_cast<double>(j);
+  if (j != band_node_) {  // the pooled residuals at the two nodes around s, once per node and kernel
+    band_a_.noalias() = band_residuals_.middleCols(j * demos_, demos_) * band_kernel_;
+    band_b_.noalias() = band_residuals_.middleCols((j + 1) * demos_, demos_) * band_kernel_;
+    band_node_ = j;
+  }
+  const double c = metric_.pieces[piece_].band ? metric_.pieces[piece_].band->scale : 1.0;
+  const double factor = c * c * (1 + weights_.squaredNorm()) * band_phi_ / band_kernel_.sum();
+  band_rows_ = ((1 - u) * band_a_ + u * band_b_) * factor;
+  if (similarity_) {
+    for (Eigen::Index d = 0; d < dofs_; ++d) {
+      double v = 0;
+      for (Eigen::Index e = 0; e < dofs_; ++e) v += to_query_(d, e) * to_query_(d, e) * band_rows_(e);
+      band_scratch_(d) = v;
+    }
+    band_rows_ = band_scratch_;
+  }
+  band_rows_ += band_fit_;
+  for (std::size_t k = 0; k < band_parts_.size(); ++k)
+    band_(static_cast<Eigen::Index>(k)) = std::sqrt(band_rows_.segment(band_parts_[k].first, band_parts_[k].second).sum());
 }
 
 void Blender::require_within_reach(const Eigen::Ref<const Eigen::VectorXd>& query) const {
@@ -418,6 +476,11 @@ void Blender::step(double t, const Eigen::Ref<const Eigen::VectorXd>& query, Eig
     event_.rate = rate_;
     event_.piece = piece_;
   }
+  setpoint(s, y);
+  if (options_.uncertainty) update_band(s);
+}
+
+void Blender::setpoint(double s, Eigen::Ref<Eigen::VectorXd> y) {
   if (!layout_.empty()) {
     if (y.size() != columns_) throw UsageError("the setpoint has the wrong number of values");
     blend_at(s, weights_, rows_out_);

@@ -64,6 +64,10 @@ struct BlendOptions {
   // The offline blend only: keep the weights over time (BlendResult::weights, samples x
   // demonstrations: 20 MB for 5,000 demonstrations over 500 samples); false leaves it empty.
   bool keep_weights = true;
+  // The predictive band (metric/band.hpp) beside every setpoint: Blender::band(). Needs
+  // every piece's calibration (MetricPiece::band); the DMPs are then all rolled out
+  // (the held-out residuals need every demonstration), whatever `participants` says.
+  bool uncertainty = false;
 };
 
 enum class TransitionKind { none, boundary, query };
@@ -122,6 +126,18 @@ class Blender {
   long weight_fallbacks() const { return kernel_.fallbacks(); }
   std::size_t grid_nodes() const { return nodes_; }
 
+  // With BlendOptions::uncertainty, after each step(): the predictive standard
+  // deviation of a new demonstration at the current query and time (metric/band.hpp),
+  // one value per DOF of the set, in band_names()' order: a position row's own, and an
+  // orientation group's as one angle, sqrt(sd_rx^2 + sd_ry^2 + sd_rz^2) in radians. Under
+  // the similarity transport the rows' variances are carried out of the frame,
+  // var_d = sum_e S_de^2 var_e. Empty without the option.
+  const Eigen::VectorXd& band() const { return band_; }
+  // NAME_sd per entry of band(): the position DOFs' and the orientation groups' names.
+  const std::vector<std::string>& band_names() const { return band_names_; }
+  // 1 / sum_i w_i^2 under the current weights: the effective number of demonstrations.
+  double effective_demos() const { return 1.0 / weights_.squaredNorm(); }
+
   // sum_i w_i y_i(s) at normalized time s, for any weights w (under the similarity
   // transport, of the demonstrations in its frame), in rows (orientation groups:
   // their chart coordinates). No allocation.
@@ -150,6 +166,12 @@ class Blender {
   void choose_timing_pieces();
   void set_target(std::size_t piece, const Eigen::Ref<const Eigen::VectorXd>& query);
   void require_within_reach(const Eigen::Ref<const Eigen::VectorXd>& query) const;
+  // The setpoint at normalized time s from the current weights (step()'s output).
+  void setpoint(double s, Eigen::Ref<Eigen::VectorXd> y);
+  // The band: its residuals at construction (before the similarity frame is applied to
+  // the rollouts), its pooling kernel at each new target, its value at each step.
+  void prepare_band(const DmpSet& set);
+  void update_band(double s);
 
   Metric metric_;  // a copy: the Blender may outlive the metric it was made with
   Eigen::Index dofs_, demos_;
@@ -213,6 +235,17 @@ class Blender {
   std::vector<Eigen::Index> similarity_query_;  // per DOF, the query variable bound to its start
   Eigen::VectorXd frame_centre_, frame_reference_, frame_start_, frame_out_;
   Eigen::MatrixXd to_query_;
+  // The band (metric/band.hpp): r_i^2 per node (rows x (demos * nodes), the rollouts'
+  // layout), f_d^2, the pooling kernel k_i, and per entry of band_ its first row and
+  // how many rows it sums (1, or 3 for an orientation group).
+  Eigen::MatrixXd band_residuals_;
+  Eigen::VectorXd band_fit_, band_kernel_, band_rows_, band_scratch_, band_;
+  Eigen::VectorXd band_a_, band_b_;  // sum_i k_i r_i^2 at nodes band_node_ and band_node_ + 1 (-1: none yet)
+  Eigen::Index band_node_ = -1;
+  Eigen::VectorXd band_nearest_median_;  // per piece (BandResiduals::nearest_median)
+  double band_phi_ = 1;                  // phi(q)^gamma at the current target
+  std::vector<std::pair<Eigen::Index, Eigen::Index>> band_parts_;
+  std::vector<std::string> band_names_;
   Eigen::MatrixXd starts_, goals_;             // dofs x demos
   Eigen::VectorXd start_offset_, goal_value_, goal_target_;  // per DOF (goal_*: the bound goal, moving by eq. 3)
   Formulation formulation_;

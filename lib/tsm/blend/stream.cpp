@@ -46,12 +46,18 @@ bool parse_stream_line(const std::string& text, int line, double& t, Eigen::Ref<
 namespace {
 // `line` is the caller's buffer: once it has grown to a setpoint's length, a
 // setpoint allocates nothing.
-void write_setpoint(std::ostream& out, double t, const Eigen::VectorXd& y, std::string& line) {
+// With the band (BlendOptions::uncertainty), its values follow the setpoint's.
+void write_setpoint(std::ostream& out, double t, const Eigen::VectorXd& y, const Eigen::VectorXd& band,
+                    std::string& line) {
   line.clear();
   append_number(line, t);
   for (Eigen::Index d = 0; d < y.size(); ++d) {
     line += ' ';
     append_number(line, y(d));
+  }
+  for (Eigen::Index d = 0; d < band.size(); ++d) {
+    line += ' ';
+    append_number(line, band(d));
   }
   line += '\n';
   out.write(line.data(), static_cast<std::streamsize>(line.size()));
@@ -81,7 +87,7 @@ void stream_blend(const DmpSet& set, const Metric& metric, std::optional<Eigen::
   Blender blender(set, metric, *query, grid);
   Eigen::VectorXd current = *query, y(blender.dofs());
   std::string line_out;
-  line_out.reserve(static_cast<std::size_t>(32 * (blender.dofs() + 1)));
+  line_out.reserve(static_cast<std::size_t>(32 * (blender.dofs() + blender.band().size() + 1)));
   long long k = 0;
   double last_time = -1e300;
   // Setpoints at the control times k dt up to `until` (inclusive or not).
@@ -90,7 +96,7 @@ void stream_blend(const DmpSet& set, const Metric& metric, std::optional<Eigen::
     while (inclusive ? static_cast<double>(k) * dt <= until + slack : static_cast<double>(k) * dt < until - slack) {
       const double t = static_cast<double>(k) * dt;
       blender.step(t, current, y);
-      write_setpoint(out, t, y, line_out);
+      write_setpoint(out, t, y, blender.band(), line_out);
       ++k;
     }
   };
@@ -103,7 +109,7 @@ void stream_blend(const DmpSet& set, const Metric& metric, std::optional<Eigen::
       emit_until(blender.duration(), true);
       if (on_query && update != current) on_query(t_in, update);
       current = update;
-      write_setpoint(out, t_in, y, line_out);
+      write_setpoint(out, t_in, y, blender.band(), line_out);
       return;
     }
     emit_until(t_in, false);  // before the update: the query in force until now

@@ -22,7 +22,8 @@ bool parse_stream_line(const std::string& text, int line, double& t, Eigen::Ref<
 
 // Reads query updates from `in` (`t q` means the query is q from time t on) and writes
 // `t y1 y2 ...` setpoints to `out`, flushed line by line: for each update, the
-// setpoints on the control grid k dt up to t (those before t with the query in force
+// setpoints (with BlendOptions::uncertainty, the band's values after them: `t y1 ...
+// sd1 ...`) on the control grid k dt up to t (those before t with the query in force
 // before), and at the end of the input the rest up to the end of the movement; an
 // update after the movement's end gets one line, its time and the last setpoint held.
 // `query` is the query at t = 0 (unset: the first update's). InputError naming `source`

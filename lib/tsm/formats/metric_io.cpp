@@ -260,6 +260,7 @@ Json metric_to_json(const RecordedMetric& metric) {
       j["kernel"] = kernel_name(p.kernel);
       j["ridge"] = p.ridge;
     }
+    if (p.band) j["band"] = {{"scale", p.band->scale}, {"pooling", p.band->pooling}, {"distance", p.band->distance}};
     pieces.push_back(std::move(j));
   }
   doc["pieces"] = std::move(pieces);
@@ -363,6 +364,25 @@ RecordedMetric metric_from_document(const Document& doc) {
       p.ridge = ridge.number();
       if (!(p.ridge >= 0) || !std::isfinite(p.ridge)) ridge.fail("expected a ridge >= 0");
       if (!kernel_type(p.kernel).ridge) ridge.fail("a ridge needs a kernel that takes one: " + ridge_kernel_names());
+    }
+    if (node.has("band")) {
+      const Node band = node.at("band");
+      require_known_fields(band, {"scale", "pooling", "distance"}, "a metric piece's band");
+      PieceBand b;
+      const Node scale = band.at("scale");
+      b.scale = scale.number();
+      if (!(b.scale > 0) || !std::isfinite(b.scale)) scale.fail("expected a band scale > 0");
+      if (band.has("pooling")) {
+        const Node pooling = band.at("pooling");
+        b.pooling = pooling.number();
+        if (!(b.pooling >= 0) || !std::isfinite(b.pooling)) pooling.fail("expected a band pooling >= 0");
+      }
+      if (band.has("distance")) {
+        const Node distance = band.at("distance");
+        b.distance = distance.number();
+        if (!(b.distance >= 0) || !(b.distance <= 8)) distance.fail("expected a band distance exponent in [0, 8]");
+      }
+      p.band = b;
     }
     metric.pieces.push_back(std::move(p));
   }

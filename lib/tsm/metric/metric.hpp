@@ -33,6 +33,15 @@ enum class Kernel {
   local_quadratic  // locally weighted quadratic regression on the query (local_quadratic.hpp), with a ridge
 };
 
+// A piece's predictive band (band.hpp): sd^2 = scale^2 (1 + sum_i w_i^2) phi^distance V
+// + f^2, the residuals in V pooled with k_i = exp(-pooling alpha d_i^2), phi the squared
+// distance to the nearest demonstration (relative). Calibrated by leave-one-out.
+struct PieceBand {
+  double scale = 1;     // c_p > 0
+  double pooling = 0;   // beta_p >= 0, a fraction of alpha
+  double distance = 0;  // gamma_p >= 0
+};
+
 struct MetricPiece {
   double t_begin = 0, t_end = 1;
   Eigen::MatrixXd M;              // unit trace, symmetric positive semi-definite
@@ -40,6 +49,7 @@ struct MetricPiece {
   std::optional<double> rho;      // cutoff: s_i = 0 where d_i^2 > rho * mean_j d_j^2 (nearest kept)
   Kernel kernel = Kernel::gaussian;
   double ridge = 0;               // local regression: lambda >= 0 on the whitened slopes (infinity: gaussian)
+  std::optional<PieceBand> band;  // unset: no calibrated band (a hand-written metric)
 };
 
 // The ridges the leave-one-out chooses a local-linear piece's from (metric-init's
