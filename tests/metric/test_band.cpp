@@ -72,6 +72,20 @@ tsm::DmpSet resting_set(const std::vector<double>& values) {
   }
   return tsm::fit_dmp_set(tsm::Formulation{}, 1e-9, data);
 }
+// A Blender with the band, at query 0.5 of a one-query set.
+tsm::Blender band_blender(const tsm::DmpSet& set, const tsm::Metric& metric) {
+  tsm::BlendOptions options;
+  options.uncertainty = true;
+  return tsm::Blender(set, metric, Eigen::VectorXd::Constant(1, 0.5), options);
+}
+
+// The band one second into a blend at query q.
+double band_at_one_second(tsm::Blender& blender, double q) {
+  Eigen::VectorXd y(1);
+  blender.reset(Eigen::VectorXd::Constant(1, q));
+  blender.step(1.0, Eigen::VectorXd::Constant(1, q), y);
+  return blender.band()(0);
+}
 }  // namespace
 
 TEST_CASE("equal weights over k demonstrations: the band is sqrt(1 + 1/k) times their sample deviation",
@@ -160,15 +174,9 @@ TEST_CASE("a local-linear band widens outside the demonstrations; the Blender's 
       tsm::test::one_piece_metric({"q"}, 2.0, Eigen::MatrixXd::Identity(1, 1), 5.0, tsm::Kernel::local_linear);
   metric.pieces[0].ridge = 1e-4;
   tsm::calibrate_bands(set, metric);
-  tsm::BlendOptions options;
-  options.uncertainty = true;
-  tsm::Blender blender(set, metric, Eigen::VectorXd::Constant(1, 0.5), options);
+  tsm::Blender blender = band_blender(set, metric);
   Eigen::VectorXd y(1);
-  auto band_at = [&](double q) {
-    blender.reset(Eigen::VectorXd::Constant(1, q));
-    blender.step(1.0, Eigen::VectorXd::Constant(1, q), y);
-    return blender.band()(0);
-  };
+  auto band_at = [&](double q) { return band_at_one_second(blender, q); };
   const double inside = band_at(0.5), out1 = band_at(1.5), out2 = band_at(3.0);
   CHECK(out1 > 1.5 * inside);
   CHECK(out2 > 1.5 * out1);
@@ -201,15 +209,8 @@ TEST_CASE("noise-free demonstrations at random queries: the band narrows near a 
   std::size_t widest = 0;
   for (std::size_t k = 1; k + 1 < q.size(); ++k)
     if (q[k + 1] - q[k] > q[widest + 1] - q[widest]) widest = k;
-  tsm::BlendOptions options;
-  options.uncertainty = true;
-  tsm::Blender blender(set, metric, Eigen::VectorXd::Constant(1, 0.5), options);
-  Eigen::VectorXd y(1);
-  auto band_at = [&](double at) {
-    blender.reset(Eigen::VectorXd::Constant(1, at));
-    blender.step(1.0, Eigen::VectorXd::Constant(1, at), y);
-    return blender.band()(0);
-  };
+  tsm::Blender blender = band_blender(set, metric);
+  auto band_at = [&](double at) { return band_at_one_second(blender, at); };
   const double at_demo = band_at(q[widest]), midway = band_at(0.5 * (q[widest] + q[widest + 1]));
   CHECK(at_demo < 0.5 * midway);
 }

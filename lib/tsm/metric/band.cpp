@@ -6,6 +6,8 @@
 #include <limits>
 
 #include "tsm/base/errors.hpp"
+#include "tsm/base/model_selector.hpp"
+#include "tsm/base/stats.hpp"
 #include "tsm/metric/bindings.hpp"
 #include "tsm/metric/leave_one_out.hpp"
 #include "tsm/metric/weights.hpp"
@@ -184,8 +186,12 @@ std::vector<BandCalibration> calibrate_bands(const DmpSet& set, Metric& metric) 
     if (!in_piece.empty()) row_scale /= static_cast<double>(in_piece.size() * static_cast<std::size_t>(n));
     const Eigen::MatrixXd D = pairwise_squared(piece.M, queries);
     const auto lev = r.leverage.row(static_cast<Eigen::Index>(p));
-    double best_score = std::numeric_limits<double>::infinity();
-    BandCalibration best;
+    struct Scored {
+      BandCalibration found;
+      std::vector<double> per_demo;  // the interval score summed over each held-out demonstration's entries
+      int simplicity = 0;
+    };
+    std::vector<Scored> candidates;
     const auto phi = r.nearness.row(static_cast<Eigen::Index>(p));
     Eigen::MatrixXd normalized(rows, n);
     for (double gamma : band_distance_candidates)
@@ -209,6 +215,7 @@ std::vector<BandCalibration> calibrate_bands(const DmpSet& set, Metric& metric) 
         K.col(c) = k / k.sum();
       }
       std::vector<double> sd, miss;  // s_j and |e_j| per entry
+      std::vector<std::size_t> fold;  // its held-out demonstration (index into held)
       Eigen::MatrixXd V(rows, h);
       for (std::size_t j : in_piece) {
         normalized = r.squared.middleCols(static_cast<Eigen::Index>(j) * n, n).array().rowwise() /
@@ -220,6 +227,7 @@ std::vector<BandCalibration> calibrate_bands(const DmpSet& set, Metric& metric) 
             if (!(row_scale(d) > 0)) continue;
             sd.push_back(std::sqrt(std::max(lev(i) * std::pow(phi(i), gamma) * V(d, c), 1e-12 * row_scale(d))));
             miss.push_back(std::sqrt(r.squared(d, static_cast<Eigen::Index>(j) * n + i)));
+            fold.push_back(static_cast<std::size_t>(c));
           }
         }
       }
@@ -232,21 +240,39 @@ std::vector<BandCalibration> calibrate_bands(const DmpSet& set, Metric& metric) 
       const auto at = static_cast<std::ptrdiff_t>(std::ceil(0.95 * static_cast<double>(sorted.size()))) - 1;
       std::nth_element(sorted.begin(), sorted.begin() + std::max<std::ptrdiff_t>(0, at), sorted.end());
       const double c = std::max(sorted[static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, at))] / kZ95, 1e-150);
-      double score = 0, within68 = 0, within95 = 0;
+      double within68 = 0, within95 = 0;
+      Scored scored;
+      scored.per_demo.assign(static_cast<std::size_t>(h), 0.0);
       for (std::size_t k = 0; k < sd.size(); ++k) {
         const double half = kZ95 * c * sd[k];
-        score += 2 * half + 2 / 0.05 * std::max(0.0, miss[k] - half);
+        scored.per_demo[fold[k]] += 2 * half + 2 / 0.05 * std::max(0.0, miss[k] - half);
         within68 += z[k] <= c ? 1 : 0;
         within95 += z[k] <= kZ95 * c ? 1 : 0;
       }
       const auto entries = static_cast<double>(sd.size());
-      if (score < best_score) {
-        best_score = score;
-        best.band = PieceBand{c, beta, gamma};
-        best.held_out = entries;
-        best.coverage68 = within68 / entries;
-        best.coverage95 = within95 / entries;
+      scored.found.band = PieceBand{c, beta, gamma};
+      scored.found.held_out = entries;
+      scored.found.coverage68 = within68 / entries;
+      scored.found.coverage95 = within95 / entries;
+      scored.simplicity = (gamma > 0 ? 1 : 0) + (beta > 0 ? 1 : 0);
+      candidates.push_back(std::move(scored));
+    }
+    // The project's rule (ModelSelector): the simplest candidate (no distance exponent,
+    // no pooling) unless the lowest-score one is significantly better on the paired
+    // held-out demonstrations' scores.
+    BandCalibration best;
+    if (!candidates.empty()) {
+      std::vector<std::vector<double>> errors;
+      std::vector<double> means;
+      std::vector<int> simplicity;
+      double scale = 0;
+      for (const Scored& k : candidates) {
+        errors.push_back(k.per_demo);
+        means.push_back(mean(k.per_demo));
+        simplicity.push_back(k.simplicity);
+        scale = std::max(scale, means.back());
       }
+      best = candidates[ModelSelector::simplest_within(errors, means, simplicity, 1e-12 * scale).pick].found;
     }
     piece.band = best.band;
     found[p] = best;

@@ -37,14 +37,17 @@
 // metric they write): per piece, each demonstration j is held out and given the band
 // of the others, s_j^2 = (1 + sum_k w_(-j)k^2) V_(-j)(q_j) (V over i != j), which is
 // compared with |e_j| over the piece's nodes and rows. For each distance exponent gamma
-// in {0, 0.5, 1, 2} and pooling beta in {0, 1/16, 1/4, 1} the scale c is the 95 % quantile of |e_j| / s_j over 1.96, so that
-// 95 % of the held-out entries lie within 1.96 c s_j (the quantile, not a Gaussian fit:
+// in {0, 0.5, 1, 2} and pooling beta in {0, 1/16, 1/4, 1} the scale c is the 95 %
+// quantile of |e_j| / s_j over 1.96, so that 95 % of the held-out entries lie within 1.96 c s_j (the quantile, not a Gaussian fit:
 // held-out errors have heavier tails than a normal, and the 2.5 and 97.5 % quantiles are
-// what minimizes the interval score); the beta whose band has the lowest interval
-// score at 95 % (Gneiting and Raftery 2007: 2 * 1.96 c s + 40 * the miss beyond it) is
-// kept (on a tie, the first: gamma 0, beta 0). On a grid of demonstrations every
-// held-out one lies a spacing from the others, so the scores cannot tell the
-// exponents apart and gamma stays 0. Within a row, s_j^2 is floored at 1e-12 of the row's mean e^2 (a row the
+// what minimizes the interval score). The candidates are scored by the interval score
+// at 95 % (Gneiting and Raftery 2007: 2 * 1.96 c s + 40 * the miss beyond it) summed
+// over each held-out demonstration, and chosen by the project's rule (ModelSelector):
+// the simplest (gamma 0, beta 0; then one of them nonzero) unless the lowest-score one
+// is significantly better on those paired scores. So a handful of demonstrations (LASA's
+// six per fold) keeps the plain band, and on a grid, where every held-out demonstration
+// lies one spacing from the others and the scores cannot tell the exponents apart,
+// gamma stays 0. Within a row, s_j^2 is floored at 1e-12 of the row's mean e^2 (a row the
 // others reproduce exactly); a row with no residual at all is left out. Above 400
 // demonstrations, every k-th is held out (k = ceil(n / 400)).
 //
