@@ -11,7 +11,9 @@
 # (timed-phase: tsm on registered sub-tasks against the GPs and tsm without), and the robot tasks reach, obstacle-reach, pour and place (20
 # held-out queries each). Methods: see scripts/generalize.py. Writes $(OUT)/table.md
 # (method x task, with a paired bootstrap interval of tsm against the best peer) and,
-# with PLOTS=1, $(OUT)/generalize.svg (each method's error over the best peer's).
+# with PLOTS=1, $(OUT)/generalize.svg (each method's error over the best peer's); with
+# BAND=1 (the default) also $(OUT)/band/band.md, tsm's predictive band against the GP's
+# on the same tasks (scripts/band_eval.py: coverage, width, interval score, extrapolation).
 ROOT := $(abspath $(dir $(lastword $(MAKEFILE_LIST)))..)
 BIN ?= $(ROOT)/build/bin
 OUT ?= $(ROOT)/out/generalize
@@ -19,6 +21,7 @@ PYTHON ?= /usr/bin/python3
 LASA ?= $(abspath $(ROOT)/../shared/data/lasa)
 SEED ?= 1
 PLOTS ?= 1
+BAND ?= 1
 METHODS ?= tsm tsm-segmented nearest isotropic isotropic-ll gp gp-windows
 LASA_METHODS ?= tsm tsm-unbound nearest isotropic isotropic-ll gp gp-windows
 SIM_TASKS = paper reach obstacle-reach pour place
@@ -44,7 +47,11 @@ LASA_RESULTS = $(if $(wildcard $(LASA)/Angle/dataset.json),$(foreach m,$(LASA_ME
 .PHONY: all
 .DELETE_ON_ERROR:
 .SECONDARY:
-all: $(OUT)/table.md $(if $(filter 1,$(PLOTS)),$(OUT)/generalize.svg)
+all: $(OUT)/table.md $(if $(filter 1,$(PLOTS)),$(OUT)/generalize.svg) $(if $(filter 1,$(BAND)),$(OUT)/band/band.md)
+
+$(OUT)/band/band.md: $(TOOLS) $(ROOT)/scripts/band_eval.py
+	$(PYTHON) $(ROOT)/scripts/band_eval.py --bin $(BIN) --out $(OUT)/band --seed $(SEED) \
+	  $(if $(wildcard $(LASA)/Angle/dataset.json),--lasa $(LASA))
 
 # The simulated tasks: demonstrations on the task file's grid, DMPs, held-out queries.
 $(OUT)/%/demos/dataset.json: $(TOOLS)

@@ -24,7 +24,7 @@ class GeneralizeMakefile(unittest.TestCase):
     def test_pipeline(self):
         with tempfile.TemporaryDirectory(prefix="tsm-generalize-") as out:
             make = ["make", "-f", os.path.join(SOURCE, "scripts", "generalize.mk"), f"BIN={BIN}", f"OUT={out}",
-                    "PLOTS=0", "LASA=/nonexistent", "SIM_TASKS=paper", "HELD_OUT_paper=6",
+                    "PLOTS=0", "BAND=0", "LASA=/nonexistent", "SIM_TASKS=paper", "HELD_OUT_paper=6",
                     "METHODS=tsm isotropic-ll gp", "TIMED_METHODS=tsm-aligned tsm gp-dtw", "-j2"]
             first = subprocess.run(make, capture_output=True, text=True, timeout=900)
             self.assertEqual(first.returncode, 0, first.stdout + first.stderr)
@@ -59,6 +59,26 @@ class GeneralizeMakefile(unittest.TestCase):
             self.assertLess(mean("tsm-aligned", "boundary1_error"), 0.05)
             self.assertLess(mean("tsm-aligned", "boundary2_error"), 0.05)
             self.assertIn("| gp-dtw | ", table.split("## Sub-tasks whose timing varies")[1])
+
+    @unittest.skipIf(SANITIZED, "the band benchmark's script end to end: not under the sanitizers")
+    def test_band_benchmark_on_the_noisy_task(self):
+        # scripts/band_eval.py on its task of known noise (40 demonstrations, 200 new
+        # draws): its table, and the targets on this seed's data: tsm's
+        # coverage within 3 points of nominal, its interval score below the GP's and
+        # at most 1.15 times the ideal band's.
+        with tempfile.TemporaryDirectory(prefix="tsm-band-") as out:
+            proc = subprocess.run(["/usr/bin/python3", os.path.join(SOURCE, "scripts", "band_eval.py"), "--bin", BIN,
+                                   "--out", out, "--tasks", "noisy"], capture_output=True, text=True, timeout=600)
+            self.assertEqual(proc.returncode, 0, proc.stderr)
+            with open(os.path.join(out, "band.md")) as f:
+                rows = {r.split("|")[2].strip(): [c.strip() for c in r.split("|")[3:-1]]
+                        for r in f.read().splitlines() if r.startswith("| noisy |")}
+            self.assertEqual(sorted(rows), ["gp", "ideal", "tsm"])
+            number = lambda method, k: float(rows[method][k].rstrip(" %"))
+            self.assertLess(abs(number("tsm", 0) - 68.27), 3)
+            self.assertLess(abs(number("tsm", 1) - 95), 3)
+            self.assertLess(number("tsm", 4), number("gp", 4))
+            self.assertLess(number("tsm", 4), 1.15 * number("ideal", 4))
 
 
 if __name__ == "__main__":

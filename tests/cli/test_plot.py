@@ -79,6 +79,25 @@ class Plot(ToolTest):
                 self.assert_picture(out)
         self.assertEqual([n for n in os.listdir(self.dir) if n.startswith(".")], [])  # no temporaries left
 
+    def test_demos_draw_the_band_of_an_uncertainty_blend(self):
+        p, f = self.path, self.fixture
+        band = p("band.csv")
+        code, _, err = run("blend", f("dmps.json"), "--metric", f("m.json"), "--query", "6,2.5", "--uncertainty",
+                           "-o", band, "-q")
+        self.assertEqual(code, 0, err)
+        out = p("band.svg")
+        code, err = plot("demos", f("demos/dataset.json"), "--blend", band + "=tsm", "-o", out)
+        self.assertEqual(code, 0, err)
+        with open(out) as svg:
+            self.assertIn("tsm 95 % band", svg.read())
+        # A column after the trajectory's that is no band is refused.
+        with open(band) as src:
+            lines = src.read().splitlines()
+        bad = self.write("bad.csv", "\n".join([lines[0].replace("y_sd", "z")] + lines[1:]) + "\n")
+        code, err = plot("demos", f("demos/dataset.json"), "--blend", bad, "-o", p("bad.svg"))
+        self.assertEqual(code, 1)
+        self.assertIn("and blend --uncertainty's NAME_sd after them", err)
+
     def test_the_heat_map_order(self):
         import numpy as np
         # Demonstration 2 weighs most first, then 0 (0.6 at sample 1 before 1's 0.5), then 1.
