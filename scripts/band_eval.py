@@ -27,11 +27,13 @@ other six; skipped when absent).
 Then the extrapolation check on the paper task: 40 queries inside the demonstrations'
 range and 200 outside it, at a distance delta beyond the box (the L-infinity excess
 over the half-span, uniform in (0, 1]), each blended by `blend`: the share that warns,
-by delta, and the band's width against delta. Writes OUT/band.md and OUT/width.tsv.
+by delta, and the band's width against delta. Writes OUT/band.md, OUT/width.tsv and
+(with gnuplot) OUT/width.svg, the width against delta.
 """
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -283,6 +285,12 @@ def main():
                              f"{np.mean([s for _, s in sel]):.4g} |")
         g.write_whole(os.path.join(a.out, "width.tsv"),
                       "delta\twarned\tsd\n" + "".join(f"{d:.6g}\t{int(w)}\t{s:.6g}\n" for d, w, s in extra))
+        if shutil.which("gnuplot"):  # the picture of width.tsv (written whole: a temporary, then renamed)
+            svg = os.path.join(a.out, "width.svg")
+            subprocess.run(["gnuplot", "-e", f"data='{os.path.join(a.out, 'width.tsv')}'; output='{svg}.tmp'",
+                            os.path.join(os.path.dirname(os.path.abspath(__file__)), "plots", "band-width.gp")],
+                           check=True)
+            os.replace(svg + ".tmp", svg)
     g.write_whole(os.path.join(a.out, "band.md"), "\n".join(lines) + "\n")
     print("\n".join(lines))
 

@@ -13,6 +13,7 @@
 #include "tsm/dmp/fit.hpp"
 #include "tsm/formats/document.hpp"
 #include "tsm/formats/metric_io.hpp"
+#include "tsm/metric/band.hpp"
 #include "tsm/metric/bindings.hpp"
 #include "tsm/sim/place.hpp"
 
@@ -105,6 +106,27 @@ TEST_CASE("an angle-bound blend ends at the bound orientation whatever the weigh
   const tsm::Metric unbound = tsm::test::one_piece_metric(set.query_names, 3, m, 300.0);
   const Quat end = last_orientation(tsm::blend(set, unbound, Eigen::Vector3d(0.55, 0, 0.8), 0.01).trajectory);
   CHECK(tsm::quaternion::geodesic_angle(end, quat(task.target_rotation(1.0))) < 1e-2);
+}
+
+TEST_CASE("the band of a pose blend: one angle for the tool, which closes at the bound goal and opens off it",
+          "[metric][bindings][angle][band]") {
+  // metric/band.hpp: an orientation group's band is sqrt(sd_rx^2 + sd_ry^2 + sd_rz^2)
+  // in radians, on the samples the leave-one-out compares, where the bound goal's own
+  // term is removed: at the end the band is the DMP fit's alone, and it is wider
+  // midway, where the tool turns between the demonstrations' different yaws.
+  const tsm::DmpSet set = place_set();
+  tsm::Metric metric = tsm::test::one_piece_metric(set.query_names, 3, Eigen::Matrix3d::Identity(), 1.0);
+  tsm::add_binding(set, {"yaw", "tool", tsm::QueryBinding::To::goal}, metric.bindings);
+  tsm::calibrate_bands(set, metric);
+  tsm::BlendOptions options;
+  options.uncertainty = true;
+  const tsm::BlendResult r = tsm::blend(set, metric, Eigen::Vector3d(0.55, 0, 0.4), 0.01, options);
+  REQUIRE(r.band_names == std::vector<std::string>{"x_sd", "y_sd", "z_sd", "tool_sd"});
+  REQUIRE(r.band.allFinite());
+  const Eigen::Index last = r.band.rows() - 1;
+  const double fit = std::sqrt(tsm::fit_variance(set).tail(3).sum());
+  CHECK(r.band(last, 3) < 2 * fit + 1e-6);
+  CHECK(r.band(last / 2, 3) > 2 * r.band(last, 3));
 }
 
 TEST_CASE("an angle binding is refused on a row, without the data's axis, or where the set has no such group",
