@@ -12,7 +12,8 @@
 // paper task over grids of about 15, 100, 1,000 and 5,000 demonstrations (one piece,
 // the scaling's matrix, the leave-one-out bandwidth): one leave-one-out evaluation
 // with gradient, L-BFGS refinement to convergence, loading the DMP set file, and the
-// offline blend at one query (rollouts included, the set in memory).
+// offline blend at one query (rollouts included, the set in memory), and the
+// predictive band's calibration.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -28,6 +29,7 @@
 #include "support/paper_fixture.hpp"
 #include "tsm/blend/blend.hpp"
 #include "tsm/formats/dmp_set_io.hpp"
+#include "tsm/metric/band.hpp"
 #include "tsm/refine/costs.hpp"
 #include "tsm/refine/refine.hpp"
 #include "tsm/metric/bindings.hpp"
@@ -163,6 +165,20 @@ void BM_RefineScale(benchmark::State& state) {
 }
 BENCHMARK(BM_RefineScale)->Arg(15)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RefineScale)->Arg(5000)->Iterations(1)->Unit(benchmark::kMillisecond);
+
+// The predictive band's calibration (metric/band.hpp), as metric-init, metric-refine
+// and segment run it on the metric they write: the held-out residuals (of at most
+// 1,000 demonstrations) and 16 candidates scored on at most 200 of them.
+void BM_CalibrateBandsScale(benchmark::State& state) {
+  const GridCase& c = grid_case(state.range(0));
+  for (auto _ : state) {
+    tsm::Metric metric = c.metric;
+    benchmark::DoNotOptimize(tsm::calibrate_bands(c.set, metric).size());
+  }
+  state.counters["demos"] = static_cast<double>(c.set.dmps.size());
+}
+BENCHMARK(BM_CalibrateBandsScale)->Arg(15)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CalibrateBandsScale)->Arg(5000)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 void BM_LoadDmpSetScale(benchmark::State& state) {
   const GridCase& c = grid_case(state.range(0));

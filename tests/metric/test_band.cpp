@@ -124,6 +124,33 @@ TEST_CASE("equal weights over k demonstrations: the band is sqrt(1 + 1/k) times 
   CHECK(blender.effective_demos() == Approx(k));
 }
 
+TEST_CASE("above 1,000 demonstrations every k-th one's residuals are made, and the band stays the closed form's",
+          "[band]") {
+  // 1,500 demonstrations at rest (k = 2: 750 held out), equal weights: the band is
+  // sqrt(1 + 1/k) times the deviation of the held-out residuals' normalized values,
+  // the sample deviation of all the values to within sampling error (1500 draws: 4 %).
+  std::mt19937 rng(9);
+  std::normal_distribution<double> draw(0, 0.2);
+  std::vector<double> v(1500);
+  for (double& x : v) x = draw(rng);
+  const tsm::DmpSet set = resting_set(v);
+  tsm::Metric metric = tsm::test::one_piece_metric({"q"}, 1.0, Eigen::MatrixXd::Identity(1, 1), 0.0);
+  metric.pieces[0].band = tsm::PieceBand{1, 0};
+  Eigen::MatrixXd queries(1, set.dmps.size());
+  for (std::size_t i = 0; i < set.dmps.size(); ++i) queries(0, static_cast<Eigen::Index>(i)) = set.dmps[i].query(0);
+  const tsm::BandResiduals r = tsm::band_residuals(tsm::loo_rollouts(set, 11, metric.bindings), metric, queries);
+  CHECK(r.held.size() == 750);
+  CHECK(r.mask.sum() == 750);
+  CHECK(r.held[1] == 2);
+  double mean = 0, s2 = 0;
+  for (double x : v) mean += x / 1500;
+  for (double x : v) s2 += (x - mean) * (x - mean) / 1499;
+  tsm::Blender blender = band_blender(set, metric);
+  CHECK(band_at_one_second(blender, 3.0) == Approx(std::sqrt((1 + 1.0 / 1500) * s2)).epsilon(0.08));
+  const std::vector<tsm::BandCalibration> found = tsm::calibrate_bands(set, metric);
+  CHECK(found[0].coverage95 == Approx(0.95).margin(0.01));
+}
+
 TEST_CASE("calibrated on seeded noisy sets, the band covers new demonstrations' samples at its nominal rates",
           "[band]") {
   // Six sets of 100 demonstrations, each calibrated on itself and tested on 200 new

@@ -282,7 +282,7 @@ double Blender::phase(double t) const {
 void Blender::set_target(std::size_t piece, const Eigen::Ref<const Eigen::VectorXd>& query) {
   kernel_.compute(metric_.pieces[piece], query, target_);
   if (options_.uncertainty) {
-    band_kernel(metric_.pieces[piece], kernel_.squared_distances(), band_kernel_);
+    band_kernel(metric_.pieces[piece], kernel_.squared_distances(), band_mask_, band_kernel_);
     band_phi_ = band_nearness(metric_.pieces[piece], band_nearest_median_(static_cast<Eigen::Index>(piece)),
                               kernel_.squared_distances());
     band_node_ = -1;
@@ -300,6 +300,7 @@ void Blender::prepare_band(const DmpSet& set) {
   BandResiduals residuals = band_residuals(samples, metric_, queries_);
   band_residuals_ = std::move(residuals.normalized);
   band_nearest_median_ = residuals.nearest_median;
+  band_mask_ = residuals.mask;
   band_fit_ = fit_variance(set);
   band_kernel_.setOnes(demos_);
   band_rows_.resize(dofs_);

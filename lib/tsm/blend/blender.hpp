@@ -243,6 +243,7 @@ class Blender {
   Eigen::VectorXd band_a_, band_b_;  // sum_i k_i r_i^2 at nodes band_node_ and band_node_ + 1 (-1: none yet)
   Eigen::Index band_node_ = -1;
   Eigen::VectorXd band_nearest_median_;  // per piece (BandResiduals::nearest_median)
+  Eigen::VectorXd band_mask_;            // BandResiduals::mask
   double band_phi_ = 1;                  // phi(q)^gamma at the current target
   std::vector<std::pair<Eigen::Index, Eigen::Index>> band_parts_;
   std::vector<std::string> band_names_;

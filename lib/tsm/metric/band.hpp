@@ -48,8 +48,9 @@
 // six per fold) keeps the plain band, and on a grid, where every held-out demonstration
 // lies one spacing from the others and the scores cannot tell the exponents apart,
 // gamma stays 0. Within a row, s_j^2 is floored at 1e-12 of the row's mean e^2 (a row the
-// others reproduce exactly); a row with no residual at all is left out. Above 400
-// demonstrations, every k-th is held out (k = ceil(n / 400)).
+// others reproduce exactly); a row with no residual at all is left out. Work: the
+// residuals cost O(n m (q^2 + nodes rows)) for m = min(n, 1000) held out, the
+// calibration O(16 n h rows nodes) for h = min(m, 200) and at most 100 nodes a piece.
 //
 // A band is not a bound: it says how far a new demonstration at q would likely lie
 // from the blend if the demonstrations were draws of the same process, and nothing
@@ -74,6 +75,13 @@ inline const std::vector<double> band_distance_candidates{0.0, 0.5, 1.0, 2.0};
 
 // What the band needs of the demonstrations, per node j of `samples`' grid.
 struct BandResiduals {
+  // Above held_limit demonstrations, the residuals of every k-th are made
+  // (k = ceil(n / held_limit)) and only those take part in the pooling; the
+  // calibration holds out at most calibration_limit of those and scores at most
+  // calibration_nodes nodes per piece (every k-th).
+  static constexpr std::size_t held_limit = 1000, calibration_limit = 200, calibration_nodes = 100;
+  std::vector<Eigen::Index> held;  // the demonstrations with residuals
+  Eigen::VectorXd mask;            // per demonstration: 1 for those, else 0 (their columns are 0)
   Eigen::MatrixXd squared;     // rows x (demos * nodes), node j in columns [j demos, (j + 1) demos): e_i(s_j)^2
   Eigen::MatrixXd normalized;  // the same layout: r_i(s_j)^2
   Eigen::MatrixXd leverage;    // pieces x demos: 1 + sum_k w_(-i)k^2
@@ -101,10 +109,11 @@ std::vector<std::string> band_names(const DmpSet& set);
 // distances at q under the piece and the piece's nearest_median. No allocation.
 double band_nearness(const MetricPiece& piece, double median, const Eigen::Ref<const Eigen::VectorXd>& squared_distances);
 
-// The pooling kernel k_i = exp(-beta alpha (d_i^2 - min_k d_k^2)) from squared
-// distances under the piece (a non-finite distance: the nearest alone). No allocation.
+// The pooling kernel k_i = mask_i exp(-beta alpha (d_i^2 - min_k d_k^2)) from squared
+// distances under the piece, the minimum over the masked-in (a non-finite distance:
+// the nearest of them alone). No allocation.
 void band_kernel(const MetricPiece& piece, const Eigen::Ref<const Eigen::VectorXd>& squared_distances,
-                 Eigen::Ref<Eigen::VectorXd> out);
+                 const Eigen::Ref<const Eigen::VectorXd>& mask, Eigen::Ref<Eigen::VectorXd> out);
 
 // What the calibration found for one piece.
 struct BandCalibration {
