@@ -188,7 +188,31 @@ void bind_metrics(py::module_& m) {
       .def_readwrite("rho", &tsm::MetricPiece::rho)
       .def_property(
           "kernel", [](const tsm::MetricPiece& p) { return tsm::kernel_name(p.kernel); },
-          [](tsm::MetricPiece& p, const std::string& name) { p.kernel = kernel_of(name); });
+          [](tsm::MetricPiece& p, const std::string& name) { p.kernel = kernel_of(name); })
+      .def_property(
+          "band",
+          [](const tsm::MetricPiece& p) -> py::object {
+            if (!p.band) return py::none();
+            return py::dict("scale"_a = p.band->scale, "pooling"_a = p.band->pooling, "distance"_a = p.band->distance);
+          },
+          [](tsm::MetricPiece& p, const std::optional<py::dict>& band) {
+            if (!band) {
+              p.band.reset();
+              return;
+            }
+            tsm::PieceBand b;
+            for (const auto& [key, value] : *band) {
+              const std::string name = py::str(key);
+              if (name == "scale") b.scale = value.cast<double>();
+              else if (name == "pooling") b.pooling = value.cast<double>();
+              else if (name == "distance") b.distance = value.cast<double>();
+              else throw tsm::UsageError("a band has scale, pooling and distance, not \"" + name + "\"");
+            }
+            if (!(b.scale > 0) || !(b.pooling >= 0) || !(b.distance >= 0))
+              throw tsm::UsageError("a band needs scale > 0, pooling >= 0 and distance >= 0");
+            p.band = b;
+          },
+          "the predictive band's calibration (metric/band.hpp): {scale, pooling, distance}, or None");
   // Python's Metric is the metric with its provenance (the record, formats/metric_io.hpp), as the files hold it.
   py::class_<tsm::RecordedMetric>(m, "Metric", "time-dependent Mahalanobis metric pieces on query space")
       .def_readonly("query_names", &tsm::Metric::query_names)

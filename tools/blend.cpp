@@ -66,7 +66,7 @@ void blend_many(const tsm::DmpSet& set, const tsm::Metric& metric, const std::ve
     part.col(0).setConstant(static_cast<double>(k));
     part.col(1) = r.trajectory.t;
     part.middleCols(2, r.trajectory.y.cols()) = r.trajectory.y;
-    part.rightCols(r.band.cols()) = r.band;
+    if (r.band.cols() > 0) part.rightCols(r.band.cols()) = r.band;
     rows += part.rows();
     parts.push_back(std::move(part));
   }

@@ -165,6 +165,17 @@ class Module(unittest.TestCase):
             self.assertEqual(blender.band[0], band[k, 0], f"sample {k}")
         self.assertGreater(blender.effective_demos, 1.0)
         self.assertTrue(np.all(band > 0))
+        # The calibration is each piece's band, editable as the other fields are.
+        piece = metric.pieces[0]
+        self.assertEqual(sorted(piece.band), ["distance", "pooling", "scale"])
+        piece.band = dict(piece.band, scale=2 * piece.band["scale"])
+        metric.pieces = [piece]
+        _, _, wider = tsm.blend(self.dmps, metric, QUERY, uncertainty=True)
+        self.assertGreater(float(wider.max()), 1.5 * float(band.max()))
+        piece.band = None
+        metric.pieces = [piece]
+        with self.assertRaisesRegex(Exception, "no calibrated band"):
+            tsm.blend(self.dmps, metric, QUERY, uncertainty=True)
 
     def test_the_blender_takes_options_steps_into_an_array_and_reports_events(self):
         metric = tsm.metric_init(self.dmps, times=[1, 2.5, 4])
