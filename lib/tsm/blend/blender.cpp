@@ -309,7 +309,7 @@ void Blender::prepare_band(const DmpSet& set) {
   band_b_.resize(dofs_);
   band_parts_ = tsm::band_parts(set);
   band_names_ = tsm::band_names(set);
-  band_.resize(static_cast<Eigen::Index>(band_parts_.size()));
+  band_.setZero(static_cast<Eigen::Index>(band_parts_.size()));  // until the first step
 }
 
 void Blender::update_band(double s) {

@@ -283,6 +283,28 @@ Json metric_to_json(const RecordedMetric& metric) {
   return doc;
 }
 
+namespace {
+// A piece's band (metric.hpp's PieceBand), each field checked at its line.
+PieceBand read_band(const Node& band) {
+  require_known_fields(band, {"scale", "pooling", "distance"}, "a metric piece's band");
+  PieceBand b;
+  const Node scale = band.at("scale");
+  b.scale = scale.number();
+  if (!(b.scale > 0) || !std::isfinite(b.scale)) scale.fail("expected a band scale > 0");
+  if (band.has("pooling")) {
+    const Node pooling = band.at("pooling");
+    b.pooling = pooling.number();
+    if (!(b.pooling >= 0) || !std::isfinite(b.pooling)) pooling.fail("expected a band pooling >= 0");
+  }
+  if (band.has("distance")) {
+    const Node distance = band.at("distance");
+    b.distance = distance.number();
+    if (!(b.distance >= 0) || !(b.distance <= 8)) distance.fail("expected a band distance exponent in [0, 8]");
+  }
+  return b;
+}
+}  // namespace
+
 // Long by design: the metric file's fields in their order, each read with its check and
 // the line of the field in its message.
 RecordedMetric metric_from_document(const Document& doc) {
@@ -365,25 +387,7 @@ RecordedMetric metric_from_document(const Document& doc) {
       if (!(p.ridge >= 0) || !std::isfinite(p.ridge)) ridge.fail("expected a ridge >= 0");
       if (!kernel_type(p.kernel).ridge) ridge.fail("a ridge needs a kernel that takes one: " + ridge_kernel_names());
     }
-    if (node.has("band")) {
-      const Node band = node.at("band");
-      require_known_fields(band, {"scale", "pooling", "distance"}, "a metric piece's band");
-      PieceBand b;
-      const Node scale = band.at("scale");
-      b.scale = scale.number();
-      if (!(b.scale > 0) || !std::isfinite(b.scale)) scale.fail("expected a band scale > 0");
-      if (band.has("pooling")) {
-        const Node pooling = band.at("pooling");
-        b.pooling = pooling.number();
-        if (!(b.pooling >= 0) || !std::isfinite(b.pooling)) pooling.fail("expected a band pooling >= 0");
-      }
-      if (band.has("distance")) {
-        const Node distance = band.at("distance");
-        b.distance = distance.number();
-        if (!(b.distance >= 0) || !(b.distance <= 8)) distance.fail("expected a band distance exponent in [0, 8]");
-      }
-      p.band = b;
-    }
+    if (node.has("band")) p.band = read_band(node.at("band"));
     metric.pieces.push_back(std::move(p));
   }
   const double end = metric.pieces.back().t_end;
