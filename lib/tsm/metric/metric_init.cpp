@@ -511,6 +511,38 @@ std::pair<MetricPiece, PieceReport> learn_piece(init_stages::PieceTask& task, st
 }
 }  // namespace
 
+PieceLearner::PieceLearner(const DmpSet& set, double duration, const MetricInitOptions& options,
+                           MetricInitReport& report, const std::string& file, bool log)
+    : set_(set),
+      options_(options),
+      out_(report),
+      file_(file),
+      log_(log),
+      queries_(init_stages::validate_queries(set, file, report)),
+      bound_(init_stages::bind_queries(set, duration, options, report)),
+      plan_(init_stages::plan_choice(set, bound_.loo, bound_.bindings, duration, options, report)) {}
+
+std::pair<MetricPiece, PieceReport> PieceLearner::learn(double t0, double t1, std::size_t index, std::size_t of) {
+  using namespace init_stages;
+  PieceTask task{bound_.loo, plan_, queries_, options_, out_, {}, {}, nullptr};
+  task.say = [&](const std::string& what) {
+    if (options_.progress)
+      options_.progress("piece " + std::to_string(index + 1) + "/" + std::to_string(of) + ": " + what);
+  };
+  // The loo rule's bandwidth search on the whole set, logged per candidate.
+  task.tune = [&](MetricPiece& piece, std::size_t candidate) {
+    auto evaluated = [&](const BandwidthEvaluation& e) {
+      if (log_) out_.evaluations.push_back({index, candidate, e});
+      task.say("bandwidth search, evaluation " + std::to_string(e.evaluation) + " of at most " +
+               std::to_string(e.planned));
+    };
+    const BandwidthProgress report_to = log_ || options_.progress ? BandwidthProgress(evaluated) : BandwidthProgress();
+    return task.samples && *task.samples ? tune_bandwidth(bound_.loo, **task.samples, piece, report_to)
+                                         : tune_bandwidth(bound_.loo, piece, report_to);
+  };
+  return learn_piece(task, index, t0, t1, file_);
+}
+
 RecordedMetric init_metric_on(const DmpSet& set, const std::vector<double>& boundaries, const MetricInitOptions& options,
                               MetricInitReport* report, const std::string& file) {
   using namespace init_stages;
@@ -519,36 +551,18 @@ RecordedMetric init_metric_on(const DmpSet& set, const std::vector<double>& boun
   out = MetricInitReport{};
   if (boundaries.size() < 2) throw UsageError("a metric needs at least one piece");
   const double duration = boundaries.back();
-  const Queries queries = validate_queries(set, file, out);
-  const Bound bound = bind_queries(set, duration, options, out);
-  const Plan chosen = plan_choice(set, bound.loo, bound.bindings, duration, options, out);
+  PieceLearner learner(set, duration, options, out, file, report != nullptr);
 
   Metric metric;
   metric.query_names = set.query_names;
-  metric.bindings = bound.bindings;
+  metric.bindings = learner.bindings();
   metric.duration = duration;
   for (std::size_t p = 0; p + 1 < boundaries.size(); ++p) {
-    PieceTask task{bound.loo, chosen, queries, options, out, {}, {}, nullptr};
-    task.say = [&](const std::string& what) {
-      if (options.progress)
-        options.progress("piece " + std::to_string(p + 1) + "/" + std::to_string(boundaries.size() - 1) + ": " + what);
-    };
-    // The loo rule's bandwidth search on the whole set, logged per candidate.
-    task.tune = [&](MetricPiece& piece, std::size_t candidate) {
-      auto evaluated = [&](const BandwidthEvaluation& e) {
-        out.evaluations.push_back({p, candidate, e});
-        task.say("bandwidth search, evaluation " + std::to_string(e.evaluation) + " of at most " +
-                 std::to_string(e.planned));
-      };
-      const BandwidthProgress report_to = report || options.progress ? BandwidthProgress(evaluated) : BandwidthProgress();
-      return task.samples && *task.samples ? tune_bandwidth(bound.loo, **task.samples, piece, report_to)
-                                           : tune_bandwidth(bound.loo, piece, report_to);
-    };
-    auto [piece, piece_report] = learn_piece(task, p, boundaries[p], boundaries[p + 1], file);
+    auto [piece, piece_report] = learner.learn(boundaries[p], boundaries[p + 1], p, boundaries.size() - 1);
     metric.pieces.push_back(piece);
     out.pieces.push_back(piece_report);
   }
-  return RecordedMetric(std::move(metric), record_provenance(options, out, chosen.nested));
+  return RecordedMetric(std::move(metric), record_provenance(options, out, learner.nested()));
 }
 
 RecordedMetric init_metric_around(const DmpSet& set, double t0, double t1, double end,

@@ -229,6 +229,33 @@ MetricProvenance record_provenance(const MetricInitOptions& options, const Metri
 
 }  // namespace init_stages
 
+// metric-init's set-wide stages (validate, bind, plan) made once for one time axis
+// [0, duration], and its pieces learned from them one at a time: learn(t0, t1) is the
+// piece [t0, t1] exactly as init_metric_on learns it in any layout of that axis (each
+// piece is learned on its own time range). segment's relearning learns its merged
+// pieces so, without the rollouts and nested folds again. `report` gets the stages'
+// decisions and warnings, and the bandwidth evaluations when `log` is set; it and
+// `set` must outlive the learner. Learning is not thread-safe.
+class PieceLearner {
+ public:
+  PieceLearner(const DmpSet& set, double duration, const MetricInitOptions& options, MetricInitReport& report,
+               const std::string& file = "", bool log = false);
+  // `index` numbers the piece in progress messages and the evaluation log.
+  std::pair<MetricPiece, PieceReport> learn(double t0, double t1, std::size_t index = 0, std::size_t of = 1);
+  const std::vector<QueryBinding>& bindings() const { return bound_.bindings; }
+  bool nested() const { return plan_.nested; }
+
+ private:
+  const DmpSet& set_;
+  MetricInitOptions options_;
+  MetricInitReport& out_;
+  std::string file_;
+  bool log_;
+  init_stages::Queries queries_;
+  init_stages::Bound bound_;
+  init_stages::Plan plan_;
+};
+
 // The piece [t0, t1] of a metric time axis ending at `end`, as metric-init learns it:
 // from the layout [0, t0], [t0, t1], [t1, end] (each piece is learned on its own time
 // range, so it is the same piece in any layout, at a third of the work of a long one).

@@ -142,13 +142,18 @@ void Segmenter::relearn(const std::vector<std::size_t>& pieces) {
   const double end = current_.pieces.back().t_end;
   for (std::size_t k : pieces) {
     const double a = current_.pieces[k].t_begin, b = current_.pieces[k].t_end;
-    std::size_t at = 0;
-    const RecordedMetric fresh = init_metric_around(set_, a, b, end, init_, at);
+    if (!learner_ || learner_end_ != end) {
+      learner_.reset();
+      learner_report_ = MetricInitReport{};
+      learner_ = std::make_unique<PieceLearner>(set_, end, init_, learner_report_);
+      learner_end_ = end;
+    }
+    const auto [fresh, report] = learner_->learn(a, b);
     const auto rho = current_.pieces[k].rho;
-    current_.pieces[k] = fresh.pieces[at];
+    current_.pieces[k] = fresh;
     current_.pieces[k].rho = rho;
-    const std::vector<bool> chosen = standardized_by_choice(fresh);
-    const bool chosen_standardized = !chosen.empty() && chosen[at];
+    // standardized_by_choice of the piece: metric-init's nested choice took the standardized matrix.
+    const bool chosen_standardized = report.shape_chosen && report.shape == MetricShape::standardized;
     if (chosen_standardized)
       scaling_[k] = scaling_matrix(set_, a, b, end, input_.bindings);
     else

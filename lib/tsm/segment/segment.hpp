@@ -153,7 +153,7 @@ class Segmenter {
   // Merges pieces k and k + 1 (at eq. 5 distance `distance`), learned again with
   // relearning on (a trial says so in its progress).
   void merge_at(std::size_t k, double distance, bool trying = false);
-  // The pieces learned again over their current ranges (init_metric_around), then the
+  // The pieces learned again over their current ranges (PieceLearner), then the
   // chosen refinement of the whole metric, the others starting where they are.
   void relearn(const std::vector<std::size_t>& pieces);
   // Merges pieces k and k + 1 and scores it against the demonstrations' held-out RMSE
@@ -197,6 +197,10 @@ class Segmenter {
   const RecordedMetric& input_;
   const SegmentOptions& options_;
   MetricInitOptions init_;
+  // metric-init's stages for the relearned pieces, made at the first relearning.
+  MetricInitReport learner_report_;
+  std::unique_ptr<PieceLearner> learner_;
+  double learner_end_ = 0;
   SegmentResult result_;
   Metric current_;
   std::vector<std::optional<Eigen::MatrixXd>> scaling_;
