@@ -5,6 +5,8 @@
 // right) and tsm.RunError (a run that could not complete). The functions do what the
 // tools of the same name do with their defaults, and take the same options as
 // keywords; records are JSON text (json.loads gives a dict).
+#include <thread>
+
 #include <pybind11/eigen.h>
 #include <pybind11/functional.h>
 #include <pybind11/pybind11.h>
@@ -44,6 +46,7 @@ tsm::MetricInitOptions init_options(std::optional<int> pieces, const std::vector
                                     const std::string& split, const std::string& kernel, const std::string& matrix,
                                     std::optional<double> alpha) {
   tsm::MetricInitOptions o;
+  o.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   o.pieces = pieces;
   o.times = times;
   if (split != "uniform" && split != "extrema") throw tsm::UsageError("split: expected uniform or extrema");
@@ -64,6 +67,7 @@ tsm::RefineOptions refine_options(bool differentiable, const std::string& algori
   tsm::RefineOptions o;
   o.algorithm = algorithm.empty() ? tsm::default_algorithm(differentiable) : tsm::algorithm_from_name(algorithm);
   o.search.iterations = iterations.value_or(tsm::default_iterations(o.algorithm));
+  o.search.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   return o;
 }
 

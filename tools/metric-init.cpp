@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <array>
+#include <thread>
 
 #include "tool.hpp"
 #include "tsm/formats/logs.hpp"
@@ -147,6 +148,9 @@ int main(int argc, char** argv) {
                  "bandwidth: loo (minimizes the leave-one-out cost), nearest (1 / median nearest-neighbour d^2), paper "
                  "(M / M[0][0] with alpha 1), or a number")
       ->capture_default_str();
+  int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  app.add_option("--threads", threads, "threads for the nested choice's folds (default: all cores)")
+      ->check(CLI::Range(1, 1024));
   app.add_option("--rho", rho, "cutoff written into every piece: s_i = 0 where d_i^2 > rho mean d^2")
       ->check(tsm::tool::finite_number());
   std::string kernel = "loo";
@@ -198,6 +202,7 @@ int main(int argc, char** argv) {
   return tsm::tool::run(app, argc, argv, [&] {
     tsm::MetricInitOptions options;
     options.pieces = pieces;
+    options.threads = threads;
     if (split != "uniform" && split != "extrema") throw tsm::UsageError("--split: expected uniform or extrema");
     if (split == "extrema" && (pieces || !times_text.empty()))
       throw tsm::UsageError("--split extrema takes no --pieces or --times");

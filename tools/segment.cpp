@@ -122,6 +122,7 @@ int main(int argc, char** argv) {
     if (heldout_merge && (no_relearn || !options.cost.leave_one_out()))
       throw tsm::UsageError("--heldout-merge needs relearning and the loo cost (it compares leave-one-out errors)");
     options.refine = refine_cli.refine(options.cost.differentiable());
+    options.init.threads = options.refine.search.threads;
     progress.start("segment", quiet);
     if (progress.on()) options.progress = [&](const std::string& what) { progress(what); };
     tsm::SegmentResult result = tsm::segment(set, metric, options);

@@ -11,6 +11,7 @@
 
 #include "tsm/dmp/normalized_rollouts.hpp"
 #include "tsm/base/errors.hpp"
+#include "tsm/base/parallel.hpp"
 #include "tsm/base/model_selector.hpp"
 #include "tsm/base/text.hpp"
 #include "tsm/metric/bindings.hpp"
@@ -323,36 +324,37 @@ std::vector<Candidate> score_candidates(const PieceTask& task, MetricPiece piece
     shapes.emplace_back(MetricShape::standardized, task.queries.standardized);
   // The nested score of the candidate in `piece`: its bandwidth tuned on
   // every fold, the fold's held-out demonstration scored on the whole set.
+  // The folds are independent: on options.threads threads, each into its own slot.
   std::optional<LeaveOneOut::Piece> whole;
-  std::vector<LeaveOneOut::Piece> fold_data;
-  if (nested) {
-    whole = loo.prepare(a, b);
-    for (const LeaveOneOut& fold : folds) fold_data.push_back(fold.prepare(a, b));
-  }
+  std::vector<std::optional<LeaveOneOut::Piece>> fold_data(folds.size());
   // Each fold's own matrices, learned without its held-out demonstration: a
   // scaling that has seen it would score the learned matrix too well.
-  std::vector<Eigen::MatrixXd> fold_mds, fold_standardized;
-  if (nested)
-    for (std::size_t j = 0; j < folds.size(); ++j) {
+  std::vector<Eigen::MatrixXd> fold_mds(folds.size()), fold_standardized(folds.size());
+  if (nested) {
+    whole = loo.prepare(a, b);
+    parallel_for(folds.size(), options.threads, [&](std::size_t j) {
+      fold_data[j] = folds[j].prepare(a, b);
       Eigen::MatrixXd others(n - 1, q);
       for (Eigen::Index i = 0, r = 0; i < n; ++i)
         if (i != static_cast<Eigen::Index>(j)) others.row(r++) = queries.row(i);
       const Eigen::MatrixXd fold_centred = others.rowwise() - others.colwise().mean();
-      fold_standardized.push_back(standardized_metric(fold_centred));
+      fold_standardized[j] = standardized_metric(fold_centred);
       const Eigen::MatrixXd raw_j =
           embedding_metric(fold_centred, gram_embedding(folds[j].rollouts(), duration, a, b));
-      fold_mds.push_back(raw_j.trace() > 0 ? Eigen::MatrixXd(raw_j / raw_j.trace()) : fold_standardized.back());
-    }
+      fold_mds[j] = raw_j.trace() > 0 ? Eigen::MatrixXd(raw_j / raw_j.trace()) : fold_standardized[j];
+    });
+  }
   // Per fold: the held-out demonstration's squared error per sample.
   auto nested_errors = [&](const MetricPiece& candidate, MetricShape shape) {
-    std::vector<double> errors(folds.size()), per_demo;
-    for (std::size_t j = 0; j < folds.size(); ++j) {
+    std::vector<double> errors(folds.size());
+    parallel_for(folds.size(), options.threads, [&](std::size_t j) {
+      std::vector<double> per_demo;
       MetricPiece inner = candidate;
       inner.M = shape == MetricShape::mds ? fold_mds[j] : fold_standardized[j];
-      tune_bandwidth(folds[j], fold_data[j], inner, {}, true);
+      tune_bandwidth(folds[j], *fold_data[j], inner, {}, true);
       loo.squared_error(*whole, inner.alpha * inner.M, nullptr, &per_demo, false, LooWeighting::of(inner));
       errors[j] = per_demo[j] / std::max(whole->samples, 1.0);
-    }
+    });
     return errors;
   };
   std::vector<Candidate> scored;

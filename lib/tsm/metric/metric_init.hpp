@@ -76,6 +76,8 @@ struct MetricInitOptions {
   std::optional<QueryBinding::Transport> transport;
   // The leave-one-out's form (tests force one; by default it follows the set's size).
   LeaveOneOut::Form loo_form = LeaveOneOut::Form::automatic;
+  // Threads for the nested choice's folds (the result does not depend on it).
+  int threads = 1;
   // Called with a line on what is being done (piece, bandwidth evaluations); unset: silent.
   std::function<void(const std::string&)> progress;
 };

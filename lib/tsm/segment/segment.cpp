@@ -175,6 +175,12 @@ void Segmenter::relearn(const std::vector<std::size_t>& pieces) {
   refine.keep = keep_;
   refine.keep_chosen_standardized = false;  // metric-init's pieces are no longer these
   if (refine.keep.empty()) refine.keep.assign(current_.pieces.size(), false);
+  // The leave-one-out cost is a sum over pieces: the others are at their optimum
+  // already, and only the relearned ones are searched. A task cost couples the pieces:
+  // every one is searched again.
+  if (loo_cost)
+    for (std::size_t k = 0; k < refine.keep.size(); ++k)
+      if (std::find(pieces.begin(), pieces.end(), k) == pieces.end()) refine.keep[k] = true;
   // With the input's provenance: it says whether the kernels are chosen again after the search.
   current_ = refine_metric(RecordedMetric(current_, input_.provenance), *cost, refine).metric;
 }
