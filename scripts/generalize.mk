@@ -4,6 +4,9 @@
 # only what changed):
 #
 #   make -f scripts/generalize.mk BIN=build/bin OUT=out/generalize -j2
+#   make -f scripts/generalize.mk BIN=build/bin OUT=out/generalize -j2 all-peers
+#
+# (all-peers adds the slow peer runs, SLOW_LASA_METHODS, to the table.)
 #
 # Tasks: the paper task (40 held-out queries), LASA leave-one-out (210 folds; skipped
 # when LASA is absent), a three-sub-task task (30 noisy demonstrations at random
@@ -14,7 +17,8 @@
 # with PLOTS=1, $(OUT)/generalize.svg (each method's error over the best peer's); with
 # BAND=1 (the default) also $(OUT)/band/band.md, tsm's predictive band against the GP's
 # on the same tasks (scripts/band_eval.py: coverage, width, interval score, extrapolation).
-ROOT := $(abspath $(dir $(lastword $(MAKEFILE_LIST)))..)
+SELF := $(abspath $(lastword $(MAKEFILE_LIST)))
+ROOT := $(abspath $(dir $(SELF))..)
 BIN ?= $(ROOT)/build/bin
 OUT ?= $(ROOT)/out/generalize
 PYTHON ?= /usr/bin/python3
@@ -23,7 +27,11 @@ SEED ?= 1
 PLOTS ?= 1
 BAND ?= 1
 METHODS ?= tsm tsm-segmented nearest isotropic isotropic-ll gp gp-windows
-LASA_METHODS ?= tsm tsm-unbound nearest isotropic isotropic-ll gp gp-windows
+# gp-windows on LASA (210 folds of a GP per window of every DOF) is the one slow run:
+# alone it took longer than everything else together, so it is opt-in, with the
+# all-peers target (make -f scripts/generalize.mk ... all-peers).
+LASA_METHODS ?= tsm tsm-unbound nearest isotropic isotropic-ll gp
+SLOW_LASA_METHODS = gp-windows
 SIM_TASKS = paper reach obstacle-reach pour place
 TASK_paper = paper-synthetic
 TASK_reach = reach
@@ -44,10 +52,12 @@ TIMED_METHODS ?= tsm-aligned tsm tsm-segmented gp gp-dtw
 TIMED_RESULTS = $(foreach m,$(TIMED_METHODS),$(OUT)/timed-phase/$(m).csv)
 LASA_RESULTS = $(if $(wildcard $(LASA)/Angle/dataset.json),$(foreach m,$(LASA_METHODS),$(OUT)/lasa/$(m).csv))
 
-.PHONY: all
+.PHONY: all all-peers
 .DELETE_ON_ERROR:
 .SECONDARY:
 all: $(OUT)/table.md $(if $(filter 1,$(PLOTS)),$(OUT)/generalize.svg) $(if $(filter 1,$(BAND)),$(OUT)/band/band.md)
+all-peers:
+	$(MAKE) -f $(SELF) LASA_METHODS="$(LASA_METHODS) $(SLOW_LASA_METHODS)" all
 
 $(OUT)/band/band.md: $(TOOLS) $(ROOT)/scripts/band_eval.py
 	$(PYTHON) $(ROOT)/scripts/band_eval.py --bin $(BIN) --out $(OUT)/band --seed $(SEED) \

@@ -22,7 +22,7 @@ int main(int argc, char** argv) {
       "metric-refine dmps.json --metric init.json -o refined.json --algorithm cmaes --seed 3 --log curve.csv");
   std::string dmps, metric_path, output = "-", log_path;
   tsm::tool::RefineCli refine_cli;
-  bool quiet = false, no_nested = false;
+  bool quiet = false, no_nested = false, nested_cold = false;
   app.add_option("DMPS", dmps, "DMP set (from dmp-fit)")->required();
   app.add_option("--metric", metric_path, "the metric to refine")->required();
   app.add_option("-o,--output", output, "refined metric to write (JSON), - for stdout")->capture_default_str();
@@ -31,6 +31,10 @@ int main(int argc, char** argv) {
   app.add_flag("--no-nested", no_nested,
                "lbfgs on loo, up to 64 demonstrations: keep the refined metric even when a nested leave-one-out "
                "finds the initial one generalizes better");
+  app.add_flag("--nested-cold", nested_cold,
+               "start each fold of the nested check from the initial metric, not from the refined one (slower; "
+               "a fold's search then goes the whole way)")
+      ->excludes(app.get_option("--no-nested"));
   bool verbose = false;
   app.add_flag("-q,--quiet", quiet, "no progress and no summary on stderr");
   app.add_flag("-v,--verbose", verbose, "also print the decisions: the algorithm and why, kernel rechoice, the nested check")
@@ -48,6 +52,7 @@ int main(int argc, char** argv) {
     const std::unique_ptr<tsm::MetricCost> cost = tsm::make_cost(refine_cli.cost(set), set, initial);
     tsm::RefineOptions options = refine_cli.refine(cost->differentiable());
     options.log_piece_costs = !log_path.empty();
+    options.nested_warm_start = !nested_cold;
 
     // Said before the work: when every piece is one that metric-init chose standardized
     // by nested leave-one-out, and kept as such, there is nothing to refine.
@@ -114,9 +119,17 @@ int main(int argc, char** argv) {
     if (all_kept) {
       tsm::tool::note("metric-refine: every piece kept as it was: nothing to refine");
     } else if (options.algorithm == tsm::RefineAlgorithm::lbfgs) {
+      const tsm::SearchOptions& so = options.search;
+      const std::string& by = result.search.stopped_by;
       tsm::tool::note("metric-refine: gradient norm " + num(result.search.gradient_norm) + " (tolerance " +
                       num(result.search.gradient_tolerance) + "): " +
-                      (result.search.converged ? "converged" : "not converged"));
+                      (result.search.converged ? std::string("converged")
+                       : by == "relative change"
+                           ? "not converged; stopped by the relative change (the cost fell by less than " +
+                                 num(so.change) + " over " + std::to_string(so.change_iterations) + " iterations)"
+                       : by == "iterations" ? "not converged; stopped by the iteration bound (" +
+                                                  std::to_string(so.iterations) + ")"
+                                            : "not converged; stopped by the " + by));
     }
     if (nested)
       tsm::tool::note("metric-refine: nested leave-one-out over " + std::to_string(nested->folds) + " folds: " +

@@ -43,7 +43,7 @@ void RefineCli::add_to(CLI::App& app) {
   app.add_option("--seed", options_.search.seed, "seed of the exploration")
       ->capture_default_str()
       ->check(tsm::tool::seed_number());
-  app.add_option("--threads", options_.search.threads, "threads evaluating rollouts (default: all cores)")
+  app.add_option("--threads", options_.search.threads, "threads evaluating rollouts, and the nested check's folds (default: all cores)")
       ->check(CLI::Range(1, 1024));
   app.add_option("--anchor", options_.anchor,
                  "weight of the penalty toward the initial metric (default 0.01; lbfgs: 0)")

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <iostream>
@@ -214,7 +215,11 @@ TEST_CASE("every algorithm lowers the loo cost; cmaes ends within 1 % of lbfgs",
     INFO("gradient norm " << lbfgs.search.gradient_norm << " tolerance " << lbfgs.search.gradient_tolerance << " notes "
                           << (lbfgs.search.notes.empty() ? "" : lbfgs.search.notes[0]) << " evaluations "
                           << lbfgs.search.evaluations);
-    CHECK(lbfgs.search.converged);
+    // Ended by a stopping test, not by the iteration bound or a failed line search;
+    // "converged" only when the gradient test passed.
+    INFO("stopped by " << lbfgs.search.stopped_by);
+    CHECK((lbfgs.search.stopped_by == "gradient" || lbfgs.search.stopped_by == "relative change"));
+    CHECK(lbfgs.search.converged == (lbfgs.search.gradient_norm <= lbfgs.search.gradient_tolerance));
     CHECK(lbfgs.final_cost < lbfgs.initial_cost);
     o.search.iterations = 50;
     o.search.rollouts = 16;
@@ -483,4 +488,36 @@ TEST_CASE("kernels chosen again at the refined matrix: local-linear where the da
   CHECK(tsm::record_json(both.metric.provenance)["final_cost"] == both.final_cost);
   std::cout << "paper task, one Gaussian piece refined: loo " << refined.final_cost
             << "; local-linear at its matrix " << switches[0].to_cost << ", refined again " << both.final_cost << "\n";
+}
+
+TEST_CASE("lbfgs on a plateau of one-hot weights restarts and reaches the policy searches' minimum",
+          "[learn][refine]") {
+  // The paper task's three Gaussian pieces with alpha 1e4 times metric-init's: each
+  // held-out demonstration is its nearest neighbour's copy and the cost's gradient
+  // nearly vanishes there. From the plateau alone lbfgs ended at 0.511 (and at 1e6
+  // times, at the start's 0.898), where PoWER and CMA-ES reach 0.465; the restart from
+  // the leave-one-out's bandwidth must come within 5 % of the better of those two.
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  for (double factor : {1e4, 1e6}) {
+    tsm::RecordedMetric m = paper_metric(3);
+    for (tsm::MetricPiece& p : m.pieces) p.alpha *= factor;
+    const tsm::LooCost cost(set, m);
+    tsm::RefineOptions o;
+    o.algorithm = tsm::RefineAlgorithm::lbfgs;
+    o.search.iterations = tsm::default_iterations(o.algorithm);
+    const tsm::RefineResult lbfgs = tsm::refine_metric(m, cost, o);
+    double best_policy = std::numeric_limits<double>::infinity();
+    for (auto a : {tsm::RefineAlgorithm::power, tsm::RefineAlgorithm::cmaes}) {
+      tsm::RefineOptions p;
+      p.algorithm = a;
+      p.search.iterations = 50;
+      best_policy = std::min(best_policy, tsm::refine_metric(m, cost, p).final_cost);
+    }
+    INFO("factor " << factor << ": lbfgs " << lbfgs.final_cost << ", best policy search " << best_policy);
+    CHECK(lbfgs.final_cost <= 1.05 * best_policy);
+    const bool restarted = std::any_of(lbfgs.search.notes.begin(), lbfgs.search.notes.end(), [](const std::string& n) {
+      return n.find("plateau of one-hot weights") != std::string::npos;
+    });
+    CHECK(restarted);
+  }
 }

@@ -80,6 +80,8 @@ Json refine_record(const RefineStep& step) {
     record["sigma"] = step.search.sigma;
   } else {
     record["converged"] = step.converged;
+    if (!step.stopped_by.empty()) record["stopped_by"] = step.stopped_by;
+    if (step.by_piece) record["search"] = "one per piece";
     record["gradient_norm"] = step.gradient_norm;
     record["gradient_tolerance"] = step.gradient_tolerance;
   }

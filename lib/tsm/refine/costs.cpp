@@ -40,6 +40,10 @@ LooCost::LooCost(const LooCost& base, const Metric& layout)
   for (const MetricPiece& p : layout.pieces) weightings_.push_back(LooWeighting::of(p));
 }
 
+LooCost::LooCost(const LooCost& base, std::size_t piece)
+    : loo_(base.loo_), pieces_{base.pieces_.at(piece)}, weightings_{base.weightings_.at(piece)},
+      samples_(base.pieces_[piece].samples) {}
+
 Metric LooCost::rechoose_kernels(const Metric& metric, const std::vector<bool>& kept, const std::vector<double>& ridges,
                                  std::vector<KernelSwitch>& switches) const {
   Metric out = metric;

@@ -55,6 +55,9 @@ class LooCost : public MetricCost {
   LooCost(std::shared_ptr<const LeaveOneOut> loo, const Metric& layout);
   // The same data and pieces, with `layout`'s kernels, ridges and cutoffs.
   LooCost(const LooCost& base, const Metric& layout);
+  // Piece `piece` of `base` alone: the cost of a one-piece metric made of that piece
+  // (the cost is a sum over pieces, each weighted by its samples: samples()).
+  LooCost(const LooCost& base, std::size_t piece);
   // Each piece not kept, at its matrix in `metric`: the Gaussian and the local-linear
   // kernel at each of `ridges`, each with its bandwidth tuned (tune_bandwidth), against
   // the piece as it is. The candidate of lowest cost replaces it only when its
@@ -70,6 +73,12 @@ class LooCost : public MetricCost {
   double evaluate(const std::vector<Eigen::MatrixXd>& effective, std::vector<Eigen::MatrixXd>* gradient) const override;
   std::vector<double> piece_costs(const Metric& metric) const override;
   double evaluate(const Metric& metric, std::vector<double>* pieces) const override;
+  // The samples of piece k, and of all: the cost is sum_k samples(k) c_k / samples(),
+  // c_k the piece's own cost (piece_costs).
+  double samples(std::size_t k) const { return pieces_[k].samples; }
+  double samples() const { return samples_; }
+  std::size_t pieces() const { return pieces_.size(); }
+  const LeaveOneOut& loo() const { return *loo_; }
 
  private:
   std::shared_ptr<const LeaveOneOut> loo_;  // shared by the costs made from one another

@@ -9,39 +9,20 @@
 #include <mutex>
 #include <numeric>
 #include <random>
+#include <stdexcept>
 #include <thread>
 
 #include <Eigen/Eigenvalues>
 #include <LBFGS.h>
 
 #include "tsm/base/errors.hpp"
+#include "tsm/base/parallel.hpp"
 
 namespace tsm {
 
 std::vector<double> evaluate_all(const Objective& f, const std::vector<Eigen::VectorXd>& points, int threads) {
   std::vector<double> costs(points.size());
-  const int workers = std::max(1, std::min<int>(threads, static_cast<int>(points.size())));
-  if (workers == 1) {
-    for (std::size_t k = 0; k < points.size(); ++k) costs[k] = f(points[k]);
-    return costs;
-  }
-  std::atomic<std::size_t> next{0};
-  std::exception_ptr failure;
-  std::mutex failure_mutex;
-  std::vector<std::thread> pool;
-  for (int w = 0; w < workers; ++w)
-    pool.emplace_back([&] {
-      for (std::size_t k = next++; k < points.size(); k = next++) {
-        try {
-          costs[k] = f(points[k]);
-        } catch (...) {
-          std::lock_guard<std::mutex> lock(failure_mutex);
-          if (!failure) failure = std::current_exception();
-        }
-      }
-    });
-  for (auto& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
+  parallel_for(points.size(), threads, [&](std::size_t k) { costs[k] = f(points[k]); });
   return costs;
 }
 
@@ -274,6 +255,7 @@ SearchResult search_lbfgs(const GradientObjective& f, const Eigen::VectorXd& sta
     // Nothing to do (a zero cost cannot be lowered, a zero gradient gives no
     // direction), and no scale to divide by.
     result.converged = true;
+    result.stopped_by = "nothing to search";
     SearchLogRow row;
     row.evaluations = 1;
     row.mean_cost = row.best_cost = result.start_cost;
@@ -310,8 +292,9 @@ SearchResult search_lbfgs(const GradientObjective& f, const Eigen::VectorXd& sta
   };
   LBFGSpp::LBFGSParam<double> param;
   param.linesearch = LBFGSpp::LBFGS_LINESEARCH_BACKTRACKING_STRONG_WOLFE;
-  constexpr int memory = 6, past = 3;
-  constexpr double delta = 1e-6;  // relative change of the objective over `past` iterations
+  constexpr int memory = 6;
+  const int past = std::max(1, o.change_iterations);
+  const double delta = o.change;  // relative change of the objective over `past` iterations
   LBFGSpp::BFGSMat<double> bfgs;
   bfgs.reset(static_cast<int>(n), memory);
   double fx = 1.0;  // scaled
@@ -333,6 +316,7 @@ SearchResult search_lbfgs(const GradientObjective& f, const Eigen::VectorXd& sta
   for (int iteration = 1; iteration <= o.iterations; ++iteration) {
     if (result.gradient_norm <= result.gradient_tolerance) {
       result.converged = true;
+      result.stopped_by = "gradient";
       break;
     }
     xp = x;
@@ -340,6 +324,10 @@ SearchResult search_lbfgs(const GradientObjective& f, const Eigen::VectorXd& sta
     const double before = fx;
     try {
       LBFGSpp::LineSearchNocedalWright<double>::LineSearch(scaled, fx, x, grad, step, direction, xp, param);
+      // A line search that returns at a point that is not finite (every trial refused)
+      // failed as surely as one that throws.
+      if (!std::isfinite(fx) || !x.allFinite() || !grad.allFinite())
+        throw std::runtime_error("the line search ended at a point that is not finite");
     } catch (const RunError&) {
       throw;  // the objective's own failure (a cost that cannot be computed), not the line search's
     } catch (const UsageError&) {
@@ -355,6 +343,7 @@ SearchResult search_lbfgs(const GradientObjective& f, const Eigen::VectorXd& sta
       if (!(fx < before) || restarts >= 20) {
         result.notes.push_back(std::string("the L-BFGS line search stopped (") + e.what() + ") after " +
                                std::to_string(restarts) + " restarts; finished with the best point found");
+        result.stopped_by = "line search";
         log_row(iteration);
         break;
       }
@@ -371,7 +360,7 @@ SearchResult search_lbfgs(const GradientObjective& f, const Eigen::VectorXd& sta
     if (static_cast<int>(history.size()) > past) {
       const double old = history[history.size() - 1 - past];
       if (std::fabs(old - fx) <= delta * std::max(std::fabs(old), std::fabs(fx))) {
-        result.converged = true;
+        result.stopped_by = "relative change";
         break;
       }
     }
@@ -386,8 +375,15 @@ SearchResult search_lbfgs(const GradientObjective& f, const Eigen::VectorXd& sta
     }
     step = 1.0;
   }
-  result.converged = result.converged || result.gradient_norm <= result.gradient_tolerance;
-  if (result.non_finite > 0)
+  if (result.gradient_norm <= result.gradient_tolerance) {
+    result.converged = true;
+    result.stopped_by = "gradient";
+  }
+  if (result.stopped_by.empty()) result.stopped_by = "iterations";
+  // Refused trials are routine on the way (a first step of length 1 can overflow a
+  // metric of small entries) and said only when the search did not end by a stopping
+  // test.
+  if (result.non_finite > 0 && result.stopped_by != "gradient" && result.stopped_by != "relative change")
     result.notes.push_back(std::to_string(result.non_finite) +
                            " line-search trials were at a point, or gave a cost or gradient, that is not finite; "
                            "they were refused as failed steps");

@@ -24,8 +24,9 @@
 //   lbfgs  limited-memory BFGS (Debian's LBFGSpp) with the strong Wolfe line search of
 //          Nocedal and Wright (Numerical Optimization, algorithms 3.5 and 3.6) on a cost
 //          with a gradient; it stops when the gradient norm falls below `tolerance`
-//          times the initial cost. A line search that fails (LBFGSpp throws) restarts
-//          the solver from the best point with a fresh memory while restarts make
+//          times the initial cost, or when the cost has stopped falling
+//          (search_lbfgs). A line search that fails (LBFGSpp throws) restarts the
+//          solver from the best point with a fresh memory while restarts make
 //          progress; then the run ends at the best point found, with a note.
 #include <cstdint>
 #include <functional>
@@ -48,6 +49,10 @@ struct SearchOptions {
   double h = 10;              // PoWER and PI^2 cost sharpness
   double decay = 0.95;        // PI^2 exploration decay per update
   double tolerance = 1e-6;    // lbfgs: gradient norm, relative to the initial cost
+  // lbfgs: the search also ends when the objective fell by less than `change`
+  // (relative) over the last `change_iterations` iterations.
+  double change = 1e-4;
+  int change_iterations = 10;
 };
 
 struct SearchLogRow {
@@ -65,7 +70,11 @@ struct SearchResult {
   long evaluations = 0;
   std::vector<SearchLogRow> log;
   std::vector<std::string> notes;
-  bool converged = false;     // lbfgs: stopped by the gradient test or by a relative change below 1e-6 over 3 iterations
+  bool converged = false;     // lbfgs: the gradient test passed, and nothing else
+  // lbfgs: what ended the search: "gradient" (the gradient test), "relative change"
+  // (SearchOptions::change), "iterations" (the bound), "line search" (it failed and a
+  // restart made no progress), "nothing to search" (a zero cost or gradient at the start).
+  std::string stopped_by;
   double gradient_norm = -1;  // lbfgs: at the best point
   double gradient_tolerance = -1;
   // lbfgs: line-search trials at a point that is not finite (never evaluated) or
@@ -86,8 +95,9 @@ SearchResult search_cmaes(const Objective& f, const Eigen::VectorXd& start, cons
 // L-BFGS (memory 6) with the strong-Wolfe line search of Nocedal and Wright and the
 // curvature memory of LBFGSpp; `iterations` bounds the iterations, each logged (and
 // passed to `progress`). It stops when the gradient norm is below tolerance times the
-// starting cost, or when the objective changed by less than 1e-6 (relative) over 3
-// iterations. The curvature pair of a step is kept only when y^T s > 0, a
+// starting cost (converged), or when the objective fell by less than `change`
+// (relative, default 1e-4) over `change_iterations` (10) iterations; stopped_by says
+// which. The curvature pair of a step is kept only when y^T s > 0, a
 // non-descent direction is replaced by the steepest one, and a failed line search
 // (a non-finite value included) restarts from the best point with an empty memory.
 SearchResult search_lbfgs(const GradientObjective& f, const Eigen::VectorXd& start, const SearchOptions& o,

@@ -3,9 +3,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
+#include <mutex>
 
 #include "tsm/base/errors.hpp"
+#include "tsm/base/parallel.hpp"
 #include "tsm/base/text.hpp"
 #include "tsm/metric/bindings.hpp"
 
@@ -103,6 +106,7 @@ RefineResult refine_once(const RecordedMetric& initial, const MetricCost& cost, 
     result.search.best = theta0;
     result.search.best_cost = result.search.start_cost = result.initial_cost;
     result.search.converged = true;
+    result.search.stopped_by = "nothing to search";
     RefineLogRow entry;  // no search, so no search evaluations (the initial cost is evaluated outside it)
     entry.search.iteration = 0;
     entry.search.evaluations = 0;
@@ -173,6 +177,7 @@ RefineResult refine_once(const RecordedMetric& initial, const MetricCost& cost, 
   step.fix_alpha = options.fix_alpha;
   step.search = options.search;
   step.converged = result.search.converged;
+  step.stopped_by = result.search.stopped_by;
   step.gradient_norm = result.search.gradient_norm;
   step.gradient_tolerance = result.search.gradient_tolerance;
   step.kept = result.kept;
@@ -181,12 +186,216 @@ RefineResult refine_once(const RecordedMetric& initial, const MetricCost& cost, 
   return result;
 }
 
+// The criterion that says least of how far a search got, of those of the pieces:
+// line search, then iterations, relative change, gradient, nothing to search.
+std::string weakest_stop(const std::vector<std::string>& stops) {
+  static const char* order[] = {"line search", "iterations", "relative change", "gradient", "nothing to search"};
+  for (const char* o : order)
+    if (std::find(stops.begin(), stops.end(), o) != stops.end()) return o;
+  return stops.empty() ? std::string("nothing to search") : stops.front();
+}
+
+// Whether the weights under A sit on a plateau: for most demonstrations (columns of
+// `queries`) every other one weighs, under a Gaussian of A, either as much as the
+// nearest (within 1e-3: a tie, as along a direction A ignores) or below e^-7 (1e-3)
+// of it, so that each held-out one is a copy of its nearest neighbours and nothing in
+// between. There the leave-one-out cost is flat in A and its gradient vanishes: a
+// plateau, not a minimum.
+bool near_one_hot(const Eigen::MatrixXd& queries, const Eigen::MatrixXd& A) {
+  const Eigen::Index n = queries.cols();
+  if (n < 3) return false;
+  Eigen::Index flat = 0;
+  Eigen::VectorXd d(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    double first = std::numeric_limits<double>::infinity();
+    for (Eigen::Index k = 0; k < n; ++k) {
+      if (k == i) continue;
+      const Eigen::VectorXd e = queries.col(k) - queries.col(i);
+      d(k) = e.dot(A * e);
+      first = std::min(first, d(k));
+    }
+    bool plateau = true;
+    for (Eigen::Index k = 0; k < n && plateau; ++k) {
+      if (k == i) continue;
+      const double gap = d(k) - first;
+      if (gap > 1e-3 && gap < 7) plateau = false;
+    }
+    if (plateau) ++flat;
+  }
+  return 2 * flat > n;
+}
+
+// refine_metric's L-BFGS on the loo cost, one search per piece (by_piece): the cost is a
+// sum over pieces, each of its own parameters, so this is the same minimum, found
+// with one piece's evaluations at a time. Each piece is refined, and its kernel chosen
+// again, as refine_metric does a one-piece metric; then the account is put together:
+// the costs of the whole metric, the evaluations and notes of every piece, and the
+// learning curve as the pieces' searches one after the other.
+RefineResult refine_by_piece(const RecordedMetric& initial, const LooCost& cost, const RefineOptions& options,
+                             const std::vector<bool>& kept, const SearchProgress& progress) {
+  const std::size_t pieces = initial.pieces.size();
+  std::vector<std::size_t> searched;
+  for (std::size_t k = 0; k < pieces; ++k)
+    if (!kept[k]) searched.push_back(k);
+  RefineOptions one = options;
+  one.keep.clear();
+  one.keep_chosen_standardized = false;
+  one.rechoose_kernel = options.rechoose_kernel.value_or(kernels_chosen(initial));
+  one.by_piece = false;
+  one.search.threads = 1;
+  std::vector<RefineResult> parts(pieces);
+  std::mutex shown;
+  long shown_evaluations = 0;
+  int shown_iterations = 0;
+  parallel_for(searched.size(), options.search.threads, [&](std::size_t s) {
+    const std::size_t k = searched[s];
+    Metric piece_metric = initial;
+    piece_metric.pieces = {initial.pieces[k]};
+    const LooCost piece_cost(cost, k);
+    long before = 0;
+    const SearchProgress piece_progress = [&](const SearchLogRow& row) {
+      if (!progress) return;
+      const std::lock_guard<std::mutex> lock(shown);
+      shown_evaluations += row.evaluations - before;
+      before = row.evaluations;
+      SearchLogRow r = row;
+      r.iteration = shown_iterations++;
+      r.evaluations = shown_evaluations;
+      progress(r);
+    };
+    parts[k] = refine_metric(RecordedMetric(piece_metric, initial.provenance), piece_cost, one, piece_progress);
+    // A search that ends on a plateau (weights near one-hot, or a lower cost at a
+    // hundred times less alpha: a bandwidth so narrow that the gradient does not see
+    // the wider ones) starts again from the bandwidth the leave-one-out prefers for its
+    // matrix (tune_bandwidth's scan over 14 decades); the better of the two ends is kept.
+    const MetricPiece& end = parts[k].metric.pieces.front();
+    if (!(end.alpha > 0)) return;
+    Metric restart = piece_metric;
+    restart.pieces.front() = end;
+    const double plateau_cost = parts[k].final_cost;
+    const LooCost end_cost(piece_cost, restart);
+    Metric wider = restart;
+    wider.pieces.front().alpha /= 100;
+    if (!near_one_hot(cost.loo().queries(), end.alpha * end.M) && !(end_cost.evaluate(wider) < plateau_cost)) return;
+    tune_bandwidth(end_cost.loo(), restart.pieces.front());
+    RefineResult again = refine_metric(RecordedMetric(restart, initial.provenance), LooCost(piece_cost, restart), one);
+    const bool better = again.final_cost < plateau_cost;
+    std::string note = "the search ended on a plateau of one-hot weights (cost " + format_number(plateau_cost) +
+                       "); restarted from the bandwidth the leave-one-out prefers for its matrix: " +
+                       format_number(again.final_cost) + (better ? ", kept" : ", not better: the first end kept");
+    if (!better) {
+      parts[k].search.notes.push_back(note);
+      return;
+    }
+    again.search.evaluations += parts[k].search.evaluations;
+    again.search.notes.insert(again.search.notes.begin(), parts[k].search.notes.begin(), parts[k].search.notes.end());
+    again.search.notes.push_back(note);
+    RefineResult first = std::move(parts[k]);
+    for (RefineLogRow& row : again.log) row.search.evaluations += first.search.evaluations;
+    first.log.insert(first.log.end(), again.log.begin(), again.log.end());
+    again.log = std::move(first.log);
+    parts[k] = std::move(again);
+  });
+
+  RefineResult out;
+  out.kept = std::any_of(kept.begin(), kept.end(), [](bool k) { return k; }) ? kept : std::vector<bool>{};
+  Metric metric = initial;
+  for (std::size_t k : searched) metric.pieces[k] = parts[k].metric.pieces.front();
+  out.initial_cost = cost.evaluate(initial, &out.initial_piece_costs);
+  // Under the refined pieces' kernels (a piece's kernel may have been chosen again).
+  out.final_cost = LooCost(cost, metric).evaluate(metric, &out.final_piece_costs);
+  // The learning curve: each piece's search in turn, the others at their start
+  // before it and at their end after it; the costs are the whole metric's.
+  auto weight = [&](std::size_t k) { return cost.samples(k) / std::max(cost.samples(), 1e-300); };
+  std::vector<double> current = out.initial_piece_costs;
+  double whole = out.initial_cost;
+  SearchResult& search = out.search;
+  search.start_cost = out.initial_cost;
+  search.best_cost = out.final_cost;
+  search.gradient_tolerance = options.search.tolerance * std::max(out.initial_cost, 1e-300);
+  double gradient = 0;
+  std::vector<std::string> stops;
+  std::vector<KernelSwitch> switches;
+  int iteration = 0;
+  for (std::size_t k : searched) {
+    const RefineResult& part = parts[k];
+    const double start = current[k];
+    for (const RefineLogRow& piece_row : part.log) {
+      RefineLogRow row;
+      row.search.iteration = iteration++;
+      row.search.evaluations = search.evaluations + piece_row.search.evaluations;
+      row.search.best_cost = whole + weight(k) * (piece_row.search.best_cost - start);
+      row.search.mean_cost = whole + weight(k) * (piece_row.search.mean_cost - start);
+      if (options.log_piece_costs) {
+        row.piece_costs = current;
+        row.piece_costs[k] = piece_row.search.best_cost;
+      }
+      out.log.push_back(std::move(row));
+    }
+    current[k] = out.final_piece_costs[k];
+    whole += weight(k) * (current[k] - start);
+    search.evaluations += part.search.evaluations;
+    search.non_finite += part.search.non_finite;
+    for (const std::string& note : part.search.notes)
+      search.notes.push_back("piece " + std::to_string(k) + ": " + note);
+    if (part.search.gradient_norm >= 0) gradient += std::pow(weight(k) * part.search.gradient_norm, 2);
+    stops.push_back(part.search.stopped_by);
+    if (part.step.kernel_rechoice)
+      for (KernelSwitch w : *part.step.kernel_rechoice) {
+        w.piece = k;
+        switches.push_back(w);
+      }
+  }
+  // The gradient test of the whole cost (the pieces' gradients weighted as the cost
+  // weighs them), as a joint search makes it.
+  search.gradient_norm = std::sqrt(gradient);
+  search.converged = search.gradient_norm <= search.gradient_tolerance;
+  search.stopped_by = search.converged ? "gradient" : weakest_stop(stops);
+
+  out.metric = RecordedMetric(metric);
+  RefineStep& step = out.step;
+  step.algorithm = options.algorithm;
+  step.cost = cost.name();
+  step.initial_cost = out.initial_cost;
+  step.final_cost = out.final_cost;
+  step.evaluations = search.evaluations;
+  step.anchor = 0;
+  step.cholesky = parts[searched.front()].step.cholesky;
+  step.normalization = options.normalization;
+  step.fix_alpha = options.fix_alpha;
+  step.search = options.search;
+  step.converged = search.converged;
+  step.stopped_by = search.stopped_by;
+  step.gradient_norm = search.gradient_norm;
+  step.gradient_tolerance = search.gradient_tolerance;
+  step.kept = out.kept;
+  step.initial = initial.provenance;
+  step.by_piece = true;
+  if (*one.rechoose_kernel) step.kernel_rechoice = switches;
+  recorded(out.metric, step);
+  return out;
+}
+
 }  // namespace
 
 RefineResult refine_metric(const RecordedMetric& initial, const MetricCost& cost, const RefineOptions& options,
                            const SearchProgress& progress) {
-  RefineResult first = refine_once(initial, cost, options, progress);
   const auto* loo = dynamic_cast<const LooCost*>(&cost);
+  // One search per piece where that is the same problem: L-BFGS on the loo cost without
+  // an anchoring penalty, several pieces, and a piece to search that is not kept.
+  if (options.by_piece && loo && options.algorithm == RefineAlgorithm::lbfgs && initial.pieces.size() > 1 &&
+      options.anchor.value_or(0.0) == 0 && !options.fix_alpha && options.normalization == Normalization::trace) {
+    std::vector<bool> kept = options.keep;
+    if (kept.empty() && options.keep_chosen_standardized) kept = standardized_by_choice(initial);
+    check_keep_flags(kept, initial.pieces.size());
+    kept.resize(initial.pieces.size(), false);
+    bool equal_weights = false;
+    for (std::size_t k = 0; k < kept.size(); ++k)
+      if (!(initial.pieces[k].alpha > 0)) equal_weights = true;
+    if (!equal_weights && std::find(kept.begin(), kept.end(), false) != kept.end())
+      return refine_by_piece(initial, *loo, options, kept, progress);
+  }
+  RefineResult first = refine_once(initial, cost, options, progress);
   if (!options.rechoose_kernel.value_or(kernels_chosen(initial)) || !loo || first.ended_worse) return first;
   std::vector<KernelSwitch> switches;
   const Metric rechosen = loo->rechoose_kernels(first.metric, first.kept, options.ridge_candidates, switches);
@@ -225,24 +434,34 @@ RefineResult refine_metric(const RecordedMetric& initial, const MetricCost& cost
   out.step.final_cost = out.final_cost;
   out.step.evaluations = out.search.evaluations;
   out.step.converged = out.search.converged;
+  out.step.stopped_by = out.search.stopped_by;
   out.step.gradient_norm = out.search.gradient_norm;
   out.step.gradient_tolerance = out.search.gradient_tolerance;
   recorded(out.metric, out.step);
   return out;
 }
 
-NestedCheck nested_check(const DmpSet& set, const RecordedMetric& initial, const RefineOptions& options) {
+NestedCheck nested_check(const DmpSet& set, const RecordedMetric& initial, const RefineOptions& options,
+                         const RecordedMetric* start) {
   const std::size_t n = set.dmps.size();
   if (n < 3) throw UsageError("the nested leave-one-out needs at least three demonstrations");
   const LeaveOneOut outer(set, loo_rollouts(set, loo_nodes(initial.duration), initial.bindings), initial.duration);
   const std::vector<double> before = outer.demo_rmse(initial);
-  NestedCheck check;
-  for (std::size_t j = 0; j < n; ++j) {
+  // The folds are independent searches, each on its own slot: on any number of
+  // threads the same metrics, and the first failing fold's error.
+  std::vector<Metric> refined(n);
+  RefineOptions fold_options = options;
+  fold_options.search.threads = 1;
+  const RecordedMetric& from = start ? *start : initial;
+  parallel_for(n, options.search.threads, [&](std::size_t j) {
     DmpSet others = set;
     others.dmps.erase(others.dmps.begin() + static_cast<std::ptrdiff_t>(j));
     const LooCost inner(others, initial);
-    const Metric refined = refine_metric(initial, inner, options).metric;
-    const double after = outer.demo_rmse(refined)[j];
+    refined[j] = refine_metric(from, inner, fold_options).metric;
+  });
+  NestedCheck check;
+  for (std::size_t j = 0; j < n; ++j) {
+    const double after = outer.demo_rmse(refined[j])[j];
     check.initial_error += before[j] * before[j];
     check.refined_error += after * after;
     ++check.folds;
@@ -263,7 +482,7 @@ CheckedRefinement refine_checked(const DmpSet& set, const RecordedMetric& initia
   if (nested && cost.name() == "loo" && options.algorithm == RefineAlgorithm::lbfgs && !out.all_kept &&
       set.dmps.size() <= nested_check_limit && set.dmps.size() >= 3) {
     if (checking) checking();
-    out.nested = nested_check(set, initial, options);
+    out.nested = nested_check(set, initial, options, options.nested_warm_start ? &out.result.metric : nullptr);
     RefineStep step = out.result.step;
     step.nested = out.nested;
     if (!out.nested->refined_better()) out.metric = initial;

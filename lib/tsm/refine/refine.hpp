@@ -68,6 +68,17 @@ struct RefineOptions {
   // initial metric's kernels (kernels_chosen: its --kernel loo, the default).
   std::optional<bool> rechoose_kernel;
   std::vector<double> ridge_candidates = default_ridge_candidates;
+  // The nested check's folds (refine_checked): each refines from the metric the whole
+  // set's refinement reached (warm) or from the initial metric (cold). They run on
+  // search.threads threads; the check's numbers do not depend on how many.
+  bool nested_warm_start = true;
+  // L-BFGS on the loo cost without an anchor (the default): one search per piece, each
+  // on that piece's cost alone (refine_metric). The cost is a sum over pieces, each
+  // with its own parameters, so the minimum is the same; a joint search of many pieces
+  // of different curvature crawls, and every one of its evaluations costs all pieces.
+  // Off: one search of all pieces at once (the form before; a piece of alpha 0 also
+  // makes the search joint).
+  bool by_piece = true;
 };
 
 // The defaults of metric-refine, segment's relearning and the Python module: L-BFGS
@@ -81,7 +92,9 @@ void check_keep_flags(const std::vector<bool>& keep, std::size_t pieces);
 
 // The leave-one-out refinement judged on data it did not see (nested leave-one-out):
 // for each demonstration j, `initial` is refined on the leave-one-out cost of the
-// others, and j is blended from the others under the result; the mean over j of its
+// others (from `start` when given: the whole set's refinement, so that a fold moves
+// only as far as leaving j out moves the optimum), and j is blended from the others
+// under the result; the mean over j of its
 // squared error (over all nodes, per sample) is compared with the same under
 // `initial`. With few demonstrations a refinement fits the cost it minimizes;
 // metric-refine (lbfgs on loo) keeps the initial metric when the refined one does not
@@ -105,7 +118,9 @@ struct RefineStep : ProvenanceStep {
   Normalization normalization = Normalization::trace;
   bool fix_alpha = false;
   SearchOptions search;                // the policy searches' settings (seed, iterations, rollouts, sigma)
-  bool converged = false;              // lbfgs: its stopping test, with the gradient's norm and tolerance
+  bool converged = false;              // lbfgs: the gradient test passed (norm and tolerance below)
+  std::string stopped_by;              // lbfgs: the criterion that ended the search (SearchResult::stopped_by)
+  bool by_piece = false;               // one search per piece (RefineOptions::by_piece); stopped_by the weakest
   double gradient_norm = -1, gradient_tolerance = -1;
   std::vector<bool> kept;              // the pieces kept as they were (empty: none)
   MetricProvenance initial;            // how the initial metric was made
@@ -143,7 +158,8 @@ struct RefineResult {
 RefineResult refine_metric(const RecordedMetric& initial, const MetricCost& cost, const RefineOptions& options,
                            const SearchProgress& progress = {});
 
-NestedCheck nested_check(const DmpSet& set, const RecordedMetric& initial, const RefineOptions& options);
+NestedCheck nested_check(const DmpSet& set, const RecordedMetric& initial, const RefineOptions& options,
+                         const RecordedMetric* start = nullptr);
 
 // metric-refine's whole step: refine_metric, then, with `nested`, on the loo cost with
 // L-BFGS, from 3 to nested_check_limit demonstrations and some piece not kept, the
