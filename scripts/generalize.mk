@@ -56,8 +56,11 @@ LASA_RESULTS = $(if $(wildcard $(LASA)/Angle/dataset.json),$(foreach m,$(LASA_ME
 .DELETE_ON_ERROR:
 .SECONDARY:
 all: $(OUT)/table.md $(if $(filter 1,$(PLOTS)),$(OUT)/generalize.svg) $(if $(filter 1,$(BAND)),$(OUT)/band/band.md)
+# The slow results named as goals: .SECONDARY would not remake a missing one under an
+# up-to-date table.
 all-peers:
-	$(MAKE) -f $(SELF) LASA_METHODS="$(LASA_METHODS) $(SLOW_LASA_METHODS)" all
+	$(MAKE) -f $(SELF) LASA_METHODS="$(LASA_METHODS) $(SLOW_LASA_METHODS)" \
+	  $(if $(wildcard $(LASA)/Angle/dataset.json),$(foreach m,$(SLOW_LASA_METHODS),$(OUT)/lasa/$(m).csv)) all
 
 $(OUT)/band/band.md: $(TOOLS) $(ROOT)/scripts/band_eval.py
 	$(PYTHON) $(ROOT)/scripts/band_eval.py --bin $(BIN) --out $(OUT)/band --seed $(SEED) \

@@ -154,7 +154,9 @@ class Segmenter {
   // relearning on (a trial says so in its progress).
   void merge_at(std::size_t k, double distance, bool trying = false);
   // The pieces learned again over their current ranges (PieceLearner), then the
-  // chosen refinement of the whole metric, the others starting where they are.
+  // chosen refinement: of those pieces on the loo cost (a sum over pieces, so the
+  // others stay at their optimum), of every piece, each starting where it is, on a
+  // task cost.
   void relearn(const std::vector<std::size_t>& pieces);
   // Merges pieces k and k + 1 and scores it against the demonstrations' held-out RMSE
   // `now`: the mean increase and its one-sided signed-rank p (the merge stays made).
