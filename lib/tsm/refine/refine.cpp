@@ -206,12 +206,12 @@ bool near_one_hot(const Eigen::MatrixXd& queries, const Eigen::MatrixXd& A) {
   if (n < 3) return false;
   Eigen::Index flat = 0;
   Eigen::VectorXd d(n);
+  const Eigen::MatrixXd aq = A * queries;  // (q_k - q_i)^T A (q_k - q_i) without a temporary per pair
   for (Eigen::Index i = 0; i < n; ++i) {
     double first = std::numeric_limits<double>::infinity();
     for (Eigen::Index k = 0; k < n; ++k) {
       if (k == i) continue;
-      const Eigen::VectorXd e = queries.col(k) - queries.col(i);
-      d(k) = e.dot(A * e);
+      d(k) = (queries.col(k) - queries.col(i)).dot(aq.col(k) - aq.col(i));
       first = std::min(first, d(k));
     }
     bool plateau = true;
