@@ -516,7 +516,7 @@ TEST_CASE("lbfgs on a plateau of one-hot weights restarts and reaches the policy
     INFO("factor " << factor << ": lbfgs " << lbfgs.final_cost << ", best policy search " << best_policy);
     CHECK(lbfgs.final_cost <= 1.05 * best_policy);
     const bool restarted = std::any_of(lbfgs.search.notes.begin(), lbfgs.search.notes.end(), [](const std::string& n) {
-      return n.find("plateau of one-hot weights") != std::string::npos;
+      return n.find("the search ended on a plateau (") != std::string::npos && n.find(", kept") != std::string::npos;
     });
     CHECK(restarted);
   }

@@ -225,6 +225,44 @@ bool near_one_hot(const Eigen::MatrixXd& queries, const Eigen::MatrixXd& A) {
   return 2 * flat > n;
 }
 
+// A one-piece search (`part`, on `piece_cost`) that ended on a plateau (weights near
+// one-hot, or a lower cost at a hundred times less alpha: a bandwidth so narrow that
+// the gradient does not see the wider ones) starts again from the bandwidth the
+// leave-one-out prefers for its matrix (tune_bandwidth's scan over 14 decades); the
+// better of the two ends is kept in `part`, with a note saying which and why.
+void restart_from_plateau(const RecordedMetric& initial, const LooCost& cost, const LooCost& piece_cost,
+                          const RefineOptions& one, RefineResult& part) {
+  const MetricPiece& end = part.metric.pieces.front();
+  if (!(end.alpha > 0)) return;
+  Metric restart = initial;
+  restart.pieces = {end};
+  const double plateau_cost = part.final_cost;
+  const LooCost end_cost(piece_cost, restart);
+  Metric wider = restart;
+  wider.pieces.front().alpha /= 100;
+  const bool one_hot = near_one_hot(cost.loo().queries(), end.alpha * end.M);
+  if (!one_hot && !(end_cost.evaluate(wider) < plateau_cost)) return;
+  tune_bandwidth(end_cost.loo(), restart.pieces.front());
+  RefineResult again = refine_metric(RecordedMetric(restart, initial.provenance), LooCost(piece_cost, restart), one);
+  const bool better = again.final_cost < plateau_cost;
+  const std::string note =
+      std::string("the search ended on a plateau (") +
+      (one_hot ? "weights near one-hot" : "a lower cost at a hundred times less alpha") + ", cost " +
+      format_number(plateau_cost) + "); restarted from the bandwidth the leave-one-out prefers for its matrix: " +
+      format_number(again.final_cost) + (better ? ", kept" : ", not better: the first end kept");
+  if (!better) {
+    part.search.notes.push_back(note);
+    return;
+  }
+  again.search.evaluations += part.search.evaluations;
+  again.search.notes.insert(again.search.notes.begin(), part.search.notes.begin(), part.search.notes.end());
+  again.search.notes.push_back(note);
+  for (RefineLogRow& row : again.log) row.search.evaluations += part.search.evaluations;
+  part.log.insert(part.log.end(), again.log.begin(), again.log.end());
+  again.log = std::move(part.log);
+  part = std::move(again);
+}
+
 // refine_metric's L-BFGS on the loo cost, one search per piece (by_piece): the cost is a
 // sum over pieces, each of its own parameters, so this is the same minimum, found
 // with one piece's evaluations at a time. Each piece is refined, and its kernel chosen
@@ -264,37 +302,7 @@ RefineResult refine_by_piece(const RecordedMetric& initial, const LooCost& cost,
       progress(r);
     };
     parts[k] = refine_metric(RecordedMetric(piece_metric, initial.provenance), piece_cost, one, piece_progress);
-    // A search that ends on a plateau (weights near one-hot, or a lower cost at a
-    // hundred times less alpha: a bandwidth so narrow that the gradient does not see
-    // the wider ones) starts again from the bandwidth the leave-one-out prefers for its
-    // matrix (tune_bandwidth's scan over 14 decades); the better of the two ends is kept.
-    const MetricPiece& end = parts[k].metric.pieces.front();
-    if (!(end.alpha > 0)) return;
-    Metric restart = piece_metric;
-    restart.pieces.front() = end;
-    const double plateau_cost = parts[k].final_cost;
-    const LooCost end_cost(piece_cost, restart);
-    Metric wider = restart;
-    wider.pieces.front().alpha /= 100;
-    if (!near_one_hot(cost.loo().queries(), end.alpha * end.M) && !(end_cost.evaluate(wider) < plateau_cost)) return;
-    tune_bandwidth(end_cost.loo(), restart.pieces.front());
-    RefineResult again = refine_metric(RecordedMetric(restart, initial.provenance), LooCost(piece_cost, restart), one);
-    const bool better = again.final_cost < plateau_cost;
-    std::string note = "the search ended on a plateau of one-hot weights (cost " + format_number(plateau_cost) +
-                       "); restarted from the bandwidth the leave-one-out prefers for its matrix: " +
-                       format_number(again.final_cost) + (better ? ", kept" : ", not better: the first end kept");
-    if (!better) {
-      parts[k].search.notes.push_back(note);
-      return;
-    }
-    again.search.evaluations += parts[k].search.evaluations;
-    again.search.notes.insert(again.search.notes.begin(), parts[k].search.notes.begin(), parts[k].search.notes.end());
-    again.search.notes.push_back(note);
-    RefineResult first = std::move(parts[k]);
-    for (RefineLogRow& row : again.log) row.search.evaluations += first.search.evaluations;
-    first.log.insert(first.log.end(), again.log.begin(), again.log.end());
-    again.log = std::move(first.log);
-    parts[k] = std::move(again);
+    restart_from_plateau(initial, cost, piece_cost, one, parts[k]);
   });
 
   RefineResult out;
