@@ -229,7 +229,8 @@ bool near_one_hot(const Eigen::MatrixXd& queries, const Eigen::MatrixXd& A) {
 // one-hot, or a lower cost at a hundred times less alpha: a bandwidth so narrow that
 // the gradient does not see the wider ones) starts again from the bandwidth the
 // leave-one-out prefers for its matrix (tune_bandwidth's scan over 14 decades); the
-// better of the two ends is kept in `part`, with a note saying which and why.
+// restart's end replaces `part`, with a note saying why, when its cost is lower by more
+// than 1e-9 of it.
 void restart_from_plateau(const RecordedMetric& initial, const LooCost& cost, const LooCost& piece_cost,
                           const RefineOptions& one, RefineResult& part) {
   const MetricPiece& end = part.metric.pieces.front();
@@ -244,16 +245,14 @@ void restart_from_plateau(const RecordedMetric& initial, const LooCost& cost, co
   if (!one_hot && !(end_cost.evaluate(wider) < plateau_cost)) return;
   tune_bandwidth(end_cost.loo(), restart.pieces.front());
   RefineResult again = refine_metric(RecordedMetric(restart, initial.provenance), LooCost(piece_cost, restart), one);
-  const bool better = again.final_cost < plateau_cost;
+  // Kept when lower beyond rounding; otherwise the first end was the minimum after
+  // all, and nothing is said.
+  if (!(again.final_cost < plateau_cost * (1 - 1e-9))) return;
   const std::string note =
       std::string("the search ended on a plateau (") +
       (one_hot ? "weights near one-hot" : "a lower cost at a hundred times less alpha") + ", cost " +
       format_number(plateau_cost) + "); restarted from the bandwidth the leave-one-out prefers for its matrix: " +
-      format_number(again.final_cost) + (better ? ", kept" : ", not better: the first end kept");
-  if (!better) {
-    part.search.notes.push_back(note);
-    return;
-  }
+      format_number(again.final_cost) + ", kept";
   again.search.evaluations += part.search.evaluations;
   again.search.notes.insert(again.search.notes.begin(), part.search.notes.begin(), part.search.notes.end());
   again.search.notes.push_back(note);
