@@ -12,6 +12,8 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <optional>
+
 #include "tsm/blend/blend.hpp"
 #include "tsm/blend/blender.hpp"
 #include "tsm/metric/band.hpp"
@@ -160,8 +162,20 @@ void bind_dmps(py::module_& m) {
            "the columns a rollout or a blend writes (each orientation group's rows as its quaternion)")
       .def("find", &tsm::DmpSet::find, "id"_a, py::return_value_policy::copy);
   m.def(
-      "fit", [](const tsm::Dataset& d, double regularization) { return tsm::fit_dmp_set(tsm::Formulation{}, regularization, d); },
-      "dataset"_a, "regularization"_a = 1e-9, "dmp-fit: one DMP per demonstration, the default formulation");
+      "fit",
+      [](const tsm::Dataset& d, double regularization, const std::string& fit, std::optional<int> basis,
+         double tolerance, int basis_limit) {
+        const std::optional<tsm::FitTarget> target = tsm::fit_target_names.find(fit);
+        if (!target) throw tsm::UsageError("unknown fit \"" + fit + "\", expected " + tsm::fit_target_names.list());
+        if (!basis) return tsm::fit_for_tolerance(tsm::Formulation{}, regularization, d, *target, tolerance, basis_limit).set;
+        tsm::Formulation f;
+        f.basis_count = *basis;
+        return tsm::fit_dmp_set(f, regularization, d, *target);
+      },
+      "dataset"_a, "regularization"_a = 1e-9, "fit"_a = "rollout", "basis"_a = py::none(),
+      "tolerance"_a = tsm::default_reproduction_tolerance, "basis_limit"_a = tsm::default_basis_limit,
+      "dmp-fit: one DMP per demonstration, the default formulation; fit 'rollout' or 'acceleration', basis None: "
+      "the fewest basis functions within the reproduction tolerance (dmp-fit --tolerance)");
   m.def("load_dmps", &tsm::load_dmp_set, "path"_a);
   m.def(
       "save_dmps", [](const tsm::DmpSet& s, const std::string& path) { save_json(tsm::dmp_set_to_json(s), path); },

@@ -17,8 +17,7 @@ namespace {
 
 // Each demonstration's cut from the segmentation file, matched by id, registered on
 // the sub-tasks they all have (tsm::common_sub_tasks).
-tsm::DmpSet fit_registered(const tsm::Formulation& formulation, double regularization, const tsm::Dataset& dataset,
-                           const std::string& path, std::vector<int>& merged) {
+tsm::CommonSubTasks registered_cuts(const tsm::Dataset& dataset, const std::string& path) {
   const tsm::SegmentationFile file = tsm::load_segmentation(path);
   std::vector<tsm::SubTaskCut> cuts;
   for (const tsm::Demonstration& demo : dataset.demos) {
@@ -29,9 +28,7 @@ tsm::DmpSet fit_registered(const tsm::Formulation& formulation, double regulariz
     cuts.push_back({demo.id, found->boundaries, found->labels});
   }
   try {
-    const tsm::CommonSubTasks common = tsm::common_sub_tasks(cuts);
-    merged = common.merged;
-    return tsm::fit_registered_dmp_set(formulation, regularization, dataset, common.boundaries, common.labels);
+    return tsm::common_sub_tasks(cuts);
   } catch (const tsm::UsageError& e) {
     throw tsm::InputError(path, 0, e.what());
   }
@@ -52,16 +49,37 @@ int main(int argc, char** argv) {
   app.add_option("-o,--output", output, "DMP set to write (JSON), - for stdout")->capture_default_str();
   std::optional<int> basis;
   app.add_option("--basis", basis,
-                 "basis functions per degree of freedom (default 100, or as many as the shortest demonstration has "
-                 "samples, but at least 50; 100 reproduce the paper task's demonstrations to 0.0012 RMSE, 50 to "
-                 "0.0032)")
+                 "basis functions per degree of freedom (default: the fewest that reproduce every demonstration "
+                 "within --tolerance, see there)")
       ->check(CLI::Range(1, 100000));
+  double tolerance = tsm::default_reproduction_tolerance;
+  int basis_limit = tsm::default_basis_limit;
+  app.add_option("--tolerance", tolerance,
+                 "without --basis: the reproduction RMSE every demonstration should meet, as a fraction of its "
+                 "bounding-box diagonal; the basis count starts at 100 (or the shortest demonstration's sample "
+                 "count, at least 50) and doubles up to --basis-limit and the shortest demonstration's sample count "
+                 "until it is met, or until a doubling lowers the largest error by less than a quarter (the noise "
+                 "of a recording)")
+      ->capture_default_str()
+      ->check(tsm::tool::finite_number())
+      ->check(CLI::NonNegativeNumber)
+      ->excludes("--basis");
+  app.add_option("--basis-limit", basis_limit, "without --basis: the largest basis count --tolerance may choose")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000))
+      ->excludes("--basis");
   app.add_option("--formulation", formulation_name, "linear-phase (well posed when start = goal) or ijspeert2013")
       ->capture_default_str();
   app.add_option("--regularization", regularization, "ridge weight, relative to the mean diagonal of Phi^T Phi")
       ->capture_default_str()
       ->check(tsm::tool::finite_number())
       ->check(CLI::NonNegativeNumber);
+  std::string fit_name = "rollout";
+  app.add_option("--fit", fit_name,
+                 "what the weights are fitted to: acceleration (the target forcing term from finite differences of "
+                 "the samples) or rollout (the positions the rollout reproduces, by least squares through its "
+                 "linear map)")
+      ->capture_default_str();
   std::string segments;
   app.add_option("--segments", segments,
                  "segmentation file (from segment MANIFEST): fit each demonstration in registered time, its "
@@ -71,11 +89,29 @@ int main(int argc, char** argv) {
 
   return tsm::tool::run(app, argc, argv, [&] {
     formulation.kind = tsm::Formulation::kind_from_name(formulation_name);
+    const std::optional<tsm::FitTarget> target = tsm::fit_target_names.find(fit_name);
+    if (!target) throw tsm::UsageError("unknown --fit \"" + tsm::excerpt(fit_name) + "\", expected " + tsm::fit_target_names.list());
     const tsm::Dataset dataset = tsm::load_dataset(manifest);
-    formulation.basis_count = basis ? *basis : tsm::default_basis_count(dataset);
-    std::vector<int> merged;
-    const tsm::DmpSet set = segments.empty() ? tsm::fit_dmp_set(formulation, regularization, dataset)
-                                             : fit_registered(formulation, regularization, dataset, segments, merged);
+    std::optional<tsm::CommonSubTasks> common;
+    if (!segments.empty()) common = registered_cuts(dataset, segments);
+    const std::vector<int> merged = common ? common->merged : std::vector<int>{};
+    tsm::BasisChoice choice;
+    try {
+    if (basis) {
+      formulation.basis_count = *basis;
+      choice.set = common ? tsm::fit_registered_dmp_set(formulation, regularization, dataset, common->boundaries,
+                                                        common->labels, *target)
+                          : tsm::fit_dmp_set(formulation, regularization, dataset, *target);
+    } else {
+      choice = tsm::fit_for_tolerance(formulation, regularization, dataset, *target, tolerance, basis_limit,
+                                      common ? &common->boundaries : nullptr, common ? &common->labels : nullptr);
+    }
+    } catch (const tsm::UsageError& e) {
+      if (!common) throw;
+      throw tsm::InputError(segments, 0, e.what());  // the cut does not fit a demonstration
+    }
+    const tsm::DmpSet& set = choice.set;
+    formulation.basis_count = set.formulation.basis_count;
     tsm::write_output_file(output, tsm::to_json_text(tsm::dmp_set_to_json(set)));
     // Implausible times are reported even with -q: a unit mistake is not a summary.
     for (const std::string& warning : tsm::timing_warnings(dataset)) tsm::tool::note("dmp-fit: warning: " + warning);
@@ -88,11 +124,22 @@ int main(int argc, char** argv) {
                       (merged_text.empty() ? "" : " (labels " + merged_text + ", which some lack, are merged into the sub-task before them)"));
     }
     std::vector<double> relative;
+    std::string why;
+    if (!basis) {
+      std::string tried;
+      for (const auto& [count, error] : choice.tried)
+        tried += (tried.empty() ? "" : ", ") + std::to_string(count) + ": " + tsm::tool::percent(error);
+      const std::string of = tsm::tool::percent(tolerance) + " of the bounding-box diagonal";
+      const std::string stop =
+          choice.stop == tsm::BasisChoice::Stop::tolerance ? "the fewest within the tolerance, " + of
+          : choice.stop == tsm::BasisChoice::Stop::no_gain
+              ? "more would lower the largest error by less than a quarter; tolerance " + of
+              : "the limit: --basis-limit or the shortest demonstration's samples; tolerance " + of;
+      why = " (" + stop + "; largest RMSE / bbox diagonal at " + tried + ")";
+    }
     tsm::tool::note("dmp-fit: " + std::to_string(set.dmps.size()) + " demonstrations, formulation " +
-                    formulation.name() + ", " + std::to_string(formulation.basis_count) + " basis functions" +
-                    (!basis && formulation.basis_count < tsm::Formulation{}.basis_count
-                         ? " (as many as the shortest demonstration has samples)"
-                         : ""));
+                    formulation.name() + ", fit to the " + fit_name + ", " + std::to_string(formulation.basis_count) +
+                    " basis functions" + why);
     tsm::tool::note("id\tduration_s\trate_hz\trmse\trmse/bbox-diagonal");
     for (std::size_t k = 0; k < set.dmps.size(); ++k) {
       const double diagonal = tsm::bounding_box_diagonal(dataset.demos[k].trajectory.y);

@@ -77,7 +77,10 @@ class PaperPipeline(ToolTest):
         with open(dmps) as f:
             s = json.load(f)
         self.assertEqual(s["formulation"]["name"], "linear-phase")
-        self.assertEqual(s["formulation"]["basis"]["count"], 100)
+        # The default basis count: the fewest (100, 200, 400) within 2e-5 of each
+        # demonstration's bounding-box diagonal; the kink at t = 3 needs 400.
+        self.assertEqual(s["formulation"]["basis"]["count"], 400)
+        self.assertIn("fit to the rollout, 400 basis functions (the fewest within the tolerance, 0.002 % of", err)
         stored = {d["id"]: d["rmse"] for d in s["demos"]}
         for ident in ("h3-v1", "h11-v3"):
             code, out, err = run("dmp-rollout", dmps, "--demo", ident)

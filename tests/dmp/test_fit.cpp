@@ -176,10 +176,12 @@ TEST_CASE("a demonstration fits to the bit-identical weights another process sto
   // tests/golden/paper/dmps.json is dmp-fit's output for the paper's demonstrations
   // (tests/golden/pipeline.py writes and checks it); this process's fit of the same
   // demonstrations must give the same doubles, not merely close ones. (The sanitizer
-  // build, at -O1, may round differently: there, to 1e-12 relative, as the golden
-  // test allows it 1e-9.)
+  // build, at -O1, may round differently: there, to 1e-10 relative, as the golden
+  // test allows it 1e-9. The rollout fit's weights are the least-squares solution to
+  // about cond(R) epsilon: summing R^T (y - u) in another order moved them by 2.8e-12
+  // of the largest, and the RMSE by 8.9e-14 of itself.)
 #if defined(__SANITIZE_ADDRESS__)
-  const double tolerance = 1e-12;
+  const double tolerance = 1e-10;
 #else
   const double tolerance = 0;
 #endif
@@ -188,7 +190,9 @@ TEST_CASE("a demonstration fits to the bit-identical weights another process sto
            (a - b).cwiseAbs().maxCoeff() <= tolerance * b.cwiseAbs().maxCoeff();
   };
   const tsm::DmpSet stored = tsm::load_dmp_set(TSM_SOURCE_DIR "/tests/golden/paper/dmps.json");
-  const tsm::DmpSet& here = tsm::test::paper_dmps();
+  // dmp-fit's defaults: the rollout fit, the basis count for the tolerance.
+  const tsm::DmpSet here =
+      tsm::fit_for_tolerance(tsm::Formulation{}, 1e-9, tsm::test::paper_dataset(), tsm::FitTarget::rollout).set;
   REQUIRE(stored.dmps.size() == here.dmps.size());
   for (std::size_t k = 0; k < here.dmps.size(); ++k) {
     INFO(here.dmps[k].id);
@@ -255,4 +259,121 @@ TEST_CASE("a trajectory of constant value is fitted and reproduced exactly", "[d
   CHECK(dmp.rmse < 1e-12);
   CHECK(dmp.weights.cwiseAbs().maxCoeff() < 1e-9);
   CHECK(dmp.goal(0) == Approx(0.7).epsilon(1e-12));
+}
+
+TEST_CASE("the rollout fit solves the ridge problem through the rollout, R from one rollout per basis function", "[dmp][fit]") {
+  // A second, plain implementation: column i of R is rollout_positions of a DMP from
+  // rest at 0 with goal 0 and weight 1 on basis function i alone, u the rollout with no
+  // forcing (the integrator's own code, not the fit's vectorized copy of it), and the
+  // ridge solved by Eigen's dense LDLT. 15 samples on a non-uniform grid (the ends are
+  // not smoothed below 16), 2 DOFs, both formulations.
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> step(0.05, 0.15);
+  Eigen::VectorXd t(15);
+  t(0) = 0.3;
+  for (Eigen::Index k = 1; k < t.size(); ++k) t(k) = t(k - 1) + step(rng);
+  tsm::Trajectory demo;
+  demo.dof_names = {"a", "b"};
+  demo.t = t;
+  demo.y.resize(t.size(), 2);
+  for (Eigen::Index k = 0; k < t.size(); ++k) demo.y.row(k) << std::sin(2 * t(k)) + 0.3, std::abs(t(k) - 1.0);
+  for (const auto kind : {tsm::FormulationKind::linear_phase, tsm::FormulationKind::ijspeert2013}) {
+    tsm::Formulation f = formulation(kind);
+    f.basis_count = 6;
+    tsm::FitWorkspace ws;
+    tsm::Dmp dmp;
+    tsm::fit_weights(f, 1e-6, demo, dmp, ws, tsm::FitTarget::rollout);
+    const Eigen::VectorXd own = demo.t.array() - dmp.t0;
+    Eigen::MatrixXd R(t.size(), f.basis_count);
+    for (int i = 0; i < f.basis_count; ++i) {
+      tsm::Dmp unit = dmp;
+      unit.start = unit.goal = unit.start_velocity = Eigen::VectorXd::Zero(1);
+      unit.weights = Eigen::MatrixXd::Zero(1, f.basis_count);
+      unit.weights(0, i) = 1;
+      // ijspeert2013's amplitude g - y0 is 0 here: its gate and basis only, with a = 1.
+      if (kind == tsm::FormulationKind::ijspeert2013) unit.goal(0) = 1;
+      R.col(i) = tsm::rollout_positions(f, unit, {}, own).col(0);
+      if (kind == tsm::FormulationKind::ijspeert2013) {
+        tsm::Dmp spring = unit;
+        spring.weights.setZero();
+        R.col(i) -= tsm::rollout_positions(f, spring, {}, own).col(0);  // the goal's own pull taken out
+      }
+    }
+    tsm::Dmp still = dmp;
+    still.weights.setZero();
+    const Eigen::MatrixXd u = tsm::rollout_positions(f, still, {}, own);
+    Eigen::MatrixXd gram = R.transpose() * R;
+    gram.diagonal().array() += 1e-6 * gram.trace() / f.basis_count;
+    for (Eigen::Index d = 0; d < 2; ++d) {
+      const Eigen::VectorXd v = gram.ldlt().solve(R.transpose() * (demo.y.col(d) - u.col(d)));
+      const Eigen::VectorXd w = v / f.amplitude(dmp.start(d), dmp.goal(d));
+      INFO(f.name() << ", DOF " << d << ": fit " << dmp.weights.row(d) << ", plain " << w.transpose());
+      CHECK((dmp.weights.row(d).transpose() - w).norm() <= 1e-8 * w.norm());
+    }
+  }
+}
+
+TEST_CASE("the paper task's demonstrations are reproduced within dmp-fit's tolerance", "[dmp][fit]") {
+  // dmp-fit's default: the rollout fit, the basis count doubled from 100 until every
+  // demonstration's RMSE is within 2e-5 of its bounding-box diagonal. The kink at
+  // t = 3 (the reach starts with a jump in velocity) needs 400 basis functions; the
+  // acceleration fit does not get there with 400 (its finite differences of the kink
+  // are the floor: 2.7e-5 for h11-v3).
+  const tsm::Dataset dataset = tsm::test::paper_dataset();
+  const tsm::BasisChoice choice = tsm::fit_for_tolerance(tsm::Formulation{}, 1e-9, dataset, tsm::FitTarget::rollout);
+  CHECK(choice.stop == tsm::BasisChoice::Stop::tolerance);
+  CHECK(choice.set.formulation.basis_count == 400);
+  REQUIRE(choice.tried.size() == 3);
+  CHECK(choice.tried[0].first == 100);
+  CHECK(choice.tried[1].first == 200);
+  double worst = 0, worst_acceleration = 0;
+  tsm::Formulation f;
+  f.basis_count = 400;
+  const tsm::DmpSet acceleration = tsm::fit_dmp_set(f, 1e-9, dataset, tsm::FitTarget::acceleration);
+  for (std::size_t k = 0; k < dataset.demos.size(); ++k) {
+    const double diagonal = tsm::bounding_box_diagonal(dataset.demos[k].trajectory.y);
+    worst = std::max(worst, choice.set.dmps[k].rmse / diagonal);
+    worst_acceleration = std::max(worst_acceleration, acceleration.dmps[k].rmse / diagonal);
+  }
+  INFO("largest RMSE / bbox diagonal: rollout fit " << worst << ", acceleration fit " << worst_acceleration);
+  CHECK(worst <= tsm::default_reproduction_tolerance);
+  CHECK(choice.tried.back().second == Approx(worst).epsilon(1e-12));
+  CHECK(worst_acceleration > tsm::default_reproduction_tolerance);
+}
+
+TEST_CASE("the basis count stops where more basis functions would fit a recording's noise", "[dmp][fit]") {
+  // A smooth movement with white noise of sd 1e-3: 100 basis functions leave about
+  // the noise (sd sqrt(1 - 100 / 501) = 0.89 of it), 200 would leave 0.8 of it, less
+  // than a quarter lower, so the count stays at 100. Without noise the same movement
+  // meets the tolerance at 100.
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> noise(0, 1e-3);
+  tsm::Dataset dataset;
+  dataset.dof_names = {"y"};
+  for (int i = 0; i < 3; ++i) {
+    tsm::Demonstration d;
+    d.id = "d" + std::to_string(i);
+    d.trajectory = sampled(uniform(5, 0.01), [i](double x) { return (1 + i) * std::exp(-(x - 2) * (x - 2)); });
+    dataset.demos.push_back(d);
+  }
+  const tsm::BasisChoice clean = tsm::fit_for_tolerance(tsm::Formulation{}, 1e-9, dataset, tsm::FitTarget::rollout);
+  CHECK(clean.stop == tsm::BasisChoice::Stop::tolerance);
+  CHECK(clean.set.formulation.basis_count == 100);
+  for (tsm::Demonstration& d : dataset.demos)
+    for (Eigen::Index k = 0; k < d.trajectory.samples(); ++k) d.trajectory.y(k, 0) += noise(rng);
+  const tsm::BasisChoice noisy = tsm::fit_for_tolerance(tsm::Formulation{}, 1e-9, dataset, tsm::FitTarget::rollout);
+  CHECK(noisy.stop == tsm::BasisChoice::Stop::no_gain);
+  CHECK(noisy.set.formulation.basis_count == 100);
+  REQUIRE(noisy.tried.size() == 2);
+  CHECK(noisy.tried[1].second > 0.75 * noisy.tried[0].second);
+  for (const tsm::Dmp& dmp : noisy.set.dmps) {
+    CHECK(dmp.rmse > 0.8e-3);
+    CHECK(dmp.rmse < 1.0e-3);
+  }
+  // Tolerance 0 and a limit of 150: 100, then 150 (the limit), and it stops there.
+  const tsm::BasisChoice limited =
+      tsm::fit_for_tolerance(tsm::Formulation{}, 1e-9, dataset, tsm::FitTarget::rollout, 0.0, 150);
+  REQUIRE(limited.tried.size() >= 1);
+  CHECK(limited.tried.back().first <= 150);
+  CHECK(limited.set.formulation.basis_count <= 150);
 }

@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
-// The paper's simulated demonstrations fitted with the default DMP formulation:
-// the common input of metric, blend and learning tests.
+// The paper's simulated demonstrations fitted with the default DMP formulation, 100
+// basis functions and the acceleration fit (fit_dmp_set's defaults; dmp-fit's choose
+// the rollout fit and 400 here, see tests/dmp/test_fit.cpp): the common input of
+// metric, blend and learning tests.
 #include "tsm/dmp/fit.hpp"
 #include "tsm/metric/metric_init.hpp"
 #include "tsm/sim/paper_synthetic.hpp"
