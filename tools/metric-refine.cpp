@@ -32,8 +32,8 @@ int main(int argc, char** argv) {
                "lbfgs on loo, up to 64 demonstrations: keep the refined metric even when a nested leave-one-out "
                "finds the initial one generalizes better");
   app.add_flag("--nested-cold", nested_cold,
-               "start each fold of the nested check from the initial metric, not from the refined one (slower; "
-               "a fold's search then goes the whole way)")
+               "start each fold of the nested check from the initial metric, not from the refined one and its "
+               "kernels (slower: a fold's search then goes the whole way, and chooses the kernels again)")
       ->excludes(app.get_option("--no-nested"));
   bool verbose = false;
   app.add_flag("-q,--quiet", quiet, "no progress and no summary on stderr");

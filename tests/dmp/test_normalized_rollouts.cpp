@@ -7,6 +7,7 @@
 #include "support/paper_fixture.hpp"
 #include "tsm/dmp/normalized_rollouts.hpp"
 #include "tsm/dmp/rollout.hpp"
+#include "tsm/base/errors.hpp"
 
 TEST_CASE("node j of demonstration i is its rollout at t0 + tau j / (nodes - 1)", "[dmp][normalized]") {
   const tsm::DmpSet& set = tsm::test::paper_dmps();
@@ -59,4 +60,26 @@ TEST_CASE("only the flagged demonstrations are rolled out; the others stay zero"
       }
     }
   CHECK(all.error_weights.size() == 0);  // no transport: every error counts as it is
+}
+
+TEST_CASE("without_demo: the set's rollouts less one demonstration are the rollouts of the set without it", "[dmp][normalized]") {
+  // What the nested check's folds share (refine.cpp): bit for bit, for the first,
+  // a middle and the last demonstration.
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  const tsm::NormalizedRollouts all = tsm::normalized_rollouts(set, 51);
+  for (const std::size_t j : {std::size_t{0}, std::size_t{7}, set.dmps.size() - 1}) {
+    tsm::DmpSet others = set;
+    others.dmps.erase(others.dmps.begin() + static_cast<std::ptrdiff_t>(j));
+    const tsm::NormalizedRollouts expected = tsm::normalized_rollouts(others, 51);
+    const tsm::NormalizedRollouts got = tsm::without_demo(all, static_cast<Eigen::Index>(j));
+    INFO("without demonstration " << j);
+    CHECK(got.demos == expected.demos);
+    CHECK(got.nodes == expected.nodes);
+    CHECK(got.positions == expected.positions);
+    CHECK(got.slopes == expected.slopes);
+  }
+  CHECK_THROWS_AS(tsm::without_demo(all, all.demos), tsm::UsageError);
+  tsm::NormalizedRollouts weighted = all;
+  weighted.error_weights = Eigen::VectorXd::Ones(all.demos);
+  CHECK_THROWS_AS(tsm::without_demo(weighted, 0), tsm::UsageError);
 }

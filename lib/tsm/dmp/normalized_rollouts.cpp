@@ -101,4 +101,24 @@ NormalizedRollouts normalized_rollouts(const DmpSet& set, std::size_t nodes, con
   return out;
 }
 
+NormalizedRollouts without_demo(const NormalizedRollouts& rollouts, Eigen::Index j) {
+  if (!rollouts.group_rows.empty() || rollouts.error_weights.size() > 0)
+    throw UsageError("rollouts with orientation groups or error weights depend on the whole set");
+  if (j < 0 || j >= rollouts.demos) throw UsageError("no demonstration " + std::to_string(j) + " in the rollouts");
+  NormalizedRollouts out;
+  out.nodes = rollouts.nodes;
+  out.demos = rollouts.demos - 1;
+  const Eigen::Index rows = rollouts.positions.rows(), n = rollouts.demos;
+  out.positions.resize(rows, out.demos * static_cast<Eigen::Index>(out.nodes));
+  out.slopes.resize(rollouts.slopes.rows(), out.positions.cols());
+  for (std::size_t node = 0; node < rollouts.nodes; ++node) {
+    const Eigen::Index from = static_cast<Eigen::Index>(node) * n, to = static_cast<Eigen::Index>(node) * out.demos;
+    out.positions.middleCols(to, j) = rollouts.positions.middleCols(from, j);
+    out.positions.middleCols(to + j, n - j - 1) = rollouts.positions.middleCols(from + j + 1, n - j - 1);
+    out.slopes.middleCols(to, j) = rollouts.slopes.middleCols(from, j);
+    out.slopes.middleCols(to + j, n - j - 1) = rollouts.slopes.middleCols(from + j + 1, n - j - 1);
+  }
+  return out;
+}
+
 }  // namespace tsm

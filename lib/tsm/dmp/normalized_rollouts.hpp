@@ -53,4 +53,10 @@ struct NormalizedRollouts {
 // slopes are zero (an offline blend that knows which demonstrations it weighs).
 NormalizedRollouts normalized_rollouts(const DmpSet& set, std::size_t nodes, const std::vector<bool>& only = {});
 
+// The same rollouts without demonstration `j` (its columns dropped from every node):
+// what normalized_rollouts gives for the set without it, bit for bit, when there are
+// no orientation groups (whose reference orientations are means over the set).
+// UsageError for rollouts with orientation groups or per-demonstration error weights.
+NormalizedRollouts without_demo(const NormalizedRollouts& rollouts, Eigen::Index j);
+
 }  // namespace tsm

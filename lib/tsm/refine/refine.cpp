@@ -6,10 +6,12 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 
 #include "tsm/base/errors.hpp"
 #include "tsm/base/parallel.hpp"
 #include "tsm/base/text.hpp"
+#include "tsm/dmp/normalized_rollouts.hpp"
 #include "tsm/metric/bindings.hpp"
 
 namespace tsm {
@@ -452,19 +454,38 @@ NestedCheck nested_check(const DmpSet& set, const RecordedMetric& initial, const
                          const RecordedMetric* start) {
   const std::size_t n = set.dmps.size();
   if (n < 3) throw UsageError("the nested leave-one-out needs at least three demonstrations");
-  const LeaveOneOut outer(set, loo_rollouts(set, loo_nodes(initial.duration), initial.bindings), initial.duration);
+  // The demonstrations rolled out once: without orientation groups a fold's rollouts
+  // are the whole set's less one demonstration's columns, then its bound parts removed
+  // as loo_rollouts does (bit for bit the same); with them, each fold rolls out its own.
+  const std::size_t nodes = loo_nodes(initial.duration);
+  const NormalizedRollouts raw = normalized_rollouts(set, nodes);
+  const bool shared = raw.group_rows.empty();
+  NormalizedRollouts whole = raw;
+  remove_bound_parts(set, initial.bindings, whole);
+  const LeaveOneOut outer(set, std::move(whole), initial.duration);
   const std::vector<double> before = outer.demo_rmse(initial);
   // The folds are independent searches, each on its own slot: on any number of
   // threads the same metrics, and the first failing fold's error.
   std::vector<Metric> refined(n);
   RefineOptions fold_options = options;
   fold_options.search.threads = 1;
+  // Warm-started, a fold keeps the kernels its start has (the whole set's choice after
+  // refinement) and refines their matrices and bandwidths: the kernel rechoice's
+  // bandwidth scans were most of a fold's time.
+  if (start) fold_options.rechoose_kernel = false;
   const RecordedMetric& from = start ? *start : initial;
   parallel_for(n, options.search.threads, [&](std::size_t j) {
     DmpSet others = set;
     others.dmps.erase(others.dmps.begin() + static_cast<std::ptrdiff_t>(j));
-    const LooCost inner(others, initial);
-    refined[j] = refine_metric(from, inner, fold_options).metric;
+    std::optional<LooCost> inner;
+    if (shared) {
+      NormalizedRollouts r = without_demo(raw, static_cast<Eigen::Index>(j));
+      remove_bound_parts(others, initial.bindings, r);
+      inner.emplace(std::make_shared<const LeaveOneOut>(others, std::move(r), initial.duration), initial);
+    } else {
+      inner.emplace(others, initial);
+    }
+    refined[j] = refine_metric(from, *inner, fold_options).metric;
   });
   NestedCheck check;
   for (std::size_t j = 0; j < n; ++j) {
