@@ -34,6 +34,22 @@ tsm::CommonSubTasks registered_cuts(const tsm::Dataset& dataset, const std::stri
   }
 }
 
+// The set fitted with `basis` functions, or with the count for the tolerance; in
+// registered time when the sub-tasks are given.
+tsm::BasisChoice fit_set(tsm::Formulation formulation, double regularization, const tsm::Dataset& dataset,
+                         tsm::FitTarget target, std::optional<int> basis, double tolerance, int basis_limit,
+                         const std::optional<tsm::CommonSubTasks>& common) {
+  if (!basis)
+    return tsm::fit_for_tolerance(formulation, regularization, dataset, target, tolerance, basis_limit,
+                                  common ? &common->boundaries : nullptr, common ? &common->labels : nullptr);
+  formulation.basis_count = *basis;
+  tsm::BasisChoice choice;
+  choice.set = common ? tsm::fit_registered_dmp_set(formulation, regularization, dataset, common->boundaries,
+                                                    common->labels, target)
+                      : tsm::fit_dmp_set(formulation, regularization, dataset, target);
+  return choice;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -97,15 +113,7 @@ int main(int argc, char** argv) {
     const std::vector<int> merged = common ? common->merged : std::vector<int>{};
     tsm::BasisChoice choice;
     try {
-    if (basis) {
-      formulation.basis_count = *basis;
-      choice.set = common ? tsm::fit_registered_dmp_set(formulation, regularization, dataset, common->boundaries,
-                                                        common->labels, *target)
-                          : tsm::fit_dmp_set(formulation, regularization, dataset, *target);
-    } else {
-      choice = tsm::fit_for_tolerance(formulation, regularization, dataset, *target, tolerance, basis_limit,
-                                      common ? &common->boundaries : nullptr, common ? &common->labels : nullptr);
-    }
+      choice = fit_set(formulation, regularization, dataset, *target, basis, tolerance, basis_limit, common);
     } catch (const tsm::UsageError& e) {
       if (!common) throw;
       throw tsm::InputError(segments, 0, e.what());  // the cut does not fit a demonstration
