@@ -156,6 +156,32 @@ TEST_CASE("local-linear weights are weighted least squares and reproduce linear 
   check_local_regression(tsm::Kernel::local_linear, false, 5, 40, 1.3, 1e-11);
 }
 
+TEST_CASE("local-linear weights agree with least squares on both sides of the Cholesky path's rank proof",
+          "[metric][weights]") {
+  // Demonstrations on the diagonal of the plane, moved off it by `spread`: from well conditioned
+  // (the Cholesky factor proves full rank) to nearly singular (det S' below 1e-12 m^m:
+  // the pseudo-inverse, at 3e-6), the weights stay the weighted least squares fit.
+  std::mt19937_64 rng(17);
+  tsm::MetricPiece piece = random_piece(rng, 2);
+  piece.kernel = tsm::Kernel::local_linear;
+  piece.ridge = 0;
+  piece.M = Eigen::Matrix2d::Identity() / 2;
+  piece.alpha = 1;
+  for (double spread : {0.3, 1e-2, 1e-4, 1e-5, 3e-6}) {
+    Eigen::MatrixXd queries(2, 12);
+    for (Eigen::Index i = 0; i < 12; ++i)
+      queries.col(i) << -1 + 2.0 * static_cast<double>(i) / 11, -1 + 2.0 * static_cast<double>(i) / 11 + spread * ((i % 3) - 1.0);
+    tsm::KernelWeights kernel(queries);
+    Eigen::VectorXd w(12);
+    const Eigen::Vector2d q(0.1, 0.1);
+    kernel.compute(piece, q, w);
+    CHECK_FALSE(kernel.fell_back());
+    const Eigen::VectorXd plain = plain_local_regression(piece, queries, q, false);
+    INFO("spread " << spread);
+    CHECK((w - plain).norm() <= 1e-5 * plain.norm());  // 4.5e-7 at the last, det S' 2.0e-11
+  }
+}
+
 TEST_CASE("a large ridge gives the Gaussian weights; a singular system is said", "[metric][weights]") {
   std::mt19937_64 rng(9);
   tsm::MetricPiece gaussian = random_piece(rng, 2);

@@ -9,12 +9,50 @@
 namespace tsm {
 
 LocalLinear::LocalLinear(Eigen::Index q, Eigen::Index n)
-    : eigen_(q + 1), metric_eigen_(q), system_(q + 1, q + 1), ae_(q, n), b_(q + 1), rhs_(q + 1), projected_(q + 1),
-      scale_(q + 1), rank_of_(q, q) {}
+    : eigen_(q + 1), metric_eigen_(q), system_(q + 1, q + 1), chol_(q + 1, q + 1), ae_(q, n), b_(q + 1), rhs_(q + 1),
+      projected_(q + 1), scale_(q + 1), rank_of_(q, q) {}
+
+bool LocalLinear::factor() {
+  // Cholesky S' = L L^T, with det S' = prod L_jj^2. S' has unit diagonal, so its
+  // largest eigenvalue is at most its trace m, and its smallest at least
+  // det / m^(m-1): det > 1e-12 m^m proves every eigenvalue above 1e-12 of the
+  // largest, where the pseudo-inverse is the inverse.
+  const Eigen::Index m = system_.rows();
+  double det = 1;
+  for (Eigen::Index j = 0; j < m; ++j) {
+    double d = system_(j, j);
+    for (Eigen::Index k = 0; k < j; ++k) d -= chol_(j, k) * chol_(j, k);
+    if (!(d > 0)) return false;
+    det *= d;
+    const double l = std::sqrt(d);
+    chol_(j, j) = l;
+    for (Eigen::Index i = j + 1; i < m; ++i) {
+      double v = system_(i, j);
+      for (Eigen::Index k = 0; k < j; ++k) v -= chol_(i, k) * chol_(j, k);
+      chol_(i, j) = v / l;
+    }
+  }
+  return det > 1e-12 * std::pow(static_cast<double>(m), static_cast<double>(m));
+}
 
 void LocalLinear::solve(const Eigen::Ref<const Eigen::VectorXd>& c, Eigen::Ref<Eigen::VectorXd> out) {
   // S^+ c as D S'^+ D c, S' = D S D with unit diagonal (D = diag(S)^-1/2), so that the
   // tolerance does not depend on the scales of the intercept, the slopes and the ridge.
+  if (cholesky_) {
+    const Eigen::Index m = chol_.rows();
+    for (Eigen::Index i = 0; i < m; ++i) {  // L y = D c
+      double v = scale_(i) * c(i);
+      for (Eigen::Index k = 0; k < i; ++k) v -= chol_(i, k) * projected_(k);
+      projected_(i) = v / chol_(i, i);
+    }
+    for (Eigen::Index i = m - 1; i >= 0; --i) {  // L^T x = y
+      double v = projected_(i);
+      for (Eigen::Index k = i + 1; k < m; ++k) v -= chol_(k, i) * projected_(k);
+      projected_(i) = v / chol_(i, i);
+    }
+    out = scale_.cwiseProduct(projected_);
+    return;
+  }
   const auto& values = eigen_.eigenvalues();
   const double tolerance = 1e-12 * values.cwiseAbs().maxCoeff();
   projected_.noalias() = eigen_.eigenvectors().transpose() * scale_.cwiseProduct(c);
@@ -49,15 +87,19 @@ bool LocalLinear::weights(const Eigen::Ref<const Eigen::VectorXd>& k, const Eige
   system_.bottomRightCorner(q, q).noalias() += ridge * A;
   for (Eigen::Index r = 0; r <= q; ++r) scale_(r) = system_(r, r) > 0 ? 1 / std::sqrt(system_(r, r)) : 0.0;
   system_ = scale_.asDiagonal() * system_ * scale_.asDiagonal();
-  eigen_.compute(system_);
+  cholesky_ = factor();
+  if (!cholesky_) eigen_.compute(system_);
   rhs_.setZero();
   rhs_(0) = 1;
   solve(rhs_, b_);
   for (Eigen::Index i = 0; i < n; ++i) out(i) = k(i) == 0 ? 0.0 : k(i) / total * (b_(0) + b_.tail(q).dot(ae_.col(i)));
   const double sum = out.sum();  // `k` and `out` must not overlap
   // Rank of S against 1 + rank(A): fewer means the fit is underdetermined.
-  const double s_tolerance = 1e-12 * eigen_.eigenvalues().cwiseAbs().maxCoeff();
-  const Eigen::Index s_rank = (eigen_.eigenvalues().array() > s_tolerance).count();
+  Eigen::Index s_rank = q + 1;
+  if (!cholesky_) {
+    const double s_tolerance = 1e-12 * eigen_.eigenvalues().cwiseAbs().maxCoeff();
+    s_rank = (eigen_.eigenvalues().array() > s_tolerance).count();
+  }
   if (a_rank_ < 0 || rank_of_.rows() != A.rows() || rank_of_.cols() != A.cols() || rank_of_ != A) {
     metric_eigen_.compute(A, Eigen::EigenvaluesOnly);
     const double a_tolerance = 1e-12 * metric_eigen_.eigenvalues().cwiseAbs().maxCoeff();

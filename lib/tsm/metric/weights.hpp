@@ -47,7 +47,8 @@ class LocalLinear : public KernelWeighting {
   // for x = [1, A e]), the same weights with no square root of A, so that they are a
   // smooth function of A. S = X^T K X + lambda diag(0, A) is solved by its
   // pseudo-inverse (eigenvalues below 1e-12 of the largest dropped): the directions A
-  // ignores drop out. Returns false when S has a smaller rank than 1 + rank(A) (fewer
+  // ignores drop out. Where a Cholesky factorization proves every eigenvalue above
+  // that tolerance (factor()), the pseudo-inverse is the inverse, solved by it. Returns false when S has a smaller rank than 1 + rank(A) (fewer
   // demonstrations with weight than the fit needs; the minimum-norm fit is used then).
   // No allocation.
   bool weights(const Eigen::Ref<const Eigen::VectorXd>& k, const Eigen::Ref<const Eigen::MatrixXd>& e,
@@ -59,8 +60,11 @@ class LocalLinear : public KernelWeighting {
   void solve(const Eigen::Ref<const Eigen::VectorXd>& c, Eigen::Ref<Eigen::VectorXd> out);
 
  private:
+  // The Cholesky factor of the scaled system; true when it proves full rank.
+  bool factor();
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen_, metric_eigen_;
-  Eigen::MatrixXd system_, ae_;
+  Eigen::MatrixXd system_, chol_, ae_;
+  bool cholesky_ = false;  // the last system solved by chol_, else by eigen_
   Eigen::VectorXd b_, rhs_, projected_, scale_;
   // rank(A) for the A it was last found for: a leave-one-out asks for the weights of
   // every held-out demonstration under one A.
