@@ -35,6 +35,13 @@ int main(int argc, char** argv) {
                "start each fold of the nested check from the initial metric, not from the refined one and its "
                "kernels (slower: a fold's search then goes the whole way, and chooses the kernels again)")
       ->excludes(app.get_option("--no-nested"));
+  std::string nested_folds = "newton";
+  app.add_option("--nested-folds", nested_folds,
+                 "how a warm-started fold of the nested check reaches its metric: newton (one Newton step from the "
+                 "refined metric, with the whole set's Hessian) or search (the fold's own L-BFGS search)")
+      ->capture_default_str()
+      ->excludes(app.get_option("--no-nested"))
+      ->excludes(app.get_option("--nested-cold"));
   bool verbose = false;
   app.add_flag("-q,--quiet", quiet, "no progress and no summary on stderr");
   app.add_flag("-v,--verbose", verbose, "also print the decisions: the algorithm and why, kernel rechoice, the nested check")
@@ -53,6 +60,11 @@ int main(int argc, char** argv) {
     tsm::RefineOptions options = refine_cli.refine(cost->differentiable());
     options.log_piece_costs = !log_path.empty();
     options.nested_warm_start = !nested_cold;
+    const std::optional<tsm::NestedFolds> folds = tsm::nested_fold_names.find(nested_folds);
+    if (!folds)
+      throw tsm::UsageError("unknown --nested-folds \"" + tsm::excerpt(nested_folds) + "\", expected " +
+                            tsm::nested_fold_names.list());
+    options.nested_folds = *folds;
 
     // Said before the work: when every piece is one that metric-init chose standardized
     // by nested leave-one-out, and kept as such, there is nothing to refine.
@@ -132,7 +144,8 @@ int main(int argc, char** argv) {
                                             : "not converged; stopped by the " + by));
     }
     if (nested)
-      tsm::tool::note("metric-refine: nested leave-one-out over " + std::to_string(nested->folds) + " folds: " +
+      tsm::tool::note("metric-refine: nested leave-one-out over " + std::to_string(nested->folds) + " folds (" +
+                      nested->folds_by + "): " +
                       num(nested->initial_error) + " initial, " + num(nested->refined_error) + " refined: kept the " +
                       (nested->refined_better() ? "refined" : "initial") + " metric");
     for (std::size_t k = 0; k < result.final_piece_costs.size(); ++k) {

@@ -329,6 +329,39 @@ TEST_CASE("the nested leave-one-out judges the refinement on held-out demonstrat
   CHECK_THROWS_AS(tsm::nested_check(two, m, o), tsm::UsageError);
 }
 
+TEST_CASE("the nested check's Newton folds approximate the folds' own searches", "[learn][refine]") {
+  // From the whole set's refinement theta*, a fold's own L-BFGS search (search) and one
+  // Newton step with the whole set's Hessian (newton): the held-out error of the Newton
+  // folds lies nearer the searched folds' than theta* unmoved does (the whole set's own
+  // leave-one-out, which has seen every demonstration), and the decision is the same.
+  // Here Newton's margin (initial over refined error) is 2.2, above the default 2.
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  tsm::MetricInitOptions mds;
+  mds.shape = tsm::MetricShape::mds;
+  mds.times = {1, 2.5, 4};
+  const tsm::RecordedMetric m = tsm::init_metric(set, mds);
+  tsm::RefineOptions o;
+  const tsm::RefineResult whole = tsm::refine_metric(m, tsm::LooCost(set, m), o);
+  o.nested_folds = tsm::NestedFolds::search;
+  const tsm::NestedCheck search = tsm::nested_check(set, m, o, &whole.metric);
+  o.nested_folds = tsm::NestedFolds::newton;
+  const tsm::NestedCheck newton = tsm::nested_check(set, m, o, &whole.metric);
+  const double unmoved = tsm::LooCost(set, whole.metric).evaluate(whole.metric);
+  std::cout << "paper task, 3 MDS pieces, nested check: initial " << search.initial_error << ", folds searched "
+            << search.refined_error << ", Newton folds " << newton.refined_error << ", theta* unmoved " << unmoved
+            << "\n";
+  CHECK(newton.folds_by == "newton");
+  CHECK(search.folds_by == "search");
+  CHECK(newton.initial_error == search.initial_error);
+  CHECK(std::fabs(newton.refined_error - search.refined_error) < 0.5 * std::fabs(unmoved - search.refined_error));
+  CHECK(newton.refined_better() == search.refined_better());
+  // A margin no Newton estimate meets: the searches decide, with their numbers.
+  o.nested_newton_margin = 1e9;
+  const tsm::NestedCheck escalated = tsm::nested_check(set, m, o, &whole.metric);
+  CHECK(escalated.folds_by == "newton, then search");
+  CHECK(escalated.refined_error == search.refined_error);
+}
+
 TEST_CASE("a piece whose standardized matrix metric-init chose by nested leave-one-out is kept", "[learn][refine]") {
   // The paper task's grid: the nested choice prefers the standardized matrix with
   // local-linear weights (held-out RMSE 0.00066 for t > 3 in scripts/generalize.mk);

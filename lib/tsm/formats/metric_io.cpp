@@ -108,6 +108,7 @@ Json refine_record(const RefineStep& step) {
         "the refined first choice: the search after the switch scored " + format_number(*step.kernel_rechoice_kept);
   if (step.nested)
     record["nested"] = Json{{"folds", step.nested->folds},
+                            {"folds_by", step.nested->folds_by},
                             {"initial_error", step.nested->initial_error},
                             {"refined_error", step.nested->refined_error},
                             {"kept", step.nested->refined_better() ? "refined" : "initial"}};

@@ -13,6 +13,9 @@
 #include "tsm/base/text.hpp"
 #include "tsm/dmp/normalized_rollouts.hpp"
 #include "tsm/metric/bindings.hpp"
+#include "tsm/refine/parameters.hpp"
+
+#include <Eigen/Eigenvalues>
 
 namespace tsm {
 
@@ -450,6 +453,72 @@ RefineResult refine_metric(const RecordedMetric& initial, const MetricCost& cost
   return out;
 }
 
+namespace {
+
+// The lbfgs search's parameters of piece `k` of `metric` alone (Cholesky factor of A),
+// with the piece's loo cost and its gradient in them.
+struct PieceProblem {
+  Metric one;
+  MetricParameters params;
+  PieceProblem(const Metric& metric, std::size_t k)
+      : one(piece_alone(metric, k)), params(one, Normalization::trace, false, Parameterization::cholesky) {}
+  static Metric piece_alone(const Metric& metric, std::size_t k) {
+    Metric m = metric;
+    m.pieces = {metric.pieces[k]};
+    return m;
+  }
+  double gradient(const LooCost& cost, const Eigen::VectorXd& theta, Eigen::VectorXd& grad) const {
+    std::vector<Eigen::MatrixXd> d_a;
+    const double c = cost.evaluate(params.effective(theta), &d_a);
+    grad = params.chain(theta, d_a, {});
+    return c;
+  }
+  double value(const LooCost& cost, const Eigen::VectorXd& theta) const {
+    return cost.evaluate(params.effective(theta), nullptr);
+  }
+};
+
+// H^-1 of the whole set's loo cost of one piece at theta, its Hessian taken by central
+// differences of the analytic gradient (steps of 1e-4 of each parameter's scale), made
+// symmetric, and positive definite by taking each eigenvalue's magnitude, floored at
+// 1e-8 of the largest.
+Eigen::MatrixXd inverse_curvature(const PieceProblem& problem, const LooCost& cost, const Eigen::VectorXd& theta) {
+  const Eigen::Index p = theta.size();
+  const double scale = std::max(theta.norm() / std::sqrt(static_cast<double>(p)), 1e-300);
+  Eigen::MatrixXd h(p, p);
+  Eigen::VectorXd plus, minus;
+  for (Eigen::Index i = 0; i < p; ++i) {
+    const double step = 1e-4 * std::max(std::fabs(theta(i)), scale);
+    Eigen::VectorXd t = theta;
+    t(i) += step;
+    problem.gradient(cost, t, plus);
+    t(i) = theta(i) - step;
+    problem.gradient(cost, t, minus);
+    h.col(i) = (plus - minus) / (2 * step);
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (h + h.transpose()));
+  Eigen::VectorXd values = eig.eigenvalues().cwiseAbs();
+  const double floor = std::max(1e-8 * values.maxCoeff(), 1e-300);
+  for (Eigen::Index i = 0; i < p; ++i) values(i) = 1 / std::max(values(i), floor);
+  return eig.eigenvectors() * values.asDiagonal() * eig.eigenvectors().transpose();
+}
+
+// A fold's piece by one Newton step on the fold's cost from the whole set's optimum:
+// theta - H^-1 g, halved up to four times until the fold's cost is lower; else theta.
+Eigen::VectorXd newton_fold(const PieceProblem& problem, const LooCost& fold, const Eigen::VectorXd& theta,
+                            const Eigen::MatrixXd& inverse) {
+  Eigen::VectorXd grad;
+  const double at = problem.gradient(fold, theta, grad);
+  Eigen::VectorXd step = -(inverse * grad);
+  for (int halving = 0; halving < 5; ++halving, step /= 2) {
+    const Eigen::VectorXd next = theta + step;
+    if (problem.value(fold, next) < at) return next;
+  }
+  return theta;
+}
+
+}  // namespace
+
 NestedCheck nested_check(const DmpSet& set, const RecordedMetric& initial, const RefineOptions& options,
                          const RecordedMetric* start) {
   const std::size_t n = set.dmps.size();
@@ -462,10 +531,10 @@ NestedCheck nested_check(const DmpSet& set, const RecordedMetric& initial, const
   const bool shared = raw.group_rows.empty();
   NormalizedRollouts whole = raw;
   remove_bound_parts(set, initial.bindings, whole);
-  const LeaveOneOut outer(set, std::move(whole), initial.duration);
-  const std::vector<double> before = outer.demo_rmse(initial);
-  // The folds are independent searches, each on its own slot: on any number of
-  // threads the same metrics, and the first failing fold's error.
+  const auto outer = std::make_shared<const LeaveOneOut>(set, std::move(whole), initial.duration);
+  const std::vector<double> before = outer->demo_rmse(initial);
+  // The folds are independent, each on its own slot: on any number of threads the
+  // same metrics, and the first failing fold's error.
   std::vector<Metric> refined(n);
   RefineOptions fold_options = options;
   fold_options.search.threads = 1;
@@ -474,28 +543,71 @@ NestedCheck nested_check(const DmpSet& set, const RecordedMetric& initial, const
   // bandwidth scans were most of a fold's time.
   if (start) fold_options.rechoose_kernel = false;
   const RecordedMetric& from = start ? *start : initial;
+  // The Newton folds: the pieces the whole set's refinement searched, each with the
+  // inverse curvature of the whole set's cost at its optimum.
+  const bool newton = start && options.nested_folds == NestedFolds::newton;
+  std::vector<std::size_t> searched;
+  std::vector<PieceProblem> problems;
+  std::vector<Eigen::MatrixXd> inverses;
+  if (newton) {
+    std::vector<bool> kept = options.keep;
+    if (kept.empty() && options.keep_chosen_standardized) kept = standardized_by_choice(initial);
+    kept.resize(initial.pieces.size(), false);
+    const LooCost full(outer, from);
+    for (std::size_t k = 0; k < from.pieces.size(); ++k)
+      if (!kept[k] && from.pieces[k].alpha > 0) searched.push_back(k);
+    problems.reserve(searched.size());
+    for (std::size_t k : searched) problems.emplace_back(from, k);
+    inverses.resize(searched.size());
+    parallel_for(searched.size(), options.search.threads, [&](std::size_t s) {
+      const PieceProblem& problem = problems[s];
+      inverses[s] = inverse_curvature(problem, LooCost(full, searched[s]), problem.params.initial());
+    });
+  }
   parallel_for(n, options.search.threads, [&](std::size_t j) {
     DmpSet others = set;
     others.dmps.erase(others.dmps.begin() + static_cast<std::ptrdiff_t>(j));
+    // The fold's cost under the kernels of the metric it starts from.
     std::optional<LooCost> inner;
     if (shared) {
       NormalizedRollouts r = without_demo(raw, static_cast<Eigen::Index>(j));
       remove_bound_parts(others, initial.bindings, r);
-      inner.emplace(std::make_shared<const LeaveOneOut>(others, std::move(r), initial.duration), initial);
+      inner.emplace(std::make_shared<const LeaveOneOut>(others, std::move(r), initial.duration), from);
     } else {
-      inner.emplace(others, initial);
+      inner.emplace(others, from);
     }
-    refined[j] = refine_metric(from, *inner, fold_options).metric;
+    if (!newton) {
+      refined[j] = refine_metric(from, *inner, fold_options).metric;
+      return;
+    }
+    Metric fold = from;
+    for (std::size_t s = 0; s < searched.size(); ++s) {
+      const PieceProblem& problem = problems[s];
+      const Eigen::VectorXd theta =
+          newton_fold(problem, LooCost(*inner, searched[s]), problem.params.initial(), inverses[s]);
+      fold.pieces[searched[s]] = problem.params.decode(theta).pieces.front();
+    }
+    refined[j] = std::move(fold);
   });
   NestedCheck check;
+  check.folds_by = newton ? "newton" : start ? "search" : "cold search";
   for (std::size_t j = 0; j < n; ++j) {
-    const double after = outer.demo_rmse(refined[j])[j];
+    const double after = outer->demo_rmse(refined[j])[j];
     check.initial_error += before[j] * before[j];
     check.refined_error += after * after;
     ++check.folds;
   }
   check.initial_error /= static_cast<double>(n);
   check.refined_error /= static_cast<double>(n);
+  // Newton's folds move less far than their searches (an optimistic refined error):
+  // a margin below options.nested_newton_margin is decided by the searches.
+  if (newton && check.refined_better() && check.refined_error * options.nested_newton_margin > check.initial_error) {
+    RefineOptions searching = options;
+    searching.nested_folds = NestedFolds::search;
+    NestedCheck searched_check = nested_check(set, initial, searching, start);
+    searched_check.folds_by = "newton, then search";
+    return searched_check;
+  }
   return check;
 }
 

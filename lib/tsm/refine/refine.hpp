@@ -40,6 +40,22 @@ inline constexpr NameTable<RefineAlgorithm, 5> algorithm_names{{{{RefineAlgorith
 RefineAlgorithm algorithm_from_name(const std::string& name);  // UsageError otherwise
 std::string algorithm_name(RefineAlgorithm algorithm);
 
+// A warm-started fold of the nested check (nested_check), from the whole set's
+// refined metric theta* (each searched piece's Cholesky parameters):
+//  - newton: one Newton step on the fold's loo cost, theta* - H^-1 g_j, with g_j the
+//    fold's gradient at theta* and H the whole set's Hessian there (central differences
+//    of the analytic gradient, once for all folds; eigenvalues by magnitude, floored at
+//    1e-8 of the largest), halved up to four times until the fold's cost is lower
+//    (else theta*): the approximate leave-one-out of influence functions, one gradient
+//    a fold and piece instead of a search. It moves a fold less far than its search
+//    does, so its refined error is optimistic: when it finds the refined metric better
+//    by less than a factor RefineOptions::nested_newton_margin, the folds are searched
+//    and decide;
+//  - search: the fold's own L-BFGS search from theta*.
+enum class NestedFolds { newton, search };
+inline constexpr NameTable<NestedFolds, 2> nested_fold_names{
+    {{{NestedFolds::newton, "newton"}, {NestedFolds::search, "search"}}}};
+
 struct RefineOptions {
   RefineAlgorithm algorithm = RefineAlgorithm::lbfgs;
   SearchOptions search;
@@ -72,6 +88,11 @@ struct RefineOptions {
   // set's refinement reached (warm) or from the initial metric (cold). They run on
   // search.threads threads; the check's numbers do not depend on how many.
   bool nested_warm_start = true;
+  // How a warm-started fold reaches its metric (nested_check).
+  NestedFolds nested_folds = NestedFolds::newton;
+  // newton: the searches decide when the refined metric's nested error is not below
+  // the initial one's by this factor (NestedFolds).
+  double nested_newton_margin = 2;
   // L-BFGS on the loo cost without an anchor (the default): one search per piece, each
   // on that piece's cost alone (refine_metric). The cost is a sum over pieces, each
   // with its own parameters, so the minimum is the same; a joint search of many pieces
@@ -103,6 +124,7 @@ void check_keep_flags(const std::vector<bool>& keep, std::size_t pieces);
 struct NestedCheck {
   double initial_error = 0, refined_error = 0;  // mean squared error per sample over the folds
   int folds = 0;
+  std::string folds_by = "search";  // how the folds' metrics were reached: newton, search, cold search, newton, then search
   bool refined_better() const { return std::isfinite(refined_error) && refined_error < initial_error; }
 };
 constexpr std::size_t nested_check_limit = 64;  // demonstrations; above, metric-refine does not check
