@@ -4,9 +4,12 @@
 # only what changed):
 #
 #   make -f scripts/generalize.mk BIN=build/bin OUT=out/generalize -j2
+#   make -f scripts/generalize.mk BIN=build/bin OUT=out/generalize -j2 quick
 #   make -f scripts/generalize.mk BIN=build/bin OUT=out/generalize -j2 all-peers
 #
-# (all-peers adds the slow peer runs, SLOW_LASA_METHODS, to the table.)
+# (quick, what scripts/demo runs: $(OUT)/table-quick.md, the table without LASA's 210
+# folds, and no band evaluation; all-peers adds the slow peer runs, SLOW_LASA_METHODS,
+# to the table.)
 #
 # Tasks: the paper task (40 held-out queries), LASA leave-one-out (210 folds; skipped
 # when LASA is absent), a three-sub-task task (30 noisy demonstrations at random
@@ -52,10 +55,13 @@ TIMED_METHODS ?= tsm-aligned tsm tsm-segmented gp gp-dtw
 TIMED_RESULTS = $(foreach m,$(TIMED_METHODS),$(OUT)/timed-phase/$(m).csv)
 LASA_RESULTS = $(if $(wildcard $(LASA)/Angle/dataset.json),$(foreach m,$(LASA_METHODS),$(OUT)/lasa/$(m).csv))
 
-.PHONY: all all-peers
+.PHONY: all all-peers quick
 .DELETE_ON_ERROR:
 .SECONDARY:
 all: $(OUT)/table.md $(if $(filter 1,$(PLOTS)),$(OUT)/generalize.svg) $(if $(filter 1,$(BAND)),$(OUT)/band/band.md)
+# The tasks that finish quickly, the simulated tasks and the sub-task tasks: their
+# table, without the LASA column, in $(OUT)/table-quick.md.
+quick: $(OUT)/table-quick.md
 # The slow results named as goals: .SECONDARY would not remake a missing one under an
 # up-to-date table.
 all-peers:
@@ -102,6 +108,8 @@ $(foreach m,$(LASA_METHODS),$(OUT)/lasa/$(m).csv): $(OUT)/lasa/%.csv: $(TOOLS)
 
 $(OUT)/table.md $(OUT)/plot.tsv &: $(SIM_RESULTS) $(THREE_RESULTS) $(TIMED_RESULTS) $(LASA_RESULTS)
 	$(G) table --out $(OUT) -o $(OUT)/table.md --plot-data $(OUT)/plot.tsv
+$(OUT)/table-quick.md: $(SIM_RESULTS) $(THREE_RESULTS) $(TIMED_RESULTS)
+	$(G) table --out $(OUT) -o $@ --skip lasa
 
 $(OUT)/generalize.svg: $(OUT)/plot.tsv $(ROOT)/scripts/plots/generalize.gp
 	gnuplot -e "data='$<'; output='$@.tmp'; columns=$$(head -1 $< | awk -F'\t' '{print NF}')" \

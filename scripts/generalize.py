@@ -518,13 +518,14 @@ def cmd_table(a):
              "Success: runs that met the task's tolerance. tsm - best peer (and tsm-segmented -",
              "best peer): the mean paired difference with a paired bootstrap 95 % interval",
              "(10,000 resamples); negative means tsm is better.", ""]
-    head = "| method | " + " | ".join(f"{t} {label}" for t, _, label in TASKS) + " | " + \
+    shown = [task for task in TASKS if task[0] not in a.skip]
+    head = "| method | " + " | ".join(f"{t} {label}" for t, _, label in shown) + " | " + \
            " | ".join(f"{t} success" for t in SUCCESS_TASKS) + " |"
-    lines += [head, "|" + " --- |" * (1 + len(TASKS) + len(SUCCESS_TASKS))]
+    lines += [head, "|" + " --- |" * (1 + len(shown) + len(SUCCESS_TASKS))]
     values = {}
     for m in METHODS:
         cells = []
-        for t, col, _ in TASKS:
+        for t, col, _ in shown:
             path = os.path.join(a.out, t, m + ".csv")
             v = read_column(path, col) if os.path.isfile(path) else None
             values[(m, t, col)] = v
@@ -538,7 +539,7 @@ def cmd_table(a):
     plot = []
     for ours in ("tsm", "tsm-segmented"):
         cells = []
-        for t, col, label in TASKS:
+        for t, col, label in shown:
             mine = values[(ours, t, col)]
             have = [(values[(p, t, col)].mean(), p) for p in peers if values[(p, t, col)] is not None]
             if mine is None or not have:
@@ -594,6 +595,8 @@ def main():
     s.add_argument("--out", required=True)
     s.add_argument("-o", "--output", required=True)
     s.add_argument("--plot-data")
+    s.add_argument("--skip", nargs="*", default=[], choices=[t for t, _, _ in TASKS],
+                   help="tasks left out of the table (scripts/generalize.mk quick: lasa)")
     a = p.parse_args()
     {"three-phase": cmd_three_phase, "timed-phase": cmd_timed_phase, "run": cmd_run, "table": cmd_table}[a.command](a)
 

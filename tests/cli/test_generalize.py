@@ -3,7 +3,8 @@
 held-out queries, the three-sub-task task and the one whose sub-tasks' timing
 varies, three methods each, no LASA, no plot):
 every step runs, a rerun does nothing, the three-sub-task data is what the script
-documents, and the table has its rows and the bootstrap interval."""
+documents, the table has its rows and the bootstrap interval, and the quick target
+makes the table without the LASA column from the same results."""
 import csv
 import json
 import os
@@ -59,6 +60,17 @@ class GeneralizeMakefile(unittest.TestCase):
             self.assertLess(mean("tsm-aligned", "boundary1_error"), 0.05)
             self.assertLess(mean("tsm-aligned", "boundary2_error"), 0.05)
             self.assertIn("| gp-dtw | ", table.split("## Sub-tasks whose timing varies")[1])
+            # quick (scripts/demo's): from the same results, the table without the LASA
+            # column, and nothing run again.
+            quick = subprocess.run(make + ["quick"], capture_output=True, text=True, timeout=120)
+            self.assertEqual(quick.returncode, 0, quick.stdout + quick.stderr)
+            self.assertNotIn("generalize.py run", quick.stdout)
+            with open(os.path.join(out, "table-quick.md")) as f:
+                short = f.read()
+            self.assertIn("lasa", table.splitlines()[7])
+            self.assertNotIn("lasa", short.splitlines()[7])
+            self.assertEqual(short.splitlines()[7], table.splitlines()[7].replace(" lasa mean RMSE / bbox diagonal |", ""))
+            self.assertEqual(short.splitlines()[9], table.splitlines()[9].replace(" - |", "", 1))  # tsm's row
 
     @unittest.skipIf(SANITIZED, "the band benchmark's script end to end: not under the sanitizers")
     def test_band_benchmark_on_the_noisy_task(self):
