@@ -323,9 +323,22 @@ def make_metric(bin_dir, method, dmps, work):
 
 
 def c_predict(bin_dir, method, dmps, queries, work):
+    """The method's blend at each query, as the trajectory CSV text `blend --query`
+    writes, from one `blend --queries` (the same trajectories)."""
     metric = make_metric(bin_dir, method, dmps, work)
-    return [tool(bin_dir, ["blend", dmps, "--metric", metric, "--query", ",".join(repr(x) for x in q), "-q"])
-            for q in queries]
+    with open(dmps) as f:
+        names = json.load(f)["query_names"]
+    listed = os.path.join(work, "queries.csv")
+    with open(listed, "w", newline="") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(names)
+        w.writerows([repr(x) for x in q] for q in queries)
+    lines = tool(bin_dir, ["blend", dmps, "--metric", metric, "--queries", listed, "-q"]).splitlines()
+    texts = [[lines[0].split(",", 1)[1]] for _ in queries]
+    for line in lines[1:]:
+        index, row = line.split(",", 1)
+        texts[int(index)].append(row)
+    return ["\n".join(t) + "\n" for t in texts]
 
 
 def gp_fit_predict(x, outputs, queries, windows):

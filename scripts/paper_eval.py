@@ -22,12 +22,26 @@ def main():
         rows = list(csv.reader(f))
     names = rows[0]
     queries = [("test", a.query)] + [("held-out", ",".join(r)) for r in rows[1:]]
+    # Every query blended by one `blend --queries` (the same trajectories as one
+    # `--query` each), then each executed by `simulate-lwr run`.
+    with tempfile.TemporaryDirectory(prefix="tsm-paper-eval-") as tmp:
+        listed = os.path.join(tmp, "queries.csv")
+        with open(listed, "w", newline="") as f:
+            w = csv.writer(f, lineterminator="\n")
+            w.writerow(names)
+            w.writerows(q.split(",") for _, q in queries)
+        blended = subprocess.run([os.path.join(a.bin, "blend"), a.dmps, "--metric", a.metric, "--queries", listed,
+                                  "-q"], capture_output=True, text=True, check=True).stdout.splitlines()
+    header = blended[0].split(",", 1)[1]
+    trajectories = [[header] for _ in queries]
+    for line in blended[1:]:
+        index, row = line.split(",", 1)
+        trajectories[int(index)].append(row)
     out = []
-    for kind, q in queries:
-        blend = subprocess.run([os.path.join(a.bin, "blend"), a.dmps, "--metric", a.metric, "--query", q, "-q"],
-                               capture_output=True, text=True, check=True).stdout
+    for (kind, q), trajectory in zip(queries, trajectories):
         report = subprocess.run([os.path.join(a.bin, "simulate-lwr"), "run", a.task, "-", "--query", q],
-                                input=blend, capture_output=True, text=True, check=True).stdout
+                                input="\n".join(trajectory) + "\n", capture_output=True, text=True,
+                                check=True).stdout
         m = json.loads(report)["measures"]
         out.append([kind, *q.split(","), repr(m["rmse_t_le_3"]), repr(m["rmse_t_gt_3"]), repr(m["rmse"])])
     folder = os.path.dirname(os.path.abspath(a.output))
