@@ -9,8 +9,8 @@
 namespace tsm {
 
 LocalLinear::LocalLinear(Eigen::Index q, Eigen::Index n)
-    : eigen_(q + 1), metric_eigen_(q), system_(q + 1, q + 1), chol_(q + 1, q + 1), ae_(q, n), b_(q + 1), rhs_(q + 1),
-      projected_(q + 1), scale_(q + 1), rank_of_(q, q) {}
+    : eigen_(q + 1), metric_eigen_(q), system_(q + 1, q + 1), ae_(q, n), b_(q + 1), rhs_(q + 1), projected_(q + 1),
+      scale_(q + 1), rank_of_(q, q), chol_(q + 1, q + 1) {}
 
 bool LocalLinear::factor() {
   // Cholesky S' = L L^T, with det S' = prod L_jj^2. S' has unit diagonal, so its

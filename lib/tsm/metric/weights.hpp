@@ -63,13 +63,14 @@ class LocalLinear : public KernelWeighting {
   // The Cholesky factor of the scaled system; true when it proves full rank.
   bool factor();
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen_, metric_eigen_;
-  Eigen::MatrixXd system_, chol_, ae_;
+  Eigen::MatrixXd system_, ae_;
   bool cholesky_ = false;  // the last system solved by chol_, else by eigen_
   Eigen::VectorXd b_, rhs_, projected_, scale_;
   // rank(A) for the A it was last found for: a leave-one-out asks for the weights of
   // every held-out demonstration under one A.
   Eigen::MatrixXd rank_of_;
   Eigen::Index a_rank_ = -1;
+  Eigen::MatrixXd chol_;  // the Cholesky factor L of the scaled system (factor())
 };
 
 class KernelWeights {

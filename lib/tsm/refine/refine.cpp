@@ -564,50 +564,54 @@ NestedCheck nested_check(const DmpSet& set, const RecordedMetric& initial, const
       inverses[s] = inverse_curvature(problem, LooCost(full, searched[s]), problem.params.initial());
     });
   }
+  // Each fold's cost, under the kernels of the metric it starts from: made once, for
+  // the Newton folds and, when they are not decisive, the searches.
+  std::vector<std::optional<LooCost>> inner(n);
   parallel_for(n, options.search.threads, [&](std::size_t j) {
     DmpSet others = set;
     others.dmps.erase(others.dmps.begin() + static_cast<std::ptrdiff_t>(j));
-    // The fold's cost under the kernels of the metric it starts from.
-    std::optional<LooCost> inner;
     if (shared) {
       NormalizedRollouts r = without_demo(raw, static_cast<Eigen::Index>(j));
       remove_bound_parts(others, initial.bindings, r);
-      inner.emplace(std::make_shared<const LeaveOneOut>(others, std::move(r), initial.duration), from);
+      inner[j].emplace(std::make_shared<const LeaveOneOut>(others, std::move(r), initial.duration), from);
     } else {
-      inner.emplace(others, from);
+      inner[j].emplace(others, from);
     }
-    if (!newton) {
-      refined[j] = refine_metric(from, *inner, fold_options).metric;
-      return;
+  });
+  auto judged = [&](const std::vector<Metric>& refined, const char* folds_by) {
+    NestedCheck check;
+    check.folds_by = folds_by;
+    for (std::size_t j = 0; j < n; ++j) {
+      const double after = outer->demo_rmse(refined[j])[j];
+      check.initial_error += before[j] * before[j];
+      check.refined_error += after * after;
+      ++check.folds;
     }
+    check.initial_error /= static_cast<double>(n);
+    check.refined_error /= static_cast<double>(n);
+    return check;
+  };
+  auto searched_folds = [&](const char* folds_by) {
+    parallel_for(n, options.search.threads,
+                 [&](std::size_t j) { refined[j] = refine_metric(from, *inner[j], fold_options).metric; });
+    return judged(refined, folds_by);
+  };
+  if (!newton) return searched_folds(start ? "search" : "cold search");
+  parallel_for(n, options.search.threads, [&](std::size_t j) {
     Metric fold = from;
     for (std::size_t s = 0; s < searched.size(); ++s) {
       const PieceProblem& problem = problems[s];
       const Eigen::VectorXd theta =
-          newton_fold(problem, LooCost(*inner, searched[s]), problem.params.initial(), inverses[s]);
+          newton_fold(problem, LooCost(*inner[j], searched[s]), problem.params.initial(), inverses[s]);
       fold.pieces[searched[s]] = problem.params.decode(theta).pieces.front();
     }
     refined[j] = std::move(fold);
   });
-  NestedCheck check;
-  check.folds_by = newton ? "newton" : start ? "search" : "cold search";
-  for (std::size_t j = 0; j < n; ++j) {
-    const double after = outer->demo_rmse(refined[j])[j];
-    check.initial_error += before[j] * before[j];
-    check.refined_error += after * after;
-    ++check.folds;
-  }
-  check.initial_error /= static_cast<double>(n);
-  check.refined_error /= static_cast<double>(n);
+  const NestedCheck check = judged(refined, "newton");
   // Newton's folds move less far than their searches (an optimistic refined error):
   // a margin below options.nested_newton_margin is decided by the searches.
-  if (newton && check.refined_better() && check.refined_error * options.nested_newton_margin > check.initial_error) {
-    RefineOptions searching = options;
-    searching.nested_folds = NestedFolds::search;
-    NestedCheck searched_check = nested_check(set, initial, searching, start);
-    searched_check.folds_by = "newton, then search";
-    return searched_check;
-  }
+  if (check.refined_better() && check.refined_error * options.nested_newton_margin > check.initial_error)
+    return searched_folds("newton, then search");
   return check;
 }
 
