@@ -115,8 +115,8 @@ void check_keep_flags(const std::vector<bool>& keep, std::size_t pieces);
 // for each demonstration j, `initial` is refined on the leave-one-out cost of the
 // others (from `start` when given: the whole set's refinement, so that a fold moves
 // only as far as leaving j out moves the optimum, and keeps its kernels: no kernel
-// rechoice in the folds), and j is blended from the others
-// under the result; the mean over j of its
+// rechoice in the folds; there by options.nested_folds, NestedFolds), and j is
+// blended from the others under the result; the mean over j of its
 // squared error (over all nodes, per sample) is compared with the same under
 // `initial`. With few demonstrations a refinement fits the cost it minimizes;
 // metric-refine (lbfgs on loo) keeps the initial metric when the refined one does not
