@@ -24,6 +24,7 @@ add_executable(tsm_unit_tests
   formats/test_dataset.cpp
   formats/test_recording_import.cpp
   base/test_text.cpp
+  base/test_errors.cpp
   base/test_stats.cpp
   base/test_names.cpp
   base/test_quaternion.cpp

@@ -2,11 +2,19 @@
 #pragma once
 // Typed errors of the library. The library never prints and never exits: it throws
 // these, and each tool turns them into `TOOL: error: ...` and an exit code.
+#include <array>
+#include <cstddef>
 #include <stdexcept>
 #include <string>
 #include <string_view>
 
 namespace tsm {
+
+// The cache sizes (bytes: L1, L2, L3) that Eigen's matrix products are blocked for,
+// whatever the processor has, so that the same inputs give the same bytes on every
+// machine: set when the library loads (eigen_blocking_is_fixed() says it was).
+inline constexpr std::array<std::ptrdiff_t, 3> eigen_cache_sizes{48 * 1024, 1280 * 1024, 24 * 1024 * 1024};
+bool eigen_blocking_is_fixed();
 
 // Bad data in an input file: carries the file and, where there is one, the line
 // (1-based; 0 when the problem is not tied to one line). Tools exit 1 on it.
