@@ -20,9 +20,10 @@ an offset N(0, 0.05) per demonstration and N(0, 0.01) per sample; 200 held-out d
 of the same process; also scored is the ideal band, the known noise plus the blend's
 own squared error against the noise-free truth at each node), three-phase (scripts/
 generalize.py's task, white noise 0.01; 200 held-out draws with the same noise), the
-simulated paper task and reach (noise-free ground truth from simulate-lwr truth), and
-LASA leave-one-out (real handwriting: each demonstration held out from its shape's
-other six; skipped when absent).
+simulated paper task, reach, obstacle-reach, pour and place (noise-free ground truth
+from simulate-lwr truth; place's position rows as the others, its orientation as an
+angle: task_place), and LASA leave-one-out (real handwriting: each demonstration held
+out from its shape's other six; skipped when absent).
 
 Then the extrapolation check on the paper task: 40 queries inside the demonstrations'
 range and 200 outside it, at a distance delta beyond the box (the L-infinity excess
@@ -178,6 +179,69 @@ def task_sim(bin_dir, work, task, count, seed):
     return evaluate(bin_dir, work, names, d["query_names"], [(x[0], x[1], x[2]) for x in loaded], held, truth)
 
 
+# The orientation's band is one angle: a rotation-vector error with total variance
+# sd^2 spread isotropically over 3 axes has 3 theta^2 / sd^2 ~ chi-square(3), so the
+# 68.27 % and 95 % bands are sd times these (scipy.stats.chi2.ppf(p, 3) / 3, rooted).
+ANGLE_68, ANGLE_95 = 1.0842417289303647, 1.61397314137619
+
+
+def angle_scores(pairs):
+    """pairs: (angle error, sd) arrays on the same nodes. Coverage of the 3-D bands, sd /
+    RMSE, and the interval score of the 95 % upper bound u (u + (theta - u)+ / 0.05,
+    proper for the 95 % quantile of a distance)."""
+    e = np.concatenate([a.ravel() for a, _ in pairs])
+    s = np.maximum(np.concatenate([b.ravel() for _, b in pairs]), 1e-300)
+    u = ANGLE_95 * s
+    return {"cover68": float(np.mean(e <= ANGLE_68 * s)), "cover95": float(np.mean(e <= u)),
+            "sd": float(np.mean(s)), "rmse": float(np.sqrt(np.mean(e ** 2))),
+            "is95": float(np.mean(u + np.maximum(e - u, 0) / 0.05))}
+
+
+def geodesic(q, r):
+    """The rotation angle between unit-quaternion rows of q and r (either sign)."""
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    r = r / np.linalg.norm(r, axis=1, keepdims=True)
+    return 2 * np.arccos(np.clip(np.abs(np.sum(q * r, axis=1)), 0, 1))
+
+
+def task_place(bin_dir, work, count, seed):
+    """The place task (x, y, z and the tool's quaternion): the positions scored as the
+    other tasks, the orientation as an angle. The GP's orientation sd is its
+    quaternion components' sd linearized at its mean: sd^2 = 4 sum_c s_c^2 (1 - m_c^2)
+    over the unit mean m (the rotation vector of a small quaternion step is twice its
+    part orthogonal to m)."""
+    task = "place"
+    folder = os.path.join(work, "sim")
+    g.tool(bin_dir, ["simulate-lwr", "demos", task, "-o", folder, "-q"])
+    d, loaded = g.load_demos(os.path.join(folder, "dataset.json"))
+    qpath = os.path.join(work, "queries.csv")
+    g.tool(bin_dir, ["simulate-lwr", "queries", task, "--count", str(count), "--seed", str(seed), "-o", qpath])
+    _, held = g.read_queries(qpath)
+    demos = [(x[0], x[1], x[2]) for x in loaded]
+    manifest = os.path.join(folder, "dataset.json")
+    dmps = os.path.join(work, "dmps.json")
+    g.tool(bin_dir, ["dmp-fit", manifest, "-o", dmps, "-q"])
+    metric = tsm_metric(bin_dir, dmps, work)
+    position, orientation = {"tsm": [], "gp": []}, {"tsm": [], "gp": []}
+    gp = gp_band(demos, held)
+    for k, q in enumerate(held):
+        _, t, y = g.read_trajectory_text(
+            g.tool(bin_dir, ["simulate-lwr", "truth", task, "--query", ",".join(repr(x) for x in q), "-q"]))
+        truth = g.normalized(t, y)
+        text = g.tool(bin_dir, ["blend", dmps, "--metric", metric, "--query", ",".join(repr(float(x)) for x in q),
+                                "--uncertainty", "-q"])
+        _, bt, by = g.read_trajectory_text(text)
+        blended = g.normalized(bt, by)  # x, y, z, qw, qx, qy, qz, then x_sd, y_sd, z_sd, tool_sd
+        position["tsm"].append((truth[:, :3], blended[:, :3], blended[:, 7:10]))
+        orientation["tsm"].append((geodesic(truth[:, 3:7], blended[:, 3:7]), blended[:, 10]))
+        m, sd = gp[k]
+        position["gp"].append((truth[:, :3], m[:, :3], sd[:, :3]))
+        unit = m[:, 3:7] / np.linalg.norm(m[:, 3:7], axis=1, keepdims=True)
+        angle_sd = 2 * np.sqrt(np.sum(sd[:, 3:7] ** 2 * (1 - unit ** 2), axis=1)) / np.linalg.norm(m[:, 3:7], axis=1)
+        orientation["gp"].append((geodesic(truth[:, 3:7], m[:, 3:7]), angle_sd))
+    return ({k: scores(v) for k, v in position.items()}, {k: angle_scores(v) for k, v in orientation.items()})
+
+
 def task_lasa(bin_dir, work, lasa):
     pooled = {"tsm": [], "gp": []}
     for shape in sorted(os.listdir(lasa)):
@@ -247,7 +311,7 @@ def main():
     p.add_argument("--out", required=True)
     p.add_argument("--lasa", default="")
     p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--tasks", default="noisy,three-phase,paper,reach,lasa,extrapolation")
+    p.add_argument("--tasks", default="noisy,three-phase,paper,reach,obstacle-reach,pour,place,lasa,extrapolation")
     a = p.parse_args()
     wanted = a.tasks.split(",")
     results = {}
@@ -264,6 +328,12 @@ def main():
             results["paper"] = task_sim(a.bin, sub("paper"), "paper-synthetic", 40, a.seed)
         if "reach" in wanted:
             results["reach"] = task_sim(a.bin, sub("reach"), "reach", 20, a.seed)
+        if "obstacle-reach" in wanted:
+            results["obstacle-reach"] = task_sim(a.bin, sub("obstacle"), "obstacle-reach", 20, a.seed)
+        if "pour" in wanted:
+            results["pour"] = task_sim(a.bin, sub("pour"), "pour", 20, a.seed)
+        if "place" in wanted:
+            results["place position"], results["place orientation (rad)"] = task_place(a.bin, sub("place"), 20, a.seed)
         if "lasa" in wanted and a.lasa and os.path.isdir(a.lasa):
             results["lasa"] = task_lasa(a.bin, sub("lasa"), a.lasa)
         extra = extrapolation(a.bin, sub("extrapolation"), a.seed) if "extrapolation" in wanted else []

@@ -92,6 +92,44 @@ class GeneralizeMakefile(unittest.TestCase):
             self.assertLess(number("tsm", 4), number("gp", 4))
             self.assertLess(number("tsm", 4), 1.15 * number("ideal", 4))
 
+    def test_the_orientation_band_scores(self):
+        # band_eval.py's orientation scoring against Monte Carlo: rotation-vector errors
+        # drawn isotropically with total variance sd^2 fall within its 68 % and 95 %
+        # angles that often; the geodesic angle of two rotations about one axis is their
+        # difference, wrapped to [0, pi]; the GP's linearized angle sd matches perturbed quaternions' spread.
+        sys.path.insert(0, os.path.join(SOURCE, "scripts"))
+        import numpy as np
+        import band_eval as be
+        rng = np.random.RandomState(3)
+        sd = 0.02
+        theta = np.linalg.norm(rng.normal(0, sd / np.sqrt(3), (400000, 3)), axis=1)
+        s = be.angle_scores([(theta, np.full(theta.shape, sd))])
+        self.assertLess(abs(s["cover68"] - 0.6827), 0.003)
+        self.assertLess(abs(s["cover95"] - 0.95), 0.002)
+        about_z = lambda a: np.column_stack([np.cos(a / 2), 0 * a, 0 * a, np.sin(a / 2)])
+        a, b = np.array([0.1, -0.4, 2.0]), np.array([0.3, 0.5, -2.5])
+        wrapped = np.minimum(np.abs(a - b), 2 * np.pi - np.abs(a - b))
+        np.testing.assert_allclose(be.geodesic(about_z(a), -about_z(b)), wrapped, atol=1e-9)
+        m = np.array([0.8, 0.2, -0.4, 0.4])
+        m /= np.linalg.norm(m)
+        c = np.array([1e-3, 2e-3, 0.5e-3, 1.5e-3])
+        draws = m + rng.normal(0, 1, (200000, 4)) * c
+        spread = np.sqrt(np.mean(be.geodesic(draws, np.tile(m, (len(draws), 1))) ** 2))
+        self.assertLess(abs(spread / (2 * np.sqrt(np.sum(c ** 2 * (1 - m ** 2)))) - 1), 0.01)
+
+    @unittest.skipIf(SANITIZED, "the band benchmark's script end to end: not under the sanitizers")
+    def test_band_benchmark_on_the_place_task(self):
+        # The pose task: its position and orientation rows for tsm and the GP.
+        with tempfile.TemporaryDirectory(prefix="tsm-band-") as out:
+            proc = subprocess.run(["/usr/bin/python3", os.path.join(SOURCE, "scripts", "band_eval.py"), "--bin", BIN,
+                                   "--out", out, "--tasks", "place"], capture_output=True, text=True, timeout=600)
+            self.assertEqual(proc.returncode, 0, proc.stderr)
+            with open(os.path.join(out, "band.md")) as f:
+                rows = [r.split("|")[1:3] for r in f.read().splitlines()[2:] if r.startswith("|")]
+            self.assertEqual([[c.strip() for c in r] for r in rows],
+                             [["place position", "tsm"], ["place position", "gp"],
+                              ["place orientation (rad)", "tsm"], ["place orientation (rad)", "gp"]])
+
 
 if __name__ == "__main__":
     unittest.main(verbosity=2)
