@@ -162,7 +162,9 @@ def task_three_phase(bin_dir, work, seed):
     return evaluate(bin_dir, work, ["y"], ["a", "b", "c"], demos, held, lambda k: g.normalized(t, draws[k]))
 
 
-def task_sim(bin_dir, work, task, count, seed):
+def sim_data(bin_dir, work, task, count, seed):
+    """A simulated task's demonstrations (in work/sim), `count` held-out queries, and
+    the truth at the k-th of them on NODES of normalized time."""
     folder = os.path.join(work, "sim")
     g.tool(bin_dir, ["simulate-lwr", "demos", task, "-o", folder, "-q"])
     d, loaded = g.load_demos(os.path.join(folder, "dataset.json"))
@@ -175,6 +177,11 @@ def task_sim(bin_dir, work, task, count, seed):
             g.tool(bin_dir, ["simulate-lwr", "truth", task, "--query", ",".join(repr(x) for x in held[k]), "-q"]))
         return g.normalized(t, y)
 
+    return d, loaded, held, truth
+
+
+def task_sim(bin_dir, work, task, count, seed):
+    d, loaded, held, truth = sim_data(bin_dir, work, task, count, seed)
     names = loaded[0][3][1:]
     return evaluate(bin_dir, work, names, d["query_names"], [(x[0], x[1], x[2]) for x in loaded], held, truth)
 
@@ -210,24 +217,15 @@ def task_place(bin_dir, work, count, seed):
     quaternion components' sd linearized at its mean: sd^2 = 4 sum_c s_c^2 (1 - m_c^2)
     over the unit mean m (the rotation vector of a small quaternion step is twice its
     part orthogonal to m)."""
-    task = "place"
-    folder = os.path.join(work, "sim")
-    g.tool(bin_dir, ["simulate-lwr", "demos", task, "-o", folder, "-q"])
-    d, loaded = g.load_demos(os.path.join(folder, "dataset.json"))
-    qpath = os.path.join(work, "queries.csv")
-    g.tool(bin_dir, ["simulate-lwr", "queries", task, "--count", str(count), "--seed", str(seed), "-o", qpath])
-    _, held = g.read_queries(qpath)
+    _, loaded, held, truth_of = sim_data(bin_dir, work, "place", count, seed)
     demos = [(x[0], x[1], x[2]) for x in loaded]
-    manifest = os.path.join(folder, "dataset.json")
     dmps = os.path.join(work, "dmps.json")
-    g.tool(bin_dir, ["dmp-fit", manifest, "-o", dmps, "-q"])
+    g.tool(bin_dir, ["dmp-fit", os.path.join(work, "sim", "dataset.json"), "-o", dmps, "-q"])
     metric = tsm_metric(bin_dir, dmps, work)
     position, orientation = {"tsm": [], "gp": []}, {"tsm": [], "gp": []}
     gp = gp_band(demos, held)
     for k, q in enumerate(held):
-        _, t, y = g.read_trajectory_text(
-            g.tool(bin_dir, ["simulate-lwr", "truth", task, "--query", ",".join(repr(x) for x in q), "-q"]))
-        truth = g.normalized(t, y)
+        truth = truth_of(k)
         text = g.tool(bin_dir, ["blend", dmps, "--metric", metric, "--query", ",".join(repr(float(x)) for x in q),
                                 "--uncertainty", "-q"])
         _, bt, by = g.read_trajectory_text(text)
