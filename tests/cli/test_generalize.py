@@ -78,19 +78,22 @@ class GeneralizeMakefile(unittest.TestCase):
         # draws): its table, and the issue's targets on this seed's data: tsm's
         # coverage within 3 points of nominal, its interval score below the GP's and
         # at most 1.15 times the ideal band's.
+        rows = {r[1]: r[2:] for r in self.band_table("noisy") if r[0] == "noisy"}
+        self.assertEqual(sorted(rows), ["gp", "ideal", "tsm"])
+        number = lambda method, k: float(rows[method][k].rstrip(" %"))
+        self.assertLess(abs(number("tsm", 0) - 68.27), 3)
+        self.assertLess(abs(number("tsm", 1) - 95), 3)
+        self.assertLess(number("tsm", 4), number("gp", 4))
+        self.assertLess(number("tsm", 4), 1.15 * number("ideal", 4))
+
+    def band_table(self, tasks):
+        """scripts/band_eval.py --tasks TASKS: its band.md's rows, cells stripped."""
         with tempfile.TemporaryDirectory(prefix="tsm-band-") as out:
             proc = subprocess.run(["/usr/bin/python3", os.path.join(SOURCE, "scripts", "band_eval.py"), "--bin", BIN,
-                                   "--out", out, "--tasks", "noisy"], capture_output=True, text=True, timeout=600)
+                                   "--out", out, "--tasks", tasks], capture_output=True, text=True, timeout=600)
             self.assertEqual(proc.returncode, 0, proc.stderr)
             with open(os.path.join(out, "band.md")) as f:
-                rows = {r.split("|")[2].strip(): [c.strip() for c in r.split("|")[3:-1]]
-                        for r in f.read().splitlines() if r.startswith("| noisy |")}
-            self.assertEqual(sorted(rows), ["gp", "ideal", "tsm"])
-            number = lambda method, k: float(rows[method][k].rstrip(" %"))
-            self.assertLess(abs(number("tsm", 0) - 68.27), 3)
-            self.assertLess(abs(number("tsm", 1) - 95), 3)
-            self.assertLess(number("tsm", 4), number("gp", 4))
-            self.assertLess(number("tsm", 4), 1.15 * number("ideal", 4))
+                return [[c.strip() for c in r.split("|")[1:-1]] for r in f.read().splitlines()[2:] if r.startswith("|")]
 
     def test_the_orientation_band_scores(self):
         # band_eval.py's orientation scoring against Monte Carlo: rotation-vector errors
@@ -120,15 +123,9 @@ class GeneralizeMakefile(unittest.TestCase):
     @unittest.skipIf(SANITIZED, "the band benchmark's script end to end: not under the sanitizers")
     def test_band_benchmark_on_the_place_task(self):
         # The pose task: its position and orientation rows for tsm and the GP.
-        with tempfile.TemporaryDirectory(prefix="tsm-band-") as out:
-            proc = subprocess.run(["/usr/bin/python3", os.path.join(SOURCE, "scripts", "band_eval.py"), "--bin", BIN,
-                                   "--out", out, "--tasks", "place"], capture_output=True, text=True, timeout=600)
-            self.assertEqual(proc.returncode, 0, proc.stderr)
-            with open(os.path.join(out, "band.md")) as f:
-                rows = [r.split("|")[1:3] for r in f.read().splitlines()[2:] if r.startswith("|")]
-            self.assertEqual([[c.strip() for c in r] for r in rows],
-                             [["place position", "tsm"], ["place position", "gp"],
-                              ["place orientation (rad)", "tsm"], ["place orientation (rad)", "gp"]])
+        self.assertEqual([r[:2] for r in self.band_table("place")],
+                         [["place position", "tsm"], ["place position", "gp"],
+                          ["place orientation (rad)", "tsm"], ["place orientation (rad)", "gp"]])
 
 
 if __name__ == "__main__":
