@@ -8,13 +8,8 @@
 namespace tsm {
 
 namespace {
-// Eigen blocks a matrix product by the cache sizes it reads off the processor, and
-// the blocking sets the order in which a long product's terms are summed: on a
-// processor with a 32 KiB L1 data cache, dmp-fit gave other last bits than on one
-// with 48 KiB, and the bandwidth search carried them to a metric's fifth digit. Fixed
-// sizes (eigen_cache_sizes), set when the library loads, give the same bytes on every
-// machine. (This unit defines the errors that every tool and entry point uses, so a
-// static link keeps it.)
+// eigen_cache_sizes, set when the library loads. This unit defines the errors that
+// every tool and entry point uses, so a static link keeps the initializer.
 const bool eigen_blocking_fixed = [] {
   Eigen::setCpuCacheSizes(eigen_cache_sizes[0], eigen_cache_sizes[1], eigen_cache_sizes[2]);
   return true;

@@ -11,8 +11,11 @@
 namespace tsm {
 
 // The cache sizes (bytes: L1, L2, L3) that Eigen's matrix products are blocked for,
-// whatever the processor has, so that the same inputs give the same bytes on every
-// machine: set when the library loads (eigen_blocking_is_fixed() says it was).
+// whatever the processor has, set when the library loads (eigen_blocking_is_fixed()
+// says it was). The blocking sets the order in which a long product's terms are
+// summed, so fixing it makes Eigen's products independent of the processor's caches;
+// libm's transcendental functions may still round differently on processors with and
+// without FMA.
 inline constexpr std::array<std::ptrdiff_t, 3> eigen_cache_sizes{48 * 1024, 1280 * 1024, 24 * 1024 * 1024};
 bool eigen_blocking_is_fixed();
 
