@@ -14,7 +14,7 @@
 # Tasks: the paper task (40 held-out queries), LASA leave-one-out (210 folds; skipped
 # when LASA is absent), a three-sub-task task (30 noisy demonstrations at random
 # queries, 20 held-out), the same with each sub-task's duration depending on the query
-# (timed-phase: tsm on registered sub-tasks against the GPs and tsm without), and the robot tasks reach, obstacle-reach, pour and place (20
+# (timed-phase: tsm on registered sub-tasks against one DMP set per sub-task chained, the GPs and tsm without), and the robot tasks reach, obstacle-reach, pour and place (20
 # held-out queries each). Methods: see scripts/generalize.py. Writes $(OUT)/table.md
 # (method x task, with a paired bootstrap interval of tsm against the best peer) and,
 # with PLOTS=1, $(OUT)/generalize.svg (each method's error over the best peer's); with
@@ -47,11 +47,11 @@ HELD_OUT_obstacle-reach = 20
 HELD_OUT_pour = 20
 HELD_OUT_place = 20
 G = $(PYTHON) $(ROOT)/scripts/generalize.py
-TOOLS = $(addprefix $(BIN)/,simulate-lwr dmp-fit metric-init metric-refine segment blend) $(ROOT)/scripts/generalize.py
+TOOLS = $(addprefix $(BIN)/,simulate-lwr dmp-fit dmp-rollout metric-init metric-refine segment blend) $(ROOT)/scripts/generalize.py
 
 SIM_RESULTS = $(foreach t,$(SIM_TASKS),$(foreach m,$(METHODS),$(OUT)/$(t)/$(m).csv))
 THREE_RESULTS = $(foreach m,$(METHODS),$(OUT)/three-phase/$(m).csv)
-TIMED_METHODS ?= tsm-aligned tsm tsm-segmented gp gp-dtw
+TIMED_METHODS ?= tsm-aligned tsm-chained tsm tsm-segmented gp gp-dtw
 TIMED_RESULTS = $(foreach m,$(TIMED_METHODS),$(OUT)/timed-phase/$(m).csv)
 LASA_RESULTS = $(if $(wildcard $(LASA)/Angle/dataset.json),$(foreach m,$(LASA_METHODS),$(OUT)/lasa/$(m).csv))
 

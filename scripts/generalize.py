@@ -47,7 +47,7 @@ C_METHODS = {
 METHODS = [m for m in C_METHODS if m != "tsm-unbound"] + ["gp", "gp-windows", "tsm-unbound"]
 # The timed-phase task: tsm on registered sub-tasks (dmp-fit --segments, then the
 # defaults), tsm and tsm-segmented without, the GP on normalized time and gp-dtw.
-TIMED_METHODS = ["tsm-aligned", "tsm", "tsm-segmented", "gp", "gp-dtw"]
+TIMED_METHODS = ["tsm-aligned", "tsm-chained", "tsm", "tsm-segmented", "gp", "gp-dtw"]
 
 
 def write_whole(path, text):
@@ -255,6 +255,97 @@ def gp_dtw_predict(demos, queries, reference_boundaries=None):
     return out, ends
 
 
+def split_at_boundaries(t, y, boundaries):
+    """The trajectory cut at `boundaries` (seconds from its first sample) into one
+    piece per sub-task, each from time 0; the state at a boundary (linear
+    interpolation) ends one piece and starts the next."""
+    edges = np.concatenate([[t[0]], t[0] + np.asarray(boundaries, float), [t[-1]]])
+    tol = 1e-6 * float(np.median(np.diff(t)))
+    pieces = []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        inside = (t > lo + tol) & (t < hi - tol)
+        tk = np.concatenate([[lo], t[inside], [hi]])
+        yk = np.column_stack([np.interp(tk, t, y[:, d]) for d in range(y.shape[1])])
+        pieces.append((tk - lo, yk))
+    return pieces
+
+
+def chained_predict(a, work, manifest, demos, cuts, queries):
+    """One DMP set per sub-task, chained (the issue's second alternative to
+    registration): every demonstration cut at its marked boundaries, each sub-task's
+    pieces fitted (dmp-fit, with the basis functions per second of the whole
+    demonstrations' fit in `a.dmps`: dmp-fit's own default count on the shorter pieces
+    is about 4 times as dense and fits more of the noise) with their own metric
+    (metric-init, metric-refine) and
+    blended at the query with its duration (blend: the weighted mean of the pieces'
+    durations). Consecutive sub-tasks are joined by eq. 3: sub-task k + 1 starts with
+    the weights sub-task k ended with, w(t) = w_next + (w_end - w_next) exp(-alpha t),
+    so the position does not jump; alpha is the blend's own rule, max(3 / T, 0.4 v / g),
+    v the fastest demonstration speed within 0.1 s of the change and g the gap.
+    Returns (t, y, boundaries) per query."""
+    ids = [d["id"] for d in manifest["demos"]]
+    with open(a.dmps) as f:
+        whole_basis = len(json.load(f)["demos"][0]["weights"][0])
+    split = [split_at_boundaries(t, y, cuts[i]) for i, (_, t, y, _) in zip(ids, demos)]
+    names = demos[0][3]
+    parts = []  # per sub-task: (dmps, metric, rollouts as (phase, y) per demo)
+    for k in range(len(split[0])):
+        folder = os.path.join(work, f"subtask{k}")
+        entries = []
+        for i, (q, _, _, _), pieces in zip(ids, demos, split):
+            tk, yk = pieces[k]
+            write_whole(os.path.join(folder, i + ".csv"), csv_text(names, [[x, *row] for x, row in zip(tk, yk)]))
+            entries.append({"id": i, "query": q, "trajectory": i + ".csv"})
+        sub = dict(manifest, demos=entries)
+        write_whole(os.path.join(folder, "dataset.json"), json.dumps(sub, indent=1) + "\n")
+        dmps = os.path.join(folder, "dmps.json")
+        share = np.mean([p[k][0][-1] / sum(x[0][-1] for x in p) for p in split])
+        basis = max(1, int(round(whole_basis * share)))
+        tool(a.bin, ["dmp-fit", os.path.join(folder, "dataset.json"), "--basis", str(basis), "-o", dmps, "-q"])
+        metric = None
+        for j, step in enumerate(C_METHODS["tsm"]):
+            out = os.path.join(folder, f"metric{j}.json")
+            tool(a.bin, [step[0], dmps] + (["--metric", metric] if metric else []) + step[1:] + ["-o", out, "-q"])
+            metric = out
+        rollouts = []
+        for i in ids:
+            _, tr, yr = read_trajectory_text(tool(a.bin, ["dmp-rollout", dmps, "--demo", i]))
+            rollouts.append(((tr - tr[0]) / (tr[-1] - tr[0]), yr))
+        parts.append((dmps, metric, rollouts))
+    results = []
+    for q in queries:
+        blends = []
+        for dmps, metric, _ in parts:
+            w_path = os.path.join(work, "weights.csv")
+            text = tool(a.bin, ["blend", dmps, "--metric", metric, "--query", ",".join(repr(x) for x in q),
+                                "--weights-out", w_path, "-q"])
+            _, t, y = read_trajectory_text(text)
+            _, _, w = read_trajectory_text(open(w_path).read())
+            blends.append((t - t[0], y, w))
+        total = sum(t[-1] for t, _, _ in blends)
+        t_all, y_all, ends, offset = [blends[0][0]], [blends[0][1]], [], blends[0][0][-1]
+        for k in range(1, len(blends)):
+            t, y, w = blends[k]
+            delta = blends[k - 1][2][-1] - w[0]
+            s = t / t[-1]
+            demo_y = np.array([np.column_stack([np.interp(s, ph, yr[:, d]) for d in range(yr.shape[1])])
+                               for ph, yr in parts[k][2]])  # demos x samples x dofs
+            shift = np.tensordot(delta, demo_y, axes=1)  # samples x dofs
+            gap = np.abs(shift[0])
+            near = t <= 0.1
+            speed = np.abs(np.gradient(demo_y, t, axis=1))[:, near, :].max(axis=(0, 1))
+            with np.errstate(divide="ignore"):
+                rate = max(3 / total, float(np.min(np.where(gap > 0, 0.4 * speed / gap, np.inf))))
+            if np.isfinite(rate):
+                y = y + np.exp(-rate * t)[:, None] * shift
+            ends.append(offset)
+            t_all.append(offset + t[1:])
+            y_all.append(y[1:])
+            offset += t[-1]
+        results.append((np.concatenate(t_all), np.vstack(y_all), ends))
+    return results
+
+
 def run_timed(a, work):
     """Scores one method on the timed-phase task: RMSE in time, RMSE in normalized time
     (the path, whatever the timing), and each boundary's timing error."""
@@ -291,6 +382,8 @@ def run_timed(a, work):
             else:
                 b = list(phases * (t[-1] - t[0]))
             results.append((t, y, b))
+    elif a.method == "tsm-chained":
+        results = chained_predict(a, work, d, demos, cuts, queries)
     elif a.method == "gp-dtw":
         demos3 = [(x[0], x[1], x[2]) for x in demos]
         preds, ends = gp_dtw_predict(demos3, queries, [cuts[i] for i in ids])
@@ -595,7 +688,7 @@ def main():
     s.add_argument("--seed", type=int, default=1)
     s = sub.add_parser("run")
     s.add_argument("--kind", choices=["sim", "lasa", "three-phase", "timed-phase"], required=True)
-    s.add_argument("--method", choices=METHODS + TIMED_METHODS[:1] + ["gp-dtw"], required=True)
+    s.add_argument("--method", choices=METHODS + TIMED_METHODS[:2] + ["gp-dtw"], required=True)
     s.add_argument("--segments", help="timed-phase: the segmentation file")
     s.add_argument("--bin", required=True)
     s.add_argument("--task")

@@ -26,7 +26,7 @@ class GeneralizeMakefile(unittest.TestCase):
         with tempfile.TemporaryDirectory(prefix="tsm-generalize-") as out:
             make = ["make", "-f", os.path.join(SOURCE, "scripts", "generalize.mk"), f"BIN={BIN}", f"OUT={out}",
                     "PLOTS=0", "BAND=0", "LASA=/nonexistent", "SIM_TASKS=paper", "HELD_OUT_paper=6",
-                    "METHODS=tsm isotropic-ll gp", "TIMED_METHODS=tsm-aligned tsm gp-dtw", "-j2"]
+                    "METHODS=tsm isotropic-ll gp", "TIMED_METHODS=tsm-aligned tsm-chained tsm gp-dtw", "-j2"]
             first = subprocess.run(make, capture_output=True, text=True, timeout=900)
             self.assertEqual(first.returncode, 0, first.stdout + first.stderr)
             again = subprocess.run(make + ["-q"], capture_output=True, text=True, timeout=60)
@@ -52,11 +52,17 @@ class GeneralizeMakefile(unittest.TestCase):
             # time and below half of itself without registration (the claim,
             # on this seed's data); each boundary is predicted within 0.05 s on average.
             timed = {m: list(csv.DictReader(open(os.path.join(out, "timed-phase", m + ".csv"))))
-                     for m in ("tsm-aligned", "tsm", "gp-dtw")}
+                     for m in ("tsm-aligned", "tsm-chained", "tsm", "gp-dtw")}
             mean = lambda m, c: sum(float(r[c]) for r in timed[m]) / len(timed[m])
             self.assertEqual(len(timed["tsm-aligned"]), 20)
             self.assertLess(mean("tsm-aligned", "rmse"), mean("gp-dtw", "rmse"))
             self.assertLess(mean("tsm-aligned", "rmse"), 0.5 * mean("tsm", "rmse"))
+            # Registration is kept over one DMP set per sub-task chained by eq. 3: on this
+            # seed they measured 0.00370 and 0.00372 (docs/benchmarks.md), so neither
+            # may drift 10 % past the other unnoticed.
+            self.assertEqual(len(timed["tsm-chained"]), 20)
+            self.assertLess(mean("tsm-aligned", "rmse"), 1.1 * mean("tsm-chained", "rmse"))
+            self.assertLess(mean("tsm-chained", "rmse"), 1.1 * mean("tsm-aligned", "rmse"))
             self.assertLess(mean("tsm-aligned", "boundary1_error"), 0.05)
             self.assertLess(mean("tsm-aligned", "boundary2_error"), 0.05)
             self.assertIn("| gp-dtw | ", table.split("## Sub-tasks whose timing varies")[1])
@@ -94,6 +100,24 @@ class GeneralizeMakefile(unittest.TestCase):
             self.assertEqual(proc.returncode, 0, proc.stderr)
             with open(os.path.join(out, "band.md")) as f:
                 return [[c.strip() for c in r.split("|")[1:-1]] for r in f.read().splitlines()[2:] if r.startswith("|")]
+
+    def test_the_chained_peer_cuts_at_the_boundaries(self):
+        # generalize.py's split for tsm-chained: the pieces tile the trajectory, each
+        # from time 0, the boundary's interpolated state ending one and starting the
+        # next; a boundary on a sample is not doubled.
+        sys.path.insert(0, os.path.join(SOURCE, "scripts"))
+        import numpy as np
+        import generalize as g
+        t = np.arange(0, 1.0001, 0.1) + 2.0
+        y = np.column_stack([t ** 2, -t])
+        pieces = g.split_at_boundaries(t, y, [0.25, 0.6])
+        self.assertEqual([len(p[0]) for p in pieces], [4, 5, 5])
+        np.testing.assert_allclose(pieces[0][0], [0, 0.1, 0.2, 0.25], atol=1e-12)
+        np.testing.assert_allclose(pieces[1][0][[0, -1]], [0, 0.35], atol=1e-12)
+        np.testing.assert_allclose(pieces[0][1][-1], pieces[1][1][0], atol=1e-12)
+        np.testing.assert_allclose(pieces[0][1][-1], [(2.2 ** 2 + 2.3 ** 2) / 2, -2.25], atol=1e-12)
+        np.testing.assert_allclose(pieces[2][1][-1], y[-1], atol=1e-12)
+        self.assertAlmostEqual(sum(p[0][-1] for p in pieces), 1.0, places=12)
 
     def test_the_orientation_band_scores(self):
         # band_eval.py's orientation scoring against Monte Carlo: rotation-vector errors
