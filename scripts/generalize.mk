@@ -19,7 +19,8 @@
 # (method x task, with a paired bootstrap interval of tsm against the best peer) and,
 # with PLOTS=1, $(OUT)/generalize.svg (each method's error over the best peer's); with
 # BAND=1 (the default) also $(OUT)/band/band.md, tsm's predictive band against the GP's
-# on the same tasks (scripts/band_eval.py: coverage, width, interval score, extrapolation).
+# on the same tasks (scripts/band_eval.py: coverage, width, interval score, extrapolation),
+# and its coverage and interval scores as a section of table.md.
 SELF := $(abspath $(lastword $(MAKEFILE_LIST)))
 ROOT := $(abspath $(dir $(SELF))..)
 BIN ?= $(ROOT)/build/bin
@@ -106,8 +107,8 @@ $(TIMED_RESULTS): $(OUT)/timed-phase/%.csv: $(OUT)/timed-phase/dmps.json $(OUT)/
 $(foreach m,$(LASA_METHODS),$(OUT)/lasa/$(m).csv): $(OUT)/lasa/%.csv: $(TOOLS)
 	$(G) run --kind lasa --method $* --bin $(BIN) --data $(LASA) -o $@
 
-$(OUT)/table.md $(OUT)/plot.tsv &: $(SIM_RESULTS) $(THREE_RESULTS) $(TIMED_RESULTS) $(LASA_RESULTS)
-	$(G) table --out $(OUT) -o $(OUT)/table.md --plot-data $(OUT)/plot.tsv
+$(OUT)/table.md $(OUT)/plot.tsv &: $(SIM_RESULTS) $(THREE_RESULTS) $(TIMED_RESULTS) $(LASA_RESULTS) $(if $(filter 1,$(BAND)),$(OUT)/band/band.md)
+	$(G) table --out $(OUT) -o $(OUT)/table.md --plot-data $(OUT)/plot.tsv $(if $(filter 1,$(BAND)),--band $(OUT)/band/band.md)
 $(OUT)/table-quick.md: $(SIM_RESULTS) $(THREE_RESULTS) $(TIMED_RESULTS)
 	$(G) table --out $(OUT) -o $@ --skip lasa
 

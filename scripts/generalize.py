@@ -618,6 +618,25 @@ def timed_table(out):
     return lines
 
 
+def band_lines(path):
+    """band_eval.py's bands (its first table) for table.md: one row per method, the
+    95 % coverage and the interval score per task, tsm's beside the peers'."""
+    with open(path) as f:
+        rows = [[c.strip() for c in r.split("|")[1:-1]] for r in f.read().split("\n\n")[0].splitlines()[2:]]
+    tasks = list(dict.fromkeys(r[0] for r in rows))
+    methods = list(dict.fromkeys(r[1] for r in rows))
+    cell = {(r[0], r[1]): (r[3], r[6]) for r in rows}
+    lines = ["", "## Predictive bands (band/band.md: scripts/band_eval.py)", "",
+             "Share of the held-out samples within the 95 % band and the interval score at 95 %",
+             "(Gneiting and Raftery 2007; lower is better) on band_eval.py's held-out queries; gp: the",
+             "GP's predictive intervals, ideal: the known noise plus the blend's own error.", "",
+             "| method | " + " | ".join(f"{t} within 95 % | {t} IS95" for t in tasks) + " |",
+             "|" + " --- |" * (1 + 2 * len(tasks))]
+    for m in methods:
+        lines.append(f"| {m} | " + " | ".join(" | ".join(cell.get((t, m), ("-", "-"))) for t in tasks) + " |")
+    return lines
+
+
 def cmd_table(a):
     lines = ["# Generalization: tsm and its peers on the same held-out queries", "",
              "Mean over the held-out queries (LASA: over 210 leave-one-out folds); lower is better.",
@@ -660,6 +679,8 @@ def cmd_table(a):
                         plot.append([f"{t} {label}", m, values[(m, t, col)].mean() / max(best_value, 1e-300)])
         lines.append(f"| {ours} - best peer | " + " | ".join(cells) + " |" + " |" * len(SUCCESS_TASKS))
     lines += timed_table(a.out)
+    if a.band:
+        lines += band_lines(a.band)
     write_whole(a.output, "\n".join(lines) + "\n")
     if a.plot_data:
         tasks = list(dict.fromkeys(p[0] for p in plot))
@@ -701,6 +722,7 @@ def main():
     s.add_argument("--out", required=True)
     s.add_argument("-o", "--output", required=True)
     s.add_argument("--plot-data")
+    s.add_argument("--band", help="band_eval.py's band.md: its bands beside the table, tsm's and the GP's")
     s.add_argument("--skip", nargs="*", default=[], choices=[t for t, _, _ in TASKS],
                    help="tasks left out of the table (scripts/generalize.mk quick: lasa)")
     a = p.parse_args()

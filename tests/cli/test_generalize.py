@@ -91,6 +91,11 @@ class GeneralizeMakefile(unittest.TestCase):
         self.assertLess(abs(number("tsm", 1) - 95), 3)
         self.assertLess(number("tsm", 4), number("gp", 4))
         self.assertLess(number("tsm", 4), 1.15 * number("ideal", 4))
+        # table.md's band section: the same cells, one row per method, tsm's first.
+        table = {r.split(" | ")[0].lstrip("| "): r for r in self.band_section if r.startswith("| ")}
+        self.assertEqual(table["method"], "| method | noisy within 95 % | noisy IS95 |")
+        for m in ("tsm", "gp", "ideal"):
+            self.assertEqual(table[m], f"| {m} | {rows[m][1]} | {rows[m][4]} |")
 
     def band_table(self, tasks):
         """scripts/band_eval.py --tasks TASKS: its band.md's rows, cells stripped."""
@@ -98,6 +103,9 @@ class GeneralizeMakefile(unittest.TestCase):
             proc = subprocess.run(["/usr/bin/python3", os.path.join(SOURCE, "scripts", "band_eval.py"), "--bin", BIN,
                                    "--out", out, "--tasks", tasks], capture_output=True, text=True, timeout=600)
             self.assertEqual(proc.returncode, 0, proc.stderr)
+            sys.path.insert(0, os.path.join(SOURCE, "scripts"))
+            import generalize as g
+            self.band_section = g.band_lines(os.path.join(out, "band.md"))  # as table.md shows it
             with open(os.path.join(out, "band.md")) as f:
                 return [[c.strip() for c in r.split("|")[1:-1]] for r in f.read().splitlines()[2:] if r.startswith("|")]
 
