@@ -14,6 +14,7 @@ DmpIntegrator::DmpIntegrator(const Formulation& formulation, const Dmp& dmp)
     : formulation_(formulation), basis_(formulation), dmp_(dmp) {
   const Eigen::Index d = dmp.dofs();
   psi_.resize(formulation.basis_count);
+  weights_by_dof_ = dmp.weights.transpose();
   forcing_start_.resize(d);
   forcing_mid_.resize(d);
   forcing_end_.resize(d);
@@ -59,20 +60,20 @@ void DmpIntegrator::forcing_at(double t, Eigen::VectorXd& out) {
   basis_.evaluate(s, psi_.data());
   // weights * psi, a dot product per DOF in four partial sums (Eigen's general
   // product costs more than the work at a few DOFs).
-  const Eigen::Index d = dmp_.weights.rows(), nb = psi_.size();
+  const Eigen::Index d = weights_by_dof_.cols(), nb = psi_.size();
   const double* p = psi_.data();
   const double gate = formulation_.gate(s);
   for (Eigen::Index j = 0; j < d; ++j) {
-    const double* w = dmp_.weights.data() + j;
+    const double* w = weights_by_dof_.data() + j * nb;  // contiguous: the four sums pair into vector lanes
     double a0 = 0, a1 = 0, a2 = 0, a3 = 0;
     Eigen::Index i = 0;
     for (; i + 4 <= nb; i += 4) {
-      a0 += w[i * d] * p[i];
-      a1 += w[(i + 1) * d] * p[i + 1];
-      a2 += w[(i + 2) * d] * p[i + 2];
-      a3 += w[(i + 3) * d] * p[i + 3];
+      a0 += w[i] * p[i];
+      a1 += w[i + 1] * p[i + 1];
+      a2 += w[i + 2] * p[i + 2];
+      a3 += w[i + 3] * p[i + 3];
     }
-    for (; i < nb; ++i) a0 += w[i * d] * p[i];
+    for (; i < nb; ++i) a0 += w[i] * p[i];
     out[j] = gate * (amplitude_[j] * ((a0 + a1) + (a2 + a3)));
   }
 }

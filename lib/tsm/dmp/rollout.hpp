@@ -45,6 +45,7 @@ class DmpIntegrator {
   Eigen::VectorXd y0_, goal_, amplitude_;
   Eigen::VectorXd y_, z_;
   Eigen::VectorXd psi_;
+  Eigen::MatrixXd weights_by_dof_;  // basis x DOFs: the DMP's weights, one DOF's contiguous
   Eigen::VectorXd forcing_start_, forcing_mid_, forcing_end_;
   double forcing_start_time_ = 0;
   bool forcing_start_valid_ = false;
