@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // blend: a new trajectory for a new query, from the demonstrations' DMPs and a
 // metric (paper eq. 1-3), offline to a CSV or online as a streaming controller.
+#include <algorithm>
 #include <iostream>
+#include <thread>
 
 #include "tool.hpp"
 #include "tsm/blend/blend.hpp"
@@ -146,6 +148,7 @@ int main(int argc, char** argv) {
     tsm::BlendOptions options;
     options.alpha_s = alpha_s;
     options.uncertainty = uncertainty;
+    options.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     if (alpha_s && !(*alpha_s > 0)) throw tsm::UsageError("--alpha-s must be positive");
     const double step = dt.value_or(tsm::default_blend_step(set));
     std::optional<Eigen::VectorXd> query;

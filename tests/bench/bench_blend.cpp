@@ -6,9 +6,13 @@
 // three positions and one orientation group (7 output columns, as the 7-DOF set has),
 // at most 2x BM_BlenderStep_7dof at 1000 demonstrations, allocation-free.
 // BM_BlenderStep_7dof_Band: the step with the predictive band, at most 1.5x the step
-// without it, allocation-free.
+// without it, allocation-free. BM_BlenderFirstStep: a stream's start, the Blender made
+// and stepped once, for 400 demonstrations of 7 DOFs over 12 s with 100 basis
+// functions (1,201 nodes): with the rollouts streamed (Arg 1, one worker) at most 1/4
+// of the time with every node rolled out first (Arg 0).
 #include <benchmark/benchmark.h>
 
+#include <memory>
 #include <random>
 
 #include "support/alloc_counter.hpp"
@@ -81,6 +85,36 @@ void step_loop(benchmark::State& state, const tsm::DmpSet& set, const tsm::Metri
   state.counters["allocs/step"] = static_cast<double>(tsm::test::allocation_count() - before) /
                                   static_cast<double>(std::max<std::int64_t>(steps, 1));
 }
+void BM_BlenderFirstStep(benchmark::State& state) {
+  tsm::DmpSet set = random_set(400, 7);
+  set.formulation.basis_count = 100;
+  std::mt19937_64 rng(2);
+  std::normal_distribution<double> n(0, 1);
+  for (tsm::Dmp& dmp : set.dmps) {
+    dmp.duration = 12.0;
+    dmp.weights = Eigen::MatrixXd::NullaryExpr(7, 100, [&] { return 10 * n(rng); });
+    dmp.grid.t = Eigen::VectorXd::LinSpaced(1201, 0, 12);
+  }
+  tsm::Metric metric = two_pieces();
+  metric.duration = 12.0;
+  metric.pieces[0].t_end = metric.pieces[1].t_begin = 6.0;
+  metric.pieces[1].t_end = 12.0;
+  tsm::BlendOptions options;
+  options.grid_step = 1e-3;
+  options.streamed_rollouts = state.range(0) == 1;
+  Eigen::VectorXd y(7);
+  const Eigen::Vector3d q(0.1, 0.2, 0.3);
+  for (auto _ : state) {
+    auto blender = std::make_unique<tsm::Blender>(set, metric, q, options);
+    blender->step(0, q, y);
+    benchmark::DoNotOptimize(y.data());
+    state.PauseTiming();  // the streamed Blender's destructor stops its worker: not the start-up
+    blender.reset();
+    state.ResumeTiming();
+  }
+}
+BENCHMARK(BM_BlenderFirstStep)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 void blender_step(benchmark::State& state, tsm::Kernel kernel) {
   step_loop(state, random_set(static_cast<int>(state.range(0)), 7), two_pieces(kernel));
 }

@@ -376,3 +376,57 @@ TEST_CASE("a control step finer than the finest node step interpolates between n
   }
   CHECK(worst < 1e-5 * range);
 }
+
+namespace {
+// A Blender with streamed rollouts on `threads` threads against one without, stepped
+// together at 1 kHz over two pieces with a query change every 0.1 s: whether every
+// setpoint, weight and transition rate is the same to the bit, and the allocations
+// during the streamed Blender's steps (the reference's steps allocate nothing either).
+bool streamed_matches(int threads, std::size_t& allocations) {
+  std::mt19937_64 rng(21);
+  const tsm::DmpSet set = random_set(rng, 40, 3, 2, false);
+  tsm::Metric metric = one_piece(rng, 2, 1.0);
+  metric.pieces[0].t_end = 0.5;
+  metric.pieces.push_back(metric.pieces[0]);
+  metric.pieces[1].t_begin = 0.5;
+  metric.pieces[1].t_end = 1.0;
+  metric.pieces[1].M = Eigen::Matrix2d::Identity() / 2;
+  tsm::BlendOptions plain;
+  plain.grid_step = 0.001;
+  plain.finest_node_step = 0.001;  // many nodes, so that the steps can overtake the workers
+  tsm::Blender reference(set, metric, Eigen::Vector2d(0, 0), plain);
+  tsm::BlendOptions options = plain;
+  options.streamed_rollouts = true;
+  options.threads = threads;
+  tsm::Blender streamed(set, metric, Eigen::Vector2d(0, 0), options);
+  Eigen::VectorXd y(3), expected(3);
+  Eigen::Vector2d q(0, 0);
+  bool same = true;
+  allocations = tsm::test::allocations_during([&] {
+    for (int k = 0; k <= 1700; ++k) {
+      if (k % 100 == 0) q << 0.3 * std::sin(k), 0.3 * std::cos(k);
+      streamed.step(k * 1e-3, q, y);
+      reference.step(k * 1e-3, q, expected);
+      same = same && y == expected && streamed.last_event().rate == reference.last_event().rate &&
+             streamed.weights() == reference.weights();
+    }
+  });
+  return same;
+}
+}  // namespace
+
+TEST_CASE("streamed rollouts: the same setpoints, weights and transitions to the bit, on 1 to 3 threads",
+          "[blend][streamed]") {
+  for (int threads : {1, 2, 3}) {
+    INFO(threads << " threads");
+    std::size_t allocations = 0;
+    CHECK(streamed_matches(threads, allocations));
+  }
+}
+
+TEST_CASE("streamed rollouts: steps allocate nothing while the workers run", "[blend][alloc][streamed]") {
+  TSM_REQUIRE_ALLOCATION_COUNTING();
+  std::size_t allocations = 0;
+  REQUIRE(streamed_matches(2, allocations));
+  CHECK(allocations == 0);
+}

@@ -83,3 +83,63 @@ TEST_CASE("without_demo: the set's rollouts less one demonstration are the rollo
   weighted.error_weights = Eigen::VectorXd::Ones(all.demos);
   CHECK_THROWS_AS(tsm::without_demo(weighted, 0), tsm::UsageError);
 }
+
+TEST_CASE("on several threads the rollouts are the same to the bit, and a failure names the first failing demonstration",
+          "[dmp][normalized]") {
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  const tsm::NormalizedRollouts one = tsm::normalized_rollouts(set, 201);
+  for (int threads : {2, 3, 64}) {
+    const tsm::NormalizedRollouts many = tsm::normalized_rollouts(set, 201, {}, threads);
+    INFO(threads << " threads");
+    CHECK(many.positions == one.positions);
+    CHECK(many.slopes == one.slopes);
+  }
+  // Weights of 1e308 overflow the rollout of demonstrations 3 and 5: demonstration 3's
+  // error, as one thread would throw it, whichever thread got there first.
+  tsm::DmpSet bad = set;
+  for (std::size_t i : {std::size_t{3}, std::size_t{5}}) bad.dmps[i].weights.setConstant(1e308);
+  for (int threads : {1, 2, 8}) {
+    INFO(threads << " threads");
+    CHECK_THROWS_WITH(tsm::normalized_rollouts(bad, 51, {}, threads),
+                      Catch::Matchers::StartsWith("demonstration " + set.dmps[3].id + ": its rollout overflows a double"));
+  }
+}
+
+TEST_CASE("streamed rollouts: each node, once waited for, is normalized_rollouts' to the bit, its speed the max over "
+          "the demonstrations", "[dmp][normalized][streamed]") {
+  const tsm::DmpSet& set = tsm::test::paper_dmps();
+  const std::size_t nodes = 301;
+  const tsm::NormalizedRollouts whole = tsm::normalized_rollouts(set, nodes);
+  const auto demos = static_cast<Eigen::Index>(set.dmps.size());
+  for (int threads : {1, 2, 5}) {
+    INFO(threads << " threads");
+    const tsm::StreamedRollouts streamed(set, nodes, threads);
+    Eigen::VectorXd speed(whole.positions.rows());
+    bool all_same = true;
+    for (std::size_t j = 0; j < nodes; ++j) {
+      streamed.wait(j);  // node j only: later ones may still be being written
+      all_same = all_same && streamed.rollouts().node_positions(j) == whole.node_positions(j) &&
+                 streamed.rollouts().node_slopes(j) == whole.node_slopes(j);
+      streamed.speed(j, speed);
+      Eigen::VectorXd expected = Eigen::VectorXd::Zero(speed.size());
+      for (Eigen::Index i = 0; i < demos; ++i)
+        expected = expected.cwiseMax(whole.node_slopes(j).col(i).cwiseAbs() / set.dmps[static_cast<std::size_t>(i)].duration);
+      all_same = all_same && speed == expected;
+    }
+    CHECK(all_same);
+    CHECK(streamed.finished());
+  }
+}
+
+TEST_CASE("streamed rollouts: a rollout that overflows is waiting's error; destroyed early, the workers stop",
+          "[dmp][normalized][streamed]") {
+  tsm::DmpSet bad = tsm::test::paper_dmps();
+  bad.dmps[3].weights.setConstant(1e308);
+  const tsm::StreamedRollouts streamed(bad, 51, 2);
+  CHECK_THROWS_WITH(streamed.wait(50),
+                    Catch::Matchers::StartsWith("demonstration " + bad.dmps[3].id + ": its rollout overflows a double"));
+  // Destroyed at once, long before its last node: the destructor stops the workers
+  // and joins them (under the sanitizers: nothing written after the result is freed).
+  { const tsm::StreamedRollouts big(tsm::test::paper_dmps(), 100001, 2); }
+  CHECK_THROWS_AS(tsm::StreamedRollouts(tsm::test::paper_dmps(), 1, 1), tsm::UsageError);
+}

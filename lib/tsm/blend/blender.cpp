@@ -19,6 +19,22 @@ namespace tsm {
 namespace {
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
+// Whether no rollout of the set can leave the range of a double: its transformation
+// system is stable and linear, so with weights, starts, goals, start velocities and
+// the formulation's gains all below 1e100 in magnitude its states stay far below 1e300.
+bool rollouts_bounded(const DmpSet& set) {
+  const double limit = 1e100;
+  const Formulation& f = set.formulation;
+  if (!(std::fabs(f.alpha_z) < limit && std::fabs(f.beta_z) < limit)) return false;
+  for (const Dmp& d : set.dmps) {
+    auto small = [&](const Eigen::MatrixXd& m) { return m.size() == 0 || m.cwiseAbs().maxCoeff() < limit; };
+    if (!(small(d.weights) && small(d.start) && small(d.goal) && small(d.start_velocity) && d.duration < limit &&
+          d.duration > 1 / limit))
+      return false;
+  }
+  return true;
+}
+
 std::string four_digits(double v) {
   char text[32];
   std::snprintf(text, sizeof text, "%.4g", v);
@@ -92,10 +108,15 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
         rollouts->references.size() != layout_.groups.size())
       throw UsageError("the precomputed rollouts do not belong to this DMP set");
     rollouts_ = std::move(rollouts);
+  } else if (const auto nodes = static_cast<std::size_t>(std::max(1.0, intervals)) + 1;  // >= 2
+             options.streamed_rollouts && set.orientations.empty() && !options.uncertainty &&
+             options.participants.empty() && !similarity_transport(set, metric.bindings) && rollouts_bounded(set)) {
+    feed_ = std::make_shared<StreamedRollouts>(set, nodes, options.threads);
+    rollouts_ = std::shared_ptr<const NormalizedRollouts>(feed_, &feed_->rollouts());
   } else {
-    const auto nodes = static_cast<std::size_t>(std::max(1.0, intervals)) + 1;  // >= 2
     rollouts_ = std::make_shared<const NormalizedRollouts>(
-        normalized_rollouts(set, nodes, options.uncertainty ? std::vector<bool>{} : options.participants));
+        normalized_rollouts(set, nodes, options.uncertainty ? std::vector<bool>{} : options.participants,
+                            options.threads));
   }
   nodes_ = rollouts_->nodes;
   formulation_ = set.formulation;
@@ -156,7 +177,7 @@ Blender::Blender(const DmpSet& set, const Metric& metric, const Eigen::VectorXd&
   goal_target_ = Eigen::VectorXd::Zero(dofs_);
   const auto nodes = static_cast<Eigen::Index>(nodes_);
   node_speed_.setZero(dofs_, nodes);
-  for (Eigen::Index j = 0; j < nodes; ++j)
+  for (Eigen::Index j = 0; j < (feed_ ? 0 : nodes); ++j)  // streamed: StreamedRollouts::speed
     for (Eigen::Index i = 0; i < demos_; ++i)
       if (options.participants.empty() || options.participants[static_cast<std::size_t>(i)])
         node_speed_.col(j) = node_speed_.col(j).cwiseMax(rollouts_->slopes.col(j * demos_ + i).cwiseAbs() / durations_(i));
@@ -398,6 +419,7 @@ Blender::Hermite Blender::hermite(double s) const {
 
 void Blender::blend_at(double s, const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::Ref<Eigen::VectorXd> out) const {
   const Hermite c = hermite(s);
+  if (feed_) feed_->wait(c.u == 0.0 ? c.node : c.node + 1);
   out.noalias() = c.h00 * (rollouts_->node_positions(c.node) * w);
   if (c.u == 0.0) return;
   out.noalias() += c.h01 * (rollouts_->node_positions(c.node + 1) * w);
@@ -430,6 +452,10 @@ double Blender::adaptive_rate(double t) {
   const auto last = static_cast<Eigen::Index>(nodes_ - 1);
   const auto lo = std::min(last, static_cast<Eigen::Index>(std::floor(std::max(0.0, s - window) * last)));
   const auto hi = std::min(last, static_cast<Eigen::Index>(std::ceil(std::min(1.0, s + window) * last)));
+  if (feed_) {
+    feed_->wait(static_cast<std::size_t>(hi));
+    for (Eigen::Index j = lo; j <= hi; ++j) feed_->speed(static_cast<std::size_t>(j), node_speed_.col(j));
+  }
   speed_ = node_speed_.middleCols(lo, hi - lo + 1).rowwise().maxCoeff();
   const double negligible = 1e-12 * gap_.maxCoeff();
   double rate = kInfinity;

@@ -54,6 +54,17 @@ struct BlendOptions {
   // that memory and start-up do not grow as the step falls below it. 0: no floor.
   double finest_node_step = 0.01;
   std::optional<double> alpha_s;        // fixed eq. 3 rate (1/s); default: chosen per change
+  // Threads that roll the demonstrations out (normalized_rollouts); the output does
+  // not depend on the count.
+  int threads = 1;
+  // Roll the demonstrations out on `threads` worker threads while the Blender runs
+  // (StreamedRollouts), node after node, so that construction and the first step do
+  // not wait for the last node; a step that needs a node not yet rolled out waits for
+  // it. The same output to the bit. Taken only where construction needs no node: no
+  // orientation groups, similarity transport, band, `participants` or precomputed
+  // rollouts, and DMPs whose rollouts cannot overflow (weights, starts and goals
+  // below 1e100 in magnitude); otherwise everything is rolled out at construction.
+  bool streamed_rollouts = false;
   double speed_window = 0.1;            // seconds either side of a change
   double speed_factor = 0.4;            // c in alpha = c v / g
   // The demonstrations that can take a weight (one flag each; empty: all). The others
@@ -189,6 +200,7 @@ class Blender {
   std::vector<MetricPiece> timing_pieces_;  // one per sub-task
   std::vector<std::string> timing_choices_;
   std::shared_ptr<const NormalizedRollouts> rollouts_;
+  std::shared_ptr<const StreamedRollouts> feed_;  // BlendOptions::streamed_rollouts: rollouts_ is its result
   Eigen::MatrixXd node_speed_;       // dofs x nodes: max_i |y_i'| in the demonstration's own time
   KernelWeights kernel_;
 

@@ -84,6 +84,8 @@ void stream_blend(const DmpSet& set, const Metric& metric, std::optional<Eigen::
   if (on_query) on_query(0.0, *query);
   BlendOptions grid = options;
   grid.grid_step = dt;
+  grid.streamed_rollouts = true;  // the first setpoint does not wait for the last node
+  grid.threads = std::max(1, options.threads - 1);  // a core left to the loop while the workers run
   Blender blender(set, metric, *query, grid);
   Eigen::VectorXd current = *query, y(blender.dofs());
   std::string line_out;

@@ -31,6 +31,9 @@ bool parse_stream_line(const std::string& text, int line, double& t, Eigen::Ref<
 // `on_query`, when set, is called with the time and the query each time a query comes
 // into force (the first, then every update that changes it), before its setpoints: the
 // tool's extrapolation check, which may warn or throw.
+// The Blender rolls the demonstrations out while the stream runs
+// (BlendOptions::streamed_rollouts) on options.threads - 1 worker threads (at least
+// one), leaving a core to the loop: the first setpoint comes before the last node.
 void stream_blend(const DmpSet& set, const Metric& metric, std::optional<Eigen::VectorXd> query, double dt,
                   const BlendOptions& options, std::istream& in, std::ostream& out,
                   const std::string& source = "stdin",

@@ -6,6 +6,7 @@
 
 #include "tsm/dmp/rollout.hpp"
 #include "tsm/base/errors.hpp"
+#include "tsm/base/parallel.hpp"
 #include "tsm/base/quaternion.hpp"
 
 namespace tsm {
@@ -63,7 +64,8 @@ void into_chart(const DmpSet& set, const std::vector<bool>& only, NormalizedRoll
 }
 }  // namespace
 
-NormalizedRollouts normalized_rollouts(const DmpSet& set, std::size_t nodes, const std::vector<bool>& only) {
+NormalizedRollouts normalized_rollouts(const DmpSet& set, std::size_t nodes, const std::vector<bool>& only,
+                                       int threads) {
   if (nodes < 2) throw UsageError("normalized rollouts need at least 2 nodes");
   if (!only.empty() && only.size() != set.dmps.size())
     throw UsageError("the demonstrations to roll out are " + std::to_string(only.size()) + " flags for " +
@@ -75,30 +77,143 @@ NormalizedRollouts normalized_rollouts(const DmpSet& set, std::size_t nodes, con
   const auto n = static_cast<Eigen::Index>(nodes);
   out.positions.resize(dofs, out.demos * n);
   out.slopes.resize(dofs, out.demos * n);
-  Eigen::VectorXd velocity(dofs);
   if (!only.empty()) {
     out.positions.setZero();
     out.slopes.setZero();
   }
-  for (Eigen::Index i = 0; i < out.demos; ++i) {
-    if (!only.empty() && !only[static_cast<std::size_t>(i)]) continue;
-    const Dmp& dmp = set.dmps[static_cast<std::size_t>(i)];
+  // Each call writes demonstration i's columns only.
+  parallel_for(set.dmps.size(), threads, [&](std::size_t demo) {
+    const auto i = static_cast<Eigen::Index>(demo);
+    if (!only.empty() && !only[demo]) return;
+    const Dmp& dmp = set.dmps[demo];
+    Eigen::VectorXd velocity(dofs);
     DmpIntegrator integrator(set.formulation, dmp);
     const double max_step = dmp.duration * std::min(0.25 / set.formulation.alpha_z, 0.25 * set.formulation.sigma());
     const double interval = dmp.duration / static_cast<double>(n - 1);
     const int substeps = std::max(1, static_cast<int>(std::ceil(interval / max_step)));
+    double finite = 0;  // x - x is 0 for a finite x and NaN otherwise: 0 while every value is finite
     for (Eigen::Index j = 0; j < n; ++j) {
       if (j > 0)
         for (int k = 0; k < substeps; ++k) integrator.step(interval / substeps);
       integrator.velocity(velocity);
-      out.positions.col(j * out.demos + i) = integrator.position();
-      out.slopes.col(j * out.demos + i) = velocity * dmp.duration;
-      require_finite_rollout(dmp, out.positions.col(j * out.demos + i));
-      require_finite_rollout(dmp, out.slopes.col(j * out.demos + i));
+      auto position = out.positions.col(j * out.demos + i);
+      auto slope = out.slopes.col(j * out.demos + i);
+      position = integrator.position();
+      slope = velocity * dmp.duration;
+      for (Eigen::Index r = 0; r < dofs; ++r) finite += (position(r) - position(r)) + (slope(r) - slope(r));
     }
-  }
+    if (!(finite == 0))
+      for (Eigen::Index j = 0; j < n; ++j) {
+        require_finite_rollout(dmp, out.positions.col(j * out.demos + i));
+        require_finite_rollout(dmp, out.slopes.col(j * out.demos + i));
+      }
+  });
   if (!set.orientations.empty()) into_chart(set, only, out);
   return out;
+}
+
+StreamedRollouts::StreamedRollouts(const DmpSet& set, std::size_t nodes, int threads) {
+  if (nodes < 2) throw UsageError("normalized rollouts need at least 2 nodes");
+  if (!set.orientations.empty()) throw UsageError("streamed rollouts take no orientation groups");
+  const auto dofs = static_cast<Eigen::Index>(set.dof_names.size());
+  const auto n = static_cast<Eigen::Index>(nodes);
+  out_.nodes = nodes;
+  out_.demos = static_cast<Eigen::Index>(set.dmps.size());
+  out_.positions.resize(dofs, out_.demos * n);
+  out_.slopes.resize(dofs, out_.demos * n);
+  const Eigen::Index count = std::max<Eigen::Index>(1, std::min<Eigen::Index>(std::max(1, threads), out_.demos));
+  for (Eigen::Index w = 0; w < count; ++w) {
+    auto worker = std::make_unique<Worker>();
+    worker->first = out_.demos * w / count;
+    worker->last = out_.demos * (w + 1) / count;
+    worker->speed.setZero(dofs, n);
+    workers_.push_back(std::move(worker));
+  }
+  for (auto& w : workers_)
+    for (Eigen::Index i = w->first; i < w->last; ++i) {
+      const Dmp& dmp = set.dmps[static_cast<std::size_t>(i)];
+      w->integrators.emplace_back(set.formulation, dmp);
+      Dmp own;  // what the loop reads besides the integrator, and the error names
+      own.id = dmp.id;
+      own.duration = dmp.duration;
+      own.weights = dmp.weights;
+      own.start = dmp.start;
+      own.goal = dmp.goal;
+      w->dmps.push_back(std::move(own));
+      const double max_step = dmp.duration * std::min(0.25 / set.formulation.alpha_z, 0.25 * set.formulation.sigma());
+      w->interval.push_back(dmp.duration / static_cast<double>(n - 1));
+      w->substeps.push_back(std::max(1, static_cast<int>(std::ceil(w->interval.back() / max_step))));
+      w->velocity.resize(dofs);
+    }
+  try {
+    for (std::size_t w = 0; w < workers_.size(); ++w) threads_.emplace_back([this, w] { work(w); });
+  } catch (...) {  // no thread: the ones started stop before the error leaves
+    stop_.store(true, std::memory_order_relaxed);
+    for (std::thread& t : threads_) t.join();
+    throw;
+  }
+}
+
+void StreamedRollouts::work(std::size_t w) {
+  // normalized_rollouts' loop with the nodes outermost; no allocation but an error's.
+  Worker& me = *workers_[w];
+  const auto n = static_cast<Eigen::Index>(out_.nodes);
+  const std::size_t count = me.dmps.size();
+  const std::vector<int>& substeps = me.substeps;
+  const std::vector<double>& interval = me.interval;
+  Eigen::VectorXd& velocity = me.velocity;
+  for (Eigen::Index j = 0; j < n; ++j) {
+    if (stop_.load(std::memory_order_relaxed)) return;
+    auto speed = me.speed.col(j);
+    for (std::size_t k = 0; k < count; ++k) {
+      DmpIntegrator& integrator = me.integrators[k];
+      if (j > 0)
+        for (int s = 0; s < substeps[k]; ++s) integrator.step(interval[k] / substeps[k]);
+      integrator.velocity(velocity);
+      const Eigen::Index column = j * out_.demos + me.first + static_cast<Eigen::Index>(k);
+      auto position = out_.positions.col(column);
+      auto slope = out_.slopes.col(column);
+      position = integrator.position();
+      slope = velocity * me.dmps[k].duration;
+      if (!(position.allFinite() && slope.allFinite())) {
+        try {
+          require_finite_rollout(me.dmps[k], position);
+          require_finite_rollout(me.dmps[k], slope);
+        } catch (...) {
+          me.failure = std::current_exception();
+        }
+        me.failed.store(true, std::memory_order_release);
+        return;
+      }
+      speed = speed.cwiseMax(slope.cwiseAbs() / me.dmps[k].duration);
+    }
+    me.done.store(static_cast<std::size_t>(j + 1), std::memory_order_release);
+  }
+}
+
+StreamedRollouts::~StreamedRollouts() {
+  stop_.store(true, std::memory_order_relaxed);
+  for (std::thread& t : threads_) t.join();
+}
+
+void StreamedRollouts::wait_slow(std::size_t j) const {
+  for (;;) {
+    std::size_t ready = out_.nodes;
+    for (const auto& w : workers_) ready = std::min(ready, w->done.load(std::memory_order_acquire));
+    ready_hint_.store(ready, std::memory_order_release);
+    if (j < ready) return;
+    // The lowest block that failed at or before node j (blocks are in demonstration order).
+    for (const auto& w : workers_)
+      if (w->failed.load(std::memory_order_acquire) && w->done.load(std::memory_order_acquire) <= j)
+        std::rethrow_exception(w->failure);
+    std::this_thread::yield();
+  }
+}
+
+void StreamedRollouts::speed(std::size_t j, Eigen::Ref<Eigen::VectorXd> out) const {
+  const auto c = static_cast<Eigen::Index>(j);
+  out = workers_.front()->speed.col(c);
+  for (std::size_t w = 1; w < workers_.size(); ++w) out = out.cwiseMax(workers_[w]->speed.col(c));
 }
 
 NormalizedRollouts without_demo(const NormalizedRollouts& rollouts, Eigen::Index j) {

@@ -201,7 +201,7 @@ Bound bind_queries(const DmpSet& set, double duration, const MetricInitOptions& 
   // The bindings first: every leave-one-out below compares what the weights blend under them.
   const std::size_t nodes = loo_nodes(duration);
   if (options.progress) options.progress("rolling out " + std::to_string(set.dmps.size()) + " demonstrations");
-  NormalizedRollouts rolled = normalized_rollouts(set, nodes);
+  NormalizedRollouts rolled = normalized_rollouts(set, nodes, {}, options.threads);
   std::vector<QueryBinding> bindings = options.bindings ? *options.bindings : detect_bindings(set, rolled);
   out.bindings_detected = !options.bindings && !bindings.empty();
   {
