@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "tsm/dmp/rollout.hpp"
 #include "tsm/base/errors.hpp"
@@ -119,8 +120,12 @@ StreamedRollouts::StreamedRollouts(const DmpSet& set, std::size_t nodes, int thr
   const auto n = static_cast<Eigen::Index>(nodes);
   out_.nodes = nodes;
   out_.demos = static_cast<Eigen::Index>(set.dmps.size());
-  out_.positions.resize(dofs, out_.demos * n);
-  out_.slopes.resize(dofs, out_.demos * n);
+  // Written (NaN: not yet rolled out), so that the whole result is resident before the
+  // first node and the memory stays flat while the workers fill it (zeros would let
+  // the compiler turn the allocation into a calloc of untouched pages).
+  const double unset = std::numeric_limits<double>::quiet_NaN();
+  out_.positions.setConstant(dofs, out_.demos * n, unset);
+  out_.slopes.setConstant(dofs, out_.demos * n, unset);
   const Eigen::Index count = std::max<Eigen::Index>(1, std::min<Eigen::Index>(std::max(1, threads), out_.demos));
   for (Eigen::Index w = 0; w < count; ++w) {
     auto worker = std::make_unique<Worker>();

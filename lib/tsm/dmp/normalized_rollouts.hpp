@@ -73,7 +73,8 @@ NormalizedRollouts normalized_rollouts(const DmpSet& set, std::size_t nodes, con
 // or a later one throws its RunError (normalized_rollouts' message).
 class StreamedRollouts {
  public:
-  // Allocates the result and starts min(threads, demonstrations) workers (at least 1).
+  // Allocates the result (filled with NaN, so that it is resident from the start) and starts
+  // min(threads, demonstrations) workers (at least 1).
   // UsageError for orientation groups or fewer than 2 nodes.
   StreamedRollouts(const DmpSet& set, std::size_t nodes, int threads);
   ~StreamedRollouts();  // stops the workers and joins them
