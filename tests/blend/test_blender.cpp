@@ -43,6 +43,17 @@ tsm::Metric one_piece(std::mt19937_64& rng, int queries, double duration) {
   return tsm::test::one_piece_metric(names, duration, z * z.transpose(), 0.7);
 }
 
+// one_piece's metric over 1 s split at 0.5 s, the second piece's matrix I / 2.
+tsm::Metric two_pieces(std::mt19937_64& rng) {
+  tsm::Metric metric = one_piece(rng, 2, 1.0);
+  metric.pieces[0].t_end = 0.5;
+  metric.pieces.push_back(metric.pieces[0]);
+  metric.pieces[1].t_begin = 0.5;
+  metric.pieces[1].t_end = 1.0;
+  metric.pieces[1].M = Eigen::Matrix2d::Identity() / 2;
+  return metric;
+}
+
 // The largest step-to-step change of column `c` of rows with t in [a, b].
 double max_step(const Eigen::VectorXd& t, const Eigen::MatrixXd& y, double a, double b) {
   double out = 0;
@@ -211,12 +222,7 @@ TEST_CASE("Blender::step allocates nothing, also when the query changes every st
   TSM_REQUIRE_ALLOCATION_COUNTING();
   std::mt19937_64 rng(12);
   const tsm::DmpSet set = random_set(rng, 15, 7, 2, false);
-  tsm::Metric metric = one_piece(rng, 2, 1.0);
-  metric.pieces[0].t_end = 0.5;
-  metric.pieces.push_back(metric.pieces[0]);
-  metric.pieces[1].t_begin = 0.5;
-  metric.pieces[1].t_end = 1.0;
-  metric.pieces[1].M = Eigen::Matrix2d::Identity() / 2;
+  const tsm::Metric metric = two_pieces(rng);
   tsm::Blender blender(set, metric, Eigen::Vector2d(0, 0), {});
   Eigen::VectorXd y(7);
   Eigen::Vector2d q(0, 0);
@@ -385,12 +391,7 @@ namespace {
 bool streamed_matches(int threads, std::size_t& allocations) {
   std::mt19937_64 rng(21);
   const tsm::DmpSet set = random_set(rng, 40, 3, 2, false);
-  tsm::Metric metric = one_piece(rng, 2, 1.0);
-  metric.pieces[0].t_end = 0.5;
-  metric.pieces.push_back(metric.pieces[0]);
-  metric.pieces[1].t_begin = 0.5;
-  metric.pieces[1].t_end = 1.0;
-  metric.pieces[1].M = Eigen::Matrix2d::Identity() / 2;
+  const tsm::Metric metric = two_pieces(rng);
   tsm::BlendOptions plain;
   plain.grid_step = 0.001;
   plain.finest_node_step = 0.001;  // many nodes, so that the steps can overtake the workers
