@@ -63,6 +63,13 @@ void into_chart(const DmpSet& set, const std::vector<bool>& only, NormalizedRoll
     out.references.push_back(std::move(reference));
   }
 }
+
+// RK4 steps per node interval: intervals no longer than tau / (4 alpha_z) and sigma tau / 4.
+int node_substeps(const Formulation& formulation, double duration, Eigen::Index nodes) {
+  const double max_step = duration * std::min(0.25 / formulation.alpha_z, 0.25 * formulation.sigma());
+  const double interval = duration / static_cast<double>(nodes - 1);
+  return std::max(1, static_cast<int>(std::ceil(interval / max_step)));
+}
 }  // namespace
 
 NormalizedRollouts normalized_rollouts(const DmpSet& set, std::size_t nodes, const std::vector<bool>& only,
@@ -89,9 +96,8 @@ NormalizedRollouts normalized_rollouts(const DmpSet& set, std::size_t nodes, con
     const Dmp& dmp = set.dmps[demo];
     Eigen::VectorXd velocity(dofs);
     DmpIntegrator integrator(set.formulation, dmp);
-    const double max_step = dmp.duration * std::min(0.25 / set.formulation.alpha_z, 0.25 * set.formulation.sigma());
     const double interval = dmp.duration / static_cast<double>(n - 1);
-    const int substeps = std::max(1, static_cast<int>(std::ceil(interval / max_step)));
+    const int substeps = node_substeps(set.formulation, dmp.duration, n);
     double finite = 0;  // x - x is 0 for a finite x and NaN otherwise: 0 while every value is finite
     for (Eigen::Index j = 0; j < n; ++j) {
       if (j > 0)
@@ -138,16 +144,8 @@ StreamedRollouts::StreamedRollouts(const DmpSet& set, std::size_t nodes, int thr
     for (Eigen::Index i = w->first; i < w->last; ++i) {
       const Dmp& dmp = set.dmps[static_cast<std::size_t>(i)];
       w->integrators.emplace_back(set.formulation, dmp);
-      Dmp own;  // what the loop reads besides the integrator, and the error names
-      own.id = dmp.id;
-      own.duration = dmp.duration;
-      own.weights = dmp.weights;
-      own.start = dmp.start;
-      own.goal = dmp.goal;
-      w->dmps.push_back(std::move(own));
-      const double max_step = dmp.duration * std::min(0.25 / set.formulation.alpha_z, 0.25 * set.formulation.sigma());
       w->interval.push_back(dmp.duration / static_cast<double>(n - 1));
-      w->substeps.push_back(std::max(1, static_cast<int>(std::ceil(w->interval.back() / max_step))));
+      w->substeps.push_back(node_substeps(set.formulation, dmp.duration, n));
       w->velocity.resize(dofs);
     }
   try {
@@ -163,7 +161,7 @@ void StreamedRollouts::work(std::size_t w) {
   // normalized_rollouts' loop with the nodes outermost; no allocation but an error's.
   Worker& me = *workers_[w];
   const auto n = static_cast<Eigen::Index>(out_.nodes);
-  const std::size_t count = me.dmps.size();
+  const std::size_t count = me.integrators.size();
   const std::vector<int>& substeps = me.substeps;
   const std::vector<double>& interval = me.interval;
   Eigen::VectorXd& velocity = me.velocity;
@@ -179,18 +177,19 @@ void StreamedRollouts::work(std::size_t w) {
       auto position = out_.positions.col(column);
       auto slope = out_.slopes.col(column);
       position = integrator.position();
-      slope = velocity * me.dmps[k].duration;
+      const Dmp& dmp = integrator.dmp();
+      slope = velocity * dmp.duration;
       if (!(position.allFinite() && slope.allFinite())) {
         try {
-          require_finite_rollout(me.dmps[k], position);
-          require_finite_rollout(me.dmps[k], slope);
+          require_finite_rollout(dmp, position);
+          require_finite_rollout(dmp, slope);
         } catch (...) {
           me.failure = std::current_exception();
         }
         me.failed.store(true, std::memory_order_release);
         return;
       }
-      speed = speed.cwiseMax(slope.cwiseAbs() / me.dmps[k].duration);
+      speed = speed.cwiseMax(slope.cwiseAbs() / dmp.duration);
     }
     me.done.store(static_cast<std::size_t>(j + 1), std::memory_order_release);
   }

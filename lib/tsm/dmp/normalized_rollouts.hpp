@@ -102,7 +102,6 @@ class StreamedRollouts {
   struct Worker {
     Eigen::Index first = 0, last = 0;       // its demonstrations [first, last)
     std::vector<DmpIntegrator> integrators;  // one per demonstration of the block
-    std::vector<Dmp> dmps;                   // their ids, durations, weights, starts, goals
     std::vector<int> substeps;               // RK4 steps per node interval, per demonstration
     std::vector<double> interval;            // seconds between nodes, per demonstration
     Eigen::VectorXd velocity;                // work's buffer: the worker allocates nothing

@@ -27,6 +27,7 @@ class DmpIntegrator {
   // One classical Runge-Kutta step of length h. No heap allocation.
   void step(double h);
 
+  const Dmp& dmp() const { return dmp_; }  // its own copy
   double time() const { return dmp_.t0 + t_; }
   double duration() const { return tau_; }
   const Eigen::VectorXd& position() const { return y_; }
