@@ -36,7 +36,7 @@ set(TSM_SOURCES_base base/errors.cpp base/text.cpp base/quaternion.cpp base/orie
 set(TSM_SOURCES_dmp
   dmp/finite_difference.cpp dmp/formulation.cpp dmp/dmp.cpp dmp/fit.cpp dmp/rollout.cpp dmp/normalized_rollouts.cpp dmp/time_warp.cpp)
 set(TSM_SOURCES_metric
-  metric/metric.cpp metric/provenance.cpp metric/kernels.cpp metric/local_quadratic.cpp metric/weights.cpp metric/bindings.cpp metric/bandwidth.cpp
+  metric/metric.cpp metric/provenance.cpp metric/kernels.cpp metric/regression_system.cpp metric/local_linear.cpp metric/local_quadratic.cpp metric/weights.cpp metric/bindings.cpp metric/bandwidth.cpp
   metric/leave_one_out.cpp metric/metric_init.cpp metric/support.cpp metric/band.cpp)
 set(TSM_SOURCES_blend blend/blender.cpp blend/blend.cpp blend/stream.cpp)
 set(TSM_SOURCES_sim

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <complex>
 
+#include <Eigen/Geometry>
+
 #include "tsm/formats/metric_io.hpp"
 #include "tsm/blend/blender.hpp"
 #include "tsm/dmp/fit.hpp"

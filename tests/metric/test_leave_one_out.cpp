@@ -213,16 +213,17 @@ TEST_CASE("the leave-one-out cost of a metric does not depend on its piece layou
 }
 
 TEST_CASE("the factor form's gradient matches central differences", "[learn][loo]") {
-  // Gaussian and local-linear (analytic in both forms); symmetric perturbations of A,
-  // dC = <G, dA>: an off-diagonal slope is twice G_ab. The local-linear gradient also
-  // agrees with the Gram form's.
+  // Every kernel (analytic in both forms); symmetric perturbations of A,
+  // dC = <G, dA>: an off-diagonal slope is twice G_ab. The regressions' gradients also
+  // agree with the Gram form's.
   const tsm::DmpSet& set = noisy_paper_dmps();
   const tsm::NormalizedRollouts r = tsm::normalized_rollouts(set, 201);
   const tsm::LeaveOneOut loo(set, r, 5.0, tsm::LeaveOneOut::Form::factor);
   const tsm::LeaveOneOut gram(set, r, 5.0, tsm::LeaveOneOut::Form::gram);
   const tsm::LeaveOneOut::Piece piece = loo.prepare(0, 5), gram_piece = gram.prepare(0, 5);
-  for (const tsm::Kernel kernel : {tsm::Kernel::gaussian, tsm::Kernel::local_linear}) {
-    const tsm::LooWeighting weighting{kernel, kernel == tsm::Kernel::local_linear ? 0.01 : 0.0, std::nullopt};
+  for (const tsm::Kernel kernel : {tsm::Kernel::gaussian, tsm::Kernel::local_linear, tsm::Kernel::local_quadratic}) {
+    REQUIRE(tsm::kernel_type(kernel).analytic_gradient);
+    const tsm::LooWeighting weighting{kernel, tsm::kernel_type(kernel).ridge ? 0.01 : 0.0, std::nullopt};
     for (const double alpha : {0.5, 20.0}) {
       const Eigen::MatrixXd A = full_metric(alpha);
       Eigen::MatrixXd gradient, gram_gradient;
@@ -230,7 +231,11 @@ TEST_CASE("the factor form's gradient matches central differences", "[learn][loo
       gram.squared_error(gram_piece, A, &gram_gradient, nullptr, false, weighting);
       INFO("kernel " << tsm::kernel_name(kernel) << ", alpha " << alpha);
       CHECK((gradient - gram_gradient).norm() <= 1e-7 * gram_gradient.norm());
-      const double h = 1e-6 * alpha;
+      // The quadratic fit's solve (six regressors, a few neighbours at alpha 20) rounds
+      // more: at steps of 1e-6 its differences carry noise of 1e-5 of the slope, at
+      // 1e-5 they agree with the analytic gradient to 1e-6 (and at 1e-4 to 5e-6, the
+      // differences' own truncation).
+      const double h = (kernel == tsm::Kernel::local_quadratic ? 1e-5 : 1e-6) * alpha;
       for (Eigen::Index a = 0; a < 2; ++a)
         for (Eigen::Index b = a; b < 2; ++b) {
           Eigen::MatrixXd up = A, down = A;
@@ -397,14 +402,16 @@ TEST_CASE("local-quadratic: exact on the paper task's bilinear reach, one cost i
   CHECK(factor.squared_error(factor.prepare(3.2, 5.0), A, nullptr, nullptr, false, quadratic) ==
         Approx(lq).epsilon(1e-6).margin(1e-12));
   // dC = <G, dA> along a random symmetric direction, for the local-quadratic gradient
-  // (central differences inside) as for the local-linear one (analytic).
+  // as for the local-linear one (both analytic), with and without a ridge.
   const tsm::LeaveOneOut::Piece whole = gram.prepare(0.0, 5.0);
   std::mt19937_64 rng(4);
   std::normal_distribution<double> n(0, 1);
   Eigen::Matrix2d B;
   B << n(rng), n(rng), 0, n(rng);
   B(1, 0) = B(0, 1);
-  for (const tsm::LooWeighting& w : {quadratic, linear}) {
+  tsm::LooWeighting ridged = quadratic;
+  ridged.ridge = 1;
+  for (const tsm::LooWeighting& w : {quadratic, linear, ridged}) {
     Eigen::MatrixXd gradient;
     gram.squared_error(whole, A, &gradient, nullptr, false, w);
     const double t = 1e-5;

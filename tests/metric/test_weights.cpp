@@ -3,6 +3,9 @@
 #include <cmath>
 #include <random>
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
+
 #include "support/alloc_counter.hpp"
 #include "tsm/metric/kernels.hpp"
 #include "tsm/metric/weights.hpp"
@@ -231,4 +234,59 @@ TEST_CASE("local-quadratic: a large ridge leaves the Gaussian blend, too few dem
   five.compute(piece, query, w5);
   CHECK(five.fell_back());
   CHECK(w5.allFinite());
+}
+
+TEST_CASE("local-quadratic with a ridge is the whitened ridge fit, whatever the whitening's rotation",
+          "[metric][weights][local-quadratic]") {
+  // The header's fit written out: u = T^T e with T = A^(1/2) (symmetric root), regressors
+  // [1, u, u_a^2, sqrt(2) u_a u_b (a < b)] (so that the penalty on their coefficients is
+  // ||b||^2 + ||C||_F^2), weights e1^T (X^T K X + lambda diag(0, I))^-1 X^T K by a
+  // dense solve. Then the same queries turned by an orthogonal Q (q -> Q q, M -> Q M Q^T):
+  // the same weights.
+  std::mt19937_64 rng(21);
+  for (int q : {2, 3}) {
+    tsm::MetricPiece piece = random_piece(rng, q);
+    piece.kernel = tsm::Kernel::local_quadratic;
+    const Eigen::Index n = 25;
+    const Eigen::MatrixXd queries = Eigen::MatrixXd::Random(q, n);
+    const Eigen::VectorXd query = 0.3 * Eigen::VectorXd::Random(q);
+    const Eigen::MatrixXd A = piece.alpha * piece.M;
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> split(A);
+    const Eigen::MatrixXd root = split.eigenvectors() * split.eigenvalues().cwiseSqrt().asDiagonal() *
+                                 split.eigenvectors().transpose();
+    const Eigen::Index p = 1 + q + q * (q + 1) / 2;
+    for (double ridge : {1e-3, 0.1, 10.0}) {
+      piece.ridge = ridge;
+      Eigen::MatrixXd x(n, p);
+      Eigen::VectorXd k(n);
+      for (Eigen::Index j = 0; j < n; ++j) {
+        const Eigen::VectorXd e = queries.col(j) - query;
+        k(j) = std::exp(-e.dot(A * e));
+        const Eigen::VectorXd u = root * e;
+        Eigen::Index c = 0;
+        x(j, c++) = 1;
+        for (Eigen::Index a = 0; a < q; ++a) x(j, c++) = u(a);
+        for (Eigen::Index a = 0; a < q; ++a)
+          for (Eigen::Index b = a; b < q; ++b) x(j, c++) = (a == b ? 1.0 : std::sqrt(2.0)) * u(a) * u(b);
+      }
+      Eigen::MatrixXd system = x.transpose() * k.asDiagonal() * x;
+      system.diagonal().tail(p - 1).array() += ridge * k.sum();  // the kernel normalized to sum 1
+      const Eigen::MatrixXd solved = system.ldlt().solve(Eigen::MatrixXd(x.transpose() * k.asDiagonal()));
+      Eigen::VectorXd expected = solved.row(0).transpose();
+      expected /= expected.sum();
+      tsm::KernelWeights kernel(queries);
+      Eigen::VectorXd w(n);
+      kernel.compute(piece, query, w);
+      INFO("q " << q << ", ridge " << ridge);
+      CHECK((w - expected).norm() <= 1e-10 * expected.norm());
+      // Turned by Q (from the QR of a random matrix).
+      const Eigen::MatrixXd Q = Eigen::HouseholderQR<Eigen::MatrixXd>(Eigen::MatrixXd::Random(q, q)).householderQ();
+      tsm::MetricPiece turned = piece;
+      turned.M = Q * piece.M * Q.transpose();
+      tsm::KernelWeights turned_kernel(Q * queries);
+      Eigen::VectorXd wt(n);
+      turned_kernel.compute(turned, Q * query, wt);
+      CHECK((wt - w).norm() <= 1e-10 * w.norm());
+    }
+  }
 }

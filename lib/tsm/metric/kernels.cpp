@@ -3,7 +3,7 @@
 
 #include "tsm/base/errors.hpp"
 #include "tsm/metric/local_quadratic.hpp"
-#include "tsm/metric/weights.hpp"
+#include "tsm/metric/local_linear.hpp"
 
 namespace tsm {
 
@@ -18,7 +18,7 @@ const std::vector<KernelType>& kernel_types() {
   static const std::vector<KernelType> types{
       {Kernel::gaussian, false, true, true, nullptr},
       {Kernel::local_linear, true, true, true, make<LocalLinear>},
-      {Kernel::local_quadratic, true, false, false, make<LocalQuadratic>},
+      {Kernel::local_quadratic, true, false, true, make<LocalQuadratic>},
   };
   return types;
 }

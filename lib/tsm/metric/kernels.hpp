@@ -9,8 +9,9 @@
 // leave-one-out's gradient is analytic for the kernels that say so and by central
 // differences over the effective metric's entries for the others.
 //
-// A new kernel is its KernelWeighting (one file), its value in Kernel and its name in
-// kernel_names (metric.hpp), and one row of kernel_types() (kernels.cpp).
+// A new kernel is its KernelWeighting (one file, with its gradient if it has one), its
+// value in Kernel and its name in kernel_names (metric.hpp), and one row of
+// kernel_types() (kernels.cpp).
 #include <memory>
 #include <string>
 #include <vector>
@@ -31,6 +32,17 @@ class KernelWeighting {
   // minimum-norm fit is used then). No allocation for up to the n it was made for.
   virtual bool weights(const Eigen::Ref<const Eigen::VectorXd>& k, const Eigen::Ref<const Eigen::MatrixXd>& e,
                        const Eigen::MatrixXd& A, double ridge, Eigen::Ref<Eigen::VectorXd> out) = 0;
+  // Right after weights() of the same `e`, `A` and `ridge`, with `s` the normalized
+  // kernel values exp(-e_k^T A e_k) / sum_j exp(-e_j^T A e_j) it was given: adds to
+  // `gradient` (q x q) the symmetric dE/dA of an error E of the weights, through the
+  // kernel values and the fit, given g_k = dE/dw_k (the pseudo-inverse's own
+  // derivative left out where S is singular). False, adding nothing, for a kernel
+  // whose gradient is by differences (KernelType::analytic_gradient).
+  virtual bool add_gradient(const Eigen::Ref<const Eigen::VectorXd>& s, const Eigen::Ref<const Eigen::MatrixXd>& e,
+                            const Eigen::Ref<const Eigen::VectorXd>& g, double ridge, Eigen::MatrixXd& gradient) {
+    (void)s, (void)e, (void)g, (void)ridge, (void)gradient;
+    return false;
+  }
 };
 
 struct KernelType {

@@ -295,49 +295,6 @@ double LeaveOneOut::squared_error(const Piece& piece, const Eigen::MatrixXd& A, 
 }
 
 namespace {
-// dE/dA of one held-out demonstration's squared error E through the local-linear fit
-// (regressors x_k = [1, A e_k], ridge lambda diag(0, A), b = S^+ e1, w_k = s_k p_k with
-// p_k = x_k^T b and s the normalized kernel values), added to `gradient`:
-//   dE/dA = -sum_k s_k (phi_k - phibar) e_k e_k^T
-//           + sym(sum_k s_k ((g_k - m_k) b_u - p_k beta_u) e_k^T) - lambda sym(beta_u b_u^T),
-// beta = S^+ c, c = sum_k g_k s_k x_k, m_k = x_k^T beta, phi_k = p_k (g_k - m_k), with
-// g_k = dE/dw_k = 2 y_k . (Y (w - e_i)). `fit` holds the fit of the m kernel values `s`
-// at query differences `e` (q x m); the Gram and the factor form share this.
-struct LocalLinearGradient {
-  Eigen::VectorXd c, beta, p, mk;
-  Eigen::MatrixXd x_sum;
-  LocalLinearGradient(Eigen::Index q, Eigen::Index n) : c(q + 1), beta(q + 1), p(n), mk(n), x_sum(q, q) {}
-
-  void add(LocalLinear& fit, const Eigen::Ref<const Eigen::VectorXd>& s, const Eigen::Ref<const Eigen::MatrixXd>& e,
-           const Eigen::Ref<const Eigen::VectorXd>& g, double ridge, Eigen::MatrixXd& gradient) {
-    const Eigen::Index m = s.size(), q = e.rows();
-    const auto ae = fit.regressors(m);
-    const Eigen::VectorXd& b = fit.b();
-    c.setZero();
-    for (Eigen::Index k = 0; k < m; ++k) {
-      if (s(k) == 0) continue;
-      c(0) += g(k) * s(k);
-      c.tail(q) += g(k) * s(k) * ae.col(k);
-    }
-    fit.solve(c, beta);
-    double phibar = 0;
-    for (Eigen::Index k = 0; k < m; ++k) {
-      p(k) = b(0) + b.tail(q).dot(ae.col(k));
-      mk(k) = beta(0) + beta.tail(q).dot(ae.col(k));
-      phibar += s(k) * p(k) * (g(k) - mk(k));
-    }
-    x_sum.setZero();
-    for (Eigen::Index k = 0; k < m; ++k) {
-      if (s(k) == 0) continue;
-      const double phi = p(k) * (g(k) - mk(k));
-      gradient.noalias() -= (s(k) * (phi - phibar)) * e.col(k) * e.col(k).transpose();
-      x_sum.noalias() += s(k) * ((g(k) - mk(k)) * b.tail(q) - p(k) * beta.tail(q)) * e.col(k).transpose();
-    }
-    x_sum.noalias() -= ridge * beta.tail(q) * b.tail(q).transpose();
-    gradient += 0.5 * (x_sum + x_sum.transpose());
-  }
-};
-
 // The Gaussian weights' gradient, dC/dA = sum_i sum_k c_ik (q_i - q_k)(q_i - q_k)^T
 // (the header's formula, c_ik = w_ik (gbar_i - g_ik)), summed as
 // C diag(s + c) C^T - C U^T - U C^T with C the centred queries, s_i = sum_k c_ik,
@@ -411,22 +368,14 @@ double LeaveOneOut::gram_error(const Piece& whole, const std::vector<const Piece
                                Eigen::MatrixXd* gradient, std::vector<double>* per_demo, bool nearest_only,
                                const LooWeighting& weighting) const {
   const Eigen::Index n = demos(), q = queries_.rows();
-  const bool local = weighting.kernel == Kernel::local_linear && !nearest_only;
-  // Another kernel that reweights (kernels.hpp): its weights, and no gradient here
-  // (squared_error takes central differences for it).
+  // A kernel that reweights (kernels.hpp): its workspace, and its gradient through the
+  // fit (squared_error takes central differences instead for a kernel without one).
   const KernelType& type = kernel_type(weighting.kernel);
-  const std::unique_ptr<KernelWeighting> other = !local && !nearest_only && type.make ? type.make(q, n) : nullptr;
-  // The local-linear fit's workspace only for that kernel (at n = 15 the allocations
-  // are a sizeable part of an evaluation).
-  std::optional<LocalLinear> fit;
-  std::optional<LocalLinearGradient> ll;
+  const std::unique_ptr<KernelWeighting> fit = !nearest_only && type.make ? type.make(q, n) : nullptr;
+  const bool local = fit != nullptr;
   Eigen::MatrixXd e;
   Eigen::VectorXd kernel;
   if (local) {
-    fit.emplace(q, n);
-    if (gradient) ll.emplace(q, n);
-  }
-  if (local || other) {
     e.resize(q, n);
     kernel.resize(n);
   }
@@ -510,10 +459,10 @@ double LeaveOneOut::gram_error(const Piece& whole, const std::vector<const Piece
     }
     const double inverse = 1.0 / sum;
     for (Eigen::Index k = 0; k < n; ++k) wp[k] *= inverse;
-    if (local || other) {
+    if (local) {
       kernel = w;
       e = queries_.colwise() - queries_.col(i);  // e_k = q_k - q_i
-      (local ? static_cast<KernelWeighting&>(*fit) : *other).weights(kernel, e, A, weighting.ridge, w);
+      fit->weights(kernel, e, A, weighting.ridge, w);
     }
     w(i) -= 1;  // w - e_i
     double* gp = g.data();
@@ -546,7 +495,7 @@ double LeaveOneOut::gram_error(const Piece& whole, const std::vector<const Piece
     if (per_demo) (*per_demo)[static_cast<std::size_t>(i)] += error;
     if (gradient && local) {
       g *= 2;
-      ll->add(*fit, kernel, e, g, weighting.ridge, *gradient);
+      fit->add_gradient(kernel, e, g, weighting.ridge, *gradient);
     } else if (pair_gradient) {
       // gbar = 2 w^T g over the weights without the -1 at i; c_ik = w_k (gbar - 2 g_k).
       wp[i] = 0;
@@ -571,12 +520,9 @@ double LeaveOneOut::gram_error(const Piece& whole, const std::vector<const Piece
 double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
                                  std::vector<double>* per_demo, bool nearest_only,
                                  const LooWeighting& weighting) const {
-  const bool local = weighting.kernel == Kernel::local_linear && !nearest_only;
   const KernelType& type = kernel_type(weighting.kernel);
-  const std::unique_ptr<KernelWeighting> other =
-      !local && !nearest_only && type.make ? type.make(queries_.rows(), demos()) : nullptr;
-  LocalLinear fit(queries_.rows(), demos());
-  KernelWeighting& reweighting = other ? *other : static_cast<KernelWeighting&>(fit);
+  const std::unique_ptr<KernelWeighting> fit = !nearest_only && type.make ? type.make(queries_.rows(), demos()) : nullptr;
+  const bool local = fit != nullptr;  // a kernel that reweights (kernels.hpp)
   const Eigen::Index n = demos(), q = queries_.rows();
   Eigen::Index r = 0;
   for (const Piece* part : parts) r = std::max(r, part->factor.rows());
@@ -590,8 +536,7 @@ double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const E
   const Eigen::MatrixXd aq = nearest_only ? Eigen::MatrixXd(A * queries_) : Eigen::MatrixXd();
   Eigen::VectorXd d(n), fv(r), g(n), w(n), c(n), kbuf(n);
   Eigen::MatrixXd ubuf(queries_.rows(), n);
-  LocalLinearGradient ll(q, n);
-  Eigen::MatrixXd ll_gradient = Eigen::MatrixXd::Zero(q, q);  // the local-linear part, analytic
+  Eigen::MatrixXd fit_gradient = Eigen::MatrixXd::Zero(q, q);  // the part through a reweighting fit
   PairSums pairs(gradient ? q : 0, gradient ? n : 0);
   std::vector<Eigen::Index> index;
   std::vector<double> weight;
@@ -649,10 +594,10 @@ double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const E
         for (Eigen::Index k = 0; k < n; ++k)
           if (d(k) == inf) w(k) = 0;
         w /= w.sum();
-        if (local || other) {
+        if (local) {
           ubuf = queries_.colwise() - queries_.col(i);
           kbuf = w;
-          reweighting.weights(kbuf, ubuf, A, weighting.ridge, w);
+          fit->weights(kbuf, ubuf, A, weighting.ridge, w);
         }
         if (gradient) g.setZero();
         each_part([&](const Eigen::MatrixXd& f) {
@@ -668,7 +613,7 @@ double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const E
         }
         if (gradient && local) {
           g *= 2;
-          ll.add(fit, kbuf, ubuf, g, weighting.ridge, ll_gradient);
+          fit->add_gradient(kbuf, ubuf, g, weighting.ridge, fit_gradient);
         } else if (gradient) {
           g *= 2;
           const double gbar = w.dot(g);
@@ -694,13 +639,13 @@ double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const E
           }
         }
         for (double& wm : weight) wm /= sum;
-        if (local || other) {
+        if (local) {
           const auto m = static_cast<Eigen::Index>(index.size());
           for (Eigen::Index j = 0; j < m; ++j) {
             kbuf(j) = weight[static_cast<std::size_t>(j)];
             ubuf.col(j) = queries_.col(index[static_cast<std::size_t>(j)]) - queries_.col(i);
           }
-          reweighting.weights(kbuf.head(m), ubuf.leftCols(m), A, weighting.ridge, w.head(m));
+          fit->weights(kbuf.head(m), ubuf.leftCols(m), A, weighting.ridge, w.head(m));
           for (Eigen::Index j = 0; j < m; ++j) weight[static_cast<std::size_t>(j)] = w(j);
         }
         const bool differentiate = gradient && !nearest_only;
@@ -719,7 +664,7 @@ double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const E
         }
         if (differentiate && local) {
           const auto m = static_cast<Eigen::Index>(index.size());
-          ll.add(fit, kbuf.head(m), ubuf.leftCols(m), g.head(m), weighting.ridge, ll_gradient);
+          fit->add_gradient(kbuf.head(m), ubuf.leftCols(m), g.head(m), weighting.ridge, fit_gradient);
         } else if (differentiate) {
           // g_k = 2 f_k . fv for the kept k (summed over the group's parts); c_k = w_k (gbar - g_k).
           double gbar = 0;
@@ -738,7 +683,7 @@ double LeaveOneOut::factor_error(const std::vector<const Piece*>& parts, const E
   const double scale = static_cast<double>(n) / static_cast<double>(held);
   if (gradient && !nearest_only) {
     *gradient = pairs.gradient(centred_);
-    if (local) *gradient += ll_gradient;
+    if (local) *gradient += fit_gradient;
     *gradient *= scale;
   }
   return total * scale;

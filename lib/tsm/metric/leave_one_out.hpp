@@ -124,7 +124,8 @@ class LeaveOneOut {
 
   // Sum over held-out demonstrations of the squared error (not yet averaged), under
   // the effective metric A = alpha M; with `gradient`, dC/dA is written there.
-  // A local-linear weighting's gradient is analytic in both forms (through the fit).
+  // Through a regression's weights (local-linear, local-quadratic) the gradient is
+  // analytic in both forms (KernelWeighting::add_gradient).
   double squared_error(const Piece& piece, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient = nullptr,
                        std::vector<double>* per_demo = nullptr, bool nearest_only = false,
                        const LooWeighting& weighting = {}) const;
