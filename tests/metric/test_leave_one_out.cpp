@@ -422,3 +422,50 @@ TEST_CASE("local-quadratic: exact on the paper task's bilinear reach, one cost i
     CHECK((gradient.array() * B.array()).sum() == Approx(fd).epsilon(1e-4).margin(1e-9));
   }
 }
+
+TEST_CASE("several candidates scored and tuned together get what each gets alone, to the bit", "[learn][loo]") {
+  // squared_errors and tune_bandwidths share the distances, the Gaussian weights and
+  // (per kernel) the regression's sums across candidates; each candidate's numbers
+  // must be those of its own squared_error and tune_bandwidth, in both forms, with
+  // and without a cutoff.
+  const tsm::DmpSet& set = noisy_paper_dmps();
+  const tsm::NormalizedRollouts r = tsm::normalized_rollouts(set, 201);
+  for (const tsm::LeaveOneOut::Form form : {tsm::LeaveOneOut::Form::gram, tsm::LeaveOneOut::Form::factor}) {
+    const tsm::LeaveOneOut loo(set, r, 5.0, form);
+    for (const std::optional<double> rho : {std::optional<double>(), std::optional<double>(1.5)}) {
+      std::vector<tsm::MetricPiece> pieces;
+      for (const auto& [kernel, ridge] : {std::pair{tsm::Kernel::gaussian, 0.0}, {tsm::Kernel::local_linear, 1e-4},
+                                          {tsm::Kernel::local_linear, 1.0}, {tsm::Kernel::local_quadratic, 1e-4},
+                                          {tsm::Kernel::local_linear, 100.0}, {tsm::Kernel::local_quadratic, 0.01}}) {
+        tsm::MetricPiece p = full_piece(kernel, 0, 5);
+        p.ridge = ridge;
+        p.rho = rho;
+        pieces.push_back(p);
+      }
+      const tsm::LeaveOneOut::Piece data = loo.prepare(0, 5);
+      std::vector<tsm::LooWeighting> weightings;
+      for (const tsm::MetricPiece& p : pieces) weightings.push_back(tsm::LooWeighting::of(p));
+      const Eigen::MatrixXd A = full_metric(3.0);
+      std::vector<double> together;
+      loo.squared_errors(data, A, weightings, together);
+      REQUIRE(together.size() == pieces.size());
+      for (bool coarse : {true, false}) {
+        std::vector<tsm::MetricPiece> tuned = pieces;
+        const std::vector<double> costs = tsm::tune_bandwidths(loo, data, tuned, coarse);
+        for (std::size_t c = 0; c < pieces.size(); ++c) {
+          INFO("form " << (form == tsm::LeaveOneOut::Form::gram ? "gram" : "factor") << ", rho " << rho.has_value()
+                       << ", candidate " << c << ", coarse " << coarse);
+          CHECK(together[c] == loo.squared_error(data, A, nullptr, nullptr, false, weightings[c]));
+          tsm::MetricPiece alone = pieces[c];
+          const double cost = tsm::tune_bandwidth(loo, data, alone, {}, coarse);
+          CHECK(costs[c] == cost);
+          CHECK(tuned[c].alpha == alone.alpha);
+        }
+      }
+      // The candidates differ: a shared buffer left over from the one before would show.
+      CHECK(together[0] != together[1]);
+      CHECK(together[1] != together[2]);
+      CHECK(together[3] != together[5]);
+    }
+  }
+}

@@ -32,6 +32,11 @@ class KernelWeighting {
   // minimum-norm fit is used then). No allocation for up to the n it was made for.
   virtual bool weights(const Eigen::Ref<const Eigen::VectorXd>& k, const Eigen::Ref<const Eigen::MatrixXd>& e,
                        const Eigen::MatrixXd& A, double ridge, Eigen::Ref<Eigen::VectorXd> out) = 0;
+  // weights() again for the `k`, `e` and `A` of the last call (the same `k`), with
+  // another ridge: the normal equations' sums are reused, the numbers are those of a
+  // call of weights(). metric-init tries several ridges at each bandwidth.
+  virtual bool weights_with_ridge(const Eigen::Ref<const Eigen::VectorXd>& k, double ridge,
+                                  Eigen::Ref<Eigen::VectorXd> out) = 0;
   // Right after weights() of the same `e`, `A` and `ridge`, with `s` the normalized
   // kernel values exp(-e_k^T A e_k) / sum_j exp(-e_j^T A e_j) it was given: adds to
   // `gradient` (q x q) the symmetric dE/dA of an error E of the weights, through the

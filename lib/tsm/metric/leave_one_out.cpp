@@ -290,8 +290,29 @@ double LeaveOneOut::squared_error(const Piece& piece, const Eigen::MatrixXd& A, 
     parts.push_back(&piece);
   else
     for (const Piece& block : piece.blocks) parts.push_back(&block);
-  return piece.factored ? factor_error(parts, A, gradient, per_demo, nearest_only, weighting)
-                        : gram_error(piece, parts, A, gradient, per_demo, nearest_only, weighting);
+  if (piece.factored) return factor_error(parts, A, gradient, per_demo, nearest_only, weighting);
+  double total = 0;
+  gram_error(piece, parts, A, gradient, per_demo, nearest_only, &weighting, 1, &total);
+  return total;
+}
+
+void LeaveOneOut::squared_errors(const Piece& piece, const Eigen::MatrixXd& A,
+                                 const std::vector<LooWeighting>& weightings, std::vector<double>& out) const {
+  out.assign(weightings.size(), 0.0);
+  if (piece.samples <= 0 || weightings.empty()) return;
+  for (const LooWeighting& w : weightings)
+    if (w.rho != weightings.front().rho) throw RunError("squared_errors: weightings with different cutoffs");
+  if (piece.factored) {
+    for (std::size_t c = 0; c < weightings.size(); ++c)
+      out[c] = squared_error(piece, A, nullptr, nullptr, false, weightings[c]);
+    return;
+  }
+  std::vector<const Piece*> parts;
+  if (piece.blocks.empty())
+    parts.push_back(&piece);
+  else
+    for (const Piece& block : piece.blocks) parts.push_back(&block);
+  gram_error(piece, parts, A, nullptr, nullptr, false, weightings.data(), weightings.size(), out.data());
 }
 
 namespace {
@@ -364,22 +385,39 @@ void add_product(const Eigen::MatrixXd& G, const Eigen::VectorXd& w, Eigen::Vect
 // makes each held-out demonstration's distances, kernel values, weights, error and
 // gradient terms in one pass over preallocated buffers; split into functions, the
 // buffers and the twin groups would have to be handed around or made again per call.
-double LeaveOneOut::gram_error(const Piece& whole, const std::vector<const Piece*>& parts, const Eigen::MatrixXd& A,
-                               Eigen::MatrixXd* gradient, std::vector<double>* per_demo, bool nearest_only,
-                               const LooWeighting& weighting) const {
+void LeaveOneOut::gram_error(const Piece& whole, const std::vector<const Piece*>& parts, const Eigen::MatrixXd& A,
+                             Eigen::MatrixXd* gradient, std::vector<double>* per_demo, bool nearest_only,
+                             const LooWeighting* weightings, std::size_t count, double* totals) const {
   const Eigen::Index n = demos(), q = queries_.rows();
-  // A kernel that reweights (kernels.hpp): its workspace, and its gradient through the
-  // fit (squared_error takes central differences instead for a kernel without one).
-  const KernelType& type = kernel_type(weighting.kernel);
-  const std::unique_ptr<KernelWeighting> fit = !nearest_only && type.make ? type.make(q, n) : nullptr;
-  const bool local = fit != nullptr;
+  const LooWeighting& weighting = weightings[0];  // its rho is every weighting's
+  // Each kernel that reweights (kernels.hpp): its workspace, and its gradient through
+  // the fit (squared_error takes central differences instead for a kernel without one).
+  // Candidates of one kernel share its workspace: the first makes the fit's sums, the
+  // others solve them again with their own ridges (weights_with_ridge).
+  std::vector<std::unique_ptr<KernelWeighting>> fits(count);
+  std::vector<std::size_t> fit_of(count);  // the candidate whose workspace serves c
+  bool any_local = false;
+  for (std::size_t c = 0; c < count; ++c) {
+    const KernelType& type = kernel_type(weightings[c].kernel);
+    fit_of[c] = c;
+    for (std::size_t b = 0; b < c; ++b)
+      if (weightings[b].kernel == weightings[c].kernel) {
+        fit_of[c] = b;
+        break;
+      }
+    if (!nearest_only && type.make && fit_of[c] == c) fits[c] = type.make(q, n);
+    any_local = any_local || fits[fit_of[c]] != nullptr;
+  }
+  const bool local = fits[0] != nullptr;  // the one weighting's, where gradients are asked for
+  // The Gaussian weights are kept apart when a fit or another candidate needs them.
+  const bool keep = any_local || count > 1;
   Eigen::MatrixXd e;
   Eigen::VectorXd kernel;
-  if (local) {
+  if (keep) {
     e.resize(q, n);
     kernel.resize(n);
   }
-  double total = 0;
+  for (std::size_t c = 0; c < count; ++c) totals[c] = 0;
   Eigen::VectorXd w(n), g(n), d(n), yw;
   const bool pair_gradient = gradient && !local && !nearest_only;
   PairSums pairs(pair_gradient ? q : 0, pair_gradient ? n : 0);
@@ -459,49 +497,57 @@ double LeaveOneOut::gram_error(const Piece& whole, const std::vector<const Piece
     }
     const double inverse = 1.0 / sum;
     for (Eigen::Index k = 0; k < n; ++k) wp[k] *= inverse;
-    if (local) {
+    if (keep) {
       kernel = w;
-      e = queries_.colwise() - queries_.col(i);  // e_k = q_k - q_i
-      fit->weights(kernel, e, A, weighting.ridge, w);
+      if (any_local) e = queries_.colwise() - queries_.col(i);  // e_k = q_k - q_i
     }
-    w(i) -= 1;  // w - e_i
-    double* gp = g.data();
-    for (Eigen::Index k = 0; k < n; ++k) gp[k] = 0;
-    const int summed = whole.group_of.empty() ? -1 : whole.group_of[static_cast<std::size_t>(i)][group];
-    if (summed >= 0) add_product(whole.group_grams[static_cast<std::size_t>(summed)], w, g);
-    for (std::size_t b = group; summed < 0 && b < parts.size(); ++b) {
-      if (firsts[b] != group) continue;
-      if (parts[b]->direct.size()) {
-        auto y = yw.head(parts[b]->direct.rows());
-        y.noalias() = parts[b]->direct * w;
-        g.noalias() += parts[b]->direct.transpose() * y;
-      } else {
-        add_product(parts[b]->gram, w, g);
+    for (std::size_t cand = 0; cand < count; ++cand) {
+      KernelWeighting* fit = fits[fit_of[cand]].get();
+      if (fit && fit_of[cand] == cand)
+        fit->weights(kernel, e, A, weightings[cand].ridge, w);
+      else if (fit)
+        fit->weights_with_ridge(kernel, weightings[cand].ridge, w);
+      else if (cand > 0)
+        w = kernel;
+      w(i) -= 1;  // w - e_i
+      double* gp = g.data();
+      for (Eigen::Index k = 0; k < n; ++k) gp[k] = 0;
+      const int summed = whole.group_of.empty() ? -1 : whole.group_of[static_cast<std::size_t>(i)][group];
+      if (summed >= 0) add_product(whole.group_grams[static_cast<std::size_t>(summed)], w, g);
+      for (std::size_t b = group; summed < 0 && b < parts.size(); ++b) {
+        if (firsts[b] != group) continue;
+        if (parts[b]->direct.size()) {
+          auto y = yw.head(parts[b]->direct.rows());
+          y.noalias() = parts[b]->direct * w;
+          g.noalias() += parts[b]->direct.transpose() * y;
+        } else {
+          add_product(parts[b]->gram, w, g);
+        }
       }
-    }
-    if (rollouts_.error_weights.size()) g *= rollouts_.error_weights(i);  // the similarity transport's |u_i|^2
-    // A quadratic form of a PSD matrix: below 0 only by rounding (a demonstration
-    // its neighbours reproduce exactly), which a square root downstream must not see.
-    double form0 = 0, form1 = 0;
-    Eigen::Index k2 = 0;
-    for (; k2 + 2 <= n; k2 += 2) {
-      form0 += wp[k2] * gp[k2];
-      form1 += wp[k2 + 1] * gp[k2 + 1];
-    }
-    if (k2 < n) form0 += wp[k2] * gp[k2];
-    const double form = form0 + form1;
-    const double error = std::max(0.0, form);
-    total += error;
-    if (per_demo) (*per_demo)[static_cast<std::size_t>(i)] += error;
-    if (gradient && local) {
-      g *= 2;
-      fit->add_gradient(kernel, e, g, weighting.ridge, *gradient);
-    } else if (pair_gradient) {
-      // gbar = 2 w^T g over the weights without the -1 at i; c_ik = w_k (gbar - 2 g_k).
-      wp[i] = 0;
-      const double gbar = 2 * (form + gp[i]);
-      double* cp = pair_weights.col(i).data();
-      for (Eigen::Index k = 0; k < n; ++k) cp[k] += wp[k] * (gbar - 2 * gp[k]);
+      if (rollouts_.error_weights.size()) g *= rollouts_.error_weights(i);  // the similarity transport's |u_i|^2
+      // A quadratic form of a PSD matrix: below 0 only by rounding (a demonstration
+      // its neighbours reproduce exactly), which a square root downstream must not see.
+      double form0 = 0, form1 = 0;
+      Eigen::Index k2 = 0;
+      for (; k2 + 2 <= n; k2 += 2) {
+        form0 += wp[k2] * gp[k2];
+        form1 += wp[k2 + 1] * gp[k2 + 1];
+      }
+      if (k2 < n) form0 += wp[k2] * gp[k2];
+      const double form = form0 + form1;
+      const double error = std::max(0.0, form);
+      totals[cand] += error;
+      if (per_demo) (*per_demo)[static_cast<std::size_t>(i)] += error;
+      if (gradient && local) {
+        g *= 2;
+        fits[0]->add_gradient(kernel, e, g, weighting.ridge, *gradient);
+      } else if (pair_gradient) {
+        // gbar = 2 w^T g over the weights without the -1 at i; c_ik = w_k (gbar - 2 g_k).
+        wp[i] = 0;
+        const double gbar = 2 * (form + gp[i]);
+        double* cp = pair_weights.col(i).data();
+        for (Eigen::Index k = 0; k < n; ++k) cp[k] += wp[k] * (gbar - 2 * gp[k]);
+      }
     }
     out[static_cast<std::size_t>(i)] = 0;
     for (Eigen::Index k : twins) out[static_cast<std::size_t>(k)] = 0;
@@ -511,7 +557,6 @@ double LeaveOneOut::gram_error(const Piece& whole, const std::vector<const Piece
     pairs.add_all(pair_weights, centred_);
     *gradient += pairs.gradient(centred_);
   }
-  return total;
 }
 
 // Long by design, as gram_error: one pass per held-out demonstration over the kept
@@ -766,6 +811,29 @@ namespace {
 // The bandwidth search's evaluations (leave_one_out.hpp).
 constexpr int bandwidth_scan_fine = 57, bandwidth_refine_fine = 20;
 constexpr int bandwidth_scan_coarse = 15, bandwidth_refine_coarse = 13;
+
+// The scan's range and counts for a piece prepared as `data` under matrix M.
+struct BandwidthPlan {
+  int scan, refine;
+  double tolerance, lo, hi;
+  BandwidthPlan(const LeaveOneOut& loo, const LeaveOneOut::Piece& data, const Eigen::MatrixXd& M, bool coarse) {
+    const bool few = data.factored || coarse;
+    scan = few ? bandwidth_scan_coarse : bandwidth_scan_fine;
+    refine = few ? bandwidth_refine_coarse : bandwidth_refine_fine;
+    tolerance = few ? 0.01 : 1e-5;
+    const double centre = -std::log(loo.median_squared_distance(M));
+    lo = centre + std::log(1e-6);
+    hi = centre + std::log(1e8);
+  }
+  double point(int k) const { return lo + (hi - lo) * k / (scan - 1); }
+  double step() const { return (hi - lo) / (scan - 1); }
+  // Brent's method on the best scanned point's bracket; the alpha kept and its cost.
+  template <class Cost>
+  std::pair<double, double> refined(Cost&& cost_at, double best_x, double best) const {
+    const auto [x, fx] = brent_minimize(cost_at, best_x - step(), best_x + step(), best_x, best, tolerance, refine);
+    return {std::exp(fx <= best ? x : best_x), std::min(fx, best)};
+  }
+};
 }  // namespace
 
 double tune_bandwidth(const LeaveOneOut& loo, MetricPiece& piece, const BandwidthProgress& evaluated) {
@@ -777,33 +845,62 @@ double tune_bandwidth(const LeaveOneOut& loo, const LeaveOneOut::Piece& data, Me
   const double norm = static_cast<double>(loo.demos()) * data.samples;
   // Scan 14 decades of alpha around 1 / (median squared distance), then refine the
   // best bracket by Brent's method from the best scanned point.
-  const bool few = data.factored || coarse;
-  const int scan = few ? bandwidth_scan_coarse : bandwidth_scan_fine;
-  const int refine = few ? bandwidth_refine_coarse : bandwidth_refine_fine;
-  const double tolerance = few ? 0.01 : 1e-5;
+  const BandwidthPlan plan(loo, data, piece.M, coarse);
   int evaluations = 0;
   auto cost_at = [&](double log_alpha) {
     const double c =
         loo.squared_error(data, std::exp(log_alpha) * piece.M, nullptr, nullptr, false, LooWeighting::of(piece)) / norm;
     ++evaluations;
-    if (evaluated) evaluated({evaluations, scan + refine, std::exp(log_alpha), c});
+    if (evaluated) evaluated({evaluations, plan.scan + plan.refine, std::exp(log_alpha), c});
     return c;
   };
-  const double centre = -std::log(loo.median_squared_distance(piece.M));
-  const double lo = centre + std::log(1e-6), hi = centre + std::log(1e8);
-  double best_x = lo, best = cost_at(lo);
-  for (int k = 1; k < scan; ++k) {
-    const double x = lo + (hi - lo) * k / (scan - 1);
+  double best_x = plan.lo, best = cost_at(plan.lo);
+  for (int k = 1; k < plan.scan; ++k) {
+    const double x = plan.point(k);
     const double c = cost_at(x);
     if (c < best) {
       best = c;
       best_x = x;
     }
   }
-  const double step = (hi - lo) / (scan - 1);
-  const auto [x, fx] = brent_minimize(cost_at, best_x - step, best_x + step, best_x, best, tolerance, refine);
-  piece.alpha = std::exp(fx <= best ? x : best_x);
-  return std::min(fx, best);
+  const auto [alpha, cost] = plan.refined(cost_at, best_x, best);
+  piece.alpha = alpha;
+  return cost;
+}
+
+std::vector<double> tune_bandwidths(const LeaveOneOut& loo, const LeaveOneOut::Piece& data,
+                                    std::vector<MetricPiece>& pieces, bool coarse) {
+  const std::size_t count = pieces.size();
+  std::vector<double> out(count);
+  if (count == 0) return out;
+  for (const MetricPiece& p : pieces)
+    if (p.M != pieces.front().M) throw RunError("tune_bandwidths: candidates with different matrices");
+  const double norm = static_cast<double>(loo.demos()) * data.samples;
+  const Eigen::MatrixXd& M = pieces.front().M;
+  const BandwidthPlan plan(loo, data, M, coarse);
+  std::vector<LooWeighting> weightings;
+  for (const MetricPiece& p : pieces) weightings.push_back(LooWeighting::of(p));
+  std::vector<double> best(count), best_x(count, plan.lo), costs;
+  for (int k = 0; k < plan.scan; ++k) {
+    const double x = k == 0 ? plan.lo : plan.point(k);
+    loo.squared_errors(data, std::exp(x) * M, weightings, costs);
+    for (std::size_t c = 0; c < count; ++c) {
+      const double v = costs[c] / norm;
+      if (k == 0 || v < best[c]) {
+        best[c] = v;
+        best_x[c] = x;
+      }
+    }
+  }
+  for (std::size_t c = 0; c < count; ++c) {
+    auto cost_at = [&](double log_alpha) {
+      return loo.squared_error(data, std::exp(log_alpha) * M, nullptr, nullptr, false, weightings[c]) / norm;
+    };
+    const auto [alpha, cost] = plan.refined(cost_at, best_x[c], best[c]);
+    pieces[c].alpha = alpha;
+    out[c] = cost;
+  }
+  return out;
 }
 
 }  // namespace tsm

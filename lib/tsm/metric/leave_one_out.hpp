@@ -130,6 +130,12 @@ class LeaveOneOut {
                        std::vector<double>* per_demo = nullptr, bool nearest_only = false,
                        const LooWeighting& weighting = {}) const;
 
+  // squared_error of each of `weightings` (all with one rho) at A, without gradient:
+  // the same numbers as one call each, with the distances, the Gaussian weights and
+  // the held-out groups made once for them all in the Gram form.
+  void squared_errors(const Piece& piece, const Eigen::MatrixXd& A, const std::vector<LooWeighting>& weightings,
+                      std::vector<double>& out) const;
+
   // Mean squared error over the piece's time range.
   double piece_cost(const MetricPiece& piece) const;
   // Per node whose metric time lies in [t_begin, t_end]: its time and the squared error
@@ -158,9 +164,11 @@ class LeaveOneOut {
   Piece prepare_gram(std::size_t lo, std::size_t hi) const;
   std::vector<std::vector<Eigen::Index>> find_twins(const Piece& piece) const;
   Piece prepare_factor(std::size_t lo, std::size_t hi) const;
-  double gram_error(const Piece& whole, const std::vector<const Piece*>& parts, const Eigen::MatrixXd& A,
-                    Eigen::MatrixXd* gradient, std::vector<double>* per_demo, bool nearest_only,
-                    const LooWeighting& weighting) const;
+  // The Gram form's errors for `count` weightings at once (totals[c]; gradient and
+  // per_demo only with one).
+  void gram_error(const Piece& whole, const std::vector<const Piece*>& parts, const Eigen::MatrixXd& A,
+                  Eigen::MatrixXd* gradient, std::vector<double>* per_demo, bool nearest_only,
+                  const LooWeighting* weightings, std::size_t count, double* totals) const;
   void group_blocks(Piece& piece) const;
   double factor_error(const std::vector<const Piece*>& parts, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
                       std::vector<double>* per_demo, bool nearest_only, const LooWeighting& weighting) const;
@@ -200,5 +208,10 @@ double tune_bandwidth(const LeaveOneOut& loo, MetricPiece& piece, const Bandwidt
 // choices' inner folds).
 double tune_bandwidth(const LeaveOneOut& loo, const LeaveOneOut::Piece& data, MetricPiece& piece,
                       const BandwidthProgress& evaluated = {}, bool coarse = false);
+// tune_bandwidth of each of `pieces` (one matrix M and one rho among them: candidates
+// that differ in kernel and ridge), each alpha and cost what a call of its own gives,
+// the scan's evaluations shared (LeaveOneOut::squared_errors). Returns the costs.
+std::vector<double> tune_bandwidths(const LeaveOneOut& loo, const LeaveOneOut::Piece& data,
+                                    std::vector<MetricPiece>& pieces, bool coarse = false);
 
 }  // namespace tsm

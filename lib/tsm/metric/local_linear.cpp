@@ -6,7 +6,7 @@
 namespace tsm {
 
 LocalLinear::LocalLinear(Eigen::Index q, Eigen::Index n)
-    : system_(q + 1), metric_eigen_(q), ae_(q, n), b_(q + 1), rhs_(q + 1), rank_of_(q, q) {}
+    : system_(q + 1), sums_(q + 1, q + 1), a_(q, q), metric_eigen_(q), ae_(q, n), b_(q + 1), rhs_(q + 1), rank_of_(q, q) {}
 
 bool LocalLinear::weights(const Eigen::Ref<const Eigen::VectorXd>& k, const Eigen::Ref<const Eigen::MatrixXd>& e,
                           const Eigen::MatrixXd& A, double ridge, Eigen::Ref<Eigen::VectorXd> out) {
@@ -26,7 +26,8 @@ bool LocalLinear::weights(const Eigen::Ref<const Eigen::VectorXd>& k, const Eige
   // The normal equations of the weighted fit, with the kernel values scaled to sum 1.
   // (Element by element, in the order and with the operations of the vector form
   // ki * a_i a_i^T, so the same bits at a fraction of the cost for small q.)
-  Eigen::MatrixXd& system = system_.matrix();
+  Eigen::MatrixXd& system = sums_;
+  a_ = A;
   system.setZero();
   double* sys = system.data();
   const Eigen::Index stride = q + 1;  // column-major
@@ -42,6 +43,16 @@ bool LocalLinear::weights(const Eigen::Ref<const Eigen::VectorXd>& k, const Eige
     }
   }
   system.block(0, 1, 1, q) = system.block(1, 0, q, 1).transpose();
+  return weights_with_ridge(k, ridge, out);
+}
+
+bool LocalLinear::weights_with_ridge(const Eigen::Ref<const Eigen::VectorXd>& k, double ridge,
+                                     Eigen::Ref<Eigen::VectorXd> out) {
+  const Eigen::Index q = a_.rows(), n = k.size();
+  const double total = k.sum();
+  const Eigen::MatrixXd& A = a_;
+  Eigen::MatrixXd& system = system_.matrix();
+  system = sums_;
   system.bottomRightCorner(q, q).noalias() += ridge * A;
   system_.prepare();
   rhs_.setZero();

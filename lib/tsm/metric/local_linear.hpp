@@ -39,6 +39,8 @@ class LocalLinear : public KernelWeighting {
   // than the fit needs; the minimum-norm fit is used then). No allocation.
   bool weights(const Eigen::Ref<const Eigen::VectorXd>& k, const Eigen::Ref<const Eigen::MatrixXd>& e,
                const Eigen::MatrixXd& A, double ridge, Eigen::Ref<Eigen::VectorXd> out) override;
+  bool weights_with_ridge(const Eigen::Ref<const Eigen::VectorXd>& k, double ridge,
+                          Eigen::Ref<Eigen::VectorXd> out) override;
 
   // With b = S^+ e1, p_k = x_k^T b (w_k = s_k p_k, s the normalized kernel values),
   // c = sum_k g_k s_k x_k, beta = S^+ c, m_k = x_k^T beta and phi_k = p_k (g_k - m_k):
@@ -50,6 +52,7 @@ class LocalLinear : public KernelWeighting {
 
  private:
   RegressionSystem system_;
+  Eigen::MatrixXd sums_, a_;  // the normal equations without the ridge, and A, of the last weights()
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> metric_eigen_;
   Eigen::MatrixXd ae_;  // the regressors A e (q x n)
   Eigen::VectorXd b_, rhs_;

@@ -6,7 +6,7 @@
 namespace tsm {
 
 LocalQuadratic::LocalQuadratic(Eigen::Index q, Eigen::Index n)
-    : q_(q), p_(regressors(q)), system_(regressors(q)), metric_eigen_(q), v_(q, n), xt_(n, regressors(q)), kxt_(n, regressors(q)),
+    : q_(q), p_(regressors(q)), system_(regressors(q)), sums_(regressors(q), regressors(q)), metric_eigen_(q), v_(q, n), xt_(n, regressors(q)), kxt_(n, regressors(q)),
       b_(regressors(q)), rhs_(regressors(q)), a_(q, q), rank_of_(q, q) {}
 
 bool LocalQuadratic::weights(const Eigen::Ref<const Eigen::VectorXd>& k, const Eigen::Ref<const Eigen::MatrixXd>& e,
@@ -40,9 +40,18 @@ bool LocalQuadratic::weights(const Eigen::Ref<const Eigen::VectorXd>& k, const E
   }
   // The normal equations, the kernel values scaled to sum 1 (the lower triangle, then
   // mirrored).
-  Eigen::MatrixXd& system = system_.matrix();
   for (Eigen::Index c = 0; c < p_; ++c)
-    for (Eigen::Index r = c; r < p_; ++r) system(r, c) = kxt_.col(c).head(n).dot(xt_.col(r).head(n));
+    for (Eigen::Index r = c; r < p_; ++r) sums_(r, c) = kxt_.col(c).head(n).dot(xt_.col(r).head(n));
+  return weights_with_ridge(k, ridge, out);
+}
+
+bool LocalQuadratic::weights_with_ridge(const Eigen::Ref<const Eigen::VectorXd>& k, double ridge,
+                                        Eigen::Ref<Eigen::VectorXd> out) {
+  const Eigen::Index n = k.size(), q = q_;
+  const double total = k.sum();
+  const Eigen::MatrixXd& A = a_;
+  Eigen::MatrixXd& system = system_.matrix();
+  system = sums_;
   // The ridge: lambda A on the slopes, lambda P on the curvatures.
   for (Eigen::Index c = 0; c < q; ++c)
     for (Eigen::Index r = c; r < q; ++r) system(1 + r, 1 + c) += ridge * A(r, c);

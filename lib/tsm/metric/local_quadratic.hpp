@@ -37,6 +37,8 @@ class LocalQuadratic : public KernelWeighting {
   LocalQuadratic(Eigen::Index query_dims, Eigen::Index demos);
   bool weights(const Eigen::Ref<const Eigen::VectorXd>& k, const Eigen::Ref<const Eigen::MatrixXd>& e,
                const Eigen::MatrixXd& A, double ridge, Eigen::Ref<Eigen::VectorXd> out) override;
+  bool weights_with_ridge(const Eigen::Ref<const Eigen::VectorXd>& k, double ridge,
+                          Eigen::Ref<Eigen::VectorXd> out) override;
   // The gradient of local_linear.hpp with these regressors: with G_b and G_beta the
   // curvature matrices of b = S^+ e1 and beta = S^+ c,
   //   dE/dA = -sum_k s_k (phi_k - phibar) e_k e_k^T
@@ -51,6 +53,7 @@ class LocalQuadratic : public KernelWeighting {
   void curvature(const Eigen::VectorXd& coefficients, Eigen::MatrixXd& out) const;
   Eigen::Index q_, p_;
   RegressionSystem system_;
+  Eigen::MatrixXd sums_;  // the normal equations without the ridge (lower triangle)
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> metric_eigen_;
   Eigen::MatrixXd v_, xt_, kxt_;  // A e (q x n); the regressors (n x p), times k
   Eigen::VectorXd b_, rhs_;

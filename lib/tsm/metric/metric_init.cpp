@@ -344,21 +344,33 @@ std::vector<Candidate> score_candidates(const PieceTask& task, MetricPiece piece
       fold_mds[j] = raw_j.trace() > 0 ? Eigen::MatrixXd(raw_j / raw_j.trace()) : fold_standardized[j];
     });
   }
-  // Per fold: the held-out demonstration's squared error per sample.
-  auto nested_errors = [&](const MetricPiece& candidate, MetricShape shape) {
-    std::vector<double> errors(folds.size());
+  // Per fold: each candidate's held-out squared error per sample, for the candidates
+  // of one matrix from `first` on, their bandwidths tuned together on the fold
+  // (tune_bandwidths: the same alphas as one search each, the scan shared).
+  std::vector<Candidate> scored;
+  auto nested_errors = [&](std::size_t first, MetricShape shape) {
+    const std::size_t count = scored.size() - first;
+    std::vector<std::vector<double>> errors(count, std::vector<double>(folds.size()));
     parallel_for(folds.size(), options.threads, [&](std::size_t j) {
       std::vector<double> per_demo;
-      MetricPiece inner = candidate;
-      inner.M = shape == MetricShape::mds ? fold_mds[j] : fold_standardized[j];
-      tune_bandwidth(folds[j], *fold_data[j], inner, {}, true);
-      loo.squared_error(*whole, inner.alpha * inner.M, nullptr, &per_demo, false, LooWeighting::of(inner));
-      errors[j] = per_demo[j] / std::max(whole->samples, 1.0);
+      std::vector<MetricPiece> inner;
+      for (std::size_t c = 0; c < count; ++c) {
+        inner.push_back(scored[first + c].piece);
+        inner.back().M = shape == MetricShape::mds ? fold_mds[j] : fold_standardized[j];
+      }
+      tune_bandwidths(folds[j], *fold_data[j], inner, true);
+      for (std::size_t c = 0; c < count; ++c) {
+        loo.squared_error(*whole, inner[c].alpha * inner[c].M, nullptr, &per_demo, false, LooWeighting::of(inner[c]));
+        errors[c][j] = per_demo[j] / std::max(whole->samples, 1.0);
+      }
     });
-    return errors;
+    for (std::size_t c = 0; c < count; ++c) {
+      scored[first + c].errors = std::move(errors[c]);
+      scored[first + c].mean = mean(scored[first + c].errors);
+    }
   };
-  std::vector<Candidate> scored;
-  for (const auto& [shape, matrix] : shapes)
+  for (const auto& [shape, matrix] : shapes) {
+    const std::size_t first = scored.size();
     for (std::size_t k = 0; k < kernels.size(); ++k) {
       piece.M = matrix;
       piece.kernel = kernels[k].first;
@@ -374,12 +386,10 @@ std::vector<Candidate> score_candidates(const PieceTask& task, MetricPiece piece
             return other.first == c.piece.kernel && other.second > c.piece.ridge;
           }));
       c.simplicity = kernel_rank + (shape == MetricShape::mds ? 1000000 : 0);
-      if (nested) {
-        c.errors = nested_errors(piece, shape);
-        c.mean = mean(c.errors);
-      }
       scored.push_back(std::move(c));
     }
+    if (nested) nested_errors(first, shape);
+  }
   return scored;
 }
 

@@ -73,15 +73,21 @@ Metric LooCost::rechoose_kernels(const Metric& metric, const std::vector<bool>& 
       else
         for (double r : ridges) candidates.emplace_back(type.kernel, r);
     }
-    std::optional<MetricPiece> best;
-    std::vector<double> best_rmse;
-    double best_cost = now_cost;
+    std::vector<MetricPiece> tuned;
     for (const auto& [kernel, ridge] : candidates) {
       if (kernel == current.kernel && (!kernel_type(kernel).ridge || ridge == current.ridge)) continue;
       MetricPiece candidate = current;
       candidate.kernel = kernel;
       candidate.ridge = kernel_type(kernel).ridge ? ridge : 0.0;
-      tune_bandwidth(*loo_, data, candidate, {}, true);  // coarse: the search after a switch refines alpha
+      tuned.push_back(candidate);
+    }
+    // All at the piece's matrix, so tuned together (each alpha as its own search's);
+    // coarse: the search after a switch refines alpha.
+    tune_bandwidths(*loo_, data, tuned, true);
+    std::optional<MetricPiece> best;
+    std::vector<double> best_rmse;
+    double best_cost = now_cost;
+    for (const MetricPiece& candidate : tuned) {
       std::vector<double> r = rmse(candidate);
       const double c = cost_of(r);
       if (c < best_cost) {

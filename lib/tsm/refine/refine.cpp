@@ -433,8 +433,12 @@ RefineResult refine_metric(const RecordedMetric& initial, const MetricCost& cost
   out.initial_piece_costs = first.initial_piece_costs;
   out.search.evaluations += first.search.evaluations;
   out.search.notes.insert(out.search.notes.begin(), first.search.notes.begin(), first.search.notes.end());
-  // One learning curve: the second search's rows continue the first's counts.
-  const int iterations = first.log.empty() ? 0 : first.log.back().search.iteration + 1;
+  // One learning curve: the second search's rows continue the first's counts (its
+  // first row right after the first search's last, whether the algorithm counts its
+  // iterations from 0 or, as lbfgs, from 1).
+  const int iterations = first.log.empty() || out.log.empty()
+                             ? 0
+                             : first.log.back().search.iteration + 1 - out.log.front().search.iteration;
   for (RefineLogRow& row : out.log) {
     row.search.iteration += iterations;
     row.search.evaluations += first.search.evaluations;
