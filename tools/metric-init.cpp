@@ -156,12 +156,13 @@ int main(int argc, char** argv) {
   std::string kernel = "loo";
   std::optional<double> ridge;
   app.add_option("--kernel", kernel,
-                 "loo (per piece, whichever of gaussian and local-linear has the lowest leave-one-out cost, with "
-                 "--alpha loo), gaussian (paper eq. 1, a convex combination), local-linear or local-quadratic "
+                 "loo (per piece, chosen among gaussian, local-linear and local-quadratic by nested leave-one-out, "
+                 "with --alpha loo), gaussian (paper eq. 1, a convex combination), local-linear or local-quadratic "
                  "(locally weighted linear or quadratic regression on the whitened query)")
       ->capture_default_str();
-  app.add_option("--ridge", ridge, "local-linear: the ridge on the whitened slopes (default: chosen with alpha by the "
-                                   "leave-one-out from 1e-4, 0.01, 1, 100)")
+  app.add_option("--ridge", ridge, "local-linear, local-quadratic: the ridge on the whitened slopes (and curvatures) "
+                                   "(default: chosen with alpha by the leave-one-out from 1e-4, 0.01, 1, 100; for "
+                                   "local-quadratic in the default choice from 1e-4 and 0.01)")
       ->check(tsm::tool::finite_number());
   std::vector<std::string> bind_start, bind_goal;
   app.add_option("--bind-start", bind_start,

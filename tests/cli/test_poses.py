@@ -201,11 +201,13 @@ class TurningTool(unittest.TestCase):
     def test_the_targets_and_the_peers(self):
         plain = self.benchmark()
         negated = self.benchmark("--negate", "4")
-        # The targets, met with the local-quadratic kernel: mean <= 0.5 degrees,
-        # largest <= 2, | |q| - 1 | <= 1e-9; the same to 0.01 degrees with signs negated.
-        mean, largest, drift = plain["tsm-local-quadratic"]
-        self.assertLessEqual(mean, 0.5)
-        self.assertLessEqual(largest, 2.0)
+        # The targets, met by the defaults (whose kernel choice takes
+        # local-quadratic here) and by naming it: mean <= 0.5 degrees, largest <= 2,
+        # | |q| - 1 | <= 1e-9; the same to 0.01 degrees with signs negated.
+        for name in ("tsm", "tsm-local-quadratic"):
+            mean, largest, drift = plain[name]
+            self.assertLessEqual(mean, 0.5, name)
+            self.assertLessEqual(largest, 2.0, name)
         for name in ("tsm", "tsm-local-quadratic"):
             self.assertLessEqual(plain[name][2], 1e-9)
             self.assertAlmostEqual(plain[name][0], negated[name][0], delta=0.01)

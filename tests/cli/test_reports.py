@@ -56,15 +56,16 @@ class Reports(ToolTest):
         self.assertIn("metric-init: bandwidth rule loo", err)
         self.assertIn("chosen by nested leave-one-out over 15 folds", err)
         self.assertEqual(err.count("  kept: "), 2, err)
-        # Ten candidates a piece (the Gaussian and four ridges, on two matrices), one kept.
+        # Fourteen candidates a piece (the Gaussian, four local-linear ridges and two
+        # local-quadratic ones, on two matrices), one kept.
         self.assertEqual(len(re.findall(r"^  \* \d+ ", err, re.M)), 2, err)
-        self.assertEqual(len(re.findall(r"^ {2}[ *] \d+ (gaussian|local-linear)", err, re.M)), 20, err)
+        self.assertEqual(len(re.findall(r"^ {2}[ *] \d+ (gaussian|local-linear|local-quadratic)", err, re.M)), 28, err)
         with open(self.path("m.json")) as f:
             pieces = json.load(f)["pieces"]
         rows = rows_of(self.path("log.csv"))
         for p, piece in enumerate(pieces):
             mine = [r for r in rows if int(r["piece"]) == p]
-            self.assertEqual(len({r["candidate"] for r in mine}), 10)
+            self.assertEqual(len({r["candidate"] for r in mine}), 14)
             chosen = [r for r in mine if r["chosen"] == "1"]
             self.assertEqual(len({r["candidate"] for r in chosen}), 1)
             self.assertEqual(chosen[0]["kernel"], piece["kernel"])

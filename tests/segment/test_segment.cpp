@@ -213,6 +213,12 @@ TEST_CASE("held-out merges: one segment where nothing changes, the sub-tasks' bo
   o.heldout_merge = true;
   tsm::MetricInitOptions init;
   init.pieces = 4;
+  // Local-linear pieces. With local-quadratic among the kernels, the wave's two
+  // halves (its frequency grows with b, so that the blend's error under one metric
+  // changes along it) are better apart by 3.5e-4 RMSE, significantly (p 0.025), and the
+  // merge at 3 s is refused: the structure this test is about is the lift's and the
+  // wave's, which either kernel sees.
+  init.kernel = tsm::Kernel::local_linear;
   {
     const tsm::DmpSet& set = structure_free_dmps();
     const tsm::SegmentResult r = tsm::segment(set, tsm::init_metric(set, init), o);
@@ -224,8 +230,8 @@ TEST_CASE("held-out merges: one segment where nothing changes, the sub-tasks' bo
   }
   {
     // The two sub-tasks change at t = 2 (lift on a, wave on b): the merge across it
-    // is refused in every round, significantly and materially worse; the pieces within
-    // each sub-task merge (at 1 s and at 3 s), so the two sub-tasks are what is left.
+    // is refused in every round; the pieces within each sub-task merge (at 1 s and at
+    // 3 s), so the two sub-tasks are what is left.
     const tsm::DmpSet& set = tsm::test::two_phase_dmps();
     const tsm::SegmentResult r = tsm::segment(set, tsm::init_metric(set, init), o);
     INFO("rounds " << tsm::record_json(r.metric.provenance)["heldout_merges"].dump());
@@ -237,12 +243,14 @@ TEST_CASE("held-out merges: one segment where nothing changes, the sub-tasks' bo
         if (t.merged) merged.push_back(t.boundary);
     std::sort(merged.begin(), merged.end());
     CHECK(merged == std::vector<double>{1.0, 3.0});
+    // Never merged; significantly worse once it is the last pair left to try (in the
+    // first round a merge across it was not worse, but the merge at 3 s came first).
     for (const auto& round : r.heldout_rounds)
       for (const tsm::HeldoutTrial& t : round)
-        if (t.boundary == 2.0) {
-          CHECK(t.p < 0.05);
-          CHECK_FALSE(t.merged);
-        }
+        if (t.boundary == 2.0) CHECK_FALSE(t.merged);
+    REQUIRE(r.heldout_rounds.back().size() == 1);
+    CHECK(r.heldout_rounds.back()[0].boundary == 2.0);
+    CHECK(r.heldout_rounds.back()[0].p < 0.05);
   }
   // Off (the default), the same threshold keeps every piece.
   o.heldout_merge = false;
@@ -328,12 +336,21 @@ TEST_CASE("segment's relearning chooses the kernels again as the input metric's 
   // metric-init's defaults choose each piece's kernel (record: kernel loo), so the
   // refinements after each merge choose again at the refined matrix, as metric-refine
   // does; the relearning takes that from the input metric's record.
+  // Every piece is then given the Gaussian kernel (its record still says chosen), and
+  // no pair merges by distance, so that the choice again has something to change:
+  // with local-quadratic among the kernels, metric-init's own choices were not
+  // switched on these data after any merge.
   const tsm::DmpSet& set = tsm::test::two_phase_dmps();
   tsm::MetricInitOptions o;
   o.pieces = 6;
-  const tsm::RecordedMetric init = tsm::init_metric(set, o);
+  tsm::RecordedMetric init = tsm::init_metric(set, o);
+  for (tsm::MetricPiece& p : init.pieces) {
+    p.kernel = tsm::Kernel::gaussian;
+    p.ridge = 0;
+  }
   REQUIRE(tsm::kernels_chosen(init));
   tsm::SegmentOptions s;
+  s.threshold = 0;  // no merge by distance: the Gaussian pieces are refined as they are
   tsm::relearn_as_made(init, s.init);
   s.refine.search.iterations = tsm::default_iterations(tsm::RefineAlgorithm::lbfgs);
   auto segmented = [&](std::optional<bool> rechoose) {

@@ -18,7 +18,10 @@ const std::vector<KernelType>& kernel_types() {
   static const std::vector<KernelType> types{
       {Kernel::gaussian, false, true, true, nullptr},
       {Kernel::local_linear, true, true, true, make<LocalLinear>},
-      {Kernel::local_quadratic, true, false, true, make<LocalQuadratic>},
+      // Its ridge shrinks the slopes and the curvatures together: at the larger
+      // candidates (1, 100) the fit is near local-linear's and the Gaussian's at those
+      // ridges, which are candidates of their own (docs/method.md, "The kernel table").
+      {Kernel::local_quadratic, true, true, true, make<LocalQuadratic>, 0.01},
   };
   return types;
 }

@@ -12,6 +12,7 @@
 // A new kernel is its KernelWeighting (one file, with its gradient if it has one), its
 // value in Kernel and its name in kernel_names (metric.hpp), and one row of
 // kernel_types() (kernels.cpp).
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -62,6 +63,9 @@ struct KernelType {
   // Its workspace for q query variables and up to n demonstrations; null for the
   // Gaussian, whose weights are its kernel values.
   std::unique_ptr<KernelWeighting> (*make)(Eigen::Index q, Eigen::Index n) = nullptr;
+  // The largest of the ridge candidates that the default choices try for it (every
+  // candidate when the kernel is named).
+  double largest_default_ridge = std::numeric_limits<double>::infinity();
 };
 
 // Every kernel, simplest first (the order the choices rank them in).

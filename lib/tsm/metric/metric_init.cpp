@@ -316,7 +316,8 @@ std::vector<Candidate> score_candidates(const PieceTask& task, MetricPiece piece
     if (!type.ridge) kernels.emplace_back(type.kernel, 0.0);
     else if (options.ridge) kernels.emplace_back(type.kernel, *options.ridge);
     else
-      for (double ridge : options.ridge_candidates) kernels.emplace_back(type.kernel, ridge);
+      for (double ridge : options.ridge_candidates)
+        if (!choose || ridge <= type.largest_default_ridge) kernels.emplace_back(type.kernel, ridge);
   }
   std::vector<std::pair<MetricShape, Eigen::MatrixXd>> shapes;
   if (options.shape != MetricShape::standardized) shapes.emplace_back(MetricShape::mds, piece.M);

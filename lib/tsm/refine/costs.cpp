@@ -71,7 +71,8 @@ Metric LooCost::rechoose_kernels(const Metric& metric, const std::vector<bool>& 
       if (!type.chosen_by_default) continue;
       if (!type.ridge) candidates.emplace_back(type.kernel, 0.0);
       else
-        for (double r : ridges) candidates.emplace_back(type.kernel, r);
+        for (double r : ridges)
+          if (r <= type.largest_default_ridge) candidates.emplace_back(type.kernel, r);
     }
     std::vector<MetricPiece> tuned;
     for (const auto& [kernel, ridge] : candidates) {
