@@ -12,17 +12,7 @@ bool LocalLinear::weights(const Eigen::Ref<const Eigen::VectorXd>& k, const Eige
                           const Eigen::MatrixXd& A, double ridge, Eigen::Ref<Eigen::VectorXd> out) {
   const Eigen::Index q = e.rows(), n = k.size();
   const double total = k.sum();
-  // ae = A e by plain loops: at q of a few, a general matrix product's packing costs
-  // more than its arithmetic (the same sums in the same order, so the same bits).
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const double* ei = e.col(i).data();
-    double* out_i = ae_.col(i).data();
-    for (Eigen::Index r = 0; r < q; ++r) {
-      double s = A(r, 0) * ei[0];
-      for (Eigen::Index c = 1; c < q; ++c) s += A(r, c) * ei[c];
-      out_i[r] = s;
-    }
-  }
+  metric_times(A, e, n, ae_);
   // The normal equations of the weighted fit, with the kernel values scaled to sum 1.
   // (Element by element, in the order and with the operations of the vector form
   // ki * a_i a_i^T, so the same bits at a fraction of the cost for small q.)

@@ -17,14 +17,9 @@ bool LocalQuadratic::weights(const Eigen::Ref<const Eigen::VectorXd>& k, const E
   // The regressors one per column of xt (n x p), so that each entry of the normal
   // matrix is a dot product over the demonstrations; a demonstration without weight
   // gets zeros (its regressors may overflow for a far query).
+  metric_times(A, e, n, v_);
   for (Eigen::Index j = 0; j < n; ++j) {
-    const double* ej = e.col(j).data();
-    double* vj = v_.col(j).data();
-    for (Eigen::Index r = 0; r < q; ++r) {
-      double s = A(r, 0) * ej[0];
-      for (Eigen::Index c = 1; c < q; ++c) s += A(r, c) * ej[c];
-      vj[r] = s;
-    }
+    const double* vj = v_.col(j).data();
     const double kj = k(j) / total;
     if (kj == 0) {
       xt_.row(j).setZero();

@@ -5,6 +5,20 @@
 
 namespace tsm {
 
+void metric_times(const Eigen::MatrixXd& A, const Eigen::Ref<const Eigen::MatrixXd>& e, Eigen::Index n,
+                  Eigen::MatrixXd& out) {
+  const Eigen::Index q = e.rows();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double* ei = e.col(i).data();
+    double* out_i = out.col(i).data();
+    for (Eigen::Index r = 0; r < q; ++r) {
+      double s = A(r, 0) * ei[0];
+      for (Eigen::Index c = 1; c < q; ++c) s += A(r, c) * ei[c];
+      out_i[r] = s;
+    }
+  }
+}
+
 RegressionSystem::RegressionSystem(Eigen::Index m) : eigen_(m), system_(m, m), chol_(m, m), projected_(m), scale_(m) {}
 
 bool RegressionSystem::factor() {

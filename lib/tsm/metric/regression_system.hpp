@@ -14,6 +14,12 @@
 
 namespace tsm {
 
+// out.col(j) = A e.col(j) for the first n columns, by plain loops: at q of a few, a
+// general matrix product's packing costs more than its arithmetic (the same sums in
+// the same order as the product's, so the same bits).
+void metric_times(const Eigen::MatrixXd& A, const Eigen::Ref<const Eigen::MatrixXd>& e, Eigen::Index n,
+                  Eigen::MatrixXd& out);
+
 class RegressionSystem {
  public:
   explicit RegressionSystem(Eigen::Index m);
