@@ -251,6 +251,18 @@ std::vector<LeaveOneOut::Piece> LeaveOneOut::prepare(const Metric& metric) const
   return pieces;
 }
 
+namespace {
+// The parts a piece is scored as: its twin blocks, or the piece itself.
+std::vector<const LeaveOneOut::Piece*> scored_parts(const LeaveOneOut::Piece& piece) {
+  std::vector<const LeaveOneOut::Piece*> parts;
+  if (piece.blocks.empty())
+    parts.push_back(&piece);
+  else
+    for (const LeaveOneOut::Piece& block : piece.blocks) parts.push_back(&block);
+  return parts;
+}
+}  // namespace
+
 double LeaveOneOut::squared_error(const Piece& piece, const Eigen::MatrixXd& A, Eigen::MatrixXd* gradient,
                                   std::vector<double>* per_demo, bool nearest_only,
                                   const LooWeighting& weighting) const {
@@ -285,11 +297,7 @@ double LeaveOneOut::squared_error(const Piece& piece, const Eigen::MatrixXd& A, 
   }
   // A piece over several twin segments is scored as its blocks, each held-out
   // demonstration's weights made once per distinct set of its twins.
-  std::vector<const Piece*> parts;
-  if (piece.blocks.empty())
-    parts.push_back(&piece);
-  else
-    for (const Piece& block : piece.blocks) parts.push_back(&block);
+  const std::vector<const Piece*> parts = scored_parts(piece);
   if (piece.factored) return factor_error(parts, A, gradient, per_demo, nearest_only, weighting);
   double total = 0;
   gram_error(piece, parts, A, gradient, per_demo, nearest_only, &weighting, 1, &total);
@@ -307,11 +315,7 @@ void LeaveOneOut::squared_errors(const Piece& piece, const Eigen::MatrixXd& A,
       out[c] = squared_error(piece, A, nullptr, nullptr, false, weightings[c]);
     return;
   }
-  std::vector<const Piece*> parts;
-  if (piece.blocks.empty())
-    parts.push_back(&piece);
-  else
-    for (const Piece& block : piece.blocks) parts.push_back(&block);
+  const std::vector<const Piece*> parts = scored_parts(piece);
   gram_error(piece, parts, A, nullptr, nullptr, false, weightings.data(), weightings.size(), out.data());
 }
 
